@@ -1,0 +1,188 @@
+"""The SPR-4SPU mechanism: kinematics and Lagrangian dynamics (paper eqs. 1-31, docs/model.md).
+
+``Mechanism()`` reads Table 1 from ``config/mechanism.yaml``; ``Mechanism.from_yaml(path)`` another
+file. Arrays are numpy, shape (5,) or (5, 5), SI units, ``q = [x, y, z, alpha, beta]``.
+The expressions are in :mod:`pm5dof_plant.symbolic`; they run as compiled C (:mod:`.compiled`).
+"""
+from __future__ import annotations
+
+import os
+
+import casadi as ca
+import numpy as np
+
+from . import compiled, symbolic
+from .parameters import Limits, MechanismParameters, load_mechanism
+
+COORDINATES = ("x", "y", "z", "alpha", "beta")
+_ZERO5 = np.zeros(5)
+
+
+class WorkspaceError(ValueError):
+    """A pose or leg length outside what the mechanism or the configured region allows."""
+
+
+class ForwardKinematicsError(RuntimeError):
+    """Newton's method did not converge for the given leg lengths."""
+
+
+def _vector(value, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float)
+    if array.shape != (5,):
+        raise ValueError(f"{name} must have shape (5,), got {array.shape}")
+    return array
+
+
+class Mechanism:
+    """Kinematics, dynamics and range checks of the mechanism with one parameter set."""
+
+    def __init__(self, parameters: MechanismParameters | None = None, limits: Limits | None = None):
+        if parameters is None or limits is None:
+            default_parameters, default_limits = load_mechanism()
+            parameters = parameters or default_parameters
+            limits = limits or default_limits
+        self.parameters = parameters
+        self.limits = limits
+        self._p = parameters.vector()
+        self._f = compiled.functions()
+
+    @classmethod
+    def from_yaml(cls, path: str | os.PathLike) -> "Mechanism":
+        parameters, limits = load_mechanism(path)
+        return cls(parameters, limits)
+
+    # ----------------------------------------------------------------- kinematics (eqs. 1-14)
+    def _kinematics(self, q):
+        return self._f["kinematics"](_vector(q, "q"), self._p)
+
+    def gamma(self, q) -> float:
+        """The dependent angle of eq. 4 (principal branch, model.md)."""
+        return float(self._kinematics(q)[0][0])
+
+    def rotation(self, q) -> np.ndarray:
+        """R = Rz(beta) Ry(gamma) Rx(alpha), eq. 1."""
+        return self._kinematics(q)[1]
+
+    def leg_lengths(self, q) -> np.ndarray:
+        """Inverse kinematics L_i = |R P_i' + T - B_i|, eq. 6."""
+        return self._kinematics(q)[2]
+
+    def jacobian(self, q) -> np.ndarray:
+        """W = dL/dq (eqs. 13-14): Ldot = W qd."""
+        return self._kinematics(q)[3]
+
+    def leg_state(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
+        """(L, Ldot) of a task-space state."""
+        lengths, rates = self._f["leg_state"](_vector(q, "q"), _vector(qd, "qd"), self._p)
+        return lengths, rates
+
+    def condition_number(self, q) -> float:
+        return float(np.linalg.cond(self.jacobian(q)))
+
+    # ----------------------------------------------------------------- dynamics (eqs. 16-31)
+    def dynamics_terms(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(W, M, C(q, qd) qd, G) in one evaluation, for the controllers."""
+        return tuple(self._f["dynamics_terms"](_vector(q, "q"), _vector(qd, "qd"), self._p))
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """M(q) = d2T/dqd2 (eq. 29, Algorithm A1)."""
+        return self.dynamics_terms(q, _ZERO5)[1]
+
+    def coriolis(self, q, qd) -> np.ndarray:
+        """The vector C(q, qd) qd (eq. 29, Algorithm A2)."""
+        return self.dynamics_terms(q, qd)[2]
+
+    def coriolis_matrix(self, q, qd) -> np.ndarray:
+        """The Christoffel matrix C(q, qd) itself (for checks; evaluated by CasADi, not compiled)."""
+        if not hasattr(self, "_coriolis_matrix"):
+            e = symbolic.Expressions()
+            self._coriolis_matrix = ca.Function("coriolis_matrix", [e.q, e.qd, e.p], [e.coriolis_matrix()])
+        return np.array(self._coriolis_matrix(_vector(q, "q"), _vector(qd, "qd"), self._p))
+
+    def gravity(self, q) -> np.ndarray:
+        """G(q) = dV/dq (eq. 29)."""
+        return self.dynamics_terms(q, _ZERO5)[3]
+
+    def kinetic_energy(self, q, qd) -> float:
+        """T, eq. 20."""
+        return float(self._f["energy"](_vector(q, "q"), _vector(qd, "qd"), self._p)[0][0])
+
+    def potential_energy(self, q) -> float:
+        """V, eq. 23 (zero on the base plane z = 0)."""
+        return float(self._f["energy"](_vector(q, "q"), _ZERO5, self._p)[1][0])
+
+    def forward_dynamics(self, q, qd, F, N=None, Ff=None) -> np.ndarray:
+        """qdd from eq. 31: M qdd + C qd + G + N = W^T (F - Ff). N, Ff default to zero."""
+        N = _ZERO5 if N is None else _vector(N, "N")
+        Ff = _ZERO5 if Ff is None else _vector(Ff, "Ff")
+        return self._f["forward_dynamics"](_vector(q, "q"), _vector(qd, "qd"), _vector(F, "F"), N, Ff, self._p)[0]
+
+    def inverse_dynamics(self, q, qd, qdd, N=None) -> np.ndarray:
+        """The leg forces F that give acceleration qdd without friction: W^T F = M qdd + C qd + G + N."""
+        N = _ZERO5 if N is None else _vector(N, "N")
+        return self._f["inverse_dynamics"](_vector(q, "q"), _vector(qd, "qd"), _vector(qdd, "qdd"), N, self._p)[0]
+
+    def holding_forces(self, q) -> np.ndarray:
+        """Leg forces that hold the mechanism at rest at q: W^T F = G."""
+        return self.inverse_dynamics(q, _ZERO5, _ZERO5)
+
+    # ----------------------------------------------------------------- range checks
+    def region_violation(self, q) -> str | None:
+        """None if q is inside the configured Table 2 region, else which coordinate is out and by how much."""
+        q = _vector(q, "q")
+        for name, value, low, high in zip(COORDINATES, q, self.limits.lower, self.limits.upper):
+            if not np.isfinite(value):
+                return f"{name} = {value} is not finite"
+            if value < low or value > high:
+                return f"{name} = {value:.6g} is outside [{low:.6g}, {high:.6g}] (config limits.{name})"
+        return None
+
+    def stroke_violation(self, lengths) -> str | None:
+        """None if every leg length is within [leg_length_min, l_total], else the first offending leg."""
+        for i, length in enumerate(np.asarray(lengths, dtype=float)):
+            if not np.isfinite(length):
+                return f"leg {i + 1} length {length} is not finite"
+            if length > self.parameters.l_total:
+                return f"leg {i + 1} length {length:.6g} m exceeds the screw length l_total = {self.parameters.l_total} m"
+            if length < self.limits.leg_length_min:
+                return f"leg {i + 1} length {length:.6g} m is below limits.leg_length_min = {self.limits.leg_length_min} m"
+        return None
+
+    def conditioning_violation(self, q) -> str | None:
+        """None if cond(W) is below limits.max_condition, else the value."""
+        condition = self.condition_number(q)
+        if not condition <= self.limits.max_condition:
+            return f"cond(W) = {condition:.4g} exceeds limits.max_condition = {self.limits.max_condition:.4g} (near a singularity)"
+        return None
+
+    def check_pose(self, q, region: bool = True) -> None:
+        """Raise WorkspaceError if q is outside the region (optional), the stroke or the conditioning limit."""
+        problems = [self.region_violation(q) if region else None]
+        if problems[0] is None:
+            lengths = self.leg_lengths(q)
+            problems = [self.stroke_violation(lengths), self.conditioning_violation(q)]
+        problems = [p for p in problems if p]
+        if problems:
+            raise WorkspaceError(f"pose {np.array2string(np.asarray(q), precision=5)}: " + "; ".join(problems))
+
+    # ----------------------------------------------------------------- forward kinematics
+    def forward_kinematics(self, lengths, q0, tolerance: float = 1e-12, max_iterations: int = 50):
+        """Newton's method on L(q) = lengths from q0: q <- q - W(q)^-1 (L(q) - lengths).
+
+        Stops when the step's largest component is below ``tolerance``; returns (q, iterations).
+        Raises ForwardKinematicsError when it does not converge within ``max_iterations``.
+        """
+        target = _vector(lengths, "lengths")
+        q = _vector(q0, "q0").copy()
+        kinematics = self._f["kinematics"]
+        for iteration in range(1, max_iterations + 1):
+            _, _, current, jacobian = kinematics(q, self._p)
+            step = np.linalg.solve(jacobian, current - target)
+            q -= step
+            if not np.all(np.isfinite(q)):
+                break
+            if np.max(np.abs(step)) <= tolerance:
+                return q, iteration
+        raise ForwardKinematicsError(
+            f"Newton's method did not converge in {max_iterations} iterations from q0 = {np.asarray(q0)} "
+            f"for leg lengths {target}")

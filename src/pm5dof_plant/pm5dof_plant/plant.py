@@ -1,0 +1,77 @@
+"""The plant integrator: advance the mechanism by one control sample with the command held.
+
+Over each sample [t_k, t_k + T) the actuator force F_k and the disturbance N_k are held, while the
+limb friction follows the state inside every stage (docs/model.md). The sample is split into
+``substeps`` classical RK4 steps of eq. 31, each one call of generated C code.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import compiled
+from .friction import limb_friction
+from .model import Mechanism
+from .parameters import FrictionParameters, IntegratorParameters
+
+NO_FRICTION = FrictionParameters(coulomb=0.0, viscous=0.0, smoothing_velocity=1.0)
+
+
+class Plant:
+    """State (q, qd) at sample k of one simulated mechanism."""
+
+    def __init__(self, mechanism: Mechanism, integrator: IntegratorParameters, friction: FrictionParameters | None,
+                 q0, qd0=None, substeps: int | None = None):
+        self.mechanism = mechanism
+        self.friction = friction or NO_FRICTION
+        self.sample_period = integrator.sample_period
+        self.substeps = int(substeps if substeps is not None else integrator.substeps)
+        if self.substeps < 1:
+            raise ValueError(f"substeps must be >= 1, got {self.substeps}")
+        self.q = np.array(q0, dtype=float)
+        self.qd = np.zeros(5) if qd0 is None else np.array(qd0, dtype=float)
+        if self.q.shape != (5,) or self.qd.shape != (5,):
+            raise ValueError("q0 and qd0 must have shape (5,)")
+        self.k = 0
+        self._step = compiled.functions()["rk4_step"]
+        self._p = mechanism.parameters.vector()
+        self._fp = self.friction.vector()
+        self._h = np.array([self.sample_period / self.substeps])
+        self._fast = isinstance(self._step, compiled.CompiledFunction)
+
+    @property
+    def time(self) -> float:
+        return self.k * self.sample_period
+
+    def leg_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Measured (L, Ldot) at the current sample."""
+        return self.mechanism.leg_state(self.q, self.qd)
+
+    def friction_force(self) -> np.ndarray:
+        """Limb friction at the current state (what PlantInput reports for t_k)."""
+        return limb_friction(self.leg_state()[1], self.friction)
+
+    def step(self, force, disturbance=None) -> None:
+        """Advance from t_k to t_k+1 with ``force`` (leg forces, N) and ``disturbance`` (N) held."""
+        force = np.asarray(force, dtype=float)
+        disturbance = np.zeros(5) if disturbance is None else np.asarray(disturbance, dtype=float)
+        if self._fast:
+            inputs, outputs = self._step.inputs, self._step.outputs
+            inputs[0][:] = self.q
+            inputs[1][:] = self.qd
+            inputs[2][:] = force
+            inputs[3][:] = disturbance
+            inputs[4][:] = self._p  # the buffers are shared by every user of the function: set them all
+            inputs[5][:] = self._fp
+            inputs[6][:] = self._h
+            for _ in range(self.substeps):
+                self._step.run()
+                inputs[0][:] = outputs[0]
+                inputs[1][:] = outputs[1]
+            self.q = outputs[0].copy()
+            self.qd = outputs[1].copy()
+        else:
+            q, qd = self.q, self.qd
+            for _ in range(self.substeps):
+                q, qd = self._step(q, qd, force, disturbance, self._p, self._fp, self._h)
+            self.q, self.qd = q, qd
+        self.k += 1
