@@ -12,5 +12,5 @@
       seed: 1
     integrator:
       sample_period: 0.001      # control sample (s); the command and disturbance are held over it
-      substeps: 2               # classical RK4 steps per sample
+      substeps: 4               # classical RK4 steps per sample (4: 1e-9 m against 1/16 of the step, docs/model.md)
       force_limit: 20000.0      # |F_i| above this is refused by the plant (N)

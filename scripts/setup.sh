@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# Set up pm5dof on a machine without ROS: .venv/ with the pinned Python packages (ROS 2 Jazzy from PyPI
+# wheels), then `colcon build` of src/ into install/, then the compiled model library.
+# Idempotent: each step is skipped when its inputs have not changed since it last succeeded.
+#   scripts/setup.sh            set up or bring up to date
+#   scripts/setup.sh --force    redo every step
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+FORCE=0
+[[ "${1:-}" == "--force" ]] && FORCE=1
+log() { printf '[setup] %s\n' "$*" >&2; }
+
+# ---- 1. Python 3.11 (the ROS 2 Jazzy wheels are built for CPython 3.11)
+PYTHON="${PM5DOF_PYTHON:-}"
+if [[ -z "$PYTHON" ]]; then
+  for candidate in python3.11 python3; do
+    if command -v "$candidate" >/dev/null 2>&1 && \
+       "$candidate" -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else 1)' 2>/dev/null; then
+      PYTHON="$(command -v "$candidate")"; break
+    fi
+  done
+fi
+if [[ -z "$PYTHON" ]]; then
+  log "error: CPython 3.11 is needed (the ROS 2 Jazzy wheels are cp311); found: $(python3 --version 2>&1 || echo none)."
+  log "Install python3.11 (e.g. apt-get install python3.11 python3.11-venv) or set PM5DOF_PYTHON to one."
+  exit 1
+fi
+for tool in cmake make; do
+  command -v "$tool" >/dev/null 2>&1 || { log "error: '$tool' is needed to build pm5dof_msgs (apt-get install cmake build-essential)"; exit 1; }
+done
+command -v cc >/dev/null 2>&1 || command -v gcc >/dev/null 2>&1 || \
+  { log "error: a C compiler is needed (apt-get install build-essential)"; exit 1; }
+
+# ---- 2. the virtual environment with the pinned packages
+VENV="$ROOT/.venv"
+REQ_HASH="$(cat requirements.txt constraints.txt | sha256sum | cut -c1-16)"
+if [[ $FORCE == 1 || ! -x "$VENV/bin/python" || "$(cat "$VENV/.pm5dof-requirements" 2>/dev/null)" != "$REQ_HASH" ]]; then
+  if [[ ! -x "$VENV/bin/python" ]]; then
+    log "creating $VENV with $PYTHON"
+    "$PYTHON" -m venv "$VENV"
+  fi
+  log "installing the pinned packages (requirements.txt, constraints.txt); the first time downloads about 3 GB"
+  "$VENV/bin/python" -m pip install --disable-pip-version-check -q -r requirements.txt -c constraints.txt
+  echo "$REQ_HASH" > "$VENV/.pm5dof-requirements"
+else
+  log "packages up to date"
+fi
+
+# ---- 3. colcon build of src/ (skipped when no file under src/ or config/ changed)
+set +u
+# shellcheck disable=SC1091
+source "$VENV/bin/activate"
+set -u
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV" CMAKE_PREFIX_PATH="$VIRTUAL_ENV"
+SRC_HASH="$( (find src config -type f \( -name build -prune -o -print \) | LC_ALL=C sort | xargs sha256sum; echo "$REQ_HASH") | sha256sum | cut -c1-16)"
+if [[ $FORCE == 1 || ! -f install/setup.bash || "$(cat install/.pm5dof-src 2>/dev/null)" != "$SRC_HASH" ]]; then
+  log "colcon build"
+  if ! colcon --log-base log build --symlink-install \
+        --cmake-args -DPython3_EXECUTABLE="$VIRTUAL_ENV/bin/python" -DBUILD_TESTING=OFF \
+        > log/colcon-build.txt 2>&1 < /dev/null; then
+    tail -40 log/colcon-build.txt >&2
+    log "error: colcon build failed; the whole output is in log/colcon-build.txt"
+    exit 1
+  fi
+  echo "$SRC_HASH" > install/.pm5dof-src
+else
+  log "install/ up to date"
+fi
+
+# ---- 4. the compiled model (generated C, cached under ~/.cache/pm5dof; about 15 s the first time)
+set +u  # the colcon setup scripts read unset variables
+# shellcheck disable=SC1091
+source install/setup.bash
+set -u
+python -c "import sys; from pm5dof_plant.compiled import main; sys.exit(main([]))" >&2
+log "ready: source .venv/bin/activate && source install/setup.bash"

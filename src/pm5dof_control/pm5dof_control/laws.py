@@ -1,0 +1,113 @@
+"""The three control laws of the paper (eqs. 32-34), as plain functions of one sample.
+
+All run at the plant's sample rate with the force held over the sample. ``Ff`` is the friction model of
+docs/model.md evaluated at the measured leg velocities (when friction compensation is on).
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from pm5dof_plant.config import Field, config_path, read_params_file, validate_section
+from pm5dof_plant.friction import limb_friction
+from pm5dof_plant.model import Mechanism
+from pm5dof_plant.parameters import FrictionParameters
+
+CONTROLLERS = ("pd", "feedforward", "computed_torque")
+
+GAINS_SCHEMA = {
+    "controller": Field(str, choices=CONTROLLERS),
+    "kp": Field(float, positive=True, description="position gain"),
+    "kv": Field(float, minimum=0.0, description="velocity gain"),
+    "friction_compensation": Field(bool),
+}
+
+
+@dataclass(frozen=True)
+class ControlSettings:
+    controller: str
+    kp: float
+    kv: float
+    friction_compensation: bool
+
+
+def load_control(path: str | os.PathLike | None = None) -> ControlSettings:
+    path = os.fspath(path) if path is not None else os.fspath(config_path("control.yaml"))
+    return ControlSettings(**validate_section(read_params_file(path), "control", GAINS_SCHEMA, path))
+
+
+@dataclass
+class Sample:
+    """What a controller sees at t_k: the reference, the measured legs and (for eq. 33) the FK estimate."""
+
+    q_d: np.ndarray
+    qd_d: np.ndarray
+    qdd_d: np.ndarray
+    lengths: np.ndarray
+    length_rates: np.ndarray
+    q_hat: np.ndarray | None = None
+    qd_hat: np.ndarray | None = None
+
+
+class ControlLaw:
+    name = ""
+    needs_estimate = False
+
+    def __init__(self, mechanism: Mechanism, kp: float, kv: float, friction: FrictionParameters | None):
+        self.mechanism = mechanism
+        self.kp = float(kp)
+        self.kv = float(kv)
+        self.friction = friction
+
+    def friction_compensation(self, length_rates) -> np.ndarray:
+        return np.zeros(5) if self.friction is None else limb_friction(length_rates, self.friction)
+
+    def compute(self, sample: Sample) -> np.ndarray:
+        raise NotImplementedError
+
+
+class JointPD(ControlLaw):
+    """Eq. 32: F = Kp (L_d - L) + Kv (Ldot_d - Ldot), L_d and Ldot_d by inverse kinematics of q_d."""
+
+    name = "pd"
+
+    def compute(self, sample: Sample) -> np.ndarray:
+        desired_lengths, desired_rates = self.mechanism.leg_state(sample.q_d, sample.qd_d)
+        return self.kp * (desired_lengths - sample.lengths) + self.kv * (desired_rates - sample.length_rates)
+
+
+class DynamicFeedforward(ControlLaw):
+    """Eq. 34: F = W~^-T (M~ qdd_d + C~ qd_d + G~) + Kp (L_d - L) + Kv (Ldot_d - Ldot) + Ff, model at q_d."""
+
+    name = "feedforward"
+
+    def compute(self, sample: Sample) -> np.ndarray:
+        desired_lengths, desired_rates = self.mechanism.leg_state(sample.q_d, sample.qd_d)
+        feedforward = self.mechanism.inverse_dynamics(sample.q_d, sample.qd_d, sample.qdd_d)
+        return (feedforward + self.kp * (desired_lengths - sample.lengths)
+                + self.kv * (desired_rates - sample.length_rates) + self.friction_compensation(sample.length_rates))
+
+
+class ComputedTorque(ControlLaw):
+    """Eq. 33: F = W^-T (M^ (qdd_d + Kp e + Kv edot) + C^ qd^ + G^) + Ff, e = q_d - q^, model at the estimate."""
+
+    name = "computed_torque"
+    needs_estimate = True
+
+    def compute(self, sample: Sample) -> np.ndarray:
+        if sample.q_hat is None or sample.qd_hat is None:
+            raise ValueError("computed torque needs the forward-kinematics estimate (q_hat, qd_hat)")
+        acceleration = sample.qdd_d + self.kp * (sample.q_d - sample.q_hat) + self.kv * (sample.qd_d - sample.qd_hat)
+        return (self.mechanism.inverse_dynamics(sample.q_hat, sample.qd_hat, acceleration)
+                + self.friction_compensation(sample.length_rates))
+
+
+_LAWS = {law.name: law for law in (JointPD, DynamicFeedforward, ComputedTorque)}
+
+
+def make_law(name: str, mechanism: Mechanism, kp: float, kv: float, friction: FrictionParameters | None) -> ControlLaw:
+    if name not in _LAWS:
+        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    return _LAWS[name](mechanism, kp, kv, friction)

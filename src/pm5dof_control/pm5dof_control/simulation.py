@@ -1,0 +1,83 @@
+"""The closed loop without ROS: trajectory -> plant -> FK -> controller -> plant, one sample at a time.
+
+The same sequence the node graph runs in lockstep mode (sample k: measure, estimate, command F_k from
+the sample at t_k, integrate to t_k+1 with F_k and N_k held), in one Python loop: the reference for the
+graph, the tests and the benchmarks.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pm5dof_fk import make_estimator
+from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, load_plant
+from pm5dof_trajectory import SinusoidalSignal, load_signal
+
+from .laws import ControlLaw, Sample, load_control, make_law
+from .scenario import load_scenario
+
+
+@dataclass
+class SimulationResult:
+    time: np.ndarray          # (n,) sample times t_k
+    reference: np.ndarray     # (n, 5) q_d(t_k)
+    truth: np.ndarray         # (n, 5) q(t_k)
+    truth_rate: np.ndarray    # (n, 5) qd(t_k)
+    estimate: np.ndarray      # (n, 5) q^(t_k) (nan when the law needs none)
+    force: np.ndarray         # (n, 5) F_k applied over [t_k, t_k+1)
+    disturbance: np.ndarray   # (n, 5) N_k
+
+    @property
+    def position_error(self) -> np.ndarray:
+        return self.truth - self.reference
+
+
+def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: float,
+             disturbance: CuttingDisturbance | None = None, estimator=None) -> SimulationResult:
+    """Run ``duration`` seconds (``round(duration / T)`` samples) of the closed loop from the plant's state."""
+    count = int(round(duration / plant.sample_period))
+    mechanism = plant.mechanism
+    arrays = {name: np.full((count, 5), np.nan) for name in
+              ("reference", "truth", "truth_rate", "estimate", "force", "disturbance")}
+    times = np.empty(count)
+    for i in range(count):
+        t = plant.time
+        q_d, qd_d, qdd_d = signal.evaluate(t)
+        lengths, rates = mechanism.leg_state(plant.q, plant.qd)
+        sample = Sample(q_d, qd_d, qdd_d, lengths, rates)
+        if law.needs_estimate:
+            sample.q_hat = estimator.solve(lengths)
+            sample.qd_hat = estimator.velocity(sample.q_hat, rates)
+            arrays["estimate"][i] = sample.q_hat
+        force = law.compute(sample)
+        noise = disturbance.sample(plant.k) if disturbance is not None else np.zeros(5)
+        times[i] = t
+        arrays["reference"][i] = q_d
+        arrays["truth"][i] = plant.q
+        arrays["truth_rate"][i] = plant.qd
+        arrays["force"][i] = force
+        arrays["disturbance"][i] = noise
+        plant.step(force, noise)
+    return SimulationResult(time=times, **arrays)
+
+
+def simulate_scenario(scenario_name: str, controller: str, duration: float, omega: float | None = None,
+                      fk_method: str = "newton", seed: int | None = None, substeps: int | None = None,
+                      mechanism: Mechanism | None = None) -> SimulationResult:
+    """A scenario of config/scenarios.yaml under one controller, everything else from config/."""
+    scenario = load_scenario(scenario_name)
+    mechanism = mechanism or Mechanism()
+    friction, disturbance_parameters, integrator = load_plant()
+    control = load_control()
+    signal = load_signal(scenario.signal, omega=omega)
+    plant = Plant(mechanism, integrator, friction if scenario.friction else None, scenario.initial_pose,
+                  substeps=substeps)
+    law = make_law(controller, mechanism, control.kp, control.kv,
+                   friction if (scenario.friction and control.friction_compensation) else None)
+    disturbance = None
+    if scenario.disturbance:
+        disturbance = CuttingDisturbance(disturbance_parameters.amplitude,
+                                         disturbance_parameters.seed if seed is None else seed)
+    estimator = make_estimator(fk_method, mechanism, initial_guess=scenario.initial_pose) if law.needs_estimate else None
+    return simulate(plant, signal, law, duration, disturbance, estimator)

@@ -1,0 +1,83 @@
+"""Config files: the shipped ones load; wrong ones fail with a message naming the file and the key."""
+import re
+from pathlib import Path
+
+import pytest
+
+from pm5dof_control.laws import load_control
+from pm5dof_control.scenario import load_scenario, load_scenarios
+from pm5dof_plant import ConfigError, Mechanism, load_mechanism, load_plant
+from pm5dof_plant.config import config_dir
+from pm5dof_trajectory import load_signal, load_signals
+
+MECHANISM = (Path(__file__).resolve().parents[1] / "config" / "mechanism.yaml").read_text()
+
+
+def write(tmp_path, text, name="mechanism.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_shipped_config_is_table_1():
+    assert config_dir() == Path(__file__).resolve().parents[1] / "config"
+    parameters, limits = load_mechanism()
+    assert (parameters.l_total, parameters.H, parameters.R1, parameters.R2) == (1.5, 0.3, 0.6, 0.065)
+    assert (parameters.e1, parameters.e2, parameters.m1, parameters.m2, parameters.m3) == (0.063, 0.75, 34.443, 5.756, 15.0)
+    assert (parameters.Jc1, parameters.Jc2, parameters.Ixx, parameters.Iyy, parameters.Izz) == (0.145, 1.079, 0.419, 0.088, 0.419)
+    assert (parameters.e3, parameters.g) == (0.0, 9.8)
+    assert limits.x == (-0.15, 0.15) and limits.z == (-0.8, -0.5)
+    friction, disturbance, integrator = load_plant()
+    assert (friction.coulomb, friction.viscous, friction.smoothing_velocity) == (30.0, 200.0, 0.01)
+    assert disturbance.amplitude == (500.0, 500.0, 500.0, 0.0, 0.0)
+    assert integrator.sample_period == 0.001
+    control = load_control()
+    assert (control.kp, control.kv) == (20000.0, 400.0)
+    assert set(load_signals()) >= {"validation_positioning", "validation_periodic", "control", "fk_motion"}
+    assert set(load_scenarios()) >= {"case1", "case2"}
+
+
+def test_from_yaml_reads_another_file(tmp_path):
+    path = write(tmp_path, MECHANISM.replace("m3: 15.0", "m3: 30.0"))
+    heavy = Mechanism.from_yaml(path)
+    assert heavy.parameters.m3 == 30.0
+    light = Mechanism()
+    q = [0.0, 0.0, -0.65, 0.0, 0.0]
+    assert heavy.gravity(q)[2] > light.gravity(q)[2] + 9.8 * 15.0 * 0.999
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace("      m1: 34.443        # sleeve mass (kg)\n", ""), "mechanism.yaml: mechanism.m1: missing key"),
+    (lambda t: t.replace("m2: 5.756", "m2: -5.756"), "mechanism.yaml: mechanism.m2: must be > 0, got -5.756"),
+    (lambda t: t.replace("m3: 15.0", "m3: 15.0\n      m4: 2.0"), "unknown key 'mechanism.m4'"),
+    (lambda t: t.replace("R1: 0.6", "R1: big"), "mechanism.R1: expected a number, got 'big'"),
+    (lambda t: t.replace("x: [-0.15, 0.15]", "x: [0.15, -0.15]"), r"limits.x: expected \[low, high\] with low < high"),
+    (lambda t: t.replace("H: 0.3", "H: .nan"), "mechanism.H: must be finite"),
+    (lambda t: t.replace("/**:", "pm5dof:"), "top-level '/\\*\\*:' entry"),
+    (lambda t: t.replace("    limits:", "    limitz:"), "missing section 'limits'"),
+    (lambda t: t + "\n  : [", "not valid YAML"),
+])
+def test_bad_mechanism_config_names_file_and_key(tmp_path, edit, message):
+    path = write(tmp_path, edit(MECHANISM))
+    with pytest.raises(ConfigError, match=message) as error:
+        Mechanism.from_yaml(path)
+    assert str(path) in str(error.value)
+
+
+def test_missing_file_is_named(tmp_path):
+    with pytest.raises(ConfigError, match=re.escape(str(tmp_path / "nope.yaml")) + ": cannot read"):
+        load_mechanism(tmp_path / "nope.yaml")
+
+
+def test_unknown_names_list_the_valid_ones():
+    with pytest.raises(ConfigError, match="unknown signal 'circle'; the signals are: .*control"):
+        load_signal("circle")
+    with pytest.raises(ConfigError, match="unknown scenario 'case3'; the scenarios are: .*case1"):
+        load_scenario("case3")
+
+
+def test_bad_control_config(tmp_path):
+    text = (Path(config_dir()) / "control.yaml").read_text()
+    path = write(tmp_path, text.replace("controller: computed_torque", "controller: lqr"), "control.yaml")
+    with pytest.raises(ConfigError, match="control.controller: 'lqr' is not one of pd, feedforward, computed_torque"):
+        load_control(path)

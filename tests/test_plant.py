@@ -1,0 +1,117 @@
+"""The plant integrator: energy, dissipation, accuracy against a finer step, the disturbance generator."""
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pm5dof_control.simulation import simulate_scenario
+from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, limb_friction, load_plant
+from pm5dof_plant.parameters import FrictionParameters
+
+Q0 = np.array([0.02, -0.03, -0.62, 0.05, -0.04])
+QD0 = np.array([0.05, -0.04, 0.06, 0.3, -0.25])
+
+
+@pytest.fixture(scope="module")
+def config():
+    return load_plant()
+
+
+def total_energy(mechanism, plant):
+    return mechanism.kinetic_energy(plant.q, plant.qd) + mechanism.potential_energy(plant.q)
+
+
+@pytest.mark.parametrize("g", [9.8, 0.0])
+def test_energy_conserved_without_forces(config, g):
+    """F = Ff = N = 0 for 1 s (with gravity the platform falls freely): |dE| <= 1e-6 J."""
+    _, _, integrator = config
+    base = Mechanism()
+    mechanism = Mechanism(dataclasses.replace(base.parameters, g=g), base.limits)
+    plant = Plant(mechanism, integrator, None, Q0, QD0)
+    start = total_energy(mechanism, plant)
+    drift = 0.0
+    for _ in range(1000):
+        plant.step(np.zeros(5))
+        drift = max(drift, abs(total_energy(mechanism, plant) - start))
+    assert drift <= 1e-6
+    assert np.max(np.abs(plant.q - Q0)) > 0.05  # it really moved
+
+
+def test_constant_leg_forces_do_work_friction_dissipates(config):
+    """Constant F has potential -F.L: T + V - F.L is conserved without friction and decreases with it."""
+    friction, _, integrator = config
+    mechanism = Mechanism()
+    force = mechanism.holding_forces(Q0) * 1.02
+    for with_friction in (False, True):
+        plant = Plant(mechanism, integrator, friction if with_friction else None, Q0, QD0)
+        energies = []
+        for _ in range(500):
+            energies.append(total_energy(mechanism, plant) - force @ mechanism.leg_lengths(plant.q))
+            plant.step(force)
+        energies = np.array(energies)
+        if with_friction:
+            assert np.all(np.diff(energies) <= 1e-9)
+            assert energies[-1] < energies[0] - 0.01
+        else:
+            assert np.max(np.abs(energies - energies[0])) <= 1e-8
+
+
+@pytest.mark.parametrize("case", ["case1", "case2"])
+def test_integrator_accuracy_against_a_16_times_finer_step(config, case):
+    """1 s of the section 5.3 trajectory under joint PD: max |dq| against 1/16 of the step <= 1e-8."""
+    _, _, integrator = config
+    coarse = simulate_scenario(case, "pd", 1.0)
+    fine = simulate_scenario(case, "pd", 1.0, substeps=16 * integrator.substeps)
+    assert np.max(np.abs(coarse.truth - fine.truth)) <= 1e-8
+    # and the finer step is not the same computation: a 1-substep run is measurably worse
+    rough = simulate_scenario(case, "pd", 1.0, substeps=1)
+    assert np.max(np.abs(rough.truth - fine.truth)) > 3 * np.max(np.abs(coarse.truth - fine.truth))
+
+
+def test_force_and_disturbance_are_held_over_the_sample(config):
+    """One sample with F and N held equals the same sample driven through forward_dynamics by hand (RK4)."""
+    friction, _, integrator = config
+    mechanism = Mechanism()
+    force, noise = np.array([-60.0, -50, -48, -30, -35]), np.array([200.0, -100, 50, 0, 0])
+    plant = Plant(mechanism, integrator, friction, Q0, QD0, substeps=1)
+    plant.step(force, noise)
+
+    def rhs(q, qd):
+        return mechanism.forward_dynamics(q, qd, force, noise, limb_friction(mechanism.jacobian(q) @ qd, friction))
+
+    h, q, qd = integrator.sample_period, Q0, QD0
+    k1 = rhs(q, qd)
+    k2 = rhs(q + h / 2 * qd, qd + h / 2 * k1)
+    k3 = rhs(q + h / 2 * (qd + h / 2 * k1), qd + h / 2 * k2)
+    k4 = rhs(q + h * (qd + h / 2 * k2), qd + h * k3)
+    q_next = q + h / 6 * (qd + 2 * (qd + h / 2 * k1) + 2 * (qd + h / 2 * k2) + (qd + h * k3))
+    qd_next = qd + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    assert np.allclose(plant.q, q_next, rtol=0, atol=1e-15)
+    assert np.allclose(plant.qd, qd_next, rtol=0, atol=1e-12)
+    assert plant.k == 1 and plant.time == pytest.approx(1e-3)
+
+
+def test_friction_model():
+    parameters = FrictionParameters(coulomb=30.0, viscous=200.0, smoothing_velocity=0.01)
+    rates = np.array([-1.0, -0.01, 0.0, 0.01, 0.2])
+    expected = 30.0 * np.tanh(rates / 0.01) + 200.0 * rates
+    assert np.array_equal(limb_friction(rates, parameters), expected)
+    assert limb_friction(rates, parameters)[2] == 0.0
+    assert np.all(np.sign(limb_friction(rates, parameters)) == np.sign(rates))
+
+
+def test_disturbance_is_reproducible_bounded_and_indexed_by_sample():
+    amplitude = [500.0, 500.0, 500.0, 0.0, 0.0]
+    first = CuttingDisturbance(amplitude, seed=3)
+    values = np.array([first.sample(k) for k in range(5000)])
+    assert np.all(np.abs(values[:, :3]) <= 500.0) and np.all(values[:, 3:] == 0.0)
+    assert np.all(np.abs(values[:, :3].mean(axis=0)) < 15.0)          # uniform on [-500, 500]: mean 0
+    assert np.allclose(values[:, :3].std(axis=0), 500 / np.sqrt(3), rtol=0.05)
+    assert len(np.unique(values[:, 0])) == 5000                       # drawn anew every sample
+    second = CuttingDisturbance(amplitude, seed=3)
+    assert np.array_equal(second.sample(4321), values[4321])          # random access gives the same value
+    assert np.array_equal(np.array([second.sample(k) for k in range(5000)]), values)
+    other = CuttingDisturbance(amplitude, seed=4)
+    assert not np.array_equal(other.sample(0), values[0])
+    with pytest.raises(ValueError, match="5 finite non-negative"):
+        CuttingDisturbance([500.0, -1.0, 0, 0, 0], seed=1)
