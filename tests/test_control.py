@@ -1,0 +1,105 @@
+"""Control laws (eqs. 32-34), the ROS-free closed loop, and the leading signals."""
+import math
+
+import numpy as np
+import pytest
+
+from pm5dof_control import Sample, load_control, make_law
+from pm5dof_control.simulation import simulate_scenario
+from pm5dof_fk import make_estimator
+from pm5dof_plant import Mechanism, WorkspaceError, limb_friction, load_plant
+from pm5dof_trajectory import check_trajectory, load_signal
+
+
+@pytest.fixture(scope="module")
+def mechanism():
+    return Mechanism()
+
+
+def test_laws_reduce_to_their_model_terms(mechanism):
+    friction, _, _ = load_plant()
+    signal = load_signal("control")
+    q_d, qd_d, qdd_d = signal.evaluate(0.3)
+    lengths, rates = mechanism.leg_state(q_d, qd_d)
+    perfect = Sample(q_d, qd_d, qdd_d, lengths, rates, q_hat=q_d, qd_hat=qd_d)
+    pd = make_law("pd", mechanism, 20000, 400, friction)
+    feedforward = make_law("feedforward", mechanism, 20000, 400, friction)
+    computed_torque = make_law("computed_torque", mechanism, 20000, 400, friction)
+    model_force = mechanism.inverse_dynamics(q_d, qd_d, qdd_d)
+    # on the reference, PD has nothing to correct and the model-based laws give model + friction compensation
+    assert np.allclose(pd.compute(perfect), 0.0, atol=1e-9)
+    assert np.allclose(feedforward.compute(perfect), model_force + limb_friction(rates, friction), atol=1e-9)
+    assert np.allclose(computed_torque.compute(perfect), feedforward.compute(perfect), atol=1e-9)
+    # off the reference: eq. 32 by hand, eq. 33 with the task-space correction
+    offset = np.array([1e-3, -2e-3, 5e-4, 1e-3, -1e-3])
+    off_lengths, off_rates = mechanism.leg_state(q_d + offset, qd_d)
+    off = Sample(q_d, qd_d, qdd_d, off_lengths, off_rates, q_hat=q_d + offset, qd_hat=qd_d)
+    assert np.allclose(pd.compute(off), 20000 * (lengths - off_lengths) + 400 * (rates - off_rates), atol=1e-9)
+    expected = (mechanism.inverse_dynamics(q_d + offset, qd_d, qdd_d - 20000 * offset)
+                + limb_friction(off_rates, friction))
+    assert np.allclose(computed_torque.compute(off), expected, atol=1e-9)
+    with pytest.raises(ValueError, match="needs the forward-kinematics estimate"):
+        computed_torque.compute(Sample(q_d, qd_d, qdd_d, lengths, rates))
+    with pytest.raises(ValueError, match="unknown controller 'lqr'; choose one of pd, feedforward, computed_torque"):
+        make_law("lqr", mechanism, 1, 1, None)
+
+
+@pytest.mark.parametrize("case", ["case1", "case2"])
+def test_controllers_order_as_in_the_paper(case):
+    """RMS position error over 2 s of section 5.3: PD > feedforward > computed torque, in both cases."""
+    rms = {}
+    for controller in ("pd", "feedforward", "computed_torque"):
+        error = simulate_scenario(case, controller, 2.0).position_error[:, :3]
+        rms[controller] = math.sqrt(np.mean(np.sum(error ** 2, axis=1)))
+    assert rms["pd"] > 2 * rms["feedforward"] > 4 * rms["computed_torque"]
+    assert rms["computed_torque"] < 1e-3
+
+
+def test_computed_torque_error_decays_to_the_sampling_floor_without_disturbance(mechanism):
+    """Case 1 has friction only and the law compensates the same friction model: after the start-up transient
+    only the zero-order hold of the 1 ms samples (and the FK tolerance) is left, micrometres and 1e-5 rad."""
+    error = np.abs(simulate_scenario("case1", "computed_torque", 2.0).position_error)
+    assert np.max(error[1500:, :3]) < 1e-5 and np.max(error[1500:, 3:]) < 3e-5
+    assert np.max(error[1500:]) < 1e-2 * np.max(error[:100])
+
+
+def test_newton_estimator_tracks_a_trajectory(mechanism):
+    signal = load_signal("fk_motion")
+    poses, _, _ = signal.evaluate_many(np.arange(200) * 1e-3)
+    lengths = np.array([mechanism.leg_lengths(q) for q in poses])
+    estimator = make_estimator("newton", mechanism, initial_guess=poses[0])
+    estimates = estimator.solve_batch(lengths)
+    assert estimates.shape == (200, 5)
+    assert np.max(np.abs(estimates - poses)) < 1e-9
+    assert estimator.iterations <= 3 and estimator.valid
+    with pytest.raises(ValueError, match="unknown forward-kinematics method 'magic'"):
+        make_estimator("magic", mechanism)
+
+
+def test_signal_derivatives_are_exact():
+    signal = load_signal("control")
+    step = 1e-6
+    for t in (0.0, 0.37, 1.9):
+        q, qd, qdd = signal.evaluate(t)
+        q_plus, qd_plus, _ = signal.evaluate(t + step)
+        q_minus, qd_minus, _ = signal.evaluate(t - step)
+        assert np.allclose(qd, (q_plus - q_minus) / (2 * step), atol=1e-8)
+        assert np.allclose(qdd, (qd_plus - qd_minus) / (2 * step), atol=1e-6)
+    q0, _, _ = signal.evaluate(0.0)
+    assert np.allclose(q0, [0.0, 0.1, -0.55, 0.0, 0.0], atol=1e-15)  # section 5.3 at t = 0
+    q, _, _ = signal.evaluate(0.25)                                   # a quarter period later
+    assert np.allclose(q, [0.1, 0.0, -0.65, math.pi / 10, math.pi / 10], atol=1e-12)
+    assert signal.with_omega(6 * math.pi).omega == 6 * math.pi
+
+
+def test_trajectories_are_refused_before_a_run(mechanism):
+    _, _, integrator = load_plant()
+    check_trajectory(load_signal("control"), mechanism, 10.0, 1e-3, integrator.force_limit)
+    with pytest.raises(WorkspaceError, match=r"at t = 0\.\d+ s needs .* N on leg \d just to follow it, beyond the force limit"):
+        check_trajectory(load_signal("control", omega=1000.0), mechanism, 10.0, 1e-3, integrator.force_limit)
+    # the Fig. 8 signal leaves the Table 2 box (x, y up to 0.14 are inside; z down to -0.77 inside) -> fine
+    check_trajectory(load_signal("fk_motion"), mechanism, 1.0, 1e-3)
+    wide = load_signal("control")
+    wide = type(wide)("wide", wide.offset, wide.amplitude * 2, wide.phase, wide.omega)
+    with pytest.raises(WorkspaceError, match=r"leaves the configured region at t = 0\.000 s: y = 0\.2 outside"):
+        check_trajectory(wide, mechanism, 1.0, 1e-3)
