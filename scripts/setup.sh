@@ -46,6 +46,10 @@ if [[ $FORCE == 1 || ! -x "$VENV/bin/python" || "$(cat "$VENV/.pm5dof-requiremen
 else
   log "packages up to date"
 fi
+# the ROS packages of the wheels live in the venv: make it part of the ament index on activation
+if ! grep -q "pm5dof: ament index" "$VENV/bin/activate"; then
+  printf '\n# pm5dof: ament index of the ROS 2 wheels\nexport AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"\n' >> "$VENV/bin/activate"
+fi
 
 # ---- 3. colcon build of src/ (skipped when no file under src/ or config/ changed)
 set +u
@@ -56,6 +60,7 @@ export AMENT_PREFIX_PATH="$VIRTUAL_ENV" CMAKE_PREFIX_PATH="$VIRTUAL_ENV"
 SRC_HASH="$( (find src config -type f \( -name build -prune -o -print \) | LC_ALL=C sort | xargs sha256sum; echo "$REQ_HASH") | sha256sum | cut -c1-16)"
 if [[ $FORCE == 1 || ! -f install/setup.bash || "$(cat install/.pm5dof-src 2>/dev/null)" != "$SRC_HASH" ]]; then
   log "colcon build"
+  mkdir -p log
   if ! colcon --log-base log build --symlink-install \
         --cmake-args -DPython3_EXECUTABLE="$VIRTUAL_ENV/bin/python" -DBUILD_TESTING=OFF \
         > log/colcon-build.txt 2>&1 < /dev/null; then

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from pm5dof_control.laws import load_control
-from pm5dof_control.scenario import load_scenario, load_scenarios
+from pm5dof_plant.scenario import load_scenario, load_scenarios
 from pm5dof_plant import ConfigError, Mechanism, load_mechanism, load_plant
 from pm5dof_plant.config import config_dir
 from pm5dof_trajectory import load_signal, load_signals

@@ -18,6 +18,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
+            "trajectory = pm5dof_trajectory.node:main",
         ],
     },
 )

@@ -15,7 +15,7 @@ from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, load_plant
 from pm5dof_trajectory import SinusoidalSignal, load_signal
 
 from .laws import ControlLaw, Sample, load_control, make_law
-from .scenario import load_scenario
+from pm5dof_plant.scenario import load_scenario
 
 
 @dataclass

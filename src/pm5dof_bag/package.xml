@@ -1,0 +1,24 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>pm5dof_bag</name>
+  <version>0.1.0</version>
+  <description>Records pm5dof runs as rosbag2 bags with MCAP storage (ros2msg schemas, CDR), reads them back and analyses them.</description>
+  <maintainer email="maintainers@pm5dof.org">pm5dof maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <depend>pm5dof_msgs</depend>
+  <exec_depend>pm5dof_plant</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- mcap, rosbags, matplotlib: from PyPI -->
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,111 @@
+"""The recorder node: every topic of the graph into a rosbag2-layout MCAP bag (pm5dof_bag.writer).
+
+It reports ready once every topic has its publisher, so the plant's sample 0 is recorded. When the plant
+reports the end of the run it waits until each per-sample topic has as many messages as the plant has
+samples (up to ``finish_timeout``), then closes the bag. SIGINT/SIGTERM close it too, marked incomplete.
+The run's description (scenario, parameters, git commit) is passed as JSON in ``run_info`` and stored in the
+bag's metadata (``custom_data``).
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+from pm5dof_plant import graph, wire
+
+from .writer import BagWriter, qos_yaml
+
+PER_SAMPLE = ("reference", "leg_state", "estimate", "truth", "command", "plant_input", "clock")
+SPECS = (
+    graph.ParamSpec("output", "", "folder of the bag to write (must not exist or be empty)"),
+    graph.ParamSpec("run_info", "{}", "JSON object stored in the bag metadata (custom_data)"),
+    graph.ParamSpec("finish_timeout", 10.0, "seconds to wait for the last messages after the plant's end",
+                    minimum=0.0, maximum=600.0),
+    graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
+)
+
+
+class RecorderNode(graph.Node):
+    def __init__(self):
+        super().__init__("recorder", enable_rosout=False,
+                         parameter_overrides=[graph.Parameter("start_type_description_service", value=False)])
+        p = graph.declare_parameters(self, SPECS)
+        self.add_on_set_parameters_callback(lambda params: graph.check_runtime_update(SPECS, params))
+        if not p["output"]:
+            raise graph.ParameterError("recorder: parameter 'output' (the bag folder) is required")
+        try:
+            run_info = json.loads(p["run_info"])
+            if not isinstance(run_info, dict):
+                raise ValueError("not an object")
+        except ValueError as exc:
+            raise graph.ParameterError(f"recorder: parameter 'run_info' must be a JSON object: {exc}") from exc
+        self.bag = BagWriter(p["output"])
+        self.bag.custom_data.update({key: value if isinstance(value, str) else json.dumps(value)
+                                     for key, value in run_info.items()})
+        for name in graph.RECORDED:
+            topic, type_name = graph.TOPICS[name]
+            qos = graph.qos_for(name)
+            durability = "transient_local" if name == "diagnostics" else "volatile"
+            self.bag.add_topic(topic, type_name, qos_yaml("reliable", durability, qos.depth))
+            self.create_subscription(graph.message_class(type_name), topic, self.writer_for(name, topic), qos, raw=True)
+        self.bag.write_metadata(complete=False)
+        self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
+                                    publishers={graph.TOPICS[name][0]: 1 for name in PER_SAMPLE})
+        self.finish_timeout = p["finish_timeout"]
+        self.expected = None
+        self.finish_deadline = None
+        self.status = "starting"
+        self.done = False
+        self.exit_code = 0
+
+    def writer_for(self, name, topic):
+        def write(data: bytes) -> None:
+            self.bag.write(topic, data, time.time_ns(), wire.stamp_of(data))
+            if name == "diagnostics":
+                message = wire.decode(graph.TOPICS["diagnostics"][1], data)
+                self.status = message["status"]
+                if self.status not in ("starting", "running") and self.expected is None:
+                    self.expected = message["samples"]
+                    self.finish_deadline = time.monotonic() + self.finish_timeout
+        return write
+
+    def counts(self) -> dict[str, int]:
+        return {name: self.bag.topics[graph.TOPICS[name][0]]["count"] for name in PER_SAMPLE}
+
+    def poll(self) -> None:
+        self.gate.poll()
+        if self.expected is None or self.done:
+            return
+        counts = self.counts()
+        complete = all(count >= self.expected for count in counts.values())
+        if complete or time.monotonic() > self.finish_deadline:
+            short = {name: count for name, count in counts.items() if count < self.expected}
+            if short:
+                print(f"recorder: after {self.finish_timeout:g} s still missing messages of {self.expected} samples: "
+                      f"{short}", file=sys.stderr, flush=True)
+            self.finalise(complete=not short and self.status == "finished")
+
+    def finalise(self, complete: bool) -> None:
+        self.bag.custom_data["status"] = self.status
+        self.bag.close(complete=complete)
+        print(f"recorder: wrote {self.bag.folder} ({sum(self.counts().values())} per-sample messages, "
+              f"{'complete' if complete else 'INCOMPLETE'})", flush=True)
+        self.done = True
+        self.exit_code = 0 if complete else 3
+
+    def on_interrupt(self) -> None:
+        self.status = f"{self.status}; recorder interrupted"
+        self.finalise(complete=False)
+
+    def close(self) -> None:
+        if not self.bag.closed:
+            self.finalise(complete=False)
+
+
+def main(args=None) -> int:
+    return graph.run_node(RecorderNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,116 @@
+"""The controller node: reference + measured legs (+ FK estimate) of sample k -> /pm5dof/command for sample k.
+
+Parameter ``controller`` (pd, feedforward, computed_torque) can be set at start (``-p controller:=pd``) and at
+runtime through the parameter service; the new law computes the next sample's command, an unknown name is
+refused with the valid ones and the running law stays.
+"""
+from __future__ import annotations
+
+import sys
+
+from pm5dof_plant import graph, wire
+from pm5dof_plant.model import Mechanism
+from pm5dof_plant.parameters import load_mechanism, load_plant
+
+from .laws import CONTROLLERS, Sample, load_control, make_law
+from pm5dof_plant.scenario import load_scenario
+
+TOPIC = {name: graph.TOPICS[name][0] for name in graph.TOPICS}
+TYPE = {name: graph.TOPICS[name][1] for name in graph.TOPICS}
+
+
+def specs(control):
+    return (
+        graph.ParamSpec("controller", control.controller, "control law (eqs. 32-34); settable at runtime",
+                        choices=CONTROLLERS, read_only=False),
+        graph.ParamSpec("kp", control.kp, "position gain Kp", minimum=0.0, maximum=1e9),
+        graph.ParamSpec("kv", control.kv, "velocity gain Kv", minimum=0.0, maximum=1e9),
+        graph.ParamSpec("scenario", "case2", "scenario of config/scenarios.yaml: is friction compensated"),
+        graph.ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready"),
+        graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
+        graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
+        graph.ParamSpec("control_config", "", "path of a control params file; empty: config/control.yaml"),
+    )
+
+
+class ControllerNode(graph.Node):
+    def __init__(self):
+        super().__init__("controller", enable_rosout=False,
+                         parameter_overrides=[graph.Parameter("start_type_description_service", value=False)])
+        # the defaults of the gains and the law come from config/control.yaml (or control_config)
+        self.declare_parameter("control_config", "")
+        control = load_control(self.get_parameter("control_config").value or None)
+        self.undeclare_parameter("control_config")
+        self.specs = specs(control)
+        p = graph.declare_parameters(self, self.specs)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        friction, _, _ = load_plant()
+        scenario = load_scenario(p["scenario"])
+        self.mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
+        compensated = friction if (scenario.friction and control.friction_compensation) else None
+        self.laws = {name: make_law(name, self.mechanism, p["kp"], p["kv"], compensated) for name in CONTROLLERS}
+        self.law = self.laws[p["controller"]]
+        self.references, self.legs, self.estimates = {}, {}, {}
+        self.publisher = self.create_publisher(graph.message_class(TYPE["command"]), TOPIC["command"], graph.STREAM_QOS)
+        for name, store in (("reference", self.references), ("leg_state", self.legs), ("estimate", self.estimates)):
+            self.create_subscription(graph.message_class(TYPE[name]), TOPIC[name], self.receiver(name, store),
+                                     graph.STREAM_QOS, raw=True)
+        self.create_subscription(graph.message_class(TYPE["diagnostics"]), TOPIC["diagnostics"],
+                                 self.on_diagnostics, graph.LATCHED_QOS, raw=True)
+        self.gate = graph.StartGate(
+            self, graph.Readiness(self), timeout=p["start_timeout"],
+            publishers={TOPIC["reference"]: 1, TOPIC["leg_state"]: 1, TOPIC["estimate"]: 1},
+            subscribers={TOPIC["command"]: 1 + int(p["with_recorder"])})
+        self.next_sample = 0
+        self.done = False
+        self.exit_code = 0
+
+    def on_set_parameters(self, parameters):
+        result = graph.check_runtime_update(self.specs, parameters)
+        if result.successful:
+            for parameter in parameters:
+                if parameter.name == "controller":
+                    self.law = self.laws[parameter.value]  # acts from the next command computed
+                    self.get_logger().info(f"controller switched to {parameter.value} from sample {self.next_sample}")
+        return result
+
+    def receiver(self, name, store):
+        type_name = TYPE[name]
+
+        def receive(data: bytes) -> None:
+            message = wire.decode(type_name, data)
+            if message["sample"] < self.next_sample:
+                return  # an estimate for a sample already answered (the law did not need it)
+            store[message["sample"]] = message
+            self.try_compute()
+
+        return receive
+
+    def try_compute(self) -> None:
+        k = self.next_sample
+        while k in self.legs and k in self.references and (not self.law.needs_estimate or k in self.estimates):
+            reference, legs = self.references.pop(k), self.legs.pop(k)
+            estimate = self.estimates.pop(k, None)
+            sample = Sample(reference["q"], reference["qd"], reference["qdd"], legs["length"], legs["velocity"])
+            if estimate is not None:
+                sample.q_hat, sample.qd_hat = estimate["q"], estimate["qd"]
+            force = self.law.compute(sample)
+            self.publisher.publish(wire.encode(TYPE["command"], dict(
+                header=legs["header"], sample=k, force=force, controller=self.law.name)))
+            k += 1
+            self.next_sample = k
+
+    def on_diagnostics(self, data: bytes) -> None:
+        if wire.decode(TYPE["diagnostics"], data)["status"] not in ("starting", "running"):
+            self.done = True
+
+    def poll(self) -> None:
+        self.gate.poll()
+
+
+def main(args=None) -> int:
+    return graph.run_node(ControllerNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,74 @@
+"""The forward-kinematics node: /pm5dof/leg_state -> /pm5dof/estimate.
+
+For each measured sample it estimates q^ from the leg lengths (``method``), the velocity
+qd^ = W(q^)^-1 Ldot, and publishes them stamped with the sample's time.
+"""
+from __future__ import annotations
+
+import sys
+
+from pm5dof_plant import graph, wire
+from pm5dof_plant.scenario import load_scenario
+from pm5dof_plant.model import Mechanism
+from pm5dof_plant.parameters import load_mechanism
+
+from .estimators import METHODS, make_estimator
+
+SPECS = (
+    graph.ParamSpec("method", METHODS[0], "forward-kinematics estimator", choices=METHODS),
+    graph.ParamSpec("tolerance", 1e-5, "Newton: stop when the step is below this (m, rad)", minimum=1e-15, maximum=1e-2),
+    graph.ParamSpec("scenario", "case2", "scenario whose initial pose seeds the first Newton solve"),
+    graph.ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready"),
+    graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
+    graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
+)
+LEG_STATE = graph.TOPICS["leg_state"][1]
+ESTIMATE = graph.TOPICS["estimate"][1]
+
+
+class FkNode(graph.Node):
+    def __init__(self):
+        super().__init__("fk", enable_rosout=False,
+                         parameter_overrides=[graph.Parameter("start_type_description_service", value=False)])
+        p = graph.declare_parameters(self, SPECS)
+        self.add_on_set_parameters_callback(lambda params: graph.check_runtime_update(SPECS, params))
+        self.mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
+        options = {"tolerance": p["tolerance"], "initial_guess": load_scenario(p["scenario"]).initial_pose} \
+            if p["method"] == "newton" else {}
+        self.estimator = make_estimator(p["method"], self.mechanism, **options)
+        self.method = p["method"]
+        self.publisher = self.create_publisher(graph.message_class(ESTIMATE), graph.TOPICS["estimate"][0],
+                                               graph.STREAM_QOS)
+        self.create_subscription(graph.message_class(LEG_STATE), graph.TOPICS["leg_state"][0], self.on_leg_state,
+                                 graph.STREAM_QOS, raw=True)
+        self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
+                                    publishers={graph.TOPICS["leg_state"][0]: 1},
+                                    subscribers={graph.TOPICS["estimate"][0]: 1 + int(p["with_recorder"])})
+        self.done = False
+        self.exit_code = 0
+        self.create_subscription(graph.message_class(graph.TOPICS["diagnostics"][1]), graph.TOPICS["diagnostics"][0],
+                                 self.on_diagnostics, graph.LATCHED_QOS, raw=True)
+
+    def on_leg_state(self, data: bytes) -> None:
+        message = wire.decode(LEG_STATE, data)
+        q = self.estimator.solve(message["length"])
+        qd = self.estimator.velocity(q, message["velocity"])
+        self.publisher.publish(wire.encode(ESTIMATE, dict(
+            header=message["header"], sample=message["sample"], q=q, qd=qd, gamma=self.mechanism.gamma(q),
+            source=self.method, valid=bool(self.estimator.valid), iterations=int(self.estimator.iterations))))
+
+    def on_diagnostics(self, data: bytes) -> None:
+        status = wire.decode(graph.TOPICS["diagnostics"][1], data)["status"]
+        if status not in ("starting", "running"):
+            self.done = True
+
+    def poll(self) -> None:
+        self.gate.poll()
+
+
+def main(args=None) -> int:
+    return graph.run_node(FkNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,272 @@
+"""Conventions of the pm5dof node graph: topics, QoS, lean nodes, the start handshake, the spin loop.
+
+Every node of the graph imports this; nothing here computes anything of the model.
+
+Start handshake: each node publishes its name on ``/pm5dof/ready`` (latched) once the topics it needs are
+matched; the plant starts sample 0 only when every node it waits for has said so. Without it the first
+samples could go to subscribers that are not matched yet.
+"""
+from __future__ import annotations
+
+import time
+
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+NAMESPACE = "/pm5dof"
+TOPICS = {
+    # name: (topic, ROS type)
+    "reference": ("/pm5dof/reference", "pm5dof_msgs/msg/TaskReference"),
+    "leg_state": ("/pm5dof/leg_state", "pm5dof_msgs/msg/LegState"),
+    "estimate": ("/pm5dof/estimate", "pm5dof_msgs/msg/TaskState"),
+    "truth": ("/pm5dof/truth", "pm5dof_msgs/msg/TaskState"),
+    "command": ("/pm5dof/command", "pm5dof_msgs/msg/LegForce"),
+    "plant_input": ("/pm5dof/plant_input", "pm5dof_msgs/msg/PlantInput"),
+    "diagnostics": ("/pm5dof/diagnostics", "pm5dof_msgs/msg/PlantDiagnostics"),
+    "clock": ("/clock", "rosgraph_msgs/msg/Clock"),
+}
+READY_TOPIC = "/pm5dof/ready"
+RECORDED = tuple(TOPICS)  # the recorder writes every topic of the graph
+
+# Streams: reliable, and deep enough that a recorder lagging by seconds loses nothing.
+STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
+# Latched: the last messages reach late joiners (the handshake, diagnostics).
+LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def qos_for(name: str) -> QoSProfile:
+    return LATCHED_QOS if name == "diagnostics" else STREAM_QOS
+
+
+def message_class(type_name: str):
+    """The Python class of a ROS type name like ``pm5dof_msgs/msg/LegState``."""
+    package, _, name = type_name.split("/")
+    module = __import__(f"{package}.msg", fromlist=[name])
+    return getattr(module, name)
+
+
+def make_node(name: str, **kwargs) -> Node:
+    """A node without rosout and the type-description service (cheaper); parameter services stay."""
+    return Node(name, enable_rosout=False,
+                parameter_overrides=[Parameter("start_type_description_service", value=False)], **kwargs)
+
+
+def make_executor():
+    """rclpy's EventsExecutor (about 3x the single-threaded executor's rate here).
+
+    rclpy 7.1.6: its ``spin()`` without a timeout never dispatches; always use ``spin_loop`` below.
+    """
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor()
+
+
+def spin_loop(executor, done, poll=None, timeout: float = 0.01) -> None:
+    """Spin until ``done()`` is true or the context is shut down, calling ``poll()`` after each event."""
+    while rclpy.ok() and not done():
+        executor.spin_once(timeout_sec=timeout)
+        if poll is not None:
+            poll()
+
+
+class Readiness:
+    """Announce this node's readiness, and (for the plant) collect the others'."""
+
+    def __init__(self, node: Node):
+        from std_msgs.msg import String
+
+        self._node = node
+        self._string = String
+        self._publisher = node.create_publisher(String, READY_TOPIC, LATCHED_QOS)
+        self.ready_nodes: set[str] = set()
+        node.create_subscription(String, READY_TOPIC, lambda msg: self.ready_nodes.add(msg.data), LATCHED_QOS)
+
+    def announce(self) -> None:
+        self._publisher.publish(self._string(data=self._node.get_name()))
+
+
+def graph_shortfall(node: Node, publishers: dict[str, int] | None = None,
+                    subscribers: dict[str, int] | None = None) -> list[str]:
+    """The topics that have fewer publishers / subscribers than required (empty when all are there)."""
+    short = [f"{t} (publishers {node.count_publishers(t)}/{n})" for t, n in (publishers or {}).items()
+             if node.count_publishers(t) < n]
+    short += [f"{t} (subscribers {node.count_subscribers(t)}/{n})" for t, n in (subscribers or {}).items()
+              if node.count_subscribers(t) < n]
+    return short
+
+
+class StartGate:
+    """Poll until the graph has what a node needs; then announce readiness once. Times out with a clear message."""
+
+    def __init__(self, node: Node, readiness: Readiness, publishers=None, subscribers=None, nodes=(),
+                 timeout: float = 30.0):
+        self.node, self.readiness = node, readiness
+        self.publishers, self.subscribers, self.nodes = publishers or {}, subscribers or {}, tuple(nodes)
+        self.deadline = time.monotonic() + timeout
+        self.timeout = timeout
+        self.open = False
+
+    def poll(self) -> bool:
+        """True once everything is there (and readiness has been announced)."""
+        if self.open:
+            return True
+        short = graph_shortfall(self.node, self.publishers, self.subscribers)
+        short += [f"node '{n}' to report ready" for n in self.nodes if n not in self.readiness.ready_nodes]
+        if not short:
+            self.open = True
+            self.readiness.announce()
+            return True
+        if time.monotonic() > self.deadline:
+            raise TimeoutError(f"{self.node.get_name()}: after {self.timeout:g} s still waiting for " + ", ".join(short))
+        return False
+
+
+# ----------------------------------------------------------------------------- parameters
+class ParameterError(ValueError):
+    """A node parameter has a wrong value; the message names it and what is allowed."""
+
+
+class ParamSpec:
+    """One declared node parameter: default, description, and what values it allows."""
+
+    def __init__(self, name, default, description, choices=None, minimum=None, maximum=None, read_only=True):
+        self.name, self.default, self.description = name, default, description
+        self.choices, self.minimum, self.maximum, self.read_only = choices, minimum, maximum, read_only
+
+    def descriptor(self):
+        from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+        allowed = self.allowed()
+        descriptor = ParameterDescriptor(name=self.name, description=self.description,
+                                         additional_constraints=allowed, read_only=self.read_only)
+        if isinstance(self.default, bool) or (self.minimum is None and self.maximum is None):
+            return descriptor
+        if isinstance(self.default, int):
+            descriptor.integer_range = [IntegerRange(from_value=int(self.minimum if self.minimum is not None else -2**62),
+                                                     to_value=int(self.maximum if self.maximum is not None else 2**62), step=0)]
+        elif isinstance(self.default, float):
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float(self.minimum if self.minimum is not None else -1e300),
+                to_value=float(self.maximum if self.maximum is not None else 1e300), step=0.0)]
+        return descriptor
+
+    def allowed(self) -> str:
+        if self.choices:
+            return "one of " + ", ".join(map(str, self.choices))
+        if self.minimum is not None and self.maximum is not None:
+            return f"from {self.minimum} to {self.maximum}"
+        if self.minimum is not None:
+            return f">= {self.minimum}"
+        if self.maximum is not None:
+            return f"<= {self.maximum}"
+        return ""
+
+    def check(self, value):
+        """Return None if ``value`` is allowed, else the reason."""
+        if self.choices and value not in self.choices:
+            return f"parameter '{self.name}' = {value!r} is not {self.allowed()}"
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            if value != value or (self.minimum is not None and value < self.minimum) or \
+                    (self.maximum is not None and value > self.maximum):
+                return f"parameter '{self.name}' = {value!r} is out of range: must be {self.allowed()}"
+        return None
+
+
+def declare_parameters(node: Node, specs) -> dict:
+    """Declare ``specs`` on ``node`` with descriptors; return their values, or raise ParameterError.
+
+    A value of the wrong type given at start is refused by rclpy itself (InvalidParameterTypeException) and
+    reported the same way. At runtime a set of a read-only parameter is refused by rclpy; the others are
+    checked by ``check_runtime_update``, which the node registers with ``add_on_set_parameters_callback``.
+    """
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
+    values = {}
+    for spec in specs:
+        try:
+            value = node.declare_parameter(spec.name, spec.default, spec.descriptor()).value
+        except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+            raise ParameterError(f"{node.get_name()}: parameter '{spec.name}': {exc}; allowed: "
+                                 f"{spec.allowed() or type(spec.default).__name__}") from exc
+        problem = spec.check(value)
+        if problem:
+            raise ParameterError(f"{node.get_name()}: {problem}")
+        values[spec.name] = value
+    return values
+
+
+def check_runtime_update(specs, parameters):
+    """An on-set-parameters callback body: refuse values ``specs`` do not allow, naming them."""
+    from rcl_interfaces.msg import SetParametersResult
+
+    by_name = {spec.name: spec for spec in specs}
+    for parameter in parameters:
+        spec = by_name.get(parameter.name)
+        if spec is None:
+            continue
+        problem = spec.check(parameter.value)
+        if problem:
+            return SetParametersResult(successful=False, reason=problem)
+    return SetParametersResult(successful=True)
+
+
+def run_node(build, args=None) -> int:
+    """Init rclpy, build the node (``build() -> node``), spin it until ``node.done``; map errors to exit codes.
+
+    The node may have ``poll()`` (called after every event: start-up gates, timeouts), ``exit_code``,
+    ``on_interrupt()`` (SIGINT/SIGTERM before done) and ``close()``.
+
+    Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up), 130 interrupted.
+    """
+    import signal
+    import sys
+
+    from .config import ConfigError
+
+    rclpy.init(args=args)
+    executor = make_executor()
+    node = None
+    code = 0
+    stop = {"signal": None}
+
+    def on_signal(number, _frame):
+        stop["signal"] = number
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    try:
+        node = build()
+        executor.add_node(node)
+        spin_loop(executor, lambda: node.done or stop["signal"] is not None, getattr(node, "poll", None))
+        linger_end = time.monotonic() + getattr(node, "linger", 0.0)
+        while rclpy.ok() and time.monotonic() < linger_end:
+            executor.spin_once(timeout_sec=0.01)
+        if stop["signal"] is not None and not node.done:
+            code = 130
+            if hasattr(node, "on_interrupt"):
+                node.on_interrupt()
+        else:
+            code = node.exit_code
+    except (ParameterError, ConfigError) as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 2
+    except TimeoutError as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 3
+    finally:
+        if node is not None:
+            if hasattr(node, "close"):
+                node.close()
+            import resource
+
+            usage = resource.getrusage(resource.RUSAGE_SELF)
+            print(f"{node.get_name()}: exit {code}, cpu {usage.ru_utime + usage.ru_stime:.2f} s", flush=True)
+            node.destroy_node()
+        executor.shutdown()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code

@@ -1,0 +1,229 @@
+"""The plant node: the simulated mechanism and the clock of the graph.
+
+Per sample k (t_k = k T): publish /pm5dof/leg_state (measured), /clock and /pm5dof/truth; take the command
+F_k stamped t_k from /pm5dof/command; publish /pm5dof/plant_input (F_k, friction at t_k, N_k) and integrate to
+t_k+1 with F_k and N_k held (pm5dof_plant.plant.Plant).
+
+mode ``lockstep``: waits for the command of sample k (sim time, as fast as the graph goes; no sample skipped).
+mode ``realtime``: steps on the wall clock at 1/T with the latest command; a command that has not arrived by
+the next tick is counted missing (the previous one is held), one that arrives after its tick late.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from . import graph, wire
+from .disturbance import CuttingDisturbance
+from .model import Mechanism
+from .parameters import load_mechanism, load_plant
+from .plant import Plant
+
+SPECS = (
+    graph.ParamSpec("mode", "lockstep", "lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz",
+                    choices=("lockstep", "realtime")),
+    graph.ParamSpec("scenario", "case2", "a scenario of config/scenarios.yaml (initial pose, friction, disturbance)"),
+    graph.ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
+    graph.ParamSpec("seed", -1, "disturbance seed; -1 takes config/plant.yaml disturbance.seed", minimum=-1),
+    graph.ParamSpec("command_timeout", 5.0, "lockstep: seconds to wait for a command before giving up",
+                    minimum=0.01, maximum=600.0),
+    graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the other nodes at start", minimum=0.1, maximum=600.0),
+    graph.ParamSpec("wait_for", ["fk", "controller", "trajectory", "recorder"],
+                    "nodes whose readiness the plant waits for before sample 0"),
+    graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
+    graph.ParamSpec("plant_config", "", "path of a plant params file; empty: config/plant.yaml"),
+    graph.ParamSpec("progress_period", 1.0, "simulated seconds between progress lines on stdout", minimum=0.0),
+)
+TYPES = {name: type_name for name, (_, type_name) in graph.TOPICS.items()}
+
+
+class PlantNode(graph.Node):
+    def __init__(self):
+        super().__init__("plant", enable_rosout=False,
+                         parameter_overrides=[graph.Parameter("start_type_description_service", value=False)])
+        p = graph.declare_parameters(self, SPECS)
+        self.add_on_set_parameters_callback(lambda params: graph.check_runtime_update(SPECS, params))
+        from .scenario import load_scenario
+
+        parameters, limits = load_mechanism(p["mechanism_config"] or None)
+        friction, disturbance, integrator = load_plant(p["plant_config"] or None)
+        self.scenario = load_scenario(p["scenario"])
+        self.mechanism = Mechanism(parameters, limits)
+        self.plant = Plant(self.mechanism, integrator, friction if self.scenario.friction else None,
+                           self.scenario.initial_pose)
+        seed = disturbance.seed if p["seed"] < 0 else p["seed"]
+        self.disturbance = CuttingDisturbance(disturbance.amplitude if self.scenario.disturbance else np.zeros(5), seed)
+        self.force_limit = integrator.force_limit
+        self.mode = p["mode"]
+        self.samples = int(round(p["duration"] / integrator.sample_period))
+        self.period_ns = int(round(integrator.sample_period * 1e9))
+        self.command_timeout = p["command_timeout"]
+        self.progress_every = max(1, int(round(p["progress_period"] / integrator.sample_period))) \
+            if p["progress_period"] > 0 else 0
+
+        self.pub = {name: self.create_publisher(graph.message_class(TYPES[name]), graph.TOPICS[name][0],
+                                                graph.qos_for(name))
+                    for name in ("leg_state", "clock", "truth", "plant_input", "diagnostics")}
+        self.create_subscription(graph.message_class(TYPES["command"]), graph.TOPICS["command"][0],
+                                 self.on_command, graph.STREAM_QOS, raw=True)
+        self.readiness = graph.Readiness(self)
+        waits = set(p["wait_for"])
+        topic = {name: graph.TOPICS[name][0] for name in graph.TOPICS}
+        recorder = int("recorder" in waits)
+        self.gate = graph.StartGate(
+            self, self.readiness, nodes=p["wait_for"], timeout=p["start_timeout"],
+            publishers={topic["command"]: int("controller" in waits)},
+            subscribers={topic["leg_state"]: int("fk" in waits) + int("controller" in waits) + recorder,
+                         topic["truth"]: recorder, topic["plant_input"]: recorder,
+                         topic["clock"]: int("trajectory" in waits) + recorder})
+        self.linger = 0.5  # seconds to keep serving after the end, so the latched diagnostics get out
+        self.done = False
+        self.exit_code = 0
+        self.started = False
+        self.waiting_since = 0.0
+        self.last_command = None          # the last accepted force (held when one is refused or missing)
+        self.pending = None               # realtime: the command for the current sample, if it came in time
+        self.counts = dict(late=0, missing=0, rejected=0)
+        self.status = "starting"
+        self.wall_start = 0.0
+
+    # ------------------------------------------------------------------ publishing one sample
+    def publish_sample(self) -> None:
+        k, stamp = self.plant.k, self.plant.k * self.period_ns
+        lengths, rates = self.plant.leg_state()
+        self.pub["leg_state"].publish(wire.encode(TYPES["leg_state"], dict(
+            header=(stamp, "base"), sample=k, length=lengths, velocity=rates)))
+        self.pub["clock"].publish(wire.encode(TYPES["clock"], dict(clock=stamp)))
+        self.pub["truth"].publish(wire.encode(TYPES["truth"], dict(
+            header=(stamp, "base"), sample=k, q=self.plant.q, qd=self.plant.qd, gamma=self.mechanism.gamma(self.plant.q),
+            source="truth", valid=True, iterations=0)))
+        self.waiting_since = time.monotonic()
+
+    def publish_diagnostics(self) -> None:
+        self.pub["diagnostics"].publish(wire.encode(TYPES["diagnostics"], dict(
+            header=(self.plant.k * self.period_ns, "base"), sample=self.plant.k, mode=self.mode, samples=self.plant.k,
+            late_commands=self.counts["late"], missing_commands=self.counts["missing"],
+            rejected_commands=self.counts["rejected"], status=self.status)))
+
+    # ------------------------------------------------------------------ one step
+    def safe_force(self) -> np.ndarray:
+        """What the plant holds instead of a refused command: the last accepted one, else the holding forces."""
+        return self.last_command if self.last_command is not None else self.mechanism.holding_forces(self.plant.q)
+
+    def accept(self, force: np.ndarray) -> tuple[np.ndarray, bool]:
+        if np.all(np.isfinite(force)) and np.max(np.abs(force)) <= self.force_limit:
+            self.last_command = force
+            return force, False
+        self.counts["rejected"] += 1
+        if self.counts["rejected"] == 1 or self.counts["rejected"] % 1000 == 0:
+            self.get_logger().warning(f"sample {self.plant.k}: refused command {force} (not finite or above the "
+                                      f"force limit {self.force_limit:g} N); holding {self.safe_force()}")
+        return self.safe_force(), True
+
+    def advance(self, force: np.ndarray, rejected: bool) -> None:
+        k = self.plant.k
+        noise = self.disturbance.sample(k)
+        self.pub["plant_input"].publish(wire.encode(TYPES["plant_input"], dict(
+            header=(k * self.period_ns, "base"), sample=k, force=force, friction=self.plant.friction_force(),
+            disturbance=noise, command_rejected=rejected)))
+        self.plant.step(force, noise)
+        problem = None
+        if not (np.all(np.isfinite(self.plant.q)) and np.all(np.isfinite(self.plant.qd))):
+            problem = f"integration blew up after sample {k} (state not finite)"
+        else:
+            problem = self.mechanism.stroke_violation(self.mechanism.leg_lengths(self.plant.q))
+            if problem:
+                problem = f"end stop at t = {self.plant.time:.3f} s: {problem}"
+        if problem:
+            self.finish(f"stopped: {problem}", 3)
+            return
+        if self.progress_every and self.plant.k % self.progress_every == 0:
+            wall = time.monotonic() - self.wall_start
+            print(f"progress t={self.plant.time:.3f} s of {self.samples * self.period_ns / 1e9:g} s, real-time factor "
+                  f"{self.plant.time / wall:.2f}", flush=True)
+        if self.plant.k >= self.samples:
+            self.finish("finished", 0)
+
+    def finish(self, status: str, code: int) -> None:
+        self.status = status
+        self.exit_code = code
+        self.publish_diagnostics()
+        wall = time.monotonic() - self.wall_start
+        print(f"plant: {status} after {self.plant.k} samples, wall {wall:.3f} s, real-time factor "
+              f"{self.plant.time / max(wall, 1e-9):.2f}; late {self.counts['late']}, missing {self.counts['missing']}, "
+              f"refused {self.counts['rejected']}", flush=True)
+        if code:
+            print(f"error: {status}", file=sys.stderr, flush=True)
+        self.done = True
+
+    # ------------------------------------------------------------------ callbacks
+    def on_command(self, data: bytes) -> None:
+        if not self.started or self.done:
+            return
+        message = wire.decode(TYPES["command"], data)
+        k = message["sample"]
+        if self.mode == "lockstep":
+            if k != self.plant.k:
+                return  # a duplicate or stale command
+            force, rejected = self.accept(message["force"])
+            self.advance(force, rejected)
+            if not self.done:
+                self.publish_sample()
+        else:
+            if k == self.plant.k and self.pending is None:
+                self.pending = message["force"]
+            else:
+                self.counts["late"] += 1
+
+    def poll(self) -> None:
+        if self.done:
+            return
+        if not self.started:
+            if self.gate.poll():
+                if not hasattr(self, "gate_opened"):
+                    self.gate_opened = time.monotonic()  # let the last matches settle before sample 0
+                if time.monotonic() - self.gate_opened < 0.1:
+                    return
+                self.started = True
+                self.status = "running"
+                self.publish_diagnostics()
+                self.wall_start = time.monotonic()
+                self.next_tick = self.wall_start
+                self.publish_sample()
+            return
+        now = time.monotonic()
+        if self.mode == "lockstep":
+            if now - self.waiting_since > self.command_timeout:
+                self.finish(f"timeout: no {graph.TOPICS['command'][0]} for sample {self.plant.k} "
+                            f"(t = {self.plant.time:.3f} s) within command_timeout = {self.command_timeout:g} s", 3)
+            return
+        # realtime: one tick per sample period of wall time
+        period = self.period_ns / 1e9
+        if now < self.next_tick + period:
+            return
+        self.next_tick += period
+        if self.pending is None:
+            self.counts["missing"] += 1
+            force, rejected = self.safe_force(), False
+        else:
+            force, rejected = self.accept(self.pending)
+        self.pending = None
+        self.advance(force, rejected)
+        if not self.done:
+            self.publish_sample()
+            if self.plant.k % 100 == 0:
+                self.publish_diagnostics()
+
+    def on_interrupt(self) -> None:
+        self.status = f"interrupted at sample {self.plant.k}"
+        self.publish_diagnostics()
+
+
+def main(args=None) -> int:
+    return graph.run_node(PlantNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
