@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The main job of pm5dof (set-up first, so a fresh clone needs only this command).
-# Until the node graph lands, a short model demo: the section 5.3 trajectory under each controller.
-#   scripts/run.sh [--case 1|2] [--duration S] [--omega W]
+# The main job of pm5dof: one run of the node graph (five processes over DDS), recorded to an MCAP bag.
+# Set-up first, so a fresh clone needs only this command.
+#   scripts/run.sh [--controller pd|feedforward|computed_torque] [--case 1|2] [--duration S] [--omega W]
+#                  [--mode lockstep|realtime] [--fk newton] [--seed N] [--out DIR]
+#   scripts/run.sh --help
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
@@ -12,4 +14,4 @@ source .venv/bin/activate
 # shellcheck disable=SC1091
 source install/setup.bash
 set -u
-exec python -m pm5dof_control.demo "$@"
+exec python -m pm5dof_bringup.launch "$@"

@@ -34,7 +34,7 @@ class Estimator:
 
     def velocity(self, q, length_rates) -> np.ndarray:
         """qd = W(q)^-1 Ldot."""
-        return np.linalg.solve(self.mechanism.jacobian(q), np.asarray(length_rates, dtype=float))
+        return self.mechanism.estimate_outputs(q, length_rates)[1]
 
 
 class NewtonEstimator(Estimator):
@@ -50,6 +50,7 @@ class NewtonEstimator(Estimator):
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
         self.guess = np.array(HOME_POSE if initial_guess is None else initial_guess, dtype=float)
+        self._lower, self._upper = mechanism.limits.lower, mechanism.limits.upper
 
     def solve(self, lengths) -> np.ndarray:
         lengths = np.asarray(lengths, dtype=float)
@@ -58,7 +59,7 @@ class NewtonEstimator(Estimator):
         except ForwardKinematicsError:
             # a lost warm start (a jump in L): try once more from the home pose before giving up
             q, self.iterations = self.mechanism.forward_kinematics(lengths, HOME_POSE, self.tolerance, self.max_iterations)
-        self.valid = self.mechanism.region_violation(q) is None
+        self.valid = bool(np.all(q >= self._lower) and np.all(q <= self._upper))
         self.guess = q
         return q.copy()
 

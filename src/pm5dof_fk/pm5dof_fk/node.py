@@ -40,7 +40,7 @@ class FkNode(graph.Node):
         self.publisher = self.create_publisher(graph.message_class(ESTIMATE), graph.TOPICS["estimate"][0],
                                                graph.STREAM_QOS)
         self.create_subscription(graph.message_class(LEG_STATE), graph.TOPICS["leg_state"][0], self.on_leg_state,
-                                 graph.STREAM_QOS, raw=True)
+                                 graph.LOOP_QOS, raw=True)
         self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
                                     publishers={graph.TOPICS["leg_state"][0]: 1},
                                     subscribers={graph.TOPICS["estimate"][0]: 1 + int(p["with_recorder"])})
@@ -52,9 +52,9 @@ class FkNode(graph.Node):
     def on_leg_state(self, data: bytes) -> None:
         message = wire.decode(LEG_STATE, data)
         q = self.estimator.solve(message["length"])
-        qd = self.estimator.velocity(q, message["velocity"])
+        gamma, qd = self.mechanism.estimate_outputs(q, message["velocity"])
         self.publisher.publish(wire.encode(ESTIMATE, dict(
-            header=message["header"], sample=message["sample"], q=q, qd=qd, gamma=self.mechanism.gamma(q),
+            header=message["header"], sample=message["sample"], q=q, qd=qd, gamma=gamma,
             source=self.method, valid=bool(self.estimator.valid), iterations=int(self.estimator.iterations))))
 
     def on_diagnostics(self, data: bytes) -> None:

@@ -33,6 +33,10 @@ RECORDED = tuple(TOPICS)  # the recorder writes every topic of the graph
 # Streams: reliable, and deep enough that a recorder lagging by seconds loses nothing.
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+# The lockstep loop's own subscriptions (fk <- leg_state, controller <- leg_state/estimate, plant <- command)
+# (best effort measured no faster here, and would need a resend path: reliable, shallow)
+LOOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.VOLATILE)
 # Latched: the last messages reach late joiners (the handshake, diagnostics).
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -215,42 +219,86 @@ def check_runtime_update(specs, parameters):
 
 
 def run_node(build, args=None) -> int:
-    """Init rclpy, build the node (``build() -> node``), spin it until ``node.done``; map errors to exit codes.
+    """Run one node in this process until it is done (see run_nodes)."""
+    return run_nodes([build], args)
 
-    The node may have ``poll()`` (called after every event: start-up gates, timeouts), ``exit_code``,
-    ``on_interrupt()`` (SIGINT/SIGTERM before done) and ``close()``.
 
-    Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up), 130 interrupted.
+def run_nodes(builds, args=None) -> int:
+    """Init rclpy, build the nodes (each ``build() -> node``), spin them on one executor until all are done.
+
+    The executor dispatches events in its own C++ loop (``spin_until_future_complete``); a 100 Hz timer calls
+    each node's ``poll()`` (start-up gates, timeouts), notices when every node is ``done`` or a SIGINT/SIGTERM
+    came, and ends the spin. A node may have ``poll()``, ``exit_code``, ``linger`` (seconds to keep serving
+    after done), ``on_interrupt()`` (a signal before done) and ``close()``.
+
+    Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up), 130 interrupted; with
+    several nodes the first non-zero one.
     """
+    import resource
     import signal
     import sys
 
+    from rclpy.signals import SignalHandlerOptions
+    from rclpy.task import Future
+
     from .config import ConfigError
 
-    rclpy.init(args=args)
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     executor = make_executor()
-    node = None
+    nodes = []
     code = 0
-    stop = {"signal": None}
+    state = {"signal": None, "error": None}
 
     def on_signal(number, _frame):
-        stop["signal"] = number
+        state["signal"] = number
 
     signal.signal(signal.SIGTERM, on_signal)
     signal.signal(signal.SIGINT, on_signal)
+
+    def spin_until(stop) -> None:
+        future = Future()
+
+        def tick():
+            if future.done():
+                return
+            try:
+                if stop():
+                    future.set_result(True)
+            except Exception as exc:  # an error in poll(): end the spin and raise it below
+                state["error"] = exc
+                future.set_result(False)
+
+        timer = nodes[0].create_timer(0.01, tick)
+        while not future.done() and rclpy.ok():
+            executor.spin_until_future_complete(future, timeout_sec=1.0)
+        nodes[0].destroy_timer(timer)
+        if state["error"] is not None:
+            raise state["error"]
+
+    def all_done():
+        if state["signal"] is not None:
+            return True
+        for node in nodes:
+            if not node.done and hasattr(node, "poll"):
+                node.poll()
+        return all(node.done for node in nodes)
+
     try:
-        node = build()
-        executor.add_node(node)
-        spin_loop(executor, lambda: node.done or stop["signal"] is not None, getattr(node, "poll", None))
-        linger_end = time.monotonic() + getattr(node, "linger", 0.0)
-        while rclpy.ok() and time.monotonic() < linger_end:
-            executor.spin_once(timeout_sec=0.01)
-        if stop["signal"] is not None and not node.done:
-            code = 130
-            if hasattr(node, "on_interrupt"):
-                node.on_interrupt()
-        else:
-            code = node.exit_code
+        for build in builds:
+            nodes.append(build())
+            executor.add_node(nodes[-1])
+        spin_until(all_done)
+        codes = []
+        for node in nodes:
+            if state["signal"] is not None and not node.done:
+                codes.append(130)
+                if hasattr(node, "on_interrupt"):
+                    node.on_interrupt()
+            else:
+                codes.append(node.exit_code)
+        code = next((c for c in codes if c), 0)
+        linger_end = time.monotonic() + max(getattr(node, "linger", 0.0) for node in nodes)
+        spin_until(lambda: time.monotonic() >= linger_end)
     except (ParameterError, ConfigError) as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         code = 2
@@ -258,13 +306,13 @@ def run_node(build, args=None) -> int:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         code = 3
     finally:
-        if node is not None:
+        for node in nodes:
             if hasattr(node, "close"):
                 node.close()
-            import resource
-
-            usage = resource.getrusage(resource.RUSAGE_SELF)
-            print(f"{node.get_name()}: exit {code}, cpu {usage.ru_utime + usage.ru_stime:.2f} s", flush=True)
+        usage = resource.getrusage(resource.RUSAGE_SELF)
+        names = ", ".join(node.get_name() for node in nodes) or "node"
+        print(f"{names}: exit {code}, cpu {usage.ru_utime + usage.ru_stime:.2f} s", flush=True)
+        for node in nodes:
             node.destroy_node()
         executor.shutdown()
         if rclpy.ok():

@@ -76,6 +76,11 @@ class Mechanism:
         lengths, rates = self._f["leg_state"](_vector(q, "q"), _vector(qd, "qd"), self._p)
         return lengths, rates
 
+    def estimate_outputs(self, q, length_rates) -> tuple[float, np.ndarray]:
+        """(gamma(q), qd = W(q)^-1 Ldot) in one call, for a forward-kinematics estimate."""
+        gamma, rates = self._f["fk_outputs"](_vector(q, "q"), _vector(length_rates, "length_rates"), self._p)
+        return float(gamma[0]), rates
+
     def condition_number(self, q) -> float:
         return float(np.linalg.cond(self.jacobian(q)))
 
@@ -174,14 +179,12 @@ class Mechanism:
         """
         target = _vector(lengths, "lengths")
         q = _vector(q0, "q0").copy()
-        kinematics = self._f["kinematics"]
+        newton_step = self._f["fk_newton_step"]  # one generated-C call per iteration
         for iteration in range(1, max_iterations + 1):
-            _, _, current, jacobian = kinematics(q, self._p)
-            step = np.linalg.solve(jacobian, current - target)
-            q -= step
-            if not np.all(np.isfinite(q)):
+            q, step = newton_step(q, target, self._p)
+            if not (step[0] <= tolerance or step[0] > tolerance):  # nan: a singular W or a diverged iterate
                 break
-            if np.max(np.abs(step)) <= tolerance:
+            if step[0] <= tolerance:
                 return q, iteration
         raise ForwardKinematicsError(
             f"Newton's method did not converge in {max_iterations} iterations from q0 = {np.asarray(q0)} "

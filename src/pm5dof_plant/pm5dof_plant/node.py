@@ -56,6 +56,7 @@ class PlantNode(graph.Node):
         seed = disturbance.seed if p["seed"] < 0 else p["seed"]
         self.disturbance = CuttingDisturbance(disturbance.amplitude if self.scenario.disturbance else np.zeros(5), seed)
         self.force_limit = integrator.force_limit
+        self.l_total, self.leg_min = parameters.l_total, limits.leg_length_min
         self.mode = p["mode"]
         self.samples = int(round(p["duration"] / integrator.sample_period))
         self.period_ns = int(round(integrator.sample_period * 1e9))
@@ -67,7 +68,7 @@ class PlantNode(graph.Node):
                                                 graph.qos_for(name))
                     for name in ("leg_state", "clock", "truth", "plant_input", "diagnostics")}
         self.create_subscription(graph.message_class(TYPES["command"]), graph.TOPICS["command"][0],
-                                 self.on_command, graph.STREAM_QOS, raw=True)
+                                 self.on_command, graph.LOOP_QOS, raw=True)
         self.readiness = graph.Readiness(self)
         waits = set(p["wait_for"])
         topic = {name: graph.TOPICS[name][0] for name in graph.TOPICS}
@@ -77,7 +78,7 @@ class PlantNode(graph.Node):
             publishers={topic["command"]: int("controller" in waits)},
             subscribers={topic["leg_state"]: int("fk" in waits) + int("controller" in waits) + recorder,
                          topic["truth"]: recorder, topic["plant_input"]: recorder,
-                         topic["clock"]: int("trajectory" in waits) + recorder})
+                         topic["clock"]: recorder})
         self.linger = 0.5  # seconds to keep serving after the end, so the latched diagnostics get out
         self.done = False
         self.exit_code = 0
@@ -90,16 +91,22 @@ class PlantNode(graph.Node):
         self.wall_start = 0.0
 
     # ------------------------------------------------------------------ publishing one sample
-    def publish_sample(self) -> None:
-        k, stamp = self.plant.k, self.plant.k * self.period_ns
-        lengths, rates = self.plant.leg_state()
+    def publish_measurement(self) -> None:
+        """/pm5dof/leg_state of the current sample: the critical path, published first."""
+        k = self.plant.k
+        lengths, rates, _, _ = self.current
         self.pub["leg_state"].publish(wire.encode(TYPES["leg_state"], dict(
-            header=(stamp, "base"), sample=k, length=lengths, velocity=rates)))
+            header=(k * self.period_ns, "base"), sample=k, length=lengths, velocity=rates)))
+        self.waiting_since = time.monotonic()
+
+    def publish_state(self) -> None:
+        """/clock and /pm5dof/truth of the current sample."""
+        k = self.plant.k
+        stamp = k * self.period_ns
         self.pub["clock"].publish(wire.encode(TYPES["clock"], dict(clock=stamp)))
         self.pub["truth"].publish(wire.encode(TYPES["truth"], dict(
-            header=(stamp, "base"), sample=k, q=self.plant.q, qd=self.plant.qd, gamma=self.mechanism.gamma(self.plant.q),
+            header=(stamp, "base"), sample=k, q=self.plant.q, qd=self.plant.qd, gamma=self.current[2],
             source="truth", valid=True, iterations=0)))
-        self.waiting_since = time.monotonic()
 
     def publish_diagnostics(self) -> None:
         self.pub["diagnostics"].publish(wire.encode(TYPES["diagnostics"], dict(
@@ -122,29 +129,42 @@ class PlantNode(graph.Node):
                                       f"force limit {self.force_limit:g} N); holding {self.safe_force()}")
         return self.safe_force(), True
 
+    def check_state(self) -> str | None:
+        """None while the state is finite and every leg within its stroke, else why the run must stop."""
+        lengths = self.current[0]
+        if not (np.all(np.isfinite(self.plant.q)) and np.all(np.isfinite(self.plant.qd))):
+            return f"integration blew up before t = {self.plant.time:.3f} s (state not finite)"
+        if np.all(lengths <= self.l_total) and np.all(lengths >= self.leg_min):
+            return None
+        return f"end stop at t = {self.plant.time:.3f} s: {self.mechanism.stroke_violation(lengths)}"
+
     def advance(self, force: np.ndarray, rejected: bool) -> None:
+        """Integrate sample k with ``force`` held, publish sample k+1's measurement and k's plant input."""
         k = self.plant.k
         noise = self.disturbance.sample(k)
-        self.pub["plant_input"].publish(wire.encode(TYPES["plant_input"], dict(
-            header=(k * self.period_ns, "base"), sample=k, force=force, friction=self.plant.friction_force(),
-            disturbance=noise, command_rejected=rejected)))
+        friction = self.current[3]
         self.plant.step(force, noise)
-        problem = None
-        if not (np.all(np.isfinite(self.plant.q)) and np.all(np.isfinite(self.plant.qd))):
-            problem = f"integration blew up after sample {k} (state not finite)"
-        else:
-            problem = self.mechanism.stroke_violation(self.mechanism.leg_lengths(self.plant.q))
-            if problem:
-                problem = f"end stop at t = {self.plant.time:.3f} s: {problem}"
+        self.current = self.plant.measure()
+        problem = self.check_state()
+        last = self.plant.k >= self.samples
+        if not last and not problem:
+            self.publish_measurement()
+        self.pub["plant_input"].publish(wire.encode(TYPES["plant_input"], dict(
+            header=(k * self.period_ns, "base"), sample=k, force=force, friction=friction,
+            disturbance=noise, command_rejected=rejected)))
         if problem:
             self.finish(f"stopped: {problem}", 3)
             return
+        if last:
+            self.finish("finished", 0)
+            return
+        self.publish_state()
         if self.progress_every and self.plant.k % self.progress_every == 0:
             wall = time.monotonic() - self.wall_start
             print(f"progress t={self.plant.time:.3f} s of {self.samples * self.period_ns / 1e9:g} s, real-time factor "
                   f"{self.plant.time / wall:.2f}", flush=True)
-        if self.plant.k >= self.samples:
-            self.finish("finished", 0)
+        if self.plant.k % 100 == 0:
+            self.publish_diagnostics()  # progress for the trajectory node and the recorder, 10 Hz of sim time
 
     def finish(self, status: str, code: int) -> None:
         self.status = status
@@ -165,17 +185,36 @@ class PlantNode(graph.Node):
         message = wire.decode(TYPES["command"], data)
         k = message["sample"]
         if self.mode == "lockstep":
-            if k != self.plant.k:
-                return  # a duplicate or stale command
-            force, rejected = self.accept(message["force"])
-            self.advance(force, rejected)
-            if not self.done:
-                self.publish_sample()
+            if k == self.plant.k:  # else a duplicate or stale command
+                self.advance(*self.accept(message["force"]))
+        elif k == self.plant.k and self.pending is None:
+            self.pending = message["force"]
         else:
-            if k == self.plant.k and self.pending is None:
-                self.pending = message["force"]
+            self.counts["late"] += 1
+
+    def start(self) -> None:
+        self.started = True
+        self.status = "running"
+        self.publish_diagnostics()
+        self.wall_start = time.monotonic()
+        self.next_tick = self.wall_start + self.period_ns / 1e9
+        self.current = self.plant.measure()
+        self.publish_measurement()
+        self.publish_state()
+        if self.mode == "realtime":
+            self.create_timer(self.period_ns / 1e9 / 4, self.on_tick)
+
+    def on_tick(self) -> None:
+        """realtime: integrate every sample whose period of wall time has passed, with what has arrived."""
+        while not self.done and time.monotonic() >= self.next_tick:
+            self.next_tick += self.period_ns / 1e9
+            if self.pending is None:
+                self.counts["missing"] += 1
+                force, rejected = self.safe_force(), False
             else:
-                self.counts["late"] += 1
+                force, rejected = self.accept(self.pending)
+            self.pending = None
+            self.advance(force, rejected)
 
     def poll(self) -> None:
         if self.done:
@@ -184,37 +223,12 @@ class PlantNode(graph.Node):
             if self.gate.poll():
                 if not hasattr(self, "gate_opened"):
                     self.gate_opened = time.monotonic()  # let the last matches settle before sample 0
-                if time.monotonic() - self.gate_opened < 0.1:
-                    return
-                self.started = True
-                self.status = "running"
-                self.publish_diagnostics()
-                self.wall_start = time.monotonic()
-                self.next_tick = self.wall_start
-                self.publish_sample()
+                if time.monotonic() - self.gate_opened >= 0.1:
+                    self.start()
             return
-        now = time.monotonic()
-        if self.mode == "lockstep":
-            if now - self.waiting_since > self.command_timeout:
-                self.finish(f"timeout: no {graph.TOPICS['command'][0]} for sample {self.plant.k} "
-                            f"(t = {self.plant.time:.3f} s) within command_timeout = {self.command_timeout:g} s", 3)
-            return
-        # realtime: one tick per sample period of wall time
-        period = self.period_ns / 1e9
-        if now < self.next_tick + period:
-            return
-        self.next_tick += period
-        if self.pending is None:
-            self.counts["missing"] += 1
-            force, rejected = self.safe_force(), False
-        else:
-            force, rejected = self.accept(self.pending)
-        self.pending = None
-        self.advance(force, rejected)
-        if not self.done:
-            self.publish_sample()
-            if self.plant.k % 100 == 0:
-                self.publish_diagnostics()
+        if self.mode == "lockstep" and time.monotonic() - self.waiting_since > self.command_timeout:
+            self.finish(f"timeout: no {graph.TOPICS['command'][0]} for sample {self.plant.k} "
+                        f"(t = {self.plant.time:.3f} s) within command_timeout = {self.command_timeout:g} s", 3)
 
     def on_interrupt(self) -> None:
         self.status = f"interrupted at sample {self.plant.k}"

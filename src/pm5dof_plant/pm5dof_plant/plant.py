@@ -33,6 +33,7 @@ class Plant:
             raise ValueError("q0 and qd0 must have shape (5,)")
         self.k = 0
         self._step = compiled.functions()["rk4_step"]
+        self._outputs = compiled.functions()["plant_outputs"]
         self._p = mechanism.parameters.vector()
         self._fp = self.friction.vector()
         self._h = np.array([self.sample_period / self.substeps])
@@ -45,6 +46,11 @@ class Plant:
     def leg_state(self) -> tuple[np.ndarray, np.ndarray]:
         """Measured (L, Ldot) at the current sample."""
         return self.mechanism.leg_state(self.q, self.qd)
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+        """(L, Ldot, gamma, friction) at the current state, in one generated-C call."""
+        lengths, rates, gamma, friction = self._outputs(self.q, self.qd, self._p, self._fp)
+        return lengths, rates, float(gamma[0]), friction
 
     def friction_force(self) -> np.ndarray:
         """Limb friction at the current state (what PlantInput reports for t_k)."""

@@ -192,7 +192,18 @@ def build_functions() -> list[ca.Function]:
     q_next = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
     qd_next = qd + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
 
+    # Newton's method on L(q) = L_target, one step: q <- q - W(q)^-1 (L(q) - L_target) (FK baseline, section 5.1)
+    target = ca.SX.sym("L", n)
+    newton_step = ca.solve(e.jacobian, e.leg_lengths - target)
+    rates = ca.SX.sym("Ldot", n)
+
     return [
+        ca.Function("pm5dof_fk_newton_step", [q, target, p], [q - newton_step, ca.mmax(ca.fabs(newton_step))],
+                    ["q", "L", "p"], ["q_next", "step"]),
+        ca.Function("pm5dof_fk_outputs", [q, rates, p], [e.gamma, ca.solve(e.jacobian, rates)],
+                    ["q", "Ldot", "p"], ["gamma", "qd"]),
+        ca.Function("pm5dof_plant_outputs", [q, qd, p, fparams], [e.leg_lengths, length_rate, e.gamma, friction_now],
+                    ["q", "qd", "p", "fp"], ["leg_lengths", "leg_rates", "gamma", "friction"]),
         ca.Function("pm5dof_kinematics", [q, p], [e.gamma, e.rotation, e.leg_lengths, e.jacobian],
                     ["q", "p"], ["gamma", "rotation", "leg_lengths", "jacobian"]),
         ca.Function("pm5dof_leg_state", [q, qd, p], [e.leg_lengths, length_rate],

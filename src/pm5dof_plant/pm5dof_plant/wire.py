@@ -41,8 +41,8 @@ def _pad(offset: int, alignment: int) -> int:
     return (-offset) % alignment
 
 
-def encode(type_name: str, values: dict) -> bytes:
-    """The CDR bytes of one message of ``type_name`` with the given field values."""
+def _encode_generic(type_name: str, values: dict) -> bytes:
+    """The CDR bytes of one message of ``type_name`` with the given field values (field by field)."""
     out = bytearray(ENCAPSULATION)
     offset = 0  # relative to the payload start, as CDR alignment is
 
@@ -82,8 +82,8 @@ def encode(type_name: str, values: dict) -> bytes:
     return bytes(out)
 
 
-def decode(type_name: str, data: bytes) -> dict:
-    """The field values of one CDR-encoded message (``header`` as ``(stamp_ns, frame_id)``)."""
+def _decode_generic(type_name: str, data: bytes) -> dict:
+    """The field values of one CDR-encoded message, field by field."""
     if data[:2] != b"\x00\x01":
         raise ValueError(f"{type_name}: not little-endian CDR (encapsulation {bytes(data[:4]).hex()})")
     view = memoryview(data)[4:]
@@ -127,3 +127,135 @@ def stamp_of(data: bytes) -> int:
     """The header stamp (ns) of any pm5dof message, or the time of a Clock, read straight from the bytes."""
     seconds, nanoseconds = struct.unpack_from("<iI", data, 4)
     return seconds * 1_000_000_000 + nanoseconds
+
+
+# ----------------------------------------------------------------------------- fast paths
+# After the header (or from the start), the fields up to the first string have fixed offsets once the
+# header's length is known: one precompiled struct reads or writes them all. The rest (strings and what
+# follows them) goes field by field. Plans are cached per (type, payload offset after the header).
+_CODES = {"u64": "Q", "u32": "I", "f64": "d", "bool": "?"}
+_PLANS: dict = {}
+
+
+def _plan(type_name: str, offset: int):
+    key = (type_name, offset)
+    plan = _PLANS.get(key)
+    if plan is not None:
+        return plan
+    spec = SPECS[type_name]
+    start = 1 if spec[0][1] == "header" else 0
+    fmt, fields, position, index = "<", [], offset, start
+    while index < len(spec) and spec[index][1] not in ("string", "header", "time"):
+        name, kind = spec[index]
+        size = _SIZES[kind]
+        padding = _pad(position, size)
+        fmt += "x" * padding
+        position += padding
+        if kind == "f64x5":
+            fmt += "5d"
+            position += 40
+        else:
+            fmt += _CODES[kind]
+            position += size
+        fields.append((name, kind))
+        index += 1
+    plan = (struct.Struct(fmt), tuple(fields), spec[index:], position)
+    _PLANS[key] = plan
+    return plan
+
+
+def _tail_encode(out: bytearray, offset: int, tail, values) -> None:
+    for field, kind in tail:
+        value = values[field]
+        if kind == "string":
+            raw = value.encode("utf-8") + b"\x00"
+            padding = _pad(offset, 4)
+            out += b"\x00" * padding + struct.pack("<I", len(raw)) + raw
+            offset += padding + 4 + len(raw)
+        elif kind == "f64x5":
+            padding = _pad(offset, 8)
+            out += b"\x00" * padding + np.asarray(value, dtype="<f8").tobytes()
+            offset += padding + 40
+        else:
+            size = _SIZES[kind]
+            padding = _pad(offset, size)
+            out += b"\x00" * padding + struct.pack(_FORMATS[kind], value)
+            offset += padding + size
+
+
+def encode(type_name: str, values: dict) -> bytes:
+    """The CDR bytes of one message of ``type_name`` with the given field values."""
+    spec = SPECS[type_name]
+    if spec[0][1] != "header":
+        return _encode_generic(type_name, values)
+    stamp_ns, frame_id = values["header"]
+    seconds, nanoseconds = divmod(int(stamp_ns), 1_000_000_000)
+    frame = frame_id.encode("utf-8") + b"\x00"
+    out = bytearray(ENCAPSULATION)
+    out += struct.pack("<iII", seconds, nanoseconds, len(frame)) + frame
+    offset = 12 + len(frame)
+    packer, fields, tail, end = _plan(type_name, offset)
+    args = []
+    for name, kind in fields:
+        value = values[name]
+        if kind == "f64x5":
+            value = value.tolist() if isinstance(value, np.ndarray) else list(value)
+            if len(value) != 5:
+                raise ValueError(f"{type_name}.{name} needs 5 numbers, got {len(value)}")
+            args.extend(value)
+        else:
+            args.append(value)
+    out += packer.pack(*args)
+    if tail:
+        _tail_encode(out, end, tail, values)
+    return bytes(out)
+
+
+def decode(type_name: str, data: bytes) -> dict:
+    """The field values of one CDR-encoded message (``header`` as ``(stamp_ns, frame_id)``)."""
+    spec = SPECS[type_name]
+    if spec[0][1] != "header" or len(data) < 16 or data[:2] != b"\x00\x01":
+        return _decode_generic(type_name, data)
+    seconds, nanoseconds, length = struct.unpack_from("<iII", data, 4)
+    offset = 12 + length
+    unpacker, fields, tail, end = _plan(type_name, offset)
+    if len(data) < 4 + end:
+        return _decode_generic(type_name, data)  # reports where it is truncated
+    values = {"header": (seconds * 1_000_000_000 + nanoseconds, bytes(data[16:16 + length - 1]).decode("utf-8"))}
+    flat = unpacker.unpack_from(data, 4 + offset)
+    position = 0
+    for name, kind in fields:
+        if kind == "f64x5":
+            values[name] = np.array(flat[position:position + 5])
+            position += 5
+        else:
+            values[name] = flat[position]
+            position += 1
+    if tail:
+        _tail_decode(type_name, data, end, tail, values)
+    return values
+
+
+def _tail_decode(type_name: str, data: bytes, offset: int, tail, values: dict) -> None:
+    view = memoryview(data)[4:]
+    for field, kind in tail:
+        if kind == "string":
+            offset += _pad(offset, 4)
+            if offset + 4 > len(view):
+                raise ValueError(f"{type_name}: message truncated at byte {offset + 4}")
+            (length,) = struct.unpack_from("<I", view, offset)
+            raw = view[offset + 4:offset + 4 + length]
+            if len(raw) != length:
+                raise ValueError(f"{type_name}: message truncated at byte {offset + 8}")
+            values[field] = bytes(raw[:-1]).decode("utf-8")
+            offset += 4 + length
+        else:
+            size = 40 if kind == "f64x5" else _SIZES[kind]
+            offset += _pad(offset, 8 if kind == "f64x5" else size)
+            if offset + size > len(view):
+                raise ValueError(f"{type_name}: message truncated at byte {offset + 4}")
+            if kind == "f64x5":
+                values[field] = np.frombuffer(view[offset:offset + 40], dtype="<f8").copy()
+            else:
+                (values[field],) = struct.unpack_from(_FORMATS[kind], view, offset)
+            offset += size

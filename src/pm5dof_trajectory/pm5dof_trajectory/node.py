@@ -1,12 +1,12 @@
 """The trajectory node: the leading signal on /pm5dof/reference, published ahead of need.
 
-It publishes the references of samples 0 .. lead-1 at start and, on each /clock tick k, the one of
-sample k + lead, so the controller never waits for it; exactly one message per sample of the run.
+It publishes the references of samples 0 .. lead-1 at start and, each time the plant reports its progress
+(/pm5dof/diagnostics, every 100 samples), tops them up to sample k + lead, so the controller never waits for
+one and the trajectory costs the loop no message per sample; exactly one message per sample of the run.
 The signal is checked against the workspace, the stroke, the conditioning and the force limit first.
 """
 from __future__ import annotations
 
-import math
 import sys
 
 from pm5dof_plant import graph, wire
@@ -23,7 +23,7 @@ SPECS = (
     graph.ParamSpec("signal", "", "a signal of config/trajectories.yaml; empty: the scenario's"),
     graph.ParamSpec("omega", -1.0, "angular frequency (rad/s); negative: the signal's own", minimum=-1.0, maximum=1e6),
     graph.ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
-    graph.ParamSpec("lead", 200, "samples published ahead of the clock", minimum=1, maximum=5000),
+    graph.ParamSpec("lead", 2000, "samples published ahead of the plant", minimum=200, maximum=5000),
     graph.ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready"),
     graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
     graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
@@ -49,8 +49,6 @@ class TrajectoryNode(graph.Node):
         self.lead = p["lead"]
         self.publisher = self.create_publisher(graph.message_class(REFERENCE), graph.TOPICS["reference"][0],
                                                graph.STREAM_QOS)
-        self.create_subscription(graph.message_class(graph.TOPICS["clock"][1]), graph.TOPICS["clock"][0],
-                                 self.on_clock, graph.STREAM_QOS, raw=True)
         self.create_subscription(graph.message_class(graph.TOPICS["diagnostics"][1]), graph.TOPICS["diagnostics"][0],
                                  self.on_diagnostics, graph.LATCHED_QOS, raw=True)
         self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
@@ -67,13 +65,12 @@ class TrajectoryNode(graph.Node):
                                                                q=q, qd=qd, qdd=qdd)))
             self.published += 1
 
-    def on_clock(self, data: bytes) -> None:
-        k = math.floor(wire.stamp_of(data) / self.period_ns + 0.5)
-        self.publish_until(k + self.lead + 1)
-
     def on_diagnostics(self, data: bytes) -> None:
-        if wire.decode(graph.TOPICS["diagnostics"][1], data)["status"] not in ("starting", "running"):
+        report = wire.decode(graph.TOPICS["diagnostics"][1], data)
+        if report["status"] not in ("starting", "running"):
             self.done = True
+        elif self.published:
+            self.publish_until(report["sample"] + self.lead)
 
     def poll(self) -> None:
         if self.gate.poll() and self.published == 0:

@@ -1,0 +1,102 @@
+"""Metrics of one recorded run (pure functions of a :class:`pm5dof_bag.reader.Run`)."""
+from __future__ import annotations
+
+import numpy as np
+
+from pm5dof_plant.model import COORDINATES
+
+from .reader import Run
+
+TOPIC = {"reference": "/pm5dof/reference", "truth": "/pm5dof/truth", "estimate": "/pm5dof/estimate",
+         "command": "/pm5dof/command", "leg_state": "/pm5dof/leg_state", "clock": "/clock",
+         "diagnostics": "/pm5dof/diagnostics", "plant_input": "/pm5dof/plant_input"}
+
+
+def _by_sample(run: Run, name: str, field: str):
+    data = run[TOPIC[name]]
+    return data.fields["sample"], data.fields[field]
+
+
+def aligned(run: Run, first: str, first_field: str, second: str, second_field: str):
+    """(samples, a, b): the two fields on the samples both topics have, in sample order."""
+    samples_a, a = _by_sample(run, first, first_field)
+    samples_b, b = _by_sample(run, second, second_field)
+    common, index_a, index_b = np.intersect1d(samples_a, samples_b, return_indices=True)
+    return common, a[index_a], b[index_b]
+
+
+def error_stats(error: np.ndarray) -> dict:
+    """RMS and max |e| per coordinate, and of the position norm |(ex, ey, ez)|."""
+    position_norm = np.linalg.norm(error[:, :3], axis=1)
+    stats = {name: {"rms": float(np.sqrt(np.mean(error[:, i] ** 2))), "max": float(np.max(np.abs(error[:, i])))}
+             for i, name in enumerate(COORDINATES)}
+    stats["position"] = {"rms": float(np.sqrt(np.mean(position_norm ** 2))), "max": float(np.max(position_norm)),
+                         "mean": float(np.mean(position_norm))}
+    return stats
+
+
+def tracking(run: Run) -> dict:
+    """Truth against the reference (the paper's tracking error)."""
+    _, truth, reference = aligned(run, "truth", "q", "reference", "q")
+    return error_stats(truth - reference)
+
+
+def estimation(run: Run) -> dict:
+    """The FK estimate against the truth."""
+    _, estimate, truth = aligned(run, "estimate", "q", "truth", "q")
+    return error_stats(estimate - truth)
+
+
+def real_time_factor(run: Run) -> float:
+    """Simulated time over the wall time between the first and last clock messages."""
+    clock = run[TOPIC["clock"]]
+    if len(clock) < 2:
+        return float("nan")
+    wall = (clock.receive_times[-1] - clock.receive_times[0]) / 1e9
+    sim = (clock.stamps[-1] - clock.stamps[0]) / 1e9
+    return sim / wall if wall > 0 else float("nan")
+
+
+def forces(run: Run) -> dict:
+    """RMS force per leg and the roughness mean |dF/dt| (the jitter of Fig. 13)."""
+    samples, force = _by_sample(run, "command", "force")
+    order = np.argsort(samples)
+    force = force[order]
+    stamps = run[TOPIC["command"]].stamps[order] / 1e9
+    rate = np.abs(np.diff(force, axis=0)) / np.diff(stamps)[:, None] if len(force) > 1 else np.zeros((0, 5))
+    return {"rms": [float(v) for v in np.sqrt(np.mean(force ** 2, axis=0))],
+            "roughness": [float(v) for v in (rate.mean(axis=0) if len(rate) else np.zeros(5))]}
+
+
+def summary(run: Run) -> dict:
+    result = {"path": str(run.path), "partial": run.partial, "problems": run.problems,
+              "samples": int(len(run[TOPIC["truth"]])), "tracking": tracking(run),
+              "real_time_factor": real_time_factor(run)}
+    if TOPIC["estimate"] in run.topics:
+        result["estimation"] = estimation(run)
+    if TOPIC["command"] in run.topics:
+        result["forces"] = forces(run)
+        result["controllers"] = sorted(set(run[TOPIC["command"]].fields["controller"].tolist()))
+    if TOPIC["diagnostics"] in run.topics:
+        diagnostics = run[TOPIC["diagnostics"]].fields
+        result["diagnostics"] = {key: (diagnostics[key][-1].item() if hasattr(diagnostics[key][-1], "item")
+                                       else diagnostics[key][-1])
+                                 for key in ("status", "mode", "late_commands", "missing_commands", "rejected_commands")}
+    return result
+
+
+def format_summary(result: dict) -> str:
+    lines = [f"bag: {result['path']}" + ("  (PARTIAL: " + "; ".join(result["problems"]) + ")" if result["partial"] else "")]
+    lines.append(f"samples: {result['samples']}, real-time factor {result['real_time_factor']:.2f}, "
+                 f"controller(s): {', '.join(result.get('controllers', []))}")
+    if "diagnostics" in result:
+        d = result["diagnostics"]
+        lines.append(f"plant: {d['status']} ({d['mode']}); late {d['late_commands']}, missing {d['missing_commands']}, "
+                     f"refused {d['rejected_commands']}")
+    lines.append("tracking error (truth - reference):")
+    lines.append("  coordinate      RMS          max")
+    for name in (*COORDINATES, "position"):
+        unit = "rad" if name in ("alpha", "beta") else "m"
+        stats = result["tracking"][name]
+        lines.append(f"  {name:<10} {stats['rms']:.4e} {stats['max']:.4e} {unit}")
+    return "\n".join(lines)

@@ -1,0 +1,122 @@
+"""Reading a pm5dof bag back into numpy arrays.
+
+``read_run(path)`` takes a bag folder (rosbag2 layout) or an ``.mcap`` file and returns a :class:`Run` with one
+:class:`TopicData` per topic: the decoded fields stacked by message, the stamps, and the recorder's receive
+times. The MCAP is read as a stream of records, so a file without its summary (a recorder killed mid-run)
+is read up to its last complete chunk; the run is then marked ``partial`` with the reason.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+from mcap.exceptions import McapError
+from mcap.reader import NonSeekingReader
+
+from pm5dof_plant import wire
+
+
+class BagError(ValueError):
+    """The path is not a readable pm5dof bag; the message says why and what to do."""
+
+
+@dataclass
+class TopicData:
+    topic: str
+    type_name: str
+    stamps: np.ndarray                 # header stamps (ns, sim time)
+    receive_times: np.ndarray          # recorder log times (ns, wall clock)
+    fields: dict[str, np.ndarray]      # field -> array stacked over messages
+    raw: list[bytes] = field(default_factory=list, repr=False)
+
+    def __len__(self) -> int:
+        return len(self.stamps)
+
+
+@dataclass
+class Run:
+    path: Path
+    topics: dict[str, TopicData]
+    metadata: dict
+    custom_data: dict
+    partial: bool = False
+    problems: list[str] = field(default_factory=list)
+
+    def __getitem__(self, topic: str) -> TopicData:
+        if topic not in self.topics:
+            raise KeyError(f"{self.path}: no messages on {topic} (topics: {', '.join(self.topics) or 'none'})")
+        return self.topics[topic]
+
+
+def _mcap_file(path: Path) -> tuple[Path, dict]:
+    if path.is_file():
+        metadata_path = path.parent / "metadata.yaml"
+        return path, (yaml.safe_load(metadata_path.read_text()) if metadata_path.exists() else {})
+    if not path.is_dir():
+        raise BagError(f"{path}: no such bag (give a bag folder with metadata.yaml, or an .mcap file)")
+    metadata = {}
+    metadata_path = path / "metadata.yaml"
+    if metadata_path.exists():
+        try:
+            metadata = yaml.safe_load(metadata_path.read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise BagError(f"{metadata_path}: not valid YAML ({exc})") from exc
+    files = sorted(path.glob("*.mcap"))
+    if not files:
+        raise BagError(f"{path}: no .mcap file in this folder (is it a pm5dof bag?)")
+    return files[0], metadata
+
+
+def read_run(path, keep_raw: bool = False) -> Run:
+    path = Path(path)
+    mcap_path, metadata = _mcap_file(path)
+    info = metadata.get("rosbag2_bagfile_information", {}) if isinstance(metadata, dict) else {}
+    custom = dict(info.get("custom_data") or {})
+    problems = []
+    collected: dict[str, dict] = {}
+    with open(mcap_path, "rb") as stream:
+        if stream.read(8) != b"\x89MCAP0\r\n":
+            raise BagError(f"{mcap_path}: not an MCAP file (bad magic bytes)")
+        stream.seek(0)
+        reader = NonSeekingReader(stream, validate_crcs=True)
+        try:
+            for schema, channel, message in reader.iter_messages():
+                type_name = schema.name if schema is not None else ""
+                if channel.message_encoding != "cdr" or type_name not in wire.SPECS:
+                    continue
+                entry = collected.setdefault(channel.topic, {"type": type_name, "messages": [], "stamps": [],
+                                                             "receive": [], "raw": []})
+                entry["messages"].append(wire.decode(type_name, message.data))
+                entry["stamps"].append(message.publish_time)
+                entry["receive"].append(message.log_time)
+                if keep_raw:
+                    entry["raw"].append(bytes(message.data))
+        except (McapError, EOFError, ValueError, OSError) as exc:
+            problems.append(f"{mcap_path.name} ends early or is damaged ({type(exc).__name__}: {exc}); "
+                            "read what was before it")
+    if not collected and problems:
+        raise BagError(f"{mcap_path}: nothing readable: {problems[0]}")
+    topics = {}
+    for topic, entry in collected.items():
+        fields = {}
+        for name, _ in wire.SPECS[entry["type"]]:
+            values = [m[name] for m in entry["messages"]]
+            if name == "header":
+                values = [v[0] for v in values]
+            fields[name] = np.array(values)
+        topics[topic] = TopicData(topic, entry["type"], np.array(entry["stamps"], dtype=np.int64),
+                                  np.array(entry["receive"], dtype=np.int64), fields, entry["raw"])
+    if custom.get("complete") == "false":
+        problems.append("the bag's metadata marks it incomplete (status: " + custom.get("status", "unknown") + ")")
+    if not metadata:
+        problems.append("no metadata.yaml beside the MCAP file")
+    for key in ("parameters", "run"):
+        if isinstance(custom.get(key), str):
+            try:
+                custom[key] = json.loads(custom[key])
+            except ValueError:
+                pass
+    return Run(path, topics, metadata, custom, partial=bool(problems), problems=problems)
