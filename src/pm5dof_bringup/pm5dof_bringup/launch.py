@@ -41,6 +41,7 @@ DOMAIN_RANGE = range(100, 230)
 # plant): a lower priority lets the loop's nodes run first, the others catch up in the gaps (their queues are
 # deep enough: see pm5dof_plant.graph.STREAM_QOS).
 OFF_LOOP_NICENESS = 10
+RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
 
 
 def parse_args(argv):
@@ -199,6 +200,7 @@ class Supervisor:
 
         previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
         shown = ""
+        others_ended = None  # when every node but the recorder had exited
         try:
             while True:
                 if interrupted["flag"]:
@@ -213,9 +215,17 @@ class Supervisor:
                                f"Last lines of {self.logs[name]}:\n{self.tail(name)}")
                 if all(code == 0 for code in codes.values()):
                     return 0, "finished"
-                if codes.get("plant") == 0 and codes.get("recorder") is not None:
-                    self.stop_all()  # the run is over; stragglers are told to stop
+                if codes.get("recorder") == 0 and all(code is not None for name, code in codes.items()
+                                                      if name not in ("recorder", "trajectory")):
+                    self.stop_all()  # the bag is closed and the loop is over; stragglers are told to stop
                     return 0, "finished"
+                if "recorder" in codes and codes["recorder"] is None and \
+                        all(code is not None for name, code in codes.items() if name != "recorder"):
+                    others_ended = others_ended or time.monotonic()
+                    if time.monotonic() - others_ended > RECORDER_GRACE:
+                        self.stop_all()
+                        return 1, (f"the recorder did not close the bag within {RECORDER_GRACE:g} s of the end of the "
+                                   f"run; stopped it (the bag is marked incomplete)")
                 if not self.quiet:
                     text = self.progress()
                     if text != shown and sys.stderr.isatty():

@@ -54,7 +54,7 @@ class ControllerNode(graph.Node):
         self.publisher = self.create_publisher(graph.message_class(TYPE["command"]), TOPIC["command"], graph.STREAM_QOS)
         for name, store in (("reference", self.references), ("leg_state", self.legs), ("estimate", self.estimates)):
             self.create_subscription(graph.message_class(TYPE[name]), TOPIC[name], self.receiver(name, store),
-                                     graph.STREAM_QOS if name == "reference" else graph.LOOP_QOS, raw=True)
+                                     graph.STREAM_QOS, raw=True)
         self.create_subscription(graph.message_class(TYPE["diagnostics"]), TOPIC["diagnostics"],
                                  self.on_diagnostics, graph.LATCHED_QOS, raw=True)
         self.gate = graph.StartGate(

@@ -6,6 +6,7 @@ qd^ = W(q^)^-1 Ldot, and publishes them stamped with the sample's time.
 from __future__ import annotations
 
 import sys
+import time
 
 from pm5dof_plant import graph, wire
 from pm5dof_plant.scenario import load_scenario
@@ -40,12 +41,14 @@ class FkNode(graph.Node):
         self.publisher = self.create_publisher(graph.message_class(ESTIMATE), graph.TOPICS["estimate"][0],
                                                graph.STREAM_QOS)
         self.create_subscription(graph.message_class(LEG_STATE), graph.TOPICS["leg_state"][0], self.on_leg_state,
-                                 graph.LOOP_QOS, raw=True)
+                                 graph.STREAM_QOS, raw=True)
         self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
                                     publishers={graph.TOPICS["leg_state"][0]: 1},
                                     subscribers={graph.TOPICS["estimate"][0]: 1 + int(p["with_recorder"])})
         self.done = False
         self.exit_code = 0
+        self.published = 0   # samples answered so far
+        self.end = None      # (samples of the run, deadline) once the plant has finished
         self.create_subscription(graph.message_class(graph.TOPICS["diagnostics"][1]), graph.TOPICS["diagnostics"][0],
                                  self.on_diagnostics, graph.LATCHED_QOS, raw=True)
 
@@ -56,14 +59,20 @@ class FkNode(graph.Node):
         self.publisher.publish(wire.encode(ESTIMATE, dict(
             header=message["header"], sample=message["sample"], q=q, qd=qd, gamma=gamma,
             source=self.method, valid=bool(self.estimator.valid), iterations=int(self.estimator.iterations))))
+        self.published = message["sample"] + 1
 
     def on_diagnostics(self, data: bytes) -> None:
-        status = wire.decode(graph.TOPICS["diagnostics"][1], data)["status"]
-        if status not in ("starting", "running"):
-            self.done = True
+        report = wire.decode(graph.TOPICS["diagnostics"][1], data)
+        if report["status"] not in ("starting", "running") and self.end is None:
+            # the plant is done; finish the samples still queued (a law that does not wait for the estimate
+            # lets the plant run ahead), then stop
+            self.end = (report["samples"], time.monotonic() + 10.0)
 
     def poll(self) -> None:
         self.gate.poll()
+        if self.end is not None:
+            samples, deadline = self.end
+            self.done = self.published >= samples or time.monotonic() > deadline
 
 
 def main(args=None) -> int:

@@ -30,13 +30,11 @@ TOPICS = {
 READY_TOPIC = "/pm5dof/ready"
 RECORDED = tuple(TOPICS)  # the recorder writes every topic of the graph
 
-# Streams: reliable, and deep enough that a recorder lagging by seconds loses nothing.
+# Streams: reliable, and deep enough that a reader lagging by seconds loses nothing (the recorder; the FK
+# node while a law that does not wait for it lets the plant run ahead). Measured: best effort on the loop
+# was no faster here and would need a resend path.
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
-# The lockstep loop's own subscriptions (fk <- leg_state, controller <- leg_state/estimate, plant <- command)
-# (best effort measured no faster here, and would need a resend path: reliable, shallow)
-LOOP_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.VOLATILE)
 # Latched: the last messages reach late joiners (the handshake, diagnostics).
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -218,6 +216,24 @@ def check_runtime_update(specs, parameters):
     return SetParametersResult(successful=True)
 
 
+def wait_for_acknowledgements(nodes, timeout: float = 30.0) -> None:
+    """Block until every reliable reader (the recorder above all) has acknowledged what we published.
+
+    A reader that lags (the recorder runs at a lower priority) may still need retransmissions, which only
+    a live writer can send: without this wait, messages published just before the end could be lost.
+    """
+    from rclpy.duration import Duration
+
+    deadline = time.monotonic() + timeout
+    for node in nodes:
+        for publisher in list(node.publishers):
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
+                print(f"{node.get_name()}: warning: {publisher.topic_name} not acknowledged by every reader "
+                      f"within {timeout:g} s", flush=True)
+                return
+
+
 def run_node(build, args=None) -> int:
     """Run one node in this process until it is done (see run_nodes)."""
     return run_nodes([build], args)
@@ -299,6 +315,7 @@ def run_nodes(builds, args=None) -> int:
         code = next((c for c in codes if c), 0)
         linger_end = time.monotonic() + max(getattr(node, "linger", 0.0) for node in nodes)
         spin_until(lambda: time.monotonic() >= linger_end)
+        wait_for_acknowledgements(nodes)
     except (ParameterError, ConfigError) as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)
         code = 2

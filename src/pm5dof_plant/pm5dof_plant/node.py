@@ -68,7 +68,7 @@ class PlantNode(graph.Node):
                                                 graph.qos_for(name))
                     for name in ("leg_state", "clock", "truth", "plant_input", "diagnostics")}
         self.create_subscription(graph.message_class(TYPES["command"]), graph.TOPICS["command"][0],
-                                 self.on_command, graph.LOOP_QOS, raw=True)
+                                 self.on_command, graph.STREAM_QOS, raw=True)
         self.readiness = graph.Readiness(self)
         waits = set(p["wait_for"])
         topic = {name: graph.TOPICS[name][0] for name in graph.TOPICS}

@@ -40,6 +40,7 @@ class TrajectoryNode(graph.Node):
         self.signal = load_signal(p["signal"] or scenario.signal, omega=p["omega"] if p["omega"] >= 0 else None)
         _, _, integrator = load_plant()
         self.period_ns = int(round(integrator.sample_period * 1e9))
+        self.sample_period = integrator.sample_period
         self.samples = int(round(p["duration"] / integrator.sample_period))
         mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
         try:
@@ -60,7 +61,7 @@ class TrajectoryNode(graph.Node):
     def publish_until(self, end: int) -> None:
         while self.published < min(end, self.samples):
             k = self.published
-            q, qd, qdd = self.signal.evaluate(k * self.period_ns * 1e-9)
+            q, qd, qdd = self.signal.evaluate(k * self.sample_period)  # t_k exactly as the plant computes it
             self.publisher.publish(wire.encode(REFERENCE, dict(header=(k * self.period_ns, "base"), sample=k,
                                                                q=q, qd=qd, qdd=qdd)))
             self.published += 1

@@ -1,0 +1,138 @@
+"""The node graph as real processes over DDS: counts, stamps, determinism, controller switching, ordering."""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+from graph_helpers import free_domain, launch, start
+
+from pm5dof_bag.reader import read_run
+from pm5dof_control.simulation import simulate_scenario
+
+pytestmark = pytest.mark.ros
+DURATION = 1.0
+SAMPLES = 1000
+PER_SAMPLE = ("/pm5dof/reference", "/pm5dof/leg_state", "/pm5dof/estimate", "/pm5dof/truth", "/pm5dof/command",
+              "/pm5dof/plant_input", "/clock")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    """One 1 s lockstep run of case 2 per controller, and a second computed-torque run for determinism."""
+    results = {}
+    for name in ("pd", "feedforward", "computed_torque", "computed_torque_again"):
+        controller = name.replace("_again", "")
+        out = tmp_path_factory.mktemp(name) / "run"
+        process = launch(out, "--controller", controller, "--case", "2", "--duration", str(DURATION), "--seed", "7")
+        assert process.returncode == 0, f"{name}: exit {process.returncode}\n{process.stdout}\n{process.stderr}"
+        results[name] = (read_run(out / "bag", keep_raw=True), process)
+    return results
+
+
+@pytest.mark.parametrize("controller", ["pd", "feedforward", "computed_torque"])
+def test_exact_message_counts_and_stamps(runs, controller):
+    run, process = runs[controller]
+    assert not run.partial, run.problems
+    assert run.custom_data["complete"] == "true" and run.custom_data["status"] == "finished"
+    expected_stamps = np.arange(SAMPLES, dtype=np.int64) * 1_000_000
+    for topic in PER_SAMPLE:
+        data = run[topic]
+        assert len(data) == SAMPLES, f"{topic}: {len(data)} messages"
+        assert np.array_equal(np.sort(data.stamps), expected_stamps), f"{topic}: stamps not 0, 1, 2, ... ms"
+        if "sample" in data.fields:
+            assert np.array_equal(np.sort(data.fields["sample"]), np.arange(SAMPLES))
+    assert set(run["/pm5dof/command"].fields["controller"]) == {controller}
+    assert "tracking error" in process.stdout and "real-time factor" in process.stdout
+
+
+def test_same_seed_gives_the_same_messages_bit_for_bit(runs):
+    first, _ = runs["computed_torque"]
+    second, _ = runs["computed_torque_again"]
+    for topic in PER_SAMPLE:
+        a = [first[topic].raw[i] for i in np.argsort(first[topic].stamps, kind="stable")]
+        b = [second[topic].raw[i] for i in np.argsort(second[topic].stamps, kind="stable")]
+        assert a == b, f"{topic} differs between two runs with the same seed"
+
+
+def test_graph_equals_the_plain_python_loop(runs):
+    """The five processes compute exactly what pm5dof_control.simulation computes in one loop."""
+    run, _ = runs["computed_torque"]
+    reference = simulate_scenario("case2", "computed_torque", DURATION, seed=7)
+    truth = run["/pm5dof/truth"]
+    order = np.argsort(truth.fields["sample"])
+    assert np.array_equal(truth.fields["q"][order], reference.truth)
+    command = run["/pm5dof/command"]
+    assert np.array_equal(command.fields["force"][np.argsort(command.fields["sample"])], reference.force)
+    noise = run["/pm5dof/plant_input"]
+    assert np.array_equal(noise.fields["disturbance"][np.argsort(noise.fields["sample"])], reference.disturbance)
+
+
+def test_case2_error_orders_pd_feedforward_computed_torque(runs):
+    rms = {}
+    for controller in ("pd", "feedforward", "computed_torque"):
+        run, _ = runs[controller]
+        truth, reference = run["/pm5dof/truth"], run["/pm5dof/reference"]
+        error = truth.fields["q"][np.argsort(truth.fields["sample"])] - \
+            reference.fields["q"][np.argsort(reference.fields["sample"])]
+        rms[controller] = math.sqrt(np.mean(np.sum(error[:, :3] ** 2, axis=1)))
+    assert rms["pd"] > rms["feedforward"] > rms["computed_torque"], rms
+
+
+def test_runtime_switch_through_the_parameter_service(tmp_path):
+    """pd -> feedforward mid-run acts from one sample on; an unknown law is refused and changes nothing."""
+    import rclpy
+    import rclpy.executors
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    domain = free_domain()
+    process = start(tmp_path / "run", "--controller", "pd", "--duration", "6", domain=domain)
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(domain))
+    try:
+        node = rclpy.create_node("switch_test", context=context)
+        client = node.create_client(SetParameters, "/controller/set_parameters")
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + 60
+        while not client.wait_for_service(timeout_sec=0.5):
+            assert time.monotonic() < deadline, "the controller's parameter service never appeared"
+        time.sleep(2.0)  # the run is going by now
+
+        def set_controller(value):
+            request = SetParameters.Request(parameters=[ParameterMsg(
+                name="controller", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))])
+            future = client.call_async(request)
+            executor.spin_until_future_complete(future, timeout_sec=10)
+            return future.result().results[0]
+
+        refused = set_controller("lqr")
+        assert not refused.successful
+        assert "'lqr' is not one of pd, feedforward, computed_torque" in refused.reason
+        accepted = set_controller("feedforward")
+        assert accepted.successful, accepted.reason
+        output, _ = process.communicate(timeout=120)
+        assert process.returncode == 0, output
+    finally:
+        if process.poll() is None:
+            process.kill()
+        rclpy.shutdown(context=context)
+    run = read_run(tmp_path / "run" / "bag")
+    command = run["/pm5dof/command"]
+    order = np.argsort(command.fields["sample"])
+    laws = command.fields["controller"][order]
+    changes = np.flatnonzero(laws[1:] != laws[:-1])
+    assert len(changes) == 1, f"expected one switch, got {len(changes)}"
+    switch = changes[0] + 1
+    assert set(laws[:switch]) == {"pd"} and set(laws[switch:]) == {"feedforward"}
+    assert 0 < switch < 6000
+
+
+def test_a_trajectory_the_mechanism_cannot_follow_is_refused_before_start(tmp_path):
+    process = launch(tmp_path / "run", "--omega", "1000", "--duration", "1")
+    assert process.returncode == 2
+    assert "will not run" in process.stderr and "beyond the force limit" in process.stderr
+    assert not (tmp_path / "run").exists()
