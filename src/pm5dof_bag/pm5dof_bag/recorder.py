@@ -17,6 +17,8 @@ from pm5dof_plant import graph, wire
 from .writer import BagWriter, qos_yaml
 
 PER_SAMPLE = ("reference", "leg_state", "estimate", "truth", "command", "plant_input", "clock")
+# In realtime mode the FK and the controller answer only the newest sample: fewer messages, by design.
+ANSWERS = ("estimate", "command")
 SPECS = (
     graph.ParamSpec("output", "", "folder of the bag to write (must not exist or be empty)"),
     graph.ParamSpec("run_info", "{}", "JSON object stored in the bag metadata (custom_data)"),
@@ -54,6 +56,7 @@ class RecorderNode(graph.Node):
                                     publishers={graph.TOPICS[name][0]: 1 for name in PER_SAMPLE})
         self.finish_timeout = p["finish_timeout"]
         self.expected = None
+        self.realtime = False
         self.finish_deadline = None
         self.status = "starting"
         self.done = False
@@ -67,6 +70,7 @@ class RecorderNode(graph.Node):
                 self.status = message["status"]
                 if self.status not in ("starting", "running") and self.expected is None:
                     self.expected = message["samples"]
+                    self.realtime = message["mode"] == "realtime"
                     self.finish_deadline = time.monotonic() + self.finish_timeout
         return write
 
@@ -78,6 +82,11 @@ class RecorderNode(graph.Node):
         if self.expected is None or self.done:
             return
         counts = self.counts()
+        if self.realtime:
+            # the answers come in for a moment after the plant's end; then what is there is the record
+            counts = {name: count for name, count in counts.items() if name not in ANSWERS}
+            if time.monotonic() < self.finish_deadline - self.finish_timeout + 1.0:
+                return
         complete = all(count >= self.expected for count in counts.values())
         if complete or time.monotonic() > self.finish_deadline:
             short = {name: count for name, count in counts.items() if count < self.expected}

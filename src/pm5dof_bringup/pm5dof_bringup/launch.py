@@ -37,10 +37,14 @@ NODES = (  # (name, package, executable); the recorder first so it is subscribed
     ("trajectory", "pm5dof_trajectory", "trajectory"),
 )
 DOMAIN_RANGE = range(100, 230)
-# The recorder and the trajectory are off the lockstep loop's critical path (plant -> fk -> controller ->
-# plant): a lower priority lets the loop's nodes run first, the others catch up in the gaps (their queues are
-# deep enough: see pm5dof_plant.graph.STREAM_QOS).
-OFF_LOOP_NICENESS = 10
+
+
+def background_priority() -> None:
+    """The recorder and the trajectory are off the lockstep loop's critical path (plant -> fk -> controller ->
+    plant): a lower priority (nice 10) lets the loop's nodes run first; the others catch up in the gaps
+    (their queues are deep enough: see pm5dof_plant.graph.STREAM_QOS). SCHED_IDLE measured no faster and
+    could starve the recorder for longer than its queue covers."""
+    os.nice(10)
 RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
 
 
@@ -125,8 +129,8 @@ def node_parameters(args, out: Path, run_info: dict) -> dict[str, dict]:
     return {
         "recorder": {"output": str(out / "bag"), "run_info": json.dumps(run_info)},
         "plant": {**common, "mode": args.mode, "duration": args.duration, "seed": args.seed},
-        "fk": {**common, "method": args.fk},
-        "controller": {**common, "controller": args.controller},
+        "fk": {**common, "method": args.fk, "mode": args.mode},
+        "controller": {**common, "controller": args.controller, "mode": args.mode},
         "trajectory": {**common, "duration": args.duration, "omega": args.omega},
     }
 
@@ -153,7 +157,7 @@ class Supervisor:
         self.processes: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}
 
-    def start(self, name: str, command: list[str], niceness: int = 0) -> None:
+    def start(self, name: str, command: list[str], background: bool = False) -> None:
         log = self.out / "logs" / f"{name}.log"
         self.logs[name] = log
         with open(log, "w") as handle:
@@ -161,7 +165,7 @@ class Supervisor:
             handle.flush()
             self.processes[name] = subprocess.Popen(
                 command, stdout=handle, stderr=subprocess.STDOUT, env=self.environment, start_new_session=True,
-                preexec_fn=(lambda: os.nice(niceness)) if niceness else None)
+                preexec_fn=background_priority if background else None)
 
     def stop_all(self, grace: float = 10.0) -> None:
         for process in self.processes.values():
@@ -207,7 +211,9 @@ class Supervisor:
                     self.stop_all()
                     return 130, "interrupted: every node stopped, the bag finalised (marked incomplete)"
                 codes = {name: process.poll() for name, process in self.processes.items()}
-                failed = [name for name, code in codes.items() if code not in (None, 0)]
+                # the loop's nodes first: when the plant stops, the recorder's failure is only a consequence
+                failed = sorted((name for name, code in codes.items() if code not in (None, 0)),
+                                key=lambda n: ("plant", "fk", "controller", "trajectory", "recorder", "graph").index(n))
                 if failed:
                     name = failed[0]
                     self.stop_all()
@@ -275,7 +281,7 @@ def main(argv=None) -> int:
         else:
             for name, package, exe in NODES:
                 supervisor.start(name, executable(package, exe) + ros_args(parameters[name]),
-                                 OFF_LOOP_NICENESS if name in ("recorder", "trajectory") else 0)
+                                 background=name in ("recorder", "trajectory"))
         code, message = supervisor.watch()
     finally:
         supervisor.stop_all()

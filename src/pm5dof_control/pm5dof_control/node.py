@@ -26,6 +26,8 @@ def specs(control):
         graph.ParamSpec("kp", control.kp, "position gain Kp", minimum=0.0, maximum=1e9),
         graph.ParamSpec("kv", control.kv, "velocity gain Kv", minimum=0.0, maximum=1e9),
         graph.ParamSpec("scenario", "case2", "scenario of config/scenarios.yaml: is friction compensated"),
+        graph.ParamSpec("mode", "lockstep", "lockstep: answer every sample in order; realtime: only the newest",
+                        choices=("lockstep", "realtime")),
         graph.ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready"),
         graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
         graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
@@ -53,8 +55,9 @@ class ControllerNode(graph.Node):
         self.references, self.legs, self.estimates = {}, {}, {}
         self.publisher = self.create_publisher(graph.message_class(TYPE["command"]), TOPIC["command"], graph.STREAM_QOS)
         for name, store in (("reference", self.references), ("leg_state", self.legs), ("estimate", self.estimates)):
+            qos = graph.STREAM_QOS if (name == "reference" or p["mode"] == "lockstep") else graph.NEWEST_QOS
             self.create_subscription(graph.message_class(TYPE[name]), TOPIC[name], self.receiver(name, store),
-                                     graph.STREAM_QOS, raw=True)
+                                     qos, raw=True)
         self.create_subscription(graph.message_class(TYPE["diagnostics"]), TOPIC["diagnostics"],
                                  self.on_diagnostics, graph.LATCHED_QOS, raw=True)
         self.gate = graph.StartGate(
@@ -62,6 +65,8 @@ class ControllerNode(graph.Node):
             publishers={TOPIC["reference"]: 1, TOPIC["leg_state"]: 1, TOPIC["estimate"]: 1},
             subscribers={TOPIC["command"]: 1 + int(p["with_recorder"])})
         self.next_sample = 0
+        self.realtime = p["mode"] == "realtime"
+        self.pruned = 0
         self.done = False
         self.exit_code = 0
 
@@ -87,6 +92,12 @@ class ControllerNode(graph.Node):
         return receive
 
     def try_compute(self) -> None:
+        if self.realtime and self.legs:
+            # answer the newest measured sample; older ones are dropped (their deadline has passed)
+            newest = max(self.legs)
+            for stale in [s for s in self.legs if s < newest]:
+                del self.legs[stale]
+            self.next_sample = max(self.next_sample, newest)
         k = self.next_sample
         while k in self.legs and k in self.references and (not self.law.needs_estimate or k in self.estimates):
             reference, legs = self.references.pop(k), self.legs.pop(k)
@@ -99,6 +110,11 @@ class ControllerNode(graph.Node):
                 header=legs["header"], sample=k, force=force, controller=self.law.name)))
             k += 1
             self.next_sample = k
+        if self.realtime and self.next_sample - self.pruned > 100:
+            for stale in range(self.pruned, self.next_sample):  # skipped samples' references and estimates
+                self.references.pop(stale, None)
+                self.estimates.pop(stale, None)
+            self.pruned = self.next_sample
 
     def on_diagnostics(self, data: bytes) -> None:
         if wire.decode(TYPE["diagnostics"], data)["status"] not in ("starting", "running"):

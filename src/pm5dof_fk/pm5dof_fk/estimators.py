@@ -58,6 +58,8 @@ class NewtonEstimator(Estimator):
             q, self.iterations = self.mechanism.forward_kinematics(lengths, self.guess, self.tolerance, self.max_iterations)
         except ForwardKinematicsError:
             # a lost warm start (a jump in L): try once more from the home pose before giving up
+            if not np.all(np.isfinite(lengths)):
+                raise
             q, self.iterations = self.mechanism.forward_kinematics(lengths, HOME_POSE, self.tolerance, self.max_iterations)
         self.valid = bool(np.all(q >= self._lower) and np.all(q <= self._upper))
         self.guess = q

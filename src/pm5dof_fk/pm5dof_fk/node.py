@@ -8,9 +8,11 @@ from __future__ import annotations
 import sys
 import time
 
+import numpy as np
+
 from pm5dof_plant import graph, wire
 from pm5dof_plant.scenario import load_scenario
-from pm5dof_plant.model import Mechanism
+from pm5dof_plant.model import ForwardKinematicsError, Mechanism
 from pm5dof_plant.parameters import load_mechanism
 
 from .estimators import METHODS, make_estimator
@@ -19,6 +21,8 @@ SPECS = (
     graph.ParamSpec("method", METHODS[0], "forward-kinematics estimator", choices=METHODS),
     graph.ParamSpec("tolerance", 1e-5, "Newton: stop when the step is below this (m, rad)", minimum=1e-15, maximum=1e-2),
     graph.ParamSpec("scenario", "case2", "scenario whose initial pose seeds the first Newton solve"),
+    graph.ParamSpec("mode", "lockstep", "lockstep: answer every sample; realtime: only the newest",
+                    choices=("lockstep", "realtime")),
     graph.ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready"),
     graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
     graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
@@ -41,21 +45,32 @@ class FkNode(graph.Node):
         self.publisher = self.create_publisher(graph.message_class(ESTIMATE), graph.TOPICS["estimate"][0],
                                                graph.STREAM_QOS)
         self.create_subscription(graph.message_class(LEG_STATE), graph.TOPICS["leg_state"][0], self.on_leg_state,
-                                 graph.STREAM_QOS, raw=True)
+                                 graph.STREAM_QOS if p["mode"] == "lockstep" else graph.NEWEST_QOS, raw=True)
         self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
                                     publishers={graph.TOPICS["leg_state"][0]: 1},
                                     subscribers={graph.TOPICS["estimate"][0]: 1 + int(p["with_recorder"])})
         self.done = False
         self.exit_code = 0
         self.published = 0   # samples answered so far
+        self.warned = False
         self.end = None      # (samples of the run, deadline) once the plant has finished
         self.create_subscription(graph.message_class(graph.TOPICS["diagnostics"][1]), graph.TOPICS["diagnostics"][0],
                                  self.on_diagnostics, graph.LATCHED_QOS, raw=True)
 
     def on_leg_state(self, data: bytes) -> None:
         message = wire.decode(LEG_STATE, data)
-        q = self.estimator.solve(message["length"])
-        gamma, qd = self.mechanism.estimate_outputs(q, message["velocity"])
+        try:
+            q = self.estimator.solve(message["length"])
+            gamma, qd = self.mechanism.estimate_outputs(q, message["velocity"])
+        except ForwardKinematicsError as exc:
+            # no solution near the last one (the plant left the workspace): publish the last estimate marked
+            # invalid rather than die; the plant's own checks stop such a run
+            if not self.warned:
+                self.get_logger().error(f"sample {message['sample']}: {exc}")
+                self.warned = True
+            q = self.estimator.guess
+            gamma, qd = float("nan"), np.full(5, np.nan)
+            self.estimator.valid, self.estimator.iterations = False, self.estimator.max_iterations
         self.publisher.publish(wire.encode(ESTIMATE, dict(
             header=message["header"], sample=message["sample"], q=q, qd=qd, gamma=gamma,
             source=self.method, valid=bool(self.estimator.valid), iterations=int(self.estimator.iterations))))

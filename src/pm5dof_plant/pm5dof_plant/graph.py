@@ -35,6 +35,9 @@ RECORDED = tuple(TOPICS)  # the recorder writes every topic of the graph
 # was no faster here and would need a resend path.
 STREAM_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10000, reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+# Realtime mode: the loop's readers keep only the newest sample (a late one is worth nothing).
+NEWEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                        durability=DurabilityPolicy.VOLATILE)
 # Latched: the last messages reach late joiners (the handshake, diagnostics).
 LATCHED_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)

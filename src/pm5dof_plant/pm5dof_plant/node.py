@@ -5,8 +5,10 @@ F_k stamped t_k from /pm5dof/command; publish /pm5dof/plant_input (F_k, friction
 t_k+1 with F_k and N_k held (pm5dof_plant.plant.Plant).
 
 mode ``lockstep``: waits for the command of sample k (sim time, as fast as the graph goes; no sample skipped).
-mode ``realtime``: steps on the wall clock at 1/T with the latest command; a command that has not arrived by
-the next tick is counted missing (the previous one is held), one that arrives after its tick late.
+mode ``realtime``: steps on the wall clock at 1/T with the newest command received. A sample whose own
+command has not arrived by its tick (t_k + T of wall time) counts as missing, and the newest earlier command
+is applied instead; a command that arrives after its tick counts as late. Both counts go to
+/pm5dof/diagnostics (every 100 samples and at the end) and so into the bag.
 """
 from __future__ import annotations
 
@@ -85,7 +87,7 @@ class PlantNode(graph.Node):
         self.started = False
         self.waiting_since = 0.0
         self.last_command = None          # the last accepted force (held when one is refused or missing)
-        self.pending = None               # realtime: the command for the current sample, if it came in time
+        self.latest = None                # realtime: (sample, force) of the newest command received
         self.counts = dict(late=0, missing=0, rejected=0)
         self.status = "starting"
         self.wall_start = 0.0
@@ -187,10 +189,13 @@ class PlantNode(graph.Node):
         if self.mode == "lockstep":
             if k == self.plant.k:  # else a duplicate or stale command
                 self.advance(*self.accept(message["force"]))
-        elif k == self.plant.k and self.pending is None:
-            self.pending = message["force"]
-        else:
+            return
+        # realtime: the newest command is the one the next tick applies; one for a sample whose tick has
+        # passed is late (still the newest, so it is used at the next tick if nothing newer comes)
+        if k < self.plant.k:
             self.counts["late"] += 1
+        if self.latest is None or k >= self.latest[0]:
+            self.latest = (k, message["force"])
 
     def start(self) -> None:
         self.started = True
@@ -208,12 +213,12 @@ class PlantNode(graph.Node):
         """realtime: integrate every sample whose period of wall time has passed, with what has arrived."""
         while not self.done and time.monotonic() >= self.next_tick:
             self.next_tick += self.period_ns / 1e9
-            if self.pending is None:
-                self.counts["missing"] += 1
+            if self.latest is None or self.latest[0] != self.plant.k:
+                self.counts["missing"] += 1  # no command for this sample by its deadline
+            if self.latest is None:
                 force, rejected = self.safe_force(), False
             else:
-                force, rejected = self.accept(self.pending)
-            self.pending = None
+                force, rejected = self.accept(self.latest[1])
             self.advance(force, rejected)
 
     def poll(self) -> None:
