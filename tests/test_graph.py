@@ -136,3 +136,64 @@ def test_a_trajectory_the_mechanism_cannot_follow_is_refused_before_start(tmp_pa
     assert process.returncode == 2
     assert "will not run" in process.stderr and "beyond the force limit" in process.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_bag_opens_with_stock_readers(runs):
+    """rosbags reads the rosbag2 layout and decodes every message from the stored ros2msg schemas;
+    the mcap library's ROS 2 decoder does the same from the MCAP file alone."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    run, _ = runs["feedforward"]
+    counts = {}
+    with Reader(run.path) as reader:
+        store = get_typestore(Stores.ROS2_JAZZY)
+        for connection in reader.connections:
+            if connection.msgtype.startswith("pm5dof_msgs/"):
+                store.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))
+        for connection, _, raw in reader.messages():
+            message = store.deserialize_cdr(raw, connection.msgtype)
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+            if connection.topic == "/pm5dof/command":
+                assert message.controller == "feedforward" and message.force.shape == (5,)
+        assert reader.ros_distro == "jazzy" and reader.message_count == sum(counts.values())
+    assert all(counts[topic] == SAMPLES for topic in PER_SAMPLE)
+    mcap_file = next(run.path.glob("*.mcap"))
+    with open(mcap_file, "rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        assert reader.get_header().profile == "ros2"
+        assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+        assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+        decoded = sum(1 for _ in reader.iter_decoded_messages(topics=["/pm5dof/truth"]))
+    assert decoded == SAMPLES
+    assert run.custom_data["controller"] == "feedforward" and run.custom_data["git_commit"]
+
+
+def test_ctrl_c_stops_every_node_and_finalises_the_bag(tmp_path):
+    import signal
+
+    domain = free_domain()
+    process = start(tmp_path / "run", "--duration", "60", domain=domain)
+    log = tmp_path / "run" / "logs" / "plant.log"
+    deadline = time.monotonic() + 60
+    while not (log.exists() and "progress" in log.read_text()):
+        assert time.monotonic() < deadline and process.poll() is None, "the run never got going"
+        time.sleep(0.2)
+    children = __import__("subprocess").run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True)
+    pids = [int(pid) for pid in children.stdout.split()]
+    assert len(pids) == 5, children.stdout
+    process.send_signal(signal.SIGINT)
+    output, _ = process.communicate(timeout=60)
+    assert process.returncode == 130, output
+    assert "interrupted" in output
+    for pid in pids:
+        assert not __import__("os").path.exists(f"/proc/{pid}") or \
+            open(f"/proc/{pid}/stat").read().split()[2] == "Z", f"process {pid} still running after Ctrl-C"
+    run = read_run(tmp_path / "run" / "bag")
+    assert run.custom_data["complete"] == "false"
+    assert 1000 < len(run["/pm5dof/truth"]) < 60000
+    samples = np.sort(run["/pm5dof/truth"].fields["sample"])
+    assert np.array_equal(samples, np.arange(len(samples)))  # nothing lost up to the stop
