@@ -83,7 +83,7 @@ def read_run(path, keep_raw: bool = False) -> Run:
         stream.seek(0)
         reader = NonSeekingReader(stream, validate_crcs=True)
         try:
-            for schema, channel, message in reader.iter_messages():
+            for schema, channel, message in reader.iter_messages(log_time_order=False):
                 type_name = schema.name if schema is not None else ""
                 if channel.message_encoding != "cdr" or type_name not in wire.SPECS:
                     continue

@@ -1,0 +1,235 @@
+"""Bad input, faults and limits: each refused or survived with a clear message and nothing lost."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from graph_helpers import free_domain, launch, start
+
+from pm5dof_bag.reader import read_run
+from pm5dof_plant import Mechanism, graph, wire
+
+pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def node_command(package: str, executable: str, *parameters: str) -> list[str]:
+    from ament_index_python.packages import get_package_prefix
+
+    path = Path(get_package_prefix(package)) / "lib" / package / executable
+    command = [str(path), "--ros-args"]
+    for parameter in parameters:
+        command += ["-p", parameter]
+    return command
+
+
+def run_node(package, executable, *parameters, timeout=60):
+    environment = {**os.environ, "ROS_DOMAIN_ID": free_domain()}
+    return subprocess.run(node_command(package, executable, *parameters), capture_output=True, text=True,
+                          env=environment, timeout=timeout)
+
+
+# ----------------------------------------------------------------------------- parameters and config
+@pytest.mark.parametrize("package, executable, parameter, message", [
+    ("pm5dof_plant", "plant", "mode:=fast", "parameter 'mode' = 'fast' is not one of lockstep, realtime"),
+    ("pm5dof_plant", "plant", "duration:=-1.0", "parameter 'duration'"),
+    ("pm5dof_plant", "plant", "duration:=abc", "parameter 'duration'"),
+    ("pm5dof_fk", "fk", "method:=magic", "parameter 'method' = 'magic' is not one of newton"),
+    ("pm5dof_control", "controller", "controller:=lqr",
+     "parameter 'controller' = 'lqr' is not one of pd, feedforward, computed_torque"),
+    ("pm5dof_trajectory", "trajectory", "omega:=1000.0", "trajectory refused: .* beyond the force limit"),
+    ("pm5dof_plant", "plant", "scenario:=case9", "unknown scenario 'case9'; the scenarios are: case1, case2"),
+])
+def test_wrong_parameter_at_start_stops_the_node_naming_it(package, executable, parameter, message):
+    result = run_node(package, executable, parameter)
+    assert result.returncode == 2, result.stdout + result.stderr
+    import re
+    assert re.search(message, result.stderr), result.stderr
+
+
+def test_bad_config_file_given_to_a_node_names_file_and_key(tmp_path):
+    bad = tmp_path / "mechanism.yaml"
+    bad.write_text((ROOT / "config" / "mechanism.yaml").read_text().replace("m1: 34.443", "m1: -34.443"))
+    result = run_node("pm5dof_plant", "plant", f"mechanism_config:={bad}")
+    assert result.returncode == 2
+    assert f"{bad}: mechanism.m1: must be > 0, got -34.443" in result.stderr
+
+
+# ----------------------------------------------------------------------------- a plant driven by the test
+class FakeController:
+    """The test process as the graph's controller: answers the plant's samples with commands of its choosing."""
+
+    def __init__(self, domain: str, answer):
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=int(domain))
+        self.node = rclpy.create_node("fake_controller", context=self.context)
+        self.executor = EventsExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.answer = answer
+        self.inputs, self.diagnostics = [], []
+        topic = {name: graph.TOPICS[name] for name in graph.TOPICS}
+        self.publisher = self.node.create_publisher(graph.message_class(topic["command"][1]), topic["command"][0],
+                                                    graph.STREAM_QOS)
+        self.node.create_subscription(graph.message_class(topic["leg_state"][1]), topic["leg_state"][0],
+                                      self.on_leg_state, graph.STREAM_QOS, raw=True)
+        self.node.create_subscription(graph.message_class(topic["plant_input"][1]), topic["plant_input"][0],
+                                      lambda d: self.inputs.append(wire.decode(topic["plant_input"][1], d)),
+                                      graph.STREAM_QOS, raw=True)
+        self.node.create_subscription(graph.message_class(topic["diagnostics"][1]), topic["diagnostics"][0],
+                                      lambda d: self.diagnostics.append(wire.decode(topic["diagnostics"][1], d)),
+                                      graph.LATCHED_QOS, raw=True)
+        from std_msgs.msg import String
+        self.ready = self.node.create_publisher(String, graph.READY_TOPIC, graph.LATCHED_QOS)
+        self.announced = False
+        self.String = String
+
+    def on_leg_state(self, data: bytes) -> None:
+        message = wire.decode(graph.TOPICS["leg_state"][1], data)
+        force = self.answer(message["sample"], message)
+        if force is not None:
+            self.publisher.publish(wire.encode(graph.TOPICS["command"][1], dict(
+                header=message["header"], sample=message["sample"], force=force, controller="test")))
+
+    def spin_until(self, process: subprocess.Popen, timeout: float = 60.0) -> None:
+        deadline = time.monotonic() + timeout
+        while process.poll() is None and time.monotonic() < deadline:
+            if not self.announced and self.node.count_subscribers(graph.TOPICS["command"][0]) >= 1:
+                self.ready.publish(self.String(data="fake_controller"))
+                self.announced = True
+            self.executor.spin_once(timeout_sec=0.05)
+        for _ in range(20):  # the last latched diagnostics
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        import rclpy
+
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+def drive_plant(answer, *parameters, duration=0.05):
+    domain = free_domain()
+    plant = subprocess.Popen(node_command("pm5dof_plant", "plant", f"duration:={duration}", "wait_for:=[fake_controller]",
+                                          "scenario:=case1", *parameters),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             env={**os.environ, "ROS_DOMAIN_ID": domain})
+    fake = FakeController(domain, answer)
+    try:
+        fake.spin_until(plant)
+        out, err = plant.communicate(timeout=30)
+    finally:
+        if plant.poll() is None:
+            plant.kill()
+        fake.close()
+    return plant.returncode, out, err, fake
+
+
+def test_non_finite_or_absurd_commands_are_refused_and_a_safe_one_held():
+    holding = Mechanism().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
+    bad = {5: np.full(5, np.nan), 6: np.array([0, 0, np.inf, 0, 0]), 9: np.full(5, 1e7)}
+    code, out, err, fake = drive_plant(lambda k, _: bad.get(k, holding), duration=0.02)
+    assert code == 0, out + err
+    inputs = {m["sample"]: m for m in fake.inputs}
+    assert len(inputs) == 20
+    for k in range(20):
+        assert inputs[k]["command_rejected"] == (k in bad)
+        assert np.all(np.isfinite(inputs[k]["force"]))
+        if k in bad:
+            assert np.array_equal(inputs[k]["force"], inputs[k - 1]["force"])  # the last accepted command held
+    final = fake.diagnostics[-1]
+    assert final["status"] == "finished" and final["rejected_commands"] == 3
+    assert "refused 3" in out and "refused command" in err
+
+
+def test_a_leg_at_its_end_stop_stops_the_run_with_the_reason():
+    code, out, err, fake = drive_plant(lambda k, _: np.full(5, 15000.0), duration=2.0)
+    assert code == 3
+    assert "end stop at t = " in err and "exceeds the screw length l_total = 1.5 m" in err
+    assert fake.diagnostics[-1]["status"].startswith("stopped: end stop")
+
+
+def test_a_silent_controller_times_out_naming_the_topic():
+    holding = Mechanism().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
+    code, out, err, fake = drive_plant(lambda k, _: holding if k < 10 else None, "command_timeout:=1.0", duration=1.0)
+    assert code == 3
+    assert "timeout: no /pm5dof/command for sample 10 (t = 0.010 s) within command_timeout = 1 s" in err
+    assert fake.diagnostics[-1]["status"].startswith("timeout")
+
+
+# ----------------------------------------------------------------------------- whole runs
+def wait_for_progress(tmp_path: Path, process: subprocess.Popen) -> None:
+    log = tmp_path / "run" / "logs" / "plant.log"
+    deadline = time.monotonic() + 60
+    while not (log.exists() and "progress" in log.read_text()):
+        assert time.monotonic() < deadline and process.poll() is None, "the run never got going"
+        time.sleep(0.2)
+
+
+def child(process: subprocess.Popen, name: str) -> int:
+    for pid in subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split():
+        if f"lib/{name}" in open(f"/proc/{pid}/cmdline").read().replace("\0", " "):
+            return int(pid)
+    raise AssertionError(f"no {name} process under the launcher")
+
+
+def test_a_node_that_dies_stops_the_run_and_leaves_a_bag_marked_incomplete(tmp_path):
+    process = start(tmp_path / "run", "--duration", "60", domain=free_domain())
+    wait_for_progress(tmp_path, process)
+    os.kill(child(process, "pm5dof_fk/fk"), signal.SIGKILL)
+    output, _ = process.communicate(timeout=90)
+    assert process.returncode != 0
+    assert "node 'fk' failed (exit -9); stopped the others" in output
+    run = read_run(tmp_path / "run" / "bag")
+    assert run.custom_data["complete"] == "false" and run.partial
+    samples = np.sort(run["/pm5dof/truth"].fields["sample"])
+    assert len(samples) > 500 and np.array_equal(samples, np.arange(len(samples)))
+
+
+def test_a_recorder_killed_with_sigkill_leaves_a_recoverable_bag(tmp_path):
+    process = start(tmp_path / "run", "--duration", "60", domain=free_domain())
+    wait_for_progress(tmp_path, process)
+    time.sleep(1.0)
+    os.kill(child(process, "pm5dof_bag/recorder"), signal.SIGKILL)
+    output, _ = process.communicate(timeout=90)
+    assert process.returncode != 0 and "node 'recorder' failed (exit -9)" in output
+    bag = tmp_path / "run" / "bag"
+    damaged = read_run(bag)  # no summary, maybe a torn last chunk: read what is there
+    assert damaged.partial and len(damaged["/pm5dof/truth"]) > 500
+    recovered_folder = tmp_path / "recovered"
+    result = subprocess.run([sys.executable, "-m", "pm5dof_bag.recover", str(bag), str(recovered_folder)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    recovered = read_run(recovered_folder)
+    for topic, data in damaged.topics.items():
+        assert len(recovered[topic]) == len(data)
+    from rosbags.rosbag2 import Reader
+
+    with Reader(recovered_folder) as reader:
+        assert reader.message_count == sum(len(d) for d in recovered.topics.values())
+
+
+def test_two_runs_at_once_do_not_hear_each_other(tmp_path):
+    environment = {key: value for key, value in os.environ.items() if key != "ROS_DOMAIN_ID"}
+    commands = [[sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(tmp_path / name),
+                 "--duration", "1", "--controller", controller]
+                for name, controller in (("a", "pd"), ("b", "computed_torque"))]
+    processes = [subprocess.Popen(c, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=environment)
+                 for c in commands]
+    outputs = [p.communicate(timeout=240)[0] for p in processes]
+    for process, output in zip(processes, outputs):
+        assert process.returncode == 0, output
+    for name, controller in (("a", "pd"), ("b", "computed_torque")):
+        run = read_run(tmp_path / name / "bag")
+        assert len(run["/pm5dof/command"]) == 1000 and len(run["/pm5dof/truth"]) == 1000
+        assert set(run["/pm5dof/command"].fields["controller"]) == {controller}
+    domains = {read_run(tmp_path / n / "bag").custom_data["ros_domain_id"] for n in ("a", "b")}
+    assert len(domains) == 2
