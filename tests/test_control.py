@@ -103,3 +103,15 @@ def test_trajectories_are_refused_before_a_run(mechanism):
     wide = type(wide)("wide", wide.offset, wide.amplitude * 2, wide.phase, wide.omega)
     with pytest.raises(WorkspaceError, match=r"leaves the configured region at t = 0\.000 s: y = 0\.2 outside"):
         check_trajectory(wide, mechanism, 1.0, 1e-3)
+
+
+def test_stroke_and_conditioning_limits_refuse_a_trajectory(mechanism):
+    import dataclasses
+
+    signal = load_signal("control")
+    tight = Mechanism(mechanism.parameters, dataclasses.replace(mechanism.limits, max_condition=8.0))
+    with pytest.raises(WorkspaceError, match=r"at t = \d\.\d{3} s: cond\(W\) = .* exceeds limits.max_condition = 8"):
+        check_trajectory(signal, tight, 1.0, 1e-3)
+    short = Mechanism(dataclasses.replace(mechanism.parameters, l_total=0.8), mechanism.limits)
+    with pytest.raises(WorkspaceError, match=r"at t = 0\.000 s: leg \d length .* exceeds the screw length l_total = 0.8 m"):
+        check_trajectory(signal, short, 1.0, 1e-3)

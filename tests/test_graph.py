@@ -114,6 +114,12 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
         assert "'lqr' is not one of pd, feedforward, computed_torque" in refused.reason
         accepted = set_controller("feedforward")
         assert accepted.successful, accepted.reason
+        request = SetParameters.Request(parameters=[ParameterMsg(
+            name="kp", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=1.0))])
+        future = client.call_async(request)
+        executor.spin_until_future_complete(future, timeout_sec=10)
+        assert not future.result().results[0].successful  # the gains are fixed for a run (read-only)
+        assert "read-only" in future.result().results[0].reason
         output, _ = process.communicate(timeout=120)
         assert process.returncode == 0, output
     finally:
