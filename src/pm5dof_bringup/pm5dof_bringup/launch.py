@@ -24,6 +24,7 @@ from pathlib import Path
 
 from pm5dof_control.laws import CONTROLLERS, load_control
 from pm5dof_fk.estimators import METHODS
+from pm5dof_fk.model_file import ModelFileError
 from pm5dof_plant import Mechanism, WorkspaceError, load_plant
 from pm5dof_plant.config import ConfigError, config_dir
 from pm5dof_plant.scenario import load_scenario
@@ -58,7 +59,8 @@ def parse_args(argv):
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--omega", type=float, help="signal frequency in rad/s (default: the signal's, 2 pi for section 5.3)")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
-    parser.add_argument("--fk", choices=METHODS, default=METHODS[0], help="forward-kinematics estimator")
+    parser.add_argument("--fk", choices=METHODS, default=METHODS[0],
+                        help="forward-kinematics estimator (dnn and hybrid use the shipped network)")
     parser.add_argument("--seed", type=int, default=-1, help="disturbance seed (default: config/plant.yaml)")
     parser.add_argument("--out", type=Path, help="output folder (default runs/<time>_<controller>_case<k>)")
     parser.add_argument("--composed", action="store_true",
@@ -82,7 +84,12 @@ def preflight(args) -> None:
     if args.omega is None:
         args.omega = signal_.omega
     _, _, integrator = load_plant()
-    check_trajectory(signal_, Mechanism(), args.duration, integrator.sample_period, integrator.force_limit)
+    mechanism = Mechanism()
+    check_trajectory(signal_, mechanism, args.duration, integrator.sample_period, integrator.force_limit)
+    if args.fk in ("dnn", "hybrid"):
+        from pm5dof_fk.model_file import load_model
+
+        load_model(None, mechanism)  # the shipped network must be there and fit this mechanism
 
 
 def git_commit() -> str:
@@ -249,7 +256,7 @@ def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
         preflight(args)
-    except (WorkspaceError, ConfigError) as exc:
+    except (WorkspaceError, ConfigError, ModelFileError) as exc:
         print(f"error: will not run: {exc}", file=sys.stderr)
         return 2
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")

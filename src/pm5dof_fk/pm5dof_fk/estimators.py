@@ -6,6 +6,10 @@ gives ``qd = W(q)^-1 Ldot``.
 
 * ``newton``: Newton's method on L(q) = L, warm-started from the previous solution (section 5.1), stopping
   when the step is below ``tolerance`` (1e-5 m as in the paper by default).
+* ``dnn``: the trained network of section 5.1 (``model_file``), one evaluation, no iteration. Its answer is
+  flagged invalid (``valid = False``) when the legs lie outside the range it was trained on or the pose it
+  gives lies outside the Table 2 region.
+* ``hybrid``: the network's answer refined by Newton's method to ``tolerance`` (1e-12 by default).
 """
 from __future__ import annotations
 
@@ -13,7 +17,7 @@ import numpy as np
 
 from pm5dof_plant.model import ForwardKinematicsError, Mechanism
 
-METHODS = ("newton",)
+METHODS = ("newton", "dnn", "hybrid")
 HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
 
 
@@ -70,9 +74,76 @@ class NewtonEstimator(Estimator):
         return super().solve_batch(lengths)
 
 
+class DnnEstimator(Estimator):
+    """The forward-kinematics network (section 5.1), evaluated with numpy."""
+
+    method = "dnn"
+
+    def __init__(self, mechanism: Mechanism, model_path=None, margin: float = 1e-9):
+        super().__init__(mechanism)
+        from .model_file import load_model
+
+        self.network, self.model_info = load_model(model_path, mechanism)
+        norm = self.network.norm
+        self.evaluate = self.network.compiled(self.model_info["checksum"])  # generated C for single samples
+        self._input_low = np.asarray(norm.input_offset) - np.asarray(norm.input_scale) - margin
+        self._input_high = np.asarray(norm.input_offset) + np.asarray(norm.input_scale) + margin
+        self._lower, self._upper = mechanism.limits.lower - margin, mechanism.limits.upper + margin
+
+    def trusted(self, lengths, q) -> bool:
+        """Inside the legs' training range and, the answer, inside the region."""
+        return bool((lengths >= self._input_low).all() and (lengths <= self._input_high).all()
+                    and (q >= self._lower).all() and (q <= self._upper).all())
+
+    def solve(self, lengths) -> np.ndarray:
+        lengths = np.asarray(lengths, dtype=float)
+        q = self.evaluate(lengths)
+        self.iterations = 0
+        self.valid = self.trusted(lengths, q)
+        return q
+
+    def solve_batch(self, lengths) -> np.ndarray:
+        lengths = np.atleast_2d(np.asarray(lengths, dtype=float))
+        q = self.network(lengths)
+        inside = (np.all(lengths >= self._input_low, axis=1) & np.all(lengths <= self._input_high, axis=1)
+                  & np.all(q >= self._lower, axis=1) & np.all(q <= self._upper, axis=1))
+        self.valid_batch = inside
+        self.valid = bool(np.all(inside))
+        return q
+
+
+class HybridEstimator(DnnEstimator):
+    """The network's answer as the start of Newton's method (section 5.1's two methods combined)."""
+
+    method = "hybrid"
+
+    def __init__(self, mechanism: Mechanism, model_path=None, tolerance: float = 1e-12, max_iterations: int = 10):
+        super().__init__(mechanism, model_path)
+        self.tolerance, self.max_iterations = float(tolerance), int(max_iterations)
+
+    def solve(self, lengths) -> np.ndarray:
+        lengths = np.asarray(lengths, dtype=float)
+        start = self.evaluate(lengths)
+        trusted = self.trusted(lengths, start)
+        q, self.iterations = self.mechanism.forward_kinematics(lengths, start, self.tolerance, self.max_iterations)
+        self.valid = trusted and bool(np.all(q >= self._lower) and np.all(q <= self._upper))
+        return q
+
+    def solve_batch(self, lengths) -> np.ndarray:
+        return Estimator.solve_batch(self, lengths)
+
+
 def make_estimator(method: str, mechanism: Mechanism | None = None, **options) -> Estimator:
     """An estimator by name: one of ``METHODS``."""
     mechanism = mechanism or Mechanism()
     if method == "newton":
         return NewtonEstimator(mechanism, **options)
+    if method == "dnn":
+        options.pop("tolerance", None)
+        options.pop("initial_guess", None)
+        return DnnEstimator(mechanism, **options)
+    if method == "hybrid":
+        options.pop("initial_guess", None)
+        options.setdefault("tolerance", 1e-12)
+        return HybridEstimator(mechanism, **options)
     raise ValueError(f"unknown forward-kinematics method {method!r}; choose one of {', '.join(METHODS)}")

@@ -16,11 +16,13 @@ from pm5dof_plant.model import ForwardKinematicsError, Mechanism
 from pm5dof_plant.parameters import load_mechanism
 
 from .estimators import METHODS, make_estimator
+from .model_file import ModelFileError
 
 SPECS = (
     graph.ParamSpec("method", METHODS[0], "forward-kinematics estimator", choices=METHODS),
     graph.ParamSpec("tolerance", 1e-5, "Newton: stop when the step is below this (m, rad)", minimum=1e-15, maximum=1e-2),
     graph.ParamSpec("scenario", "case2", "scenario whose initial pose seeds the first Newton solve"),
+    graph.ParamSpec("model", "", "dnn, hybrid: path of the model file; empty: the shipped one"),
     graph.ParamSpec("mode", "lockstep", "lockstep: answer every sample; realtime: only the newest",
                     choices=("lockstep", "realtime")),
     graph.ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready"),
@@ -38,9 +40,13 @@ class FkNode(graph.Node):
         p = graph.declare_parameters(self, SPECS)
         self.add_on_set_parameters_callback(lambda params: graph.check_runtime_update(SPECS, params))
         self.mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
-        options = {"tolerance": p["tolerance"], "initial_guess": load_scenario(p["scenario"]).initial_pose} \
-            if p["method"] == "newton" else {}
-        self.estimator = make_estimator(p["method"], self.mechanism, **options)
+        options = {"newton": {"tolerance": p["tolerance"], "initial_guess": load_scenario(p["scenario"]).initial_pose},
+                   "dnn": {"model_path": p["model"] or None},
+                   "hybrid": {"model_path": p["model"] or None}}[p["method"]]
+        try:
+            self.estimator = make_estimator(p["method"], self.mechanism, **options)
+        except ModelFileError as exc:
+            raise graph.ParameterError(f"fk: method '{p['method']}' needs a model: {exc}") from exc
         self.method = p["method"]
         self.publisher = self.create_publisher(graph.message_class(ESTIMATE), graph.TOPICS["estimate"][0],
                                                graph.STREAM_QOS)

@@ -70,7 +70,11 @@ def library_path() -> Path:
 
 def build_library(force: bool = False) -> Path:
     """Generate and compile the model library if it is not in the cache; return its path."""
-    target = library_path()
+    return compile_functions(symbolic.build_functions, library_path(), force)
+
+
+def compile_functions(make_functions, target: Path, force: bool = False) -> Path:
+    """Generate C for ``make_functions()`` (CasADi functions) and compile it into ``target`` (cached)."""
     if target.exists() and not force:
         return target
     compiler = _compiler()
@@ -84,15 +88,15 @@ def build_library(force: bool = False) -> Path:
         with tempfile.TemporaryDirectory(dir=target.parent) as work:
             source = Path(work) / "pm5dof_model.c"
             generator = ca.CodeGenerator(source.name, {"with_header": False})
-            for function in symbolic.build_functions():
+            for function in make_functions():
                 generator.add(function)
             generator.generate(work + os.sep)
             output = Path(work) / target.name
             command = [*compiler, *_CFLAGS, str(source), "-o", str(output), "-lm"]
-            _log.info("compiling the model: %s", " ".join(command))
+            _log.info("compiling %s: %s", target.name, " ".join(command))
             result = subprocess.run(command, capture_output=True, text=True)
             if result.returncode != 0:
-                raise RuntimeError(f"compiling the model failed: {' '.join(command)}\n{result.stderr[-2000:]}")
+                raise RuntimeError(f"compiling {target.name} failed: {' '.join(command)}\n{result.stderr[-2000:]}")
             os.replace(output, target)
     return target
 

@@ -174,7 +174,8 @@ class Mechanism:
     def forward_kinematics(self, lengths, q0, tolerance: float = 1e-12, max_iterations: int = 50):
         """Newton's method on L(q) = lengths from q0: q <- q - W(q)^-1 (L(q) - lengths).
 
-        Stops when the step's largest component is below ``tolerance``; returns (q, iterations).
+        Stops when the step's largest component is below ``tolerance``; returns (q, iterations), alpha and beta
+        in (-pi, pi] (L is 2 pi periodic in both).
         Raises ForwardKinematicsError when it does not converge within ``max_iterations``.
         """
         target = _vector(lengths, "lengths")
@@ -185,6 +186,8 @@ class Mechanism:
             if not (step[0] <= tolerance or step[0] > tolerance):  # nan: a singular W or a diverged iterate
                 break
             if step[0] <= tolerance:
+                # L(q) is 2 pi periodic in alpha and beta: report the representative in (-pi, pi]
+                q[3:] = np.pi - np.mod(np.pi - q[3:], 2 * np.pi)
                 return q, iteration
         raise ForwardKinematicsError(
             f"Newton's method did not converge in {max_iterations} iterations from q0 = {np.asarray(q0)} "

@@ -1,0 +1,51 @@
+#!/usr/bin/env python3
+"""Forward kinematics along the Fig. 8 motion: Newton's iterations and the time per call of each estimator.
+
+x = 0.14 sin wt, y = 0.14 cos wt, z = -0.65 + 0.12 cos wt, alpha = beta = 0, 10 s at 1 kHz, w = 2, 6, 10 pi.
+Newton is warm-started from the previous sample with the paper's 1e-5 m tolerance; ``dnn`` and ``hybrid``
+use the model file (default: the shipped one). All are timed in the same run, call by call.
+    python benchmarks/fk_speed.py [--model FILE] [--duration 10]
+"""
+import argparse
+import math
+import time
+
+import numpy as np
+
+from pm5dof_fk import make_estimator
+from pm5dof_plant import Mechanism
+from pm5dof_trajectory import load_signal
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--model", help="model file for dnn and hybrid (default: the shipped one)")
+    parser.add_argument("--duration", type=float, default=10.0)
+    args = parser.parse_args()
+    mechanism = Mechanism()
+    times = np.arange(int(round(args.duration * 1000))) * 1e-3
+    print(f"Fig. 8 motion, {args.duration:g} s at 1 kHz; microseconds per single-sample solve() call (mean)\n")
+    print("| omega | Newton mean iterations | Newton (us) | dnn (us) | hybrid (us) | hybrid mean iterations | "
+          "max error dnn (m, rad) | max error hybrid |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for multiple in (2, 6, 10):
+        signal = load_signal("fk_motion", omega=multiple * math.pi)
+        poses, _, _ = signal.evaluate_many(times)
+        lengths = np.array([mechanism.leg_lengths(q) for q in poses])
+        row = {}
+        for method in ("newton", "dnn", "hybrid"):
+            options = {"initial_guess": poses[0]} if method == "newton" else {"model_path": args.model}
+            estimator = make_estimator(method, mechanism, **options)
+            estimates, iterations = np.empty_like(poses), np.empty(len(poses))
+            start = time.perf_counter()
+            for k, sample in enumerate(lengths):
+                estimates[k] = estimator.solve(sample)
+                iterations[k] = estimator.iterations
+            elapsed = (time.perf_counter() - start) / len(lengths) * 1e6
+            row[method] = (elapsed, iterations.mean(), np.abs(estimates - poses).max())
+        print(f"| {multiple} pi | {row['newton'][1]:.2f} | {row['newton'][0]:.1f} | {row['dnn'][0]:.1f} | "
+              f"{row['hybrid'][0]:.1f} | {row['hybrid'][1]:.2f} | {row['dnn'][2]:.2e} | {row['hybrid'][2]:.2e} |")
+
+
+if __name__ == "__main__":
+    main()

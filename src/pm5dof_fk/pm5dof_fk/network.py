@@ -1,0 +1,137 @@
+"""The forward-kinematics network of section 5.1 and its data.
+
+The paper's network is 5-30-30-20-20-20-5 with tanh hidden layers on normalised inputs and outputs; the
+input is the five leg lengths, the output the pose q. Data: poses uniform in the Table 2 region, leg lengths
+by the model's inverse kinematics (``make_dataset``).
+
+Inference does not need torch: ``NumpyNetwork`` evaluates the same weights with numpy (a few microseconds),
+so the FK node imports no torch.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+PAPER_HIDDEN = (30, 30, 20, 20, 20)
+
+
+@dataclass
+class Dataset:
+    lengths: np.ndarray   # (n, 5) network inputs (m)
+    poses: np.ndarray     # (n, 5) targets: x, y, z (m), alpha, beta (rad)
+
+
+def make_dataset(mechanism, count: int, seed: int) -> Dataset:
+    """``count`` poses uniform in the configured region (Table 2) and their leg lengths, seeded."""
+    rng = np.random.default_rng(seed)
+    poses = rng.uniform(mechanism.limits.lower, mechanism.limits.upper, size=(count, 5))
+    lengths = np.array([mechanism.leg_lengths(q) for q in poses])
+    return Dataset(lengths, poses)
+
+
+def split(dataset: Dataset, seed: int, fractions=(0.8, 0.1, 0.1)) -> tuple[Dataset, Dataset, Dataset]:
+    """Train / validation / test parts (80/10/10 as in the paper), by a seeded permutation."""
+    order = np.random.default_rng(seed).permutation(len(dataset.poses))
+    first = int(round(fractions[0] * len(order)))
+    second = first + int(round(fractions[1] * len(order)))
+    parts = (order[:first], order[first:second], order[second:])
+    return tuple(Dataset(dataset.lengths[p], dataset.poses[p]) for p in parts)
+
+
+@dataclass
+class Normalisation:
+    """Affine maps: network input = (L - input_offset) / input_scale; q = output_offset + output * output_scale."""
+
+    input_offset: np.ndarray
+    input_scale: np.ndarray
+    output_offset: np.ndarray
+    output_scale: np.ndarray
+
+    @classmethod
+    def fit(cls, dataset: Dataset, lower: np.ndarray, upper: np.ndarray) -> "Normalisation":
+        low, high = dataset.lengths.min(axis=0), dataset.lengths.max(axis=0)
+        return cls((high + low) / 2, (high - low) / 2, (upper + lower) / 2, (upper - lower) / 2)
+
+    def as_dict(self) -> dict:
+        return {k: np.asarray(v).tolist() for k, v in self.__dict__.items()}
+
+
+class NumpyNetwork:
+    """The trained MLP evaluated with numpy: ``__call__(L) -> q`` for one (5,) or a batch (n, 5) of inputs.
+
+    ``compiled()`` gives the same network as generated C (CasADi, cached by the weights' checksum) for
+    single samples: a few microseconds a call instead of numpy's per-operation overhead.
+    """
+
+    def __init__(self, weights: list[np.ndarray], biases: list[np.ndarray], normalisation: Normalisation):
+        self.weights = [np.ascontiguousarray(w, dtype=float) for w in weights]
+        self.biases = [np.ascontiguousarray(b, dtype=float) for b in biases]
+        self.norm = normalisation
+        self._in_offset, self._in_scale = np.asarray(normalisation.input_offset), np.asarray(normalisation.input_scale)
+        self._out_offset, self._out_scale = np.asarray(normalisation.output_offset), np.asarray(normalisation.output_scale)
+
+    def __call__(self, lengths) -> np.ndarray:
+        x = (np.asarray(lengths, dtype=float) - self._in_offset) / self._in_scale
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = x @ w.T + b
+            if i < last:
+                x = np.tanh(x)
+        return self._out_offset + x * self._out_scale
+
+
+    def casadi_function(self):
+        import casadi as ca
+
+        lengths = ca.SX.sym("L", 5)
+        x = (lengths - ca.DM(self._in_offset)) / ca.DM(self._in_scale)
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = ca.mtimes(ca.DM(w), x) + ca.DM(b)
+            if i < last:
+                x = ca.tanh(x)
+        q = ca.DM(self._out_offset) + x * ca.DM(self._out_scale)
+        return ca.Function("pm5dof_fk_network", [lengths], [q], ["L"], ["q"])
+
+    def compiled(self, key: str):
+        """A callable ``f(L) -> q`` in generated C; falls back to numpy where no compiler is found."""
+        import ctypes
+
+        from pm5dof_plant import compiled
+
+        function = self.casadi_function()
+        try:
+            path = compiled.compile_functions(lambda: [function], compiled.cache_dir() / f"pm5dof_fk_network_{key[:16]}.so")
+            runner = compiled.CompiledFunction(ctypes.CDLL(str(path)), function)
+        except (RuntimeError, OSError):
+            return self
+        buffer, output = runner.inputs[0], runner.outputs[0]
+
+        def evaluate(lengths):
+            lengths = np.asarray(lengths, dtype=float)
+            if lengths.ndim == 2:
+                return self(lengths)
+            buffer[:] = lengths
+            runner.run()
+            return output.copy()
+
+        return evaluate
+
+
+def torch_network(hidden=PAPER_HIDDEN):
+    """The same architecture as a torch module (float64), for training."""
+    import torch
+
+    layers, width = [], 5
+    for size in hidden:
+        layers += [torch.nn.Linear(width, size), torch.nn.Tanh()]
+        width = size
+    layers.append(torch.nn.Linear(width, 5))
+    return torch.nn.Sequential(*layers).double()
+
+
+def numpy_from_torch(module, normalisation: Normalisation) -> NumpyNetwork:
+    linear = [layer for layer in module if hasattr(layer, "weight")]
+    return NumpyNetwork([l.weight.detach().cpu().numpy().copy() for l in linear],
+                        [l.bias.detach().cpu().numpy().copy() for l in linear], normalisation)

@@ -1,0 +1,120 @@
+"""Forward kinematics: the network pipeline (data, training, model file), and the dnn / hybrid estimators."""
+import json
+
+import numpy as np
+import pytest
+
+from pm5dof_fk import ModelFileError, load_model, make_estimator
+from pm5dof_fk.model_file import save_model
+from pm5dof_fk.network import make_dataset, split
+from pm5dof_fk.training import Trainer, accuracy
+from pm5dof_plant import Mechanism
+
+
+@pytest.fixture(scope="module")
+def mechanism():
+    return Mechanism()
+
+
+@pytest.fixture(scope="module")
+def tiny(mechanism, tmp_path_factory):
+    """A small network trained for a few seconds: enough to test the pipeline, not the accuracy."""
+    trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    start = trainer.loss()
+    trainer.adam(4.0)
+    after_adam = trainer.loss()
+    trainer.levenberg_marquardt(4.0, subset=600)
+    after_lm = trainer.loss()
+    path = tmp_path_factory.mktemp("model") / "tiny.json"
+    network = trainer.numpy_network()
+    save_model(path, network, mechanism, {"hidden": [12, 12]}, {"test": accuracy(network, trainer.test, mechanism)})
+    return trainer, path, (start, after_adam, after_lm)
+
+
+def test_data_is_seeded_uniform_in_the_region_and_split_80_10_10(mechanism):
+    first, second = make_dataset(mechanism, 1000, seed=3), make_dataset(mechanism, 1000, seed=3)
+    assert np.array_equal(first.poses, second.poses) and np.array_equal(first.lengths, second.lengths)
+    assert np.all(first.poses >= mechanism.limits.lower) and np.all(first.poses <= mechanism.limits.upper)
+    assert np.allclose(first.lengths[7], mechanism.leg_lengths(first.poses[7]), rtol=0, atol=0)
+    train, validation, test = split(first, seed=4)
+    assert (len(train.poses), len(validation.poses), len(test.poses)) == (800, 100, 100)
+    together = np.vstack([train.poses, validation.poses, test.poses])
+    assert len(np.unique(together, axis=0)) == 1000
+
+
+def test_training_lowers_the_loss_in_both_phases(tiny):
+    _, _, (start, after_adam, after_lm) = tiny
+    assert after_adam < 0.2 * start
+    assert after_lm < after_adam
+
+
+def test_numpy_inference_equals_the_torch_network(tiny):
+    import torch
+
+    trainer, path, _ = tiny
+    network, info = load_model(path)
+    lengths = trainer.validation.lengths[:50]
+    with torch.no_grad():
+        scaled = torch.tensor((lengths - trainer.norm.input_offset) / trainer.norm.input_scale)
+        expected = trainer.norm.output_offset + trainer.net(scaled).numpy() * trainer.norm.output_scale
+    assert np.allclose(network(lengths), expected, rtol=0, atol=1e-13)
+    assert np.allclose(network(lengths[3]), expected[3], rtol=0, atol=1e-13)
+    assert info["recipe"]["hidden"] == [12, 12]
+
+
+def test_estimators_agree_with_the_inverse_kinematics_round_trip(tiny, mechanism):
+    _, path, _ = tiny
+    poses = make_dataset(mechanism, 200, seed=99).poses
+    lengths = np.array([mechanism.leg_lengths(q) for q in poses])
+    hybrid = make_estimator("hybrid", mechanism, model_path=path)
+    dnn = make_estimator("dnn", mechanism, model_path=path)
+    rough = dnn.solve_batch(lengths)
+    assert np.max(np.abs(rough - poses)) < 0.2            # a rough start from the tiny network
+    refined = np.array([hybrid.solve(l) for l in lengths])
+    assert np.max(np.abs(refined - poses)) <= 1e-10      # the hybrid's target
+    # Newton from the home pose each time (warm starts across unrelated poses can land on another assembly mode)
+    from_home = np.array([make_estimator("newton", mechanism, tolerance=1e-10).solve(l) for l in lengths])
+    assert np.max(np.abs(from_home - poses)) <= 1e-9
+    assert np.max(np.abs(np.array([mechanism.leg_lengths(q) for q in refined]) - lengths)) <= 1e-12
+
+
+def test_out_of_region_inputs_are_flagged(tiny, mechanism):
+    _, path, _ = tiny
+    dnn = make_estimator("dnn", mechanism, model_path=path)
+    inside = mechanism.leg_lengths([0.0, 0.0, -0.65, 0.0, 0.0])
+    dnn.solve(inside)
+    assert dnn.valid
+    dnn.solve(inside + 0.3)  # legs far longer than anything in the training data
+    assert not dnn.valid
+    batch = np.vstack([inside, inside + 0.3])
+    dnn.solve_batch(batch)
+    assert dnn.valid_batch.tolist() == [True, False] and not dnn.valid
+
+
+def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanism, tmp_path):
+    _, path, _ = tiny
+    with pytest.raises(ModelFileError, match="no forward-kinematics model here; train one with"):
+        load_model(tmp_path / "none.json")
+    broken = tmp_path / "broken.json"
+    broken.write_text(path.read_text()[:200])
+    with pytest.raises(ModelFileError, match="not a readable model file"):
+        load_model(broken)
+    body = json.loads(path.read_text())
+    body["weights"][0][0][0] += 1e-3
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps(body))
+    with pytest.raises(ModelFileError, match="do not match the file's checksum"):
+        load_model(edited)
+    body = json.loads(path.read_text())
+    body["format"] = "something-else/9"
+    other = tmp_path / "other.json"
+    other.write_text(json.dumps(body))
+    with pytest.raises(ModelFileError, match="expected 'pm5dof-fk-dnn/1'"):
+        load_model(other)
+    import dataclasses
+    wide = Mechanism(mechanism.parameters, dataclasses.replace(mechanism.limits, x=(-0.2, 0.2)))
+    with pytest.raises(ModelFileError, match="trained on the region .* retrain for this region"):
+        load_model(path, wide)
+    heavy = Mechanism(dataclasses.replace(mechanism.parameters, m3=20.0), mechanism.limits)
+    with pytest.raises(ModelFileError, match="other mechanism parameters"):
+        load_model(path, heavy)
