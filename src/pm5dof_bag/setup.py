@@ -19,6 +19,7 @@ setup(
     entry_points={
         "console_scripts": [
             "recorder = pm5dof_bag.recorder:main",
+            "pm5dof-analyze = pm5dof_bag.analyze:main",
         ],
     },
 )

@@ -68,6 +68,32 @@ def forces(run: Run) -> dict:
             "roughness": [float(v) for v in (rate.mean(axis=0) if len(rate) else np.zeros(5))]}
 
 
+def latencies(run: Run) -> dict:
+    """Per-hop latency (ms, median and 99th percentile) from the recorder's receive times of each sample's
+    messages: plant (leg_state) -> fk (estimate) -> controller (command) -> plant (plant_input), and the whole
+    cycle leg_state k -> leg_state k+1. Receive times are the recorder's, so they include its own lag."""
+    def receive(name):
+        if TOPIC[name] not in run.topics:
+            return None
+        data = run[TOPIC[name]]
+        return dict(zip(data.fields["sample"].tolist(), data.receive_times.tolist()))
+
+    legs, estimates, commands, inputs = (receive(n) for n in ("leg_state", "estimate", "command", "plant_input"))
+    result = {}
+    hops = [("leg_state->estimate", legs, estimates), ("estimate->command", estimates, commands),
+            ("command->plant_input", commands, inputs)]
+    for name, first, second in hops:
+        if first and second:
+            values = np.array([second[k] - first[k] for k in first if k in second]) / 1e6
+            if len(values):
+                result[name] = {"median": float(np.median(values)), "p99": float(np.percentile(values, 99))}
+    if legs and len(legs) > 1:
+        samples = sorted(legs)
+        cycle = np.diff([legs[k] for k in samples]) / 1e6
+        result["cycle"] = {"median": float(np.median(cycle)), "p99": float(np.percentile(cycle, 99))}
+    return result
+
+
 def summary(run: Run) -> dict:
     result = {"path": str(run.path), "partial": run.partial, "problems": run.problems,
               "samples": int(len(run[TOPIC["truth"]])), "tracking": tracking(run),
@@ -77,6 +103,7 @@ def summary(run: Run) -> dict:
     if TOPIC["command"] in run.topics:
         result["forces"] = forces(run)
         result["controllers"] = sorted(set(run[TOPIC["command"]].fields["controller"].tolist()))
+    result["latency_ms"] = latencies(run)
     if TOPIC["diagnostics"] in run.topics:
         diagnostics = run[TOPIC["diagnostics"]].fields
         result["diagnostics"] = {key: (diagnostics[key][-1].item() if hasattr(diagnostics[key][-1], "item")

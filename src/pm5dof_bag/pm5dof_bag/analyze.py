@@ -1,0 +1,134 @@
+"""pm5dof-analyze: metrics, comparisons, time series and plots of recorded runs.
+
+    pm5dof-analyze RUN [RUN ...] [--compare] [--json FILE] [--csv DIR] [--plots DIR]
+
+RUN is a run folder (with bag/), a bag folder (with metadata.yaml) or an .mcap file. For each run: RMS and max
+tracking error per coordinate and of the position norm, FK estimate error, forces and their roughness (mean
+|dF/dt|, the jitter of Fig. 13), real-time factor, per-hop latency, realtime deadline misses. ``--compare``
+puts the runs side by side (as the paper compares controllers).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pm5dof_plant.model import COORDINATES
+
+from .metrics import TOPIC, format_summary, summary
+from .reader import BagError, read_run
+
+
+def resolve(path: Path) -> Path:
+    return path / "bag" if (path / "bag").is_dir() and not (path / "metadata.yaml").exists() else path
+
+
+def label(result: dict, run) -> str:
+    custom = run.custom_data
+    if custom.get("controller"):
+        return f"{custom.get('controller')}/{custom.get('scenario', '?')}"
+    return Path(result["path"]).parent.name or result["path"]
+
+
+def extended_text(result: dict) -> str:
+    lines = [format_summary(result)]
+    if "estimation" in result:
+        lines.append("FK estimate error (estimate - truth):")
+        for name in (*COORDINATES, "position"):
+            stats = result["estimation"][name]
+            lines.append(f"  {name:<10} {stats['rms']:.4e} {stats['max']:.4e}")
+    if "forces" in result:
+        lines.append("forces per leg: RMS " + ", ".join(f"{v:.1f}" for v in result["forces"]["rms"]) + " N; roughness "
+                     + ", ".join(f"{v:.3g}" for v in result["forces"]["roughness"]) + " N/s")
+    if result.get("latency_ms"):
+        lines.append("latency (recorder receive times, ms, median / p99): " + "; ".join(
+            f"{k} {v['median']:.3f} / {v['p99']:.3f}" for k, v in result["latency_ms"].items()))
+    return "\n".join(lines)
+
+
+def compare_table(results: list[dict], labels: list[str]) -> str:
+    rows = [("position RMS (m)", lambda r: r["tracking"]["position"]["rms"]),
+            ("position max (m)", lambda r: r["tracking"]["position"]["max"]),
+            ("position mean (m)", lambda r: r["tracking"]["position"]["mean"])]
+    rows += [(f"{c} RMS", (lambda c: lambda r: r["tracking"][c]["rms"])(c)) for c in COORDINATES]
+    rows += [("FK position RMS (m)", lambda r: r.get("estimation", {}).get("position", {}).get("rms", float("nan"))),
+             ("force RMS mean (N)", lambda r: float(np.mean(r["forces"]["rms"])) if "forces" in r else float("nan")),
+             ("roughness mean (N/s)", lambda r: float(np.mean(r["forces"]["roughness"])) if "forces" in r else float("nan")),
+             ("real-time factor", lambda r: r["real_time_factor"])]
+    out = ["| metric | " + " | ".join(labels) + " |", "|---|" + "---:|" * len(labels)]
+    for name, get in rows:
+        out.append(f"| {name} | " + " | ".join(f"{get(r):.4g}" for r in results) + " |")
+    return "\n".join(out)
+
+
+def write_csv(run, folder: Path, name: str) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    truth, reference = run[TOPIC["truth"]], run[TOPIC["reference"]]
+    by_sample = {}
+    for data, prefix, field in ((reference, "ref", "q"), (truth, "q", "q")):
+        for k, values in zip(data.fields["sample"], data.fields[field]):
+            by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(COORDINATES, values)})
+    for topic, prefix, field in ((TOPIC["estimate"], "est", "q"), (TOPIC["command"], "F", "force"),
+                                 (TOPIC["plant_input"], "N", "disturbance")):
+        if topic in run.topics:
+            data = run[topic]
+            names = COORDINATES if prefix == "est" else [str(i + 1) for i in range(5)] if prefix == "F" else COORDINATES
+            for k, values in zip(data.fields["sample"], data.fields[field]):
+                by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(names, values)})
+    path = folder / f"{name}.csv"
+    columns = sorted({key for row in by_sample.values() for key in row})
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["sample", "t"] + columns)
+        for k in sorted(by_sample):
+            writer.writerow([k, k * 1e-3] + [by_sample[k].get(c, "") for c in columns])
+    return path
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="pm5dof-analyze", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("runs", nargs="+", type=Path)
+    parser.add_argument("--compare", action="store_true", help="one table with the runs side by side")
+    parser.add_argument("--json", type=Path, help="write the metrics of every run to this file")
+    parser.add_argument("--csv", type=Path, help="write each run's time series into this folder")
+    parser.add_argument("--plots", type=Path, help="write PNG figures into this folder")
+    args = parser.parse_args(argv)
+    results, runs, labels = [], [], []
+    for path in args.runs:
+        try:
+            run = read_run(resolve(path))
+            result = summary(run)
+        except (BagError, KeyError, OSError) as exc:
+            print(f"error: {path}: {exc}", file=sys.stderr)
+            return 2
+        runs.append(run)
+        results.append(result)
+        labels.append(label(result, run))
+    if args.compare and len(results) > 1:
+        print(compare_table(results, labels))
+    else:
+        for result in results:
+            print(extended_text(result) + "\n")
+    if args.json:
+        args.json.write_text(json.dumps({"runs": [dict(r, label=l) for r, l in zip(results, labels)]}, indent=2) + "\n")
+    if args.csv:
+        for run, name in zip(runs, labels):
+            write_csv(run, args.csv, name.replace("/", "_"))
+    if args.plots:
+        from .plots import plot_runs
+
+        written = plot_runs(runs, labels, args.plots)
+        print(f"wrote {len(written)} figures to {args.plots}")
+    for result in results:
+        if result["partial"]:
+            print(f"warning: {result['path']} was read only in part: " + "; ".join(result["problems"]), file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

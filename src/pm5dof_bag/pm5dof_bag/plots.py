@@ -1,0 +1,122 @@
+"""Figures of recorded runs, after the paper's: tracking (Figs. 11a/12a), tracking errors (11b/12b), control
+forces with a zoom window (13), the disturbance (10), the FK error, and the loop timing histogram."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from pm5dof_plant.model import COORDINATES
+
+from .metrics import TOPIC
+
+UNITS = ("m", "m", "m", "rad", "rad")
+
+
+def _series(run, topic, field):
+    data = run[topic]
+    order = np.argsort(data.fields["sample"]) if "sample" in data.fields else np.argsort(data.stamps)
+    return data.stamps[order] / 1e9, data.fields[field][order]
+
+
+def plot_runs(runs, labels, folder: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def save(figure, name):
+        path = folder / name
+        figure.tight_layout()
+        figure.savefig(path, dpi=110)
+        plt.close(figure)
+        written.append(path)
+
+    # tracking of each coordinate against the leading signal
+    figure, axes = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
+    t_ref, reference = _series(runs[0], TOPIC["reference"], "q")
+    for i, axis in enumerate(axes):
+        axis.plot(t_ref, reference[:, i], "k--", linewidth=1.2, label="LS (leading signal)")
+        for run, label in zip(runs, labels):
+            t, q = _series(run, TOPIC["truth"], "q")
+            axis.plot(t, q[:, i], linewidth=0.9, label=label)
+        axis.set_ylabel(f"{COORDINATES[i]} ({UNITS[i]})")
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[-1].set_xlabel("t (s)")
+    save(figure, "tracking.png")
+
+    # tracking errors
+    figure, axes = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
+    for run, label in zip(runs, labels):
+        t, q = _series(run, TOPIC["truth"], "q")
+        _, q_d = _series(run, TOPIC["reference"], "q")
+        n = min(len(q), len(q_d))
+        for i, axis in enumerate(axes):
+            axis.plot(t[:n], q[:n, i] - q_d[:n, i], linewidth=0.8, label=label)
+    for i, axis in enumerate(axes):
+        axis.set_ylabel(f"e_{COORDINATES[i]} ({UNITS[i]})")
+    axes[0].legend(fontsize=7)
+    axes[-1].set_xlabel("t (s)")
+    save(figure, "tracking_error.png")
+
+    # control forces with a zoom window
+    figure, axes = plt.subplots(len(runs), 2, figsize=(11, 2.6 * len(runs)), squeeze=False,
+                                gridspec_kw={"width_ratios": [3, 1]})
+    for row, (run, label) in enumerate(zip(runs, labels)):
+        if TOPIC["command"] not in run.topics:
+            continue
+        t, force = _series(run, TOPIC["command"], "force")
+        window = (t >= t[len(t) // 2]) & (t <= t[len(t) // 2] + 0.05)
+        for leg in range(5):
+            axes[row][0].plot(t, force[:, leg], linewidth=0.6, label=f"F{leg + 1}")
+            axes[row][1].plot(t[window], force[window, leg], linewidth=0.8)
+        axes[row][0].set_title(label, fontsize=9)
+        axes[row][0].set_ylabel("F (N)")
+        axes[row][1].set_title("zoom, 50 ms", fontsize=9)
+    axes[0][0].legend(fontsize=7, ncol=5)
+    axes[-1][0].set_xlabel("t (s)")
+    save(figure, "forces.png")
+
+    # the disturbance over the first second
+    if TOPIC["plant_input"] in runs[0].topics:
+        figure, axis = plt.subplots(figsize=(8, 3))
+        t, noise = _series(runs[0], TOPIC["plant_input"], "disturbance")
+        first = t <= 1.0
+        for i in range(3):
+            axis.plot(t[first], noise[first, i], linewidth=0.5, label=f"N_{COORDINATES[i]}")
+        axis.set_xlabel("t (s)")
+        axis.set_ylabel("N (N)")
+        axis.legend(fontsize=7)
+        save(figure, "disturbance.png")
+
+    # FK estimate error
+    figure, axis = plt.subplots(figsize=(8, 3))
+    for run, label in zip(runs, labels):
+        if TOPIC["estimate"] in run.topics:
+            t, estimate = _series(run, TOPIC["estimate"], "q")
+            _, truth = _series(run, TOPIC["truth"], "q")
+            n = min(len(estimate), len(truth))
+            axis.semilogy(t[:n], np.linalg.norm(estimate[:n, :3] - truth[:n, :3], axis=1) + 1e-18, linewidth=0.6,
+                          label=label)
+    axis.set_xlabel("t (s)")
+    axis.set_ylabel("|position estimate error| (m)")
+    axis.legend(fontsize=7)
+    save(figure, "fk_error.png")
+
+    # loop timing: the cycle between consecutive samples, wall clock
+    figure, axis = plt.subplots(figsize=(8, 3))
+    for run, label in zip(runs, labels):
+        data = run[TOPIC["leg_state"]]
+        cycle = np.diff(np.sort(data.receive_times)) / 1e6
+        if len(cycle):
+            axis.hist(cycle, bins=100, range=(0, max(3.0, float(np.percentile(cycle, 99)))), histtype="step",
+                      label=label)
+    axis.set_xlabel("time between consecutive samples (ms, wall clock)")
+    axis.set_ylabel("samples")
+    axis.legend(fontsize=7)
+    save(figure, "loop_timing.png")
+    return written

@@ -1,0 +1,113 @@
+"""Bag analysis: metrics of a bag made from known signals, the CLI's outputs and its errors."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pm5dof_bag import analyze
+from pm5dof_bag.metrics import summary
+from pm5dof_bag.reader import BagError, read_run
+from pm5dof_bag.writer import BagWriter, qos_yaml
+from pm5dof_plant import graph, wire
+
+N = 2000
+PERIOD = 1_000_000
+
+
+def make_bag(folder, rtf=0.5):
+    """Reference 0; truth with x error 1 mm, y error 2 mm sin(2 pi t), z error 0; estimate = truth + 1e-6 on
+    alpha; forces F_i = 10 i t (a ramp: |dF/dt| = 10 i N/s); received at 1/rtf of real time."""
+    writer = BagWriter(folder)
+    for name in graph.RECORDED:
+        writer.add_topic(graph.TOPICS[name][0], graph.TOPICS[name][1], qos_yaml("reliable", "volatile", 10))
+    writer.custom_data.update({"controller": "pd", "scenario": "test"})
+    t = np.arange(N) * 1e-3
+    for k in range(N):
+        stamp = k * PERIOD
+        receive = 10**18 + int(stamp / rtf)
+        error = np.array([1e-3, 2e-3 * math.sin(2 * math.pi * t[k]), 0.0, 0.0, 0.0])
+        truth = error
+        messages = {
+            "reference": dict(header=(stamp, "base"), sample=k, q=np.zeros(5), qd=np.zeros(5), qdd=np.zeros(5)),
+            "truth": dict(header=(stamp, "base"), sample=k, q=truth, qd=np.zeros(5), gamma=0.0, source="truth",
+                          valid=True, iterations=0),
+            "estimate": dict(header=(stamp, "base"), sample=k, q=truth + [0, 0, 0, 1e-6, 0], qd=np.zeros(5), gamma=0.0,
+                             source="newton", valid=True, iterations=2),
+            "command": dict(header=(stamp, "base"), sample=k, force=10.0 * np.arange(1, 6) * t[k], controller="pd"),
+            "leg_state": dict(header=(stamp, "base"), sample=k, length=np.ones(5), velocity=np.zeros(5)),
+            "clock": dict(clock=stamp),
+            "plant_input": dict(header=(stamp, "base"), sample=k, force=10.0 * np.arange(1, 6) * t[k],
+                                friction=np.zeros(5), disturbance=[100.0, -100.0, 50.0, 0.0, 0.0], command_rejected=False),
+        }
+        for name, values in messages.items():
+            topic, type_name = graph.TOPICS[name]
+            writer.write(topic, wire.encode(type_name, values), receive + 1000 * list(messages).index(name), stamp)
+    writer.write(graph.TOPICS["diagnostics"][0], wire.encode(graph.TOPICS["diagnostics"][1], dict(
+        header=(N * PERIOD, "base"), sample=N, mode="lockstep", samples=N, late_commands=0, missing_commands=0,
+        rejected_commands=0, status="finished")), 10**18 + int(N * PERIOD / rtf), N * PERIOD)
+    writer.custom_data["status"] = "finished"
+    writer.close(complete=True)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    return make_bag(tmp_path_factory.mktemp("known") / "bag")
+
+
+def test_metrics_equal_the_known_values(bag):
+    result = summary(read_run(bag))
+    tracking = result["tracking"]
+    assert tracking["x"]["rms"] == pytest.approx(1e-3, rel=1e-12) and tracking["x"]["max"] == pytest.approx(1e-3)
+    assert tracking["y"]["rms"] == pytest.approx(2e-3 / math.sqrt(2), rel=1e-3)
+    assert tracking["y"]["max"] == pytest.approx(2e-3, rel=1e-5)
+    assert tracking["z"]["rms"] == 0.0
+    assert tracking["position"]["rms"] == pytest.approx(math.sqrt(1e-6 + 2e-6), rel=1e-3)
+    assert result["estimation"]["alpha"]["max"] == pytest.approx(1e-6, rel=1e-9)
+    assert result["estimation"]["x"]["max"] == 0.0
+    assert result["forces"]["roughness"] == pytest.approx([10, 20, 30, 40, 50], rel=1e-9)
+    assert result["real_time_factor"] == pytest.approx(0.5, rel=1e-9)
+    assert result["samples"] == N and not result["partial"]
+    assert result["latency_ms"]["leg_state->estimate"]["median"] == pytest.approx((2 - 4) * 1e-3)  # by construction
+    assert result["diagnostics"]["status"] == "finished"
+
+
+def test_cli_json_round_trips_and_plots_are_written(bag, tmp_path, capsys):
+    code = analyze.main([str(bag), str(bag), "--compare", "--json", str(tmp_path / "m.json"),
+                         "--csv", str(tmp_path / "csv"), "--plots", str(tmp_path / "plots")])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "| position RMS (m) |" in printed and "pd/test" in printed
+    stored = json.loads((tmp_path / "m.json").read_text())
+    expected = json.loads(json.dumps(summary(read_run(bag))))
+    assert {k: v for k, v in stored["runs"][0].items() if k != "label"} == expected
+    rows = (tmp_path / "csv" / "pd_test.csv").read_text().splitlines()
+    assert len(rows) == N + 1 and rows[0].startswith("sample,t,")
+    for name in ("tracking", "tracking_error", "forces", "disturbance", "fk_error", "loop_timing"):
+        png = (tmp_path / "plots" / f"{name}.png").read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
+
+
+def test_bad_input_gives_clear_errors(tmp_path, bag, capsys):
+    assert analyze.main([str(tmp_path / "missing")]) == 2
+    assert "no such bag" in capsys.readouterr().err
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.mcap").write_text("hello")
+    assert analyze.main([str(foreign)]) == 2
+    assert "not an MCAP file" in capsys.readouterr().err
+    with pytest.raises(BagError, match="no .mcap file in this folder"):
+        read_run(tmp_path)
+
+
+def test_a_truncated_bag_is_read_in_part_and_said_so(bag, tmp_path, capsys):
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    data = next(bag.glob("*.mcap")).read_bytes()
+    (cut / "cut_0.mcap").write_bytes(data[: len(data) // 2])
+    run = read_run(cut)
+    assert run.partial and any("ends early" in p for p in run.problems)
+    assert 0 < len(run["/pm5dof/truth"]) < N
+    assert analyze.main([str(cut)]) == 0
+    assert "was read only in part" in capsys.readouterr().err
