@@ -1,0 +1,47 @@
+#!/usr/bin/env python3
+"""Forward-kinematics accuracy in the format of the paper's Table 3, on a fresh seeded set of poses.
+
+    python benchmarks/fk_accuracy.py [--model FILE] [--samples 10000] [--seed 2023]
+10,000 poses uniform in the Table 2 region (a seed the training never used), legs by inverse kinematics;
+max |error| and MSE per coordinate and of ||IK(q^) - L|| for ``dnn`` and ``hybrid``, next to the paper's dnn.
+"""
+import argparse
+
+import numpy as np
+
+from pm5dof_fk import make_estimator
+from pm5dof_fk.network import make_dataset
+from pm5dof_plant import Mechanism
+
+PAPER = {"x": (3.04e-6, 3.84e-13), "y": (3.50e-6, 3.32e-13), "z": (4.82e-6, 7.05e-13), "alpha": (1.32e-5, 5.06e-12),
+         "beta": (2.62e-5, 8.41e-12), "L": (6.98e-6, 3.33e-12)}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--model")
+    parser.add_argument("--samples", type=int, default=10000)
+    parser.add_argument("--seed", type=int, default=2023)
+    args = parser.parse_args()
+    mechanism = Mechanism()
+    data = make_dataset(mechanism, args.samples, args.seed)
+    results = {}
+    for method in ("dnn", "hybrid"):
+        estimator = make_estimator(method, mechanism, model_path=args.model)
+        estimate = estimator.solve_batch(data.lengths)
+        error = estimate - data.poses
+        residual = np.array([np.linalg.norm(mechanism.leg_lengths(q) - l) for q, l in zip(estimate, data.lengths)])
+        columns = {name: (np.max(np.abs(error[:, i])), np.mean(error[:, i] ** 2))
+                   for i, name in enumerate(("x", "y", "z", "alpha", "beta"))}
+        columns["L"] = (residual.max(), np.mean(residual ** 2))
+        results[method] = columns
+    print(f"{args.samples} fresh poses (seed {args.seed}); x, y, z, ||L|| in m, alpha, beta in rad\n")
+    print("| symbol | paper dnn max | paper dnn MSE | dnn max | dnn MSE | hybrid max | hybrid MSE |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for name in PAPER:
+        print(f"| {name} | {PAPER[name][0]:.2e} | {PAPER[name][1]:.2e} | {results['dnn'][name][0]:.2e} | "
+              f"{results['dnn'][name][1]:.2e} | {results['hybrid'][name][0]:.2e} | {results['hybrid'][name][1]:.2e} |")
+
+
+if __name__ == "__main__":
+    main()

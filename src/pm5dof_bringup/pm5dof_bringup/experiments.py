@@ -1,0 +1,223 @@
+"""The paper's experiments, each one command: real runs of the node graph, recorded, analysed, tabulated.
+
+    python -m pm5dof_bringup.experiments validation   # section 4, Figs. 4-5: positioning and periodic, joint PD
+    python -m pm5dof_bringup.experiments control      # section 5.3, Figs. 11-13: cases 1 and 2, three controllers
+    python -m pm5dof_bringup.experiments sweep        # Fig. 14: error against omega, feedforward vs computed torque
+    python -m pm5dof_bringup.experiments all
+Options: --out DIR (default results/), --duration S, --separate (one process per node; default: the composed
+graph, which gives the same messages in lockstep and is faster). Each experiment writes
+``<out>/<experiment>/README.md`` (the tables and the command), PNG figures, ``metrics.json``; the bags go to
+``<out>/<experiment>/runs/`` (not kept in git).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pm5dof_bag.analyze import compare_table
+from pm5dof_bag.metrics import TOPIC, summary
+from pm5dof_bag.plots import plot_runs
+from pm5dof_bag.reader import read_run
+from pm5dof_plant.model import COORDINATES
+
+CONTROLLERS = ("pd", "feedforward", "computed_torque")
+SWEEP_MULTIPLES = (1.0, 1.5, 2.0, 2.5)  # omega / (2 pi); why: the sweep's README
+
+
+def run(out: Path, args, *arguments: str):
+    """One recorded run through the launcher; returns its Run (raises with the launcher's output on failure)."""
+    if not (out / "bag" / "metadata.yaml").exists():
+        command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
+        if not args.separate:
+            command.append("--composed")
+        result = subprocess.run(command, capture_output=True, text=True)
+        if result.returncode != 0:
+            raise RuntimeError(f"run {out} failed:\n{result.stdout[-2000:]}\n{result.stderr[-2000:]}")
+    return read_run(out / "bag")
+
+
+def command_line(experiment: str, args) -> str:
+    extra = (f" --duration {args.duration:g}" if args.duration else "") + (" --separate" if args.separate else "")
+    return f"python -m pm5dof_bringup.experiments {experiment}{extra}"
+
+
+def legs_figure(runs, labels, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(2, len(runs), figsize=(6 * len(runs), 6), squeeze=False)
+    for column, (run_, label) in enumerate(zip(runs, labels)):
+        legs = run_[TOPIC["leg_state"]]
+        order = np.argsort(legs.fields["sample"])
+        t = legs.stamps[order] / 1e9
+        command = run_[TOPIC["command"]]
+        corder = np.argsort(command.fields["sample"])
+        for leg in range(5):
+            axes[0][column].plot(t, legs.fields["length"][order, leg], label=f"l{leg + 1}")
+            axes[1][column].plot(command.stamps[corder] / 1e9, command.fields["force"][corder, leg], label=f"F{leg + 1}")
+        axes[0][column].set_title(label)
+        axes[0][column].set_ylabel("leg length (m)")
+        axes[1][column].set_ylabel("axial force (N)")
+        axes[1][column].set_xlabel("t (s)")
+        axes[0][column].legend(fontsize=7, ncol=5)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+def validation(args) -> str:
+    folder = args.out / "validation"
+    runs, labels = [], []
+    for scenario, duration in (("validation_positioning", 2.0), ("validation_periodic", 8.0)):
+        runs.append(run(folder / "runs" / scenario, args, "--scenario", scenario, "--controller", "pd",
+                        "--duration", str(args.duration or duration)))
+        labels.append(scenario)
+    legs_figure(runs, labels, folder / "legs_and_forces.png")
+    results = [summary(r) for r in runs]
+    rows = ["| run | final leg lengths (m) | final forces (N) | holding forces at the target (N) | max |z error| (m) |",
+            "|---|---|---|---|---:|"]
+    from pm5dof_plant import Mechanism
+
+    mechanism = Mechanism()
+    for run_, label, result in zip(runs, labels, results):
+        legs, command = run_[TOPIC["leg_state"]], run_[TOPIC["command"]]
+        last_legs = legs.fields["length"][np.argmax(legs.fields["sample"])]
+        last_force = command.fields["force"][np.argmax(command.fields["sample"])]
+        target = run_[TOPIC["reference"]].fields["q"][np.argmax(run_[TOPIC["reference"]].fields["sample"])]
+        holding = mechanism.holding_forces(target)
+        rows.append(f"| {label} | {np.array2string(last_legs, precision=4)} | {np.array2string(last_force, precision=1)} | "
+                    f"{np.array2string(holding, precision=1)} | {result['tracking']['z']['max']:.3e} |")
+    text = ("# Section 4: the dynamic model under joint PD (Figs. 4-5)\n\n"
+            f"Command: `{command_line('validation', args)}`\n\n"
+            "Joint PD (eq. 32, Kp = 20000, Kv = 400) at 1 kHz, ideal actuation (no friction, no disturbance). "
+            "Positioning to [0, 0, -0.55, 0, 0] from rest at [0, 0, -0.6, 0, 0]; periodic z = -0.6 + 0.05 sin(pi t / 2). "
+            "Leg lengths and axial forces over time: `legs_and_forces.png` (the paper's Figs. 4 and 5 show the same "
+            "quantities from its Runge-Kutta solution and ADAMS). At rest the PD forces converge to the holding "
+            "forces W^-T G of the model, which is what a steady joint PD must deliver:\n\n" + "\n".join(rows) + "\n")
+    (folder / "README.md").write_text(text)
+    (folder / "metrics.json").write_text(json.dumps(dict(zip(labels, results)), indent=2) + "\n")
+    return text
+
+
+def control(args) -> str:
+    folder = args.out / "control"
+    parts = [("# Section 5.3: three controllers, cases 1 and 2 (Figs. 11-13)\n\n"
+              f"Command: `{command_line('control', args)}`\n\n"
+              "The section 5.3 trajectory (omega = 2 pi), Kp = 20000, Kv = 400; case 1 friction, case 2 friction and "
+              "the cutting disturbance of eq. 35. Computed torque takes its feedback from the FK node (Newton's method "
+              "here). Figures per case: `caseK/tracking.png` (11a/12a), `caseK/tracking_error.png` (11b/12b), "
+              "`caseK/forces.png` (13), `caseK/disturbance.png` (10), `caseK/fk_error.png`, `caseK/loop_timing.png`.\n")]
+    metrics = {}
+    for case in ("case1", "case2"):
+        runs = [run(folder / "runs" / f"{case}_{c}", args, "--scenario", case, "--controller", c,
+                    "--duration", str(args.duration or 10.0)) for c in CONTROLLERS]
+        results = [summary(r) for r in runs]
+        plot_runs(runs, list(CONTROLLERS), folder / case)
+        parts.append(f"\n## {case}\n\n" + compare_table(results, list(CONTROLLERS)) + "\n")
+        metrics[case] = dict(zip(CONTROLLERS, results))
+    text = "".join(parts)
+    (folder / "README.md").write_text(text)
+    (folder / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return text
+
+
+def settled_mean_error(run_, after: float = 1.0) -> float:
+    """Mean of the position error norm from ``after`` seconds on (past the start-up transient)."""
+    truth, reference = run_[TOPIC["truth"]], run_[TOPIC["reference"]]
+    q = truth.fields["q"][np.argsort(truth.fields["sample"])]
+    q_d = reference.fields["q"][np.argsort(reference.fields["sample"])]
+    keep = np.arange(len(q)) * 1e-3 >= after
+    return float(np.mean(np.linalg.norm((q - q_d)[keep, :3], axis=1)))
+
+
+def sweep(args) -> str:
+    folder = args.out / "sweep"
+    table = ["| case | omega (rad/s) | feedforward mean position error (m) | computed torque mean position error (m) |",
+             "|---|---:|---:|---:|"]
+    data = {}
+    for case in ("case1", "case2"):
+        for multiple in SWEEP_MULTIPLES:
+            omega = 2 * math.pi * multiple
+            row = {}
+            for controller in ("feedforward", "computed_torque"):
+                run_ = run(folder / "runs" / f"{case}_{controller}_{multiple:g}", args, "--scenario", case,
+                           "--controller", controller, "--omega", repr(omega), "--duration", str(args.duration or 3.0))
+                row[controller] = settled_mean_error(run_)
+            data.setdefault(case, []).append((omega, row["feedforward"], row["computed_torque"]))
+            table.append(f"| {case} | {omega:.3f} | {row['feedforward']:.4e} | {row['computed_torque']:.4e} |")
+    growth = ["| case | controller | error growth rate d(mean error)/d(omega), low to high omega (m per rad/s) |",
+              "|---|---|---|"]
+    for case, rows in data.items():
+        omegas = np.array([r[0] for r in rows])
+        for index, controller in ((1, "feedforward"), (2, "computed_torque")):
+            errors = np.array([r[index] for r in rows])
+            rates = np.diff(errors) / np.diff(omegas)
+            growth.append(f"| {case} | {controller} | " + ", ".join(f"{v:.2e}" for v in rates) + " |")
+    _sweep_figure(data, folder / "sweep.png")
+    text = ("# Fig. 14: mean position error against the signal's speed\n\n"
+            f"Command: `{command_line('sweep', args)}`\n\n"
+            f"omega = 2 pi x {', '.join(f'{m:g}' for m in SWEEP_MULTIPLES)} rad/s. Why these: the paper does not list its "
+            "omegas. The signal's amplitude does not change with omega (it stays in the Table 2 region), its velocity "
+            "grows with omega and its acceleration with omega^2. The plant starts at rest on the signal's pose while "
+            "the signal moves at 0.1 omega m/s; at 6 pi the start-up commands of computed torque exceed the 20 kN force "
+            "limit, the plant refuses them (holding the last accepted one) and the run never recovers, so the sweep "
+            "stops at 5 pi. The error is the mean of the position error norm from t = 1 s to the end of each 3 s run "
+            "(past the start-up transient).\n\n"
+            + "\n".join(table) + "\n\n" + "\n".join(growth) + "\n\nFigure: `sweep.png`.\n")
+    (folder / "README.md").write_text(text)
+    (folder / "metrics.json").write_text(json.dumps(data, indent=2) + "\n")
+    return text
+
+
+def _sweep_figure(data, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, len(data), figsize=(6 * len(data), 4), squeeze=False)
+    for axis, (case, rows) in zip(axes[0], data.items()):
+        omegas = [r[0] for r in rows]
+        axis.semilogy(omegas, [r[1] for r in rows], "o-", label="feedforward")
+        axis.semilogy(omegas, [r[2] for r in rows], "s-", label="computed torque")
+        axis.set_title(case)
+        axis.set_xlabel("omega (rad/s)")
+        axis.set_ylabel("mean position error (m)")
+        axis.legend()
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
+
+EXPERIMENTS = {"validation": validation, "control": control, "sweep": sweep}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m pm5dof_bringup.experiments", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("experiment", choices=[*EXPERIMENTS, "all"])
+    parser.add_argument("--out", type=Path, default=Path("results"))
+    parser.add_argument("--duration", type=float, help="simulated seconds per run (default: per experiment)")
+    parser.add_argument("--separate", action="store_true", help="one process per node (default: composed)")
+    args = parser.parse_args(argv)
+    names = list(EXPERIMENTS) if args.experiment == "all" else [args.experiment]
+    for name in names:
+        (args.out / name).mkdir(parents=True, exist_ok=True)
+        try:
+            print(EXPERIMENTS[name](args))
+        except RuntimeError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
