@@ -7,11 +7,6 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
-scripts/setup.sh
-set +u
 # shellcheck disable=SC1091
-source .venv/bin/activate
-# shellcheck disable=SC1091
-source install/setup.bash
-set -u
+source scripts/_env.sh
 exec python -m pm5dof_bringup.launch "$@"

@@ -28,12 +28,10 @@ SPECS = (
 )
 
 
-class RecorderNode(graph.Node):
+class RecorderNode(graph.GraphNode):
     def __init__(self):
-        super().__init__("recorder", enable_rosout=False,
-                         parameter_overrides=[graph.Parameter("start_type_description_service", value=False)])
-        p = graph.declare_parameters(self, SPECS)
-        self.add_on_set_parameters_callback(lambda params: graph.check_runtime_update(SPECS, params))
+        super().__init__("recorder", SPECS)
+        p = self.params
         if not p["output"]:
             raise graph.ParameterError("recorder: parameter 'output' (the bag folder) is required")
         try:
@@ -59,8 +57,6 @@ class RecorderNode(graph.Node):
         self.realtime = False
         self.finish_deadline = None
         self.status = "starting"
-        self.done = False
-        self.exit_code = 0
 
     def writer_for(self, name, topic):
         def write(data: bytes) -> None:

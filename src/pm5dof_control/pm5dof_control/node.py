@@ -35,17 +35,19 @@ def specs(control):
     )
 
 
-class ControllerNode(graph.Node):
+def specs_from_config(node) -> tuple:
+    """The specs with their defaults from config/control.yaml, or from the file ``control_config`` names."""
+    node.declare_parameter("control_config", "")
+    path = node.get_parameter("control_config").value or None
+    node.undeclare_parameter("control_config")
+    node.control_settings = load_control(path)
+    return specs(node.control_settings)
+
+
+class ControllerNode(graph.GraphNode):
     def __init__(self):
-        super().__init__("controller", enable_rosout=False,
-                         parameter_overrides=[graph.Parameter("start_type_description_service", value=False)])
-        # the defaults of the gains and the law come from config/control.yaml (or control_config)
-        self.declare_parameter("control_config", "")
-        control = load_control(self.get_parameter("control_config").value or None)
-        self.undeclare_parameter("control_config")
-        self.specs = specs(control)
-        p = graph.declare_parameters(self, self.specs)
-        self.add_on_set_parameters_callback(self.on_set_parameters)
+        super().__init__("controller", specs_from_config)
+        p, control = self.params, self.control_settings
         friction, _, _ = load_plant()
         scenario = load_scenario(p["scenario"])
         self.mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
@@ -67,11 +69,9 @@ class ControllerNode(graph.Node):
         self.next_sample = 0
         self.realtime = p["mode"] == "realtime"
         self.pruned = 0
-        self.done = False
-        self.exit_code = 0
 
     def on_set_parameters(self, parameters):
-        result = graph.check_runtime_update(self.specs, parameters)
+        result = super().on_set_parameters(parameters)
         if result.successful:
             for parameter in parameters:
                 if parameter.name == "controller":

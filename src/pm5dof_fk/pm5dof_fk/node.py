@@ -33,12 +33,10 @@ LEG_STATE = graph.TOPICS["leg_state"][1]
 ESTIMATE = graph.TOPICS["estimate"][1]
 
 
-class FkNode(graph.Node):
+class FkNode(graph.GraphNode):
     def __init__(self):
-        super().__init__("fk", enable_rosout=False,
-                         parameter_overrides=[graph.Parameter("start_type_description_service", value=False)])
-        p = graph.declare_parameters(self, SPECS)
-        self.add_on_set_parameters_callback(lambda params: graph.check_runtime_update(SPECS, params))
+        super().__init__("fk", SPECS)
+        p = self.params
         self.mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
         options = {"newton": {"tolerance": p["tolerance"], "initial_guess": load_scenario(p["scenario"]).initial_pose},
                    "dnn": {"model_path": p["model"] or None},
@@ -55,8 +53,6 @@ class FkNode(graph.Node):
         self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
                                     publishers={graph.TOPICS["leg_state"][0]: 1},
                                     subscribers={graph.TOPICS["estimate"][0]: 1 + int(p["with_recorder"])})
-        self.done = False
-        self.exit_code = 0
         self.published = 0   # samples answered so far
         self.warned = False
         self.end = None      # (samples of the run, deadline) once the plant has finished

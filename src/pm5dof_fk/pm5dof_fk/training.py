@@ -114,6 +114,13 @@ class Trainer:
         blocks = vmap(jacrev(single), in_dims=(None, 0))(params, x)  # dict name -> (n, 5, *shape)
         return torch.cat([blocks[n].reshape(len(x), 5, -1) for n in names], dim=2).reshape(len(x) * 5, -1)
 
+    def _normal_equations(self, x, y):
+        """(J^T J, J^T r, |r|^2) of the residuals r = net(x) - y at the current weights."""
+        jacobian = self._jacobian(x)
+        with self.torch.no_grad():
+            residual = (self.net(x) - y).reshape(-1)
+        return jacobian.T @ jacobian, jacobian.T @ residual, float(residual @ residual)
+
     def levenberg_marquardt(self, seconds: float, progress=None, subset=4000, redraw=5) -> None:
         torch = self.torch
         from torch.nn.utils import parameters_to_vector, vector_to_parameters
@@ -125,12 +132,7 @@ class Trainer:
             if step % redraw == 0:
                 index = torch.randperm(len(self.x), generator=generator)[:subset]
                 x, y = self.x[index], self.y[index]
-                jacobian = self._jacobian(x)
-                with torch.no_grad():
-                    residual = (self.net(x) - y).reshape(-1)
-                normal = jacobian.T @ jacobian
-                gradient = jacobian.T @ residual
-                current = float(residual @ residual)
+                normal, gradient, current = self._normal_equations(x, y)
             theta = parameters_to_vector(self.net.parameters()).detach()
             diagonal = torch.diagonal(normal)
             improved = False
@@ -150,12 +152,7 @@ class Trainer:
             step += 1
             if improved:
                 # the linearisation changed: rebuild the normal equations on the same subset
-                jacobian = self._jacobian(x)
-                with torch.no_grad():
-                    residual = (self.net(x) - y).reshape(-1)
-                normal = jacobian.T @ jacobian
-                gradient = jacobian.T @ residual
-                current = float(residual @ residual)
+                normal, gradient, current = self._normal_equations(x, y)
             self.lm_seconds += time.monotonic() - start
             start = time.monotonic()
             self.history.append({"phase": "lm", "seconds": self.lm_seconds, "loss": self.loss(), "mu": self.mu})

@@ -54,10 +54,26 @@ def message_class(type_name: str):
     return getattr(module, name)
 
 
-def make_node(name: str, **kwargs) -> Node:
-    """A node without rosout and the type-description service (cheaper); parameter services stay."""
-    return Node(name, enable_rosout=False,
-                parameter_overrides=[Parameter("start_type_description_service", value=False)], **kwargs)
+class GraphNode(Node):
+    """A node of the graph: without rosout and the type-description service (cheaper; the parameter services
+    stay), its parameters declared from ``specs`` with descriptors and checked on every runtime set.
+
+    ``self.params`` holds the values at start; ``done`` and ``exit_code`` are what ``run_nodes`` watches.
+    A subclass that accepts runtime changes overrides ``on_set_parameters`` (calling this one first).
+    ``specs`` may be a function of the node, for defaults that depend on another parameter.
+    """
+
+    def __init__(self, name: str, specs):
+        super().__init__(name, enable_rosout=False,
+                         parameter_overrides=[Parameter("start_type_description_service", value=False)])
+        self.specs = tuple(specs(self) if callable(specs) else specs)
+        self.params = declare_parameters(self, self.specs)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self.done = False
+        self.exit_code = 0
+
+    def on_set_parameters(self, parameters):
+        return check_runtime_update(self.specs, parameters)
 
 
 def make_executor():

@@ -41,12 +41,10 @@ SPECS = (
 TYPES = {name: type_name for name, (_, type_name) in graph.TOPICS.items()}
 
 
-class PlantNode(graph.Node):
+class PlantNode(graph.GraphNode):
     def __init__(self):
-        super().__init__("plant", enable_rosout=False,
-                         parameter_overrides=[graph.Parameter("start_type_description_service", value=False)])
-        p = graph.declare_parameters(self, SPECS)
-        self.add_on_set_parameters_callback(lambda params: graph.check_runtime_update(SPECS, params))
+        super().__init__("plant", SPECS)
+        p = self.params
         from .scenario import load_scenario
 
         parameters, limits = load_mechanism(p["mechanism_config"] or None)
@@ -82,8 +80,6 @@ class PlantNode(graph.Node):
                          topic["truth"]: recorder, topic["plant_input"]: recorder,
                          topic["clock"]: recorder})
         self.linger = 0.5  # seconds to keep serving after the end, so the latched diagnostics get out
-        self.done = False
-        self.exit_code = 0
         self.started = False
         self.waiting_since = 0.0
         self.last_command = None          # the last accepted force (held when one is refused or missing)

@@ -30,12 +30,10 @@ SPECS = (
 )
 
 
-class TrajectoryNode(graph.Node):
+class TrajectoryNode(graph.GraphNode):
     def __init__(self):
-        super().__init__("trajectory", enable_rosout=False,
-                         parameter_overrides=[graph.Parameter("start_type_description_service", value=False)])
-        p = graph.declare_parameters(self, SPECS)
-        self.add_on_set_parameters_callback(lambda params: graph.check_runtime_update(SPECS, params))
+        super().__init__("trajectory", SPECS)
+        p = self.params
         scenario = load_scenario(p["scenario"])
         self.signal = load_signal(p["signal"] or scenario.signal, omega=p["omega"] if p["omega"] >= 0 else None)
         _, _, integrator = load_plant()
@@ -55,8 +53,6 @@ class TrajectoryNode(graph.Node):
         self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
                                     subscribers={graph.TOPICS["reference"][0]: 1 + int(p["with_recorder"])})
         self.published = 0
-        self.done = False
-        self.exit_code = 0
 
     def publish_until(self, end: int) -> None:
         while self.published < min(end, self.samples):
