@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from pm5dof_control import Sample, load_control, make_law
+from pm5dof_control import Sample, make_law
 from pm5dof_control.simulation import simulate_scenario
 from pm5dof_fk import make_estimator
 from pm5dof_plant import Mechanism, WorkspaceError, limb_friction, load_plant

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import free_domain, launch, start
+from graph_helpers import free_domain, start
 
 from pm5dof_bag.reader import read_run
 from pm5dof_plant import Mechanism, graph, wire

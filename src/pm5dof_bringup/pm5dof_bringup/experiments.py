@@ -24,7 +24,6 @@ from pm5dof_bag.analyze import compare_table
 from pm5dof_bag.metrics import TOPIC, summary
 from pm5dof_bag.plots import plot_runs
 from pm5dof_bag.reader import read_run
-from pm5dof_plant.model import COORDINATES
 
 CONTROLLERS = ("pd", "feedforward", "computed_torque")
 SWEEP_MULTIPLES = (1.0, 1.5, 2.0, 2.5)  # omega / (2 pi); why: the sweep's README

@@ -79,19 +79,11 @@ class GraphNode(Node):
 def make_executor():
     """rclpy's EventsExecutor (about 3x the single-threaded executor's rate here).
 
-    rclpy 7.1.6: its ``spin()`` without a timeout never dispatches; always use ``spin_loop`` below.
+    rclpy 7.1.6: its ``spin()`` without a timeout never dispatches; ``run_nodes`` spins with a timeout.
     """
     from rclpy.experimental import EventsExecutor
 
     return EventsExecutor()
-
-
-def spin_loop(executor, done, poll=None, timeout: float = 0.01) -> None:
-    """Spin until ``done()`` is true or the context is shut down, calling ``poll()`` after each event."""
-    while rclpy.ok() and not done():
-        executor.spin_once(timeout_sec=timeout)
-        if poll is not None:
-            poll()
 
 
 class Readiness:
