@@ -118,3 +118,21 @@ def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanis
     heavy = Mechanism(dataclasses.replace(mechanism.parameters, m3=20.0), mechanism.limits)
     with pytest.raises(ModelFileError, match="other mechanism parameters"):
         load_model(path, heavy)
+
+
+def test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy(mechanism):
+    """The model file in the repository: it loads against config/mechanism.yaml, its recorded test accuracy is
+    what it does on fresh poses (within a factor 3 on the max error), and hybrid refines it to 1e-10."""
+    from pm5dof_fk.model_file import DEFAULT_MODEL
+
+    network, info = load_model(DEFAULT_MODEL, mechanism)
+    fresh = make_dataset(mechanism, 2000, seed=777)
+    estimate = network(fresh.lengths)
+    recorded = info["accuracy"]["test"]
+    for i, name in enumerate(("x", "y", "z", "alpha", "beta")):
+        measured = np.max(np.abs(estimate[:, i] - fresh.poses[:, i]))
+        assert recorded[name]["max"] / 3 < measured < 3 * recorded[name]["max"], name
+    hybrid = make_estimator("hybrid", mechanism)
+    refined = np.array([hybrid.solve(l) for l in fresh.lengths[:300]])
+    assert np.max(np.abs(refined - fresh.poses[:300])) <= 1e-10
+    assert info["recipe"]["hidden"] == [30, 30, 20, 20, 20]

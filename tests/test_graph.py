@@ -203,3 +203,16 @@ def test_ctrl_c_stops_every_node_and_finalises_the_bag(tmp_path):
     assert 1000 < len(run["/pm5dof/truth"]) < 60000
     samples = np.sort(run["/pm5dof/truth"].fields["sample"])
     assert np.array_equal(samples, np.arange(len(samples)))  # nothing lost up to the stop
+
+
+def test_composed_graph_gives_the_same_messages(runs, tmp_path):
+    """All five nodes in one process (--composed): the same messages as five processes, bit for bit."""
+    process = launch(tmp_path / "run", "--controller", "computed_torque", "--case", "2", "--duration", str(DURATION),
+                     "--seed", "7", "--composed")
+    assert process.returncode == 0, process.stdout + process.stderr
+    composed = read_run(tmp_path / "run" / "bag", keep_raw=True)
+    separate, _ = runs["computed_torque"]
+    for topic in PER_SAMPLE:
+        a = [separate[topic].raw[i] for i in np.argsort(separate[topic].stamps, kind="stable")]
+        b = [composed[topic].raw[i] for i in np.argsort(composed[topic].stamps, kind="stable")]
+        assert a == b, topic

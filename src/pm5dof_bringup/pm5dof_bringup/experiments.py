@@ -3,6 +3,7 @@
     python -m pm5dof_bringup.experiments validation   # section 4, Figs. 4-5: positioning and periodic, joint PD
     python -m pm5dof_bringup.experiments control      # section 5.3, Figs. 11-13: cases 1 and 2, three controllers
     python -m pm5dof_bringup.experiments sweep        # Fig. 14: error against omega, feedforward vs computed torque
+    python -m pm5dof_bringup.experiments fk           # section 5.1: Table 3 accuracy and Fig. 8 timing
     python -m pm5dof_bringup.experiments all
 Options: --out DIR (default results/), --duration S, --separate (one process per node; default: the composed
 graph, which gives the same messages in lockstep and is faster). Each experiment writes
@@ -43,6 +44,8 @@ def run(out: Path, args, *arguments: str):
 
 def command_line(experiment: str, args) -> str:
     extra = (f" --duration {args.duration:g}" if args.duration else "") + (" --separate" if args.separate else "")
+    if experiment == "fk":
+        extra = ""
     return f"python -m pm5dof_bringup.experiments {experiment}{extra}"
 
 
@@ -196,7 +199,25 @@ def _sweep_figure(data, path):
     plt.close(figure)
 
 
-EXPERIMENTS = {"validation": validation, "control": control, "sweep": sweep}
+def fk(args) -> str:
+    """Section 5.1: FK accuracy in Table 3's format and timing along the Fig. 8 motion (the repo's benchmarks)."""
+    from pm5dof_plant.config import config_dir
+
+    folder = args.out / "fk"
+    benchmarks = config_dir().parent / "benchmarks"
+    outputs = []
+    for script in ("fk_accuracy.py", "fk_speed.py"):
+        result = subprocess.run([sys.executable, str(benchmarks / script)], capture_output=True, text=True)
+        if result.returncode != 0:
+            raise RuntimeError(f"{script} failed:\n{result.stderr[-2000:]}")
+        outputs.append(f"`python benchmarks/{script}`\n\n{result.stdout.strip()}\n")
+    text = ("# Section 5.1: forward kinematics (Table 3, Fig. 8)\n\n"
+            f"Command: `{command_line('fk', args)}`, which runs:\n\n" + "\n".join(outputs))
+    (folder / "README.md").write_text(text)
+    return text
+
+
+EXPERIMENTS = {"validation": validation, "control": control, "sweep": sweep, "fk": fk}
 
 
 def main(argv=None) -> int:
