@@ -3,7 +3,9 @@
 The 1 kHz loop publishes pre-serialized bytes and subscribes raw (docs/rclpy-rates: the cheapest path in
 rclpy). This module writes exactly the bytes the ROS 2 CDR serializer writes (XCDR1 little-endian,
 encapsulation ``00 01 00 00``, each primitive aligned to its size from the start of the payload), except that
-padding bytes are zero (rclpy leaves them uninitialised), so equal messages give equal bytes.
+padding bytes are zero (rclpy leaves them uninitialised), so equal messages give equal bytes, and the payload is
+padded to a multiple of 4 bytes, as Fast DDS pads it when it sends a message between processes (delivered
+within a process it is not): so a message is recorded with the same bytes whichever way it travelled.
 ``tests/test_wire.py`` checks both directions against ``rclpy.serialization``.
 
 A message is described by a tuple of (field, kind) with kinds ``header``, ``u64``, ``u32``, ``f64``, ``f64x5``,
@@ -79,6 +81,7 @@ def _encode_generic(type_name: str, values: dict) -> bytes:
             put(array.tobytes(), 8)
         else:
             put(struct.pack(_FORMATS[kind], value), _SIZES[kind])
+    out.extend(b"\x00" * _pad(len(out), 4))
     return bytes(out)
 
 
@@ -208,6 +211,7 @@ def encode(type_name: str, values: dict) -> bytes:
     out += packer.pack(*args)
     if tail:
         _tail_encode(out, end, tail, values)
+    out += b"\x00" * _pad(len(out), 4)
     return bytes(out)
 
 
