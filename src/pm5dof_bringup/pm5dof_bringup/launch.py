@@ -1,7 +1,7 @@
 """Start a run: the five nodes as separate processes over DDS, supervised until the end, then a summary.
 
     scripts/run.sh [--controller pd|feedforward|computed_torque] [--case 1|2] [--duration S] [--omega W]
-                   [--mode lockstep|realtime] [--fk newton] [--seed N] [--out DIR]
+                   [--mode lockstep|realtime] [--fk newton|dnn|hybrid] [--seed N] [--out DIR] [--composed]
 
 The trajectory is checked before anything starts. Each node's output goes to ``<out>/logs/<node>.log``;
 the bag to ``<out>/bag``. If any node fails, the others are stopped and the exit code is non-zero; Ctrl-C
