@@ -48,6 +48,15 @@ def test_training_lowers_the_loss_in_both_phases(tiny):
     assert after_lm < after_adam
 
 
+def test_training_can_start_from_a_model_file(tiny, mechanism):
+    trainer, path, _ = tiny
+    network, _ = load_model(path)
+    fresh = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    assert fresh.loss() > 2 * trainer.loss()
+    fresh.initialise_from(network)
+    assert fresh.loss() == pytest.approx(trainer.loss(), rel=1e-12)
+
+
 def test_numpy_inference_equals_the_torch_network(tiny):
     import torch
 

@@ -1,6 +1,6 @@
 """Train the forward-kinematics network (section 5.1) with torch on CPU, resumable.
 
-    python -m pm5dof_fk.training --out MODEL.pt [--adam-minutes 5] [--lm-minutes 30] [--resume]
+    python -m pm5dof_fk.training --out MODEL.json [--adam-minutes 5] [--lm-minutes 30] [--resume | --init-from FILE]
                                  [--samples 100000] [--seed 1] [--hidden 30 30 20 20 20] [--threads 2]
 
 Recipe (recorded in the model file): 100,000 poses uniform in the Table 2 region, leg lengths by inverse
@@ -72,6 +72,18 @@ class Trainer:
         self.net.load_state_dict(state["net"])
         self.history, self.adam_seconds, self.lm_seconds, self.mu = (state["history"], state["adam_seconds"],
                                                                      state["lm_seconds"], state["mu"])
+
+    def initialise_from(self, network) -> None:
+        """Start from the weights of a model file's network (same architecture), e.g. the shipped one."""
+        torch = self.torch
+        linear = [layer for layer in self.net if hasattr(layer, "weight")]
+        shapes = [tuple(layer.weight.shape) for layer in linear]
+        if shapes != [w.shape for w in network.weights]:
+            raise ValueError(f"the model's layers {[w.shape for w in network.weights]} do not match {shapes}")
+        with torch.no_grad():
+            for layer, weight, bias in zip(linear, network.weights, network.biases):
+                layer.weight.copy_(torch.tensor(weight))
+                layer.bias.copy_(torch.tensor(bias))
 
     def loss(self) -> float:
         with self.torch.no_grad():
@@ -174,6 +186,8 @@ def main(argv=None) -> int:
     parser.add_argument("--hidden", type=int, nargs="+", default=list(PAPER_HIDDEN))
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--resume", action="store_true", help="continue from OUT.checkpoint")
+    parser.add_argument("--init-from", type=Path,
+                        help="start from the weights of this model file (e.g. the shipped one) instead of at random")
     args = parser.parse_args(argv)
     from tqdm import tqdm
 
@@ -189,6 +203,10 @@ def main(argv=None) -> int:
             print(f"error: --resume: no checkpoint at {checkpoint}", file=sys.stderr)
             return 2
         trainer.load(torch.load(checkpoint, weights_only=False))
+    elif args.init_from:
+        from .model_file import load_model
+
+        trainer.initialise_from(load_model(args.init_from, trainer.mechanism)[0])
     total = 60 * (args.adam_minutes + args.lm_minutes)
     bar = tqdm(total=round(total), unit="s", desc="training", file=sys.stderr, mininterval=5, disable=None)
     last_save = [time.monotonic()]
