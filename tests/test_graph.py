@@ -18,6 +18,11 @@ PER_SAMPLE = ("/pm5dof/reference", "/pm5dof/leg_state", "/pm5dof/estimate", "/pm
               "/pm5dof/plant_input", "/clock")
 
 
+def ordered_raw(run, topic):
+    """The recorded bytes of a topic in stamp order."""
+    return [run[topic].raw[i] for i in np.argsort(run[topic].stamps, kind="stable")]
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     """One 1 s lockstep run of case 2 per controller, and a second computed-torque run for determinism."""
@@ -51,9 +56,7 @@ def test_same_seed_gives_the_same_messages_bit_for_bit(runs):
     first, _ = runs["computed_torque"]
     second, _ = runs["computed_torque_again"]
     for topic in PER_SAMPLE:
-        a = [first[topic].raw[i] for i in np.argsort(first[topic].stamps, kind="stable")]
-        b = [second[topic].raw[i] for i in np.argsort(second[topic].stamps, kind="stable")]
-        assert a == b, f"{topic} differs between two runs with the same seed"
+        assert ordered_raw(first, topic) == ordered_raw(second, topic), f"{topic} differs between two runs with the same seed"
 
 
 def test_graph_equals_the_plain_python_loop(runs):
@@ -213,6 +216,4 @@ def test_composed_graph_gives_the_same_messages(runs, tmp_path):
     composed = read_run(tmp_path / "run" / "bag", keep_raw=True)
     separate, _ = runs["computed_torque"]
     for topic in PER_SAMPLE:
-        a = [separate[topic].raw[i] for i in np.argsort(separate[topic].stamps, kind="stable")]
-        b = [composed[topic].raw[i] for i in np.argsort(composed[topic].stamps, kind="stable")]
-        assert a == b, topic
+        assert ordered_raw(separate, topic) == ordered_raw(composed, topic), topic

@@ -24,7 +24,7 @@ SPECS = (
     graph.ParamSpec("run_info", "{}", "JSON object stored in the bag metadata (custom_data)"),
     graph.ParamSpec("finish_timeout", 10.0, "seconds to wait for the last messages after the plant's end",
                     minimum=0.0, maximum=600.0),
-    graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
+    graph.START_TIMEOUT,
 )
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from pm5dof_bag.analyze import compare_table
-from pm5dof_bag.metrics import TOPIC, summary
+from pm5dof_bag.metrics import TOPIC, aligned, summary
 from pm5dof_bag.plots import plot_runs
 from pm5dof_bag.reader import read_run
 
@@ -133,10 +133,8 @@ def control(args) -> str:
 
 def settled_mean_error(run_, after: float = 1.0) -> float:
     """Mean of the position error norm from ``after`` seconds on (past the start-up transient)."""
-    truth, reference = run_[TOPIC["truth"]], run_[TOPIC["reference"]]
-    q = truth.fields["q"][np.argsort(truth.fields["sample"])]
-    q_d = reference.fields["q"][np.argsort(reference.fields["sample"])]
-    keep = np.arange(len(q)) * 1e-3 >= after
+    samples, q, q_d = aligned(run_, "truth", "q", "reference", "q")
+    keep = samples * 1e-3 >= after
     return float(np.mean(np.linalg.norm((q - q_d)[keep, :3], axis=1)))
 
 

@@ -26,11 +26,10 @@ def specs(control):
         graph.ParamSpec("kp", control.kp, "position gain Kp", minimum=0.0, maximum=1e9),
         graph.ParamSpec("kv", control.kv, "velocity gain Kv", minimum=0.0, maximum=1e9),
         graph.ParamSpec("scenario", "case2", "scenario of config/scenarios.yaml: is friction compensated"),
-        graph.ParamSpec("mode", "lockstep", "lockstep: answer every sample in order; realtime: only the newest",
-                        choices=("lockstep", "realtime")),
-        graph.ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready"),
-        graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
-        graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
+        graph.mode_spec("lockstep: answer every sample in order; realtime: only the newest"),
+        graph.WITH_RECORDER,
+        graph.START_TIMEOUT,
+        graph.MECHANISM_CONFIG,
         graph.ParamSpec("control_config", "", "path of a control params file; empty: config/control.yaml"),
     )
 

@@ -23,11 +23,10 @@ SPECS = (
     graph.ParamSpec("tolerance", 1e-5, "Newton: stop when the step is below this (m, rad)", minimum=1e-15, maximum=1e-2),
     graph.ParamSpec("scenario", "case2", "scenario whose initial pose seeds the first Newton solve"),
     graph.ParamSpec("model", "", "dnn, hybrid: path of the model file; empty: the shipped one"),
-    graph.ParamSpec("mode", "lockstep", "lockstep: answer every sample; realtime: only the newest",
-                    choices=("lockstep", "realtime")),
-    graph.ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready"),
-    graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
-    graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
+    graph.mode_spec("lockstep: answer every sample; realtime: only the newest"),
+    graph.WITH_RECORDER,
+    graph.START_TIMEOUT,
+    graph.MECHANISM_CONFIG,
 )
 LEG_STATE = graph.TOPICS["leg_state"][1]
 ESTIMATE = graph.TOPICS["estimate"][1]

@@ -189,6 +189,16 @@ class ParamSpec:
         return None
 
 
+# Parameters that several nodes share, declared once here.
+START_TIMEOUT = ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0)
+WITH_RECORDER = ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready")
+MECHANISM_CONFIG = ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml")
+
+
+def mode_spec(description: str) -> ParamSpec:
+    return ParamSpec("mode", "lockstep", description, choices=("lockstep", "realtime"))
+
+
 def declare_parameters(node: Node, specs) -> dict:
     """Declare ``specs`` on ``node`` with descriptors; return their values, or raise ParameterError.
 

@@ -24,17 +24,16 @@ from .parameters import load_mechanism, load_plant
 from .plant import Plant
 
 SPECS = (
-    graph.ParamSpec("mode", "lockstep", "lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz",
-                    choices=("lockstep", "realtime")),
+    graph.mode_spec("lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz"),
     graph.ParamSpec("scenario", "case2", "a scenario of config/scenarios.yaml (initial pose, friction, disturbance)"),
     graph.ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
     graph.ParamSpec("seed", -1, "disturbance seed; -1 takes config/plant.yaml disturbance.seed", minimum=-1),
     graph.ParamSpec("command_timeout", 5.0, "lockstep: seconds to wait for a command before giving up",
                     minimum=0.01, maximum=600.0),
-    graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the other nodes at start", minimum=0.1, maximum=600.0),
+    graph.START_TIMEOUT,
     graph.ParamSpec("wait_for", ["fk", "controller", "trajectory", "recorder"],
                     "nodes whose readiness the plant waits for before sample 0"),
-    graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
+    graph.MECHANISM_CONFIG,
     graph.ParamSpec("plant_config", "", "path of a plant params file; empty: config/plant.yaml"),
     graph.ParamSpec("progress_period", 1.0, "simulated seconds between progress lines on stdout", minimum=0.0),
 )

@@ -9,7 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 from . import compiled
-from .friction import limb_friction
 from .model import Mechanism
 from .parameters import FrictionParameters, IntegratorParameters
 
@@ -43,18 +42,10 @@ class Plant:
     def time(self) -> float:
         return self.k * self.sample_period
 
-    def leg_state(self) -> tuple[np.ndarray, np.ndarray]:
-        """Measured (L, Ldot) at the current sample."""
-        return self.mechanism.leg_state(self.q, self.qd)
-
     def measure(self) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         """(L, Ldot, gamma, friction) at the current state, in one generated-C call."""
         lengths, rates, gamma, friction = self._outputs(self.q, self.qd, self._p, self._fp)
         return lengths, rates, float(gamma[0]), friction
-
-    def friction_force(self) -> np.ndarray:
-        """Limb friction at the current state (what PlantInput reports for t_k)."""
-        return limb_friction(self.leg_state()[1], self.friction)
 
     def step(self, force, disturbance=None) -> None:
         """Advance from t_k to t_k+1 with ``force`` (leg forces, N) and ``disturbance`` (N) held."""

@@ -24,9 +24,9 @@ SPECS = (
     graph.ParamSpec("omega", -1.0, "angular frequency (rad/s); negative: the signal's own", minimum=-1.0, maximum=1e6),
     graph.ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
     graph.ParamSpec("lead", 2000, "samples published ahead of the plant", minimum=200, maximum=5000),
-    graph.ParamSpec("with_recorder", True, "wait for the recorder to subscribe before reporting ready"),
-    graph.ParamSpec("start_timeout", 60.0, "seconds to wait for the graph at start", minimum=0.1, maximum=600.0),
-    graph.ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
+    graph.WITH_RECORDER,
+    graph.START_TIMEOUT,
+    graph.MECHANISM_CONFIG,
 )
 
 
