@@ -25,10 +25,12 @@ def tiny(mechanism, tmp_path_factory):
     after_adam = trainer.loss()
     trainer.levenberg_marquardt(4.0, subset=600)
     after_lm = trainer.loss()
+    trainer.full_batch_levenberg_marquardt(3.0, preconditioner_subset=600)
+    after_full = trainer.loss()
     path = tmp_path_factory.mktemp("model") / "tiny.json"
     network = trainer.numpy_network()
     save_model(path, network, mechanism, {"hidden": [12, 12]}, {"test": accuracy(network, trainer.test, mechanism)})
-    return trainer, path, (start, after_adam, after_lm)
+    return trainer, path, (start, after_adam, after_lm, after_full)
 
 
 def test_data_is_seeded_uniform_in_the_region_and_split_80_10_10(mechanism):
@@ -42,10 +44,27 @@ def test_data_is_seeded_uniform_in_the_region_and_split_80_10_10(mechanism):
     assert len(np.unique(together, axis=0)) == 1000
 
 
-def test_training_lowers_the_loss_in_both_phases(tiny):
-    _, _, (start, after_adam, after_lm) = tiny
+def test_training_lowers_the_loss_in_every_phase(tiny):
+    trainer, _, (start, after_adam, after_lm, after_full) = tiny
     assert after_adam < 0.2 * start
     assert after_lm < after_adam
+    assert after_full < after_lm
+    full = [entry["loss"] for entry in trainer.history if entry["phase"] == "full_lm"]
+    assert len(full) >= 3 and all(b <= a for a, b in zip(full, full[1:]))  # every full-batch step is a descent
+
+
+def test_preconditioned_cg_solves_the_system():
+    import torch
+
+    from pm5dof_fk.training import _preconditioned_cg
+
+    rng = np.random.default_rng(3)
+    basis = rng.standard_normal((40, 40))
+    matrix = torch.tensor(basis @ basis.T + 40 * np.eye(40))
+    rhs = torch.tensor(rng.standard_normal(40))
+    approximate = matrix + torch.tensor(np.diag(rng.uniform(0, 5, 40)))  # a nearby matrix as preconditioner
+    solution = _preconditioned_cg(lambda v: matrix @ v, rhs, torch.linalg.cholesky(approximate), 40, 1e-12)
+    assert torch.allclose(matrix @ solution, rhs, rtol=0, atol=1e-9)
 
 
 def test_training_can_start_from_a_model_file(tiny, mechanism):

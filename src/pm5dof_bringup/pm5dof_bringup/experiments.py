@@ -4,6 +4,7 @@
     python -m pm5dof_bringup.experiments control      # section 5.3, Figs. 11-13: cases 1 and 2, three controllers
     python -m pm5dof_bringup.experiments sweep        # Fig. 14: error against omega, feedforward vs computed torque
     python -m pm5dof_bringup.experiments fk           # section 5.1: Table 3 accuracy and Fig. 8 timing
+    python -m pm5dof_bringup.experiments mujoco       # section 4's ADAMS check with MuJoCo (pm5dof_mujoco.validation)
     python -m pm5dof_bringup.experiments all
 Options: --out DIR (default results/), --duration S, --separate (one process per node; default: the composed
 graph, which gives the same messages in lockstep and is faster). Each experiment writes
@@ -215,7 +216,16 @@ def fk(args) -> str:
     return text
 
 
-EXPERIMENTS = {"validation": validation, "control": control, "sweep": sweep, "fk": fk}
+def mujoco(args) -> str:
+    """The model against MuJoCo: ``python -m pm5dof_mujoco.validation --out <out>/mujoco``."""
+    result = subprocess.run([sys.executable, "-m", "pm5dof_mujoco.validation", "--out", str(args.out / "mujoco")],
+                            capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"pm5dof_mujoco.validation failed:\n{result.stderr[-2000:]}")
+    return result.stdout
+
+
+EXPERIMENTS = {"validation": validation, "control": control, "sweep": sweep, "fk": fk, "mujoco": mujoco}
 
 
 def main(argv=None) -> int:

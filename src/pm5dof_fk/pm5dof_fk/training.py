@@ -7,8 +7,11 @@ Recipe (recorded in the model file): 100,000 poses uniform in the Table 2 region
 kinematics, 80/10/10 train/validation/test; inputs and outputs scaled to [-1, 1]; float64. Phase 1, Adam with
 a decaying learning rate on mini-batches. Phase 2, Levenberg-Marquardt (as MATLAB's trainlm): Gauss-Newton
 steps ``(J^T J + mu I) d = -J^T r`` on a random subset of the training set (redrawn every few steps, so the
-dense 2,675 x 2,675 system stays cheap), ``mu`` shrunk on success and grown on failure. A checkpoint is
-written after every phase step group; ``--resume`` continues from it.
+dense 2,675 x 2,675 system stays cheap), ``mu`` shrunk on success and grown on failure. Phase 3, the same
+Levenberg-Marquardt step on the whole training set, solved by conjugate gradients preconditioned with the subset
+matrix (``full_batch_levenberg_marquardt``): phase 2 stalls at the loss where a step that helps its subset hurts
+the rest, phase 3 does not. A checkpoint is written every 30 s; ``--resume`` continues from it, ``--init-from``
+starts from a model file's weights (its recipe is kept under ``initialised_from``).
 """
 from __future__ import annotations
 
@@ -57,12 +60,16 @@ class Trainer:
         self.history: list[dict] = []
         self.adam_seconds = 0.0
         self.lm_seconds = 0.0
+        self.full_lm_seconds = 0.0
         self.mu = 1e-3
+        self.full_mu = 1e-6
+        self.initialised_from = None  # the recipe of the model file training started from, if any
 
     # ------------------------------------------------------------------ checkpoints
     def state(self) -> dict:
         return {"net": self.net.state_dict(), "history": self.history, "adam_seconds": self.adam_seconds,
-                "lm_seconds": self.lm_seconds, "mu": self.mu, "seed": self.seed, "hidden": self.hidden,
+                "lm_seconds": self.lm_seconds, "mu": self.mu, "full_lm_seconds": self.full_lm_seconds,
+                "full_mu": self.full_mu, "initialised_from": self.initialised_from, "seed": self.seed, "hidden": self.hidden,
                 "samples": self.samples}
 
     def load(self, state: dict) -> None:
@@ -72,6 +79,9 @@ class Trainer:
         self.net.load_state_dict(state["net"])
         self.history, self.adam_seconds, self.lm_seconds, self.mu = (state["history"], state["adam_seconds"],
                                                                      state["lm_seconds"], state["mu"])
+        self.full_lm_seconds = state.get("full_lm_seconds", 0.0)
+        self.full_mu = state.get("full_mu", 1e-6)
+        self.initialised_from = state.get("initialised_from")
 
     def initialise_from(self, network) -> None:
         """Start from the weights of a model file's network (same architecture), e.g. the shipped one."""
@@ -171,8 +181,122 @@ class Trainer:
             if progress:
                 progress(self.history[-1])
 
+    # ------------------------------------------------------------------ phase 3: full-batch LM by preconditioned CG
+    def _flat_model(self, x):
+        """theta -> net(x) flattened, for torch.func's jvp / vjp on the flat parameter vector."""
+        from torch.func import functional_call
+
+        names = [n for n, _ in self.net.named_parameters()]
+        shapes = [p.shape for _, p in self.net.named_parameters()]
+        sizes = [p.numel() for _, p in self.net.named_parameters()]
+
+        def model(theta):
+            pieces = self.torch.split(theta, sizes)
+            return functional_call(self.net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes)},
+                                   (x,)).reshape(-1)
+
+        return model
+
+    def full_batch_levenberg_marquardt(self, seconds: float, progress=None, preconditioner_subset=4000,
+                                       refresh=10, cg_iterations=25, cg_tolerance=1e-3) -> None:
+        """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG.
+
+        The step solves ``(J^T J + mu D) d = -J^T r`` over all 80,000 samples without forming J: conjugate
+        gradients need only products ``J^T (J v)`` (a forward-mode and a reverse-mode pass, ~0.1 s). The
+        preconditioner is the subset matrix of phase 2 scaled to the full set, ``(N/n) J_s^T J_s + mu D``, with
+        D its diagonal, Cholesky-factored, refreshed every ``refresh`` steps; it makes a step converge in
+        10-25 CG iterations. Unlike phase 2 every accepted step lowers the full training loss, so there is no
+        subset-overfitting floor.
+        """
+        torch = self.torch
+        from torch.func import jvp, vjp
+        from torch.nn.utils import parameters_to_vector, vector_to_parameters
+
+        generator = torch.Generator().manual_seed(self.seed + 7 + len(self.history))
+        model = self._flat_model(self.x)
+        target = self.y.reshape(-1)
+        theta = parameters_to_vector(self.net.parameters()).detach().clone()
+        start = time.monotonic()
+        step = 0
+        while self.full_lm_seconds < seconds:
+            if step % refresh == 0:
+                vector_to_parameters(theta, self.net.parameters())
+                index = torch.randperm(len(self.x), generator=generator)[:preconditioner_subset]
+                jacobian = self._jacobian(self.x[index])
+                approximate = (jacobian.T @ jacobian) * (len(self.x) / len(index))
+                del jacobian
+                diagonal = torch.diagonal(approximate).clone() + 1e-12
+            output, vjp_fn = vjp(model, theta)
+            residual = output.detach() - target
+            gradient = vjp_fn(residual)[0]
+            current = float(residual @ residual)
+
+            def normal_product(v):
+                return vjp_fn(jvp(model, (theta,), (v,))[1])[0] + self.full_mu * diagonal * v
+
+            improved = False
+            for _ in range(8):
+                factor = torch.linalg.cholesky(approximate + self.full_mu * torch.diag(diagonal))
+                delta = _preconditioned_cg(normal_product, -gradient, factor, cg_iterations, cg_tolerance)
+                with torch.no_grad():
+                    trial = model(theta + delta) - target
+                if float(trial @ trial) < current:
+                    theta = theta + delta
+                    self.full_mu = max(self.full_mu / 3, 1e-10)
+                    improved = True
+                    break
+                self.full_mu = min(self.full_mu * 10, 1e10)
+            step += 1
+            if not improved:
+                step = refresh * (step // refresh + 1)  # stuck: refresh the preconditioner
+            vector_to_parameters(theta, self.net.parameters())
+            self.full_lm_seconds += time.monotonic() - start
+            start = time.monotonic()
+            self.history.append({"phase": "full_lm", "seconds": self.full_lm_seconds, "loss": self.loss(),
+                                 "mu": self.full_mu})
+            if progress:
+                progress(self.history[-1])
+
     def numpy_network(self):
         return numpy_from_torch(self.net, self.norm)
+
+
+def _stages(history) -> list[dict]:
+    """What each phase bought: its seconds and the training loss at its end (the recipe's record)."""
+    stages: list[dict] = []
+    for entry in history:
+        if not stages or stages[-1]["phase"] != entry["phase"]:
+            stages.append({"phase": entry["phase"], "seconds": 0.0, "loss": entry["loss"]})
+        stages[-1]["seconds"], stages[-1]["loss"] = entry["seconds"], entry["loss"]
+    return stages
+
+
+def _preconditioned_cg(product, rhs, cholesky_factor, iterations, tolerance):
+    """Solve ``A d = rhs`` (A symmetric positive definite, given by ``product``) by CG preconditioned with the
+    Cholesky factor of an approximation of A; stops at ``tolerance`` relative residual."""
+    import torch
+
+    def precondition(v):
+        return torch.cholesky_solve(v.unsqueeze(1), cholesky_factor).squeeze(1)
+
+    solution = torch.zeros_like(rhs)
+    residual = rhs.clone()
+    z = precondition(residual)
+    direction = z.clone()
+    rz = residual @ z
+    initial = float(residual.norm())
+    for _ in range(iterations):
+        product_direction = product(direction)
+        step = rz / (direction @ product_direction)
+        solution += step * direction
+        residual -= step * product_direction
+        if float(residual.norm()) <= tolerance * initial:
+            break
+        z = precondition(residual)
+        rz_next = residual @ z
+        direction = z + (rz_next / rz) * direction
+        rz = rz_next
+    return solution
 
 
 def main(argv=None) -> int:
@@ -180,7 +304,10 @@ def main(argv=None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, required=True, help="the model file to write")
     parser.add_argument("--adam-minutes", type=float, default=5.0)
-    parser.add_argument("--lm-minutes", type=float, default=30.0)
+    parser.add_argument("--lm-minutes", type=float, default=30.0,
+                        help="phase 2: Levenberg-Marquardt on 4000-sample subsets")
+    parser.add_argument("--full-lm-minutes", type=float, default=0.0,
+                        help="phase 3: Levenberg-Marquardt on the whole training set (preconditioned CG)")
     parser.add_argument("--samples", type=int, default=100_000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--hidden", type=int, nargs="+", default=list(PAPER_HIDDEN))
@@ -206,13 +333,15 @@ def main(argv=None) -> int:
     elif args.init_from:
         from .model_file import load_model
 
-        trainer.initialise_from(load_model(args.init_from, trainer.mechanism)[0])
-    total = 60 * (args.adam_minutes + args.lm_minutes)
+        initial, initial_info = load_model(args.init_from, trainer.mechanism)
+        trainer.initialise_from(initial)
+        trainer.initialised_from = {"file": args.init_from.name, "recipe": initial_info.get("recipe")}
+    total = 60 * (args.adam_minutes + args.lm_minutes + args.full_lm_minutes)
     bar = tqdm(total=round(total), unit="s", desc="training", file=sys.stderr, mininterval=5, disable=None)
     last_save = [time.monotonic()]
 
     def progress(entry):
-        bar.n = round(trainer.adam_seconds + trainer.lm_seconds)
+        bar.n = round(trainer.adam_seconds + trainer.lm_seconds + trainer.full_lm_seconds)
         bar.set_postfix(phase=entry["phase"], loss=f"{entry['loss']:.3e}")
         bar.refresh()
         if time.monotonic() - last_save[0] > 30:
@@ -221,12 +350,16 @@ def main(argv=None) -> int:
 
     trainer.adam(60 * args.adam_minutes, progress)
     trainer.levenberg_marquardt(60 * args.lm_minutes, progress)
+    trainer.full_batch_levenberg_marquardt(60 * args.full_lm_minutes, progress)
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
     recipe = {"samples": args.samples, "split": [0.8, 0.1, 0.1], "seed": args.seed, "hidden": list(args.hidden),
               "activation": "tanh", "dtype": "float64", "adam_seconds": trainer.adam_seconds,
-              "lm_seconds": trainer.lm_seconds, "lm_subset": 4000, "final_loss": trainer.loss()}
+              "lm_seconds": trainer.lm_seconds, "lm_subset": 4000, "full_lm_seconds": trainer.full_lm_seconds,
+              "final_loss": trainer.loss(), "stages": _stages(trainer.history)}
+    if trainer.initialised_from:
+        recipe["initialised_from"] = trainer.initialised_from
     test = accuracy(network, trainer.test, trainer.mechanism)
     save_model(args.out, network, trainer.mechanism, recipe, {"test": test})
     print(f"wrote {args.out}; test-set max errors: " + ", ".join(f"{k} {v['max']:.2e}" for k, v in test.items()))
