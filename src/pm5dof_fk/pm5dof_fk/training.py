@@ -308,6 +308,10 @@ def main(argv=None) -> int:
                         help="phase 2: Levenberg-Marquardt on 4000-sample subsets")
     parser.add_argument("--full-lm-minutes", type=float, default=0.0,
                         help="phase 3: Levenberg-Marquardt on the whole training set (preconditioned CG)")
+    parser.add_argument("--cg-iterations", type=int, default=25, help="phase 3: CG iterations per step at most")
+    parser.add_argument("--preconditioner-subset", type=int, default=4000,
+                        help="phase 3: samples of the preconditioner matrix")
+    parser.add_argument("--refresh", type=int, default=10, help="phase 3: steps between preconditioner rebuilds")
     parser.add_argument("--samples", type=int, default=100_000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--hidden", type=int, nargs="+", default=list(PAPER_HIDDEN))
@@ -350,13 +354,16 @@ def main(argv=None) -> int:
 
     trainer.adam(60 * args.adam_minutes, progress)
     trainer.levenberg_marquardt(60 * args.lm_minutes, progress)
-    trainer.full_batch_levenberg_marquardt(60 * args.full_lm_minutes, progress)
+    trainer.full_batch_levenberg_marquardt(60 * args.full_lm_minutes, progress, args.preconditioner_subset,
+                                           args.refresh, args.cg_iterations)
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
     recipe = {"samples": args.samples, "split": [0.8, 0.1, 0.1], "seed": args.seed, "hidden": list(args.hidden),
               "activation": "tanh", "dtype": "float64", "adam_seconds": trainer.adam_seconds,
               "lm_seconds": trainer.lm_seconds, "lm_subset": 4000, "full_lm_seconds": trainer.full_lm_seconds,
+              "full_lm": {"cg_iterations": args.cg_iterations, "preconditioner_subset": args.preconditioner_subset,
+                          "refresh": args.refresh},
               "final_loss": trainer.loss(), "stages": _stages(trainer.history)}
     if trainer.initialised_from:
         recipe["initialised_from"] = trainer.initialised_from
