@@ -73,6 +73,8 @@ class MujocoPlant:
         self._free_dof = model.jnt_dofadr[model.joint("platform").id]
         self._base = base_points(mechanism.parameters)
         self._platform = platform_points(mechanism.parameters)
+        self._connects = [(f"tip{i}", f"p{i}") for i in range(1, 6)] + [("tip_axis1", "p1_axis")]
+        self._site_names = sorted({name for pair in self._connects for name in pair})
         self.k = 0
         self.set_pose(q0)
 
@@ -107,7 +109,10 @@ class MujocoPlant:
 
     @property
     def rotation(self) -> np.ndarray:
-        return self.data.xmat[self.model.body("end_effector").id].reshape(3, 3).copy()
+        """The end-effector's R, from the free joint's quaternion in qpos (the state after the last step)."""
+        matrix = np.empty(9)
+        self._mj.mju_quat2Mat(matrix, self.data.qpos[self._free_qpos + 3:self._free_qpos + 7])
+        return matrix.reshape(3, 3)
 
     @property
     def q(self) -> np.ndarray:
@@ -124,11 +129,22 @@ class MujocoPlant:
         """(L, Ldot): the slide coordinates and velocities."""
         return self.data.qpos[self._leg_qpos].copy(), self.data.qvel[self._leg_dof].copy()
 
+    def _site_positions(self) -> dict:
+        """World positions of the connect sites at the current qpos. (After mj_step MuJoCo's derived positions
+        belong to its last RK4 stage, not to the new state: recompute the kinematics, which changes no state.)"""
+        self._mj.mj_kinematics(self.model, self.data)
+        return {name: self.data.site_xpos[self.model.site(name).id].copy() for name in self._site_names}
+
     def constraint_violation(self) -> float:
-        """Largest |gap| (m) of the loop-closing connect constraints."""
-        data = self.data
-        rows = data.efc_type[:data.nefc] == self._mj.mjtConstraint.mjCNSTR_EQUALITY
-        return float(np.max(np.abs(data.efc_pos[:data.nefc][rows]))) if rows.any() else 0.0
+        """Largest distance (m) between the two sites of a loop-closing connect constraint."""
+        sites = self._site_positions()
+        return max(float(np.linalg.norm(sites[a] - sites[b])) for a, b in self._connects)
+
+    def revolute_violation(self) -> float:
+        """|u_1 . x'|: how far limb 1 is from normal to the revolute axis (0 on the plane constraint, eq. 4)."""
+        tip = self._site_positions()["tip1"]
+        direction = (tip - self._base[0]) / np.linalg.norm(tip - self._base[0])
+        return abs(float(direction @ self.rotation[:, 0]))
 
     def equality_rows(self, equality: int) -> np.ndarray:
         """The constraint rows (indices into efc_*) of equality ``equality`` (0-4: the limbs' tips, 5: the
@@ -136,13 +152,6 @@ class MujocoPlant:
         data = self.data
         kinds = data.efc_type[:data.nefc]
         return np.flatnonzero((kinds == self._mj.mjtConstraint.mjCNSTR_EQUALITY) & (data.efc_id[:data.nefc] == equality))
-
-    def revolute_violation(self) -> float:
-        """|u_1 . x'|: how far limb 1 is from normal to the revolute axis (0 on the plane constraint, eq. 4)."""
-        lengths, _ = self.measure()
-        tip = self.data.site_xpos[self.model.site("tip1").id]
-        direction = (tip - self._base[0]) / lengths[0]
-        return abs(float(direction @ self.rotation[:, 0]))
 
     # ------------------------------------------------------------------ dynamics
     def step(self, force, disturbance=None) -> None:

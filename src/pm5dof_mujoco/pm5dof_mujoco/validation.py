@@ -80,6 +80,7 @@ def run_side_by_side(mechanism: Mechanism, q0, duration: float, force_of, settin
                 trace.violation.append(theirs.constraint_violation())
                 if revolute_rows is None:
                     revolute_rows = theirs.equality_rows(5)
+                # the constraint force of the last engine step (the revolute's second connect)
                 trace.revolute_force.append(float(np.linalg.norm(theirs.data.efc_force[revolute_rows])))
             start = time.perf_counter()
             plant.step(force)
