@@ -205,7 +205,8 @@ class Trainer:
         gradients need only products ``J^T (J v)`` (a forward-mode and a reverse-mode pass, ~0.1 s). The
         preconditioner is the subset matrix of phase 2 scaled to the full set, ``(N/n) J_s^T J_s + mu D``, with
         D its diagonal, Cholesky-factored, refreshed every ``refresh`` steps; it makes a step converge in
-        10-25 CG iterations. Unlike phase 2 every accepted step lowers the full training loss, so there is no
+        10-25 CG iterations. ``mu`` follows the gain ratio (Nielsen): shrunk by up to 3 when the linear model
+        predicted the reduction well, doubled (then 4x, 8x...) on a rejected step. Unlike phase 2 every accepted step lowers the full training loss, so there is no
         subset-overfitting floor.
         """
         torch = self.torch
@@ -235,17 +236,24 @@ class Trainer:
                 return vjp_fn(jvp(model, (theta,), (v,))[1])[0] + self.full_mu * diagonal * v
 
             improved = False
+            growth = 2.0
             for _ in range(8):
                 factor = torch.linalg.cholesky(approximate + self.full_mu * torch.diag(diagonal))
                 delta = _preconditioned_cg(normal_product, -gradient, factor, cg_iterations, cg_tolerance)
                 with torch.no_grad():
                     trial = model(theta + delta) - target
-                if float(trial @ trial) < current:
+                    curvature = float(delta @ vjp_fn(jvp(model, (theta,), (delta,))[1])[0])
+                actual = current - float(trial @ trial)
+                predicted = -2 * float(gradient @ delta) - curvature  # of |r|^2 by the linear model
+                if actual > 0:
                     theta = theta + delta
-                    self.full_mu = max(self.full_mu / 3, 1e-10)
+                    # Nielsen's update: shrink mu by up to 3 when the linear model predicted the reduction well
+                    ratio = actual / predicted if predicted > 0 else 0.0
+                    self.full_mu = max(self.full_mu * max(1 / 3, 1 - (2 * ratio - 1) ** 3), 1e-10)
                     improved = True
                     break
-                self.full_mu = min(self.full_mu * 10, 1e10)
+                self.full_mu = min(self.full_mu * growth, 1e10)
+                growth *= 2
             step += 1
             if not improved:
                 step = refresh * (step // refresh + 1)  # stuck: refresh the preconditioner
