@@ -70,3 +70,17 @@ def test_bad_use_is_refused(mechanism):
     engine = MujocoPlant(mechanism, q, settings=EngineSettings(timestep=5e-4, solref=(1e-3, 1.0)))
     with pytest.raises(ValueError, match="no cutting disturbance"):
         engine.step(np.zeros(5), np.ones(5))
+
+
+def test_the_mjcf_command_writes_a_file_mujoco_loads(tmp_path):
+    import mujoco
+
+    from pm5dof_mujoco.mjcf import main
+
+    path = tmp_path / "pm5dof.xml"
+    assert main(["--out", str(path)]) == 0
+    model = mujoco.MjModel.from_xml_path(str(path))
+    # free body (7 qpos, 6 dof) + five ball (4, 3) + slide (1, 1) limbs; six connects; five slide motors
+    assert (model.nq, model.nv, model.neq, model.nu) == (32, 26, 6, 5)
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    assert abs(model.body_mass.sum() - (5 * (34.443 + 5.756) + 15.0)) < 1e-9  # Table 1 masses
