@@ -164,3 +164,22 @@ def test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy
     refined = np.array([hybrid.solve(l) for l in fresh.lengths[:300]])
     assert np.max(np.abs(refined - fresh.poses[:300])) <= 1e-10
     assert info["recipe"]["hidden"] == [30, 30, 20, 20, 20]
+
+
+def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation(mechanism):
+    from pm5dof_fk.network import inside_region, training_box
+
+    lower, upper = training_box(mechanism, 0.1)
+    width = mechanism.limits.upper - mechanism.limits.lower
+    assert np.allclose(lower, mechanism.limits.lower - 0.1 * width) and np.allclose(upper, mechanism.limits.upper + 0.1 * width)
+    wide = make_dataset(mechanism, 2000, seed=3, margin=0.1)
+    inside = inside_region(mechanism, wide.poses)
+    assert 0.33 < inside.mean() < 0.47  # the region is (1/1.2)^5 = 0.40 of the widened box
+    plain = Trainer(mechanism, samples=3000, seed=5, hidden=(8,), threads=1)
+    widened = Trainer(mechanism, samples=3000, seed=5, hidden=(8,), threads=1, margin=0.1)
+    assert np.array_equal(plain.norm.output_scale, widened.norm.output_scale)
+    assert np.allclose(plain.norm.input_scale, widened.norm.input_scale, rtol=0.1)  # min/max of fewer samples
+    assert np.all(inside_region(mechanism, widened.region_test().poses))
+    assert len(widened.region_test().poses) < len(widened.test.poses) == len(plain.region_test().poses)
+    with pytest.raises(ValueError, match="margin"):
+        plain.load(widened.state())

@@ -22,10 +22,22 @@ class Dataset:
     poses: np.ndarray     # (n, 5) targets: x, y, z (m), alpha, beta (rad)
 
 
-def make_dataset(mechanism, count: int, seed: int) -> Dataset:
-    """``count`` poses uniform in the configured region (Table 2) and their leg lengths, seeded."""
+def training_box(mechanism, margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """The configured region (Table 2) widened by ``margin`` of its width on every side."""
+    lower, upper = mechanism.limits.lower, mechanism.limits.upper
+    return lower - margin * (upper - lower), upper + margin * (upper - lower)
+
+
+def inside_region(mechanism, poses) -> np.ndarray:
+    """Which poses (n, 5) lie in the configured region."""
+    return np.all((poses >= mechanism.limits.lower) & (poses <= mechanism.limits.upper), axis=1)
+
+
+def make_dataset(mechanism, count: int, seed: int, margin: float = 0.0) -> Dataset:
+    """``count`` poses uniform in the configured region (Table 2), widened by ``margin`` of its width on every
+    side (``training_box``), and their leg lengths, seeded."""
     rng = np.random.default_rng(seed)
-    poses = rng.uniform(mechanism.limits.lower, mechanism.limits.upper, size=(count, 5))
+    poses = rng.uniform(*training_box(mechanism, margin), size=(count, 5))
     lengths = np.array([mechanism.leg_lengths(q) for q in poses])
     return Dataset(lengths, poses)
 

@@ -22,7 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .network import PAPER_HIDDEN, Normalisation, make_dataset, numpy_from_torch, split, torch_network
+from .network import (PAPER_HIDDEN, Dataset, Normalisation, inside_region, make_dataset, numpy_from_torch, split,
+                      torch_network)
 
 
 def _torch():
@@ -45,18 +46,19 @@ def accuracy(network, dataset, mechanism) -> dict:
 
 
 class Trainer:
-    def __init__(self, mechanism, samples=100_000, seed=1, hidden=PAPER_HIDDEN, threads=2):
+    def __init__(self, mechanism, samples=100_000, seed=1, hidden=PAPER_HIDDEN, threads=2, margin=0.0):
         self.torch = torch = _torch()
         torch.set_num_threads(threads)
         torch.manual_seed(seed)
         self.mechanism = mechanism
-        self.seed, self.hidden, self.samples = seed, tuple(hidden), samples
-        data = make_dataset(mechanism, samples, seed)
+        self.seed, self.hidden, self.samples, self.margin = seed, tuple(hidden), samples, float(margin)
+        data = make_dataset(mechanism, samples, seed, margin)
         self.train, self.validation, self.test = split(data, seed + 1)
-        self.norm = Normalisation.fit(self.train, mechanism.limits.lower, mechanism.limits.upper)
+        # scaled on the region's samples, so that a margin does not change what the network's inputs mean
+        inside = inside_region(mechanism, self.train.poses)
+        region_part = Dataset(self.train.lengths[inside], self.train.poses[inside])
         self.net = torch_network(self.hidden)
-        self.x = torch.tensor((self.train.lengths - self.norm.input_offset) / self.norm.input_scale)
-        self.y = torch.tensor((self.train.poses - self.norm.output_offset) / self.norm.output_scale)
+        self.set_normalisation(Normalisation.fit(region_part, mechanism.limits.lower, mechanism.limits.upper))
         self.history: list[dict] = []
         self.adam_seconds = 0.0
         self.lm_seconds = 0.0
@@ -65,18 +67,32 @@ class Trainer:
         self.full_mu = 1e-6
         self.initialised_from = None  # the recipe of the model file training started from, if any
 
+    def set_normalisation(self, norm: Normalisation) -> None:
+        torch = self.torch
+        self.norm = norm
+        self.x = torch.tensor((self.train.lengths - np.asarray(norm.input_offset)) / np.asarray(norm.input_scale))
+        self.y = torch.tensor((self.train.poses - np.asarray(norm.output_offset)) / np.asarray(norm.output_scale))
+
+    def region_test(self) -> Dataset:
+        """The test split's poses inside the configured region (all of them without a margin)."""
+        inside = inside_region(self.mechanism, self.test.poses)
+        return Dataset(self.test.lengths[inside], self.test.poses[inside])
+
     # ------------------------------------------------------------------ checkpoints
     def state(self) -> dict:
         return {"net": self.net.state_dict(), "history": self.history, "adam_seconds": self.adam_seconds,
                 "lm_seconds": self.lm_seconds, "mu": self.mu, "full_lm_seconds": self.full_lm_seconds,
                 "full_mu": self.full_mu, "initialised_from": self.initialised_from, "seed": self.seed, "hidden": self.hidden,
-                "samples": self.samples}
+                "samples": self.samples, "margin": self.margin, "normalisation": self.norm.as_dict()}
 
     def load(self, state: dict) -> None:
-        if tuple(state["hidden"]) != self.hidden or state["seed"] != self.seed or state["samples"] != self.samples:
-            raise ValueError("the checkpoint was trained with other settings (hidden, seed, samples); "
+        if (tuple(state["hidden"]) != self.hidden or state["seed"] != self.seed or state["samples"] != self.samples
+                or state.get("margin", 0.0) != self.margin):
+            raise ValueError("the checkpoint was trained with other settings (hidden, seed, samples, margin); "
                              "start without --resume or pass the same settings")
         self.net.load_state_dict(state["net"])
+        if "normalisation" in state:
+            self.set_normalisation(Normalisation(**{k: np.asarray(v) for k, v in state["normalisation"].items()}))
         self.history, self.adam_seconds, self.lm_seconds, self.mu = (state["history"], state["adam_seconds"],
                                                                      state["lm_seconds"], state["mu"])
         self.full_lm_seconds = state.get("full_lm_seconds", 0.0)
@@ -94,6 +110,7 @@ class Trainer:
             for layer, weight, bias in zip(linear, network.weights, network.biases):
                 layer.weight.copy_(torch.tensor(weight))
                 layer.bias.copy_(torch.tensor(bias))
+        self.set_normalisation(network.norm)  # the weights mean what they meant in their file
 
     def loss(self) -> float:
         with self.torch.no_grad():
@@ -321,6 +338,9 @@ def main(argv=None) -> int:
                         help="phase 3: samples of the preconditioner matrix")
     parser.add_argument("--refresh", type=int, default=10, help="phase 3: steps between preconditioner rebuilds")
     parser.add_argument("--samples", type=int, default=100_000)
+    parser.add_argument("--margin", type=float, default=0.0,
+                        help="draw the training poses from the region widened by this fraction of its width on "
+                             "every side (the fit's largest errors sit at the edges of what it was trained on)")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--hidden", type=int, nargs="+", default=list(PAPER_HIDDEN))
     parser.add_argument("--threads", type=int, default=2)
@@ -335,7 +355,9 @@ def main(argv=None) -> int:
     from .model_file import save_model
 
     torch = _torch()
-    trainer = Trainer(Mechanism(), args.samples, args.seed, args.hidden, args.threads)
+    if not 0.0 <= args.margin <= 0.5:
+        parser.error(f"--margin must be in [0, 0.5], got {args.margin}")
+    trainer = Trainer(Mechanism(), args.samples, args.seed, args.hidden, args.threads, args.margin)
     checkpoint = args.out.with_suffix(".checkpoint")
     if args.resume:
         if not checkpoint.exists():
@@ -367,7 +389,7 @@ def main(argv=None) -> int:
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
-    recipe = {"samples": args.samples, "split": [0.8, 0.1, 0.1], "seed": args.seed, "hidden": list(args.hidden),
+    recipe = {"samples": args.samples, "split": [0.8, 0.1, 0.1], "seed": args.seed, "margin": args.margin, "hidden": list(args.hidden),
               "activation": "tanh", "dtype": "float64", "adam_seconds": trainer.adam_seconds,
               "lm_seconds": trainer.lm_seconds, "lm_subset": 4000, "full_lm_seconds": trainer.full_lm_seconds,
               "full_lm": {"cg_iterations": args.cg_iterations, "preconditioner_subset": args.preconditioner_subset,
@@ -375,7 +397,7 @@ def main(argv=None) -> int:
               "final_loss": trainer.loss(), "stages": _stages(trainer.history)}
     if trainer.initialised_from:
         recipe["initialised_from"] = trainer.initialised_from
-    test = accuracy(network, trainer.test, trainer.mechanism)
+    test = accuracy(network, trainer.region_test(), trainer.mechanism)
     save_model(args.out, network, trainer.mechanism, recipe, {"test": test})
     print(f"wrote {args.out}; test-set max errors: " + ", ".join(f"{k} {v['max']:.2e}" for k, v in test.items()))
     return 0
