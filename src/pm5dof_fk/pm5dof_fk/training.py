@@ -260,10 +260,12 @@ class Trainer:
                 with torch.no_grad():
                     trial = model(theta + delta) - target
                     curvature = float(delta @ vjp_fn(jvp(model, (theta,), (delta,))[1])[0])
-                actual = current - float(trial @ trial)
+                trial_sum = float(trial @ trial)
+                actual = current - trial_sum
                 predicted = -2 * float(gradient @ delta) - curvature  # of |r|^2 by the linear model
                 if actual > 0:
                     theta = theta + delta
+                    current = trial_sum
                     # Nielsen's update: shrink mu by up to 3 when the linear model predicted the reduction well
                     ratio = actual / predicted if predicted > 0 else 0.0
                     self.full_mu = max(self.full_mu * max(1 / 3, 1 - (2 * ratio - 1) ** 3), 1e-10)
@@ -277,8 +279,9 @@ class Trainer:
             vector_to_parameters(theta, self.net.parameters())
             self.full_lm_seconds += time.monotonic() - start
             start = time.monotonic()
-            self.history.append({"phase": "full_lm", "seconds": self.full_lm_seconds, "loss": self.loss(),
-                                 "mu": self.full_mu})
+            # the training loss at the new weights: the accepted trial's residual is exactly that
+            self.history.append({"phase": "full_lm", "seconds": self.full_lm_seconds,
+                                 "loss": current / target.numel(), "mu": self.full_mu})
             if progress:
                 progress(self.history[-1])
 

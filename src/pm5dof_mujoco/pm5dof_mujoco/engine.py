@@ -150,8 +150,11 @@ class MujocoPlant:
         """The constraint rows (indices into efc_*) of equality ``equality`` (0-4: the limbs' tips, 5: the
         second point of limb 1's revolute axis)."""
         data = self.data
-        kinds = data.efc_type[:data.nefc]
-        return np.flatnonzero((kinds == self._mj.mjtConstraint.mjCNSTR_EQUALITY) & (data.efc_id[:data.nefc] == equality))
+        return np.flatnonzero(self._equality_mask() & (data.efc_id[:data.nefc] == equality))
+
+    def _equality_mask(self) -> np.ndarray:
+        """Which of the current constraint rows belong to equality constraints."""
+        return self.data.efc_type[:self.data.nefc] == self._mj.mjtConstraint.mjCNSTR_EQUALITY
 
     # ------------------------------------------------------------------ dynamics
     def step(self, force, disturbance=None) -> None:
@@ -178,7 +181,7 @@ class MujocoPlant:
             mujoco.mju_sparse2dense(jacobian, data.efc_J, data.efc_J_rownnz, data.efc_J_rowadr, data.efc_J_colind)
         else:
             jacobian[:] = data.efc_J[:data.nefc * nv].reshape(data.nefc, nv)
-        rows = data.efc_type[:data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        rows = self._equality_mask()
         actuation = np.zeros((5, nv))
         actuation[np.arange(5), self._leg_dof] = 1.0
         system = np.vstack([actuation, jacobian[rows]]).T

@@ -17,12 +17,12 @@ The same mechanism as the Lagrangian model (docs/model.md), built the way a mult
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+from pm5dof_plant import symbolic
 from pm5dof_plant.parameters import MechanismParameters
 
 
@@ -40,16 +40,13 @@ class EngineSettings:
 
 
 def base_points(p: MechanismParameters) -> np.ndarray:
-    """B_1..B_5 in the base frame (appendix A1, docs/model.md)."""
-    angles = [2 * math.pi * j / 3 - math.pi / 6 for j in (1, 2, 3)] + [3 * math.pi / 4, math.pi / 4]
-    return np.array([[p.R1 * math.cos(a), p.R1 * math.sin(a), 0.0] for a in angles])
+    """B_1..B_5 in the base frame (appendix A1): the model's own definition, as a (5, 3) array."""
+    return np.array([np.array(point).ravel() for point in symbolic.base_points(p.R1)], dtype=float)
 
 
 def platform_points(p: MechanismParameters) -> np.ndarray:
-    """P_1'..P_5' in the end-effector frame (appendix A2 with the b_k erratum, docs/model.md)."""
-    points = [[p.R2 * math.cos(a), p.R2 * math.sin(a), 0.0] for a in (2 * math.pi * j / 3 - math.pi / 6 for j in (1, 2, 3))]
-    points += [[p.R2 * math.cos(b), p.R2 * math.sin(b), p.H] for b in (2 * math.pi * (k - 2) / 3 - math.pi / 6 for k in (4, 5))]
-    return np.array(points)
+    """P_1'..P_5' in the end-effector frame (appendix A2 with the b_k erratum): the model's own definition."""
+    return np.array([np.array(point).ravel() for point in symbolic.platform_points(p.R2, p.H)], dtype=float)
 
 
 def _vec(values) -> str:

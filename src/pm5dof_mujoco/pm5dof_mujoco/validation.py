@@ -65,7 +65,7 @@ def run_side_by_side(mechanism: Mechanism, q0, duration: float, force_of, settin
     _, _, integrator = load_plant()
     ours = Plant(mechanism, integrator, None, q0)
     theirs = MujocoPlant(mechanism, q0, integrator.sample_period, settings)
-    revolute_rows = None
+    revolute_rows = theirs.equality_rows(5)  # the revolute's second connect (the rows do not change: no contacts)
     traces = (Trace(), Trace())
     for _ in range(int(round(duration / integrator.sample_period))):
         for plant, trace in zip((ours, theirs), traces):
@@ -78,8 +78,6 @@ def run_side_by_side(mechanism: Mechanism, q0, duration: float, force_of, settin
             trace.force.append(force)
             if plant is theirs:
                 trace.violation.append(theirs.constraint_violation())
-                if revolute_rows is None:
-                    revolute_rows = theirs.equality_rows(5)
                 # the constraint force of the last engine step (the revolute's second connect)
                 trace.revolute_force.append(float(np.linalg.norm(theirs.data.efc_force[revolute_rows])))
             start = time.perf_counter()
