@@ -204,12 +204,8 @@ def fk(args) -> str:
 
     folder = args.out / "fk"
     benchmarks = config_dir().parent / "benchmarks"
-    outputs = []
-    for script in ("fk_accuracy.py", "fk_speed.py"):
-        result = subprocess.run([sys.executable, str(benchmarks / script)], capture_output=True, text=True)
-        if result.returncode != 0:
-            raise RuntimeError(f"{script} failed:\n{result.stderr[-2000:]}")
-        outputs.append(f"`python benchmarks/{script}`\n\n{result.stdout.strip()}\n")
+    outputs = [f"`python benchmarks/{script}`\n\n{_tool_output([sys.executable, str(benchmarks / script)], script).strip()}\n"
+               for script in ("fk_accuracy.py", "fk_speed.py")]
     text = ("# Section 5.1: forward kinematics (Table 3, Fig. 8)\n\n"
             f"Command: `{command_line('fk', args)}`, which runs:\n\n" + "\n".join(outputs))
     (folder / "README.md").write_text(text)
@@ -218,10 +214,15 @@ def fk(args) -> str:
 
 def mujoco(args) -> str:
     """The model against MuJoCo: ``python -m pm5dof_mujoco.validation --out <out>/mujoco``."""
-    result = subprocess.run([sys.executable, "-m", "pm5dof_mujoco.validation", "--out", str(args.out / "mujoco")],
-                            capture_output=True, text=True)
+    return _tool_output([sys.executable, "-m", "pm5dof_mujoco.validation", "--out", str(args.out / "mujoco")],
+                        "pm5dof_mujoco.validation")
+
+
+def _tool_output(command: list[str], name: str) -> str:
+    """The standard output of a report command (raises with its error output when it fails)."""
+    result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
-        raise RuntimeError(f"pm5dof_mujoco.validation failed:\n{result.stderr[-2000:]}")
+        raise RuntimeError(f"{name} failed:\n{result.stderr[-2000:]}")
     return result.stdout
 
 

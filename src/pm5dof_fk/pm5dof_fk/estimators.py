@@ -90,10 +90,14 @@ class DnnEstimator(Estimator):
         self._input_high = np.asarray(norm.input_offset) + np.asarray(norm.input_scale) + margin
         self._lower, self._upper = mechanism.limits.lower - margin, mechanism.limits.upper + margin
 
+    def inside(self, lengths, q):
+        """Legs inside their training range and the answer inside the region: a bool for one sample, an array
+        of them for a batch (n, 5)."""
+        return (np.all(lengths >= self._input_low, axis=-1) & np.all(lengths <= self._input_high, axis=-1)
+                & np.all(q >= self._lower, axis=-1) & np.all(q <= self._upper, axis=-1))
+
     def trusted(self, lengths, q) -> bool:
-        """Inside the legs' training range and, the answer, inside the region."""
-        return bool((lengths >= self._input_low).all() and (lengths <= self._input_high).all()
-                    and (q >= self._lower).all() and (q <= self._upper).all())
+        return bool(self.inside(lengths, q))
 
     def solve(self, lengths) -> np.ndarray:
         lengths = np.asarray(lengths, dtype=float)
@@ -105,8 +109,7 @@ class DnnEstimator(Estimator):
     def solve_batch(self, lengths) -> np.ndarray:
         lengths = np.atleast_2d(np.asarray(lengths, dtype=float))
         q = self.network(lengths)
-        inside = (np.all(lengths >= self._input_low, axis=1) & np.all(lengths <= self._input_high, axis=1)
-                  & np.all(q >= self._lower, axis=1) & np.all(q <= self._upper, axis=1))
+        inside = self.inside(lengths, q)
         self.valid_batch = inside
         self.valid = bool(np.all(inside))
         return q
@@ -126,7 +129,7 @@ class HybridEstimator(DnnEstimator):
         start = self.evaluate(lengths)
         trusted = self.trusted(lengths, start)
         q, self.iterations = self.mechanism.forward_kinematics(lengths, start, self.tolerance, self.max_iterations)
-        self.valid = trusted and bool(np.all(q >= self._lower) and np.all(q <= self._upper))
+        self.valid = trusted and self.trusted(lengths, q)
         return q
 
     def solve_batch(self, lengths) -> np.ndarray:
