@@ -67,6 +67,38 @@ def test_preconditioned_cg_solves_the_system():
     assert torch.allclose(matrix @ solution, rhs, rtol=0, atol=1e-9)
 
 
+def test_the_linearisation_agrees_with_torch_autodiff(tiny):
+    """J v, J^T u and the outputs of the hand-written passes equal torch.func's forward- and reverse-mode ones."""
+    import torch
+    from torch.func import functional_call, jvp, vjp
+    from torch.nn.utils import parameters_to_vector
+
+    from pm5dof_fk.linearisation import Linearisation, layer_shapes, outputs
+
+    trainer = tiny[0]
+    net, x, y = trainer.net, trainer.x[:500], trainer.y[:500]
+    names = [n for n, _ in net.named_parameters()]
+    sizes = [p.numel() for _, p in net.named_parameters()]
+    shapes = [p.shape for _, p in net.named_parameters()]
+
+    def model(theta):
+        pieces = theta.split(sizes)
+        return functional_call(net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes)}, (x,)).reshape(-1)
+
+    theta = parameters_to_vector(net.parameters()).detach().clone()
+    linear = Linearisation(theta, layer_shapes(net), x, y)
+    generator = torch.Generator().manual_seed(2)
+    v = torch.randn(theta.numel(), generator=generator)
+    u = torch.randn(linear.residual.numel(), generator=generator)
+    output, vjp_fn = vjp(model, theta)
+    assert torch.allclose(linear.residual, output - y.reshape(-1), rtol=0, atol=1e-14)
+    assert torch.allclose(linear.jvp(v), jvp(model, (theta,), (v,))[1], rtol=1e-12, atol=1e-12)
+    assert torch.allclose(linear.vjp(u), vjp_fn(u)[0], rtol=1e-12, atol=1e-12)
+    assert torch.allclose(linear.normal_product(v), vjp_fn(jvp(model, (theta,), (v,))[1])[0], rtol=1e-12, atol=1e-11)
+    moved = theta + 0.01 * v
+    assert torch.allclose(outputs(moved, layer_shapes(net), x).reshape(-1), model(moved), rtol=0, atol=1e-14)
+
+
 def test_training_can_start_from_a_model_file(tiny, mechanism):
     trainer, path, _ = tiny
     network, _ = load_model(path)

@@ -199,40 +199,25 @@ class Trainer:
                 progress(self.history[-1])
 
     # ------------------------------------------------------------------ phase 3: full-batch LM by preconditioned CG
-    def _flat_model(self, x):
-        """theta -> net(x) flattened, for torch.func's jvp / vjp on the flat parameter vector."""
-        from torch.func import functional_call
-
-        names = [n for n, _ in self.net.named_parameters()]
-        shapes = [p.shape for _, p in self.net.named_parameters()]
-        sizes = [p.numel() for _, p in self.net.named_parameters()]
-
-        def model(theta):
-            pieces = self.torch.split(theta, sizes)
-            return functional_call(self.net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes)},
-                                   (x,)).reshape(-1)
-
-        return model
-
     def full_batch_levenberg_marquardt(self, seconds: float, progress=None, preconditioner_subset=4000,
                                        refresh=10, cg_iterations=25, cg_tolerance=1e-3) -> None:
         """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG.
 
         The step solves ``(J^T J + mu D) d = -J^T r`` over all 80,000 samples without forming J: conjugate
-        gradients need only products ``J^T (J v)`` (a forward-mode and a reverse-mode pass, ~0.1 s). The
+        gradients need only products ``J^T (J v)`` (``linearisation.Linearisation``, ~0.1 s each). The
         preconditioner is the subset matrix of phase 2 scaled to the full set, ``(N/n) J_s^T J_s + mu D``, with
-        D its diagonal, Cholesky-factored, refreshed every ``refresh`` steps; it makes a step converge in
-        10-25 CG iterations. ``mu`` follows the gain ratio (Nielsen): shrunk by up to 3 when the linear model
-        predicted the reduction well, doubled (then 4x, 8x...) on a rejected step. Unlike phase 2 every accepted step lowers the full training loss, so there is no
-        subset-overfitting floor.
+        D its diagonal, Cholesky-factored, refreshed every ``refresh`` steps. ``mu`` follows the gain ratio
+        (Nielsen): shrunk by up to 3 when the linear model predicted the reduction well, doubled (then 4x,
+        8x...) on a rejected step. Unlike phase 2 every accepted step lowers the full training loss, so there
+        is no subset-overfitting floor.
         """
         torch = self.torch
-        from torch.func import jvp, vjp
         from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
+        from .linearisation import Linearisation, layer_shapes, outputs
+
         generator = torch.Generator().manual_seed(self.seed + 7 + len(self.history))
-        model = self._flat_model(self.x)
-        target = self.y.reshape(-1)
+        shapes = layer_shapes(self.net)
         theta = parameters_to_vector(self.net.parameters()).detach().clone()
         start = time.monotonic()
         step = 0
@@ -244,13 +229,12 @@ class Trainer:
                 approximate = (jacobian.T @ jacobian) * (len(self.x) / len(index))
                 del jacobian
                 diagonal = torch.diagonal(approximate).clone() + 1e-12
-            output, vjp_fn = vjp(model, theta)
-            residual = output.detach() - target
-            gradient = vjp_fn(residual)[0]
-            current = float(residual @ residual)
+            linear = Linearisation(theta, shapes, self.x, self.y)
+            gradient = linear.vjp(linear.residual)
+            current = float(linear.residual @ linear.residual)
 
             def normal_product(v):
-                return vjp_fn(jvp(model, (theta,), (v,))[1])[0] + self.full_mu * diagonal * v
+                return linear.normal_product(v) + self.full_mu * diagonal * v
 
             improved = False
             growth = 2.0
@@ -258,11 +242,11 @@ class Trainer:
                 factor = torch.linalg.cholesky(approximate + self.full_mu * torch.diag(diagonal))
                 delta = _preconditioned_cg(normal_product, -gradient, factor, cg_iterations, cg_tolerance)
                 with torch.no_grad():
-                    trial = model(theta + delta) - target
-                    curvature = float(delta @ vjp_fn(jvp(model, (theta,), (delta,))[1])[0])
+                    trial = (outputs(theta + delta, shapes, self.x) - self.y).reshape(-1)
+                    change = linear.jvp(delta)
                 trial_sum = float(trial @ trial)
                 actual = current - trial_sum
-                predicted = -2 * float(gradient @ delta) - curvature  # of |r|^2 by the linear model
+                predicted = -2 * float(gradient @ delta) - float(change @ change)  # of |r|^2 by the linear model
                 if actual > 0:
                     theta = theta + delta
                     current = trial_sum
@@ -281,7 +265,7 @@ class Trainer:
             start = time.monotonic()
             # the training loss at the new weights: the accepted trial's residual is exactly that
             self.history.append({"phase": "full_lm", "seconds": self.full_lm_seconds,
-                                 "loss": current / target.numel(), "mu": self.full_mu})
+                                 "loss": current / linear.residual.numel(), "mu": self.full_mu})
             if progress:
                 progress(self.history[-1])
 

@@ -1,0 +1,65 @@
+#!/usr/bin/env python3
+"""The Jacobian products of full-batch Levenberg-Marquardt (training phase 3), two ways side by side.
+
+One product ``J^T J v`` over the 80,000 training samples at the shipped network's weights, by
+``torch.func`` (jvp + vjp on the flat weight vector, as phase 3 first did) and by
+``pm5dof_fk.linearisation.Linearisation`` (hand-written tangent and backward passes over a kept forward pass);
+the two answers are compared and both are timed in the same run, alternating.
+    python benchmarks/fk_training_products.py [--repeat 20] [--threads 2]
+"""
+import argparse
+import time
+
+import torch
+from torch.func import functional_call, jvp, vjp
+from torch.nn.utils import parameters_to_vector
+
+from pm5dof_fk import load_model
+from pm5dof_fk.linearisation import Linearisation, layer_shapes
+from pm5dof_fk.training import Trainer
+from pm5dof_plant import Mechanism
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeat", type=int, default=20)
+    parser.add_argument("--threads", type=int, default=2)
+    args = parser.parse_args()
+    mechanism = Mechanism()
+    trainer = Trainer(mechanism, threads=args.threads)
+    trainer.initialise_from(load_model(None, mechanism)[0])
+    net, x, y = trainer.net, trainer.x, trainer.y
+    names = [n for n, _ in net.named_parameters()]
+    sizes = [p.numel() for _, p in net.named_parameters()]
+    shapes = [p.shape for _, p in net.named_parameters()]
+
+    def model(theta):
+        pieces = theta.split(sizes)
+        return functional_call(net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes)}, (x,)).reshape(-1)
+
+    theta = parameters_to_vector(net.parameters()).detach().clone()
+    _, vjp_fn = vjp(model, theta)
+    linear = Linearisation(theta, layer_shapes(net), x, y)
+    v = torch.randn(theta.numel(), generator=torch.Generator().manual_seed(1))
+    ways = {"torch.func jvp + vjp": lambda: vjp_fn(jvp(model, (theta,), (v,))[1])[0],
+            "Linearisation": lambda: linear.normal_product(v)}
+    answers = {name: way() for name, way in ways.items()}  # also warms up
+    seconds = {name: 0.0 for name in ways}
+    for _ in range(args.repeat):
+        for name, way in ways.items():
+            start = time.perf_counter()
+            way()
+            seconds[name] += time.perf_counter() - start
+    first, second = answers.values()
+    print(f"J^T J v over {len(x)} samples, {theta.numel()} weights, {args.threads} threads, mean of {args.repeat}\n")
+    print("| products by | ms per product |")
+    print("|---|---:|")
+    for name in ways:
+        print(f"| {name} | {1e3 * seconds[name] / args.repeat:.1f} |")
+    base, new = seconds.values()
+    print(f"\nratio torch.func / Linearisation: {base / new:.2f}; "
+          f"largest difference {float((first - second).abs().max()):.1e} (largest entry {float(first.abs().max()):.1e})")
+
+
+if __name__ == "__main__":
+    main()

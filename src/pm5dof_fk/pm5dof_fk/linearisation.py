@@ -1,0 +1,92 @@
+"""The training network linearised at fixed weights: residuals and Jacobian products over a whole data set.
+
+Full-batch Levenberg-Marquardt (``training.Trainer.full_batch_levenberg_marquardt``) solves each step by conjugate
+gradients, which need only products with ``J`` (d residuals / d weights, never formed: 400,000 x 2,675 over the
+training set). One forward pass keeps every linear layer's input ``a_l`` and every tanh's derivative
+``s_l = 1 - tanh^2``; then
+
+- ``J v``:   tangents forward, ``t_{l+1} = s_l * (t_l W_l^T + a_l V_l^T + v_bl)`` (the data do not move, t_0 = 0);
+- ``J^T u``: the usual backward pass, ``dW_l = g_l^T a_l``, ``db_l = sum g_l``, ``g_{l-1} = (g_l W_l) * s_{l-1}``.
+
+Each costs two matrix products a layer and no tanh, about half of what ``torch.func.jvp`` + ``vjp`` spend on the
+same products (they recompute the forward pass each time; ``benchmarks/fk_training_products.py``). The flat
+weight vector is ordered as ``torch.nn.utils.parameters_to_vector`` orders a ``Sequential`` of Linear/Tanh
+layers: each layer's weight (row-major, out x in), then its bias.
+"""
+from __future__ import annotations
+
+
+def layer_shapes(net) -> list[tuple[int, int]]:
+    """(out, in) of each linear layer of a Linear/Tanh ``Sequential``."""
+    return [tuple(layer.weight.shape) for layer in net if hasattr(layer, "weight")]
+
+
+def _split(theta, shapes):
+    """The flat weight vector as [(W_0, b_0), (W_1, b_1), ...]."""
+    sizes = [n for out, inp in shapes for n in (out * inp, out)]
+    pieces = theta.split(sizes)
+    return [(pieces[2 * i].view(out, inp), pieces[2 * i + 1]) for i, (out, inp) in enumerate(shapes)]
+
+
+def outputs(theta, shapes, x):
+    """The network's outputs at the flat weights ``theta`` (tanh after every layer but the last)."""
+    import torch
+
+    layers = _split(theta, shapes)
+    h = x
+    for i, (weight, bias) in enumerate(layers):
+        h = torch.addmm(bias, h, weight.T)
+        if i < len(layers) - 1:
+            h = torch.tanh(h)
+    return h
+
+
+class Linearisation:
+    """Residuals ``r = net(x) - y`` (flattened row-major, n x 5 -> 5n) and products with their Jacobian at the
+    flat weights ``theta``."""
+
+    def __init__(self, theta, shapes, x, y):
+        import torch
+
+        self.shapes = shapes
+        self.layers = [(w.detach(), b.detach()) for w, b in _split(theta.detach(), shapes)]
+        self.inputs, self.derivatives = [], []
+        h = x
+        with torch.no_grad():
+            for i, (weight, bias) in enumerate(self.layers):
+                self.inputs.append(h)
+                h = torch.addmm(bias, h, weight.T)
+                if i < len(self.layers) - 1:
+                    h = torch.tanh(h)
+                    self.derivatives.append(1 - h * h)
+            self.residual = (h - y).reshape(-1)
+
+    def jvp(self, v):
+        """``J v`` for a flat weight direction v (length 5n)."""
+        import torch
+
+        tangent = None
+        for i, (direction, bias_direction) in enumerate(_split(v, self.shapes)):
+            weight = self.layers[i][0]
+            step = torch.addmm(bias_direction, self.inputs[i], direction.T)
+            if tangent is not None:
+                step.addmm_(tangent, weight.T)
+            tangent = step * self.derivatives[i] if i < len(self.layers) - 1 else step
+        return tangent.reshape(-1)
+
+    def vjp(self, u):
+        """``J^T u`` for u of length 5n (the gradient of ``|r|^2 / 2`` for u = r)."""
+        import torch
+
+        back = u.reshape(-1, self.shapes[-1][0])
+        pieces = [None] * (2 * len(self.layers))
+        for i in reversed(range(len(self.layers))):
+            pieces[2 * i] = (back.T @ self.inputs[i]).reshape(-1)
+            pieces[2 * i + 1] = back.sum(0)
+            if i > 0:
+                back = (back @ self.layers[i][0]) * self.derivatives[i - 1]
+        return torch.cat(pieces)
+
+    def normal_product(self, v):
+        """``J^T J v``."""
+        return self.vjp(self.jvp(v))
