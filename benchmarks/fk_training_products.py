@@ -11,11 +11,11 @@ import argparse
 import time
 
 import torch
-from torch.func import functional_call, jvp, vjp
+from torch.func import jvp, vjp
 from torch.nn.utils import parameters_to_vector
 
 from pm5dof_fk import load_model
-from pm5dof_fk.linearisation import Linearisation, layer_shapes
+from pm5dof_fk.linearisation import Linearisation, functional_model, layer_shapes
 from pm5dof_fk.training import Trainer
 from pm5dof_plant import Mechanism
 
@@ -29,14 +29,7 @@ def main():
     trainer = Trainer(mechanism, threads=args.threads)
     trainer.initialise_from(load_model(None, mechanism)[0])
     net, x, y = trainer.net, trainer.x, trainer.y
-    names = [n for n, _ in net.named_parameters()]
-    sizes = [p.numel() for _, p in net.named_parameters()]
-    shapes = [p.shape for _, p in net.named_parameters()]
-
-    def model(theta):
-        pieces = theta.split(sizes)
-        return functional_call(net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes)}, (x,)).reshape(-1)
-
+    model = functional_model(net, x)
     theta = parameters_to_vector(net.parameters()).detach().clone()
     _, vjp_fn = vjp(model, theta)
     linear = Linearisation(theta, layer_shapes(net), x, y)

@@ -70,21 +70,14 @@ def test_preconditioned_cg_solves_the_system():
 def test_the_linearisation_agrees_with_torch_autodiff(tiny):
     """J v, J^T u and the outputs of the hand-written passes equal torch.func's forward- and reverse-mode ones."""
     import torch
-    from torch.func import functional_call, jvp, vjp
+    from torch.func import jvp, vjp
     from torch.nn.utils import parameters_to_vector
 
-    from pm5dof_fk.linearisation import Linearisation, layer_shapes, outputs
+    from pm5dof_fk.linearisation import Linearisation, functional_model, layer_shapes, outputs
 
     trainer = tiny[0]
     net, x, y = trainer.net, trainer.x[:500], trainer.y[:500]
-    names = [n for n, _ in net.named_parameters()]
-    sizes = [p.numel() for _, p in net.named_parameters()]
-    shapes = [p.shape for _, p in net.named_parameters()]
-
-    def model(theta):
-        pieces = theta.split(sizes)
-        return functional_call(net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes)}, (x,)).reshape(-1)
-
+    model = functional_model(net, x)
     theta = parameters_to_vector(net.parameters()).detach().clone()
     linear = Linearisation(theta, layer_shapes(net), x, y)
     generator = torch.Generator().manual_seed(2)

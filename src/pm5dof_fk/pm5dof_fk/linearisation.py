@@ -21,6 +21,22 @@ def layer_shapes(net) -> list[tuple[int, int]]:
     return [tuple(layer.weight.shape) for layer in net if hasattr(layer, "weight")]
 
 
+def functional_model(net, x):
+    """theta -> net(x) flattened, through ``torch.func.functional_call``: the autodiff reference (for
+    ``torch.func.jvp`` / ``vjp``) that the hand-written passes are tested and timed against."""
+    from torch.func import functional_call
+
+    names = [n for n, _ in net.named_parameters()]
+    sizes = [p.numel() for _, p in net.named_parameters()]
+    shapes = [p.shape for _, p in net.named_parameters()]
+
+    def model(theta):
+        pieces = theta.split(sizes)
+        return functional_call(net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes)}, (x,)).reshape(-1)
+
+    return model
+
+
 def _split(theta, shapes):
     """The flat weight vector as [(W_0, b_0), (W_1, b_1), ...]."""
     sizes = [n for out, inp in shapes for n in (out * inp, out)]
