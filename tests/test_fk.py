@@ -90,6 +90,43 @@ def test_the_linearisation_agrees_with_torch_autodiff(tiny):
     assert torch.allclose(linear.normal_product(v), vjp_fn(jvp(model, (theta,), (v,))[1])[0], rtol=1e-12, atol=1e-11)
     moved = theta + 0.01 * v
     assert torch.allclose(outputs(moved, layer_shapes(net), x).reshape(-1), model(moved), rtol=0, atol=1e-14)
+    # weighted: r = sqrt(w) (net - y), its Jacobian sqrt(w) J
+    weights = torch.rand(linear.residual.numel(), generator=generator) * 3
+    weighted = Linearisation(theta, layer_shapes(net), x, y, weights)
+    root = weights.sqrt()
+    assert torch.allclose(weighted.residual, root * (output - y.reshape(-1)), rtol=0, atol=1e-14)
+    assert torch.allclose(weighted.residual_at(moved), root * (model(moved) - y.reshape(-1)), rtol=0, atol=1e-14)
+    assert torch.allclose(weighted.jvp(v), root * jvp(model, (theta,), (v,))[1], rtol=1e-12, atol=1e-12)
+    assert torch.allclose(weighted.vjp(u), vjp_fn(root * u)[0], rtol=1e-12, atol=1e-12)
+
+
+def test_tail_weights_lean_on_residuals_beyond_the_threshold():
+    import torch
+
+    from pm5dof_fk.linearisation import tail_weights
+
+    errors = torch.tensor([[1.0, 0.1], [-1.0, 0.1], [3.0, -0.1], [-3.0, 0.5]])  # rms: sqrt(5), sqrt(0.07)
+    weights = tail_weights(errors, 1.0, 2.0).view(4, 2)
+    rms = errors.pow(2).mean(0).sqrt()
+    assert torch.allclose(weights[:, 0], torch.tensor([1.0, 1.0, 9.0 / 5.0, 9.0 / 5.0]))
+    assert torch.allclose(weights[:, 1], torch.tensor([1.0, 1.0, 1.0, (0.5 / rms[1]) ** 2]))
+    assert torch.equal(tail_weights(errors, 0.0, 2.0), torch.ones(8, dtype=errors.dtype))
+
+
+def test_tail_weighted_training_lowers_the_largest_error_and_records_the_plain_loss(tiny, mechanism):
+    import copy
+
+    trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    trainer.load(copy.deepcopy(tiny[0].state()))  # a copy: the fixture's trainer stays as it was
+    with trainer.torch.no_grad():
+        largest = float((trainer.net(trainer.x) - trainer.y).abs().max())
+    trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 3.0, preconditioner_subset=600,
+                                           tail_threshold=2.0, tail_power=2.0)
+    entries = [entry for entry in trainer.history if entry["phase"] == "full_lm_tails"]
+    assert len(entries) >= 3
+    assert entries[-1]["loss"] == pytest.approx(trainer.loss(), rel=1e-9)  # the plain MSE, not the weighted sum
+    with trainer.torch.no_grad():
+        assert float((trainer.net(trainer.x) - trainer.y).abs().max()) < largest
 
 
 def test_training_can_start_from_a_model_file(tiny, mechanism):

@@ -57,14 +57,27 @@ def outputs(theta, shapes, x):
     return h
 
 
-class Linearisation:
-    """Residuals ``r = net(x) - y`` (flattened row-major, n x 5 -> 5n) and products with their Jacobian at the
-    flat weights ``theta``."""
+def tail_weights(errors, threshold: float, power: float):
+    """Per-residual weights that make least squares lean on the tails: 1 within ``threshold`` times the RMS of
+    the residual's output coordinate, ``(|e| / (threshold rms))^power`` beyond (errors: n x 5; flattened like the
+    residuals). ``threshold`` <= 0: all ones (plain least squares)."""
+    import torch
 
-    def __init__(self, theta, shapes, x, y):
+    if threshold <= 0:
+        return torch.ones(errors.numel(), dtype=errors.dtype)
+    rms = errors.pow(2).mean(0).sqrt()
+    return torch.clamp(errors.abs() / (threshold * rms), min=1.0).pow(power).reshape(-1)
+
+
+class Linearisation:
+    """Residuals ``r = sqrt(w) (net(x) - y)`` (flattened row-major, n x 5 -> 5n; w the per-residual weights, all
+    ones by default) and products with their Jacobian at the flat weights ``theta``."""
+
+    def __init__(self, theta, shapes, x, y, weights=None):
         import torch
 
-        self.shapes = shapes
+        self.shapes, self.x, self.y = shapes, x, y
+        self.root_weights = None if weights is None else weights.sqrt()
         self.layers = [(w.detach(), b.detach()) for w, b in _split(theta.detach(), shapes)]
         self.inputs, self.derivatives = [], []
         h = x
@@ -75,7 +88,14 @@ class Linearisation:
                 if i < len(self.layers) - 1:
                     h = torch.tanh(h)
                     self.derivatives.append(1 - h * h)
-            self.residual = (h - y).reshape(-1)
+            self.residual = self._weigh((h - y).reshape(-1))
+
+    def _weigh(self, values):
+        return values if self.root_weights is None else values * self.root_weights
+
+    def residual_at(self, theta):
+        """The (weighted) residuals at other weights, for the trial of a step."""
+        return self._weigh((outputs(theta, self.shapes, self.x) - self.y).reshape(-1))
 
     def jvp(self, v):
         """``J v`` for a flat weight direction v (length 5n)."""
@@ -88,13 +108,13 @@ class Linearisation:
             if tangent is not None:
                 step.addmm_(tangent, weight.T)
             tangent = step * self.derivatives[i] if i < len(self.layers) - 1 else step
-        return tangent.reshape(-1)
+        return self._weigh(tangent.reshape(-1))
 
     def vjp(self, u):
         """``J^T u`` for u of length 5n (the gradient of ``|r|^2 / 2`` for u = r)."""
         import torch
 
-        back = u.reshape(-1, self.shapes[-1][0])
+        back = self._weigh(u).reshape(-1, self.shapes[-1][0])
         pieces = [None] * (2 * len(self.layers))
         for i in reversed(range(len(self.layers))):
             pieces[2 * i] = (back.T @ self.inputs[i]).reshape(-1)

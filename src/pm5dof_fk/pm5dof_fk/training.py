@@ -200,7 +200,8 @@ class Trainer:
 
     # ------------------------------------------------------------------ phase 3: full-batch LM by preconditioned CG
     def full_batch_levenberg_marquardt(self, seconds: float, progress=None, preconditioner_subset=4000,
-                                       refresh=10, cg_iterations=25, cg_tolerance=1e-3) -> None:
+                                       refresh=10, cg_iterations=25, cg_tolerance=1e-3, tail_threshold=0.0,
+                                       tail_power=2.0) -> None:
         """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG.
 
         The step solves ``(J^T J + mu D) d = -J^T r`` over all 80,000 samples without forming J: conjugate
@@ -210,26 +211,38 @@ class Trainer:
         (Nielsen): shrunk by up to 3 when the linear model predicted the reduction well, doubled (then 4x,
         8x...) on a rejected step. Unlike phase 2 every accepted step lowers the full training loss, so there
         is no subset-overfitting floor.
+
+        ``tail_threshold`` > 0 minimises a weighted sum instead: residuals beyond ``tail_threshold`` times their
+        output's RMS weigh ``(|e| / (tail_threshold rms))^tail_power`` (``linearisation.tail_weights``, renewed
+        with the preconditioner), which trades some MSE for smaller largest errors (those sit at the region's
+        corners, where plain least squares hardly looks). The history records the plain MSE either way.
         """
         torch = self.torch
         from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
-        from .linearisation import Linearisation, layer_shapes, outputs
+        from .linearisation import Linearisation, layer_shapes, outputs, tail_weights
 
         generator = torch.Generator().manual_seed(self.seed + 7 + len(self.history))
         shapes = layer_shapes(self.net)
         theta = parameters_to_vector(self.net.parameters()).detach().clone()
         start = time.monotonic()
         step = 0
+        weighted = tail_threshold > 0
+        weights = None
+        phase = "full_lm_tails" if weighted else "full_lm"
         while self.full_lm_seconds < seconds:
             if step % refresh == 0:
                 vector_to_parameters(theta, self.net.parameters())
                 index = torch.randperm(len(self.x), generator=generator)[:preconditioner_subset]
                 jacobian = self._jacobian(self.x[index])
+                if weighted:
+                    with torch.no_grad():
+                        weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power)
+                    jacobian *= weights.view(-1, 5)[index].reshape(-1, 1).sqrt()
                 approximate = (jacobian.T @ jacobian) * (len(self.x) / len(index))
                 del jacobian
                 diagonal = torch.diagonal(approximate).clone() + 1e-12
-            linear = Linearisation(theta, shapes, self.x, self.y)
+            linear = Linearisation(theta, shapes, self.x, self.y, weights)
             gradient = linear.vjp(linear.residual)
             current = float(linear.residual @ linear.residual)
 
@@ -242,7 +255,7 @@ class Trainer:
                 factor = torch.linalg.cholesky(approximate + self.full_mu * torch.diag(diagonal))
                 delta = _preconditioned_cg(normal_product, -gradient, factor, cg_iterations, cg_tolerance)
                 with torch.no_grad():
-                    trial = (outputs(theta + delta, shapes, self.x) - self.y).reshape(-1)
+                    trial = linear.residual_at(theta + delta)
                     change = linear.jvp(delta)
                 trial_sum = float(trial @ trial)
                 actual = current - trial_sum
@@ -263,9 +276,10 @@ class Trainer:
             vector_to_parameters(theta, self.net.parameters())
             self.full_lm_seconds += time.monotonic() - start
             start = time.monotonic()
-            # the training loss at the new weights: the accepted trial's residual is exactly that
-            self.history.append({"phase": "full_lm", "seconds": self.full_lm_seconds,
-                                 "loss": current / linear.residual.numel(), "mu": self.full_mu})
+            # the training loss at the new weights: the accepted trial's residual is exactly that (unweighted)
+            loss = float(((trial if improved else linear.residual) ** 2 / weights).sum()) if weighted else current
+            self.history.append({"phase": phase, "seconds": self.full_lm_seconds,
+                                 "loss": loss / linear.residual.numel(), "mu": self.full_mu})
             if progress:
                 progress(self.history[-1])
 
@@ -324,6 +338,10 @@ def main(argv=None) -> int:
     parser.add_argument("--preconditioner-subset", type=int, default=4000,
                         help="phase 3: samples of the preconditioner matrix")
     parser.add_argument("--refresh", type=int, default=10, help="phase 3: steps between preconditioner rebuilds")
+    parser.add_argument("--tail-threshold", type=float, default=0.0,
+                        help="phase 3: weigh residuals beyond this many RMS of their output by "
+                             "(|e| / (threshold rms))^power, for smaller largest errors; 0: plain least squares")
+    parser.add_argument("--tail-power", type=float, default=2.0, help="phase 3: the power of --tail-threshold")
     parser.add_argument("--samples", type=int, default=100_000)
     parser.add_argument("--margin", type=float, default=0.0,
                         help="draw the training poses from the region widened by this fraction of its width on "
@@ -372,7 +390,8 @@ def main(argv=None) -> int:
     trainer.adam(60 * args.adam_minutes, progress)
     trainer.levenberg_marquardt(60 * args.lm_minutes, progress)
     trainer.full_batch_levenberg_marquardt(60 * args.full_lm_minutes, progress, args.preconditioner_subset,
-                                           args.refresh, args.cg_iterations)
+                                           args.refresh, args.cg_iterations, tail_threshold=args.tail_threshold,
+                                           tail_power=args.tail_power)
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
@@ -380,7 +399,8 @@ def main(argv=None) -> int:
               "activation": "tanh", "dtype": "float64", "adam_seconds": trainer.adam_seconds,
               "lm_seconds": trainer.lm_seconds, "lm_subset": 4000, "full_lm_seconds": trainer.full_lm_seconds,
               "full_lm": {"cg_iterations": args.cg_iterations, "preconditioner_subset": args.preconditioner_subset,
-                          "refresh": args.refresh},
+                          "refresh": args.refresh, "tail_threshold": args.tail_threshold,
+                          "tail_power": args.tail_power},
               "final_loss": trainer.loss(), "stages": _stages(trainer.history)}
     if trainer.initialised_from:
         recipe["initialised_from"] = trainer.initialised_from
