@@ -213,8 +213,8 @@ class Trainer:
         is no subset-overfitting floor.
 
         ``tail_threshold`` > 0 minimises a weighted sum instead: residuals beyond ``tail_threshold`` times their
-        output's RMS weigh ``(|e| / (tail_threshold rms))^tail_power`` (``linearisation.tail_weights``, renewed
-        with the preconditioner), which trades some MSE for smaller largest errors (those sit at the region's
+        output's RMS weigh ``(|e| / (tail_threshold rms))^tail_power`` (``linearisation.tail_weights``, set from
+        the errors at the start of the call), which trades some MSE for smaller largest errors (those sit at the region's
         corners, where plain least squares hardly looks). The history records the plain MSE either way.
         """
         torch = self.torch
@@ -235,9 +235,10 @@ class Trainer:
                 vector_to_parameters(theta, self.net.parameters())
                 index = torch.randperm(len(self.x), generator=generator)[:preconditioner_subset]
                 jacobian = self._jacobian(self.x[index])
-                if weighted:
-                    with torch.no_grad():
+                if weighted and weights is None:  # one weighted objective for the whole call: renewing the
+                    with torch.no_grad():         # weights as the errors move makes the fit chase its own tails
                         weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power)
+                if weighted:
                     jacobian *= weights.view(-1, 5)[index].reshape(-1, 1).sqrt()
                 approximate = (jacobian.T @ jacobian) * (len(self.x) / len(index))
                 del jacobian
