@@ -6,7 +6,7 @@ import pytest
 
 from pm5dof_fk import ModelFileError, load_model, make_estimator
 from pm5dof_fk.model_file import save_model
-from pm5dof_fk.network import make_dataset, split
+from pm5dof_fk.network import Dataset, inside_region, make_dataset, split
 from pm5dof_fk.training import Trainer, accuracy
 from pm5dof_plant import Mechanism
 
@@ -212,16 +212,23 @@ def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanis
 
 def test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy(mechanism):
     """The model file in the repository: it loads against config/mechanism.yaml, its recorded test accuracy is
-    what it does on fresh poses (within a factor 3 on the max error), and hybrid refines it to 1e-10."""
+    reproduced exactly from its recipe's data, fresh poses see the same RMS error (within 1.5x; the max over a
+    few thousand poses is no check, the errors are heavy-tailed at the corners), and hybrid refines it to 1e-10."""
     from pm5dof_fk.model_file import DEFAULT_MODEL
 
     network, info = load_model(DEFAULT_MODEL, mechanism)
-    fresh = make_dataset(mechanism, 2000, seed=777)
-    estimate = network(fresh.lengths)
-    recorded = info["accuracy"]["test"]
+    recipe, recorded = info["recipe"], info["accuracy"]["test"]
+    data = make_dataset(mechanism, recipe["samples"], recipe["seed"], recipe.get("margin", 0.0))
+    test = split(data, recipe["seed"] + 1)[2]
+    inside = inside_region(mechanism, test.poses)
+    again = accuracy(network, Dataset(test.lengths[inside], test.poses[inside]), mechanism)
+    fresh = make_dataset(mechanism, 3000, seed=777)
+    error = network(fresh.lengths) - fresh.poses
     for i, name in enumerate(("x", "y", "z", "alpha", "beta")):
-        measured = np.max(np.abs(estimate[:, i] - fresh.poses[:, i]))
-        assert recorded[name]["max"] / 3 < measured < 3 * recorded[name]["max"], name
+        assert again[name]["max"] == pytest.approx(recorded[name]["max"], rel=1e-9), name
+        assert again[name]["mse"] == pytest.approx(recorded[name]["mse"], rel=1e-9), name
+        ratio = np.sqrt(np.mean(error[:, i] ** 2) / recorded[name]["mse"])
+        assert 1 / 1.5 < ratio < 1.5, name
     hybrid = make_estimator("hybrid", mechanism)
     refined = np.array([hybrid.solve(l) for l in fresh.lengths[:300]])
     assert np.max(np.abs(refined - fresh.poses[:300])) <= 1e-10
