@@ -252,3 +252,14 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
     assert len(widened.region_test().poses) < len(widened.test.poses) == len(plain.region_test().poses)
     with pytest.raises(ValueError, match="margin"):
         plain.load(widened.state())
+
+
+@pytest.mark.parametrize("option", [["--tail-threshold", "-1"], ["--tail-power", "0"], ["--margin", "0.7"]])
+def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
+    from pm5dof_fk.training import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--out", str(tmp_path / "model.json"), *option])
+    assert exit_info.value.code == 2
+    assert option[0] in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())  # nothing written

@@ -1,6 +1,7 @@
 """Train the forward-kinematics network (section 5.1) with torch on CPU, resumable.
 
-    python -m pm5dof_fk.training --out MODEL.json [--adam-minutes 5] [--lm-minutes 30] [--resume | --init-from FILE]
+    python -m pm5dof_fk.training --out MODEL.json [--adam-minutes 5] [--lm-minutes 30] [--full-lm-minutes 0]
+                                 [--tail-threshold 0] [--resume | --init-from FILE]
                                  [--samples 100000] [--seed 1] [--hidden 30 30 20 20 20] [--threads 2]
 
 Recipe (recorded in the model file): 100,000 poses uniform in the Table 2 region, leg lengths by inverse
@@ -10,8 +11,9 @@ steps ``(J^T J + mu I) d = -J^T r`` on a random subset of the training set (redr
 dense 2,675 x 2,675 system stays cheap), ``mu`` shrunk on success and grown on failure. Phase 3, the same
 Levenberg-Marquardt step on the whole training set, solved by conjugate gradients preconditioned with the subset
 matrix (``full_batch_levenberg_marquardt``): phase 2 stalls at the loss where a step that helps its subset hurts
-the rest, phase 3 does not. A checkpoint is written every 30 s; ``--resume`` continues from it, ``--init-from``
-starts from a model file's weights (its recipe is kept under ``initialised_from``).
+the rest, phase 3 does not; ``--tail-threshold`` makes phase 3 weighted least squares that leans on the largest
+residuals (they sit at the region's corners). A checkpoint is written every 30 s; ``--resume`` continues from
+it, ``--init-from`` starts from a model file's weights (its recipe is kept under ``initialised_from``).
 """
 from __future__ import annotations
 
@@ -363,6 +365,9 @@ def main(argv=None) -> int:
     torch = _torch()
     if not 0.0 <= args.margin <= 0.5:
         parser.error(f"--margin must be in [0, 0.5], got {args.margin}")
+    if args.tail_threshold < 0 or args.tail_power <= 0:
+        parser.error(f"--tail-threshold must be >= 0 (0: plain least squares) and --tail-power > 0, got "
+                     f"{args.tail_threshold} and {args.tail_power}")
     trainer = Trainer(Mechanism(), args.samples, args.seed, args.hidden, args.threads, args.margin)
     checkpoint = args.out.with_suffix(".checkpoint")
     if args.resume:
