@@ -6,7 +6,7 @@ import pytest
 
 from pm5dof_fk import ModelFileError, load_model, make_estimator
 from pm5dof_fk.model_file import save_model
-from pm5dof_fk.network import Dataset, inside_region, make_dataset, split
+from pm5dof_fk.network import make_dataset, region_part, split, training_data
 from pm5dof_fk.training import Trainer, accuracy
 from pm5dof_plant import Mechanism
 
@@ -218,10 +218,8 @@ def test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy
 
     network, info = load_model(DEFAULT_MODEL, mechanism)
     recipe, recorded = info["recipe"], info["accuracy"]["test"]
-    data = make_dataset(mechanism, recipe["samples"], recipe["seed"], recipe.get("margin", 0.0))
-    test = split(data, recipe["seed"] + 1)[2]
-    inside = inside_region(mechanism, test.poses)
-    again = accuracy(network, Dataset(test.lengths[inside], test.poses[inside]), mechanism)
+    test = training_data(mechanism, recipe["samples"], recipe["seed"], recipe.get("margin", 0.0))[2]
+    again = accuracy(network, region_part(mechanism, test), mechanism)
     fresh = make_dataset(mechanism, 3000, seed=777)
     error = network(fresh.lengths) - fresh.poses
     for i, name in enumerate(("x", "y", "z", "alpha", "beta")):

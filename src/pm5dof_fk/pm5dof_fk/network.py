@@ -51,6 +51,17 @@ def split(dataset: Dataset, seed: int, fractions=(0.8, 0.1, 0.1)) -> tuple[Datas
     return tuple(Dataset(dataset.lengths[p], dataset.poses[p]) for p in parts)
 
 
+def training_data(mechanism, samples: int, seed: int, margin: float = 0.0) -> tuple[Dataset, Dataset, Dataset]:
+    """A training recipe's data: ``samples`` poses drawn with ``seed``, split 80/10/10 with ``seed + 1``."""
+    return split(make_dataset(mechanism, samples, seed, margin), seed + 1)
+
+
+def region_part(mechanism, dataset: Dataset) -> Dataset:
+    """The samples whose poses lie in the configured region (all of them unless drawn with a margin)."""
+    inside = inside_region(mechanism, dataset.poses)
+    return Dataset(dataset.lengths[inside], dataset.poses[inside])
+
+
 @dataclass
 class Normalisation:
     """Affine maps: network input = (L - input_offset) / input_scale; q = output_offset + output * output_scale."""

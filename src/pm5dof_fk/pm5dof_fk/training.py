@@ -24,8 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .network import (PAPER_HIDDEN, Dataset, Normalisation, inside_region, make_dataset, numpy_from_torch, split,
-                      torch_network)
+from .network import (PAPER_HIDDEN, Dataset, Normalisation, numpy_from_torch, region_part, torch_network,
+                      training_data)
 
 
 def _torch():
@@ -54,13 +54,11 @@ class Trainer:
         torch.manual_seed(seed)
         self.mechanism = mechanism
         self.seed, self.hidden, self.samples, self.margin = seed, tuple(hidden), samples, float(margin)
-        data = make_dataset(mechanism, samples, seed, margin)
-        self.train, self.validation, self.test = split(data, seed + 1)
+        self.train, self.validation, self.test = training_data(mechanism, samples, seed, margin)
         # scaled on the region's samples, so that a margin does not change what the network's inputs mean
-        inside = inside_region(mechanism, self.train.poses)
-        region_part = Dataset(self.train.lengths[inside], self.train.poses[inside])
         self.net = torch_network(self.hidden)
-        self.set_normalisation(Normalisation.fit(region_part, mechanism.limits.lower, mechanism.limits.upper))
+        self.set_normalisation(Normalisation.fit(region_part(mechanism, self.train), mechanism.limits.lower,
+                                                 mechanism.limits.upper))
         self.history: list[dict] = []
         self.adam_seconds = 0.0
         self.lm_seconds = 0.0
@@ -77,8 +75,7 @@ class Trainer:
 
     def region_test(self) -> Dataset:
         """The test split's poses inside the configured region (all of them without a margin)."""
-        inside = inside_region(self.mechanism, self.test.poses)
-        return Dataset(self.test.lengths[inside], self.test.poses[inside])
+        return region_part(self.mechanism, self.test)
 
     # ------------------------------------------------------------------ checkpoints
     def state(self) -> dict:
@@ -229,17 +226,20 @@ class Trainer:
         theta = parameters_to_vector(self.net.parameters()).detach().clone()
         start = time.monotonic()
         step = 0
+        # one weighted objective for the whole call: renewing the weights as the errors move makes the fit chase
+        # its own tails
         weighted = tail_threshold > 0
-        weights = None
+        if weighted:
+            with torch.no_grad():
+                weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power)
+        else:
+            weights = None
         phase = "full_lm_tails" if weighted else "full_lm"
         while self.full_lm_seconds < seconds:
             if step % refresh == 0:
                 vector_to_parameters(theta, self.net.parameters())
                 index = torch.randperm(len(self.x), generator=generator)[:preconditioner_subset]
                 jacobian = self._jacobian(self.x[index])
-                if weighted and weights is None:  # one weighted objective for the whole call: renewing the
-                    with torch.no_grad():         # weights as the errors move makes the fit chase its own tails
-                        weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power)
                 if weighted:
                     jacobian *= weights.view(-1, 5)[index].reshape(-1, 1).sqrt()
                 approximate = (jacobian.T @ jacobian) * (len(self.x) / len(index))
