@@ -3,8 +3,9 @@
 
 One product ``J^T J v`` over the 80,000 training samples at the shipped network's weights, by
 ``torch.func`` (jvp + vjp on the flat weight vector, as phase 3 first did) and by
-``pm5dof_fk.linearisation.Linearisation`` (hand-written tangent and backward passes over a kept forward pass);
-the two answers are compared and both are timed in the same run, alternating.
+``pm5dof_fk.linearisation.Linearisation`` (hand-written tangent and backward passes over a kept forward pass),
+and by the same in float32 (``--cg-precision float32``); the answers are compared with torch.func's and all
+are timed in the same run, alternating.
     python benchmarks/fk_training_products.py [--repeat 20] [--threads 2]
 """
 import argparse
@@ -33,9 +34,11 @@ def main():
     theta = parameters_to_vector(net.parameters()).detach().clone()
     _, vjp_fn = vjp(model, theta)
     linear = Linearisation(theta, layer_shapes(net), x, y)
+    single = Linearisation(theta.float(), layer_shapes(net), x.float(), y.float())
     v = torch.randn(theta.numel(), generator=torch.Generator().manual_seed(1))
     ways = {"torch.func jvp + vjp": lambda: vjp_fn(jvp(model, (theta,), (v,))[1])[0],
-            "Linearisation": lambda: linear.normal_product(v)}
+            "Linearisation": lambda: linear.normal_product(v),
+            "Linearisation, float32": lambda: single.normal_product(v.float()).double()}
     answers = {name: way() for name, way in ways.items()}  # also warms up
     seconds = {name: 0.0 for name in ways}
     for _ in range(args.repeat):
@@ -43,15 +46,18 @@ def main():
             start = time.perf_counter()
             way()
             seconds[name] += time.perf_counter() - start
-    first, second = answers.values()
+    reference = answers["torch.func jvp + vjp"]
     print(f"J^T J v over {len(x)} samples, {theta.numel()} weights, {args.threads} threads, mean of {args.repeat}\n")
     print("| products by | ms per product |")
     print("|---|---:|")
     for name in ways:
         print(f"| {name} | {1e3 * seconds[name] / args.repeat:.1f} |")
-    base, new = seconds.values()
-    print(f"\nratio torch.func / Linearisation: {base / new:.2f}; "
-          f"largest difference {float((first - second).abs().max()):.1e} (largest entry {float(first.abs().max()):.1e})")
+    print()
+    for name in list(ways)[1:]:
+        print(f"ratio torch.func / {name}: {seconds['torch.func jvp + vjp'] / seconds[name]:.2f}; largest difference "
+              f"{float((answers[name] - reference).abs().max()):.1e} (largest entry {float(reference.abs().max()):.1e})")
+    print(f"ratio Linearisation / Linearisation, float32: "
+          f"{seconds['Linearisation'] / seconds['Linearisation, float32']:.2f}")
 
 
 if __name__ == "__main__":

@@ -88,6 +88,9 @@ def test_the_linearisation_agrees_with_torch_autodiff(tiny):
     assert torch.allclose(linear.jvp(v), jvp(model, (theta,), (v,))[1], rtol=1e-12, atol=1e-12)
     assert torch.allclose(linear.vjp(u), vjp_fn(u)[0], rtol=1e-12, atol=1e-12)
     assert torch.allclose(linear.normal_product(v), vjp_fn(jvp(model, (theta,), (v,))[1])[0], rtol=1e-12, atol=1e-11)
+    single = Linearisation(theta.float(), layer_shapes(net), x.float(), y.float())  # phase 3's float32 products
+    exact = linear.normal_product(v)
+    assert float((single.normal_product(v.float()).double() - exact).norm() / exact.norm()) < 1e-5
     moved = theta + 0.01 * v
     assert torch.allclose(outputs(moved, layer_shapes(net), x).reshape(-1), model(moved), rtol=0, atol=1e-14)
     # weighted: r = sqrt(w) (net - y), its Jacobian sqrt(w) J
@@ -127,6 +130,65 @@ def test_tail_weighted_training_lowers_the_largest_error_and_records_the_plain_l
     assert entries[-1]["loss"] == pytest.approx(trainer.loss(), rel=1e-9)  # the plain MSE, not the weighted sum
     with trainer.torch.no_grad():
         assert float((trainer.net(trainer.x) - trainer.y).abs().max()) < largest
+
+
+def test_float32_cg_products_take_the_float64_steps(tiny, mechanism):
+    """Phase 3 with single-precision CG products: nearly the steps of float64 ones (the products only steer CG;
+    trial and acceptance are float64), each a descent, and max_steps bounds the call exactly."""
+    import copy
+
+    runs = {}
+    for precision in ("float64", "float32"):
+        trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+        trainer.load(copy.deepcopy(tiny[0].state()))
+        before = len(trainer.history)
+        trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 600.0, preconditioner_subset=600,
+                                               cg_precision=precision, max_steps=4)
+        runs[precision] = [entry["loss"] for entry in trainer.history[before:]]
+        assert trainer.net[0].weight.dtype == trainer.torch.float64  # the network itself stays float64
+    assert len(runs["float64"]) == len(runs["float32"]) == 4
+    start = tiny[0].history[-1]["loss"]
+    for losses in runs.values():
+        assert all(b <= a for a, b in zip([start] + losses, losses)) and losses[-1] < start
+    # CG stops at a relative residual of 1e-3 and its path shifts with the products' rounding: the steps are
+    # not bit-equal, but they buy the same
+    assert start - runs["float32"][-1] == pytest.approx(start - runs["float64"][-1], rel=0.2)
+    with pytest.raises(ValueError, match="cg_precision"):
+        trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 1.0, cg_precision="float16")
+
+
+def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_checkpoint(tiny, mechanism):
+    import copy
+
+    import torch
+
+    from pm5dof_fk.linearisation import layer_shapes, outputs, tail_weights
+    from torch.nn.utils import parameters_to_vector
+
+    trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    trainer.load(copy.deepcopy(tiny[0].state()))
+    with pytest.raises(ValueError, match="earlier weighted call"):
+        trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 1.0, tail_threshold=2.0,
+                                               accumulate_tails=True)
+
+    def weights_now():
+        theta = parameters_to_vector(trainer.net.parameters()).detach()
+        with torch.no_grad():
+            return tail_weights(outputs(theta, layer_shapes(trainer.net), trainer.x) - trainer.y, 2.0, 2.0)
+
+    first = weights_now()
+    trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 600.0, preconditioner_subset=600,
+                                           tail_threshold=2.0, max_steps=2)
+    assert torch.equal(trainer.tail_weights, first)
+    again = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    again.load(copy.deepcopy(trainer.state()))  # the weights travel in the checkpoint
+    second = weights_now()
+    assert not torch.equal(second, torch.ones_like(second))  # the tails moved: a real product is tested
+    again.full_batch_levenberg_marquardt(again.full_lm_seconds + 600.0, preconditioner_subset=600,
+                                         tail_threshold=2.0, max_steps=2, accumulate_tails=True)
+    assert torch.equal(again.tail_weights, second * first)
+    assert again.history[-1]["phase"] == "full_lm_tails_accumulated"
+    assert again.history[-1]["loss"] == pytest.approx(again.loss(), rel=1e-9)
 
 
 def test_training_can_start_from_a_model_file(tiny, mechanism):
@@ -252,7 +314,8 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
         plain.load(widened.state())
 
 
-@pytest.mark.parametrize("option", [["--tail-threshold", "-1"], ["--tail-power", "0"], ["--margin", "0.7"]])
+@pytest.mark.parametrize("option", [["--tail-threshold", "-1"], ["--tail-power", "0"], ["--margin", "0.7"],
+                                    ["--full-lm-steps", "0"], ["--tail-accumulate"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
     from pm5dof_fk.training import main
 

@@ -66,6 +66,7 @@ class Trainer:
         self.mu = 1e-3
         self.full_mu = 1e-6
         self.initialised_from = None  # the recipe of the model file training started from, if any
+        self.tail_weights = None  # the last weighted phase-3 call's per-residual weights (for --tail-accumulate)
 
     def set_normalisation(self, norm: Normalisation) -> None:
         torch = self.torch
@@ -82,7 +83,8 @@ class Trainer:
         return {"net": self.net.state_dict(), "history": self.history, "adam_seconds": self.adam_seconds,
                 "lm_seconds": self.lm_seconds, "mu": self.mu, "full_lm_seconds": self.full_lm_seconds,
                 "full_mu": self.full_mu, "initialised_from": self.initialised_from, "seed": self.seed, "hidden": self.hidden,
-                "samples": self.samples, "margin": self.margin, "normalisation": self.norm.as_dict()}
+                "samples": self.samples, "margin": self.margin, "normalisation": self.norm.as_dict(),
+                "tail_weights": self.tail_weights}
 
     def load(self, state: dict) -> None:
         if (tuple(state["hidden"]) != self.hidden or state["seed"] != self.seed or state["samples"] != self.samples
@@ -97,6 +99,7 @@ class Trainer:
         self.full_lm_seconds = state.get("full_lm_seconds", 0.0)
         self.full_mu = state.get("full_mu", 1e-6)
         self.initialised_from = state.get("initialised_from")
+        self.tail_weights = state.get("tail_weights")
 
     def initialise_from(self, network) -> None:
         """Start from the weights of a model file's network (same architecture), e.g. the shipped one."""
@@ -200,8 +203,10 @@ class Trainer:
     # ------------------------------------------------------------------ phase 3: full-batch LM by preconditioned CG
     def full_batch_levenberg_marquardt(self, seconds: float, progress=None, preconditioner_subset=4000,
                                        refresh=10, cg_iterations=25, cg_tolerance=1e-3, tail_threshold=0.0,
-                                       tail_power=2.0) -> None:
-        """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG.
+                                       tail_power=2.0, cg_precision="float64", max_steps=None,
+                                       accumulate_tails=False) -> None:
+        """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG, until the
+        phase's total ``seconds`` (or ``max_steps`` steps of this call, accepted or not) are spent.
 
         The step solves ``(J^T J + mu D) d = -J^T r`` over all 80,000 samples without forming J: conjugate
         gradients need only products ``J^T (J v)`` (``linearisation.Linearisation``, ~0.1 s each). The
@@ -215,6 +220,14 @@ class Trainer:
         output's RMS weigh ``(|e| / (tail_threshold rms))^tail_power`` (``linearisation.tail_weights``, set from
         the errors at the start of the call), which trades some MSE for smaller largest errors (those sit at the region's
         corners, where plain least squares hardly looks). The history records the plain MSE either way.
+        ``accumulate_tails`` multiplies these weights into the previous weighted call's (kept in the
+        checkpoint), as Lawson's iteration for the smallest largest error does: a point that was in the tails
+        keeps its weight when the fit has pulled it in, so the tails do not grow back.
+
+        ``cg_precision="float32"`` takes CG's ``J^T J v`` products in single precision (about half the time of
+        the float64 ones, ``benchmarks/fk_training_products.py``); the residuals, the gradient, the step's
+        trial and its acceptance stay float64, so every accepted step still lowers the float64 loss. The
+        products only steer CG: they agree with float64 ones to ~1e-7 relative, far inside CG's tolerance.
         """
         torch = self.torch
         from torch.nn.utils import parameters_to_vector, vector_to_parameters
@@ -229,13 +242,27 @@ class Trainer:
         # one weighted objective for the whole call: renewing the weights as the errors move makes the fit chase
         # its own tails
         weighted = tail_threshold > 0
+        if accumulate_tails and (not weighted or self.tail_weights is None):
+            raise ValueError("accumulate_tails needs tail_threshold > 0 and the weights of an earlier weighted call "
+                             "(none in this trainer or its checkpoint): run one weighted call without it first")
         if weighted:
             with torch.no_grad():
                 weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power)
+            if accumulate_tails:
+                weights = weights * self.tail_weights
+            self.tail_weights = weights
         else:
             weights = None
-        phase = "full_lm_tails" if weighted else "full_lm"
-        while self.full_lm_seconds < seconds:
+        phase = ("full_lm_tails_accumulated" if accumulate_tails else "full_lm_tails") if weighted else "full_lm"
+        if cg_precision not in ("float64", "float32"):
+            raise ValueError(f"cg_precision must be 'float64' or 'float32', got {cg_precision!r}")
+        low = getattr(torch, cg_precision)
+        if low != self.x.dtype:  # the data and the weights once, in the products' precision
+            x_low, y_low = self.x.to(low), self.y.to(low)
+            weights_low = None if weights is None else weights.to(low)
+        taken = 0
+        while self.full_lm_seconds < seconds and (max_steps is None or taken < max_steps):
+            taken += 1
             if step % refresh == 0:
                 vector_to_parameters(theta, self.net.parameters())
                 index = torch.randperm(len(self.x), generator=generator)[:preconditioner_subset]
@@ -248,9 +275,11 @@ class Trainer:
             linear = Linearisation(theta, shapes, self.x, self.y, weights)
             gradient = linear.vjp(linear.residual)
             current = float(linear.residual @ linear.residual)
+            products = linear if low == theta.dtype else Linearisation(theta.to(low), shapes, x_low, y_low,
+                                                                        weights_low)
 
             def normal_product(v):
-                return linear.normal_product(v) + self.full_mu * diagonal * v
+                return products.normal_product(v.to(low)).to(v.dtype) + self.full_mu * diagonal * v
 
             improved = False
             growth = 2.0
@@ -291,12 +320,13 @@ class Trainer:
 
 
 def _stages(history) -> list[dict]:
-    """What each phase bought: its seconds and the training loss at its end (the recipe's record)."""
+    """What each phase bought: its seconds, its steps and the training loss at its end (the recipe's record)."""
     stages: list[dict] = []
     for entry in history:
         if not stages or stages[-1]["phase"] != entry["phase"]:
-            stages.append({"phase": entry["phase"], "seconds": 0.0, "loss": entry["loss"]})
+            stages.append({"phase": entry["phase"], "seconds": 0.0, "steps": 0, "loss": entry["loss"]})
         stages[-1]["seconds"], stages[-1]["loss"] = entry["seconds"], entry["loss"]
+        stages[-1]["steps"] += 1
     return stages
 
 
@@ -345,6 +375,15 @@ def main(argv=None) -> int:
                         help="phase 3: weigh residuals beyond this many RMS of their output by "
                              "(|e| / (threshold rms))^power, for smaller largest errors; 0: plain least squares")
     parser.add_argument("--tail-power", type=float, default=2.0, help="phase 3: the power of --tail-threshold")
+    parser.add_argument("--tail-accumulate", action="store_true",
+                        help="phase 3: multiply the new tail weights into the previous weighted call's (kept in "
+                             "the checkpoint; Lawson's iteration), so that pulled-in tails keep their weight")
+    parser.add_argument("--cg-precision", choices=("float64", "float32"), default="float64",
+                        help="phase 3: precision of CG's J^T J v products (float32: about twice as fast; the "
+                             "step's trial and acceptance stay float64)")
+    parser.add_argument("--full-lm-steps", type=int,
+                        help="phase 3: stop after this many steps even if minutes remain (a rerun then repeats "
+                             "the same arithmetic)")
     parser.add_argument("--samples", type=int, default=100_000)
     parser.add_argument("--margin", type=float, default=0.0,
                         help="draw the training poses from the region widened by this fraction of its width on "
@@ -365,6 +404,10 @@ def main(argv=None) -> int:
     torch = _torch()
     if not 0.0 <= args.margin <= 0.5:
         parser.error(f"--margin must be in [0, 0.5], got {args.margin}")
+    if args.tail_accumulate and args.tail_threshold <= 0:
+        parser.error("--tail-accumulate needs --tail-threshold > 0 (the weights it multiplies)")
+    if args.full_lm_steps is not None and args.full_lm_steps < 1:
+        parser.error(f"--full-lm-steps must be a positive number of steps, got {args.full_lm_steps}")
     if args.tail_threshold < 0 or args.tail_power <= 0:
         parser.error(f"--tail-threshold must be >= 0 (0: plain least squares) and --tail-power > 0, got "
                      f"{args.tail_threshold} and {args.tail_power}")
@@ -381,6 +424,10 @@ def main(argv=None) -> int:
         initial, initial_info = load_model(args.init_from, trainer.mechanism)
         trainer.initialise_from(initial)
         trainer.initialised_from = {"file": args.init_from.name, "recipe": initial_info.get("recipe")}
+    if args.tail_accumulate and trainer.tail_weights is None:
+        print("error: --tail-accumulate: no tail weights to multiply into; they come from an earlier weighted run "
+              "(--tail-threshold, without --tail-accumulate) of this checkpoint: pass --resume", file=sys.stderr)
+        return 2
     total = 60 * (args.adam_minutes + args.lm_minutes + args.full_lm_minutes)
     bar = tqdm(total=round(total), unit="s", desc="training", file=sys.stderr, mininterval=5, disable=None)
     last_save = [time.monotonic()]
@@ -397,7 +444,8 @@ def main(argv=None) -> int:
     trainer.levenberg_marquardt(60 * args.lm_minutes, progress)
     trainer.full_batch_levenberg_marquardt(60 * args.full_lm_minutes, progress, args.preconditioner_subset,
                                            args.refresh, args.cg_iterations, tail_threshold=args.tail_threshold,
-                                           tail_power=args.tail_power)
+                                           tail_power=args.tail_power, cg_precision=args.cg_precision,
+                                           max_steps=args.full_lm_steps, accumulate_tails=args.tail_accumulate)
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
@@ -406,7 +454,8 @@ def main(argv=None) -> int:
               "lm_seconds": trainer.lm_seconds, "lm_subset": 4000, "full_lm_seconds": trainer.full_lm_seconds,
               "full_lm": {"cg_iterations": args.cg_iterations, "preconditioner_subset": args.preconditioner_subset,
                           "refresh": args.refresh, "tail_threshold": args.tail_threshold,
-                          "tail_power": args.tail_power},
+                          "tail_power": args.tail_power, "cg_precision": args.cg_precision,
+                          "steps": args.full_lm_steps, "tail_accumulate": args.tail_accumulate},
               "final_loss": trainer.loss(), "stages": _stages(trainer.history)}
     if trainer.initialised_from:
         recipe["initialised_from"] = trainer.initialised_from
