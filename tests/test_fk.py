@@ -153,8 +153,11 @@ def test_float32_cg_products_take_the_float64_steps(tiny, mechanism):
     # CG stops at a relative residual of 1e-3 and its path shifts with the products' rounding: the steps are
     # not bit-equal, but they buy the same
     assert start - runs["float32"][-1] == pytest.approx(start - runs["float64"][-1], rel=0.2)
+    kept = copy.deepcopy(trainer.state())
     with pytest.raises(ValueError, match="cg_precision"):
-        trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 1.0, cg_precision="float16")
+        trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 1.0, tail_threshold=2.0,
+                                               cg_precision="float16")
+    assert trainer.tail_weights is kept["tail_weights"] is None and trainer.history == kept["history"]
 
 
 def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_checkpoint(tiny, mechanism):

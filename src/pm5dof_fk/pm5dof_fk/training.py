@@ -234,6 +234,8 @@ class Trainer:
 
         from .linearisation import Linearisation, layer_shapes, outputs, tail_weights
 
+        if cg_precision not in ("float64", "float32"):  # before anything changes
+            raise ValueError(f"cg_precision must be 'float64' or 'float32', got {cg_precision!r}")
         generator = torch.Generator().manual_seed(self.seed + 7 + len(self.history))
         shapes = layer_shapes(self.net)
         theta = parameters_to_vector(self.net.parameters()).detach().clone()
@@ -254,8 +256,6 @@ class Trainer:
         else:
             weights = None
         phase = ("full_lm_tails_accumulated" if accumulate_tails else "full_lm_tails") if weighted else "full_lm"
-        if cg_precision not in ("float64", "float32"):
-            raise ValueError(f"cg_precision must be 'float64' or 'float32', got {cg_precision!r}")
         low = getattr(torch, cg_precision)
         if low != self.x.dtype:  # the data and the weights once, in the products' precision
             x_low, y_low = self.x.to(low), self.y.to(low)
