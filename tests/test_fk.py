@@ -173,6 +173,8 @@ def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_
     with pytest.raises(ValueError, match="earlier weighted call"):
         trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 1.0, tail_threshold=2.0,
                                                accumulate_tails=True)
+    with pytest.raises(ValueError, match="earlier weighted call"):
+        trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 1.0, keep_tails=True)
 
     def weights_now():
         theta = parameters_to_vector(trainer.net.parameters()).detach()
@@ -192,6 +194,21 @@ def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_
     assert torch.equal(again.tail_weights, second * first)
     assert again.history[-1]["phase"] == "full_lm_tails_accumulated"
     assert again.history[-1]["loss"] == pytest.approx(again.loss(), rel=1e-9)
+    # kept: the same objective goes on, its weights untouched, each step a descent of the weighted sum
+    kept = again.tail_weights.clone()
+    with pytest.raises(ValueError, match="exclude"):
+        again.full_batch_levenberg_marquardt(again.full_lm_seconds + 1.0, keep_tails=True, accumulate_tails=True,
+                                             tail_threshold=2.0)
+
+    def weighted_sum():
+        with torch.no_grad():
+            return float((((again.net(again.x) - again.y).reshape(-1)) ** 2 * kept).sum())
+
+    before = weighted_sum()
+    again.full_batch_levenberg_marquardt(again.full_lm_seconds + 600.0, preconditioner_subset=600, max_steps=2,
+                                         keep_tails=True)
+    assert torch.equal(again.tail_weights, kept) and again.history[-1]["phase"] == "full_lm_tails_kept"
+    assert weighted_sum() < before
 
 
 def test_training_can_start_from_a_model_file(tiny, mechanism):
@@ -318,7 +335,8 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
 
 
 @pytest.mark.parametrize("option", [["--tail-threshold", "-1"], ["--tail-power", "0"], ["--margin", "0.7"],
-                                    ["--full-lm-steps", "0"], ["--tail-accumulate"]])
+                                    ["--full-lm-steps", "0"], ["--tail-accumulate"],
+                                    ["--tail-keep", "--tail-accumulate", "--tail-threshold", "2"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
     from pm5dof_fk.training import main
 

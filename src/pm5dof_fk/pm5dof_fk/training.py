@@ -204,7 +204,7 @@ class Trainer:
     def full_batch_levenberg_marquardt(self, seconds: float, progress=None, preconditioner_subset=4000,
                                        refresh=10, cg_iterations=25, cg_tolerance=1e-3, tail_threshold=0.0,
                                        tail_power=2.0, cg_precision="float64", max_steps=None,
-                                       accumulate_tails=False) -> None:
+                                       accumulate_tails=False, keep_tails=False) -> None:
         """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG, until the
         phase's total ``seconds`` (or ``max_steps`` steps of this call, accepted or not) are spent.
 
@@ -222,7 +222,8 @@ class Trainer:
         corners, where plain least squares hardly looks). The history records the plain MSE either way.
         ``accumulate_tails`` multiplies these weights into the previous weighted call's (kept in the
         checkpoint), as Lawson's iteration for the smallest largest error does: a point that was in the tails
-        keeps its weight when the fit has pulled it in, so the tails do not grow back.
+        keeps its weight when the fit has pulled it in, so the tails do not grow back. ``keep_tails`` goes on
+        with the previous weighted call's weights unchanged (the same objective; ``tail_threshold`` unused).
 
         ``cg_precision="float32"`` takes CG's ``J^T J v`` products in single precision (about half the time of
         the float64 ones, ``benchmarks/fk_training_products.py``); the residuals, the gradient, the step's
@@ -243,11 +244,19 @@ class Trainer:
         step = 0
         # one weighted objective for the whole call: renewing the weights as the errors move makes the fit chase
         # its own tails
-        weighted = tail_threshold > 0
-        if accumulate_tails and (not weighted or self.tail_weights is None):
+        if accumulate_tails and keep_tails:
+            raise ValueError("accumulate_tails and keep_tails exclude each other: multiply new weights in, or keep "
+                             "the earlier ones as they are")
+        if accumulate_tails and (tail_threshold <= 0 or self.tail_weights is None):
             raise ValueError("accumulate_tails needs tail_threshold > 0 and the weights of an earlier weighted call "
                              "(none in this trainer or its checkpoint): run one weighted call without it first")
-        if weighted:
+        if keep_tails and self.tail_weights is None:
+            raise ValueError("keep_tails needs the weights of an earlier weighted call (none in this trainer or its "
+                             "checkpoint): run one weighted call (tail_threshold > 0) first")
+        weighted = tail_threshold > 0 or keep_tails
+        if keep_tails:
+            weights = self.tail_weights
+        elif weighted:
             with torch.no_grad():
                 weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power)
             if accumulate_tails:
@@ -255,7 +264,8 @@ class Trainer:
             self.tail_weights = weights
         else:
             weights = None
-        phase = ("full_lm_tails_accumulated" if accumulate_tails else "full_lm_tails") if weighted else "full_lm"
+        phase = ("full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
+                 else "full_lm_tails" if weighted else "full_lm")
         low = getattr(torch, cg_precision)
         if low != self.x.dtype:  # the data and the weights once, in the products' precision
             x_low, y_low = self.x.to(low), self.y.to(low)
@@ -378,6 +388,9 @@ def main(argv=None) -> int:
     parser.add_argument("--tail-accumulate", action="store_true",
                         help="phase 3: multiply the new tail weights into the previous weighted call's (kept in "
                              "the checkpoint; Lawson's iteration), so that pulled-in tails keep their weight")
+    parser.add_argument("--tail-keep", action="store_true",
+                        help="phase 3: go on with the previous weighted call's weights as they are (from the "
+                             "checkpoint; the same objective, no new weights)")
     parser.add_argument("--cg-precision", choices=("float64", "float32"), default="float64",
                         help="phase 3: precision of CG's J^T J v products (float32: about twice as fast; the "
                              "step's trial and acceptance stay float64)")
@@ -404,6 +417,8 @@ def main(argv=None) -> int:
     torch = _torch()
     if not 0.0 <= args.margin <= 0.5:
         parser.error(f"--margin must be in [0, 0.5], got {args.margin}")
+    if args.tail_keep and args.tail_accumulate:
+        parser.error("--tail-keep and --tail-accumulate exclude each other")
     if args.tail_accumulate and args.tail_threshold <= 0:
         parser.error("--tail-accumulate needs --tail-threshold > 0 (the weights it multiplies)")
     if args.full_lm_steps is not None and args.full_lm_steps < 1:
@@ -424,8 +439,9 @@ def main(argv=None) -> int:
         initial, initial_info = load_model(args.init_from, trainer.mechanism)
         trainer.initialise_from(initial)
         trainer.initialised_from = {"file": args.init_from.name, "recipe": initial_info.get("recipe")}
-    if args.tail_accumulate and trainer.tail_weights is None:
-        print("error: --tail-accumulate: no tail weights to multiply into; they come from an earlier weighted run "
+    if (args.tail_accumulate or args.tail_keep) and trainer.tail_weights is None:
+        option = "--tail-accumulate" if args.tail_accumulate else "--tail-keep"
+        print(f"error: {option}: no tail weights in the checkpoint; they come from an earlier weighted run "
               "(--tail-threshold, without --tail-accumulate) of this checkpoint: pass --resume", file=sys.stderr)
         return 2
     total = 60 * (args.adam_minutes + args.lm_minutes + args.full_lm_minutes)
@@ -445,7 +461,8 @@ def main(argv=None) -> int:
     trainer.full_batch_levenberg_marquardt(60 * args.full_lm_minutes, progress, args.preconditioner_subset,
                                            args.refresh, args.cg_iterations, tail_threshold=args.tail_threshold,
                                            tail_power=args.tail_power, cg_precision=args.cg_precision,
-                                           max_steps=args.full_lm_steps, accumulate_tails=args.tail_accumulate)
+                                           max_steps=args.full_lm_steps, accumulate_tails=args.tail_accumulate,
+                                           keep_tails=args.tail_keep)
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
@@ -455,7 +472,8 @@ def main(argv=None) -> int:
               "full_lm": {"cg_iterations": args.cg_iterations, "preconditioner_subset": args.preconditioner_subset,
                           "refresh": args.refresh, "tail_threshold": args.tail_threshold,
                           "tail_power": args.tail_power, "cg_precision": args.cg_precision,
-                          "steps": args.full_lm_steps, "tail_accumulate": args.tail_accumulate},
+                          "steps": args.full_lm_steps, "tail_accumulate": args.tail_accumulate,
+                          "tail_keep": args.tail_keep},
               "final_loss": trainer.loss(), "stages": _stages(trainer.history)}
     if trainer.initialised_from:
         recipe["initialised_from"] = trainer.initialised_from
