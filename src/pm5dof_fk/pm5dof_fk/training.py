@@ -235,15 +235,9 @@ class Trainer:
 
         from .linearisation import Linearisation, layer_shapes, outputs, tail_weights
 
-        if cg_precision not in ("float64", "float32"):  # before anything changes
+        # the arguments first, before anything changes
+        if cg_precision not in ("float64", "float32"):
             raise ValueError(f"cg_precision must be 'float64' or 'float32', got {cg_precision!r}")
-        generator = torch.Generator().manual_seed(self.seed + 7 + len(self.history))
-        shapes = layer_shapes(self.net)
-        theta = parameters_to_vector(self.net.parameters()).detach().clone()
-        start = time.monotonic()
-        step = 0
-        # one weighted objective for the whole call: renewing the weights as the errors move makes the fit chase
-        # its own tails
         if accumulate_tails and keep_tails:
             raise ValueError("accumulate_tails and keep_tails exclude each other: multiply new weights in, or keep "
                              "the earlier ones as they are")
@@ -253,6 +247,13 @@ class Trainer:
         if keep_tails and self.tail_weights is None:
             raise ValueError("keep_tails needs the weights of an earlier weighted call (none in this trainer or its "
                              "checkpoint): run one weighted call (tail_threshold > 0) first")
+        generator = torch.Generator().manual_seed(self.seed + 7 + len(self.history))
+        shapes = layer_shapes(self.net)
+        theta = parameters_to_vector(self.net.parameters()).detach().clone()
+        start = time.monotonic()
+        step = 0
+        # one weighted objective for the whole call: renewing the weights as the errors move makes the fit chase
+        # its own tails
         weighted = tail_threshold > 0 or keep_tails
         if keep_tails:
             weights = self.tail_weights
