@@ -263,6 +263,24 @@ def test_out_of_region_inputs_are_flagged(tiny, mechanism):
     assert dnn.valid_batch.tolist() == [True, False] and not dnn.valid
 
 
+def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism):
+    """solve() takes the flag from the generated C (network and check in one call); it must say what the numpy
+    check says, pose by pose, on poses drawn with a margin (about a third outside), and flag NaN legs."""
+    _, path, _ = tiny
+    dnn = make_estimator("dnn", mechanism, model_path=path)
+    lengths = make_dataset(mechanism, 600, seed=17, margin=0.05).lengths
+    flags, answers = [], []
+    for sample in lengths:
+        answers.append(dnn.solve(sample))
+        flags.append(dnn.valid)
+    expected = dnn.inside(lengths, dnn.network(lengths))
+    assert 0.2 < np.mean(expected) < 0.9                  # both kinds present
+    assert flags == expected.tolist()
+    assert np.max(np.abs(np.array(answers) - dnn.network(lengths))) < 1e-12
+    dnn.solve(np.full(5, np.nan))
+    assert not dnn.valid
+
+
 def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanism, tmp_path):
     _, path, _ = tiny
     with pytest.raises(ModelFileError, match="no forward-kinematics model here; train one with"):

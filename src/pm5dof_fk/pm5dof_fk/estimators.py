@@ -13,6 +13,8 @@ gives ``qd = W(q)^-1 Ldot``.
 """
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 
 from pm5dof_plant.model import ForwardKinematicsError, Mechanism
@@ -85,10 +87,13 @@ class DnnEstimator(Estimator):
 
         self.network, self.model_info = load_model(model_path, mechanism)
         norm = self.network.norm
-        self.evaluate = self.network.compiled(self.model_info["checksum"])  # generated C for single samples
         self._input_low = np.asarray(norm.input_offset) - np.asarray(norm.input_scale) - margin
         self._input_high = np.asarray(norm.input_offset) + np.asarray(norm.input_scale) + margin
         self._lower, self._upper = mechanism.limits.lower - margin, mechanism.limits.upper + margin
+        bounds = (self._input_low, self._input_high, self._lower, self._upper)
+        # generated C for single samples, the region check in the same call; cached by weights and bounds
+        key = hashlib.sha256((self.model_info["checksum"] + repr(np.concatenate(bounds).tolist())).encode()).hexdigest()
+        self.evaluate = self.network.checked(key, bounds)
 
     def inside(self, lengths, q):
         """Legs inside their training range and the answer inside the region: a bool for one sample, an array
@@ -100,10 +105,8 @@ class DnnEstimator(Estimator):
         return bool(self.inside(lengths, q))
 
     def solve(self, lengths) -> np.ndarray:
-        lengths = np.asarray(lengths, dtype=float)
-        q = self.evaluate(lengths)
+        q, self.valid = self.evaluate(np.asarray(lengths, dtype=float))
         self.iterations = 0
-        self.valid = self.trusted(lengths, q)
         return q
 
     def solve_batch(self, lengths) -> np.ndarray:
@@ -126,8 +129,7 @@ class HybridEstimator(DnnEstimator):
 
     def solve(self, lengths) -> np.ndarray:
         lengths = np.asarray(lengths, dtype=float)
-        start = self.evaluate(lengths)
-        trusted = self.trusted(lengths, start)
+        start, trusted = self.evaluate(lengths)
         q, self.iterations = self.mechanism.forward_kinematics(lengths, start, self.tolerance, self.max_iterations)
         self.valid = trusted and self.trusted(lengths, q)
         return q

@@ -83,8 +83,9 @@ class Normalisation:
 class NumpyNetwork:
     """The trained MLP evaluated with numpy: ``__call__(L) -> q`` for one (5,) or a batch (n, 5) of inputs.
 
-    ``compiled()`` gives the same network as generated C (CasADi, cached by the weights' checksum) for
-    single samples: a few microseconds a call instead of numpy's per-operation overhead.
+    ``checked()`` gives the same network as generated C (CasADi, cached by the weights' checksum) for
+    single samples, with the trusted-region check in the same call: a few microseconds a call instead of
+    numpy's per-operation overhead.
     """
 
     def __init__(self, weights: list[np.ndarray], biases: list[np.ndarray], normalisation: Normalisation):
@@ -104,7 +105,10 @@ class NumpyNetwork:
         return self._out_offset + x * self._out_scale
 
 
-    def casadi_function(self):
+    def casadi_function(self, bounds=None):
+        """``L -> q`` as a CasADi function; with ``bounds`` = (input_low, input_high, pose_low, pose_high) it has a
+        second output ``inside``: 1 when every leg length and every coordinate of q lies within them, else 0
+        (also for NaN, whose comparisons are all false)."""
         import casadi as ca
 
         lengths = ca.SX.sym("L", 5)
@@ -115,29 +119,44 @@ class NumpyNetwork:
             if i < last:
                 x = ca.tanh(x)
         q = ca.DM(self._out_offset) + x * ca.DM(self._out_scale)
-        return ca.Function("pm5dof_fk_network", [lengths], [q], ["L"], ["q"])
+        if bounds is None:
+            return ca.Function("pm5dof_fk_network", [lengths], [q], ["L"], ["q"])
+        input_low, input_high, pose_low, pose_high = (ca.DM(np.asarray(b, dtype=float)) for b in bounds)
+        checks = ca.vertcat(lengths >= input_low, lengths <= input_high, q >= pose_low, q <= pose_high)
+        inside = checks[0]
+        for i in range(1, checks.numel()):
+            inside = inside * checks[i]
+        return ca.Function("pm5dof_fk_network_checked", [lengths], [q, inside], ["L"], ["q", "inside"])
 
-    def compiled(self, key: str):
-        """A callable ``f(L) -> q`` in generated C; falls back to numpy where no compiler is found."""
+    def checked(self, key: str, bounds):
+        """A callable ``f(L) -> (q, inside)`` for single samples (5,) in generated C (CasADi, cached under
+        ``key``, which must name the weights and the bounds): one C call computes the network and the check
+        that L and q lie within ``bounds`` = (input_low, input_high, pose_low, pose_high), a few microseconds
+        against about three times that for the same check in numpy. Falls back to numpy where no compiler
+        is found."""
         import ctypes
 
         from pm5dof_plant import compiled
 
-        function = self.casadi_function()
+        input_low, input_high, pose_low, pose_high = (np.asarray(b, dtype=float) for b in bounds)
+
+        def in_numpy(lengths):
+            q = self(lengths)
+            return q, bool(np.all(lengths >= input_low) and np.all(lengths <= input_high)
+                           and np.all(q >= pose_low) and np.all(q <= pose_high))
+
+        function = self.casadi_function(bounds)
         try:
-            path = compiled.compile_functions(lambda: [function], compiled.cache_dir() / f"pm5dof_fk_network_{key[:16]}.so")
+            path = compiled.compile_functions(lambda: [function], compiled.cache_dir() / f"pm5dof_fk_network_{key[:24]}.so")
             runner = compiled.CompiledFunction(ctypes.CDLL(str(path)), function)
         except (RuntimeError, OSError):
-            return self
-        buffer, output = runner.inputs[0], runner.outputs[0]
+            return in_numpy
+        buffer, output, inside = runner.inputs[0], runner.outputs[0], runner.outputs[1]
 
         def evaluate(lengths):
-            lengths = np.asarray(lengths, dtype=float)
-            if lengths.ndim == 2:
-                return self(lengths)
             buffer[:] = lengths
             runner.run()
-            return output.copy()
+            return output.copy(), bool(inside[0] == 1.0)
 
         return evaluate
 
