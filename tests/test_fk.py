@@ -211,6 +211,41 @@ def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_
     assert weighted_sum() < before
 
 
+def test_output_weights_move_the_fit_towards_their_output_and_stay_out_of_the_tail_weights(tiny, mechanism):
+    """Phase 3 with a factor of 30 on x's residuals: from the same weights, the same steps buy a smaller x error
+    than without it (and a larger one elsewhere: the effort moved); the history still records the plain MSE;
+    the stored tail weights are left as they were (none here, the kept ones with keep_tails)."""
+    import copy
+
+    import torch
+
+    def run(factors, **options):
+        trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+        trainer.load(copy.deepcopy(tiny[0].state()))
+        trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 600.0, preconditioner_subset=600,
+                                               max_steps=4, output_weights=factors, **options)
+        with torch.no_grad():
+            rms = (trainer.net(trainer.x) - trainer.y).pow(2).mean(0).sqrt()
+        return trainer, rms
+
+    plain, plain_rms = run(None)
+    leaning, leaning_rms = run([30.0, 1.0, 1.0, 1.0, 1.0])
+    assert leaning_rms[0] < 0.8 * plain_rms[0]
+    assert float(leaning_rms[1:].pow(2).sum()) > float(plain_rms[1:].pow(2).sum())
+    assert leaning.history[-1]["phase"] == "full_lm_outputs_weighted"
+    assert leaning.history[-1]["loss"] == pytest.approx(leaning.loss(), rel=1e-9)  # the plain MSE
+    assert leaning.tail_weights is None
+    with pytest.raises(ValueError, match="output_weights must be 5 positive"):
+        leaning.full_batch_levenberg_marquardt(leaning.full_lm_seconds + 1.0, output_weights=[1.0, 1.0, -1.0, 1.0, 1.0])
+    leaning.full_batch_levenberg_marquardt(leaning.full_lm_seconds + 600.0, preconditioner_subset=600,
+                                           max_steps=1, tail_threshold=2.0)
+    kept = leaning.tail_weights.clone()
+    leaning.full_batch_levenberg_marquardt(leaning.full_lm_seconds + 600.0, preconditioner_subset=600,
+                                           max_steps=2, keep_tails=True, output_weights=[3.0, 1.0, 1.0, 1.0, 1.0])
+    assert torch.equal(leaning.tail_weights, kept)
+    assert leaning.history[-1]["loss"] == pytest.approx(leaning.loss(), rel=1e-9)
+
+
 def test_training_can_start_from_a_model_file(tiny, mechanism):
     trainer, path, _ = tiny
     network, _ = load_model(path)
@@ -354,7 +389,9 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
 
 @pytest.mark.parametrize("option", [["--tail-threshold", "-1"], ["--tail-power", "0"], ["--margin", "0.7"],
                                     ["--full-lm-steps", "0"], ["--tail-accumulate"],
-                                    ["--tail-keep", "--tail-accumulate", "--tail-threshold", "2"]])
+                                    ["--tail-keep", "--tail-accumulate", "--tail-threshold", "2"],
+                                    ["--output-weights", "2", "2", "1", "1", "0"],
+                                    ["--output-weights", "2", "2", "1", "1", "nan"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
     from pm5dof_fk.training import main
 

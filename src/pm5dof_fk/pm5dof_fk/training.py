@@ -18,6 +18,7 @@ it, ``--init-from`` starts from a model file's weights (its recipe is kept under
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -204,7 +205,7 @@ class Trainer:
     def full_batch_levenberg_marquardt(self, seconds: float, progress=None, preconditioner_subset=4000,
                                        refresh=10, cg_iterations=25, cg_tolerance=1e-3, tail_threshold=0.0,
                                        tail_power=2.0, cg_precision="float64", max_steps=None,
-                                       accumulate_tails=False, keep_tails=False) -> None:
+                                       accumulate_tails=False, keep_tails=False, output_weights=None) -> None:
         """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG, until the
         phase's total ``seconds`` (or ``max_steps`` steps of this call, accepted or not) are spent.
 
@@ -225,6 +226,11 @@ class Trainer:
         keeps its weight when the fit has pulled it in, so the tails do not grow back. ``keep_tails`` goes on
         with the previous weighted call's weights unchanged (the same objective; ``tail_threshold`` unused).
 
+        ``output_weights`` (five positive factors, x y z alpha beta) multiply every residual of an output
+        coordinate, on top of the tail weights if any: they move the fit's effort between the outputs, e.g.
+        towards those furthest from their target. They are not part of the stored tail weights (a later call
+        with ``keep_tails`` or ``accumulate_tails`` starts from the tail weights alone).
+
         ``cg_precision="float32"`` takes CG's ``J^T J v`` products in single precision (about half the time of
         the float64 ones, ``benchmarks/fk_training_products.py``); the residuals, the gradient, the step's
         trial and its acceptance stay float64, so every accepted step still lowers the float64 loss. The
@@ -244,6 +250,12 @@ class Trainer:
         if accumulate_tails and (tail_threshold <= 0 or self.tail_weights is None):
             raise ValueError("accumulate_tails needs tail_threshold > 0 and the weights of an earlier weighted call "
                              "(none in this trainer or its checkpoint): run one weighted call without it first")
+        if output_weights is not None:
+            output_weights = torch.as_tensor(output_weights, dtype=self.y.dtype)
+            if output_weights.shape != (self.y.shape[1],) or not bool(torch.all(torch.isfinite(output_weights)
+                                                                                    & (output_weights > 0))):
+                raise ValueError(f"output_weights must be {self.y.shape[1]} positive finite factors (x, y, z, "
+                                 f"alpha, beta), got {output_weights.tolist()}")
         if keep_tails and self.tail_weights is None:
             raise ValueError("keep_tails needs the weights of an earlier weighted call (none in this trainer or its "
                              "checkpoint): run one weighted call (tail_threshold > 0) first")
@@ -266,7 +278,12 @@ class Trainer:
         else:
             weights = None
         phase = ("full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
-                 else "full_lm_tails" if weighted else "full_lm")
+                 else "full_lm_tails" if weighted else "full_lm_outputs_weighted" if output_weights is not None
+                 else "full_lm")
+        if output_weights is not None:  # on top of the tail weights, not stored with them
+            weights = (torch.ones_like(self.y) if weights is None else weights.view_as(self.y)) * output_weights
+            weights = weights.reshape(-1)
+            weighted = True
         low = getattr(torch, cg_precision)
         if low != self.x.dtype:  # the data and the weights once, in the products' precision
             x_low, y_low = self.x.to(low), self.y.to(low)
@@ -395,6 +412,9 @@ def main(argv=None) -> int:
     parser.add_argument("--cg-precision", choices=("float64", "float32"), default="float64",
                         help="phase 3: precision of CG's J^T J v products (float32: about twice as fast; the "
                              "step's trial and acceptance stay float64)")
+    parser.add_argument("--output-weights", type=float, nargs=5, metavar=("X", "Y", "Z", "ALPHA", "BETA"),
+                        help="phase 3: factors on each output's residuals (on top of the tail weights), to move "
+                             "the fit's effort towards the outputs furthest from their target; default: all 1")
     parser.add_argument("--full-lm-steps", type=int,
                         help="phase 3: stop after this many steps even if minutes remain (a rerun then repeats "
                              "the same arithmetic)")
@@ -422,6 +442,8 @@ def main(argv=None) -> int:
         parser.error("--tail-keep and --tail-accumulate exclude each other")
     if args.tail_accumulate and args.tail_threshold <= 0:
         parser.error("--tail-accumulate needs --tail-threshold > 0 (the weights it multiplies)")
+    if args.output_weights is not None and not all(math.isfinite(w) and w > 0 for w in args.output_weights):
+        parser.error(f"--output-weights must be five positive factors, got {args.output_weights}")
     if args.full_lm_steps is not None and args.full_lm_steps < 1:
         parser.error(f"--full-lm-steps must be a positive number of steps, got {args.full_lm_steps}")
     if args.tail_threshold < 0 or args.tail_power <= 0:
@@ -463,7 +485,7 @@ def main(argv=None) -> int:
                                            args.refresh, args.cg_iterations, tail_threshold=args.tail_threshold,
                                            tail_power=args.tail_power, cg_precision=args.cg_precision,
                                            max_steps=args.full_lm_steps, accumulate_tails=args.tail_accumulate,
-                                           keep_tails=args.tail_keep)
+                                           keep_tails=args.tail_keep, output_weights=args.output_weights)
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
@@ -474,7 +496,7 @@ def main(argv=None) -> int:
                           "refresh": args.refresh, "tail_threshold": args.tail_threshold,
                           "tail_power": args.tail_power, "cg_precision": args.cg_precision,
                           "steps": args.full_lm_steps, "tail_accumulate": args.tail_accumulate,
-                          "tail_keep": args.tail_keep},
+                          "tail_keep": args.tail_keep, "output_weights": args.output_weights},
               "final_loss": trainer.loss(), "stages": _stages(trainer.history)}
     if trainer.initialised_from:
         recipe["initialised_from"] = trainer.initialised_from
