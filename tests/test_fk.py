@@ -243,6 +243,7 @@ def test_output_weights_move_the_fit_towards_their_output_and_stay_out_of_the_ta
     leaning.full_batch_levenberg_marquardt(leaning.full_lm_seconds + 600.0, preconditioner_subset=600,
                                            max_steps=2, keep_tails=True, output_weights=[3.0, 1.0, 1.0, 1.0, 1.0])
     assert torch.equal(leaning.tail_weights, kept)
+    assert leaning.history[-1]["phase"] == "full_lm_tails_kept_outputs_weighted"
     assert leaning.history[-1]["loss"] == pytest.approx(leaning.loss(), rel=1e-9)
 
 

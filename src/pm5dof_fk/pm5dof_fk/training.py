@@ -278,8 +278,9 @@ class Trainer:
         else:
             weights = None
         phase = ("full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
-                 else "full_lm_tails" if weighted else "full_lm_outputs_weighted" if output_weights is not None
-                 else "full_lm")
+                 else "full_lm_tails" if weighted else "full_lm")
+        if output_weights is not None:  # a stage of its own in the recipe
+            phase += "_outputs_weighted"
         if output_weights is not None:  # on top of the tail weights, not stored with them
             weights = (torch.ones_like(self.y) if weights is None else weights.view_as(self.y)) * output_weights
             weights = weights.reshape(-1)
