@@ -131,8 +131,8 @@ class NumpyNetwork:
     def checked(self, key: str, bounds):
         """A callable ``f(L) -> (q, inside)`` for single samples (5,) in generated C (CasADi, cached under
         ``key``, which must name the weights and the bounds): one C call computes the network and the check
-        that L and q lie within ``bounds`` = (input_low, input_high, pose_low, pose_high), a few microseconds
-        against about three times that for the same check in numpy. Falls back to numpy where no compiler
+        that L and q lie within ``bounds`` = (input_low, input_high, pose_low, pose_high), in a few microseconds
+        (the same check in numpy costs more than the network itself). Falls back to numpy where no compiler
         is found."""
         import ctypes
 

@@ -279,9 +279,8 @@ class Trainer:
             weights = None
         phase = ("full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
                  else "full_lm_tails" if weighted else "full_lm")
-        if output_weights is not None:  # a stage of its own in the recipe
+        if output_weights is not None:  # on top of the tail weights, not stored with them; a stage of its own
             phase += "_outputs_weighted"
-        if output_weights is not None:  # on top of the tail weights, not stored with them
             weights = (torch.ones_like(self.y) if weights is None else weights.view_as(self.y)) * output_weights
             weights = weights.reshape(-1)
             weighted = True
