@@ -299,7 +299,7 @@ def test_out_of_region_inputs_are_flagged(tiny, mechanism):
     assert dnn.valid_batch.tolist() == [True, False] and not dnn.valid
 
 
-def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism):
+def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism, monkeypatch):
     """solve() takes the flag from the generated C (network and check in one call); it must say what the numpy
     check says, pose by pose, on poses drawn with a margin (about a third outside), and flag NaN legs."""
     _, path, _ = tiny
@@ -315,6 +315,19 @@ def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism):
     assert np.max(np.abs(np.array(answers) - dnn.network(lengths))) < 1e-12
     dnn.solve(np.full(5, np.nan))
     assert not dnn.valid
+    # without a compiler: the numpy fallback, the same answers and flags
+    from pm5dof_plant import compiled
+
+    def no_compiler(*args, **kwargs):
+        raise RuntimeError("no C compiler found")
+
+    monkeypatch.setattr(compiled, "compile_functions", no_compiler)
+    bounds = (dnn._input_low, dnn._input_high, dnn._lower, dnn._upper)
+    fallback = dnn.network.checked("no-such-key", bounds)
+    results = [fallback(sample) for sample in lengths]
+    assert [inside for _, inside in results] == flags
+    assert np.max(np.abs(np.array([q for q, _ in results]) - np.array(answers))) < 1e-12
+    assert fallback(np.full(5, np.nan))[1] is False
 
 
 def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanism, tmp_path):
