@@ -3,7 +3,9 @@
 
     python benchmarks/fk_accuracy.py [--model FILE] [--samples 10000] [--seed 2023]
 10,000 poses uniform in the Table 2 region (a seed the training never used), legs by inverse kinematics;
-max |error| and MSE per coordinate and of ||IK(q^) - L|| for ``dnn`` and ``hybrid``, next to the paper's dnn.
+max |error| and MSE per coordinate and of ||IK(q^) - L|| for ``dnn`` and ``hybrid``, next to the paper's dnn;
+"dnn" is the default estimator (the network averaged over the mechanism's mirror symmetry), "one pass" the
+network evaluated once (``mirror=False``, the paper's way).
 """
 import argparse
 
@@ -26,8 +28,9 @@ def main():
     mechanism = Mechanism()
     data = make_dataset(mechanism, args.samples, args.seed)
     results = {}
-    for method in ("dnn", "hybrid"):
-        estimator = make_estimator(method, mechanism, model_path=args.model)
+    for method, options in (("dnn", {}), ("one pass", {"mirror": False}), ("hybrid", {})):
+        estimator = make_estimator("dnn" if method == "one pass" else method, mechanism, model_path=args.model,
+                                   **options)
         estimate = estimator.solve_batch(data.lengths)
         error = estimate - data.poses
         residual = np.array([np.linalg.norm(mechanism.leg_lengths(q) - l) for q, l in zip(estimate, data.lengths)])
@@ -36,11 +39,12 @@ def main():
         columns["L"] = (residual.max(), np.mean(residual ** 2))
         results[method] = columns
     print(f"{args.samples} fresh poses (seed {args.seed}); x, y, z, ||L|| in m, alpha, beta in rad\n")
-    print("| symbol | paper dnn max | paper dnn MSE | dnn max | dnn MSE | hybrid max | hybrid MSE |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("| symbol | paper dnn max | paper dnn MSE | dnn max | dnn MSE | one pass max | one pass MSE | hybrid max | "
+          "hybrid MSE |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in PAPER:
-        print(f"| {name} | {PAPER[name][0]:.2e} | {PAPER[name][1]:.2e} | {results['dnn'][name][0]:.2e} | "
-              f"{results['dnn'][name][1]:.2e} | {results['hybrid'][name][0]:.2e} | {results['hybrid'][name][1]:.2e} |")
+        cells = [f"{value:.2e}" for method in ("dnn", "one pass", "hybrid") for value in results[method][name]]
+        print(f"| {name} | {PAPER[name][0]:.2e} | {PAPER[name][1]:.2e} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

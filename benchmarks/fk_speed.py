@@ -2,8 +2,9 @@
 """Forward kinematics along the Fig. 8 motion: Newton's iterations and the time per call of each estimator.
 
 x = 0.14 sin wt, y = 0.14 cos wt, z = -0.65 + 0.12 cos wt, alpha = beta = 0, 10 s at 1 kHz, w = 2, 6, 10 pi.
-Newton is warm-started from the previous sample with the paper's 1e-5 m tolerance; ``dnn`` and ``hybrid``
-use the model file (default: the shipped one). All are timed in the same run, call by call.
+Newton is warm-started from the previous sample with the paper's 1e-5 m tolerance; ``dnn`` (the network
+averaged over the mechanism's mirror symmetry, two evaluations), "one pass" (the network once, ``mirror=False``)
+and ``hybrid`` use the model file (default: the shipped one). All are timed in the same run, call by call.
     python benchmarks/fk_speed.py [--model FILE] [--duration 10]
 """
 import argparse
@@ -25,17 +26,19 @@ def main():
     mechanism = Mechanism()
     times = np.arange(int(round(args.duration * 1000))) * 1e-3
     print(f"Fig. 8 motion, {args.duration:g} s at 1 kHz; microseconds per single-sample solve() call (mean)\n")
-    print("| omega | Newton mean iterations | Newton (us) | dnn (us) | hybrid (us) | hybrid mean iterations | "
-          "max error dnn (m, rad) | max error hybrid |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    print("| omega | Newton mean iterations | Newton (us) | dnn (us) | dnn one pass (us) | hybrid (us) | "
+          "hybrid mean iterations | max error dnn (m, rad) | max error hybrid |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for multiple in (2, 6, 10):
         signal = load_signal("fk_motion", omega=multiple * math.pi)
         poses, _, _ = signal.evaluate_many(times)
         lengths = np.array([mechanism.leg_lengths(q) for q in poses])
         row = {}
-        for method in ("newton", "dnn", "hybrid"):
+        for method in ("newton", "dnn", "one pass", "hybrid"):
             options = {"initial_guess": poses[0]} if method == "newton" else {"model_path": args.model}
-            estimator = make_estimator(method, mechanism, **options)
+            if method == "one pass":
+                options["mirror"] = False
+            estimator = make_estimator("dnn" if method == "one pass" else method, mechanism, **options)
             estimates, iterations = np.empty_like(poses), np.empty(len(poses))
             start = time.perf_counter()
             for k, sample in enumerate(lengths):
@@ -44,7 +47,7 @@ def main():
             elapsed = (time.perf_counter() - start) / len(lengths) * 1e6
             row[method] = (elapsed, iterations.mean(), np.abs(estimates - poses).max())
         print(f"| {multiple} pi | {row['newton'][1]:.2f} | {row['newton'][0]:.1f} | {row['dnn'][0]:.1f} | "
-              f"{row['hybrid'][0]:.1f} | {row['hybrid'][1]:.2f} | {row['dnn'][2]:.2e} | {row['hybrid'][2]:.2e} |")
+              f"{row['one pass'][0]:.1f} | {row['hybrid'][0]:.1f} | {row['hybrid'][1]:.2f} | {row['dnn'][2]:.2e} | {row['hybrid'][2]:.2e} |")
 
 
 if __name__ == "__main__":

@@ -330,6 +330,43 @@ def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism, monkeypat
     assert fallback(np.full(5, np.nan))[1] is False
 
 
+def test_the_mirror_averaged_network_has_the_mechanisms_symmetry(tiny, mechanism, tmp_path):
+    """The mechanism: L(S q) = P L(q) (legs 2/3 and 4/5 swap when x and beta change sign). The default dnn
+    averages the network on L and on P L: its answer is (N(L) + S N(P L)) / 2, exactly mirror-equivariant, in C
+    and in numpy; mirror=False is the network alone. A region without the symmetry is refused clearly."""
+    import dataclasses
+
+    from pm5dof_fk.symmetry import MIRROR_LEGS, MIRROR_SIGNS, check_mirror, mirror_violation
+
+    legs, signs = list(MIRROR_LEGS), np.array(MIRROR_SIGNS)
+    poses = make_dataset(mechanism, 50, seed=23).poses
+    for q in poses:
+        assert np.max(np.abs(mechanism.leg_lengths(signs * q) - mechanism.leg_lengths(q)[legs])) < 1e-14
+    assert mirror_violation(mechanism) < 1e-14
+    _, path, _ = tiny
+    averaged = make_estimator("dnn", mechanism, model_path=path)
+    single = make_estimator("dnn", mechanism, model_path=path, mirror=False)
+    lengths = np.array([mechanism.leg_lengths(q) for q in poses])
+    network = single.network
+    expected = (network(lengths) + network(lengths[:, legs]) * signs) / 2
+    assert np.max(np.abs(averaged.solve_batch(lengths) - expected)) < 1e-14
+    assert np.max(np.abs(np.array([averaged.solve(l) for l in lengths]) - expected)) < 1e-12    # the C code
+    assert np.max(np.abs(np.array([averaged.solve(l[legs]) for l in lengths]) - expected * signs)) < 1e-12
+    assert np.max(np.abs(single.solve_batch(lengths) - network(lengths))) == 0
+    assert np.max(np.abs(expected - network(lengths))) > 1e-6   # the average is not the network alone
+    lopsided = Mechanism(mechanism.parameters, dataclasses.replace(mechanism.limits, x=(-0.1, 0.15)))
+    assert mirror_violation(lopsided) == pytest.approx(0.05)
+    with pytest.raises(ValueError, match="not symmetric about the y-z plane.*mirror=False"):
+        check_mirror(lopsided)
+    # a model trained for that region loads, but the mirror-averaged estimator refuses it; mirror=False runs
+    model, info = load_model(path)
+    save_model(tmp_path / "lopsided.json", model, lopsided, info["recipe"], info["accuracy"])
+    with pytest.raises(ValueError, match="not symmetric"):
+        make_estimator("dnn", lopsided, model_path=tmp_path / "lopsided.json")
+    alone = make_estimator("dnn", lopsided, model_path=tmp_path / "lopsided.json", mirror=False)
+    assert np.max(np.abs(alone.solve(lengths[0]) - network(lengths[0]))) < 1e-12
+
+
 def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanism, tmp_path):
     _, path, _ = tiny
     with pytest.raises(ModelFileError, match="no forward-kinematics model here; train one with"):

@@ -6,8 +6,9 @@ gives ``qd = W(q)^-1 Ldot``.
 
 * ``newton``: Newton's method on L(q) = L, warm-started from the previous solution (section 5.1), stopping
   when the step is below ``tolerance`` (1e-5 m as in the paper by default).
-* ``dnn``: the trained network of section 5.1 (``model_file``), one evaluation, no iteration. Its answer is
-  flagged invalid (``valid = False``) when the legs lie outside the range it was trained on or the pose it
+* ``dnn``: the trained network of section 5.1 (``model_file``), no iteration: by default evaluated on the legs
+  and on their mirror image and averaged (``symmetry.MirrorAveraged``; ``mirror=False``: one evaluation, the
+  paper's way). Its answer is flagged invalid (``valid = False``) when the legs lie outside the range it was trained on or the pose it
   gives lies outside the Table 2 region.
 * ``hybrid``: the network's answer refined by Newton's method to ``tolerance`` (1e-12 by default).
 """
@@ -81,18 +82,24 @@ class DnnEstimator(Estimator):
 
     method = "dnn"
 
-    def __init__(self, mechanism: Mechanism, model_path=None, margin: float = 1e-9):
+    def __init__(self, mechanism: Mechanism, model_path=None, margin: float = 1e-9, mirror: bool = True):
         super().__init__(mechanism)
         from .model_file import load_model
+        from .symmetry import MirrorAveraged, check_mirror
 
         self.network, self.model_info = load_model(model_path, mechanism)
+        self.mirror = bool(mirror)
+        if self.mirror:  # the network on L and on its mirror image, averaged (symmetry.py)
+            check_mirror(mechanism)
+            self.network = MirrorAveraged(self.network)
         norm = self.network.norm
         self._input_low = np.asarray(norm.input_offset) - np.asarray(norm.input_scale) - margin
         self._input_high = np.asarray(norm.input_offset) + np.asarray(norm.input_scale) + margin
         self._lower, self._upper = mechanism.limits.lower - margin, mechanism.limits.upper + margin
         bounds = (self._input_low, self._input_high, self._lower, self._upper)
         # generated C for single samples, the region check in the same call; cached by weights and bounds
-        key = hashlib.sha256((self.model_info["checksum"] + repr(np.concatenate(bounds).tolist())).encode()).hexdigest()
+        key = hashlib.sha256((self.model_info["checksum"] + repr(np.concatenate(bounds).tolist())
+                              + ("mirror" if self.mirror else "")).encode()).hexdigest()
         self.evaluate = self.network.checked(key, bounds)
 
     def inside(self, lengths, q):
@@ -123,8 +130,9 @@ class HybridEstimator(DnnEstimator):
 
     method = "hybrid"
 
-    def __init__(self, mechanism: Mechanism, model_path=None, tolerance: float = 1e-12, max_iterations: int = 10):
-        super().__init__(mechanism, model_path)
+    def __init__(self, mechanism: Mechanism, model_path=None, tolerance: float = 1e-12, max_iterations: int = 10,
+                 mirror: bool = True):
+        super().__init__(mechanism, model_path, mirror=mirror)
         self.tolerance, self.max_iterations = float(tolerance), int(max_iterations)
 
     def solve(self, lengths) -> np.ndarray:

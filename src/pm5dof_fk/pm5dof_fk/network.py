@@ -105,6 +105,18 @@ class NumpyNetwork:
         return self._out_offset + x * self._out_scale
 
 
+    def expression(self, lengths):
+        """The network as a CasADi expression of the symbolic leg lengths (5,)."""
+        import casadi as ca
+
+        x = (lengths - ca.DM(self._in_offset)) / ca.DM(self._in_scale)
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = ca.mtimes(ca.DM(w), x) + ca.DM(b)
+            if i < last:
+                x = ca.tanh(x)
+        return ca.DM(self._out_offset) + x * ca.DM(self._out_scale)
+
     def casadi_function(self, bounds=None):
         """``L -> q`` as a CasADi function; with ``bounds`` = (input_low, input_high, pose_low, pose_high) it has a
         second output ``inside``: 1 when every leg length and every coordinate of q lies within them, else 0
@@ -112,13 +124,7 @@ class NumpyNetwork:
         import casadi as ca
 
         lengths = ca.SX.sym("L", 5)
-        x = (lengths - ca.DM(self._in_offset)) / ca.DM(self._in_scale)
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
-            x = ca.mtimes(ca.DM(w), x) + ca.DM(b)
-            if i < last:
-                x = ca.tanh(x)
-        q = ca.DM(self._out_offset) + x * ca.DM(self._out_scale)
+        q = self.expression(lengths)
         if bounds is None:
             return ca.Function("pm5dof_fk_network", [lengths], [q], ["L"], ["q"])
         input_low, input_high, pose_low, pose_high = (ca.DM(np.asarray(b, dtype=float)) for b in bounds)

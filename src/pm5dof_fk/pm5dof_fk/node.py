@@ -23,6 +23,8 @@ SPECS = (
     graph.ParamSpec("tolerance", 1e-5, "Newton: stop when the step is below this (m, rad)", minimum=1e-15, maximum=1e-2),
     graph.ParamSpec("scenario", "case2", "scenario whose initial pose seeds the first Newton solve"),
     graph.ParamSpec("model", "", "dnn, hybrid: path of the model file; empty: the shipped one"),
+    graph.ParamSpec("mirror", True, "dnn, hybrid: average the network on the legs and on their mirror image "
+                    "(the mechanism's y-z symmetry); false: one evaluation, as the paper"),
     graph.mode_spec("lockstep: answer every sample; realtime: only the newest"),
     graph.WITH_RECORDER,
     graph.START_TIMEOUT,
@@ -38,12 +40,14 @@ class FkNode(graph.GraphNode):
         p = self.params
         self.mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
         options = {"newton": {"tolerance": p["tolerance"], "initial_guess": load_scenario(p["scenario"]).initial_pose},
-                   "dnn": {"model_path": p["model"] or None},
-                   "hybrid": {"model_path": p["model"] or None}}[p["method"]]
+                   "dnn": {"model_path": p["model"] or None, "mirror": p["mirror"]},
+                   "hybrid": {"model_path": p["model"] or None, "mirror": p["mirror"]}}[p["method"]]
         try:
             self.estimator = make_estimator(p["method"], self.mechanism, **options)
         except ModelFileError as exc:
             raise graph.ParameterError(f"fk: method '{p['method']}' needs a model: {exc}") from exc
+        except ValueError as exc:  # a mechanism without the mirror symmetry
+            raise graph.ParameterError(f"fk: {exc}") from exc
         self.method = p["method"]
         self.publisher = self.create_publisher(graph.message_class(ESTIMATE), graph.TOPICS["estimate"][0],
                                                graph.STREAM_QOS)
