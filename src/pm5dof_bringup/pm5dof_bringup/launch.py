@@ -1,7 +1,7 @@
 """Start a run: the five nodes as separate processes over DDS, supervised until the end, then a summary.
 
     scripts/run.sh [--controller pd|feedforward|computed_torque] [--case 1|2] [--duration S] [--omega W]
-                   [--mode lockstep|realtime] [--fk newton|dnn|hybrid] [--seed N] [--out DIR] [--composed]
+                   [--mode lockstep|realtime] [--fk newton|dnn|hybrid] [--fk-one-pass] [--seed N] [--out DIR] [--composed]
 
 The trajectory is checked before anything starts. Each node's output goes to ``<out>/logs/<node>.log``;
 the bag to ``<out>/bag``. If any node fails, the others are stopped and the exit code is non-zero; Ctrl-C
@@ -61,6 +61,9 @@ def parse_args(argv):
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--fk", choices=METHODS, default=METHODS[0],
                         help="forward-kinematics estimator (dnn and hybrid use the shipped network)")
+    parser.add_argument("--fk-one-pass", action="store_true",
+                        help="dnn, hybrid: evaluate the network once, as the paper does (default: averaged over the "
+                             "mechanism's mirror symmetry)")
     parser.add_argument("--seed", type=int, default=-1, help="disturbance seed (default: config/plant.yaml)")
     parser.add_argument("--out", type=Path, help="output folder (default runs/<time>_<controller>_case<k>)")
     parser.add_argument("--composed", action="store_true",
@@ -136,7 +139,7 @@ def node_parameters(args, out: Path, run_info: dict) -> dict[str, dict]:
     return {
         "recorder": {"output": str(out / "bag"), "run_info": json.dumps(run_info)},
         "plant": {**common, "mode": args.mode, "duration": args.duration, "seed": args.seed},
-        "fk": {**common, "method": args.fk, "mode": args.mode},
+        "fk": {**common, "method": args.fk, "mode": args.mode, "mirror": not args.fk_one_pass},
         "controller": {**common, "controller": args.controller, "mode": args.mode},
         "trajectory": {**common, "duration": args.duration, "omega": args.omega},
     }
