@@ -399,7 +399,8 @@ def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanis
 def test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy(mechanism):
     """The model file in the repository: it loads against config/mechanism.yaml, its recorded test accuracy is
     reproduced exactly from its recipe's data, fresh poses see the same RMS error (within 1.5x; the max over a
-    few thousand poses is no check, the errors are heavy-tailed at the corners), and hybrid refines it to 1e-10."""
+    few thousand poses is no check, the errors are heavy-tailed at the corners), the mirror average lowers every
+    MSE, and hybrid refines it to 1e-10."""
     from pm5dof_fk.model_file import DEFAULT_MODEL
 
     network, info = load_model(DEFAULT_MODEL, mechanism)
@@ -413,6 +414,10 @@ def test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy
         assert again[name]["mse"] == pytest.approx(recorded[name]["mse"], rel=1e-9), name
         ratio = np.sqrt(np.mean(error[:, i] ** 2) / recorded[name]["mse"])
         assert 1 / 1.5 < ratio < 1.5, name
+    # the default dnn, averaged over the mirror symmetry: the errors at a pose and at its mirror image are
+    # nearly independent, so every MSE falls well below the one-pass network's
+    averaged = make_estimator("dnn", mechanism).solve_batch(fresh.lengths) - fresh.poses
+    assert np.all(np.mean(averaged ** 2, axis=0) < 0.8 * np.mean(error ** 2, axis=0))
     hybrid = make_estimator("hybrid", mechanism)
     refined = np.array([hybrid.solve(l) for l in fresh.lengths[:300]])
     assert np.max(np.abs(refined - fresh.poses[:300])) <= 1e-10
