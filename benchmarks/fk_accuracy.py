@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Forward-kinematics accuracy in the format of the paper's Table 3, on a fresh seeded set of poses.
 
-    python benchmarks/fk_accuracy.py [--model FILE] [--samples 10000] [--seed 2023]
+    python benchmarks/fk_accuracy.py [--model FILE] [--samples 10000] [--seed 2023] [--mirrored]
 10,000 poses uniform in the Table 2 region (a seed the training never used), legs by inverse kinematics;
 max |error| and MSE per coordinate and of ||IK(q^) - L|| for ``dnn`` and ``hybrid``, next to the paper's dnn;
 "dnn" is the default estimator (the network averaged over the mechanism's mirror symmetry), "one pass" the
@@ -12,7 +12,8 @@ import argparse
 import numpy as np
 
 from pm5dof_fk import make_estimator
-from pm5dof_fk.network import make_dataset
+from pm5dof_fk.network import Dataset, make_dataset
+from pm5dof_fk.symmetry import MIRROR_LEGS, MIRROR_SIGNS
 from pm5dof_plant import Mechanism
 
 PAPER = {"x": (3.04e-6, 3.84e-13), "y": (3.50e-6, 3.32e-13), "z": (4.82e-6, 7.05e-13), "alpha": (1.32e-5, 5.06e-12),
@@ -24,9 +25,14 @@ def main():
     parser.add_argument("--model")
     parser.add_argument("--samples", type=int, default=10000)
     parser.add_argument("--seed", type=int, default=2023)
+    parser.add_argument("--mirrored", action="store_true",
+                        help="the poses' mirror images instead (x and beta negated, legs 2/3 and 4/5 swapped): the "
+                             "poses at which the mirror average evaluates the network the second time")
     args = parser.parse_args()
     mechanism = Mechanism()
     data = make_dataset(mechanism, args.samples, args.seed)
+    if args.mirrored:
+        data = Dataset(data.lengths[:, list(MIRROR_LEGS)], data.poses * np.array(MIRROR_SIGNS))
     results = {}
     for method, options in (("dnn", {}), ("one pass", {"mirror": False}), ("hybrid", {})):
         estimator = make_estimator("dnn" if method == "one pass" else method, mechanism, model_path=args.model,
@@ -38,7 +44,8 @@ def main():
                    for i, name in enumerate(("x", "y", "z", "alpha", "beta"))}
         columns["L"] = (residual.max(), np.mean(residual ** 2))
         results[method] = columns
-    print(f"{args.samples} fresh poses (seed {args.seed}); x, y, z, ||L|| in m, alpha, beta in rad\n")
+    print(f"{args.samples} fresh poses (seed {args.seed}){', mirrored' if args.mirrored else ''}; x, y, z, ||L|| in m, "
+          "alpha, beta in rad\n")
     print("| symbol | paper dnn max | paper dnn MSE | dnn max | dnn MSE | one pass max | one pass MSE | hybrid max | "
           "hybrid MSE |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
