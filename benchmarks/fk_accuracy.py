@@ -34,23 +34,23 @@ def main():
     if args.mirrored:
         data = Dataset(data.lengths[:, list(MIRROR_LEGS)], data.poses * np.array(MIRROR_SIGNS))
     results = {}
-    for method, options in (("dnn", {}), ("one pass", {"mirror": False}), ("hybrid", {})):
-        estimator = make_estimator("dnn" if method == "one pass" else method, mechanism, model_path=args.model,
-                                   **options)
+    for label, method, options in (("dnn", "dnn", {}), ("one pass", "dnn", {"mirror": False}),
+                                   ("hybrid", "hybrid", {})):
+        estimator = make_estimator(method, mechanism, model_path=args.model, **options)
         estimate = estimator.solve_batch(data.lengths)
         error = estimate - data.poses
         residual = np.array([np.linalg.norm(mechanism.leg_lengths(q) - l) for q, l in zip(estimate, data.lengths)])
         columns = {name: (np.max(np.abs(error[:, i])), np.mean(error[:, i] ** 2))
                    for i, name in enumerate(("x", "y", "z", "alpha", "beta"))}
         columns["L"] = (residual.max(), np.mean(residual ** 2))
-        results[method] = columns
+        results[label] = columns
     print(f"{args.samples} fresh poses (seed {args.seed}){', mirrored' if args.mirrored else ''}; x, y, z, ||L|| in m, "
           "alpha, beta in rad\n")
     print("| symbol | paper dnn max | paper dnn MSE | dnn max | dnn MSE | one pass max | one pass MSE | hybrid max | "
           "hybrid MSE |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name in PAPER:
-        cells = [f"{value:.2e}" for method in ("dnn", "one pass", "hybrid") for value in results[method][name]]
+        cells = [f"{value:.2e}" for label in ("dnn", "one pass", "hybrid") for value in results[label][name]]
         print(f"| {name} | {PAPER[name][0]:.2e} | {PAPER[name][1]:.2e} | " + " | ".join(cells) + " |")
 
 

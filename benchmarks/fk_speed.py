@@ -34,18 +34,18 @@ def main():
         poses, _, _ = signal.evaluate_many(times)
         lengths = np.array([mechanism.leg_lengths(q) for q in poses])
         row = {}
-        for method in ("newton", "dnn", "one pass", "hybrid"):
-            options = {"initial_guess": poses[0]} if method == "newton" else {"model_path": args.model}
-            if method == "one pass":
-                options["mirror"] = False
-            estimator = make_estimator("dnn" if method == "one pass" else method, mechanism, **options)
+        for label, method, options in (("newton", "newton", {"initial_guess": poses[0]}),
+                                       ("dnn", "dnn", {"model_path": args.model}),
+                                       ("one pass", "dnn", {"model_path": args.model, "mirror": False}),
+                                       ("hybrid", "hybrid", {"model_path": args.model})):
+            estimator = make_estimator(method, mechanism, **options)
             estimates, iterations = np.empty_like(poses), np.empty(len(poses))
             start = time.perf_counter()
             for k, sample in enumerate(lengths):
                 estimates[k] = estimator.solve(sample)
                 iterations[k] = estimator.iterations
             elapsed = (time.perf_counter() - start) / len(lengths) * 1e6
-            row[method] = (elapsed, iterations.mean(), np.abs(estimates - poses).max())
+            row[label] = (elapsed, iterations.mean(), np.abs(estimates - poses).max())
         print(f"| {multiple} pi | {row['newton'][1]:.2f} | {row['newton'][0]:.1f} | {row['dnn'][0]:.1f} | "
               f"{row['one pass'][0]:.1f} | {row['hybrid'][0]:.1f} | {row['hybrid'][1]:.2f} | {row['dnn'][2]:.2e} | {row['hybrid'][2]:.2e} |")
 

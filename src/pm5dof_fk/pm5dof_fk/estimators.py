@@ -20,6 +20,8 @@ import numpy as np
 
 from pm5dof_plant.model import ForwardKinematicsError, Mechanism
 
+from .network import within
+
 METHODS = ("newton", "dnn", "hybrid")
 HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
 
@@ -96,17 +98,16 @@ class DnnEstimator(Estimator):
         self._input_low = np.asarray(norm.input_offset) - np.asarray(norm.input_scale) - margin
         self._input_high = np.asarray(norm.input_offset) + np.asarray(norm.input_scale) + margin
         self._lower, self._upper = mechanism.limits.lower - margin, mechanism.limits.upper + margin
-        bounds = (self._input_low, self._input_high, self._lower, self._upper)
+        self._bounds = (self._input_low, self._input_high, self._lower, self._upper)
         # generated C for single samples, the region check in the same call; cached by weights and bounds
-        key = hashlib.sha256((self.model_info["checksum"] + repr(np.concatenate(bounds).tolist())
+        key = hashlib.sha256((self.model_info["checksum"] + repr(np.concatenate(self._bounds).tolist())
                               + ("mirror" if self.mirror else "")).encode()).hexdigest()
-        self.evaluate = self.network.checked(key, bounds)
+        self.evaluate = self.network.checked(key, self._bounds)
 
     def inside(self, lengths, q):
         """Legs inside their training range and the answer inside the region: a bool for one sample, an array
         of them for a batch (n, 5)."""
-        return (np.all(lengths >= self._input_low, axis=-1) & np.all(lengths <= self._input_high, axis=-1)
-                & np.all(q >= self._lower, axis=-1) & np.all(q <= self._upper, axis=-1))
+        return within(lengths, q, self._bounds)
 
     def trusted(self, lengths, q) -> bool:
         return bool(self.inside(lengths, q))

@@ -80,6 +80,14 @@ class Normalisation:
         return {k: np.asarray(v).tolist() for k, v in self.__dict__.items()}
 
 
+def within(lengths, q, bounds):
+    """Legs (n, 5) or (5,) within ``input_low .. input_high`` and poses within ``pose_low .. pose_high``, for
+    ``bounds`` = (input_low, input_high, pose_low, pose_high): a bool array (n,), or one bool for one sample."""
+    input_low, input_high, pose_low, pose_high = bounds
+    return (np.all(lengths >= input_low, axis=-1) & np.all(lengths <= input_high, axis=-1)
+            & np.all(q >= pose_low, axis=-1) & np.all(q <= pose_high, axis=-1))
+
+
 class NumpyNetwork:
     """The trained MLP evaluated with numpy: ``__call__(L) -> q`` for one (5,) or a batch (n, 5) of inputs.
 
@@ -117,16 +125,14 @@ class NumpyNetwork:
                 x = ca.tanh(x)
         return ca.DM(self._out_offset) + x * ca.DM(self._out_scale)
 
-    def casadi_function(self, bounds=None):
-        """``L -> q`` as a CasADi function; with ``bounds`` = (input_low, input_high, pose_low, pose_high) it has a
-        second output ``inside``: 1 when every leg length and every coordinate of q lies within them, else 0
-        (also for NaN, whose comparisons are all false)."""
+    def casadi_function(self, bounds):
+        """``L -> (q, inside)`` as a CasADi function: ``inside`` is 1 when every leg length and every coordinate
+        of q lies within ``bounds`` = (input_low, input_high, pose_low, pose_high), else 0 (also for NaN, whose
+        comparisons are all false); ``within`` is the same check in numpy."""
         import casadi as ca
 
         lengths = ca.SX.sym("L", 5)
         q = self.expression(lengths)
-        if bounds is None:
-            return ca.Function("pm5dof_fk_network", [lengths], [q], ["L"], ["q"])
         input_low, input_high, pose_low, pose_high = (ca.DM(np.asarray(b, dtype=float)) for b in bounds)
         checks = ca.vertcat(lengths >= input_low, lengths <= input_high, q >= pose_low, q <= pose_high)
         inside = checks[0]
@@ -144,12 +150,9 @@ class NumpyNetwork:
 
         from pm5dof_plant import compiled
 
-        input_low, input_high, pose_low, pose_high = (np.asarray(b, dtype=float) for b in bounds)
-
         def in_numpy(lengths):
             q = self(lengths)
-            return q, bool(np.all(lengths >= input_low) and np.all(lengths <= input_high)
-                           and np.all(q >= pose_low) and np.all(q <= pose_high))
+            return q, bool(within(lengths, q, bounds))
 
         function = self.casadi_function(bounds)
         try:
