@@ -132,22 +132,26 @@ def test_tail_weighted_training_lowers_the_largest_error_and_records_the_plain_l
         assert float((trainer.net(trainer.x) - trainer.y).abs().max()) < largest
 
 
-def test_float32_cg_products_take_the_float64_steps(tiny, mechanism):
+def test_float32_cg_products_take_the_float64_steps(mechanism):
     """Phase 3 with single-precision CG products: nearly the steps of float64 ones (the products only steer CG;
-    trial and acceptance are float64), each a descent, and max_steps bounds the call exactly."""
+    trial and acceptance are float64), each a descent, and max_steps bounds the call exactly. The start is
+    reproducible (200 float64 steps from the seeded weights, bounded by steps, not seconds like the ``tiny``
+    fixture, whose state varies with the machine's load and made the comparison flaky)."""
     import copy
 
+    warm = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    warm.full_batch_levenberg_marquardt(600.0, preconditioner_subset=600, max_steps=200)
     runs = {}
     for precision in ("float64", "float32"):
         trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
-        trainer.load(copy.deepcopy(tiny[0].state()))
+        trainer.load(copy.deepcopy(warm.state()))
         before = len(trainer.history)
         trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 600.0, preconditioner_subset=600,
                                                cg_precision=precision, max_steps=4)
         runs[precision] = [entry["loss"] for entry in trainer.history[before:]]
         assert trainer.net[0].weight.dtype == trainer.torch.float64  # the network itself stays float64
     assert len(runs["float64"]) == len(runs["float32"]) == 4
-    start = tiny[0].history[-1]["loss"]
+    start = warm.history[-1]["loss"]
     for losses in runs.values():
         assert all(b <= a for a, b in zip([start] + losses, losses)) and losses[-1] < start
     # CG stops at a relative residual of 1e-3 and its path shifts with the products' rounding: the steps are
