@@ -215,6 +215,56 @@ def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_
     assert weighted_sum() < before
 
 
+def test_softened_tail_weights_descend_their_own_objective_and_leave_the_stored_weights(tiny, mechanism):
+    """keep_tails with tail_exponent 0.5 against plain keep_tails, the same steps from the same state: the softened
+    run ends lower in the sum weighted by the kept weights' square roots, the kept run lower in the one weighted by
+    the kept weights (each descends its own objective); the stored weights stay as they were (a resumed run
+    softens once, not twice); the stage has its own name; a bad exponent, or one without kept weights, is refused."""
+    import copy
+
+    import torch
+
+    base = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    base.load(copy.deepcopy(tiny[0].state()))
+    with pytest.raises(ValueError, match="pass keep_tails=True"):
+        base.full_batch_levenberg_marquardt(base.full_lm_seconds + 1.0, tail_exponent=0.5)
+    base.full_batch_levenberg_marquardt(base.full_lm_seconds + 600.0, preconditioner_subset=600,
+                                        tail_threshold=2.0, max_steps=1)
+    kept = base.tail_weights.clone()
+    assert float(kept.max()) > 4.0  # tails weigh: the square root differs from the weights
+    for exponent in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="tail_exponent must be a positive number"):
+            base.full_batch_levenberg_marquardt(base.full_lm_seconds + 1.0, keep_tails=True, tail_exponent=exponent)
+
+    def run(exponent):
+        trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+        trainer.load(copy.deepcopy(base.state()))
+        trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 600.0, preconditioner_subset=600,
+                                               max_steps=4, keep_tails=True, tail_exponent=exponent)
+        assert torch.equal(trainer.tail_weights, kept)
+        assert trainer.history[-1]["loss"] == pytest.approx(trainer.loss(), rel=1e-9)  # the plain MSE, as ever
+        with torch.no_grad():
+            squares = (trainer.net(trainer.x) - trainer.y).reshape(-1) ** 2
+        return trainer, float((squares * kept.sqrt()).sum()), float((squares * kept).sum())
+
+    softened, softened_root, softened_full = run(0.5)
+    plain_kept, kept_root, kept_full = run(1.0)
+    assert softened.history[-1]["phase"] == "full_lm_tails_softened"
+    assert plain_kept.history[-1]["phase"] == "full_lm_tails_kept"
+    assert softened_root < kept_root and kept_full < softened_full
+
+
+def test_training_command_refuses_a_tail_exponent_it_cannot_use(tmp_path, capsys):
+    from pm5dof_fk.training import main
+
+    for options, message in (([], "pass --tail-keep with it"), (["--tail-keep"], "must be a positive number")):
+        exponent = "0.5" if not options else "0"
+        with pytest.raises(SystemExit):
+            main(["--out", str(tmp_path / "m.json"), "--tail-exponent", exponent, *options])
+        assert message in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())  # refused before anything was written
+
+
 def test_output_weights_move_the_fit_towards_their_output_and_stay_out_of_the_tail_weights(tiny, mechanism):
     """Phase 3 with a factor of 30 on x's residuals: from the same weights, the same steps buy a smaller x error
     than without it (and a larger one elsewhere: the effort moved); the history still records the plain MSE;

@@ -205,7 +205,8 @@ class Trainer:
     def full_batch_levenberg_marquardt(self, seconds: float, progress=None, preconditioner_subset=4000,
                                        refresh=10, cg_iterations=25, cg_tolerance=1e-3, tail_threshold=0.0,
                                        tail_power=2.0, cg_precision="float64", max_steps=None,
-                                       accumulate_tails=False, keep_tails=False, output_weights=None) -> None:
+                                       accumulate_tails=False, keep_tails=False, output_weights=None,
+                                       tail_exponent=1.0) -> None:
         """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG, until the
         phase's total ``seconds`` (or ``max_steps`` steps of this call, accepted or not) are spent.
 
@@ -224,7 +225,9 @@ class Trainer:
         ``accumulate_tails`` multiplies these weights into the previous weighted call's (kept in the
         checkpoint), as Lawson's iteration for the smallest largest error does: a point that was in the tails
         keeps its weight when the fit has pulled it in, so the tails do not grow back. ``keep_tails`` goes on
-        with the previous weighted call's weights unchanged (the same objective; ``tail_threshold`` unused).
+        with the previous weighted call's weights unchanged (the same objective; ``tail_threshold`` unused);
+        with ``tail_exponent`` e != 1 it goes on with them raised to the power e instead (0 < e < 1 softens them,
+        towards plain least squares: a lower MSE for larger largest errors); the stored weights stay as they were.
 
         ``output_weights`` (five positive factors, x y z alpha beta) multiply every residual of an output
         coordinate, on top of the tail weights if any: they move the fit's effort between the outputs, e.g.
@@ -256,6 +259,11 @@ class Trainer:
                                                                                     & (output_weights > 0))):
                 raise ValueError(f"output_weights must be {self.y.shape[1]} positive finite factors (x, y, z, "
                                  f"alpha, beta), got {output_weights.tolist()}")
+        if not (math.isfinite(tail_exponent) and tail_exponent > 0):
+            raise ValueError(f"tail_exponent must be a positive number, got {tail_exponent} (for plain least "
+                             "squares run without tail weights)")
+        if tail_exponent != 1.0 and not keep_tails:
+            raise ValueError("tail_exponent applies to kept weights: pass keep_tails=True with it")
         if keep_tails and self.tail_weights is None:
             raise ValueError("keep_tails needs the weights of an earlier weighted call (none in this trainer or its "
                              "checkpoint): run one weighted call (tail_threshold > 0) first")
@@ -268,7 +276,9 @@ class Trainer:
         # its own tails
         weighted = tail_threshold > 0 or keep_tails
         if keep_tails:
-            weights = self.tail_weights
+            # softened for this call only, like output_weights: a resumed run with the same options then goes
+            # on with the same objective instead of softening twice
+            weights = self.tail_weights if tail_exponent == 1.0 else self.tail_weights ** tail_exponent
         elif weighted:
             with torch.no_grad():
                 weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power)
@@ -277,7 +287,8 @@ class Trainer:
             self.tail_weights = weights
         else:
             weights = None
-        phase = ("full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
+        phase = ("full_lm_tails_softened" if keep_tails and tail_exponent != 1.0
+                 else "full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
                  else "full_lm_tails" if weighted else "full_lm")
         if output_weights is not None:  # on top of the tail weights, not stored with them; a stage of its own
             phase += "_outputs_weighted"
@@ -409,6 +420,9 @@ def main(argv=None) -> int:
     parser.add_argument("--tail-keep", action="store_true",
                         help="phase 3: go on with the previous weighted call's weights as they are (from the "
                              "checkpoint; the same objective, no new weights)")
+    parser.add_argument("--tail-exponent", type=float, default=1.0,
+                        help="phase 3, with --tail-keep: raise the kept weights to this power first (0 < E < 1 "
+                             "softens them towards plain least squares: lower MSE, larger largest errors)")
     parser.add_argument("--cg-precision", choices=("float64", "float32"), default="float64",
                         help="phase 3: precision of CG's J^T J v products (float32: about twice as fast; the "
                              "step's trial and acceptance stay float64)")
@@ -440,6 +454,11 @@ def main(argv=None) -> int:
         parser.error(f"--margin must be in [0, 0.5], got {args.margin}")
     if args.tail_keep and args.tail_accumulate:
         parser.error("--tail-keep and --tail-accumulate exclude each other")
+    if args.tail_exponent != 1.0 and not args.tail_keep:
+        parser.error("--tail-exponent applies to the kept weights: pass --tail-keep with it")
+    if not (math.isfinite(args.tail_exponent) and args.tail_exponent > 0):
+        parser.error(f"--tail-exponent must be a positive number, got {args.tail_exponent} (for plain least "
+                     "squares leave out --tail-keep)")
     if args.tail_accumulate and args.tail_threshold <= 0:
         parser.error("--tail-accumulate needs --tail-threshold > 0 (the weights it multiplies)")
     if args.output_weights is not None and not all(math.isfinite(w) and w > 0 for w in args.output_weights):
@@ -485,7 +504,8 @@ def main(argv=None) -> int:
                                            args.refresh, args.cg_iterations, tail_threshold=args.tail_threshold,
                                            tail_power=args.tail_power, cg_precision=args.cg_precision,
                                            max_steps=args.full_lm_steps, accumulate_tails=args.tail_accumulate,
-                                           keep_tails=args.tail_keep, output_weights=args.output_weights)
+                                           keep_tails=args.tail_keep, output_weights=args.output_weights,
+                                           tail_exponent=args.tail_exponent)
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
@@ -496,7 +516,8 @@ def main(argv=None) -> int:
                           "refresh": args.refresh, "tail_threshold": args.tail_threshold,
                           "tail_power": args.tail_power, "cg_precision": args.cg_precision,
                           "steps": args.full_lm_steps, "tail_accumulate": args.tail_accumulate,
-                          "tail_keep": args.tail_keep, "output_weights": args.output_weights},
+                          "tail_keep": args.tail_keep, "tail_exponent": args.tail_exponent,
+                          "output_weights": args.output_weights},
               "final_loss": trainer.loss(), "stages": _stages(trainer.history)}
     if trainer.initialised_from:
         recipe["initialised_from"] = trainer.initialised_from
