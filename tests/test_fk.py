@@ -254,17 +254,6 @@ def test_softened_tail_weights_descend_their_own_objective_and_leave_the_stored_
     assert softened_root < kept_root and kept_full < softened_full
 
 
-def test_training_command_refuses_a_tail_exponent_it_cannot_use(tmp_path, capsys):
-    from pm5dof_fk.training import main
-
-    for options, message in (([], "pass --tail-keep with it"), (["--tail-keep"], "must be a positive number")):
-        exponent = "0.5" if not options else "0"
-        with pytest.raises(SystemExit):
-            main(["--out", str(tmp_path / "m.json"), "--tail-exponent", exponent, *options])
-        assert message in capsys.readouterr().err
-    assert not list(tmp_path.iterdir())  # refused before anything was written
-
-
 def test_output_weights_move_the_fit_towards_their_output_and_stay_out_of_the_tail_weights(tiny, mechanism):
     """Phase 3 with a factor of 30 on x's residuals: from the same weights, the same steps buy a smaller x error
     than without it (and a larger one elsewhere: the effort moved); the history still records the plain MSE;
@@ -501,7 +490,8 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
                                     ["--full-lm-steps", "0"], ["--tail-accumulate"],
                                     ["--tail-keep", "--tail-accumulate", "--tail-threshold", "2"],
                                     ["--output-weights", "2", "2", "1", "1", "0"],
-                                    ["--output-weights", "2", "2", "1", "1", "nan"]])
+                                    ["--output-weights", "2", "2", "1", "1", "nan"], ["--tail-exponent", "0.5"],
+                                    ["--tail-exponent", "0", "--tail-keep"], ["--status-every", "-1"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
     from pm5dof_fk.training import main
 
@@ -510,3 +500,32 @@ def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_pa
     assert exit_info.value.code == 2
     assert option[0] in capsys.readouterr().err
     assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_the_training_command_trains_records_its_recipe_and_resumes(tmp_path, capsys, mechanism):
+    """The command end to end on a tiny network: the three phases run in order and each lowers the loss, the
+    model file loads with its recipe, status lines come without a terminal, and --resume goes on from the
+    checkpoint (its history extended, phase 1 not rerun)."""
+    import torch
+
+    from pm5dof_fk.model_file import load_model
+    from pm5dof_fk.training import main
+
+    out = tmp_path / "m.json"
+    common = ["--out", str(out), "--samples", "3000", "--seed", "5", "--hidden", "12", "12", "--threads", "1",
+              "--status-every", "0", "--preconditioner-subset", "600"]
+    assert main(common + ["--adam-minutes", "0.03", "--lm-minutes", "0.03", "--full-lm-minutes", "0.03"]) == 0
+    err = capsys.readouterr().err
+    assert "training: " in err and ", adam, loss " in err and ", lm, loss " in err and ", full_lm, loss " in err
+    network, info = load_model(out, mechanism)
+    stages = info["recipe"]["stages"]
+    assert [stage["phase"] for stage in stages] == ["adam", "lm", "full_lm"]
+    assert stages[0]["loss"] > stages[1]["loss"] > stages[2]["loss"]
+    assert info["recipe"]["hidden"] == [12, 12] and info["recipe"]["seed"] == 5
+    first = torch.load(out.with_suffix(".checkpoint"), weights_only=False)
+    assert main(common + ["--resume", "--adam-minutes", "0.03", "--lm-minutes", "0.03",
+                          "--full-lm-minutes", "0.06"]) == 0
+    again = torch.load(out.with_suffix(".checkpoint"), weights_only=False)
+    assert again["history"][:len(first["history"])] == first["history"]
+    assert len(again["history"]) > len(first["history"]) and again["adam_seconds"] == first["adam_seconds"]
+    assert again["history"][-1]["phase"] == "full_lm" and again["history"][-1]["loss"] < stages[2]["loss"]

@@ -440,6 +440,9 @@ def main(argv=None) -> int:
     parser.add_argument("--hidden", type=int, nargs="+", default=list(PAPER_HIDDEN))
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--resume", action="store_true", help="continue from OUT.checkpoint")
+    parser.add_argument("--status-every", type=float, default=60.0, metavar="SECONDS",
+                        help="without a terminal (the progress bar off, e.g. under nohup): a status line on stderr "
+                             "this often")
     parser.add_argument("--init-from", type=Path,
                         help="start from the weights of this model file (e.g. the shipped one) instead of at random")
     args = parser.parse_args(argv)
@@ -463,6 +466,8 @@ def main(argv=None) -> int:
         parser.error("--tail-accumulate needs --tail-threshold > 0 (the weights it multiplies)")
     if args.output_weights is not None and not all(math.isfinite(w) and w > 0 for w in args.output_weights):
         parser.error(f"--output-weights must be five positive factors, got {args.output_weights}")
+    if not args.status_every >= 0:
+        parser.error(f"--status-every must be >= 0 seconds, got {args.status_every}")
     if args.full_lm_steps is not None and args.full_lm_steps < 1:
         parser.error(f"--full-lm-steps must be a positive number of steps, got {args.full_lm_steps}")
     if args.tail_threshold < 0 or args.tail_power <= 0:
@@ -489,11 +494,18 @@ def main(argv=None) -> int:
     total = 60 * (args.adam_minutes + args.lm_minutes + args.full_lm_minutes)
     bar = tqdm(total=round(total), unit="s", desc="training", file=sys.stderr, mininterval=5, disable=None)
     last_save = [time.monotonic()]
+    last_status = [-math.inf]
 
     def progress(entry):
-        bar.n = round(trainer.adam_seconds + trainer.lm_seconds + trainer.full_lm_seconds)
+        spent = trainer.adam_seconds + trainer.lm_seconds + trainer.full_lm_seconds
+        bar.n = round(spent)
         bar.set_postfix(phase=entry["phase"], loss=f"{entry['loss']:.3e}")
         bar.refresh()
+        if bar.disable and time.monotonic() - last_status[0] >= args.status_every:  # no terminal: plain lines
+            mu = f", mu {entry['mu']:.2e}" if "mu" in entry else ""
+            print(f"training: {spent:.0f} of {total:.0f} s, {entry['phase']}, loss {entry['loss']:.4e}{mu}",
+                  file=sys.stderr, flush=True)
+            last_status[0] = time.monotonic()
         if time.monotonic() - last_save[0] > 30:
             torch.save(trainer.state(), checkpoint)
             last_save[0] = time.monotonic()
