@@ -1,18 +1,23 @@
 """Helpers for the tests that start the real node graph (separate processes over DDS)."""
 from __future__ import annotations
 
-import itertools
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-_DOMAINS = itertools.count(30 + os.getpid() % 40)
+from pm5dof_bringup.launch import reserve_domain
+
+_HELD = []  # the lock files of the domains this test process reserved, held until it exits
 
 
 def free_domain() -> str:
-    """A ROS domain id for one test run (pytest-local; the launcher takes ROS_DOMAIN_ID when set)."""
-    return str(next(_DOMAINS) % 100 + 1)
+    """A ROS domain id for one test run, reserved the launcher's way (a lock file per id), so that test sessions,
+    runs and benchmarks at the same time on this machine never share one; the launcher takes ROS_DOMAIN_ID as
+    it is when set."""
+    domain, handle = reserve_domain(use_environment=False)
+    _HELD.append(handle)
+    return str(domain)
 
 
 def launch(out: Path, *arguments: str, domain: str | None = None, timeout: float = 240.0,

@@ -233,3 +233,30 @@ def test_two_runs_at_once_do_not_hear_each_other(tmp_path):
         assert set(run["/pm5dof/command"].fields["controller"]) == {controller}
     domains = {read_run(tmp_path / n / "bag").custom_data["ros_domain_id"] for n in ("a", "b")}
     assert len(domains) == 2
+
+
+def test_reserved_domains_exclude_each_other_across_processes():
+    """The test helpers reserve domains as the launcher does: two reservations never share an id, and a domain
+    held here is refused to another process (the flock), so concurrent test sessions and runs stay apart."""
+    from pm5dof_bringup.launch import reserve_domain
+
+    first, held = reserve_domain(use_environment=False)
+    second, other = reserve_domain(use_environment=False)
+    try:
+        assert first != second
+        probe = ("import fcntl, sys; h = open(sys.argv[1], 'w')\n"
+                 "try:\n    fcntl.flock(h, fcntl.LOCK_EX | fcntl.LOCK_NB); print('free')\n"
+                 "except OSError:\n    print('held')")
+        answer = subprocess.run([sys.executable, "-c", probe, held.name], capture_output=True, text=True, timeout=60)
+        assert answer.stdout.strip() == "held"
+    finally:
+        held.close()
+        other.close()
+    answer = subprocess.run([sys.executable, "-c", probe, held.name], capture_output=True, text=True, timeout=60)
+    assert answer.stdout.strip() == "free"
+    # the environment's id is taken as it is only when asked to
+    environment = {**os.environ, "ROS_DOMAIN_ID": "17"}
+    code = ("from pm5dof_bringup.launch import reserve_domain; print(reserve_domain()[0], "
+            "reserve_domain(use_environment=False)[0] != 17)")
+    answer = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=environment, timeout=60)
+    assert answer.stdout.split() == ["17", "True"], answer.stderr

@@ -107,9 +107,10 @@ def git_commit() -> str:
         return "unknown"
 
 
-def reserve_domain():
-    """A ROS domain id no other pm5dof run on this machine holds (a lock file per id)."""
-    if os.environ.get("ROS_DOMAIN_ID"):
+def reserve_domain(use_environment: bool = True):
+    """A ROS domain id no other pm5dof run on this machine holds (a lock file per id, held while the returned
+    handle is open); ROS_DOMAIN_ID, when set, is taken as it is (unless ``use_environment`` is False)."""
+    if use_environment and os.environ.get("ROS_DOMAIN_ID"):
         return int(os.environ["ROS_DOMAIN_ID"]), None
     folder = Path(os.environ.get("TMPDIR", "/tmp")) / "pm5dof-domains"
     folder.mkdir(parents=True, exist_ok=True)
