@@ -529,3 +529,11 @@ def test_the_training_command_trains_records_its_recipe_and_resumes(tmp_path, ca
     assert again["history"][:len(first["history"])] == first["history"]
     assert len(again["history"]) > len(first["history"]) and again["adam_seconds"] == first["adam_seconds"]
     assert again["history"][-1]["phase"] == "full_lm" and again["history"][-1]["loss"] < stages[2]["loss"]
+    # both commands in the recipe, and the second's phase 3 a stage of its own though its phase is the same
+    recipe = load_model(out, mechanism)[1]["recipe"]
+    assert [call["history_start"] for call in recipe["calls"]] == [0, len(first["history"])]
+    assert [call["options"]["resume"] for call in recipe["calls"]] == [False, True]
+    assert recipe["calls"][1]["options"]["full_lm_minutes"] == 0.06
+    assert [stage["phase"] for stage in recipe["stages"]] == ["adam", "lm", "full_lm", "full_lm"]
+    assert recipe["stages"][2] == stages[2]
+    assert sum(stage["steps"] for stage in recipe["stages"]) == len(again["history"])

@@ -67,6 +67,7 @@ class Trainer:
         self.mu = 1e-3
         self.full_mu = 1e-6
         self.initialised_from = None  # the recipe of the model file training started from, if any
+        self.calls: list[dict] = []  # each training command's options and where its history starts (the recipe)
         self.tail_weights = None  # the last weighted phase-3 call's per-residual weights (for --tail-accumulate)
 
     def set_normalisation(self, norm: Normalisation) -> None:
@@ -85,7 +86,7 @@ class Trainer:
                 "lm_seconds": self.lm_seconds, "mu": self.mu, "full_lm_seconds": self.full_lm_seconds,
                 "full_mu": self.full_mu, "initialised_from": self.initialised_from, "seed": self.seed, "hidden": self.hidden,
                 "samples": self.samples, "margin": self.margin, "normalisation": self.norm.as_dict(),
-                "tail_weights": self.tail_weights}
+                "tail_weights": self.tail_weights, "calls": self.calls}
 
     def load(self, state: dict) -> None:
         if (tuple(state["hidden"]) != self.hidden or state["seed"] != self.seed or state["samples"] != self.samples
@@ -101,6 +102,7 @@ class Trainer:
         self.full_mu = state.get("full_mu", 1e-6)
         self.initialised_from = state.get("initialised_from")
         self.tail_weights = state.get("tail_weights")
+        self.calls = state.get("calls", [])
 
     def initialise_from(self, network) -> None:
         """Start from the weights of a model file's network (same architecture), e.g. the shipped one."""
@@ -358,11 +360,14 @@ class Trainer:
         return numpy_from_torch(self.net, self.norm)
 
 
-def _stages(history) -> list[dict]:
-    """What each phase bought: its seconds, its steps and the training loss at its end (the recipe's record)."""
+def _stages(history, starts=()) -> list[dict]:
+    """What each phase bought: its seconds, its steps and the training loss at its end (the recipe's record).
+    A stage ends where the phase changes or where a training command started (``starts``, history indices), so
+    two commands of the same phase with other options stay two stages."""
     stages: list[dict] = []
-    for entry in history:
-        if not stages or stages[-1]["phase"] != entry["phase"]:
+    starts = set(starts)
+    for index, entry in enumerate(history):
+        if not stages or stages[-1]["phase"] != entry["phase"] or index in starts:
             stages.append({"phase": entry["phase"], "seconds": 0.0, "steps": 0, "loss": entry["loss"]})
         stages[-1]["seconds"], stages[-1]["loss"] = entry["seconds"], entry["loss"]
         stages[-1]["steps"] += 1
@@ -491,6 +496,11 @@ def main(argv=None) -> int:
         print(f"error: {option}: no tail weights in the checkpoint; they come from an earlier weighted run "
               "(--tail-threshold, without --tail-accumulate) of this checkpoint: pass --resume", file=sys.stderr)
         return 2
+    # this command in the recipe: its options and where its part of the history starts
+    trainer.calls.append({"history_start": len(trainer.history),
+                          "options": {key: (str(value) if isinstance(value, Path) else value)
+                                      for key, value in sorted(vars(args).items())
+                                      if key not in ("out", "threads", "status_every")}})
     total = 60 * (args.adam_minutes + args.lm_minutes + args.full_lm_minutes)
     bar = tqdm(total=round(total), unit="s", desc="training", file=sys.stderr, mininterval=5, disable=None)
     last_save = [time.monotonic()]
@@ -530,7 +540,8 @@ def main(argv=None) -> int:
                           "steps": args.full_lm_steps, "tail_accumulate": args.tail_accumulate,
                           "tail_keep": args.tail_keep, "tail_exponent": args.tail_exponent,
                           "output_weights": args.output_weights},
-              "final_loss": trainer.loss(), "stages": _stages(trainer.history)}
+              "final_loss": trainer.loss(), "stages": _stages(trainer.history, [c["history_start"] for c in trainer.calls]),
+              "calls": trainer.calls}
     if trainer.initialised_from:
         recipe["initialised_from"] = trainer.initialised_from
     test = accuracy(network, trainer.region_test(), trainer.mechanism)
