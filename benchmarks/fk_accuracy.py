@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
 """Forward-kinematics accuracy in the format of the paper's Table 3, on a fresh seeded set of poses.
 
-    python benchmarks/fk_accuracy.py [--model FILE] [--samples 10000] [--seed 2023] [--mirrored]
+    python benchmarks/fk_accuracy.py [--model FILE] [--samples 10000] [--seed 2023] [--mirrored] [--sets K]
 10,000 poses uniform in the Table 2 region (a seed the training never used), legs by inverse kinematics;
 max |error| and MSE per coordinate and of ||IK(q^) - L|| for ``dnn`` and ``hybrid``, next to the paper's dnn;
 "dnn" is the default estimator (the network averaged over the mechanism's mirror symmetry), "one pass" the
-network evaluated once (``mirror=False``, the paper's way).
+network evaluated once (``mirror=False``, the paper's way). ``--sets K`` repeats the measure on K independent
+sets (seeds seed, seed + 1, ...) and prints how each max and MSE spreads over them: a max over 10,000 poses of
+heavy-tailed errors depends on the set drawn.
 """
 import argparse
 
@@ -20,6 +22,48 @@ PAPER = {"x": (3.04e-6, 3.84e-13), "y": (3.50e-6, 3.32e-13), "z": (4.82e-6, 7.05
          "beta": (2.62e-5, 8.41e-12), "L": (6.98e-6, 3.33e-12)}
 
 
+def poses(mechanism, samples, seed, mirrored=False) -> Dataset:
+    data = make_dataset(mechanism, samples, seed)
+    if mirrored:
+        data = Dataset(data.lengths[:, list(MIRROR_LEGS)], data.poses * np.array(MIRROR_SIGNS))
+    return data
+
+
+def table3(mechanism, estimator, data) -> dict:
+    """Table 3's columns: symbol -> (max |error|, MSE), for x, y, z, alpha, beta and ||IK(q^) - L||."""
+    estimate = estimator.solve_batch(data.lengths)
+    error = estimate - data.poses
+    residual = np.array([np.linalg.norm(mechanism.leg_lengths(q) - l) for q, l in zip(estimate, data.lengths)])
+    columns = {name: (np.max(np.abs(error[:, i])), np.mean(error[:, i] ** 2))
+               for i, name in enumerate(("x", "y", "z", "alpha", "beta"))}
+    columns["L"] = (residual.max(), np.mean(residual ** 2))
+    return columns
+
+
+def spread(mechanism, estimators, args) -> None:
+    """Each max and MSE over ``args.sets`` independent sets: median (least-most), as ratios to the paper's."""
+    seeds = range(args.seed, args.seed + args.sets)
+    runs = {label: [table3(mechanism, estimators[label], poses(mechanism, args.samples, seed, args.mirrored))
+                    for seed in seeds] for label in ("dnn", "one pass")}
+    print(f"{args.sets} sets of {args.samples} fresh poses (seeds {seeds[0]}-{seeds[-1]})"
+          f"{', mirrored' if args.mirrored else ''}: each figure divided by the paper's, median (least-most) over "
+          "the sets\n")
+    print("| symbol | dnn max | dnn MSE | one pass max | one pass MSE |")
+    print("|---|---:|---:|---:|---:|")
+    for name, paper in PAPER.items():
+        cells = []
+        for label in ("dnn", "one pass"):
+            for column in (0, 1):
+                ratios = np.array([run[name][column] for run in runs[label]]) / paper[column]
+                cells.append(f"{np.median(ratios):.2f} ({ratios.min():.2f}-{ratios.max():.2f})")
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    for label in ("dnn", "one pass"):
+        met = sum(all(run[name][column] <= PAPER[name][column] for name in PAPER for column in (0, 1))
+                  for run in runs[label])
+        print(f"\n{label}: every max and MSE at or below the paper's in {met} of {args.sets} sets", end="")
+    print()
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--model")
@@ -28,22 +72,21 @@ def main():
     parser.add_argument("--mirrored", action="store_true",
                         help="the poses' mirror images instead (x and beta negated, legs 2/3 and 4/5 swapped): the "
                              "poses at which the mirror average evaluates the network the second time")
+    parser.add_argument("--sets", type=int, default=1,
+                        help="K independent sets of --samples poses (seeds seed .. seed + K - 1): the spread of "
+                             "each max and MSE over them (dnn and one pass)")
     args = parser.parse_args()
+    if args.sets < 1 or args.samples < 1:
+        parser.error(f"--sets and --samples must be positive, got {args.sets} and {args.samples}")
     mechanism = Mechanism()
-    data = make_dataset(mechanism, args.samples, args.seed)
-    if args.mirrored:
-        data = Dataset(data.lengths[:, list(MIRROR_LEGS)], data.poses * np.array(MIRROR_SIGNS))
-    results = {}
-    for label, method, options in (("dnn", "dnn", {}), ("one pass", "dnn", {"mirror": False}),
-                                   ("hybrid", "hybrid", {})):
-        estimator = make_estimator(method, mechanism, model_path=args.model, **options)
-        estimate = estimator.solve_batch(data.lengths)
-        error = estimate - data.poses
-        residual = np.array([np.linalg.norm(mechanism.leg_lengths(q) - l) for q, l in zip(estimate, data.lengths)])
-        columns = {name: (np.max(np.abs(error[:, i])), np.mean(error[:, i] ** 2))
-                   for i, name in enumerate(("x", "y", "z", "alpha", "beta"))}
-        columns["L"] = (residual.max(), np.mean(residual ** 2))
-        results[label] = columns
+    estimators = {label: make_estimator(method, mechanism, model_path=args.model, **options)
+                  for label, method, options in (("dnn", "dnn", {}), ("one pass", "dnn", {"mirror": False}),
+                                                 ("hybrid", "hybrid", {}))}
+    if args.sets > 1:
+        spread(mechanism, estimators, args)
+        return
+    data = poses(mechanism, args.samples, args.seed, args.mirrored)
+    results = {label: table3(mechanism, estimator, data) for label, estimator in estimators.items()}
     print(f"{args.samples} fresh poses (seed {args.seed}){', mirrored' if args.mirrored else ''}; x, y, z, ||L|| in m, "
           "alpha, beta in rad\n")
     print("| symbol | paper dnn max | paper dnn MSE | dnn max | dnn MSE | one pass max | one pass MSE | hybrid max | "
