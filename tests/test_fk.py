@@ -441,21 +441,25 @@ def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanis
 
 def test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy(mechanism):
     """The model file in the repository: it loads against config/mechanism.yaml, its recorded test accuracy is
-    reproduced exactly from its recipe's data, fresh poses see the same RMS error (within 1.5x; the max over a
-    few thousand poses is no check, the errors are heavy-tailed at the corners), the mirror average lowers every
+    reproduced exactly from its recipe's data, fresh poses see the same median error as its test split (within
+    1.5x; neither the max nor the RMS over a few thousand poses is a check, the errors are heavy-tailed at the
+    corners), the mirror average lowers every
     MSE, and hybrid refines it to 1e-10."""
     from pm5dof_fk.model_file import DEFAULT_MODEL
 
     network, info = load_model(DEFAULT_MODEL, mechanism)
     recipe, recorded = info["recipe"], info["accuracy"]["test"]
-    test = training_data(mechanism, recipe["samples"], recipe["seed"], recipe.get("margin", 0.0))[2]
-    again = accuracy(network, region_part(mechanism, test), mechanism)
+    test = region_part(mechanism, training_data(mechanism, recipe["samples"], recipe["seed"],
+                                                recipe.get("margin", 0.0))[2])
+    again = accuracy(network, test, mechanism)
     fresh = make_dataset(mechanism, 3000, seed=777)
     error = network(fresh.lengths) - fresh.poses
+    # the median error, not the RMS: a single corner pose can carry half of a set's MSE
+    typical_test = np.median(np.abs(network(test.lengths) - test.poses), axis=0)
     for i, name in enumerate(("x", "y", "z", "alpha", "beta")):
         assert again[name]["max"] == pytest.approx(recorded[name]["max"], rel=1e-9), name
         assert again[name]["mse"] == pytest.approx(recorded[name]["mse"], rel=1e-9), name
-        ratio = np.sqrt(np.mean(error[:, i] ** 2) / recorded[name]["mse"])
+        ratio = np.median(np.abs(error[:, i])) / typical_test[i]
         assert 1 / 1.5 < ratio < 1.5, name
     # the default dnn, averaged over the mirror symmetry: the errors at a pose and at its mirror image are
     # nearly independent, so every MSE falls well below the one-pass network's
