@@ -16,6 +16,7 @@ import numpy as np
 from pm5dof_fk import make_estimator
 from pm5dof_fk.network import Dataset, make_dataset
 from pm5dof_fk.symmetry import MIRROR_LEGS, MIRROR_SIGNS
+from pm5dof_fk.training import accuracy
 from pm5dof_plant import Mechanism
 
 PAPER = {"x": (3.04e-6, 3.84e-13), "y": (3.50e-6, 3.32e-13), "z": (4.82e-6, 7.05e-13), "alpha": (1.32e-5, 5.06e-12),
@@ -30,14 +31,10 @@ def poses(mechanism, samples, seed, mirrored=False) -> Dataset:
 
 
 def table3(mechanism, estimator, data) -> dict:
-    """Table 3's columns: symbol -> (max |error|, MSE), for x, y, z, alpha, beta and ||IK(q^) - L||."""
-    estimate = estimator.solve_batch(data.lengths)
-    error = estimate - data.poses
-    residual = np.array([np.linalg.norm(mechanism.leg_lengths(q) - l) for q, l in zip(estimate, data.lengths)])
-    columns = {name: (np.max(np.abs(error[:, i])), np.mean(error[:, i] ** 2))
-               for i, name in enumerate(("x", "y", "z", "alpha", "beta"))}
-    columns["L"] = (residual.max(), np.mean(residual ** 2))
-    return columns
+    """Table 3's columns: symbol -> (max |error|, MSE), for x, y, z, alpha, beta and ||IK(q^) - L|| (the
+    figures of ``pm5dof_fk.training.accuracy``, which the model file records)."""
+    return {name: (figures["max"], figures["mse"])
+            for name, figures in accuracy(estimator.solve_batch, data, mechanism).items()}
 
 
 def spread(mechanism, estimators, args) -> None:
@@ -79,9 +76,9 @@ def main():
     if args.sets < 1 or args.samples < 1:
         parser.error(f"--sets and --samples must be positive, got {args.sets} and {args.samples}")
     mechanism = Mechanism()
+    rows = (("dnn", "dnn", {}), ("one pass", "dnn", {"mirror": False}), ("hybrid", "hybrid", {}))
     estimators = {label: make_estimator(method, mechanism, model_path=args.model, **options)
-                  for label, method, options in (("dnn", "dnn", {}), ("one pass", "dnn", {"mirror": False}),
-                                                 ("hybrid", "hybrid", {}))}
+                  for label, method, options in rows[:2 if args.sets > 1 else 3]}  # the spread leaves out hybrid
     if args.sets > 1:
         spread(mechanism, estimators, args)
         return
