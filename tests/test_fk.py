@@ -495,7 +495,8 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
                                     ["--tail-keep", "--tail-accumulate", "--tail-threshold", "2"],
                                     ["--output-weights", "2", "2", "1", "1", "0"],
                                     ["--output-weights", "2", "2", "1", "1", "nan"], ["--tail-exponent", "0.5"],
-                                    ["--tail-exponent", "0", "--tail-keep"], ["--status-every", "-1"]])
+                                    ["--tail-exponent", "0", "--tail-keep"], ["--status-every", "-1"],
+                                    ["--tail-weights-from", "w.tails.npz", "--resume"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
     from pm5dof_fk.training import main
 
@@ -541,3 +542,40 @@ def test_the_training_command_trains_records_its_recipe_and_resumes(tmp_path, ca
     assert [stage["phase"] for stage in recipe["stages"]] == ["adam", "lm", "full_lm", "full_lm"]
     assert recipe["stages"][2] == stages[2]
     assert sum(stage["steps"] for stage in recipe["stages"]) == len(again["history"])
+
+
+def test_tail_weights_go_to_a_file_that_a_run_from_the_model_file_continues_with(tmp_path, capsys, mechanism):
+    """A weighted run writes its tail weights beside its model file; a run started from that model file with
+    --tail-weights-from goes on with the same weights (the checkpoint, which holds them too, may be gone);
+    weights of another training set, or a damaged file, are refused with a clear message before any training."""
+    import torch
+
+    from pm5dof_fk.tail_file import tails_path
+    from pm5dof_fk.training import main
+
+    out = tmp_path / "m.json"
+    common = ["--samples", "3000", "--seed", "5", "--hidden", "12", "12", "--threads", "1", "--status-every", "0",
+              "--preconditioner-subset", "600", "--adam-minutes", "0.02", "--lm-minutes", "0"]
+    assert main(["--out", str(out), *common, "--full-lm-minutes", "0.02"]) == 0
+    assert not tails_path(out).exists()  # the unweighted command before writes none
+    assert main(["--out", str(out), *common, "--resume", "--full-lm-minutes", "0.04", "--tail-threshold", "1"]) == 0
+    assert "tail weights" in capsys.readouterr().out
+    written = torch.load(out.with_suffix(".checkpoint"), weights_only=False)["tail_weights"].numpy()
+    assert 0 < np.count_nonzero(written != 1.0) < written.size  # some residuals in the tails, not all
+    moved = tmp_path / "elsewhere" / "next.json"
+    assert main(["--out", str(moved), *common, "--adam-minutes", "0", "--full-lm-minutes", "0.02", "--full-lm-steps",
+                 "1", "--init-from", str(out), "--tail-weights-from", str(tails_path(out)), "--tail-keep"]) == 0
+    continued = torch.load(moved.with_suffix(".checkpoint"), weights_only=False)["tail_weights"].numpy()
+    assert np.allclose(continued, written, rtol=1e-6, atol=0) and not np.array_equal(continued, np.ones_like(written))
+    recipe = load_model(moved, mechanism)[1]["recipe"]
+    assert recipe["calls"][-1]["options"]["tail_weights_from"] == str(tails_path(out))
+    capsys.readouterr()
+    other_set = ["--samples", "3000", "--seed", "6", "--hidden", "12", "12", "--threads", "1"]
+    assert main(["--out", str(tmp_path / "o.json"), *other_set, "--init-from", str(out), "--tail-weights-from",
+                 str(tails_path(out)), "--tail-keep"]) == 2
+    assert "seed" in capsys.readouterr().err and not (tmp_path / "o.json").exists()
+    damaged = tmp_path / "d.tails.npz"
+    damaged.write_bytes(tails_path(out).read_bytes()[:100])
+    assert main(["--out", str(tmp_path / "d.json"), *common, "--init-from", str(out), "--tail-weights-from",
+                 str(damaged), "--tail-keep"]) == 2
+    assert "not a readable tail-weights file" in capsys.readouterr().err and not (tmp_path / "d.json").exists()

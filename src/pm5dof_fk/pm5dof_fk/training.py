@@ -450,6 +450,9 @@ def main(argv=None) -> int:
                              "this often")
     parser.add_argument("--init-from", type=Path,
                         help="start from the weights of this model file (e.g. the shipped one) instead of at random")
+    parser.add_argument("--tail-weights-from", type=Path, metavar="NPZ",
+                        help="phase 3: the tail weights of an earlier weighted run (the NAME.tails.npz the command "
+                             "writes beside its model file), for --tail-keep / --tail-accumulate after --init-from")
     args = parser.parse_args(argv)
     from tqdm import tqdm
 
@@ -467,6 +470,8 @@ def main(argv=None) -> int:
     if not (math.isfinite(args.tail_exponent) and args.tail_exponent > 0):
         parser.error(f"--tail-exponent must be a positive number, got {args.tail_exponent} (for plain least "
                      "squares leave out --tail-keep)")
+    if args.tail_weights_from and args.resume:
+        parser.error("--tail-weights-from: with --resume the checkpoint's own tail weights are used; pass one of them")
     if args.tail_accumulate and args.tail_threshold <= 0:
         parser.error("--tail-accumulate needs --tail-threshold > 0 (the weights it multiplies)")
     if args.output_weights is not None and not all(math.isfinite(w) and w > 0 for w in args.output_weights):
@@ -491,11 +496,21 @@ def main(argv=None) -> int:
         initial, initial_info = load_model(args.init_from, trainer.mechanism)
         trainer.initialise_from(initial)
         trainer.initialised_from = {"file": args.init_from.name, "recipe": initial_info.get("recipe")}
+    if args.tail_weights_from:
+        from .tail_file import TailFileError, load_tail_weights
+
+        try:
+            trainer.tail_weights = torch.tensor(load_tail_weights(args.tail_weights_from, trainer))
+        except TailFileError as exc:
+            print(f"error: --tail-weights-from: {exc}", file=sys.stderr)
+            return 2
     if (args.tail_accumulate or args.tail_keep) and trainer.tail_weights is None:
         option = "--tail-accumulate" if args.tail_accumulate else "--tail-keep"
         print(f"error: {option}: no tail weights in the checkpoint; they come from an earlier weighted run "
-              "(--tail-threshold, without --tail-accumulate) of this checkpoint: pass --resume", file=sys.stderr)
+              "(--tail-threshold, without --tail-accumulate) of this checkpoint: pass --resume, or --tail-weights-from the "
+              "NAME.tails.npz of that run", file=sys.stderr)
         return 2
+    args.out.parent.mkdir(parents=True, exist_ok=True)  # the checkpoint goes there from the first minute
     # this command in the recipe: its options and where its part of the history starts
     trainer.calls.append({"history_start": len(trainer.history),
                           "options": {key: (str(value) if isinstance(value, Path) else value)
@@ -546,6 +561,12 @@ def main(argv=None) -> int:
         recipe["initialised_from"] = trainer.initialised_from
     test = accuracy(network, trainer.region_test(), trainer.mechanism)
     save_model(args.out, network, trainer.mechanism, recipe, {"test": test})
+    if trainer.tail_weights is not None:
+        from .tail_file import save_tail_weights, tails_path
+
+        stored = save_tail_weights(tails_path(args.out), trainer.tail_weights.numpy(), trainer)
+        print(f"wrote {tails_path(args.out)} (tail weights, {stored} of {trainer.tail_weights.numel()} not 1; "
+              "continue with --init-from and --tail-weights-from)")
     print(f"wrote {args.out}; test-set max errors: " + ", ".join(f"{k} {v['max']:.2e}" for k, v in test.items()))
     return 0
 
