@@ -2,19 +2,21 @@
 """Forward-kinematics accuracy in the format of the paper's Table 3, on a fresh seeded set of poses.
 
     python benchmarks/fk_accuracy.py [--model FILE] [--samples 10000] [--seed 2023] [--mirrored] [--sets K]
+                                     [--against-training]
 10,000 poses uniform in the Table 2 region (a seed the training never used), legs by inverse kinematics;
 max |error| and MSE per coordinate and of ||IK(q^) - L|| for ``dnn`` and ``hybrid``, next to the paper's dnn;
 "dnn" is the default estimator (the network averaged over the mechanism's mirror symmetry), "one pass" the
 network evaluated once (``mirror=False``, the paper's way). ``--sets K`` repeats the measure on K independent
 sets (seeds seed, seed + 1, ...) and prints how each max and MSE spreads over them: a max over 10,000 poses of
-heavy-tailed errors depends on the set drawn.
+heavy-tailed errors depends on the set drawn. ``--against-training`` sets the network's errors on its own
+training split beside those on as many fresh poses: over- or underfitting, figure by figure.
 """
 import argparse
 
 import numpy as np
 
-from pm5dof_fk import make_estimator
-from pm5dof_fk.network import Dataset, make_dataset
+from pm5dof_fk import load_model, make_estimator
+from pm5dof_fk.network import Dataset, make_dataset, region_part, training_data
 from pm5dof_fk.symmetry import MIRROR_LEGS, MIRROR_SIGNS
 from pm5dof_fk.training import accuracy
 from pm5dof_plant import Mechanism
@@ -61,6 +63,34 @@ def spread(mechanism, estimators, args) -> None:
     print()
 
 
+def against_training(mechanism, estimators, args) -> None:
+    """The network on its own training split (regenerated from the model file's recipe) against as many fresh
+    poses: max, 99.99th percentile of |error| and MSE as ratios to the paper's max (MSE to its MSE); a fit whose
+    fresh figures are well above its training figures is overfitting there, not underfitting."""
+    recipe = load_model(args.model, mechanism)[1].get("recipe", {})
+    if not {"samples", "seed"} <= recipe.keys():
+        raise SystemExit(f"{args.model or 'the shipped model'}: its recipe records no samples and seed; the training "
+                         "split cannot be regenerated")
+    train = region_part(mechanism, training_data(mechanism, recipe["samples"], recipe["seed"],
+                                                 recipe.get("margin", 0.0))[0])
+    fresh = poses(mechanism, len(train.poses), args.seed, args.mirrored)
+    print(f"the training split ({len(train.poses)} poses of the recipe's {recipe['samples']}, seed {recipe['seed']}) "
+          f"against {len(train.poses)} fresh poses (seed {args.seed}): max |error|, its 99.99th percentile and the "
+          "MSE, divided by the paper's max and MSE\n")
+    print("| symbol | estimator | train max | fresh max | train q99.99 | fresh q99.99 | train MSE | fresh MSE |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|")
+    names = list(PAPER)[:5]
+    for label, estimator in estimators.items():
+        errors = {which: np.abs(estimator.solve_batch(data.lengths) - data.poses)
+                  for which, data in (("train", train), ("fresh", fresh))}
+        for i, name in enumerate(names):
+            paper_max, paper_mse = PAPER[name]
+            cells = [f"{errors[w][:, i].max() / paper_max:.2f}" for w in ("train", "fresh")]
+            cells += [f"{np.quantile(errors[w][:, i], 0.9999) / paper_max:.2f}" for w in ("train", "fresh")]
+            cells += [f"{np.mean(errors[w][:, i] ** 2) / paper_mse:.2f}" for w in ("train", "fresh")]
+            print(f"| {name} | {label} | " + " | ".join(cells) + " |")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--model")
@@ -72,13 +102,19 @@ def main():
     parser.add_argument("--sets", type=int, default=1,
                         help="K independent sets of --samples poses (seeds seed .. seed + K - 1): the spread of "
                              "each max and MSE over them (dnn and one pass)")
+    parser.add_argument("--against-training", action="store_true",
+                        help="the model's own training split (from its recipe) against as many fresh poses of "
+                             "--seed: where the fit generalises and where it does not (dnn and one pass)")
     args = parser.parse_args()
     if args.sets < 1 or args.samples < 1:
         parser.error(f"--sets and --samples must be positive, got {args.sets} and {args.samples}")
     mechanism = Mechanism()
     rows = (("dnn", "dnn", {}), ("one pass", "dnn", {"mirror": False}), ("hybrid", "hybrid", {}))
     estimators = {label: make_estimator(method, mechanism, model_path=args.model, **options)
-                  for label, method, options in rows[:2 if args.sets > 1 else 3]}  # the spread leaves out hybrid
+                  for label, method, options in rows[:2 if args.sets > 1 or args.against_training else 3]}
+    if args.against_training:  # like the spread, without hybrid (exact to rounding everywhere)
+        against_training(mechanism, estimators, args)
+        return
     if args.sets > 1:
         spread(mechanism, estimators, args)
         return
