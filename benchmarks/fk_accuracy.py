@@ -89,6 +89,21 @@ def against_training(mechanism, estimators, args) -> None:
             cells += [f"{np.quantile(errors[w][:, i], 0.9999) / paper_max:.2f}" for w in ("train", "fresh")]
             cells += [f"{np.mean(errors[w][:, i] ** 2) / paper_mse:.2f}" for w in ("train", "fresh")]
             print(f"| {name} | {label} | " + " | ".join(cells) + " |")
+    # where the worst fresh poses are: scaled to the region ([-1, 1] each) and the conditioning of W there
+    lower, upper = mechanism.limits.lower, mechanism.limits.upper
+    scaled = (fresh.poses - (upper + lower) / 2) / ((upper - lower) / 2)
+    ratios = np.abs(estimators["one pass"].solve_batch(fresh.lengths) - fresh.poses) / [PAPER[n][0] for n in names]
+    condition = np.array([mechanism.condition_number(q) for q in fresh.poses])
+    print("\nthe five fresh poses with the largest one-pass error (as a ratio to the paper's max), scaled to the "
+          "region, and cond(W) there:")
+    for i in np.argsort(-ratios.max(axis=1))[:5]:
+        print(f"  ratio {ratios[i].max():6.2f} ({names[int(np.argmax(ratios[i]))]}) at "
+              + " ".join(f"{v:+.2f}" for v in scaled[i]) + f", cond(W) {condition[i]:.0f}")
+    corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * 5)).reshape(5, -1).T
+    at_corners = [mechanism.condition_number((upper + lower) / 2 + c * (upper - lower) / 2) for c in corners]
+    print(f"cond(W) over the fresh poses: median {np.median(condition):.1f}, 99.9th percentile "
+          f"{np.quantile(condition, 0.999):.1f}, largest {condition.max():.0f}; at the region's worst corner "
+          + " ".join(f"{v:+.0f}" for v in corners[int(np.argmax(at_corners))]) + f": {max(at_corners):.0f}")
 
 
 def main():
