@@ -67,7 +67,8 @@ def against_training(mechanism, estimators, args) -> None:
     """The network on its own training split (regenerated from the model file's recipe) against as many fresh
     poses: max, 99.99th percentile of |error| and MSE as ratios to the paper's max (MSE to its MSE); a fit whose
     fresh figures are well above its training figures is overfitting there, not underfitting."""
-    recipe = load_model(args.model, mechanism)[1].get("recipe", {})
+    network, info = load_model(args.model, mechanism)
+    recipe = info.get("recipe", {})
     if not {"samples", "seed"} <= recipe.keys():
         raise SystemExit(f"{args.model or 'the shipped model'}: its recipe records no samples and seed; the training "
                          "split cannot be regenerated")
@@ -80,19 +81,21 @@ def against_training(mechanism, estimators, args) -> None:
     print("| symbol | estimator | train max | fresh max | train q99.99 | fresh q99.99 | train MSE | fresh MSE |")
     print("|---|---|---:|---:|---:|---:|---:|---:|")
     names = list(PAPER)[:5]
-    for label, estimator in estimators.items():
-        errors = {which: np.abs(estimator.solve_batch(data.lengths) - data.poses)
-                  for which, data in (("train", train), ("fresh", fresh))}
+    errors = {label: {which: np.abs(estimator.solve_batch(data.lengths) - data.poses)
+                      for which, data in (("train", train), ("fresh", fresh))}
+              for label, estimator in estimators.items()}
+    for label, by_set in errors.items():
         for i, name in enumerate(names):
             paper_max, paper_mse = PAPER[name]
-            cells = [f"{errors[w][:, i].max() / paper_max:.2f}" for w in ("train", "fresh")]
-            cells += [f"{np.quantile(errors[w][:, i], 0.9999) / paper_max:.2f}" for w in ("train", "fresh")]
-            cells += [f"{np.mean(errors[w][:, i] ** 2) / paper_mse:.2f}" for w in ("train", "fresh")]
+            cells = [f"{by_set[w][:, i].max() / paper_max:.2f}" for w in ("train", "fresh")]
+            cells += [f"{np.quantile(by_set[w][:, i], 0.9999) / paper_max:.2f}" for w in ("train", "fresh")]
+            cells += [f"{np.mean(by_set[w][:, i] ** 2) / paper_mse:.2f}" for w in ("train", "fresh")]
             print(f"| {name} | {label} | " + " | ".join(cells) + " |")
-    # where the worst fresh poses are: scaled to the region ([-1, 1] each) and the conditioning of W there
-    lower, upper = mechanism.limits.lower, mechanism.limits.upper
-    scaled = (fresh.poses - (upper + lower) / 2) / ((upper - lower) / 2)
-    ratios = np.abs(estimators["one pass"].solve_batch(fresh.lengths) - fresh.poses) / [PAPER[n][0] for n in names]
+    # where the worst fresh poses are: in the network's output scaling (the region as [-1, 1] each) and the
+    # conditioning of W there
+    centre, half_width = network.norm.output_offset, network.norm.output_scale
+    scaled = (fresh.poses - centre) / half_width
+    ratios = errors["one pass"]["fresh"] / [PAPER[n][0] for n in names]
     condition = np.array([mechanism.condition_number(q) for q in fresh.poses])
     print("\nthe five fresh poses with the largest one-pass error (as a ratio to the paper's max), scaled to the "
           "region, and cond(W) there:")
@@ -100,7 +103,7 @@ def against_training(mechanism, estimators, args) -> None:
         print(f"  ratio {ratios[i].max():6.2f} ({names[int(np.argmax(ratios[i]))]}) at "
               + " ".join(f"{v:+.2f}" for v in scaled[i]) + f", cond(W) {condition[i]:.0f}")
     corners = np.array(np.meshgrid(*[[-1.0, 1.0]] * 5)).reshape(5, -1).T
-    at_corners = [mechanism.condition_number((upper + lower) / 2 + c * (upper - lower) / 2) for c in corners]
+    at_corners = [mechanism.condition_number(centre + c * half_width) for c in corners]
     print(f"cond(W) over the fresh poses: median {np.median(condition):.1f}, 99.9th percentile "
           f"{np.quantile(condition, 0.999):.1f}, largest {condition.max():.0f}; at the region's worst corner "
           + " ".join(f"{v:+.0f}" for v in corners[int(np.argmax(at_corners))]) + f": {max(at_corners):.0f}")
