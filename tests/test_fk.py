@@ -496,7 +496,8 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
                                     ["--output-weights", "2", "2", "1", "1", "0"],
                                     ["--output-weights", "2", "2", "1", "1", "nan"], ["--tail-exponent", "0.5"],
                                     ["--tail-exponent", "0", "--tail-keep"], ["--status-every", "-1"],
-                                    ["--tail-weights-from", "w.tails.npz", "--resume"]])
+                                    ["--tail-weights-from", "w.tails.npz", "--resume"],
+                                    ["--tail-weights-from", "w.tails.npz", "--tail-threshold", "2"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
     from pm5dof_fk.training import main
 

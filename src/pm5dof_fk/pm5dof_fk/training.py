@@ -472,6 +472,9 @@ def main(argv=None) -> int:
                      "squares leave out --tail-keep)")
     if args.tail_weights_from and args.resume:
         parser.error("--tail-weights-from: with --resume the checkpoint's own tail weights are used; pass one of them")
+    if args.tail_weights_from and not (args.tail_keep or args.tail_accumulate):
+        parser.error("--tail-weights-from: the weights are used by --tail-keep or --tail-accumulate only; without "
+                     "one of them the run would set its weights afresh and ignore the file")
     if args.tail_accumulate and args.tail_threshold <= 0:
         parser.error("--tail-accumulate needs --tail-threshold > 0 (the weights it multiplies)")
     if args.output_weights is not None and not all(math.isfinite(w) and w > 0 for w in args.output_weights):
