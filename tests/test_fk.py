@@ -101,6 +101,13 @@ def test_the_linearisation_agrees_with_torch_autodiff(tiny):
     assert torch.allclose(weighted.residual_at(moved), root * (model(moved) - y.reshape(-1)), rtol=0, atol=1e-14)
     assert torch.allclose(weighted.jvp(v), root * jvp(model, (theta,), (v,))[1], rtol=1e-12, atol=1e-12)
     assert torch.allclose(weighted.vjp(u), vjp_fn(root * u)[0], rtol=1e-12, atol=1e-12)
+    # the residuals' second derivative along v (geodesic acceleration), against forward mode over forward mode
+    step = 1e-3 * v
+
+    exact = jvp(lambda t: jvp(model, (t,), (step,))[1], (theta,), (step,))[1]
+    for linearised, root_weights in ((linear, 1.0), (weighted, root)):
+        estimate = linearised.second_directional_derivative(theta, step)
+        assert float((estimate - root_weights * exact).norm() / (root_weights * exact).norm()) < 0.02
 
 
 def test_tail_weights_lean_on_residuals_beyond_the_threshold():
@@ -132,19 +139,32 @@ def test_tail_weighted_training_lowers_the_largest_error_and_records_the_plain_l
         assert float((trainer.net(trainer.x) - trainer.y).abs().max()) < largest
 
 
-def test_float32_cg_products_take_the_float64_steps(mechanism):
-    """Phase 3 with single-precision CG products: nearly the steps of float64 ones (the products only steer CG;
-    trial and acceptance are float64), each a descent, and max_steps bounds the call exactly. The start is
-    reproducible (200 float64 steps from the seeded weights, bounded by steps, not seconds like the ``tiny``
-    fixture, whose state varies with the machine's load and made the comparison flaky)."""
+@pytest.fixture(scope="module")
+def warm(mechanism):
+    """A reproducible start for comparing phase-3 variants: 200 float64 steps from the seeded weights, bounded by
+    steps, not seconds like the ``tiny`` fixture, whose state varies with the machine's load (it made such
+    comparisons flaky)."""
+    trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    trainer.full_batch_levenberg_marquardt(600.0, preconditioner_subset=600, max_steps=200)
+    return trainer
+
+
+def _from(warm, mechanism):
     import copy
 
-    warm = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
-    warm.full_batch_levenberg_marquardt(600.0, preconditioner_subset=600, max_steps=200)
+    trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    trainer.load(copy.deepcopy(warm.state()))
+    return trainer
+
+
+def test_float32_cg_products_take_the_float64_steps(mechanism, warm):
+    """Phase 3 with single-precision CG products: nearly the steps of float64 ones (the products only steer CG;
+    trial and acceptance are float64), each a descent, and max_steps bounds the call exactly."""
+    import copy
+
     runs = {}
     for precision in ("float64", "float32"):
-        trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
-        trainer.load(copy.deepcopy(warm.state()))
+        trainer = _from(warm, mechanism)
         before = len(trainer.history)
         trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 600.0, preconditioner_subset=600,
                                                cg_precision=precision, max_steps=4)
@@ -162,6 +182,38 @@ def test_float32_cg_products_take_the_float64_steps(mechanism):
         trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 1.0, tail_threshold=2.0,
                                                cg_precision="float16")
     assert trainer.tail_weights is kept["tail_weights"] is None and trainer.history == kept["history"]
+
+
+def test_geodesic_acceleration_follows_the_valley_further_than_plain_steps(mechanism, warm):
+    """Transtrum and Sethna's geodesic acceleration: from the same start, 20 accelerated steps lower the loss
+    more than 20 plain ones, each a descent, at a smaller mu (longer steps accepted); a limit on |a| / |v| that
+    no step meets rejects every step and leaves the weights as they were."""
+    import torch
+    from torch.nn.utils import parameters_to_vector
+
+    losses, mus = {}, {}
+    for accelerated in (False, True):
+        trainer = _from(warm, mechanism)
+        before = len(trainer.history)
+        trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 600.0, preconditioner_subset=600,
+                                               max_steps=20, geodesic_acceleration=accelerated)
+        losses[accelerated] = [entry["loss"] for entry in trainer.history[before:]]
+        mus[accelerated] = trainer.full_mu
+        assert trainer.history[-1]["phase"] == ("full_lm_accelerated" if accelerated else "full_lm")
+    start = warm.history[-1]["loss"]
+    assert all(b <= a for a, b in zip([start] + losses[True], losses[True]))
+    assert start - losses[True][-1] > 1.5 * (start - losses[False][-1])
+    assert mus[True] < mus[False]
+    stuck = _from(warm, mechanism)
+    theta = parameters_to_vector(stuck.net.parameters()).detach().clone()
+    stuck.full_batch_levenberg_marquardt(stuck.full_lm_seconds + 600.0, preconditioner_subset=600, max_steps=2,
+                                         geodesic_acceleration=True, acceleration_limit=1e-12)
+    assert torch.equal(parameters_to_vector(stuck.net.parameters()).detach(), theta)
+    assert [entry["loss"] for entry in stuck.history[-2:]] == pytest.approx([start, start], rel=1e-12)
+    assert stuck.full_mu > warm.full_mu
+    with pytest.raises(ValueError, match="acceleration_limit"):
+        stuck.full_batch_levenberg_marquardt(stuck.full_lm_seconds + 1.0, geodesic_acceleration=True,
+                                             acceleration_limit=float("nan"))
 
 
 def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_checkpoint(tiny, mechanism):

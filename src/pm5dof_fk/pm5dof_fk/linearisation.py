@@ -126,3 +126,10 @@ class Linearisation:
     def normal_product(self, v):
         """``J^T J v``."""
         return self.vjp(self.jvp(v))
+
+    def second_directional_derivative(self, theta, v, h: float = 0.1):
+        """The (weighted) residuals' second derivative along v at ``theta``, ``r_vv = d^2/dt^2 r(theta + t v)``
+        at t = 0, by a finite difference of the first: ``(2 / h) ((r(theta + h v) - r(theta)) / h - J v)``
+        (one forward pass; Transtrum and Sethna's geodesic acceleration, h = 0.1 as they take it: v is a
+        Levenberg-Marquardt step, so h v is a small move whose error is O(h) of the third derivative's)."""
+        return (2.0 / h) * ((self.residual_at(theta + h * v) - self.residual) / h - self.jvp(v))

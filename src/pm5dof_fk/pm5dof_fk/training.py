@@ -208,7 +208,8 @@ class Trainer:
                                        refresh=10, cg_iterations=25, cg_tolerance=1e-3, tail_threshold=0.0,
                                        tail_power=2.0, cg_precision="float64", max_steps=None,
                                        accumulate_tails=False, keep_tails=False, output_weights=None,
-                                       tail_exponent=1.0) -> None:
+                                       tail_exponent=1.0, geodesic_acceleration=False,
+                                       acceleration_limit=0.75) -> None:
         """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG, until the
         phase's total ``seconds`` (or ``max_steps`` steps of this call, accepted or not) are spent.
 
@@ -240,6 +241,15 @@ class Trainer:
         the float64 ones, ``benchmarks/fk_training_products.py``); the residuals, the gradient, the step's
         trial and its acceptance stay float64, so every accepted step still lowers the float64 loss. The
         products only steer CG: they agree with float64 ones to ~1e-7 relative, far inside CG's tolerance.
+
+        ``geodesic_acceleration`` adds Transtrum and Sethna's second-order correction to each step (Transtrum &
+        Sethna 2012, "Improvements to the Levenberg-Marquardt algorithm for nonlinear least-squares
+        minimization"): with v the LM step, the residuals' second derivative along it ``r_vv`` (one more forward
+        pass, ``Linearisation.second_directional_derivative``) gives the acceleration ``a`` from the same damped
+        system, ``(J^T J + mu D) a = -J^T r_vv`` (a second CG solve), and the step taken is ``v + a / 2``: it
+        follows the curve of the valley instead of its tangent, so smaller ``mu`` (longer steps) are accepted. A
+        step whose ``2 |a| / |v|`` exceeds ``acceleration_limit`` (their alpha, 0.75) is rejected like one that
+        raises the loss (the expansion is not to be trusted there). Each step costs about twice the products.
         """
         torch = self.torch
         from torch.nn.utils import parameters_to_vector, vector_to_parameters
@@ -264,6 +274,8 @@ class Trainer:
         if not (math.isfinite(tail_exponent) and tail_exponent > 0):
             raise ValueError(f"tail_exponent must be a positive number, got {tail_exponent} (for plain least "
                              "squares run without tail weights)")
+        if not (math.isfinite(acceleration_limit) and acceleration_limit > 0):
+            raise ValueError(f"acceleration_limit must be a positive number, got {acceleration_limit}")
         if tail_exponent != 1.0 and not keep_tails:
             raise ValueError("tail_exponent applies to kept weights: pass keep_tails=True with it")
         if keep_tails and self.tail_weights is None:
@@ -292,6 +304,8 @@ class Trainer:
         phase = ("full_lm_tails_softened" if keep_tails and tail_exponent != 1.0
                  else "full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
                  else "full_lm_tails" if weighted else "full_lm")
+        if geodesic_acceleration:
+            phase += "_accelerated"
         if output_weights is not None:  # on top of the tail weights, not stored with them; a stage of its own
             phase += "_outputs_weighted"
             weights = (torch.ones_like(self.y) if weights is None else weights.view_as(self.y)) * output_weights
@@ -327,6 +341,16 @@ class Trainer:
             for _ in range(8):
                 factor = torch.linalg.cholesky(approximate + self.full_mu * torch.diag(diagonal))
                 delta = _preconditioned_cg(normal_product, -gradient, factor, cg_iterations, cg_tolerance)
+                if geodesic_acceleration:
+                    with torch.no_grad():
+                        curvature = linear.second_directional_derivative(theta, delta)
+                    acceleration = _preconditioned_cg(normal_product, -linear.vjp(curvature), factor, cg_iterations,
+                                                      cg_tolerance)
+                    if 2 * float(acceleration.norm()) > acceleration_limit * float(delta.norm()):
+                        self.full_mu = min(self.full_mu * growth, 1e10)  # rejected: too curved to trust
+                        growth *= 2
+                        continue
+                    delta = delta + acceleration / 2
                 with torch.no_grad():
                     trial = linear.residual_at(theta + delta)
                     change = linear.jvp(delta)
@@ -431,6 +455,9 @@ def main(argv=None) -> int:
     parser.add_argument("--cg-precision", choices=("float64", "float32"), default="float64",
                         help="phase 3: precision of CG's J^T J v products (float32: about twice as fast; the "
                              "step's trial and acceptance stay float64)")
+    parser.add_argument("--geodesic-acceleration", action="store_true",
+                        help="phase 3: add Transtrum and Sethna's geodesic acceleration to each step (a second CG "
+                             "solve a step; longer steps along curved valleys are accepted)")
     parser.add_argument("--output-weights", type=float, nargs=5, metavar=("X", "Y", "Z", "ALPHA", "BETA"),
                         help="phase 3: factors on each output's residuals (on top of the tail weights), to move "
                              "the fit's effort towards the outputs furthest from their target; default: all 1")
@@ -545,7 +572,8 @@ def main(argv=None) -> int:
                                            tail_power=args.tail_power, cg_precision=args.cg_precision,
                                            max_steps=args.full_lm_steps, accumulate_tails=args.tail_accumulate,
                                            keep_tails=args.tail_keep, output_weights=args.output_weights,
-                                           tail_exponent=args.tail_exponent)
+                                           tail_exponent=args.tail_exponent,
+                                           geodesic_acceleration=args.geodesic_acceleration)
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
@@ -557,7 +585,8 @@ def main(argv=None) -> int:
                           "tail_power": args.tail_power, "cg_precision": args.cg_precision,
                           "steps": args.full_lm_steps, "tail_accumulate": args.tail_accumulate,
                           "tail_keep": args.tail_keep, "tail_exponent": args.tail_exponent,
-                          "output_weights": args.output_weights},
+                          "output_weights": args.output_weights,
+                          "geodesic_acceleration": args.geodesic_acceleration},
               "final_loss": trainer.loss(), "stages": _stages(trainer.history, [c["history_start"] for c in trainer.calls]),
               "calls": trainer.calls}
     if trainer.initialised_from:
