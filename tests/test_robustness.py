@@ -194,6 +194,40 @@ def test_a_node_that_dies_stops_the_run_and_leaves_a_bag_marked_incomplete(tmp_p
     assert len(samples) > 500 and np.array_equal(samples, np.arange(len(samples)))
 
 
+def test_a_node_hung_in_its_teardown_after_its_exit_line_is_killed_and_counted_with_its_code(tmp_path, monkeypatch):
+    """Seen in CI: the fk node printed 'fk: exit 0' (its work done and published, the bag complete) and then spun
+    in Fast DDS's destroy_participant, and the launcher waited for it forever. A node that has printed its exit
+    line gets TEARDOWN_GRACE to exit, then is killed and counted with the code it printed; a node still at work
+    (no exit line) is left alone; a printed failure stays a failure."""
+    from pm5dof_bringup import launch
+
+    monkeypatch.setattr(launch, "TEARDOWN_GRACE", 0.5)
+
+    def supervisor(directory, nodes):
+        (directory / "logs").mkdir(parents=True)
+        result = launch.Supervisor(directory, dict(os.environ), quiet=True)
+        for name, script in nodes.items():
+            result.start(name, [sys.executable, "-c", script])
+        return result
+
+    hang = "import time; print({line!r}, flush=True); time.sleep(120)"
+    done = supervisor(tmp_path / "done", {"fk": hang.format(line="fk: exit 0, cpu 1.57 s"),
+                                         "recorder": "print('recorder: exit 0, cpu 0.10 s')"})
+    assert done.watch() == (0, "finished")
+    assert done.processes["fk"].returncode == -signal.SIGKILL and done.assumed == {"fk": 0}
+    working = supervisor(tmp_path / "working", {"plant": hang.format(line="progress 12 %")})
+    try:
+        time.sleep(1.5)
+        assert working.exit_codes() == {"plant": None} and working.processes["plant"].poll() is None
+    finally:
+        working.stop_all(grace=1.0)
+    failed = supervisor(tmp_path / "failed", {"plant": hang.format(line="plant: exit 3, cpu 0.20 s"),
+                                             "recorder": "import time; time.sleep(120)"})
+    code, message = failed.watch()
+    assert code == 1 and "node 'plant' failed (exit 3)" in message
+    assert failed.processes["recorder"].poll() is not None  # the others were stopped
+
+
 def test_a_recorder_killed_with_sigkill_leaves_a_recoverable_bag(tmp_path):
     process = start(tmp_path / "run", "--duration", "60", domain=free_domain())
     wait_for_progress(tmp_path, process)

@@ -16,6 +16,7 @@ import fcntl
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -47,6 +48,8 @@ def background_priority() -> None:
     could starve the recorder for longer than its queue covers."""
     os.nice(10)
 RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
+TEARDOWN_GRACE = 15.0  # seconds a node that has said it is done ('NAME: exit 0, cpu ...') may take to exit
+EXIT_LINE = re.compile(r"^\S.*: exit (-?\d+), cpu \d")  # run_nodes' last line, before rclpy's teardown
 
 
 def parse_args(argv):
@@ -167,6 +170,8 @@ class Supervisor:
         self.out, self.environment, self.quiet = out, environment, quiet
         self.processes: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}
+        self.said_done: dict[str, float] = {}  # when a still-running node's log first showed its exit line
+        self.assumed: dict[str, int] = {}      # nodes stopped in their teardown: the exit code they had printed
 
     def start(self, name: str, command: list[str], background: bool = False) -> None:
         log = self.out / "logs" / f"{name}.log"
@@ -193,6 +198,41 @@ class Supervisor:
                 except subprocess.TimeoutExpired:
                     process.kill()
                     process.wait()
+
+    def printed_exit(self, name: str) -> int | None:
+        """The exit code a node printed when it had finished its work (``run_nodes``' last line, written before
+        rclpy's teardown), or None if its log does not end with one."""
+        try:
+            with open(self.logs[name], "rb") as handle:
+                handle.seek(0, os.SEEK_END)
+                handle.seek(max(0, handle.tell() - 512))
+                lines = handle.read().decode(errors="replace").splitlines()
+        except OSError:
+            return None
+        match = EXIT_LINE.match(lines[-1]) if lines else None
+        return int(match.group(1)) if match else None
+
+    def exit_codes(self) -> dict[str, int | None]:
+        """Each node's exit code, None while it runs. A node that printed its exit line but has not exited
+        within ``TEARDOWN_GRACE`` s hangs in its DDS teardown (seen with Fast DDS: ``destroy_participant``
+        spinning in ``set_listener``): its work is done and published, so it is killed and counted with the
+        code it printed, and a warning says so."""
+        codes = {}
+        for name, process in self.processes.items():
+            code = self.assumed.get(name, process.poll())
+            if code is None:
+                printed = self.printed_exit(name)
+                if printed is not None:
+                    since = self.said_done.setdefault(name, time.monotonic())
+                    if time.monotonic() - since > TEARDOWN_GRACE:
+                        process.kill()
+                        process.wait()
+                        self.assumed[name] = code = printed
+                        print(f"warning: node '{name}' had finished (exit {printed}) but did not exit within "
+                              f"{TEARDOWN_GRACE:g} s (hung in its DDS teardown); killed it, its work is kept",
+                              file=sys.stderr, flush=True)
+            codes[name] = code
+        return codes
 
     def tail(self, name: str, lines: int = 8) -> str:
         try:
@@ -221,7 +261,7 @@ class Supervisor:
                 if interrupted["flag"]:
                     self.stop_all()
                     return 130, "interrupted: every node stopped, the bag finalised (marked incomplete)"
-                codes = {name: process.poll() for name, process in self.processes.items()}
+                codes = self.exit_codes()
                 # the loop's nodes first: when the plant stops, the recorder's failure is only a consequence
                 failed = sorted((name for name, code in codes.items() if code not in (None, 0)),
                                 key=lambda n: ("plant", "fk", "controller", "trajectory", "recorder", "graph").index(n))
