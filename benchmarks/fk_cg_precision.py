@@ -12,7 +12,6 @@ import copy
 import warnings
 from pathlib import Path
 
-from pm5dof_fk import load_model
 from pm5dof_fk.training import Trainer
 from pm5dof_plant import Mechanism
 
@@ -25,11 +24,7 @@ def main():
     args = parser.parse_args()
     warnings.filterwarnings("ignore", category=UserWarning)
     mechanism = Mechanism()
-    network, info = load_model(args.model, mechanism)
-    recipe = info["recipe"]
-    trainer = Trainer(mechanism, recipe["samples"], recipe["seed"], recipe["hidden"], args.threads,
-                      recipe.get("margin", 0.0))
-    trainer.initialise_from(network)
+    trainer = Trainer.from_model_file(args.model, mechanism, args.threads)[0]
     start_state, start_loss = copy.deepcopy(trainer.state()), trainer.loss()
     print(f"phase 3 from {args.model or 'the shipped model'} (training loss {start_loss:.4e}), "
           f"{args.minutes:g} min each, {args.threads} threads\n")

@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from pm5dof_fk import load_model
 from pm5dof_fk.training import Trainer, _preconditioned_cg
 from pm5dof_plant import Mechanism
 
@@ -49,11 +48,7 @@ def main():
     from pm5dof_fk.linearisation import Linearisation, layer_shapes
 
     mechanism = Mechanism()
-    network, info = load_model(args.model, mechanism)
-    recipe = info["recipe"]
-    trainer = Trainer(mechanism, recipe["samples"], recipe["seed"], recipe["hidden"], args.threads,
-                      recipe.get("margin", 0.0))
-    trainer.initialise_from(network)
+    trainer = Trainer.from_model_file(args.model, mechanism, args.threads)[0]
     theta = parameters_to_vector(trainer.net.parameters()).detach().clone()
     linear = Linearisation(theta, layer_shapes(trainer.net), trainer.x, trainer.y)
     gradient = linear.vjp(linear.residual)
@@ -63,9 +58,7 @@ def main():
     formed = time.monotonic() - started
     exact_diagonal = torch.diagonal(exact_matrix).clone() + 1e-12
     index = torch.randperm(len(trainer.x), generator=torch.Generator().manual_seed(5))[:8000]
-    subset = trainer._jacobian(trainer.x[index])
-    approximate = (subset.T @ subset) * (len(trainer.x) / len(index))
-    diagonal = torch.diagonal(approximate).clone() + 1e-12
+    approximate, diagonal = trainer.subset_normal_matrix(index)
     print(f"one LM step from {args.model or 'the shipped model'} (training loss {current / linear.residual.numel():.4e}, "
           f"{len(trainer.x)} samples, {theta.numel()} weights; J^T J formed in {formed:.0f} s, {args.threads} threads)\n")
     print("| mu | exact step: loss bought | CG step: loss bought | CG iterations | CG relative residual "
@@ -89,9 +82,10 @@ def main():
 
         preconditioner = torch.linalg.cholesky(approximate + mu * torch.diag(diagonal))
         solved = _preconditioned_cg(normal_product, -gradient, preconditioner, 100, 1e-3)
+        iterations = len(products)
         residual = float((normal_product(solved) + gradient).norm() / gradient.norm())
         ratio = 2 * float(acceleration.norm() / exact.norm())
-        print(f"| {mu:.0e} | {bought(exact):+.2f} % | {bought(solved):+.2f} % | {len(products) - 1} | {residual:.1e} "
+        print(f"| {mu:.0e} | {bought(exact):+.2f} % | {bought(solved):+.2f} % | {iterations} | {residual:.1e} "
               f"| {bought(exact + acceleration / 2):+.2f} % | {ratio:.2f} |")
 
 

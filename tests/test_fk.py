@@ -103,7 +103,6 @@ def test_the_linearisation_agrees_with_torch_autodiff(tiny):
     assert torch.allclose(weighted.vjp(u), vjp_fn(root * u)[0], rtol=1e-12, atol=1e-12)
     # the residuals' second derivative along v (geodesic acceleration), against forward mode over forward mode
     step = 1e-3 * v
-
     exact = jvp(lambda t: jvp(model, (t,), (step,))[1], (theta,), (step,))[1]
     for linearised, root_weights in ((linear, 1.0), (weighted, root)):
         estimate = linearised.second_directional_derivative(theta, step)

@@ -70,6 +70,20 @@ class Trainer:
         self.calls: list[dict] = []  # each training command's options and where its history starts (the recipe)
         self.tail_weights = None  # the last weighted phase-3 call's per-residual weights (for --tail-accumulate)
 
+    @classmethod
+    def from_model_file(cls, path, mechanism, threads=2):
+        """A trainer on a model file's own data (its recipe's samples, seed, hidden layers and margin) started
+        from its weights; returns (trainer, network, info) as ``load_model`` gives them (path None: the shipped
+        model)."""
+        from .model_file import load_model
+
+        network, info = load_model(path, mechanism)
+        recipe = info["recipe"]
+        trainer = cls(mechanism, recipe["samples"], recipe["seed"], recipe["hidden"], threads,
+                      recipe.get("margin", 0.0))
+        trainer.initialise_from(network)
+        return trainer, network, info
+
     def set_normalisation(self, norm: Normalisation) -> None:
         torch = self.torch
         self.norm = norm
@@ -204,6 +218,15 @@ class Trainer:
                 progress(self.history[-1])
 
     # ------------------------------------------------------------------ phase 3: full-batch LM by preconditioned CG
+    def subset_normal_matrix(self, index, weights=None):
+        """Phase 3's preconditioner: ``J_s^T J_s`` over the samples ``index``, scaled to the whole training set
+        (times N / n), with its diagonal (+1e-12, the damping's D); ``weights`` per residual (flattened n x 5)."""
+        jacobian = self._jacobian(self.x[index])
+        if weights is not None:
+            jacobian *= weights.view(-1, 5)[index].reshape(-1, 1).sqrt()
+        approximate = (jacobian.T @ jacobian) * (len(self.x) / len(index))
+        return approximate, self.torch.diagonal(approximate).clone() + 1e-12
+
     def full_batch_levenberg_marquardt(self, seconds: float, progress=None, preconditioner_subset=4000,
                                        refresh=10, cg_iterations=25, cg_tolerance=1e-3, tail_threshold=0.0,
                                        tail_power=2.0, cg_precision="float64", max_steps=None,
@@ -321,12 +344,7 @@ class Trainer:
             if step % refresh == 0:
                 vector_to_parameters(theta, self.net.parameters())
                 index = torch.randperm(len(self.x), generator=generator)[:preconditioner_subset]
-                jacobian = self._jacobian(self.x[index])
-                if weighted:
-                    jacobian *= weights.view(-1, 5)[index].reshape(-1, 1).sqrt()
-                approximate = (jacobian.T @ jacobian) * (len(self.x) / len(index))
-                del jacobian
-                diagonal = torch.diagonal(approximate).clone() + 1e-12
+                approximate, diagonal = self.subset_normal_matrix(index, weights if weighted else None)
             linear = Linearisation(theta, shapes, self.x, self.y, weights)
             gradient = linear.vjp(linear.residual)
             current = float(linear.residual @ linear.residual)
