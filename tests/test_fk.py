@@ -122,6 +122,55 @@ def test_tail_weights_lean_on_residuals_beyond_the_threshold():
     assert torch.equal(tail_weights(errors, 0.0, 2.0), torch.ones(8, dtype=errors.dtype))
 
 
+def test_smoothed_tail_weights_average_each_squared_error_over_the_nearest_poses():
+    import torch
+
+    from pm5dof_fk.linearisation import local_mean_squares, tail_weights
+
+    rng = np.random.default_rng(4)
+    positions, errors = rng.uniform(-1, 1, (300, 3)), rng.normal(0, 1, (300, 2))
+    errors[17] = (30.0, -20.0)  # one sample far in the tails, its neighbours not
+    squares = errors ** 2
+    # brute force: the 8 nearest by sorting all distances
+    nearest = np.argsort(((positions[:, None, :] - positions[None, :, :]) ** 2).sum(-1), axis=1)[:, :8]
+    expected = squares[nearest].mean(axis=1)
+    assert np.allclose(local_mean_squares(squares, positions, 8), expected, rtol=1e-12, atol=0)
+    pointwise = tail_weights(torch.tensor(errors), 2.0, 2.0).view(300, 2)
+    smoothed = tail_weights(torch.tensor(errors), 2.0, 2.0, positions, 8).view(300, 2)
+    assert torch.allclose(smoothed, torch.clamp(torch.tensor(expected) / (4 * torch.tensor(squares.mean(0))),
+                                                min=1.0))
+    # the outlier's pin is spread over the region around it: its own weight falls, its neighbours' rise
+    assert smoothed[17, 0] < pointwise[17, 0] / 4
+    around = [i for i in nearest[17, 1:] if 17 in nearest[i]]
+    assert around and all(bool(smoothed[i, 0] > pointwise[i, 0]) for i in around)
+    assert torch.equal(tail_weights(torch.tensor(errors), 2.0, 2.0, positions, 0).view(300, 2), pointwise)
+    with pytest.raises(ValueError, match="positions"):
+        tail_weights(torch.tensor(errors), 2.0, 2.0, None, 8)
+    with pytest.raises(ValueError, match="neighbours"):
+        local_mean_squares(squares, positions, 301)
+
+
+def test_smoothed_tail_weights_in_training_need_fresh_weights(tiny, mechanism):
+    import copy
+
+    trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
+    trainer.load(copy.deepcopy(tiny[0].state()))
+    from pm5dof_fk.linearisation import tail_weights
+
+    with trainer.torch.no_grad():
+        expected = tail_weights(trainer.net(trainer.x) - trainer.y, 2.0, 2.0, trainer.y.numpy(), 16)
+    trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 60.0, preconditioner_subset=600,
+                                           tail_threshold=2.0, tail_neighbours=16, max_steps=3)
+    assert [entry["phase"] for entry in trainer.history[-3:]] == ["full_lm_tails_smoothed"] * 3
+    # the weights the call set (and keeps for --tail-keep) are the start's errors averaged over 16 neighbours
+    assert trainer.tail_weights is not None and float(trainer.tail_weights.max()) > 1.0
+    assert trainer.torch.equal(trainer.tail_weights, expected)
+    for options in ({"tail_threshold": 0.0, "tail_neighbours": 16}, {"tail_threshold": 2.0, "tail_neighbours": 1},
+                    {"keep_tails": True, "tail_neighbours": 16}):
+        with pytest.raises(ValueError, match="tail_neighbours"):
+            trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 1.0, max_steps=1, **options)
+
+
 def test_tail_weighted_training_lowers_the_largest_error_and_records_the_plain_loss(tiny, mechanism):
     import copy
 
@@ -548,7 +597,8 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
                                     ["--output-weights", "2", "2", "1", "1", "nan"], ["--tail-exponent", "0.5"],
                                     ["--tail-exponent", "0", "--tail-keep"], ["--status-every", "-1"],
                                     ["--tail-weights-from", "w.tails.npz", "--resume"],
-                                    ["--tail-weights-from", "w.tails.npz", "--tail-threshold", "2"]])
+                                    ["--tail-weights-from", "w.tails.npz", "--tail-threshold", "2"],
+                                    ["--tail-neighbours", "16"], ["--tail-neighbours", "1", "--tail-threshold", "2"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
     from pm5dof_fk.training import main
 

@@ -15,6 +15,8 @@ layers: each layer's weight (row-major, out x in), then its bias.
 """
 from __future__ import annotations
 
+import numpy as np
+
 
 def layer_shapes(net) -> list[tuple[int, int]]:
     """(out, in) of each linear layer of a Linear/Tanh ``Sequential``."""
@@ -57,16 +59,41 @@ def outputs(theta, shapes, x):
     return h
 
 
-def tail_weights(errors, threshold: float, power: float):
+def tail_weights(errors, threshold: float, power: float, positions=None, neighbours: int = 0):
     """Per-residual weights that make least squares lean on the tails: 1 within ``threshold`` times the RMS of
     the residual's output coordinate, ``(|e| / (threshold rms))^power`` beyond (errors: n x 5; flattened like the
-    residuals). ``threshold`` <= 0: all ones (plain least squares)."""
+    residuals). ``threshold`` <= 0: all ones (plain least squares).
+
+    With ``neighbours`` k > 1 and ``positions`` (n x d, the samples' poses, normalised) each squared error is
+    replaced by the mean over the sample's k nearest samples (itself included; ``local_mean_squares``) before the
+    weighting, so the weight is ``(local mean e^2 / (threshold rms)^2)^(power / 2)``: a smooth function of where
+    the sample lies instead of a pin on the sample itself. The fresh poses with the largest errors lie where
+    the training poses' local mean errors are large, not at training poses with large errors of their own."""
     import torch
 
     if threshold <= 0:
         return torch.ones(errors.numel(), dtype=errors.dtype)
-    rms = errors.pow(2).mean(0).sqrt()
-    return torch.clamp(errors.abs() / (threshold * rms), min=1.0).pow(power).reshape(-1)
+    squares = errors.pow(2)
+    mean_square = squares.mean(0)
+    if neighbours > 1:
+        if positions is None:
+            raise ValueError("tail_weights: neighbours > 1 needs the samples' positions")
+        squares = torch.as_tensor(local_mean_squares(squares.numpy(), np.asarray(positions), neighbours))
+    return torch.clamp(squares / (threshold ** 2 * mean_square), min=1.0).pow(power / 2).reshape(-1)
+
+
+def local_mean_squares(squares, positions, neighbours: int, workers: int = -1):
+    """Each row of ``squares`` (n x m) averaged over the ``neighbours`` nearest rows of ``positions`` (n x d,
+    Euclidean; the row itself included), by a k-d tree (scipy)."""
+    from scipy.spatial import cKDTree
+
+    squares, positions = np.asarray(squares), np.asarray(positions)
+    if len(squares) != len(positions):
+        raise ValueError(f"local_mean_squares: {len(squares)} rows of squares for {len(positions)} positions")
+    if not 1 <= neighbours <= len(positions):
+        raise ValueError(f"local_mean_squares: neighbours must be in [1, {len(positions)}], got {neighbours}")
+    _, index = cKDTree(positions).query(positions, k=neighbours, workers=workers)
+    return squares[index.reshape(len(positions), neighbours)].mean(axis=1)
 
 
 class Linearisation:

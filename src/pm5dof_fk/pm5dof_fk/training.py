@@ -232,7 +232,7 @@ class Trainer:
                                        tail_power=2.0, cg_precision="float64", max_steps=None,
                                        accumulate_tails=False, keep_tails=False, output_weights=None,
                                        tail_exponent=1.0, geodesic_acceleration=False,
-                                       acceleration_limit=0.75) -> None:
+                                       acceleration_limit=0.75, tail_neighbours=0) -> None:
         """Levenberg-Marquardt on the whole training set, each step solved by preconditioned CG, until the
         phase's total ``seconds`` (or ``max_steps`` steps of this call, accepted or not) are spent.
 
@@ -259,6 +259,10 @@ class Trainer:
         coordinate, on top of the tail weights if any: they move the fit's effort between the outputs, e.g.
         towards those furthest from their target. They are not part of the stored tail weights (a later call
         with ``keep_tails`` or ``accumulate_tails`` starts from the tail weights alone).
+
+        ``tail_neighbours`` k > 1 sets the fresh weights (``tail_threshold`` > 0) from each sample's squared errors
+        averaged over its k nearest training poses (``linearisation.tail_weights``): the weight follows the region
+        where the errors are large rather than the training poses that happen to lie there.
 
         ``cg_precision="float32"`` takes CG's ``J^T J v`` products in single precision (about half the time of
         the float64 ones, ``benchmarks/fk_training_products.py``); the residuals, the gradient, the step's
@@ -299,6 +303,9 @@ class Trainer:
                              "squares run without tail weights)")
         if not (math.isfinite(acceleration_limit) and acceleration_limit > 0):
             raise ValueError(f"acceleration_limit must be a positive number, got {acceleration_limit}")
+        if tail_neighbours and (tail_neighbours < 2 or tail_threshold <= 0 or keep_tails):
+            raise ValueError(f"tail_neighbours must be 0 or at least 2 and goes with fresh weights (tail_threshold > 0, "
+                             f"keep_tails off), got {tail_neighbours}")
         if tail_exponent != 1.0 and not keep_tails:
             raise ValueError("tail_exponent applies to kept weights: pass keep_tails=True with it")
         if keep_tails and self.tail_weights is None:
@@ -318,7 +325,8 @@ class Trainer:
             weights = self.tail_weights if tail_exponent == 1.0 else self.tail_weights ** tail_exponent
         elif weighted:
             with torch.no_grad():
-                weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power)
+                weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power,
+                                       self.y, tail_neighbours)
             if accumulate_tails:
                 weights = weights * self.tail_weights
             self.tail_weights = weights
@@ -327,6 +335,8 @@ class Trainer:
         phase = ("full_lm_tails_softened" if keep_tails and tail_exponent != 1.0
                  else "full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
                  else "full_lm_tails" if weighted else "full_lm")
+        if tail_neighbours:
+            phase += "_smoothed"
         if geodesic_acceleration:
             phase += "_accelerated"
         if output_weights is not None:  # on top of the tail weights, not stored with them; a stage of its own
@@ -461,6 +471,9 @@ def main(argv=None) -> int:
                         help="phase 3: weigh residuals beyond this many RMS of their output by "
                              "(|e| / (threshold rms))^power, for smaller largest errors; 0: plain least squares")
     parser.add_argument("--tail-power", type=float, default=2.0, help="phase 3: the power of --tail-threshold")
+    parser.add_argument("--tail-neighbours", type=int, default=0, metavar="K",
+                        help="phase 3: with --tail-threshold, weigh each sample by its squared errors averaged over "
+                             "its K nearest training poses (a smooth weight over the region; 0: its own errors)")
     parser.add_argument("--tail-accumulate", action="store_true",
                         help="phase 3: multiply the new tail weights into the previous weighted call's (kept in "
                              "the checkpoint; Lawson's iteration), so that pulled-in tails keep their weight")
@@ -520,6 +533,9 @@ def main(argv=None) -> int:
     if args.tail_weights_from and not (args.tail_keep or args.tail_accumulate):
         parser.error("--tail-weights-from: the weights are used by --tail-keep or --tail-accumulate only; without "
                      "one of them the run would set its weights afresh and ignore the file")
+    if args.tail_neighbours and (args.tail_neighbours < 2 or args.tail_threshold <= 0 or args.tail_keep):
+        parser.error(f"--tail-neighbours must be 0 or at least 2 and needs --tail-threshold > 0 (fresh weights, not "
+                     f"--tail-keep), got {args.tail_neighbours}")
     if args.tail_accumulate and args.tail_threshold <= 0:
         parser.error("--tail-accumulate needs --tail-threshold > 0 (the weights it multiplies)")
     if args.output_weights is not None and not all(math.isfinite(w) and w > 0 for w in args.output_weights):
@@ -591,7 +607,8 @@ def main(argv=None) -> int:
                                            max_steps=args.full_lm_steps, accumulate_tails=args.tail_accumulate,
                                            keep_tails=args.tail_keep, output_weights=args.output_weights,
                                            tail_exponent=args.tail_exponent,
-                                           geodesic_acceleration=args.geodesic_acceleration)
+                                           geodesic_acceleration=args.geodesic_acceleration,
+                                           tail_neighbours=args.tail_neighbours)
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
@@ -604,7 +621,8 @@ def main(argv=None) -> int:
                           "steps": args.full_lm_steps, "tail_accumulate": args.tail_accumulate,
                           "tail_keep": args.tail_keep, "tail_exponent": args.tail_exponent,
                           "output_weights": args.output_weights,
-                          "geodesic_acceleration": args.geodesic_acceleration},
+                          "geodesic_acceleration": args.geodesic_acceleration,
+                          "tail_neighbours": args.tail_neighbours},
               "final_loss": trainer.loss(), "stages": _stages(trainer.history, [c["history_start"] for c in trainer.calls]),
               "calls": trainer.calls}
     if trainer.initialised_from:
