@@ -25,7 +25,26 @@ def launch(out: Path, *arguments: str, domain: str | None = None, timeout: float
     """scripts/run.sh's launcher, as a subprocess; returns the finished process (output captured)."""
     environment = {**os.environ, "ROS_DOMAIN_ID": domain or free_domain(), **(env or {})}
     command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
-    return subprocess.run(command, capture_output=True, text=True, env=environment, timeout=timeout)
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=environment)
+    output, errors = finish(process, timeout)
+    return subprocess.CompletedProcess(command, process.returncode, output, errors)
+
+
+def finish(process: subprocess.Popen, timeout: float, grace: float = 30.0):
+    """``process.communicate(timeout)``, but a process still running at the timeout is stopped the way a user
+    stops a run, by SIGTERM (the launcher then stops its nodes, which run in sessions of their own and would
+    outlive a SIGKILLed launcher), and killed only if it has not exited ``grace`` seconds later; the timeout
+    is raised either way, with the output so far."""
+    try:
+        return process.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.terminate()
+        try:
+            output, errors = process.communicate(timeout=grace)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            output, errors = process.communicate()
+        raise subprocess.TimeoutExpired(process.args, timeout, output=output, stderr=errors) from None
 
 
 def start(out: Path, *arguments: str, domain: str) -> subprocess.Popen:

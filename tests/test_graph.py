@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from graph_helpers import free_domain, launch, start
+from graph_helpers import finish, free_domain, launch, start
 
 from pm5dof_bag.reader import read_run
 from pm5dof_control.simulation import simulate_scenario
@@ -123,7 +123,7 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
         executor.spin_until_future_complete(future, timeout_sec=10)
         assert not future.result().results[0].successful  # the gains are fixed for a run (read-only)
         assert "read-only" in future.result().results[0].reason
-        output, _ = process.communicate(timeout=120)
+        output, _ = finish(process, 120)
         assert process.returncode == 0, output
     finally:
         if process.poll() is None:
@@ -195,7 +195,7 @@ def test_ctrl_c_stops_every_node_and_finalises_the_bag(tmp_path):
     pids = [int(pid) for pid in children.stdout.split()]
     assert len(pids) == 5, children.stdout
     process.send_signal(signal.SIGINT)
-    output, _ = process.communicate(timeout=60)
+    output, _ = finish(process, 60)
     assert process.returncode == 130, output
     assert "interrupted" in output
     for pid in pids:

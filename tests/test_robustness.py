@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import free_domain, start
+from graph_helpers import finish, free_domain, start
 
 from pm5dof_bag.reader import read_run
 from pm5dof_plant import Mechanism, graph, wire
@@ -125,7 +125,7 @@ def drive_plant(answer, *parameters, duration=0.05):
     fake = FakeController(domain, answer)
     try:
         fake.spin_until(plant)
-        out, err = plant.communicate(timeout=30)
+        out, err = finish(plant, 30)
     finally:
         if plant.poll() is None:
             plant.kill()
@@ -185,7 +185,7 @@ def test_a_node_that_dies_stops_the_run_and_leaves_a_bag_marked_incomplete(tmp_p
     process = start(tmp_path / "run", "--duration", "60", domain=free_domain())
     wait_for_progress(tmp_path, process)
     os.kill(child(process, "pm5dof_fk/fk"), signal.SIGKILL)
-    output, _ = process.communicate(timeout=90)
+    output, _ = finish(process, 90)
     assert process.returncode != 0
     assert "node 'fk' failed (exit -9); stopped the others" in output
     run = read_run(tmp_path / "run" / "bag")
@@ -233,7 +233,7 @@ def test_a_recorder_killed_with_sigkill_leaves_a_recoverable_bag(tmp_path):
     wait_for_progress(tmp_path, process)
     time.sleep(1.0)
     os.kill(child(process, "pm5dof_bag/recorder"), signal.SIGKILL)
-    output, _ = process.communicate(timeout=90)
+    output, _ = finish(process, 90)
     assert process.returncode != 0 and "node 'recorder' failed (exit -9)" in output
     bag = tmp_path / "run" / "bag"
     damaged = read_run(bag)  # no summary, maybe a torn last chunk: read what is there
@@ -258,7 +258,7 @@ def test_two_runs_at_once_do_not_hear_each_other(tmp_path):
                 for name, controller in (("a", "pd"), ("b", "computed_torque"))]
     processes = [subprocess.Popen(c, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=environment)
                  for c in commands]
-    outputs = [p.communicate(timeout=240)[0] for p in processes]
+    outputs = [finish(p, 240)[0] for p in processes]
     for process, output in zip(processes, outputs):
         assert process.returncode == 0, output
     for name, controller in (("a", "pd"), ("b", "computed_torque")):
@@ -294,3 +294,26 @@ def test_reserved_domains_exclude_each_other_across_processes():
             "reserve_domain(use_environment=False)[0] != 17)")
     answer = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=environment, timeout=60)
     assert answer.stdout.split() == ["17", "True"], answer.stderr
+
+
+def test_a_test_that_times_out_stops_its_launcher_by_sigterm_and_kills_only_after_the_grace(tmp_path):
+    """The graph tests' helper: a launcher still running at its timeout gets SIGTERM (it stops its nodes, which
+    live in sessions of their own), is killed only if it ignores it, and the timeout is raised with its output."""
+    polite = ("import signal, sys, time, pathlib\n"
+              "def stop(*_):\n"
+              "    pathlib.Path(sys.argv[1]).write_text('stopped')\n"
+              "    print('stopping nodes', flush=True); sys.exit(0)\n"
+              "signal.signal(signal.SIGTERM, stop)\n"
+              "print('running', flush=True)\n"
+              "time.sleep(60)\n")
+    marker = tmp_path / "stopped"
+    process = subprocess.Popen([sys.executable, "-c", polite, str(marker)], stdout=subprocess.PIPE, text=True)
+    with pytest.raises(subprocess.TimeoutExpired) as info:
+        finish(process, 2.0, grace=20.0)
+    assert process.returncode == 0 and marker.read_text() == "stopped"
+    assert info.value.output == "running\nstopping nodes\n"
+    stubborn = "import signal, time\nsignal.signal(signal.SIGTERM, signal.SIG_IGN)\nprint('running', flush=True)\ntime.sleep(60)\n"
+    process = subprocess.Popen([sys.executable, "-c", stubborn], stdout=subprocess.PIPE, text=True)
+    with pytest.raises(subprocess.TimeoutExpired) as info:
+        finish(process, 2.0, grace=1.0)
+    assert process.returncode == -signal.SIGKILL and info.value.output == "running\n"
