@@ -590,6 +590,28 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
         plain.load(widened.state())
 
 
+def test_a_widened_network_starts_from_the_file_function_and_trains_its_new_units(tiny, mechanism):
+    trainer, path, _ = tiny
+    network, _ = load_model(path, mechanism)
+    wide = Trainer(mechanism, samples=3000, seed=5, hidden=(16, 14), threads=1)
+    with pytest.raises(ValueError, match="--widen"):
+        wide.initialise_from(network)
+    wide.initialise_from(network, widen=True)
+    assert wide.loss() == pytest.approx(trainer.loss(), rel=1e-12)  # the file's function exactly
+    with wide.torch.no_grad():
+        assert np.allclose(wide.net(wide.x).numpy(), trainer.net(trainer.x).numpy(), rtol=0, atol=1e-14)
+    linear = [layer for layer in wide.net if hasattr(layer, "weight")]
+    assert float(linear[1].weight[:, 12:].abs().max()) == 0.0 and float(linear[2].weight[:, 12:].abs().max()) == 0.0
+    assert float(linear[0].weight[12:].abs().max()) > 0.0  # new units' incoming weights: random
+    start = wide.loss()
+    wide.full_batch_levenberg_marquardt(60.0, preconditioner_subset=600, max_steps=3)
+    assert wide.loss() < start
+    assert float(linear[2].weight[:, 12:14].abs().max()) > 0.0  # the new units are used
+    narrow = Trainer(mechanism, samples=3000, seed=5, hidden=(16, 10), threads=1)
+    with pytest.raises(ValueError, match="none narrower"):
+        narrow.initialise_from(network, widen=True)
+
+
 @pytest.mark.parametrize("option", [["--tail-threshold", "-1"], ["--tail-power", "0"], ["--margin", "0.7"],
                                     ["--full-lm-steps", "0"], ["--tail-accumulate"],
                                     ["--tail-keep", "--tail-accumulate", "--tail-threshold", "2"],
@@ -598,7 +620,7 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
                                     ["--tail-exponent", "0", "--tail-keep"], ["--status-every", "-1"],
                                     ["--tail-weights-from", "w.tails.npz", "--resume"],
                                     ["--tail-weights-from", "w.tails.npz", "--tail-threshold", "2"],
-                                    ["--tail-neighbours", "16"], ["--tail-neighbours", "1", "--tail-threshold", "2"]])
+                                    ["--tail-neighbours", "16"], ["--widen"], ["--tail-neighbours", "1", "--tail-threshold", "2"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
     from pm5dof_fk.training import main
 

@@ -118,17 +118,34 @@ class Trainer:
         self.tail_weights = state.get("tail_weights")
         self.calls = state.get("calls", [])
 
-    def initialise_from(self, network) -> None:
-        """Start from the weights of a model file's network (same architecture), e.g. the shipped one."""
+    def initialise_from(self, network, widen: bool = False) -> None:
+        """Start from the weights of a model file's network (same architecture), e.g. the shipped one.
+
+        ``widen``: this trainer's hidden layers may be wider than the file's (as many, none narrower); the
+        file's weights fill each layer's first units and the new units get this trainer's random incoming
+        weights and zero outgoing ones, so the network computes exactly the file's function at the start and
+        training can use the new units from the first step (Net2Net's aim, without duplicated units)."""
         torch = self.torch
         linear = [layer for layer in self.net if hasattr(layer, "weight")]
         shapes = [tuple(layer.weight.shape) for layer in linear]
-        if shapes != [w.shape for w in network.weights]:
-            raise ValueError(f"the model's layers {[w.shape for w in network.weights]} do not match {shapes}")
+        given = [w.shape for w in network.weights]
+        fits = (len(shapes) == len(given)
+                and all(new[0] >= old[0] and new[1] >= old[1] for new, old in zip(shapes, given))
+                and shapes[-1][0] == given[-1][0] and shapes[0][1] == given[0][1])
+        if shapes != given and not (widen and fits):
+            advice = ("" if widen else "; to train a wider network from these weights pass widen (--widen)")
+            raise ValueError(f"the model's layers {given} do not match {shapes}"
+                             + (" (widening needs as many layers, none narrower)" if widen else advice))
         with torch.no_grad():
-            for layer, weight, bias in zip(linear, network.weights, network.biases):
-                layer.weight.copy_(torch.tensor(weight))
-                layer.bias.copy_(torch.tensor(bias))
+            for i, (layer, weight, bias) in enumerate(zip(linear, network.weights, network.biases)):
+                rows, columns = weight.shape
+                layer.weight[:, columns:] = 0.0  # the new units of the layer below feed nothing at the start
+                if i == len(linear) - 1:
+                    layer.weight[:rows, :columns] = torch.tensor(weight)
+                    layer.bias.copy_(torch.tensor(bias))
+                else:  # the new units keep their random incoming weights and biases
+                    layer.weight[:rows, :columns] = torch.tensor(weight)
+                    layer.bias[:rows] = torch.tensor(bias)
         self.set_normalisation(network.norm)  # the weights mean what they meant in their file
 
     def loss(self) -> float:
@@ -506,6 +523,9 @@ def main(argv=None) -> int:
     parser.add_argument("--status-every", type=float, default=60.0, metavar="SECONDS",
                         help="without a terminal (the progress bar off, e.g. under nohup): a status line on stderr "
                              "this often")
+    parser.add_argument("--widen", action="store_true",
+                        help="with --init-from: --hidden may be wider than the file's layers (as many); the new "
+                             "units start with zero outgoing weights, so training starts from the file's function")
     parser.add_argument("--init-from", type=Path,
                         help="start from the weights of this model file (e.g. the shipped one) instead of at random")
     parser.add_argument("--tail-weights-from", type=Path, metavar="NPZ",
@@ -528,6 +548,8 @@ def main(argv=None) -> int:
     if not (math.isfinite(args.tail_exponent) and args.tail_exponent > 0):
         parser.error(f"--tail-exponent must be a positive number, got {args.tail_exponent} (for plain least "
                      "squares leave out --tail-keep)")
+    if args.widen and not args.init_from:
+        parser.error("--widen goes with --init-from (the file whose network is widened to --hidden)")
     if args.tail_weights_from and args.resume:
         parser.error("--tail-weights-from: with --resume the checkpoint's own tail weights are used; pass one of them")
     if args.tail_weights_from and not (args.tail_keep or args.tail_accumulate):
@@ -558,8 +580,13 @@ def main(argv=None) -> int:
         from .model_file import load_model
 
         initial, initial_info = load_model(args.init_from, trainer.mechanism)
-        trainer.initialise_from(initial)
-        trainer.initialised_from = {"file": args.init_from.name, "recipe": initial_info.get("recipe")}
+        try:
+            trainer.initialise_from(initial, widen=args.widen)
+        except ValueError as exc:
+            print(f"error: --init-from {args.init_from}: {exc}", file=sys.stderr)
+            return 2
+        trainer.initialised_from = {"file": args.init_from.name, "recipe": initial_info.get("recipe"),
+                                    "widened": [w.shape[0] for w in initial.weights[:-1]] != list(args.hidden)}
     if args.tail_weights_from:
         from .tail_file import TailFileError, load_tail_weights
 
