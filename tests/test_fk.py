@@ -597,16 +597,16 @@ def test_a_widened_network_starts_from_the_file_function_and_trains_its_new_unit
     with pytest.raises(ValueError, match="--widen"):
         wide.initialise_from(network)
     wide.initialise_from(network, widen=True)
-    assert wide.loss() == pytest.approx(trainer.loss(), rel=1e-12)  # the file's function exactly
-    with wide.torch.no_grad():
-        assert np.allclose(wide.net(wide.x).numpy(), trainer.net(trainer.x).numpy(), rtol=0, atol=1e-14)
+    with wide.torch.no_grad():  # the file's function, but for the new units' whisper (outgoing weights ~1e-6)
+        assert np.allclose(wide.net(wide.x).numpy(), trainer.net(trainer.x).numpy(), rtol=0, atol=1e-5)
     linear = [layer for layer in wide.net if hasattr(layer, "weight")]
-    assert float(linear[1].weight[:, 12:].abs().max()) == 0.0 and float(linear[2].weight[:, 12:].abs().max()) == 0.0
-    assert float(linear[0].weight[12:].abs().max()) > 0.0  # new units' incoming weights: random
-    start = wide.loss()
+    for layer in linear[1:]:
+        assert 0.0 < float(layer.weight[:, 12:].abs().max()) < 1e-6
+    assert float(linear[0].weight[12:].abs().min()) > 1e-6  # new units' incoming weights: random, full size
+    start, whisper = wide.loss(), float(linear[2].weight[:, 12:].abs().max())
     wide.full_batch_levenberg_marquardt(60.0, preconditioner_subset=600, max_steps=3)
     assert wide.loss() < start
-    assert float(linear[2].weight[:, 12:14].abs().max()) > 0.0  # the new units are used
+    assert float(linear[2].weight[:, 12:].abs().max()) > 10 * whisper  # the new units are used
     narrow = Trainer(mechanism, samples=3000, seed=5, hidden=(16, 10), threads=1)
     with pytest.raises(ValueError, match="none narrower"):
         narrow.initialise_from(network, widen=True)

@@ -118,13 +118,15 @@ class Trainer:
         self.tail_weights = state.get("tail_weights")
         self.calls = state.get("calls", [])
 
-    def initialise_from(self, network, widen: bool = False) -> None:
+    def initialise_from(self, network, widen: bool = False, widen_scale: float = 1e-6) -> None:
         """Start from the weights of a model file's network (same architecture), e.g. the shipped one.
 
         ``widen``: this trainer's hidden layers may be wider than the file's (as many, none narrower); the
         file's weights fill each layer's first units and the new units get this trainer's random incoming
-        weights and zero outgoing ones, so the network computes exactly the file's function at the start and
-        training can use the new units from the first step (Net2Net's aim, without duplicated units)."""
+        weights and outgoing ones scaled by ``widen_scale`` (1e-6), so the network computes the file's function
+        to about that and training can use the new units from the first step (Net2Net's aim, without duplicated
+        units). Not zero: with zero outgoing weights the new units' incoming weights have zero Jacobian columns,
+        Levenberg-Marquardt's diagonal scaling is singular there and, seen here, the wider network stalls."""
         torch = self.torch
         linear = [layer for layer in self.net if hasattr(layer, "weight")]
         shapes = [tuple(layer.weight.shape) for layer in linear]
@@ -139,7 +141,7 @@ class Trainer:
         with torch.no_grad():
             for i, (layer, weight, bias) in enumerate(zip(linear, network.weights, network.biases)):
                 rows, columns = weight.shape
-                layer.weight[:, columns:] = 0.0  # the new units of the layer below feed nothing at the start
+                layer.weight[:, columns:] *= widen_scale  # the new units of the layer below: a whisper at the start
                 if i == len(linear) - 1:
                     layer.weight[:rows, :columns] = torch.tensor(weight)
                     layer.bias.copy_(torch.tensor(bias))
