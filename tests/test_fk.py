@@ -596,17 +596,24 @@ def test_a_widened_network_starts_from_the_file_function_and_trains_its_new_unit
     wide = Trainer(mechanism, samples=3000, seed=5, hidden=(16, 14), threads=1)
     with pytest.raises(ValueError, match="--widen"):
         wide.initialise_from(network)
-    wide.initialise_from(network, widen=True)
-    with wide.torch.no_grad():  # the file's function, but for the new units' whisper (outgoing weights ~1e-6)
-        assert np.allclose(wide.net(wide.x).numpy(), trainer.net(trainer.x).numpy(), rtol=0, atol=1e-5)
+    wide.initialise_from(network, widen=True, widen_noise=1e-3)
+    with wide.torch.no_grad():  # the file's function, but for the copies' noise, to second order in it
+        change = float((wide.net(wide.x) - trainer.net(trainer.x)).abs().max())
+        exact = Trainer(mechanism, samples=3000, seed=5, hidden=(16, 14), threads=1)
+        exact.initialise_from(network, widen=True, widen_noise=0.0)
+        assert float((exact.net(exact.x) - trainer.net(trainer.x)).abs().max()) < 1e-13
+        louder = Trainer(mechanism, samples=3000, seed=5, hidden=(16, 14), threads=1)
+        louder.initialise_from(network, widen=True, widen_noise=1e-2)
+        louder_change = float((louder.net(louder.x) - trainer.net(trainer.x)).abs().max())
+    assert 0 < change < 1e-3 and 50 < louder_change / change < 200  # ten times the noise: a hundred times the change
     linear = [layer for layer in wide.net if hasattr(layer, "weight")]
-    for layer in linear[1:]:
-        assert 0.0 < float(layer.weight[:, 12:].abs().max()) < 1e-6
-    assert float(linear[0].weight[12:].abs().min()) > 1e-6  # new units' incoming weights: random, full size
-    start, whisper = wide.loss(), float(linear[2].weight[:, 12:].abs().max())
+    first = linear[0].weight.detach().numpy()
+    copied = [min(range(12), key=lambda j: np.abs(first[unit] - first[j]).max()) for unit in range(12, 16)]
+    assert all(0 < np.abs(first[unit] - first[j]).max() < 1e-2 * np.abs(first[j]).max()
+               for unit, j in zip(range(12, 16), copied))  # copies of old units, their symmetry broken
+    start = wide.loss()
     wide.full_batch_levenberg_marquardt(60.0, preconditioner_subset=600, max_steps=3)
     assert wide.loss() < start
-    assert float(linear[2].weight[:, 12:].abs().max()) > 10 * whisper  # the new units are used
     narrow = Trainer(mechanism, samples=3000, seed=5, hidden=(16, 10), threads=1)
     with pytest.raises(ValueError, match="none narrower"):
         narrow.initialise_from(network, widen=True)

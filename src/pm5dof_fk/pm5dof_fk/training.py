@@ -118,15 +118,16 @@ class Trainer:
         self.tail_weights = state.get("tail_weights")
         self.calls = state.get("calls", [])
 
-    def initialise_from(self, network, widen: bool = False, widen_scale: float = 1e-6) -> None:
+    def initialise_from(self, network, widen: bool = False, widen_noise: float = 1e-4) -> None:
         """Start from the weights of a model file's network (same architecture), e.g. the shipped one.
 
-        ``widen``: this trainer's hidden layers may be wider than the file's (as many, none narrower); the
-        file's weights fill each layer's first units and the new units get this trainer's random incoming
-        weights and outgoing ones scaled by ``widen_scale`` (1e-6), so the network computes the file's function
-        to about that and training can use the new units from the first step (Net2Net's aim, without duplicated
-        units). Not zero: with zero outgoing weights the new units' incoming weights have zero Jacobian columns,
-        Levenberg-Marquardt's diagonal scaling is singular there and, seen here, the wider network stalls."""
+        ``widen``: this trainer's hidden layers may be wider than the file's (as many, none narrower), widened
+        as Net2Net's WiderNet does (Chen, Goodfellow & Shlens 2016): each new unit copies a unit of its layer
+        (drawn with the trainer's seed) and the copies share that unit's outgoing weights, so the network
+        computes the file's function. Each group of copies gets incoming weights perturbed by zero-sum noise of
+        ``widen_noise`` times the row's RMS, which breaks their symmetry and, the outgoing weights being equal,
+        changes the function only to second order. (New units with zero outgoing weights instead have zero
+        Jacobian columns for their incoming weights: Levenberg-Marquardt's diagonal scaling is singular there.)"""
         torch = self.torch
         linear = [layer for layer in self.net if hasattr(layer, "weight")]
         shapes = [tuple(layer.weight.shape) for layer in linear]
@@ -138,16 +139,25 @@ class Trainer:
             advice = ("" if widen else "; to train a wider network from these weights pass widen (--widen)")
             raise ValueError(f"the model's layers {given} do not match {shapes}"
                              + (" (widening needs as many layers, none narrower)" if widen else advice))
+        weights = [np.array(w, dtype=float) for w in network.weights]
+        biases = [np.array(b, dtype=float) for b in network.biases]
+        rng = np.random.default_rng(self.seed)
+        for i in range(len(weights) - 1):  # hidden layer i: rows of weights[i], columns of weights[i + 1]
+            old, width = weights[i].shape[0], shapes[i][0]
+            source = np.concatenate([np.arange(old), rng.integers(0, old, width - old)])
+            incoming, bias = weights[i][source], biases[i][source]
+            copies = np.bincount(source, minlength=old)
+            for unit in np.flatnonzero(copies > 1):
+                group = np.flatnonzero(source == unit)
+                noise = rng.normal(0.0, 1.0, (len(group), incoming.shape[1]))
+                noise -= noise.mean(axis=0)  # zero-sum: the group's first-order change cancels
+                incoming[group] += widen_noise * np.sqrt(np.mean(incoming[unit] ** 2)) * noise
+            weights[i], biases[i] = incoming, bias
+            weights[i + 1] = weights[i + 1][:, source] / copies[source]
         with torch.no_grad():
-            for i, (layer, weight, bias) in enumerate(zip(linear, network.weights, network.biases)):
-                rows, columns = weight.shape
-                layer.weight[:, columns:] *= widen_scale  # the new units of the layer below: a whisper at the start
-                if i == len(linear) - 1:
-                    layer.weight[:rows, :columns] = torch.tensor(weight)
-                    layer.bias.copy_(torch.tensor(bias))
-                else:  # the new units keep their random incoming weights and biases
-                    layer.weight[:rows, :columns] = torch.tensor(weight)
-                    layer.bias[:rows] = torch.tensor(bias)
+            for layer, weight, bias in zip(linear, weights, biases):
+                layer.weight.copy_(torch.tensor(weight))
+                layer.bias.copy_(torch.tensor(bias))
         self.set_normalisation(network.norm)  # the weights mean what they meant in their file
 
     def loss(self) -> float:
