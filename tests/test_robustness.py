@@ -289,11 +289,24 @@ def test_reserved_domains_exclude_each_other_across_processes():
     answer = subprocess.run([sys.executable, "-c", probe, held.name], capture_output=True, text=True, timeout=60)
     assert answer.stdout.strip() == "free"
     # the environment's id is taken as it is only when asked to
-    environment = {**os.environ, "ROS_DOMAIN_ID": "17"}
-    code = ("from pm5dof_bringup.launch import reserve_domain; print(reserve_domain()[0], "
-            "reserve_domain(use_environment=False)[0] != 17)")
+    environment = {**os.environ, "ROS_DOMAIN_ID": "150"}  # outside the launcher's own range
+    code = ("from pm5dof_bringup.launch import DOMAIN_RANGE, reserve_domain; print(reserve_domain()[0], "
+            "reserve_domain(use_environment=False)[0] in DOMAIN_RANGE)")
     answer = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=environment, timeout=60)
-    assert answer.stdout.split() == ["17", "True"], answer.stderr
+    assert answer.stdout.split() == ["150", "True"], answer.stderr
+
+
+def test_the_reserved_domains_ports_stay_below_the_ephemeral_range():
+    """DDS's ports for a domain (RTPS: 7400 + 250 id, unicast user traffic at + 11 + 2 per participant) must lie
+    below the range the kernel hands outbound sockets, or any socket on the machine can hold one and a run's
+    nodes never discover each other (seen with domain 199). Twenty participants: a run's five nodes, a test's
+    own and a second run's recorder with room to spare."""
+    from pm5dof_bringup.launch import DOMAIN_RANGE
+
+    low = int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
+    highest = 7400 + 250 * max(DOMAIN_RANGE) + 11 + 2 * 20
+    assert highest < min(low, 32768), f"domain {max(DOMAIN_RANGE)} reaches port {highest}"
+    assert 0 not in DOMAIN_RANGE and len(DOMAIN_RANGE) >= 100  # not everyone's default; room for many runs
 
 
 def test_a_test_that_times_out_stops_its_launcher_by_sigterm_and_kills_only_after_the_grace(tmp_path):

@@ -38,7 +38,10 @@ NODES = (  # (name, package, executable); the recorder first so it is subscribed
     ("controller", "pm5dof_control", "controller"),
     ("trajectory", "pm5dof_trajectory", "trajectory"),
 )
-DOMAIN_RANGE = range(100, 230)
+# The ROS 2 docs ("About Domain ID"): on Linux choose 0-101, since DDS's ports for higher ids (7400 + 250 id + a
+# few per participant) fall in the ephemeral range (32768-60999), where any outbound socket on the machine can hold
+# one. Seen with 199: a run's five nodes never discovered each other. 0 is everyone's default; so 1-101.
+DOMAIN_RANGE = range(1, 102)
 
 
 def background_priority() -> None:
@@ -126,7 +129,7 @@ def reserve_domain(use_environment: bool = True):
             return domain, handle
         except OSError:
             handle.close()
-    raise RuntimeError("no free ROS domain id in 100-229: too many runs at once")
+    raise RuntimeError(f"no free ROS domain id in {DOMAIN_RANGE[0]}-{DOMAIN_RANGE[-1]}: too many runs at once")
 
 
 def executable(package: str, name: str) -> list[str]:
