@@ -34,8 +34,6 @@ def main():
     args = parser.parse_args()
     if args.neighbours < 2 or args.fresh < args.top or args.top < 1:
         parser.error("--neighbours must be >= 2 and --fresh >= --top >= 1")
-    from scipy.spatial import cKDTree
-
     trainer, _, _ = Trainer.from_model_file(args.model, Mechanism(), args.threads)
     torch = trainer.torch
     with torch.no_grad():
@@ -50,14 +48,11 @@ def main():
         quantiles = np.quantile(local[:, j], [0.5, 0.9, 0.99, 0.999, 1.0])
         print(f"| {name} | " + " | ".join(f"{v:.2f}" for v in quantiles) + f" | {np.mean(local[:, j] > 4):.4f} |")
 
-    fresh = make_dataset(trainer.mechanism, args.fresh, args.seed)
-    norm = trainer.norm
-    fresh_x = torch.tensor((fresh.lengths - np.asarray(norm.input_offset)) / np.asarray(norm.input_scale))
-    fresh_y = (fresh.poses - np.asarray(norm.output_offset)) / np.asarray(norm.output_scale)
+    fresh_x, fresh_y = trainer.scaled(make_dataset(trainer.mechanism, args.fresh, args.seed))
     with torch.no_grad():
-        fresh_errors = trainer.net(fresh_x).numpy() - fresh_y
-    _, index = cKDTree(positions).query(fresh_y, k=args.neighbours, workers=-1)
-    fresh_local = (errors ** 2)[index].mean(axis=1) / mean_square  # the training poses' local mean there
+        fresh_errors = (trainer.net(fresh_x) - fresh_y).numpy()
+    # the training poses' local mean squared errors at the fresh poses
+    fresh_local = local_mean_squares(errors ** 2, positions, args.neighbours, at=fresh_y.numpy()) / mean_square
     print(f"\n{args.fresh} fresh poses of seed {args.seed}: the {args.top} largest |error| / RMS in each output, and "
           "the training poses' local mean squared error / MSE at them (median over all fresh poses in brackets)\n")
     print("| output | largest errors / RMS | local mean at them |")

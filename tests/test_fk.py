@@ -135,6 +135,8 @@ def test_smoothed_tail_weights_average_each_squared_error_over_the_nearest_poses
     nearest = np.argsort(((positions[:, None, :] - positions[None, :, :]) ** 2).sum(-1), axis=1)[:, :8]
     expected = squares[nearest].mean(axis=1)
     assert np.allclose(local_mean_squares(squares, positions, 8), expected, rtol=1e-12, atol=0)
+    # at other points: the same means over the training rows nearest them (here the first five rows themselves)
+    assert np.allclose(local_mean_squares(squares, positions, 8, at=positions[:5]), expected[:5], rtol=1e-12, atol=0)
     pointwise = tail_weights(torch.tensor(errors), 2.0, 2.0).view(300, 2)
     smoothed = tail_weights(torch.tensor(errors), 2.0, 2.0, positions, 8).view(300, 2)
     assert torch.allclose(smoothed, torch.clamp(torch.tensor(expected) / (4 * torch.tensor(squares.mean(0))),

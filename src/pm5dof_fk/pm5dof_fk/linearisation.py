@@ -82,9 +82,10 @@ def tail_weights(errors, threshold: float, power: float, positions=None, neighbo
     return torch.clamp(squares / (threshold ** 2 * mean_square), min=1.0).pow(power / 2).reshape(-1)
 
 
-def local_mean_squares(squares, positions, neighbours: int, workers: int = -1):
+def local_mean_squares(squares, positions, neighbours: int, at=None, workers: int = -1):
     """Each row of ``squares`` (n x m) averaged over the ``neighbours`` nearest rows of ``positions`` (n x d,
-    Euclidean; the row itself included), by a k-d tree (scipy)."""
+    Euclidean; the row itself included), by a k-d tree (scipy). With ``at`` (k x d): the means over the
+    ``neighbours`` rows of ``positions`` nearest each of those points instead (k x m)."""
     from scipy.spatial import cKDTree
 
     squares, positions = np.asarray(squares), np.asarray(positions)
@@ -92,8 +93,9 @@ def local_mean_squares(squares, positions, neighbours: int, workers: int = -1):
         raise ValueError(f"local_mean_squares: {len(squares)} rows of squares for {len(positions)} positions")
     if not 1 <= neighbours <= len(positions):
         raise ValueError(f"local_mean_squares: neighbours must be in [1, {len(positions)}], got {neighbours}")
-    _, index = cKDTree(positions).query(positions, k=neighbours, workers=workers)
-    return squares[index.reshape(len(positions), neighbours)].mean(axis=1)
+    points = positions if at is None else np.asarray(at)
+    _, index = cKDTree(positions).query(points, k=neighbours, workers=workers)
+    return squares[index.reshape(len(points), neighbours)].mean(axis=1)
 
 
 class Linearisation:

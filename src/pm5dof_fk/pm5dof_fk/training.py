@@ -85,10 +85,14 @@ class Trainer:
         return trainer, network, info
 
     def set_normalisation(self, norm: Normalisation) -> None:
-        torch = self.torch
         self.norm = norm
-        self.x = torch.tensor((self.train.lengths - np.asarray(norm.input_offset)) / np.asarray(norm.input_scale))
-        self.y = torch.tensor((self.train.poses - np.asarray(norm.output_offset)) / np.asarray(norm.output_scale))
+        self.x, self.y = self.scaled(self.train)
+
+    def scaled(self, dataset: Dataset):
+        """A data set as the network sees it under this trainer's normalisation: (inputs, outputs) tensors."""
+        norm = self.norm
+        return (self.torch.tensor((dataset.lengths - np.asarray(norm.input_offset)) / np.asarray(norm.input_scale)),
+                self.torch.tensor((dataset.poses - np.asarray(norm.output_offset)) / np.asarray(norm.output_scale)))
 
     def region_test(self) -> Dataset:
         """The test split's poses inside the configured region (all of them without a margin)."""
@@ -536,8 +540,8 @@ def main(argv=None) -> int:
                         help="without a terminal (the progress bar off, e.g. under nohup): a status line on stderr "
                              "this often")
     parser.add_argument("--widen", action="store_true",
-                        help="with --init-from: --hidden may be wider than the file's layers (as many); the new "
-                             "units start with zero outgoing weights, so training starts from the file's function")
+                        help="with --init-from: --hidden may be wider than the file's layers (as many); each new "
+                             "unit copies one of its layer (Net2Net), so training starts from the file's function")
     parser.add_argument("--init-from", type=Path,
                         help="start from the weights of this model file (e.g. the shipped one) instead of at random")
     parser.add_argument("--tail-weights-from", type=Path, metavar="NPZ",
