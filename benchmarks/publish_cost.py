@@ -79,8 +79,11 @@ def main():
         return
     print("| subscriber processes | publish() median (us) | 90th percentile (us) |")
     print("|---:|---:|---:|")
+    from pm5dof_bringup.launch import reserve_domain
+
+    domain, _held = reserve_domain(use_environment=False)  # a domain no run or test on this machine holds
     for readers in args.readers:
-        environment = {**os.environ, "ROS_DOMAIN_ID": str(90 + readers)}
+        environment = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
         os.environ["ROS_DOMAIN_ID"] = environment["ROS_DOMAIN_ID"]
         sinks = [subprocess.Popen([sys.executable, __file__, "--sink", str(args.messages)], env=environment)
                  for _ in range(readers)]

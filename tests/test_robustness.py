@@ -299,8 +299,8 @@ def test_reserved_domains_exclude_each_other_across_processes():
 def test_the_reserved_domains_ports_stay_below_the_ephemeral_range():
     """DDS's ports for a domain (RTPS: 7400 + 250 id, unicast user traffic at + 11 + 2 per participant) must lie
     below the range the kernel hands outbound sockets, or any socket on the machine can hold one and a run's
-    nodes never discover each other (seen with domain 199). Twenty participants: a run's five nodes, a test's
-    own and a second run's recorder with room to spare."""
+    nodes never discover each other (seen with domain 199). Twenty participants: a run's five nodes and a test's
+    own, with room to spare."""
     from pm5dof_bringup.launch import DOMAIN_RANGE
 
     low = int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
