@@ -712,3 +712,29 @@ def test_tail_weights_go_to_a_file_that_a_run_from_the_model_file_continues_with
     assert main(["--out", str(tmp_path / "d.json"), *common, "--init-from", str(out), "--tail-weights-from",
                  str(damaged), "--tail-keep"]) == 2
     assert "not a readable tail-weights file" in capsys.readouterr().err and not (tmp_path / "d.json").exists()
+
+
+def test_a_fold_lies_just_outside_the_regions_corner_and_its_mirror_image(mechanism):
+    """det W keeps its sign over the region, and changes it a little beyond the corner where the network's
+    largest errors sit (x, y high, alpha, beta low: benchmarks/fk_fold.py), at the same distance beyond the
+    mirror image of that corner (the mechanism's symmetry: x -> -x, beta -> -beta)."""
+    from pm5dof_fk.fold import fold_distance
+
+    lower, upper = mechanism.limits.lower, mechanism.limits.upper
+    centre, half = (upper + lower) / 2, (upper - lower) / 2
+    poses = make_dataset(mechanism, 2000, seed=17).poses
+    determinants = np.array([np.linalg.det(mechanism.jacobian(q)) for q in poses])
+    assert np.all(determinants > 0)
+    corner = centre + half * np.array([0.92, 0.95, -0.83, -0.98, -0.84])
+    distance = fold_distance(mechanism, corner)
+    assert 1.0 < distance < 1.2
+    direction = (corner - centre) / half
+    direction /= np.abs(direction).max()
+    before, after = (np.linalg.det(mechanism.jacobian(centre + half * direction * (distance + d))) for d in (-1e-6, 1e-6))
+    assert before > 0 > after
+    mirrored = corner * np.array([-1, 1, 1, 1, -1])
+    assert fold_distance(mechanism, mirrored) == pytest.approx(distance, abs=1e-6)
+    # towards the opposite corner (x, y low, alpha, beta high) the region is far from any fold
+    assert fold_distance(mechanism, centre - (corner - centre)) > 1.5
+    with pytest.raises(ValueError, match="centre"):
+        fold_distance(mechanism, centre)
