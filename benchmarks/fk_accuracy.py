@@ -18,11 +18,9 @@ import numpy as np
 from pm5dof_fk import load_model, make_estimator
 from pm5dof_fk.network import Dataset, make_dataset, region_part, training_data
 from pm5dof_fk.symmetry import MIRROR_LEGS, MIRROR_SIGNS
+from pm5dof_fk.table3 import TABLE3
 from pm5dof_fk.training import accuracy
 from pm5dof_plant import Mechanism
-
-PAPER = {"x": (3.04e-6, 3.84e-13), "y": (3.50e-6, 3.32e-13), "z": (4.82e-6, 7.05e-13), "alpha": (1.32e-5, 5.06e-12),
-         "beta": (2.62e-5, 8.41e-12), "L": (6.98e-6, 3.33e-12)}
 
 
 def poses(mechanism, samples, seed, mirrored=False) -> Dataset:
@@ -47,17 +45,23 @@ def spread(mechanism, estimators, args) -> None:
     print(f"{args.sets} sets of {args.samples} fresh poses (seeds {seeds[0]}-{seeds[-1]})"
           f"{', mirrored' if args.mirrored else ''}: each figure divided by the paper's, median (least-most) over "
           "the sets\n")
-    print("| symbol | dnn max | dnn MSE | one pass max | one pass MSE |")
-    print("|---|---:|---:|---:|---:|")
-    for name, paper in PAPER.items():
+    print("| symbol | dnn max | dnn MSE | one pass max | one pass MSE | dnn tail |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name, paper in TABLE3.items():
         cells = []
         for label in ("dnn", "one pass"):
             for column in (0, 1):
                 ratios = np.array([run[name][column] for run in runs[label]]) / paper[column]
                 cells.append(f"{np.median(ratios):.2f} ({ratios.min():.2f}-{ratios.max():.2f})")
+        # the errors' shape: max / RMS against the paper's max / RMS; at this shape the max meets Table 3's
+        # only when the MSE is below Table 3's by the square of it
+        tails = np.array([run[name][0] / paper[0] / np.sqrt(run[name][1] / paper[1]) for run in runs["dnn"]])
+        cells.append(f"{np.median(tails):.2f}")
         print(f"| {name} | " + " | ".join(cells) + " |")
+    print("\n(dnn tail: max / RMS divided by the paper's max / RMS, median over the sets; with errors of that shape "
+          "the max meets Table 3's only at an MSE of 1 / tail^2 times Table 3's)")
     for label in ("dnn", "one pass"):
-        met = sum(all(run[name][column] <= PAPER[name][column] for name in PAPER for column in (0, 1))
+        met = sum(all(run[name][column] <= TABLE3[name][column] for name in TABLE3 for column in (0, 1))
                   for run in runs[label])
         print(f"\n{label}: every max and MSE at or below the paper's in {met} of {args.sets} sets", end="")
     print()
@@ -80,13 +84,13 @@ def against_training(mechanism, estimators, args) -> None:
           "MSE, divided by the paper's max and MSE\n")
     print("| symbol | estimator | train max | fresh max | train q99.99 | fresh q99.99 | train MSE | fresh MSE |")
     print("|---|---|---:|---:|---:|---:|---:|---:|")
-    names = list(PAPER)[:5]
+    names = list(TABLE3)[:5]
     errors = {label: {which: np.abs(estimator.solve_batch(data.lengths) - data.poses)
                       for which, data in (("train", train), ("fresh", fresh))}
               for label, estimator in estimators.items()}
     for label, by_set in errors.items():
         for i, name in enumerate(names):
-            paper_max, paper_mse = PAPER[name]
+            paper_max, paper_mse = TABLE3[name]
             cells = [f"{by_set[w][:, i].max() / paper_max:.2f}" for w in ("train", "fresh")]
             cells += [f"{np.quantile(by_set[w][:, i], 0.9999) / paper_max:.2f}" for w in ("train", "fresh")]
             cells += [f"{np.mean(by_set[w][:, i] ** 2) / paper_mse:.2f}" for w in ("train", "fresh")]
@@ -95,7 +99,7 @@ def against_training(mechanism, estimators, args) -> None:
     # conditioning of W there
     centre, half_width = network.norm.output_offset, network.norm.output_scale
     scaled = (fresh.poses - centre) / half_width
-    ratios = errors["one pass"]["fresh"] / [PAPER[n][0] for n in names]
+    ratios = errors["one pass"]["fresh"] / [TABLE3[n][0] for n in names]
     condition = np.array([mechanism.condition_number(q) for q in fresh.poses])
     print("\nthe five fresh poses with the largest one-pass error (as a ratio to the paper's max), scaled to the "
           "region, and cond(W) there:")
@@ -143,9 +147,9 @@ def main():
     print("| symbol | paper dnn max | paper dnn MSE | dnn max | dnn MSE | one pass max | one pass MSE | hybrid max | "
           "hybrid MSE |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for name in PAPER:
+    for name in TABLE3:
         cells = [f"{value:.2e}" for label in ("dnn", "one pass", "hybrid") for value in results[label][name]]
-        print(f"| {name} | {PAPER[name][0]:.2e} | {PAPER[name][1]:.2e} | " + " | ".join(cells) + " |")
+        print(f"| {name} | {TABLE3[name][0]:.2e} | {TABLE3[name][1]:.2e} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

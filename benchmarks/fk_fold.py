@@ -15,18 +15,23 @@ outside the Table 2 region, and the one saturated unit the network grows towards
 3. The hidden unit with the largest incoming weights (its row norm): its pre-activation's quantiles over the
    fresh poses and at the worst poses. A unit saturated everywhere but at the worst poses is a feature the
    training builds for the fold's corner by growing its weights, the slow part of a long fit.
+4. What the fold accounts for: the ``dnn`` estimator's (mirror average, as ``make_estimator("dnn")``) and the
+   one pass's MSE and max error over the fresh poses without the share of them nearest the fold (smallest
+   |det W|), as ratios to Table 3's. The max ratios are over ``--fresh`` poses, Table 3's over 10,000.
 """
 import argparse
 import json
 
 import numpy as np
 
+from pm5dof_fk import make_estimator
 from pm5dof_fk.fold import fold_distance
 from pm5dof_fk.model_file import DEFAULT_MODEL, load_model
 from pm5dof_fk.network import make_dataset
+from pm5dof_fk.table3 import OUTPUTS, TABLE3_MAX, TABLE3_MSE
 from pm5dof_plant import Mechanism
 
-NAMES = ("x", "y", "z", "alpha", "beta")
+NAMES = OUTPUTS
 
 
 def main():
@@ -91,6 +96,18 @@ def main():
           + ", ".join(f"{v:.2f}" for v in quantiles))
     print(f"   share of poses with |pre-activation| > 3 (tanh within 0.5 % of +-1): {np.mean(np.abs(pre) > 3):.4f}")
     print("   at the worst poses: " + ", ".join(f"{pre[i]:.2f}" for i in worst))
+
+    print("\n4. Without the poses nearest the fold: MSE / Table 3's, max / Table 3's (x, y, z, alpha, beta)\n")
+    print("| estimate | left out (smallest abs det W) | poses | MSE ratios | max ratios |")
+    print("|---|---:|---:|---|---|")
+    averaged = make_estimator("dnn", mechanism, model_path=args.model).solve_batch(fresh.lengths) - fresh.poses
+    for name, estimate_errors in (("dnn", averaged), ("one pass", errors)):
+        for share in (0.0, 0.001, 0.01, 0.05):
+            kept = order[int(share * len(order)):]
+            mse = (estimate_errors[kept] ** 2).mean(axis=0) / TABLE3_MSE
+            largest_error = np.abs(estimate_errors[kept]).max(axis=0) / TABLE3_MAX
+            print(f"| {name} | {share:.1%} | {len(kept)} | " + ", ".join(f"{r:.2f}" for r in mse) + " | "
+                  + ", ".join(f"{r:.2f}" for r in largest_error) + " |")
 
 
 if __name__ == "__main__":

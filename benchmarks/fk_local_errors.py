@@ -17,10 +17,11 @@ import numpy as np
 
 from pm5dof_fk.linearisation import local_mean_squares
 from pm5dof_fk.network import make_dataset
+from pm5dof_fk.table3 import OUTPUTS
 from pm5dof_fk.training import Trainer
 from pm5dof_plant import Mechanism
 
-NAMES = ("x", "y", "z", "alpha", "beta")
+NAMES = OUTPUTS
 
 
 def main():
