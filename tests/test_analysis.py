@@ -111,3 +111,15 @@ def test_a_truncated_bag_is_read_in_part_and_said_so(bag, tmp_path, capsys):
     assert 0 < len(run["/pm5dof/truth"]) < N
     assert analyze.main([str(cut)]) == 0
     assert "was read only in part" in capsys.readouterr().err
+
+
+def test_rerunning_an_experiment_keeps_the_hand_written_sections_of_its_readme():
+    """results/fk/README.md carries, below the generated tables, what the trial model files beside it are; a
+    rerun of `experiments fk` replaces the tables and keeps those sections as they were."""
+    from pm5dof_bringup.experiments import with_kept_sections
+
+    previous = "# Section 5.1\n\nold table\n| a | b |\n\n## The trial files\n\nkept text\n\n## Another\n\nmore\n"
+    result = with_kept_sections("# Section 5.1\n\nnew table\n", previous)
+    assert result == "# Section 5.1\n\nnew table\n\n## The trial files\n\nkept text\n\n## Another\n\nmore\n"
+    assert with_kept_sections("# Section 5.1\n\nnew table\n", "") == "# Section 5.1\n\nnew table\n"
+    assert with_kept_sections("# G\n", "# Section 5.1\n\nno sections\n") == "# G\n"

@@ -208,8 +208,17 @@ def fk(args) -> str:
                for script in ("fk_accuracy.py", "fk_speed.py")]
     text = ("# Section 5.1: forward kinematics (Table 3, Fig. 8)\n\n"
             f"Command: `{command_line('fk', args)}`, which runs:\n\n" + "\n".join(outputs))
-    (folder / "README.md").write_text(text)
+    readme = folder / "README.md"
+    readme.write_text(with_kept_sections(text, readme.read_text() if readme.exists() else ""))
     return text
+
+
+def with_kept_sections(generated: str, previous: str) -> str:
+    """A generated README followed by the hand-written sections of the one it replaces: everything of
+    ``previous`` from its first ``## `` heading on (the generated part has none), e.g. what the trial model
+    files beside it are, so that rerunning an experiment does not erase them."""
+    start = previous.find("\n## ")
+    return generated if start < 0 else generated.rstrip("\n") + "\n" + previous[start:]
 
 
 def mujoco(args) -> str:
