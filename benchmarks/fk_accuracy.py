@@ -18,7 +18,7 @@ import numpy as np
 from pm5dof_fk import load_model, make_estimator
 from pm5dof_fk.network import Dataset, make_dataset, region_part, training_data
 from pm5dof_fk.symmetry import MIRROR_LEGS, MIRROR_SIGNS
-from pm5dof_fk.table3 import TABLE3
+from pm5dof_fk.table3 import OUTPUTS, TABLE3
 from pm5dof_fk.training import accuracy
 from pm5dof_plant import Mechanism
 
@@ -84,7 +84,7 @@ def against_training(mechanism, estimators, args) -> None:
           "MSE, divided by the paper's max and MSE\n")
     print("| symbol | estimator | train max | fresh max | train q99.99 | fresh q99.99 | train MSE | fresh MSE |")
     print("|---|---|---:|---:|---:|---:|---:|---:|")
-    names = list(TABLE3)[:5]
+    names = OUTPUTS
     errors = {label: {which: np.abs(estimator.solve_batch(data.lengths) - data.poses)
                       for which, data in (("train", train), ("fresh", fresh))}
               for label, estimator in estimators.items()}

@@ -20,18 +20,15 @@ outside the Table 2 region, and the one saturated unit the network grows towards
    |det W|), as ratios to Table 3's. The max ratios are over ``--fresh`` poses, Table 3's over 10,000.
 """
 import argparse
-import json
 
 import numpy as np
 
-from pm5dof_fk import make_estimator
 from pm5dof_fk.fold import fold_distance
 from pm5dof_fk.model_file import DEFAULT_MODEL, load_model
 from pm5dof_fk.network import make_dataset
+from pm5dof_fk.symmetry import MirrorAveraged
 from pm5dof_fk.table3 import OUTPUTS, TABLE3_MAX, TABLE3_MSE
 from pm5dof_plant import Mechanism
-
-NAMES = OUTPUTS
 
 
 def main():
@@ -58,8 +55,8 @@ def main():
     print(f"|det W| over them: median {np.median(determinant):.3g}, min {determinant.min():.3g}; cond(W): median "
           f"{np.median(condition):.1f}, 99.9th percentile {np.quantile(condition, 0.999):.1f}, max {condition.max():.1f}\n")
     print("1. RMS error in each |det W| bin, in units of the output's RMS over all poses\n")
-    print("| |det W| quantiles | poses | " + " | ".join(NAMES) + " |")
-    print("|---|---:|" + "---:|" * len(NAMES))
+    print("| |det W| quantiles | poses | " + " | ".join(OUTPUTS) + " |")
+    print("|---|---:|" + "---:|" * len(OUTPUTS))
     edges = [0.0, 0.001, 0.01, 0.1, 0.5, 1.0]
     order = np.argsort(determinant)
     for low, high in zip(edges[:-1], edges[1:]):
@@ -76,16 +73,15 @@ def main():
     for i in worst:
         j = int(np.argmax(relative[i]))
         box = ", ".join(f"{v:+.2f}" for v in (fresh.poses[i] - centre) / half)
-        print(f"| {relative[i, j]:.1f} ({NAMES[j]}) | {box} | {determinant[i]:.4f} | {condition[i]:.0f} | "
+        print(f"| {relative[i, j]:.1f} ({OUTPUTS[j]}) | {box} | {determinant[i]:.4f} | {condition[i]:.0f} | "
               f"{fold_distance(mechanism, fresh.poses[i]):.3f} |")
 
-    model = json.loads(open(args.model or DEFAULT_MODEL).read())
-    norm = model["normalisation"]
-    activation = (fresh.lengths - np.asarray(norm["input_offset"])) / np.asarray(norm["input_scale"])
+    norm = network.norm
+    activation = (fresh.lengths - np.asarray(norm.input_offset)) / np.asarray(norm.input_scale)
     largest = (0.0, None, None, None)
-    for layer, (weight, bias) in enumerate(zip(model["weights"][:-1], model["biases"][:-1])):
-        pre = activation @ np.asarray(weight).T + np.asarray(bias)
-        rows = np.linalg.norm(np.asarray(weight), axis=1)
+    for layer, (weight, bias) in enumerate(zip(network.weights[:-1], network.biases[:-1])):
+        pre = activation @ weight.T + bias
+        rows = np.linalg.norm(weight, axis=1)
         if rows.max() > largest[0]:
             largest = (rows.max(), layer + 1, int(np.argmax(rows)), pre[:, int(np.argmax(rows))])
         activation = np.tanh(pre)
@@ -100,7 +96,7 @@ def main():
     print("\n4. Without the poses nearest the fold: MSE / Table 3's, max / Table 3's (x, y, z, alpha, beta)\n")
     print("| estimate | left out (smallest abs det W) | poses | MSE ratios | max ratios |")
     print("|---|---:|---:|---|---|")
-    averaged = make_estimator("dnn", mechanism, model_path=args.model).solve_batch(fresh.lengths) - fresh.poses
+    averaged = MirrorAveraged(network)(fresh.lengths) - fresh.poses  # what the dnn estimator computes
     for name, estimate_errors in (("dnn", averaged), ("one pass", errors)):
         for share in (0.0, 0.001, 0.01, 0.05):
             kept = order[int(share * len(order)):]

@@ -21,8 +21,6 @@ from pm5dof_fk.table3 import OUTPUTS
 from pm5dof_fk.training import Trainer
 from pm5dof_plant import Mechanism
 
-NAMES = OUTPUTS
-
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -45,7 +43,7 @@ def main():
     print(f"{len(positions)} training poses, K = {args.neighbours}: local mean squared error / the output's MSE\n")
     print("| output | median | q90 | q99 | q99.9 | max | share above 4 |")
     print("|---|---:|---:|---:|---:|---:|---:|")
-    for j, name in enumerate(NAMES):
+    for j, name in enumerate(OUTPUTS):
         quantiles = np.quantile(local[:, j], [0.5, 0.9, 0.99, 0.999, 1.0])
         print(f"| {name} | " + " | ".join(f"{v:.2f}" for v in quantiles) + f" | {np.mean(local[:, j] > 4):.4f} |")
 
@@ -58,7 +56,7 @@ def main():
           "the training poses' local mean squared error / MSE at them (median over all fresh poses in brackets)\n")
     print("| output | largest errors / RMS | local mean at them |")
     print("|---|---|---|")
-    for j, name in enumerate(NAMES):
+    for j, name in enumerate(OUTPUTS):
         worst = np.argsort(-np.abs(fresh_errors[:, j]))[:args.top]
         ratios = np.abs(fresh_errors[worst, j]) / np.sqrt(mean_square[j])
         print(f"| {name} | " + ", ".join(f"{v:.1f}" for v in ratios) + " | "

@@ -45,8 +45,7 @@ def main():
                           ("dnn", "dnn", {"model_path": args.model}),
                           ("one pass", "dnn", {"model_path": args.model, "mirror": False}),
                           ("hybrid", "hybrid", {"model_path": args.model}))
-        passes = {label: [] for label, _, _ in configurations}
-        row = {}
+        passes, accuracy = {label: [] for label, _, _ in configurations}, {}
         for _ in range(args.repeats):
             for label, method, options in configurations:
                 estimator = make_estimator(method, mechanism, **options)
@@ -56,7 +55,9 @@ def main():
                     estimates[k] = estimator.solve(sample)
                     iterations[k] = estimator.iterations
                 passes[label].append((time.perf_counter() - start) / len(lengths) * 1e6)
-                row[label] = (float(np.median(passes[label])), iterations.mean(), np.abs(estimates - poses).max())
+                # the same in every pass (a fresh estimator each time)
+                accuracy[label] = (iterations.mean(), np.abs(estimates - poses).max())
+        row = {label: (float(np.median(values)), *accuracy[label]) for label, values in passes.items()}
         for label, values in passes.items():
             spread[label] = max(spread.get(label, 1.0), max(values) / min(values))
         print(f"| {multiple} pi | {row['newton'][1]:.2f} | {row['newton'][0]:.1f} | {row['dnn'][0]:.1f} | "
