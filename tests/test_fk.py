@@ -317,7 +317,7 @@ def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_
     assert weighted_sum() < before
 
 
-def test_softened_tail_weights_descend_their_own_objective_and_leave_the_stored_weights(tiny, mechanism):
+def test_softened_tail_weights_descend_their_own_objective_and_leave_the_stored_weights(warm, mechanism):
     """keep_tails with tail_exponent 0.5 against plain keep_tails, the same steps from the same state: the softened
     run ends lower in the sum weighted by the kept weights' square roots, the kept run lower in the one weighted by
     the kept weights (each descends its own objective); the stored weights stay as they were (a resumed run
@@ -326,8 +326,7 @@ def test_softened_tail_weights_descend_their_own_objective_and_leave_the_stored_
 
     import torch
 
-    base = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
-    base.load(copy.deepcopy(tiny[0].state()))
+    base = _from(warm, mechanism)
     with pytest.raises(ValueError, match="pass keep_tails=True"):
         base.full_batch_levenberg_marquardt(base.full_lm_seconds + 1.0, tail_exponent=0.5)
     base.full_batch_levenberg_marquardt(base.full_lm_seconds + 600.0, preconditioner_subset=600,
@@ -356,17 +355,15 @@ def test_softened_tail_weights_descend_their_own_objective_and_leave_the_stored_
     assert softened_root < kept_root and kept_full < softened_full
 
 
-def test_output_weights_move_the_fit_towards_their_output_and_stay_out_of_the_tail_weights(tiny, mechanism):
+def test_output_weights_move_the_fit_towards_their_output_and_stay_out_of_the_tail_weights(warm, mechanism):
     """Phase 3 with a factor of 30 on x's residuals: from the same weights, the same steps buy a smaller x error
     than without it (and a larger one elsewhere: the effort moved); the history still records the plain MSE;
-    the stored tail weights are left as they were (none here, the kept ones with keep_tails)."""
-    import copy
-
+    the stored tail weights are left as they were (none here, the kept ones with keep_tails). From ``warm``, not
+    ``tiny``: from tiny's seconds-bounded state the x ratio ranged 0.63-0.82 with the machine's load (0.64 here)."""
     import torch
 
     def run(factors, **options):
-        trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
-        trainer.load(copy.deepcopy(tiny[0].state()))
+        trainer = _from(warm, mechanism)
         trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 600.0, preconditioner_subset=600,
                                                max_steps=4, output_weights=factors, **options)
         with torch.no_grad():
