@@ -669,6 +669,7 @@ def test_the_training_command_trains_records_its_recipe_and_resumes(tmp_path, ca
     assert [call["history_start"] for call in recipe["calls"]] == [0, len(first["history"])]
     assert [call["options"]["resume"] for call in recipe["calls"]] == [False, True]
     assert recipe["calls"][1]["options"]["full_lm_minutes"] == 0.06
+    assert "full_lm" not in recipe  # no summary of phase 3 that holds only the last command's options
     assert [stage["phase"] for stage in recipe["stages"]] == ["adam", "lm", "full_lm", "full_lm"]
     assert recipe["stages"][2] == stages[2]
     assert sum(stage["steps"] for stage in recipe["stages"]) == len(again["history"])

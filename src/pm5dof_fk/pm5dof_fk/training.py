@@ -655,17 +655,11 @@ def main(argv=None) -> int:
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
+    # each command's phase-3 options are in "calls" (files written before 2026-12-15 also carry a "full_lm" entry:
+    # the last command's options alone, which misdescribed files continued with other options)
     recipe = {"samples": args.samples, "split": [0.8, 0.1, 0.1], "seed": args.seed, "margin": args.margin, "hidden": list(args.hidden),
               "activation": "tanh", "dtype": "float64", "adam_seconds": trainer.adam_seconds,
               "lm_seconds": trainer.lm_seconds, "lm_subset": 4000, "full_lm_seconds": trainer.full_lm_seconds,
-              "full_lm": {"cg_iterations": args.cg_iterations, "preconditioner_subset": args.preconditioner_subset,
-                          "refresh": args.refresh, "tail_threshold": args.tail_threshold,
-                          "tail_power": args.tail_power, "cg_precision": args.cg_precision,
-                          "steps": args.full_lm_steps, "tail_accumulate": args.tail_accumulate,
-                          "tail_keep": args.tail_keep, "tail_exponent": args.tail_exponent,
-                          "output_weights": args.output_weights,
-                          "geodesic_acceleration": args.geodesic_acceleration,
-                          "tail_neighbours": args.tail_neighbours},
               "final_loss": trainer.loss(), "stages": _stages(trainer.history, [c["history_start"] for c in trainer.calls]),
               "calls": trainer.calls}
     if trainer.initialised_from:
