@@ -470,6 +470,19 @@ def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism, monkeypat
     assert [inside for _, inside in results] == flags
     assert np.max(np.abs(np.array([q for q, _ in results]) - np.array(answers))) < 1e-12
     assert fallback(np.full(5, np.nan))[1] is False
+    # the hybrid: valid when the start is (the same generated check) and Newton's answer lies in the region too
+    hybrid = make_estimator("hybrid", mechanism, model_path=path)
+    refined, hybrid_flags = [], []
+    for sample in lengths:
+        refined.append(hybrid.solve(sample))
+        hybrid_flags.append(hybrid.valid)
+    expected_hybrid = expected & dnn.inside(lengths, np.array(refined))
+    assert 0 < np.sum(expected & ~expected_hybrid) and 0.2 < np.mean(expected_hybrid)  # the answer's check matters
+    assert hybrid_flags == expected_hybrid.tolist()
+    from pm5dof_plant.model import ForwardKinematicsError
+
+    with pytest.raises(ForwardKinematicsError, match="did not converge"):  # NaN legs: Newton says so
+        hybrid.solve(np.full(5, np.nan))
 
 
 def test_the_mirror_averaged_network_has_the_mechanisms_symmetry(tiny, mechanism, tmp_path):

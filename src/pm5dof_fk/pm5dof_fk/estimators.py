@@ -135,12 +135,16 @@ class HybridEstimator(DnnEstimator):
                  mirror: bool = True):
         super().__init__(mechanism, model_path, mirror=mirror)
         self.tolerance, self.max_iterations = float(tolerance), int(max_iterations)
+        self._pose_bounds = list(zip(self._lower.tolist(), self._upper.tolist()))
 
     def solve(self, lengths) -> np.ndarray:
+        """Valid when the legs lie in the network's training range and both the network's start and Newton's
+        answer in the region (the legs and the start checked by the generated call, the answer here)."""
         lengths = np.asarray(lengths, dtype=float)
         start, trusted = self.evaluate(lengths)
         q, self.iterations = self.mechanism.forward_kinematics(lengths, start, self.tolerance, self.max_iterations)
-        self.valid = trusted and self.trusted(lengths, q)
+        # five comparisons in plain Python: ~1 us against ~8 us for within()'s numpy calls on one sample
+        self.valid = trusted and all(low <= value <= high for value, (low, high) in zip(q.tolist(), self._pose_bounds))
         return q
 
     def solve_batch(self, lengths) -> np.ndarray:
