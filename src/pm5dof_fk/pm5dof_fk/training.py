@@ -655,7 +655,7 @@ def main(argv=None) -> int:
     bar.close()
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
-    # each command's phase-3 options are in "calls" (files written before 2026-12-15 also carry a "full_lm" entry:
+    # each command's phase-3 options are in "calls" (files written by earlier versions also carry a "full_lm" entry:
     # the last command's options alone, which misdescribed files continued with other options)
     recipe = {"samples": args.samples, "split": [0.8, 0.1, 0.1], "seed": args.seed, "margin": args.margin, "hidden": list(args.hidden),
               "activation": "tanh", "dtype": "float64", "adam_seconds": trainer.adam_seconds,
