@@ -428,6 +428,31 @@ def test_estimators_agree_with_the_inverse_kinematics_round_trip(tiny, mechanism
     assert np.max(np.abs(np.array([mechanism.leg_lengths(q) for q in refined]) - lengths)) <= 1e-12
 
 
+@pytest.mark.parametrize("method", ["newton", "dnn", "hybrid"])
+def test_a_failed_solve_holds_the_last_estimate_marked_invalid(method, mechanism):
+    """What the FK node publishes (Estimator.estimate): a good sample gives q, W^-1 Ldot and gamma; legs 0.3 m
+    short of the home pose's (no pose near any start: Newton fails) give the last answer held, NaN rates, invalid,
+    and the error's message, for newton and hybrid (the network alone answers, flagged invalid); the next good
+    sample is answered again."""
+    estimator = make_estimator(method, mechanism)
+    pose = np.array([0.02, -0.03, -0.64, 0.05, -0.04])
+    lengths, rates = mechanism.leg_lengths(pose), np.array([0.01, -0.02, 0.0, 0.03, 0.01])
+    q, qd, gamma, error = estimator.estimate(lengths, rates)
+    assert error is None and estimator.valid
+    assert np.max(np.abs(q - pose)) < (1e-4 if method == "dnn" else 1e-8)
+    assert np.allclose(mechanism.jacobian(q) @ qd, rates, rtol=0, atol=1e-12)
+    assert gamma == pytest.approx(mechanism.estimate_outputs(q, rates)[0], rel=1e-12)
+    held, qd, gamma, error = estimator.estimate(lengths - 0.3, rates)
+    assert not estimator.valid
+    if method == "dnn":
+        assert error is None and np.all(np.isfinite(held))
+    else:
+        assert "did not converge" in error and np.array_equal(held, q)
+        assert np.all(np.isnan(qd)) and np.isnan(gamma)
+    again, _, _, error = estimator.estimate(lengths, rates)
+    assert error is None and estimator.valid and np.max(np.abs(again - pose)) < 1e-4
+
+
 def test_out_of_region_inputs_are_flagged(tiny, mechanism):
     _, path, _ = tiny
     dnn = make_estimator("dnn", mechanism, model_path=path)

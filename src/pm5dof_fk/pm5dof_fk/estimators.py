@@ -33,6 +33,7 @@ class Estimator:
         self.mechanism = mechanism
         self.iterations = 0
         self.valid = True
+        self.last = HOME_POSE.copy()  # the last answer estimate() gave, held when a solve fails
 
     def solve(self, lengths) -> np.ndarray:
         raise NotImplementedError
@@ -44,6 +45,22 @@ class Estimator:
     def velocity(self, q, length_rates) -> np.ndarray:
         """qd = W(q)^-1 Ldot."""
         return self.mechanism.estimate_outputs(q, length_rates)[1]
+
+    def estimate(self, lengths, length_rates) -> tuple[np.ndarray, np.ndarray, float, str | None]:
+        """One measured sample, as the FK node publishes it: ``(q, qd, gamma, error)``.
+
+        ``error`` is None, or the message of the ForwardKinematicsError that ``solve`` raised (no solution near
+        the start: legs the mechanism cannot reach, or NaN): then ``q`` is the last answer held, ``qd`` and
+        ``gamma`` are NaN, ``valid`` is False and ``iterations`` the most allowed, so that a run goes on with
+        the sample marked invalid rather than stopping the node."""
+        try:
+            q = self.solve(lengths)
+            gamma, qd = self.mechanism.estimate_outputs(q, length_rates)
+        except ForwardKinematicsError as exc:
+            self.valid, self.iterations = False, getattr(self, "max_iterations", 0)
+            return self.last.copy(), np.full(5, np.nan), float("nan"), str(exc)
+        self.last = np.array(q, dtype=float)
+        return q, qd, gamma, None
 
 
 class NewtonEstimator(Estimator):
@@ -59,6 +76,7 @@ class NewtonEstimator(Estimator):
         self.tolerance = float(tolerance)
         self.max_iterations = int(max_iterations)
         self.guess = np.array(HOME_POSE if initial_guess is None else initial_guess, dtype=float)
+        self.last = self.guess.copy()
         self._lower, self._upper = mechanism.limits.lower, mechanism.limits.upper
 
     def solve(self, lengths) -> np.ndarray:

@@ -8,11 +8,9 @@ from __future__ import annotations
 import sys
 import time
 
-import numpy as np
-
 from pm5dof_plant import graph, wire
 from pm5dof_plant.scenario import load_scenario
-from pm5dof_plant.model import ForwardKinematicsError, Mechanism
+from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import load_mechanism
 
 from .estimators import METHODS, make_estimator
@@ -64,18 +62,12 @@ class FkNode(graph.GraphNode):
 
     def on_leg_state(self, data: bytes) -> None:
         message = wire.decode(LEG_STATE, data)
-        try:
-            q = self.estimator.solve(message["length"])
-            gamma, qd = self.mechanism.estimate_outputs(q, message["velocity"])
-        except ForwardKinematicsError as exc:
-            # no solution near the last one (the plant left the workspace): publish the last estimate marked
-            # invalid rather than die; the plant's own checks stop such a run
-            if not self.warned:
-                self.get_logger().error(f"sample {message['sample']}: {exc}")
-                self.warned = True
-            q = self.estimator.guess
-            gamma, qd = float("nan"), np.full(5, np.nan)
-            self.estimator.valid, self.estimator.iterations = False, self.estimator.max_iterations
+        q, qd, gamma, error = self.estimator.estimate(message["length"], message["velocity"])
+        if error and not self.warned:
+            # no solution near the last one (the plant left the workspace): the last estimate goes out marked
+            # invalid rather than the node dying; the plant's own checks stop such a run
+            self.get_logger().error(f"sample {message['sample']}: {error}")
+            self.warned = True
         self.publisher.publish(wire.encode(ESTIMATE, dict(
             header=message["header"], sample=message["sample"], q=q, qd=qd, gamma=gamma,
             source=self.method, valid=bool(self.estimator.valid), iterations=int(self.estimator.iterations))))
