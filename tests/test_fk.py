@@ -504,6 +504,15 @@ def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism, monkeypat
     expected_hybrid = expected & dnn.inside(lengths, np.array(refined))
     assert 0 < np.sum(expected & ~expected_hybrid) and 0.2 < np.mean(expected_hybrid)  # the answer's check matters
     assert hybrid_flags == expected_hybrid.tolist()
+    newton = make_estimator("newton", mechanism)  # its flag: the answer in the region, no margin
+    newton_answers, newton_flags = [], []
+    for sample in lengths:
+        newton_answers.append(newton.solve(sample))
+        newton_flags.append(newton.valid)
+    newton_answers = np.array(newton_answers)
+    expected_newton = (np.all(newton_answers >= mechanism.limits.lower, axis=1)
+                       & np.all(newton_answers <= mechanism.limits.upper, axis=1))
+    assert 0.2 < np.mean(expected_newton) < 0.9 and newton_flags == expected_newton.tolist()
     from pm5dof_plant.model import ForwardKinematicsError
 
     with pytest.raises(ForwardKinematicsError, match="did not converge"):  # NaN legs: Newton says so

@@ -26,8 +26,20 @@ METHODS = ("newton", "dnn", "hybrid")
 HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
 
 
+def box(lower, upper) -> list[tuple[float, float]]:
+    """Bounds as (low, high) pairs for ``inside_box``."""
+    return list(zip(np.asarray(lower, dtype=float).tolist(), np.asarray(upper, dtype=float).tolist()))
+
+
+def inside_box(q, bounds) -> bool:
+    """One answer (5,) within ``bounds`` (``box``), NaN outside: five comparisons in plain Python, ~1 us
+    against ~8 us for numpy's calls on one sample (``network.within`` is for batches)."""
+    return all(low <= value <= high for value, (low, high) in zip(q.tolist(), bounds))
+
+
 class Estimator:
     method = ""
+    max_iterations = 0  # what estimate() reports for a failed solve; the iterative estimators set their own
 
     def __init__(self, mechanism: Mechanism):
         self.mechanism = mechanism
@@ -57,7 +69,7 @@ class Estimator:
             q = self.solve(lengths)
             gamma, qd = self.mechanism.estimate_outputs(q, length_rates)
         except ForwardKinematicsError as exc:
-            self.valid, self.iterations = False, getattr(self, "max_iterations", 0)
+            self.valid, self.iterations = False, self.max_iterations
             return self.last.copy(), np.full(5, np.nan), float("nan"), str(exc)
         self.last = np.array(q, dtype=float)
         return q, qd, gamma, None
@@ -77,7 +89,7 @@ class NewtonEstimator(Estimator):
         self.max_iterations = int(max_iterations)
         self.guess = np.array(HOME_POSE if initial_guess is None else initial_guess, dtype=float)
         self.last = self.guess.copy()
-        self._lower, self._upper = mechanism.limits.lower, mechanism.limits.upper
+        self._pose_bounds = box(mechanism.limits.lower, mechanism.limits.upper)
 
     def solve(self, lengths) -> np.ndarray:
         lengths = np.asarray(lengths, dtype=float)
@@ -88,7 +100,7 @@ class NewtonEstimator(Estimator):
             if not np.all(np.isfinite(lengths)):
                 raise
             q, self.iterations = self.mechanism.forward_kinematics(lengths, HOME_POSE, self.tolerance, self.max_iterations)
-        self.valid = bool(np.all(q >= self._lower) and np.all(q <= self._upper))
+        self.valid = inside_box(q, self._pose_bounds)
         self.guess = q
         return q.copy()
 
@@ -127,9 +139,6 @@ class DnnEstimator(Estimator):
         of them for a batch (n, 5)."""
         return within(lengths, q, self._bounds)
 
-    def trusted(self, lengths, q) -> bool:
-        return bool(self.inside(lengths, q))
-
     def solve(self, lengths) -> np.ndarray:
         q, self.valid = self.evaluate(np.asarray(lengths, dtype=float))
         self.iterations = 0
@@ -153,7 +162,7 @@ class HybridEstimator(DnnEstimator):
                  mirror: bool = True):
         super().__init__(mechanism, model_path, mirror=mirror)
         self.tolerance, self.max_iterations = float(tolerance), int(max_iterations)
-        self._pose_bounds = list(zip(self._lower.tolist(), self._upper.tolist()))
+        self._pose_bounds = box(self._lower, self._upper)
 
     def solve(self, lengths) -> np.ndarray:
         """Valid when the legs lie in the network's training range and both the network's start and Newton's
@@ -161,8 +170,7 @@ class HybridEstimator(DnnEstimator):
         lengths = np.asarray(lengths, dtype=float)
         start, trusted = self.evaluate(lengths)
         q, self.iterations = self.mechanism.forward_kinematics(lengths, start, self.tolerance, self.max_iterations)
-        # five comparisons in plain Python: ~1 us against ~8 us for within()'s numpy calls on one sample
-        self.valid = trusted and all(low <= value <= high for value, (low, high) in zip(q.tolist(), self._pose_bounds))
+        self.valid = trusted and inside_box(q, self._pose_bounds)
         return q
 
     def solve_batch(self, lengths) -> np.ndarray:
