@@ -63,7 +63,10 @@ def test_bad_config_file_given_to_a_node_names_file_and_key(tmp_path):
 
 # ----------------------------------------------------------------------------- a plant driven by the test
 class FakeController:
-    """The test process as the graph's controller: answers the plant's samples with commands of its choosing."""
+    """The test process as the graph's controller: answers the plant's samples with commands of its choosing.
+    Its node is named ``controller`` so that the plant, told to wait for it, also waits until it sees the fake's
+    command publisher and leg_state subscription (the plant's own start gate): announced readiness alone let the
+    plant publish sample 0 before its leg_state writer had matched the fake's reader, and the sample was lost."""
 
     def __init__(self, domain: str, answer):
         import rclpy
@@ -71,7 +74,7 @@ class FakeController:
 
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=int(domain))
-        self.node = rclpy.create_node("fake_controller", context=self.context)
+        self.node = rclpy.create_node("controller", context=self.context)
         self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.answer = answer
@@ -103,7 +106,7 @@ class FakeController:
         deadline = time.monotonic() + timeout
         while process.poll() is None and time.monotonic() < deadline:
             if not self.announced and self.node.count_subscribers(graph.TOPICS["command"][0]) >= 1:
-                self.ready.publish(self.String(data="fake_controller"))
+                self.ready.publish(self.String(data="controller"))
                 self.announced = True
             self.executor.spin_once(timeout_sec=0.05)
         for _ in range(20):  # the last latched diagnostics
@@ -118,7 +121,7 @@ class FakeController:
 
 def drive_plant(answer, *parameters, duration=0.05):
     domain = free_domain()
-    plant = subprocess.Popen(node_command("pm5dof_plant", "plant", f"duration:={duration}", "wait_for:=[fake_controller]",
+    plant = subprocess.Popen(node_command("pm5dof_plant", "plant", f"duration:={duration}", "wait_for:=[controller]",
                                           "scenario:=case1", *parameters),
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              env={**os.environ, "ROS_DOMAIN_ID": domain})
