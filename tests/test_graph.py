@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -70,6 +71,48 @@ def test_graph_equals_the_plain_python_loop(runs):
     assert np.array_equal(command.fields["force"][np.argsort(command.fields["sample"])], reference.force)
     noise = run["/pm5dof/plant_input"]
     assert np.array_equal(noise.fields["disturbance"][np.argsort(noise.fields["sample"])], reference.disturbance)
+
+
+def test_default_run_records_the_networks_estimates(runs):
+    """The default FK method is the network (issue 22): every estimate of a default run says so, and the summary
+    counts them."""
+    run, process = runs["computed_torque"]
+    assert set(run["/pm5dof/estimate"].fields["source"]) == {"dnn"}
+    assert run.custom_data["fk"] == "dnn"
+    assert f"fk estimates by method: dnn {SAMPLES}" in process.stdout
+
+
+def test_legs_outside_the_networks_region_fall_back_to_newton_and_back(tmp_path):
+    """A run that starts outside the Table 2 region (x = 0.17 m, the limit 0.15) and is pulled back in by joint PD:
+    the estimates of the samples outside come from Newton's method (exact), those inside from the network, and the
+    summary and the FK node's log count the fallbacks."""
+    import shutil
+
+    import yaml
+
+    config = tmp_path / "config"
+    shutil.copytree(Path(__file__).resolve().parents[1] / "config", config)
+    scenarios = yaml.safe_load((config / "scenarios.yaml").read_text())
+    scenarios["/**"]["ros__parameters"]["scenarios"]["outside"] = {
+        "signal": "validation_positioning", "friction": True, "disturbance": False,
+        "initial_pose": [0.17, 0.0, -0.6, 0.0, 0.0]}
+    (config / "scenarios.yaml").write_text(yaml.safe_dump(scenarios))
+    out = tmp_path / "run"
+    process = launch(out, "--scenario", "outside", "--controller", "pd", "--duration", "1",
+                     env={"PM5DOF_CONFIG_DIR": str(config)})
+    assert process.returncode == 0, process.stdout + process.stderr
+    run = read_run(out / "bag")
+    estimate, truth = run["/pm5dof/estimate"], run["/pm5dof/truth"]
+    assert np.array_equal(estimate.fields["sample"], truth.fields["sample"])
+    x = truth.fields["q"][:, 0]
+    sources = estimate.fields["source"]
+    outside, inside = x > 0.152, x < 0.148
+    assert outside[0] and inside[-1] and 10 < outside.sum() < 900      # out and back
+    assert set(sources[outside]) == {"newton"} and set(sources[inside]) == {"dnn"}
+    assert np.max(np.abs(estimate.fields["q"][outside] - truth.fields["q"][outside])) < 1e-8
+    fallbacks = int(np.sum(sources == "newton"))
+    assert f"fk estimates by method: dnn {SAMPLES - fallbacks}, newton {fallbacks}" in process.stdout
+    assert f"fk: {SAMPLES} samples, {fallbacks} answered by the Newton fallback" in (out / "logs" / "fk.log").read_text()
 
 
 def test_case2_error_orders_pd_feedforward_computed_torque(runs):

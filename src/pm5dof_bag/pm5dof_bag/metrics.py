@@ -47,6 +47,13 @@ def estimation(run: Run) -> dict:
     return error_stats(estimate - truth)
 
 
+def estimate_sources(run: Run) -> dict:
+    """How many samples each method answered (``source`` of /pm5dof/estimate): with the dnn estimator, the
+    samples the network flagged and Newton's method answered instead count as ``newton``."""
+    names, counts = np.unique(run[TOPIC["estimate"]].fields["source"], return_counts=True)
+    return {str(name): int(count) for name, count in zip(names, counts)}
+
+
 def real_time_factor(run: Run) -> float:
     """Simulated time over the wall time between the first and last clock messages."""
     clock = run[TOPIC["clock"]]
@@ -100,6 +107,7 @@ def summary(run: Run) -> dict:
               "real_time_factor": real_time_factor(run)}
     if TOPIC["estimate"] in run.topics:
         result["estimation"] = estimation(run)
+        result["estimate_sources"] = estimate_sources(run)
     if TOPIC["command"] in run.topics:
         result["forces"] = forces(run)
         result["controllers"] = sorted(set(run[TOPIC["command"]].fields["controller"].tolist()))
@@ -120,6 +128,10 @@ def format_summary(result: dict) -> str:
         d = result["diagnostics"]
         lines.append(f"plant: {d['status']} ({d['mode']}); late {d['late_commands']}, missing {d['missing_commands']}, "
                      f"refused {d['rejected_commands']}")
+    if result.get("estimate_sources"):
+        sources = result["estimate_sources"]
+        lines.append("fk estimates by method: " + ", ".join(f"{name} {count}" for name, count in sorted(sources.items()))
+                     + (" (newton: the samples the network flagged)" if "dnn" in sources and "newton" in sources else ""))
     lines.append("tracking error (truth - reference):")
     lines.append("  coordinate      RMS          max")
     for name in (*COORDINATES, "position"):

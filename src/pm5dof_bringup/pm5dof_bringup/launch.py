@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 from pm5dof_control.laws import CONTROLLERS, load_control
-from pm5dof_fk.estimators import METHODS
+from pm5dof_fk.estimators import DEFAULT_METHOD, METHODS
 from pm5dof_fk.model_file import ModelFileError
 from pm5dof_plant import Mechanism, WorkspaceError, load_plant
 from pm5dof_plant.config import ConfigError, config_dir
@@ -65,8 +65,9 @@ def parse_args(argv):
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
     parser.add_argument("--omega", type=float, help="signal frequency in rad/s (default: the signal's, 2 pi for section 5.3)")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
-    parser.add_argument("--fk", choices=METHODS, default=METHODS[0],
-                        help="forward-kinematics estimator (dnn and hybrid use the shipped network)")
+    parser.add_argument("--fk", choices=METHODS, default=DEFAULT_METHOD,
+                        help="forward-kinematics estimator: dnn (default, the paper's network, Newton answering the "
+                             "samples it flags), newton or hybrid (the exact baselines)")
     parser.add_argument("--fk-one-pass", action="store_true",
                         help="dnn, hybrid: evaluate the network once, as the paper does (default: averaged over the "
                              "mechanism's mirror symmetry)")

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pm5dof_fk import make_estimator
+from pm5dof_fk.estimators import DEFAULT_METHOD
 from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, load_plant
 from pm5dof_trajectory import SinusoidalSignal, load_signal
 
@@ -63,7 +64,7 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
 
 
 def simulate_scenario(scenario_name: str, controller: str, duration: float, omega: float | None = None,
-                      fk_method: str = "newton", seed: int | None = None, substeps: int | None = None,
+                      fk_method: str = DEFAULT_METHOD, seed: int | None = None, substeps: int | None = None,
                       mechanism: Mechanism | None = None) -> SimulationResult:
     """A scenario of config/scenarios.yaml under one controller, everything else from config/."""
     scenario = load_scenario(scenario_name)

@@ -6,10 +6,13 @@ gives ``qd = W(q)^-1 Ldot``.
 
 * ``newton``: Newton's method on L(q) = L, warm-started from the previous solution (section 5.1), stopping
   when the step is below ``tolerance`` (1e-5 m as in the paper by default).
-* ``dnn``: the trained network of section 5.1 (``model_file``), no iteration: by default evaluated on the legs
-  and on their mirror image and averaged (``symmetry.MirrorAveraged``; ``mirror=False``: one evaluation, the
-  paper's way). Its answer is flagged invalid (``valid = False``) when the legs lie outside the range it was trained on or the pose it
-  gives lies outside the Table 2 region.
+* ``dnn`` (the default, the paper's eq. 33 loop): the trained network of section 5.1 (``model_file``), no
+  iteration: by default evaluated on the legs and on their mirror image and averaged (``symmetry.MirrorAveraged``;
+  ``mirror=False``: one evaluation, the paper's way). The network flags its answer when the legs lie outside the
+  range it was trained on or the pose it gives lies outside the Table 2 region; such a sample is solved by
+  Newton's method instead (``fallback``, on by default; ``source`` then says ``newton`` and ``fallbacks`` counts
+  it), warm-started from the previous answer. With ``fallback=False`` the flagged answer is returned as it is,
+  ``valid = False``.
 * ``hybrid``: the network's answer refined by Newton's method to ``tolerance`` (1e-12 by default).
 """
 from __future__ import annotations
@@ -23,6 +26,7 @@ from pm5dof_plant.model import ForwardKinematicsError, Mechanism
 from .network import within
 
 METHODS = ("newton", "dnn", "hybrid")
+DEFAULT_METHOD = "dnn"  # the FK node's, the launcher's and the plain loop's default (issue 22: the paper's loop)
 HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
 
 
@@ -45,6 +49,8 @@ class Estimator:
         self.mechanism = mechanism
         self.iterations = 0
         self.valid = True
+        self.source = self.method  # which method gave the last answer (the dnn's fallback: "newton")
+        self.fallbacks = 0         # samples answered by the fallback so far
         self.last = HOME_POSE.copy()  # the last answer estimate() gave, held when a solve fails
 
     def solve(self, lengths) -> np.ndarray:
@@ -114,8 +120,11 @@ class DnnEstimator(Estimator):
 
     method = "dnn"
 
-    def __init__(self, mechanism: Mechanism, model_path=None, margin: float = 1e-9, mirror: bool = True):
+    def __init__(self, mechanism: Mechanism, model_path=None, margin: float = 1e-9, mirror: bool = True,
+                 fallback: Estimator | None = None):
         super().__init__(mechanism)
+        self.fallback = fallback  # answers the samples the network flags (a NewtonEstimator), or None
+        self.previous = None      # the last answer solve() gave: the fallback's warm start
         from .model_file import load_model
         from .symmetry import MirrorAveraged, check_mirror
 
@@ -140,8 +149,17 @@ class DnnEstimator(Estimator):
         return within(lengths, q, self._bounds)
 
     def solve(self, lengths) -> np.ndarray:
-        q, self.valid = self.evaluate(np.asarray(lengths, dtype=float))
-        self.iterations = 0
+        """The network's answer; a flagged one replaced by the fallback's, warm-started from the previous answer."""
+        lengths = np.asarray(lengths, dtype=float)
+        q, self.valid = self.evaluate(lengths)
+        self.iterations, self.source = 0, self.method
+        if not self.valid and self.fallback is not None:
+            if self.previous is not None:
+                self.fallback.guess = self.previous
+            q = self.fallback.solve(lengths)
+            self.valid, self.iterations, self.source = self.fallback.valid, self.fallback.iterations, self.fallback.method
+            self.fallbacks += 1
+        self.previous = np.array(q, dtype=float)
         return q
 
     def solve_batch(self, lengths) -> np.ndarray:
@@ -160,7 +178,7 @@ class HybridEstimator(DnnEstimator):
 
     def __init__(self, mechanism: Mechanism, model_path=None, tolerance: float = 1e-12, max_iterations: int = 10,
                  mirror: bool = True):
-        super().__init__(mechanism, model_path, mirror=mirror)
+        super().__init__(mechanism, model_path, mirror=mirror, fallback=None)
         self.tolerance, self.max_iterations = float(tolerance), int(max_iterations)
         self._pose_bounds = box(self._lower, self._upper)
 
@@ -178,16 +196,23 @@ class HybridEstimator(DnnEstimator):
 
 
 def make_estimator(method: str, mechanism: Mechanism | None = None, **options) -> Estimator:
-    """An estimator by name: one of ``METHODS``."""
+    """An estimator by name: one of ``METHODS``.
+
+    Options: ``tolerance`` and ``initial_guess`` (newton, and the dnn's fallback), ``model_path`` and ``mirror``
+    (dnn, hybrid), ``fallback`` (dnn: Newton answers the samples the network flags; default True)."""
     mechanism = mechanism or Mechanism()
     if method == "newton":
+        options.pop("fallback", None)
         return NewtonEstimator(mechanism, **options)
     if method == "dnn":
-        options.pop("tolerance", None)
-        options.pop("initial_guess", None)
+        tolerance = options.pop("tolerance", 1e-5)
+        initial_guess = options.pop("initial_guess", None)
+        if options.pop("fallback", True):
+            options["fallback"] = NewtonEstimator(mechanism, tolerance=tolerance, initial_guess=initial_guess)
         return DnnEstimator(mechanism, **options)
     if method == "hybrid":
         options.pop("initial_guess", None)
+        options.pop("fallback", None)
         options.setdefault("tolerance", 1e-12)
         return HybridEstimator(mechanism, **options)
     raise ValueError(f"unknown forward-kinematics method {method!r}; choose one of {', '.join(METHODS)}")

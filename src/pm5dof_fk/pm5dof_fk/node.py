@@ -1,7 +1,9 @@
 """The forward-kinematics node: /pm5dof/leg_state -> /pm5dof/estimate.
 
-For each measured sample it estimates q^ from the leg lengths (``method``), the velocity
-qd^ = W(q^)^-1 Ldot, and publishes them stamped with the sample's time.
+For each measured sample it estimates q^ from the leg lengths (``method``, by default the network of section 5.1),
+the velocity qd^ = W(q^)^-1 Ldot, and publishes them stamped with the sample's time. A sample the network flags
+as outside its region is solved by Newton's method instead (``fallback``): its message says ``source: newton``,
+and the node's exit line and the run's summary count them.
 """
 from __future__ import annotations
 
@@ -13,12 +15,15 @@ from pm5dof_plant.scenario import load_scenario
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import load_mechanism
 
-from .estimators import METHODS, make_estimator
+from .estimators import DEFAULT_METHOD, METHODS, make_estimator
 from .model_file import ModelFileError
 
 SPECS = (
-    graph.ParamSpec("method", METHODS[0], "forward-kinematics estimator", choices=METHODS),
-    graph.ParamSpec("tolerance", 1e-5, "Newton: stop when the step is below this (m, rad)", minimum=1e-15, maximum=1e-2),
+    graph.ParamSpec("method", DEFAULT_METHOD, "forward-kinematics estimator", choices=METHODS),
+    graph.ParamSpec("fallback", True, "dnn: a sample the network flags as outside its region is solved by Newton's "
+                    "method instead (false: the flagged answer goes out marked invalid)"),
+    graph.ParamSpec("tolerance", 1e-5, "Newton (and the dnn's fallback): stop when the step is below this (m, rad)",
+                    minimum=1e-15, maximum=1e-2),
     graph.ParamSpec("scenario", "case2", "scenario whose initial pose seeds the first Newton solve"),
     graph.ParamSpec("model", "", "dnn, hybrid: path of the model file; empty: the shipped one"),
     graph.ParamSpec("mirror", True, "dnn, hybrid: average the network on the legs and on their mirror image "
@@ -37,8 +42,9 @@ class FkNode(graph.GraphNode):
         super().__init__("fk", SPECS)
         p = self.params
         self.mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
-        options = {"newton": {"tolerance": p["tolerance"], "initial_guess": load_scenario(p["scenario"]).initial_pose},
-                   "dnn": {"model_path": p["model"] or None, "mirror": p["mirror"]},
+        newton = {"tolerance": p["tolerance"], "initial_guess": load_scenario(p["scenario"]).initial_pose}
+        options = {"newton": newton,
+                   "dnn": {"model_path": p["model"] or None, "mirror": p["mirror"], "fallback": p["fallback"], **newton},
                    "hybrid": {"model_path": p["model"] or None, "mirror": p["mirror"]}}[p["method"]]
         try:
             self.estimator = make_estimator(p["method"], self.mechanism, **options)
@@ -70,8 +76,13 @@ class FkNode(graph.GraphNode):
             self.warned = True
         self.publisher.publish(wire.encode(ESTIMATE, dict(
             header=message["header"], sample=message["sample"], q=q, qd=qd, gamma=gamma,
-            source=self.method, valid=bool(self.estimator.valid), iterations=int(self.estimator.iterations))))
+            source=self.estimator.source, valid=bool(self.estimator.valid),
+            iterations=int(self.estimator.iterations))))
         self.published = message["sample"] + 1
+
+    def close(self) -> None:
+        if self.method == "dnn":
+            print(f"fk: {self.published} samples, {self.estimator.fallbacks} answered by the Newton fallback", flush=True)
 
     def on_diagnostics(self, data: bytes) -> None:
         report = wire.decode(graph.TOPICS["diagnostics"][1], data)
