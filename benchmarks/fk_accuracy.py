@@ -19,7 +19,7 @@ from pm5dof_fk import load_model, make_estimator
 from pm5dof_fk.network import Dataset, make_dataset, region_part, training_data
 from pm5dof_fk.symmetry import MIRROR_LEGS, MIRROR_SIGNS
 from pm5dof_fk.table3 import OUTPUTS, TABLE3
-from pm5dof_fk.training import accuracy
+from pm5dof_fk.table3 import accuracy
 from pm5dof_plant import Mechanism
 
 
@@ -32,7 +32,7 @@ def poses(mechanism, samples, seed, mirrored=False) -> Dataset:
 
 def table3(mechanism, estimator, data) -> dict:
     """Table 3's columns: symbol -> (max |error|, MSE), for x, y, z, alpha, beta and ||IK(q^) - L|| (the
-    figures of ``pm5dof_fk.training.accuracy``, which the model file records)."""
+    figures of ``pm5dof_fk_training.training.accuracy``, which the model file records)."""
     return {name: (figures["max"], figures["mse"])
             for name, figures in accuracy(estimator.solve_batch, data, mechanism).items()}
 

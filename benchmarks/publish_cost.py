@@ -25,7 +25,7 @@ def sink(count: int) -> None:
     from rclpy.node import Node
     from std_msgs.msg import String
 
-    from pm5dof_plant.graph import STREAM_QOS
+    from pm5dof_graph.topics import stream_qos
 
     rclpy.init()
     executor = EventsExecutor()
@@ -33,7 +33,7 @@ def sink(count: int) -> None:
     executor.add_node(node)
     received = [0]
     node.create_subscription(String, "/publish_cost", lambda _: received.__setitem__(0, received[0] + 1),
-                             STREAM_QOS, raw=True)
+                             stream_qos(), raw=True)
     deadline = time.monotonic() + 120
     while received[0] < count and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.1)
@@ -47,13 +47,13 @@ def source(count: int, readers: int) -> tuple[float, float]:
     from rclpy.serialization import serialize_message
     from std_msgs.msg import String
 
-    from pm5dof_plant.graph import STREAM_QOS
+    from pm5dof_graph.topics import stream_qos
 
     rclpy.init()
     executor = EventsExecutor()
     node = Node("publish_cost_source", **node_options())
     executor.add_node(node)
-    publisher = node.create_publisher(String, "/publish_cost", STREAM_QOS)
+    publisher = node.create_publisher(String, "/publish_cost", stream_qos())
     data = serialize_message(String(data="x" * 150))  # about the size of a LegState
     while publisher.get_subscription_count() < readers:
         executor.spin_once(timeout_sec=0.05)
@@ -79,7 +79,7 @@ def main():
         return
     print("| subscriber processes | publish() median (us) | 90th percentile (us) |")
     print("|---:|---:|---:|")
-    from pm5dof_bringup.launch import reserve_domain
+    from pm5dof_graph.domains import reserve_domain
 
     domain, _held = reserve_domain(use_environment=False)  # a domain no run or test on this machine holds
     for readers in args.readers:

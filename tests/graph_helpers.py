@@ -6,13 +6,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-from pm5dof_bringup.launch import reserve_domain
+from pm5dof_graph.domains import reserve_domain
 
 _HELD = []  # the lock files of the domains this test process reserved, held until it exits
 
 
 def free_domain() -> str:
-    """A ROS domain id for one test run, reserved the launcher's way (a lock file per id), so that test sessions,
+    """A ROS domain id for one test run, reserved the launcher's way (domain_coordinator), so that test sessions,
     runs and benchmarks at the same time on this machine never share one; the launcher takes ROS_DOMAIN_ID as
     it is when set."""
     domain, handle = reserve_domain(use_environment=False)

@@ -9,7 +9,8 @@ from pm5dof_bag import analyze
 from pm5dof_bag.metrics import summary
 from pm5dof_bag.reader import BagError, read_run
 from pm5dof_bag.writer import BagWriter, qos_yaml
-from pm5dof_plant import graph, wire
+from pm5dof_graph import codec, status
+from pm5dof_graph.topics import RECORDED, TOPICS, resolve
 
 N = 2000
 PERIOD = 1_000_000
@@ -19,8 +20,8 @@ def make_bag(folder, rtf=0.5):
     """Reference 0; truth with x error 1 mm, y error 2 mm sin(2 pi t), z error 0; estimate = truth + 1e-6 on
     alpha; forces F_i = 10 i t (a ramp: |dF/dt| = 10 i N/s); received at 1/rtf of real time."""
     writer = BagWriter(folder)
-    for name in graph.RECORDED:
-        writer.add_topic(graph.TOPICS[name][0], graph.TOPICS[name][1], qos_yaml("reliable", "volatile", 10))
+    for name in RECORDED:
+        writer.add_topic(resolve(name), TOPICS[name][1], qos_yaml("reliable", "volatile", 10))
     writer.custom_data.update({"controller": "pd", "scenario": "test"})
     t = np.arange(N) * 1e-3
     for k in range(N):
@@ -41,11 +42,11 @@ def make_bag(folder, rtf=0.5):
                                 friction=np.zeros(5), disturbance=[100.0, -100.0, 50.0, 0.0, 0.0], command_rejected=False),
         }
         for name, values in messages.items():
-            topic, type_name = graph.TOPICS[name]
-            writer.write(topic, wire.encode(type_name, values), receive + 1000 * list(messages).index(name), stamp)
-    writer.write(graph.TOPICS["diagnostics"][0], wire.encode(graph.TOPICS["diagnostics"][1], dict(
+            writer.write(resolve(name), codec.encode(TOPICS[name][1], values),
+                         receive + 1000 * list(messages).index(name), stamp)
+    writer.write(resolve("diagnostics"), codec.encode(TOPICS["diagnostics"][1], dict(
         header=(N * PERIOD, "base"), sample=N, mode="lockstep", samples=N, late_commands=0, missing_commands=0,
-        rejected_commands=0, status="finished")), 10**18 + int(N * PERIOD / rtf), N * PERIOD)
+        rejected_commands=0, status=status.FINISHED, reason="")), 10**18 + int(N * PERIOD / rtf), N * PERIOD)
     writer.custom_data["status"] = "finished"
     writer.close(complete=True)
     return folder

@@ -7,7 +7,8 @@ import pytest
 from pm5dof_fk import ModelFileError, load_model, make_estimator
 from pm5dof_fk.model_file import save_model
 from pm5dof_fk.network import make_dataset, region_part, split, training_data
-from pm5dof_fk.training import Trainer, accuracy
+from pm5dof_fk.table3 import accuracy
+from pm5dof_fk_training.training import Trainer
 from pm5dof_plant import Mechanism
 
 
@@ -56,7 +57,7 @@ def test_training_lowers_the_loss_in_every_phase(tiny):
 def test_preconditioned_cg_solves_the_system():
     import torch
 
-    from pm5dof_fk.training import _preconditioned_cg
+    from pm5dof_fk_training.training import _preconditioned_cg
 
     rng = np.random.default_rng(3)
     basis = rng.standard_normal((40, 40))
@@ -73,7 +74,7 @@ def test_the_linearisation_agrees_with_torch_autodiff(tiny):
     from torch.func import jvp, vjp
     from torch.nn.utils import parameters_to_vector
 
-    from pm5dof_fk.linearisation import Linearisation, functional_model, layer_shapes, outputs
+    from pm5dof_fk_training.linearisation import Linearisation, functional_model, layer_shapes, outputs
 
     trainer = tiny[0]
     net, x, y = trainer.net, trainer.x[:500], trainer.y[:500]
@@ -112,7 +113,7 @@ def test_the_linearisation_agrees_with_torch_autodiff(tiny):
 def test_tail_weights_lean_on_residuals_beyond_the_threshold():
     import torch
 
-    from pm5dof_fk.linearisation import tail_weights
+    from pm5dof_fk_training.linearisation import tail_weights
 
     errors = torch.tensor([[1.0, 0.1], [-1.0, 0.1], [3.0, -0.1], [-3.0, 0.5]])  # rms: sqrt(5), sqrt(0.07)
     weights = tail_weights(errors, 1.0, 2.0).view(4, 2)
@@ -125,7 +126,7 @@ def test_tail_weights_lean_on_residuals_beyond_the_threshold():
 def test_smoothed_tail_weights_average_each_squared_error_over_the_nearest_poses():
     import torch
 
-    from pm5dof_fk.linearisation import local_mean_squares, tail_weights
+    from pm5dof_fk_training.linearisation import local_mean_squares, tail_weights
 
     rng = np.random.default_rng(4)
     positions, errors = rng.uniform(-1, 1, (300, 3)), rng.normal(0, 1, (300, 2))
@@ -157,7 +158,7 @@ def test_smoothed_tail_weights_in_training_need_fresh_weights(tiny, mechanism):
 
     trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
     trainer.load(copy.deepcopy(tiny[0].state()))
-    from pm5dof_fk.linearisation import tail_weights
+    from pm5dof_fk_training.linearisation import tail_weights
 
     with trainer.torch.no_grad():
         expected = tail_weights(trainer.net(trainer.x) - trainer.y, 2.0, 2.0, trainer.y.numpy(), 16)
@@ -273,7 +274,7 @@ def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_
 
     import torch
 
-    from pm5dof_fk.linearisation import layer_shapes, outputs, tail_weights
+    from pm5dof_fk_training.linearisation import layer_shapes, outputs, tail_weights
     from torch.nn.utils import parameters_to_vector
 
     trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
@@ -707,7 +708,7 @@ def test_a_widened_network_starts_from_the_file_function_and_trains_its_new_unit
                                     ["--tail-weights-from", "w.tails.npz", "--tail-threshold", "2"],
                                     ["--tail-neighbours", "16"], ["--widen"], ["--tail-neighbours", "1", "--tail-threshold", "2"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
-    from pm5dof_fk.training import main
+    from pm5dof_fk_training.training import main
 
     with pytest.raises(SystemExit) as exit_info:
         main(["--out", str(tmp_path / "model.json"), *option])
@@ -723,7 +724,7 @@ def test_the_training_command_trains_records_its_recipe_and_resumes(tmp_path, ca
     import torch
 
     from pm5dof_fk.model_file import load_model
-    from pm5dof_fk.training import main
+    from pm5dof_fk_training.training import main
 
     out = tmp_path / "m.json"
     common = ["--out", str(out), "--samples", "3000", "--seed", "5", "--hidden", "12", "12", "--threads", "1",
@@ -760,8 +761,8 @@ def test_tail_weights_go_to_a_file_that_a_run_from_the_model_file_continues_with
     weights of another training set, or a damaged file, are refused with a clear message before any training."""
     import torch
 
-    from pm5dof_fk.tail_file import tails_path
-    from pm5dof_fk.training import main
+    from pm5dof_fk_training.tail_file import tails_path
+    from pm5dof_fk_training.training import main
 
     out = tmp_path / "m.json"
     common = ["--samples", "3000", "--seed", "5", "--hidden", "12", "12", "--threads", "1", "--status-every", "0",
@@ -795,7 +796,7 @@ def test_a_fold_lies_just_outside_the_regions_corner_and_its_mirror_image(mechan
     """det W keeps its sign over the region, and changes it a little beyond the corner where the network's
     largest errors sit (x, y high, alpha, beta low: benchmarks/fk_fold.py), at the same distance beyond the
     mirror image of that corner (the mechanism's symmetry: x -> -x, beta -> -beta)."""
-    from pm5dof_fk.fold import fold_distance
+    from pm5dof_fk_training.fold import fold_distance
 
     lower, upper = mechanism.limits.lower, mechanism.limits.upper
     centre, half = (upper + lower) / 2, (upper - lower) / 2

@@ -140,7 +140,7 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
     rclpy.init(context=context, domain_id=int(domain))
     try:
         node = rclpy.create_node("switch_test", context=context)
-        client = node.create_client(SetParameters, "/controller/set_parameters")
+        client = node.create_client(SetParameters, "/pm5dof/controller/set_parameters")
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         deadline = time.monotonic() + 60

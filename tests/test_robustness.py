@@ -13,7 +13,8 @@ import pytest
 from graph_helpers import finish, free_domain, start
 
 from pm5dof_bag.reader import read_run
-from pm5dof_plant import Mechanism, graph, wire
+from pm5dof_graph import codec, status, topics
+from pm5dof_plant import Mechanism
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,7 +41,7 @@ def run_node(package, executable, *parameters, timeout=60):
     ("pm5dof_plant", "plant", "mode:=fast", "parameter 'mode' = 'fast' is not one of lockstep, realtime"),
     ("pm5dof_plant", "plant", "duration:=-1.0", "parameter 'duration'"),
     ("pm5dof_plant", "plant", "duration:=abc", "parameter 'duration'"),
-    ("pm5dof_fk", "fk", "method:=magic", "parameter 'method' = 'magic' is not one of newton"),
+    ("pm5dof_fk", "fk", "method:=magic", "parameter 'method' = 'magic' is not one of newton, dnn, hybrid"),
     ("pm5dof_control", "controller", "controller:=lqr",
      "parameter 'controller' = 'lqr' is not one of pd, feedforward, computed_torque"),
     ("pm5dof_trajectory", "trajectory", "omega:=1000.0", "trajectory refused: .* beyond the force limit"),
@@ -74,38 +75,38 @@ class FakeController:
 
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=int(domain))
-        self.node = rclpy.create_node("controller", context=self.context)
+        self.node = rclpy.create_node("controller", namespace=topics.DEFAULT_NAMESPACE, context=self.context)
         self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.answer = answer
         self.inputs, self.diagnostics = [], []
-        topic = {name: graph.TOPICS[name] for name in graph.TOPICS}
-        self.publisher = self.node.create_publisher(graph.message_class(topic["command"][1]), topic["command"][0],
-                                                    graph.STREAM_QOS)
-        self.node.create_subscription(graph.message_class(topic["leg_state"][1]), topic["leg_state"][0],
-                                      self.on_leg_state, graph.STREAM_QOS, raw=True)
-        self.node.create_subscription(graph.message_class(topic["plant_input"][1]), topic["plant_input"][0],
-                                      lambda d: self.inputs.append(wire.decode(topic["plant_input"][1], d)),
-                                      graph.STREAM_QOS, raw=True)
-        self.node.create_subscription(graph.message_class(topic["diagnostics"][1]), topic["diagnostics"][0],
-                                      lambda d: self.diagnostics.append(wire.decode(topic["diagnostics"][1], d)),
-                                      graph.LATCHED_QOS, raw=True)
+        topic = topics.TOPICS
+        self.publisher = self.node.create_publisher(topics.message_class(topic["command"][1]), topic["command"][0],
+                                                    topics.stream_qos())
+        self.node.create_subscription(topics.message_class(topic["leg_state"][1]), topic["leg_state"][0],
+                                      self.on_leg_state, topics.stream_qos(), raw=True)
+        self.node.create_subscription(topics.message_class(topic["plant_input"][1]), topic["plant_input"][0],
+                                      lambda d: self.inputs.append(codec.decode(topic["plant_input"][1], d)),
+                                      topics.stream_qos(), raw=True)
+        self.node.create_subscription(topics.message_class(topic["diagnostics"][1]), topic["diagnostics"][0],
+                                      lambda d: self.diagnostics.append(codec.decode(topic["diagnostics"][1], d)),
+                                      topics.latched_qos(), raw=True)
         from std_msgs.msg import String
-        self.ready = self.node.create_publisher(String, graph.READY_TOPIC, graph.LATCHED_QOS)
+        self.ready = self.node.create_publisher(String, topics.READY[0], topics.latched_qos())
         self.announced = False
         self.String = String
 
     def on_leg_state(self, data: bytes) -> None:
-        message = wire.decode(graph.TOPICS["leg_state"][1], data)
+        message = codec.decode(topics.type_name("leg_state"), data)
         force = self.answer(message["sample"], message)
         if force is not None:
-            self.publisher.publish(wire.encode(graph.TOPICS["command"][1], dict(
+            self.publisher.publish(codec.encode(topics.type_name("command"), dict(
                 header=message["header"], sample=message["sample"], force=force, controller="test")))
 
     def spin_until(self, process: subprocess.Popen, timeout: float = 60.0) -> None:
         deadline = time.monotonic() + timeout
         while process.poll() is None and time.monotonic() < deadline:
-            if not self.announced and self.node.count_subscribers(graph.TOPICS["command"][0]) >= 1:
+            if not self.announced and self.node.count_subscribers(topics.resolve("command")) >= 1:
                 self.ready.publish(self.String(data="controller"))
                 self.announced = True
             self.executor.spin_once(timeout_sec=0.05)
@@ -149,7 +150,7 @@ def test_non_finite_or_absurd_commands_are_refused_and_a_safe_one_held():
         if k in bad:
             assert np.array_equal(inputs[k]["force"], inputs[k - 1]["force"])  # the last accepted command held
     final = fake.diagnostics[-1]
-    assert final["status"] == "finished" and final["rejected_commands"] == 3
+    assert final["status"] == status.FINISHED and final["rejected_commands"] == 3
     assert "refused 3" in out and "refused command" in err
 
 
@@ -157,7 +158,7 @@ def test_a_leg_at_its_end_stop_stops_the_run_with_the_reason():
     code, out, err, fake = drive_plant(lambda k, _: np.full(5, 15000.0), duration=2.0)
     assert code == 3
     assert "end stop at t = " in err and "exceeds the screw length l_total = 1.5 m" in err
-    assert fake.diagnostics[-1]["status"].startswith("stopped: end stop")
+    assert fake.diagnostics[-1]["status"] == status.STOPPED and fake.diagnostics[-1]["reason"].startswith("end stop")
 
 
 def test_a_silent_controller_times_out_naming_the_topic():
@@ -165,7 +166,7 @@ def test_a_silent_controller_times_out_naming_the_topic():
     code, out, err, fake = drive_plant(lambda k, _: holding if k < 10 else None, "command_timeout:=1.0", duration=1.0)
     assert code == 3
     assert "timeout: no /pm5dof/command for sample 10 (t = 0.010 s) within command_timeout = 1 s" in err
-    assert fake.diagnostics[-1]["status"].startswith("timeout")
+    assert fake.diagnostics[-1]["status"] == status.STOPPED and fake.diagnostics[-1]["reason"].startswith("timeout")
 
 
 # ----------------------------------------------------------------------------- whole runs
@@ -202,13 +203,13 @@ def test_a_node_hung_in_its_teardown_after_its_exit_line_is_killed_and_counted_w
     in Fast DDS's destroy_participant, and the launcher waited for it forever. A node that has printed its exit
     line gets TEARDOWN_GRACE to exit, then is killed and counted with the code it printed; a node still at work
     (no exit line) is left alone; a printed failure stays a failure."""
-    from pm5dof_bringup import launch
+    from pm5dof_graph import supervisor as supervision
 
-    monkeypatch.setattr(launch, "TEARDOWN_GRACE", 0.5)
+    monkeypatch.setattr(supervision, "TEARDOWN_GRACE", 0.5)
 
     def supervisor(directory, nodes):
         (directory / "logs").mkdir(parents=True)
-        result = launch.Supervisor(directory, dict(os.environ), quiet=True)
+        result = supervision.Supervisor(directory, dict(os.environ), quiet=True)
         for name, script in nodes.items():
             result.start(name, [sys.executable, "-c", script])
         return result
@@ -273,27 +274,28 @@ def test_two_runs_at_once_do_not_hear_each_other(tmp_path):
 
 
 def test_reserved_domains_exclude_each_other_across_processes():
-    """The test helpers reserve domains as the launcher does: two reservations never share an id, and a domain
-    held here is refused to another process (the flock), so concurrent test sessions and runs stay apart."""
-    from pm5dof_bringup.launch import reserve_domain
+    """The test helpers reserve domains as the launcher does (domain_coordinator): two reservations never share an
+    id, and a domain held here is refused to another process (its port is bound), so concurrent test sessions and
+    runs stay apart; released, it is free again."""
+    from pm5dof_graph.domains import reserve_domain
 
     first, held = reserve_domain(use_environment=False)
     second, other = reserve_domain(use_environment=False)
+    probe = ("import socket, sys; s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)\n"
+             "try:\n    s.bind(('', 32768 + int(sys.argv[1]))); print('free')\n"
+             "except OSError:\n    print('held')")
     try:
         assert first != second
-        probe = ("import fcntl, sys; h = open(sys.argv[1], 'w')\n"
-                 "try:\n    fcntl.flock(h, fcntl.LOCK_EX | fcntl.LOCK_NB); print('free')\n"
-                 "except OSError:\n    print('held')")
-        answer = subprocess.run([sys.executable, "-c", probe, held.name], capture_output=True, text=True, timeout=60)
+        answer = subprocess.run([sys.executable, "-c", probe, str(first)], capture_output=True, text=True, timeout=60)
         assert answer.stdout.strip() == "held"
     finally:
         held.close()
         other.close()
-    answer = subprocess.run([sys.executable, "-c", probe, held.name], capture_output=True, text=True, timeout=60)
+    answer = subprocess.run([sys.executable, "-c", probe, str(first)], capture_output=True, text=True, timeout=60)
     assert answer.stdout.strip() == "free"
     # the environment's id is taken as it is only when asked to
-    environment = {**os.environ, "ROS_DOMAIN_ID": "150"}  # outside the launcher's own range
-    code = ("from pm5dof_bringup.launch import DOMAIN_RANGE, reserve_domain; print(reserve_domain()[0], "
+    environment = {**os.environ, "ROS_DOMAIN_ID": "150"}  # outside the reserved range
+    code = ("from pm5dof_graph.domains import DOMAIN_RANGE, reserve_domain; print(reserve_domain()[0], "
             "reserve_domain(use_environment=False)[0] in DOMAIN_RANGE)")
     answer = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=environment, timeout=60)
     assert answer.stdout.split() == ["150", "True"], answer.stderr
@@ -304,7 +306,7 @@ def test_the_reserved_domains_ports_stay_below_the_ephemeral_range():
     below the range the kernel hands outbound sockets, or any socket on the machine can hold one and a run's
     nodes never discover each other (seen with domain 199). Twenty participants: a run's five nodes and a test's
     own, with room to spare."""
-    from pm5dof_bringup.launch import DOMAIN_RANGE
+    from pm5dof_graph.domains import DOMAIN_RANGE
 
     low = int(Path("/proc/sys/net/ipv4/ip_local_port_range").read_text().split()[0])
     highest = 7400 + 250 * max(DOMAIN_RANGE) + 11 + 2 * 20

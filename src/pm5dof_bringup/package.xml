@@ -7,6 +7,7 @@
   <maintainer email="maintainers@pm5dof.org">pm5dof maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>pm5dof_graph</exec_depend>
   <exec_depend>pm5dof_plant</exec_depend>
   <exec_depend>pm5dof_fk</exec_depend>
   <exec_depend>pm5dof_control</exec_depend>

@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <depend>pm5dof_msgs</depend>
+  <exec_depend>pm5dof_graph</exec_depend>
   <exec_depend>pm5dof_plant</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pm5dof_plant.model import COORDINATES
+from pm5dof_graph.topics import COORDINATES
 
-from .metrics import TOPIC, format_summary, summary
+from .metrics import format_summary, summary
 from .reader import BagError, read_run
 
 
@@ -67,13 +67,13 @@ def compare_table(results: list[dict], labels: list[str]) -> str:
 
 def write_csv(run, folder: Path, name: str) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
-    truth, reference = run[TOPIC["truth"]], run[TOPIC["reference"]]
+    truth, reference = run.by_name("truth"), run.by_name("reference")
     by_sample = {}
     for data, prefix, field in ((reference, "ref", "q"), (truth, "q", "q")):
         for k, values in zip(data.fields["sample"], data.fields[field]):
             by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(COORDINATES, values)})
-    for topic, prefix, field in ((TOPIC["estimate"], "est", "q"), (TOPIC["command"], "F", "force"),
-                                 (TOPIC["plant_input"], "N", "disturbance")):
+    for topic, prefix, field in (("estimate", "est", "q"), ("command", "F", "force"),
+                                 ("plant_input", "N", "disturbance")):
         if topic in run.topics:
             data = run[topic]
             names = COORDINATES if prefix == "est" else [str(i + 1) for i in range(5)] if prefix == "F" else COORDINATES

@@ -3,17 +3,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from pm5dof_plant.model import COORDINATES
+from pm5dof_graph import status
+from pm5dof_graph.topics import COORDINATES
 
 from .reader import Run
 
-TOPIC = {"reference": "/pm5dof/reference", "truth": "/pm5dof/truth", "estimate": "/pm5dof/estimate",
-         "command": "/pm5dof/command", "leg_state": "/pm5dof/leg_state", "clock": "/clock",
-         "diagnostics": "/pm5dof/diagnostics", "plant_input": "/pm5dof/plant_input"}
-
 
 def _by_sample(run: Run, name: str, field: str):
-    data = run[TOPIC[name]]
+    data = run.by_name(name)
     return data.fields["sample"], data.fields[field]
 
 
@@ -50,13 +47,13 @@ def estimation(run: Run) -> dict:
 def estimate_sources(run: Run) -> dict:
     """How many samples each method answered (``source`` of /pm5dof/estimate): with the dnn estimator, the
     samples the network flagged and Newton's method answered instead count as ``newton``."""
-    names, counts = np.unique(run[TOPIC["estimate"]].fields["source"], return_counts=True)
+    names, counts = np.unique(run.by_name("estimate").fields["source"], return_counts=True)
     return {str(name): int(count) for name, count in zip(names, counts)}
 
 
 def real_time_factor(run: Run) -> float:
     """Simulated time over the wall time between the first and last clock messages."""
-    clock = run[TOPIC["clock"]]
+    clock = run.by_name("clock")
     if len(clock) < 2:
         return float("nan")
     wall = (clock.receive_times[-1] - clock.receive_times[0]) / 1e9
@@ -69,7 +66,7 @@ def forces(run: Run) -> dict:
     samples, force = _by_sample(run, "command", "force")
     order = np.argsort(samples)
     force = force[order]
-    stamps = run[TOPIC["command"]].stamps[order] / 1e9
+    stamps = run.by_name("command").stamps[order] / 1e9
     rate = np.abs(np.diff(force, axis=0)) / np.diff(stamps)[:, None] if len(force) > 1 else np.zeros((0, 5))
     return {"rms": [float(v) for v in np.sqrt(np.mean(force ** 2, axis=0))],
             "roughness": [float(v) for v in (rate.mean(axis=0) if len(rate) else np.zeros(5))]}
@@ -80,9 +77,9 @@ def latencies(run: Run) -> dict:
     messages: plant (leg_state) -> fk (estimate) -> controller (command) -> plant (plant_input), and the whole
     cycle leg_state k -> leg_state k+1. Receive times are the recorder's, so they include its own lag."""
     def receive(name):
-        if TOPIC[name] not in run.topics:
+        if not run.has(name):
             return None
-        data = run[TOPIC[name]]
+        data = run.by_name(name)
         return dict(zip(data.fields["sample"].tolist(), data.receive_times.tolist()))
 
     legs, estimates, commands, inputs = (receive(n) for n in ("leg_state", "estimate", "command", "plant_input"))
@@ -103,20 +100,31 @@ def latencies(run: Run) -> dict:
 
 def summary(run: Run) -> dict:
     result = {"path": str(run.path), "partial": run.partial, "problems": run.problems,
-              "samples": int(len(run[TOPIC["truth"]])), "tracking": tracking(run),
+              "samples": int(len(run.by_name("truth"))), "tracking": tracking(run),
               "real_time_factor": real_time_factor(run)}
-    if TOPIC["estimate"] in run.topics:
+    if run.has("estimate"):
         result["estimation"] = estimation(run)
         result["estimate_sources"] = estimate_sources(run)
-    if TOPIC["command"] in run.topics:
+    if run.has("command"):
         result["forces"] = forces(run)
-        result["controllers"] = sorted(set(run[TOPIC["command"]].fields["controller"].tolist()))
+        result["controllers"] = sorted(set(run.by_name("command").fields["controller"].tolist()))
     result["latency_ms"] = latencies(run)
-    if TOPIC["diagnostics"] in run.topics:
-        diagnostics = run[TOPIC["diagnostics"]].fields
-        result["diagnostics"] = {key: (diagnostics[key][-1].item() if hasattr(diagnostics[key][-1], "item")
-                                       else diagnostics[key][-1])
-                                 for key in ("status", "mode", "late_commands", "missing_commands", "rejected_commands")}
+    if run.has("diagnostics"):
+        result["diagnostics"] = final_diagnostics(run)
+    return result
+
+
+def final_diagnostics(run: Run) -> dict:
+    """The plant's last report: status (its name), reason, mode and the realtime and refusal counts. A bag of
+    an earlier version (status a free string, no reason) reads the same way."""
+    fields = run.by_name("diagnostics").fields
+    last = {key: (values[-1].item() if hasattr(values[-1], "item") else values[-1]) for key, values in fields.items()}
+    state = last["status"]
+    reason = last.get("reason", "")
+    if isinstance(state, int):
+        state = status.NAMES.get(state, f"unknown status {state}")
+    result = {"status": state, "reason": reason}
+    result.update({key: last[key] for key in ("mode", "late_commands", "missing_commands", "rejected_commands")})
     return result
 
 
@@ -126,7 +134,8 @@ def format_summary(result: dict) -> str:
                  f"controller(s): {', '.join(result.get('controllers', []))}")
     if "diagnostics" in result:
         d = result["diagnostics"]
-        lines.append(f"plant: {d['status']} ({d['mode']}); late {d['late_commands']}, missing {d['missing_commands']}, "
+        state = f"{d['status']}: {d['reason']}" if d.get("reason") else d["status"]
+        lines.append(f"plant: {state} ({d['mode']}); late {d['late_commands']}, missing {d['missing_commands']}, "
                      f"refused {d['rejected_commands']}")
     if result.get("estimate_sources"):
         sources = result["estimate_sources"]

@@ -6,15 +6,14 @@ from pathlib import Path
 
 import numpy as np
 
-from pm5dof_plant.model import COORDINATES
+from pm5dof_graph.topics import COORDINATES
 
-from .metrics import TOPIC
 
 UNITS = ("m", "m", "m", "rad", "rad")
 
 
-def _series(run, topic, field):
-    data = run[topic]
+def _series(run, name, field):
+    data = run.by_name(name)
     order = np.argsort(data.fields["sample"]) if "sample" in data.fields else np.argsort(data.stamps)
     return data.stamps[order] / 1e9, data.fields[field][order]
 
@@ -38,11 +37,11 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
 
     # tracking of each coordinate against the leading signal
     figure, axes = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
-    t_ref, reference = _series(runs[0], TOPIC["reference"], "q")
+    t_ref, reference = _series(runs[0], "reference", "q")
     for i, axis in enumerate(axes):
         axis.plot(t_ref, reference[:, i], "k--", linewidth=1.2, label="LS (leading signal)")
         for run, label in zip(runs, labels):
-            t, q = _series(run, TOPIC["truth"], "q")
+            t, q = _series(run, "truth", "q")
             axis.plot(t, q[:, i], linewidth=0.9, label=label)
         axis.set_ylabel(f"{COORDINATES[i]} ({UNITS[i]})")
     axes[0].legend(fontsize=7, loc="upper right")
@@ -52,8 +51,8 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
     # tracking errors
     figure, axes = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
     for run, label in zip(runs, labels):
-        t, q = _series(run, TOPIC["truth"], "q")
-        _, q_d = _series(run, TOPIC["reference"], "q")
+        t, q = _series(run, "truth", "q")
+        _, q_d = _series(run, "reference", "q")
         n = min(len(q), len(q_d))
         for i, axis in enumerate(axes):
             axis.plot(t[:n], q[:n, i] - q_d[:n, i], linewidth=0.8, label=label)
@@ -67,9 +66,9 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
     figure, axes = plt.subplots(len(runs), 2, figsize=(11, 2.6 * len(runs)), squeeze=False,
                                 gridspec_kw={"width_ratios": [3, 1]})
     for row, (run, label) in enumerate(zip(runs, labels)):
-        if TOPIC["command"] not in run.topics:
+        if not run.has("command"):
             continue
-        t, force = _series(run, TOPIC["command"], "force")
+        t, force = _series(run, "command", "force")
         window = (t >= t[len(t) // 2]) & (t <= t[len(t) // 2] + 0.05)
         for leg in range(5):
             axes[row][0].plot(t, force[:, leg], linewidth=0.6, label=f"F{leg + 1}")
@@ -82,9 +81,9 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
     save(figure, "forces.png")
 
     # the disturbance over the first second
-    if TOPIC["plant_input"] in runs[0].topics:
+    if runs[0].has("plant_input"):
         figure, axis = plt.subplots(figsize=(8, 3))
-        t, noise = _series(runs[0], TOPIC["plant_input"], "disturbance")
+        t, noise = _series(runs[0], "plant_input", "disturbance")
         first = t <= 1.0
         for i in range(3):
             axis.plot(t[first], noise[first, i], linewidth=0.5, label=f"N_{COORDINATES[i]}")
@@ -96,9 +95,9 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
     # FK estimate error
     figure, axis = plt.subplots(figsize=(8, 3))
     for run, label in zip(runs, labels):
-        if TOPIC["estimate"] in run.topics:
-            t, estimate = _series(run, TOPIC["estimate"], "q")
-            _, truth = _series(run, TOPIC["truth"], "q")
+        if run.has("estimate"):
+            t, estimate = _series(run, "estimate", "q")
+            _, truth = _series(run, "truth", "q")
             n = min(len(estimate), len(truth))
             axis.semilogy(t[:n], np.linalg.norm(estimate[:n, :3] - truth[:n, :3], axis=1) + 1e-18, linewidth=0.6,
                           label=label)
@@ -110,7 +109,7 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
     # loop timing: the cycle between consecutive samples, wall clock
     figure, axis = plt.subplots(figsize=(8, 3))
     for run, label in zip(runs, labels):
-        data = run[TOPIC["leg_state"]]
+        data = run.by_name("leg_state")
         cycle = np.diff(np.sort(data.receive_times)) / 1e6
         if len(cycle):
             axis.hist(cycle, bins=100, range=(0, max(3.0, float(np.percentile(cycle, 99)))), histtype="step",

@@ -2,7 +2,9 @@
 
 ``read_run(path)`` takes a bag folder (rosbag2 layout) or an ``.mcap`` file and returns a :class:`Run` with one
 :class:`TopicData` per topic: the decoded fields stacked by message, the stamps, and the recorder's receive
-times. The MCAP is read as a stream of records, so a file without its summary (a recorder killed mid-run)
+times. Every topic is decoded by the bag's own ``ros2msg`` schema: by ``pm5dof_graph.codec`` where its fields
+allow (the graph's types, and e.g. ``std_msgs/msg/String``), else by ``mcap_ros2``'s decoder (nested messages,
+sequences: the fields then hold the decoded values as objects). The MCAP is read as a stream of records, so a file without its summary (a recorder killed mid-run)
 is read up to its last complete chunk; the run is then marked ``partial`` with the reason.
 """
 from __future__ import annotations
@@ -16,7 +18,8 @@ import yaml
 from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
 
-from pm5dof_plant import wire
+from pm5dof_graph import codec
+from pm5dof_graph.topics import DEFAULT_NAMESPACE, resolve
 
 
 class BagError(ValueError):
@@ -50,6 +53,22 @@ class Run:
             raise KeyError(f"{self.path}: no messages on {topic} (topics: {', '.join(self.topics) or 'none'})")
         return self.topics[topic]
 
+    @property
+    def namespace(self) -> str:
+        """The graph's namespace the run was recorded in (``/pm5dof`` unless ``--namespace`` said otherwise)."""
+        return self.custom_data.get("namespace") or DEFAULT_NAMESPACE
+
+    def topic(self, name: str) -> str:
+        """The recorded topic of a table entry of ``pm5dof_graph.topics`` (``leg_state`` -> ``/pm5dof/leg_state``)."""
+        return resolve(name, self.namespace)
+
+    def by_name(self, name: str) -> TopicData:
+        """``run[run.topic(name)]``."""
+        return self[self.topic(name)]
+
+    def has(self, name: str) -> bool:
+        return self.topic(name) in self.topics
+
 
 def _mcap_file(path: Path) -> tuple[Path, dict]:
     if path.is_file():
@@ -70,6 +89,48 @@ def _mcap_file(path: Path) -> tuple[Path, dict]:
     return files[0], metadata
 
 
+class _Decoder:
+    """Bytes -> dict of field values by a schema: the codec where it can, mcap_ros2's decoder otherwise."""
+
+    def __init__(self, schema):
+        text = schema.data.decode("utf-8", errors="replace")
+        try:
+            self.layout = codec.layout_from_schema(text)
+            self.fields, self.fast = [name for name, _ in self.layout], True
+        except codec.UnsupportedType:
+            from mcap_ros2.decoder import DecoderFactory
+
+            self.layout, self.fast = None, False
+            self._decode = DecoderFactory().decoder_for("cdr", schema)
+            self.fields = _schema_field_names(text)
+        self.type_name = schema.name
+
+    def __call__(self, data: bytes) -> dict:
+        if self.fast:
+            return codec.decode(self.type_name, data, self.layout)
+        message = self._decode(data)
+        return {name: getattr(message, name, None) for name in self.fields}
+
+
+def decoder_for(schema) -> _Decoder:
+    return _Decoder(schema)
+
+
+def _schema_field_names(text: str) -> list[str]:
+    names = []
+    for line in text.split("=" * 80)[0].splitlines():
+        parts = line.split("#", 1)[0].split()
+        if len(parts) >= 2 and "=" not in parts[1] and not (len(parts) > 2 and parts[2].startswith("=")):
+            names.append(parts[1])
+    return names
+
+
+def _object_array(values: list) -> np.ndarray:
+    array = np.empty(len(values), dtype=object)
+    array[:] = values
+    return array
+
+
 def read_run(path, keep_raw: bool = False) -> Run:
     path = Path(path)
     mcap_path, metadata = _mcap_file(path)
@@ -84,12 +145,18 @@ def read_run(path, keep_raw: bool = False) -> Run:
         reader = NonSeekingReader(stream, validate_crcs=True)
         try:
             for schema, channel, message in reader.iter_messages(log_time_order=False):
-                type_name = schema.name if schema is not None else ""
-                if channel.message_encoding != "cdr" or type_name not in wire.SPECS:
+                if channel.topic not in collected:
+                    if channel.message_encoding != "cdr" or schema is None or schema.encoding != "ros2msg":
+                        problems.append(f"{channel.topic}: skipped, not CDR with a ros2msg schema "
+                                        f"({channel.message_encoding}, {schema.encoding if schema else 'no schema'})")
+                        collected[channel.topic] = None
+                        continue
+                    collected[channel.topic] = {"type": schema.name, "decode": decoder_for(schema), "messages": [],
+                                                "stamps": [], "receive": [], "raw": []}
+                entry = collected[channel.topic]
+                if entry is None:
                     continue
-                entry = collected.setdefault(channel.topic, {"type": type_name, "messages": [], "stamps": [],
-                                                             "receive": [], "raw": []})
-                entry["messages"].append(wire.decode(type_name, message.data))
+                entry["messages"].append(entry["decode"](message.data))
                 entry["stamps"].append(message.publish_time)
                 entry["receive"].append(message.log_time)
                 if keep_raw:
@@ -97,16 +164,17 @@ def read_run(path, keep_raw: bool = False) -> Run:
         except (McapError, EOFError, ValueError, OSError) as exc:
             problems.append(f"{mcap_path.name} ends early or is damaged ({type(exc).__name__}: {exc}); "
                             "read what was before it")
+    collected = {topic: entry for topic, entry in collected.items() if entry is not None}
     if not collected and problems:
         raise BagError(f"{mcap_path}: nothing readable: {problems[0]}")
     topics = {}
     for topic, entry in collected.items():
         fields = {}
-        for name, _ in wire.SPECS[entry["type"]]:
+        for name in entry["decode"].fields:
             values = [m[name] for m in entry["messages"]]
-            if name == "header":
+            if name == "header" and entry["decode"].fast:
                 values = [v[0] for v in values]
-            fields[name] = np.array(values)
+            fields[name] = np.array(values) if entry["decode"].fast else _object_array(values)
         topics[topic] = TopicData(topic, entry["type"], np.array(entry["stamps"], dtype=np.int64),
                                   np.array(entry["receive"], dtype=np.int64), fields, entry["raw"])
     if custom.get("complete") == "false":

@@ -12,66 +12,72 @@ import json
 import sys
 import time
 
-from pm5dof_plant import graph, wire
+from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph.node import START_TIMEOUT, GraphNode, ParameterError, ParamSpec
+from pm5dof_graph.topics import PER_SAMPLE
 
 from .writer import BagWriter, qos_yaml
 
-PER_SAMPLE = ("reference", "leg_state", "estimate", "truth", "command", "plant_input", "clock")
 # In realtime mode the FK and the controller answer only the newest sample: fewer messages, by design.
 ANSWERS = ("estimate", "command")
 SPECS = (
-    graph.ParamSpec("output", "", "folder of the bag to write (must not exist or be empty)"),
-    graph.ParamSpec("run_info", "{}", "JSON object stored in the bag metadata (custom_data)"),
-    graph.ParamSpec("finish_timeout", 10.0, "seconds to wait for the last messages after the plant's end",
+    ParamSpec("output", "", "folder of the bag to write (must not exist or be empty)"),
+    ParamSpec("run_info", "{}", "JSON object stored in the bag metadata (custom_data)"),
+    ParamSpec("finish_timeout", 10.0, "seconds to wait for the last messages after the plant's end",
                     minimum=0.0, maximum=600.0),
-    graph.START_TIMEOUT,
+    START_TIMEOUT,
 )
 
 
-class RecorderNode(graph.GraphNode):
+class RecorderNode(GraphNode):
     def __init__(self):
         super().__init__("recorder", SPECS)
         p = self.params
         if not p["output"]:
-            raise graph.ParameterError("recorder: parameter 'output' (the bag folder) is required")
+            raise ParameterError("recorder: parameter 'output' (the bag folder) is required")
         try:
             run_info = json.loads(p["run_info"])
             if not isinstance(run_info, dict):
                 raise ValueError("not an object")
         except ValueError as exc:
-            raise graph.ParameterError(f"recorder: parameter 'run_info' must be a JSON object: {exc}") from exc
+            raise ParameterError(f"recorder: parameter 'run_info' must be a JSON object: {exc}") from exc
         self.bag = BagWriter(p["output"])
         self.bag.custom_data.update({key: value if isinstance(value, str) else json.dumps(value)
                                      for key, value in run_info.items()})
-        for name in graph.RECORDED:
-            topic, type_name = graph.TOPICS[name]
-            qos = graph.qos_for(name)
+        self.bag.custom_data.setdefault("namespace", self.get_namespace())
+        self.recorded = {}  # table name -> the absolute topic the bag records it under
+        for name in topics.RECORDED:
+            relative, type_name = topics.TOPICS[name]
+            topic = self.resolve_topic_name(relative)
+            self.recorded[name] = topic
+            qos = topics.qos_for(name)
             durability = "transient_local" if name == "diagnostics" else "volatile"
             self.bag.add_topic(topic, type_name, qos_yaml("reliable", durability, qos.depth))
-            self.create_subscription(graph.message_class(type_name), topic, self.writer_for(name, topic), qos, raw=True)
+            self.create_subscription(topics.message_class(type_name), relative, self.writer_for(name, topic), qos,
+                                     raw=True)
         self.bag.write_metadata(complete=False)
-        self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
-                                    publishers={graph.TOPICS[name][0]: 1 for name in PER_SAMPLE})
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), timeout=p["start_timeout"],
+                                        publishers={topics.topic_name(name): 1 for name in PER_SAMPLE})
         self.finish_timeout = p["finish_timeout"]
         self.expected = None
         self.realtime = False
         self.finish_deadline = None
-        self.status = "starting"
+        self.status, self.reason = status.STARTING, ""
 
     def writer_for(self, name, topic):
         def write(data: bytes) -> None:
-            self.bag.write(topic, data, time.time_ns(), wire.stamp_of(data))
+            self.bag.write(topic, data, time.time_ns(), codec.stamp_of(data))
             if name == "diagnostics":
-                message = wire.decode(graph.TOPICS["diagnostics"][1], data)
-                self.status = message["status"]
-                if self.status not in ("starting", "running") and self.expected is None:
+                message = codec.decode(topics.type_name("diagnostics"), data)
+                self.status, self.reason = message["status"], message["reason"]
+                if status.ended(self.status) and self.expected is None:
                     self.expected = message["samples"]
                     self.realtime = message["mode"] == "realtime"
                     self.finish_deadline = time.monotonic() + self.finish_timeout
         return write
 
     def counts(self) -> dict[str, int]:
-        return {name: self.bag.topics[graph.TOPICS[name][0]]["count"] for name in PER_SAMPLE}
+        return {name: self.bag.topics[self.recorded[name]]["count"] for name in PER_SAMPLE}
 
     def poll(self) -> None:
         self.gate.poll()
@@ -89,10 +95,11 @@ class RecorderNode(graph.GraphNode):
             if short:
                 print(f"recorder: after {self.finish_timeout:g} s still missing messages of {self.expected} samples: "
                       f"{short}", file=sys.stderr, flush=True)
-            self.finalise(complete=not short and self.status == "finished")
+            self.finalise(complete=not short and self.status == status.FINISHED)
 
-    def finalise(self, complete: bool) -> None:
-        self.bag.custom_data["status"] = self.status
+    def finalise(self, complete: bool, note: str = "") -> None:
+        self.bag.custom_data["status"] = status.NAMES.get(self.status, str(self.status))
+        self.bag.custom_data["reason"] = "; ".join(part for part in (self.reason, note) if part)
         self.bag.close(complete=complete)
         print(f"recorder: wrote {self.bag.folder} ({sum(self.counts().values())} per-sample messages, "
               f"{'complete' if complete else 'INCOMPLETE'})", flush=True)
@@ -100,8 +107,7 @@ class RecorderNode(graph.GraphNode):
         self.exit_code = 0 if complete else 3
 
     def on_interrupt(self) -> None:
-        self.status = f"{self.status}; recorder interrupted"
-        self.finalise(complete=False)
+        self.finalise(complete=False, note="recorder interrupted")
 
     def close(self) -> None:
         if not self.bag.closed:
@@ -109,7 +115,7 @@ class RecorderNode(graph.GraphNode):
 
 
 def main(args=None) -> int:
-    return graph.run_node(RecorderNode, args)
+    return spin.run_node(RecorderNode, args)
 
 
 if __name__ == "__main__":

@@ -10,13 +10,13 @@ import sys
 from pm5dof_bag.recorder import RecorderNode
 from pm5dof_control.node import ControllerNode
 from pm5dof_fk.node import FkNode
-from pm5dof_plant import graph
+from pm5dof_graph import spin
 from pm5dof_plant.node import PlantNode
 from pm5dof_trajectory.node import TrajectoryNode
 
 
 def main(args=None) -> int:
-    return graph.run_nodes([RecorderNode, PlantNode, FkNode, ControllerNode, TrajectoryNode], args)
+    return spin.run_nodes([RecorderNode, PlantNode, FkNode, ControllerNode, TrajectoryNode], args)
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -23,24 +24,55 @@ from pathlib import Path
 import numpy as np
 
 from pm5dof_bag.analyze import compare_table
-from pm5dof_bag.metrics import TOPIC, aligned, summary
+from pm5dof_bag.metrics import aligned, summary
 from pm5dof_bag.plots import plot_runs
-from pm5dof_bag.reader import read_run
+from pm5dof_bag.reader import BagError, read_run
+from pm5dof_bringup.launch import git_commit
 
 CONTROLLERS = ("pd", "feedforward", "computed_torque")
 SWEEP_MULTIPLES = (1.0, 1.5, 2.0, 2.5)  # omega / (2 pi); why: the sweep's README
 
 
 def run(out: Path, args, *arguments: str):
-    """One recorded run through the launcher; returns its Run (raises with the launcher's output on failure)."""
-    if not (out / "bag" / "metadata.yaml").exists():
-        command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
-        if not args.separate:
-            command.append("--composed")
-        result = subprocess.run(command, capture_output=True, text=True)
-        if result.returncode != 0:
-            raise RuntimeError(f"run {out} failed:\n{result.stdout[-2000:]}\n{result.stderr[-2000:]}")
+    """One recorded run through the launcher; returns its Run (raises with the launcher's output on failure).
+
+    A run already in ``out`` is reused only when it is the same run (``reuse_problem``); otherwise it is removed
+    and run again, so a killed, failed or outdated run never feeds the figures."""
+    arguments = [*arguments, *([] if args.separate else ["--composed"])]
+    if out.exists():
+        problem = reuse_problem(out, arguments)
+        if problem is None:
+            return read_run(out / "bag")
+        print(f"rerunning {out}: {problem}", file=sys.stderr)
+        shutil.rmtree(out)
+    command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"run {out} failed:\n{result.stdout[-2000:]}\n{result.stderr[-2000:]}")
     return read_run(out / "bag")
+
+
+def reuse_problem(out: Path, arguments: list[str]) -> str | None:
+    """None if the run in ``out`` can stand for a new one with ``arguments``: its ``run.json`` names this commit
+    (a clean tree's), the same launcher arguments, and its bag is complete; else why not."""
+    try:
+        info = json.loads((out / "run.json").read_text())
+    except (OSError, ValueError) as exc:
+        return f"no readable run.json ({exc})"
+    commit = git_commit()
+    if commit.endswith("-dirty") or commit == "unknown":
+        return f"the working tree's code is not a commit ({commit})"
+    if info.get("git_commit") != commit:
+        return f"recorded at commit {info.get('git_commit')}, the code is at {commit}"
+    if info.get("arguments") != arguments:
+        return f"recorded with arguments {info.get('arguments')}, asked for {arguments}"
+    try:
+        recorded = read_run(out / "bag")
+    except BagError as exc:
+        return f"its bag is not readable ({exc})"
+    if recorded.partial:
+        return "its bag is incomplete: " + "; ".join(recorded.problems)
+    return None
 
 
 def command_line(experiment: str, args) -> str:
@@ -58,10 +90,10 @@ def legs_figure(runs, labels, path: Path) -> None:
 
     figure, axes = plt.subplots(2, len(runs), figsize=(6 * len(runs), 6), squeeze=False)
     for column, (run_, label) in enumerate(zip(runs, labels)):
-        legs = run_[TOPIC["leg_state"]]
+        legs = run_.by_name("leg_state")
         order = np.argsort(legs.fields["sample"])
         t = legs.stamps[order] / 1e9
-        command = run_[TOPIC["command"]]
+        command = run_.by_name("command")
         corder = np.argsort(command.fields["sample"])
         for leg in range(5):
             axes[0][column].plot(t, legs.fields["length"][order, leg], label=f"l{leg + 1}")
@@ -91,10 +123,10 @@ def validation(args) -> str:
 
     mechanism = Mechanism()
     for run_, label, result in zip(runs, labels, results):
-        legs, command = run_[TOPIC["leg_state"]], run_[TOPIC["command"]]
+        legs, command = run_.by_name("leg_state"), run_.by_name("command")
         last_legs = legs.fields["length"][np.argmax(legs.fields["sample"])]
         last_force = command.fields["force"][np.argmax(command.fields["sample"])]
-        target = run_[TOPIC["reference"]].fields["q"][np.argmax(run_[TOPIC["reference"]].fields["sample"])]
+        target = run_.by_name("reference").fields["q"][np.argmax(run_.by_name("reference").fields["sample"])]
         holding = mechanism.holding_forces(target)
         rows.append(f"| {label} | {np.array2string(last_legs, precision=4)} | {np.array2string(last_force, precision=1)} | "
                     f"{np.array2string(holding, precision=1)} | {result['tracking']['z']['max']:.3e} |")
@@ -200,7 +232,7 @@ def _sweep_figure(data, path):
 
 def fk(args) -> str:
     """Section 5.1: FK accuracy in Table 3's format and timing along the Fig. 8 motion (the repo's benchmarks)."""
-    from pm5dof_plant.config import config_dir
+    from pm5dof_graph.params import config_dir
 
     folder = args.out / "fk"
     benchmarks = config_dir().parent / "benchmarks"

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pm5dof_plant.config import Field, config_path, read_params_file, validate_section
+from pm5dof_graph.params import Field, config_path, read_params_file, validate_section
 from pm5dof_plant.friction import limb_friction
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import FrictionParameters

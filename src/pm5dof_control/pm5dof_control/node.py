@@ -8,29 +8,30 @@ from __future__ import annotations
 
 import sys
 
-from pm5dof_plant import graph, wire
+from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParamSpec, mode_spec
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import load_mechanism, load_plant
-
-from .laws import CONTROLLERS, Sample, load_control, make_law
 from pm5dof_plant.scenario import load_scenario
 
-TOPIC = {name: graph.TOPICS[name][0] for name in graph.TOPICS}
-TYPE = {name: graph.TOPICS[name][1] for name in graph.TOPICS}
+from .laws import CONTROLLERS, Sample, load_control, make_law
+
+TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
+TYPE = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
 
 
 def specs(control):
     return (
-        graph.ParamSpec("controller", control.controller, "control law (eqs. 32-34); settable at runtime",
+        ParamSpec("controller", control.controller, "control law (eqs. 32-34); settable at runtime",
                         choices=CONTROLLERS, read_only=False),
-        graph.ParamSpec("kp", control.kp, "position gain Kp", minimum=0.0, maximum=1e9),
-        graph.ParamSpec("kv", control.kv, "velocity gain Kv", minimum=0.0, maximum=1e9),
-        graph.ParamSpec("scenario", "case2", "scenario of config/scenarios.yaml: is friction compensated"),
-        graph.mode_spec("lockstep: answer every sample in order; realtime: only the newest"),
-        graph.WITH_RECORDER,
-        graph.START_TIMEOUT,
-        graph.MECHANISM_CONFIG,
-        graph.ParamSpec("control_config", "", "path of a control params file; empty: config/control.yaml"),
+        ParamSpec("kp", control.kp, "position gain Kp", minimum=0.0, maximum=1e9),
+        ParamSpec("kv", control.kv, "velocity gain Kv", minimum=0.0, maximum=1e9),
+        ParamSpec("scenario", "case2", "scenario of config/scenarios.yaml: is friction compensated"),
+        mode_spec("lockstep: answer every sample in order; realtime: only the newest"),
+        WITH_RECORDER,
+        START_TIMEOUT,
+        ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
+        ParamSpec("control_config", "", "path of a control params file; empty: config/control.yaml"),
     )
 
 
@@ -43,7 +44,7 @@ def specs_from_config(node) -> tuple:
     return specs(node.control_settings)
 
 
-class ControllerNode(graph.GraphNode):
+class ControllerNode(GraphNode):
     def __init__(self):
         super().__init__("controller", specs_from_config)
         p, control = self.params, self.control_settings
@@ -54,35 +55,33 @@ class ControllerNode(graph.GraphNode):
         self.laws = {name: make_law(name, self.mechanism, p["kp"], p["kv"], compensated) for name in CONTROLLERS}
         self.law = self.laws[p["controller"]]
         self.references, self.legs, self.estimates = {}, {}, {}
-        self.publisher = self.create_publisher(graph.message_class(TYPE["command"]), TOPIC["command"], graph.STREAM_QOS)
+        self.publisher = self.create_publisher(topics.message_class(TYPE["command"]), TOPIC["command"], topics.stream_qos())
         for name, store in (("reference", self.references), ("leg_state", self.legs), ("estimate", self.estimates)):
-            qos = graph.STREAM_QOS if (name == "reference" or p["mode"] == "lockstep") else graph.NEWEST_QOS
-            self.create_subscription(graph.message_class(TYPE[name]), TOPIC[name], self.receiver(name, store),
+            qos = topics.stream_qos() if (name == "reference" or p["mode"] == "lockstep") else topics.newest_qos()
+            self.create_subscription(topics.message_class(TYPE[name]), TOPIC[name], self.receiver(name, store),
                                      qos, raw=True)
-        self.create_subscription(graph.message_class(TYPE["diagnostics"]), TOPIC["diagnostics"],
-                                 self.on_diagnostics, graph.LATCHED_QOS, raw=True)
-        self.gate = graph.StartGate(
-            self, graph.Readiness(self), timeout=p["start_timeout"],
+        self.create_subscription(topics.message_class(TYPE["diagnostics"]), TOPIC["diagnostics"],
+                                 self.on_diagnostics, topics.latched_qos(), raw=True)
+        self.gate = handshake.StartGate(
+            self, handshake.Readiness(self), timeout=p["start_timeout"],
             publishers={TOPIC["reference"]: 1, TOPIC["leg_state"]: 1, TOPIC["estimate"]: 1},
             subscribers={TOPIC["command"]: 1 + int(p["with_recorder"])})
         self.next_sample = 0
         self.realtime = p["mode"] == "realtime"
         self.pruned = 0
 
-    def on_set_parameters(self, parameters):
-        result = super().on_set_parameters(parameters)
-        if result.successful:
-            for parameter in parameters:
-                if parameter.name == "controller":
-                    self.law = self.laws[parameter.value]  # acts from the next command computed
-                    self.get_logger().info(f"controller switched to {parameter.value} from sample {self.next_sample}")
-        return result
+    def on_parameters_set(self, parameters) -> None:
+        """A new law, validated by the on-set callback (GraphNode), acts from the next command computed."""
+        for parameter in parameters:
+            if parameter.name == "controller":
+                self.law = self.laws[parameter.value]
+                self.get_logger().info(f"controller switched to {parameter.value} from sample {self.next_sample}")
 
     def receiver(self, name, store):
         type_name = TYPE[name]
 
         def receive(data: bytes) -> None:
-            message = wire.decode(type_name, data)
+            message = codec.decode(type_name, data)
             if message["sample"] < self.next_sample:
                 return  # an estimate for a sample already answered (the law did not need it)
             store[message["sample"]] = message
@@ -105,7 +104,7 @@ class ControllerNode(graph.GraphNode):
             if estimate is not None:
                 sample.q_hat, sample.qd_hat = estimate["q"], estimate["qd"]
             force = self.law.compute(sample)
-            self.publisher.publish(wire.encode(TYPE["command"], dict(
+            self.publisher.publish(codec.encode(TYPE["command"], dict(
                 header=legs["header"], sample=k, force=force, controller=self.law.name)))
             k += 1
             self.next_sample = k
@@ -116,7 +115,7 @@ class ControllerNode(graph.GraphNode):
             self.pruned = self.next_sample
 
     def on_diagnostics(self, data: bytes) -> None:
-        if wire.decode(TYPE["diagnostics"], data)["status"] not in ("starting", "running"):
+        if status.ended(codec.decode(TYPE["diagnostics"], data)["status"]):
             self.done = True
 
     def poll(self) -> None:
@@ -124,7 +123,7 @@ class ControllerNode(graph.GraphNode):
 
 
 def main(args=None) -> int:
-    return graph.run_node(ControllerNode, args)
+    return spin.run_node(ControllerNode, args)
 
 
 if __name__ == "__main__":

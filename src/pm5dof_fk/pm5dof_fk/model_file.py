@@ -43,7 +43,7 @@ def load_model(path=None, mechanism=None) -> tuple[NumpyNetwork, dict]:
     path = Path(path) if path is not None else DEFAULT_MODEL
     if not path.exists():
         raise ModelFileError(f"{path}: no forward-kinematics model here; train one with "
-                             "`python -m pm5dof_fk.training --out <file>` or use the shipped one")
+                             "`python -m pm5dof_fk_training.training --out <file>` or use the shipped one")
     try:
         body = json.loads(path.read_text())
     except (OSError, ValueError) as exc:

@@ -5,7 +5,7 @@ input is the five leg lengths, the output the pose q. Data: poses uniform in the
 by the model's inverse kinematics (``make_dataset``).
 
 Inference does not need torch: ``NumpyNetwork`` evaluates the same weights with numpy (a few microseconds),
-so the FK node imports no torch.
+so the FK node imports no torch (training, with torch, is the package pm5dof_fk_training).
 """
 from __future__ import annotations
 
@@ -168,21 +168,3 @@ class NumpyNetwork:
             return output.copy(), bool(inside[0] == 1.0)
 
         return evaluate
-
-
-def torch_network(hidden=PAPER_HIDDEN):
-    """The same architecture as a torch module (float64), for training."""
-    import torch
-
-    layers, width = [], 5
-    for size in hidden:
-        layers += [torch.nn.Linear(width, size), torch.nn.Tanh()]
-        width = size
-    layers.append(torch.nn.Linear(width, 5))
-    return torch.nn.Sequential(*layers).double()
-
-
-def numpy_from_torch(module, normalisation: Normalisation) -> NumpyNetwork:
-    linear = [layer for layer in module if hasattr(layer, "weight")]
-    return NumpyNetwork([l.weight.detach().cpu().numpy().copy() for l in linear],
-                        [l.bias.detach().cpu().numpy().copy() for l in linear], normalisation)

@@ -160,18 +160,17 @@ class VirtualMachineFunction:
                 for r, shape in zip(results, self._shapes)]
 
 
-_FUNCTIONS: dict | None = None
+_SHARED: dict | None = None  # the immutable part, built once per process: the CasADi functions and the library
 
 
-def functions() -> dict:
-    """Name (without the ``pm5dof_`` prefix) -> callable, compiled where possible. Built once per process."""
-    global _FUNCTIONS, _BACKEND_REASON
-    if _FUNCTIONS is not None:
-        return _FUNCTIONS
+def _shared() -> dict:
+    """The CasADi functions and the loaded library (or None and the reason): what every workspace shares."""
+    global _SHARED, _BACKEND_REASON
+    if _SHARED is not None:
+        return _SHARED
     symbolic_functions = symbolic.build_functions()
-    use_vm = os.environ.get("PM5DOF_BACKEND", "compiled") == "casadi"
     library = None
-    if use_vm:
+    if os.environ.get("PM5DOF_BACKEND", "compiled") == "casadi":
         _BACKEND_REASON = "PM5DOF_BACKEND=casadi"
     else:
         try:
@@ -180,17 +179,28 @@ def functions() -> dict:
         except (RuntimeError, OSError) as exc:
             _BACKEND_REASON = f"CasADi virtual machine: {exc}"
             _log.warning("falling back to CasADi's virtual machine (slower): %s", exc)
+    _SHARED = {"functions": symbolic_functions, "library": library}
+    return _SHARED
+
+
+def functions() -> dict:
+    """A workspace: name (without the ``pm5dof_`` prefix) -> callable, compiled where possible.
+
+    As pinocchio separates a model from its data: the generated code and the library are loaded once per
+    process, and each call returns callables with buffers of their own (inputs, outputs, work arrays), so two
+    Mechanism or Plant instances, or two threads with one each, never write into each other's buffers."""
+    shared = _shared()
+    library = shared["library"]
     table = {}
-    for function in symbolic_functions:
+    for function in shared["functions"]:
         short = function.name().removeprefix("pm5dof_")
         table[short] = CompiledFunction(library, function) if library is not None else VirtualMachineFunction(function)
-    _FUNCTIONS = table
     return table
 
 
 def backend() -> str:
     """Which evaluation backend the model uses, and why."""
-    functions()
+    _shared()
     return _BACKEND_REASON
 
 

@@ -10,11 +10,11 @@ import os
 
 import casadi as ca
 import numpy as np
+from pm5dof_graph.topics import COORDINATES  # the messages' convention, re-exported here
 
 from . import compiled, symbolic
 from .parameters import Limits, MechanismParameters, load_mechanism
 
-COORDINATES = ("x", "y", "z", "alpha", "beta")
 _ZERO5 = np.zeros(5)
 
 

@@ -17,30 +17,33 @@ import time
 
 import numpy as np
 
-from . import graph, wire
+from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph.node import START_TIMEOUT, GraphNode, ParamSpec, mode_spec
+
 from .disturbance import CuttingDisturbance
 from .model import Mechanism
 from .parameters import load_mechanism, load_plant
 from .plant import Plant
 
 SPECS = (
-    graph.mode_spec("lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz"),
-    graph.ParamSpec("scenario", "case2", "a scenario of config/scenarios.yaml (initial pose, friction, disturbance)"),
-    graph.ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
-    graph.ParamSpec("seed", -1, "disturbance seed; -1 takes config/plant.yaml disturbance.seed", minimum=-1),
-    graph.ParamSpec("command_timeout", 5.0, "lockstep: seconds to wait for a command before giving up",
+    mode_spec("lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz"),
+    ParamSpec("scenario", "case2", "a scenario of config/scenarios.yaml (initial pose, friction, disturbance)"),
+    ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
+    ParamSpec("seed", -1, "disturbance seed; -1 takes config/plant.yaml disturbance.seed", minimum=-1),
+    ParamSpec("command_timeout", 5.0, "lockstep: seconds to wait for a command before giving up",
                     minimum=0.01, maximum=600.0),
-    graph.START_TIMEOUT,
-    graph.ParamSpec("wait_for", ["fk", "controller", "trajectory", "recorder"],
+    START_TIMEOUT,
+    ParamSpec("wait_for", ["fk", "controller", "trajectory", "recorder"],
                     "nodes whose readiness the plant waits for before sample 0"),
-    graph.MECHANISM_CONFIG,
-    graph.ParamSpec("plant_config", "", "path of a plant params file; empty: config/plant.yaml"),
-    graph.ParamSpec("progress_period", 1.0, "simulated seconds between progress lines on stdout", minimum=0.0),
+    ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
+    ParamSpec("plant_config", "", "path of a plant params file; empty: config/plant.yaml"),
+    ParamSpec("progress_period", 1.0, "simulated seconds between progress lines on stdout", minimum=0.0),
 )
-TYPES = {name: type_name for name, (_, type_name) in graph.TOPICS.items()}
+TYPES = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
+TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 
 
-class PlantNode(graph.GraphNode):
+class PlantNode(GraphNode):
     def __init__(self):
         super().__init__("plant", SPECS)
         p = self.params
@@ -63,16 +66,15 @@ class PlantNode(graph.GraphNode):
         self.progress_every = max(1, int(round(p["progress_period"] / integrator.sample_period))) \
             if p["progress_period"] > 0 else 0
 
-        self.pub = {name: self.create_publisher(graph.message_class(TYPES[name]), graph.TOPICS[name][0],
-                                                graph.qos_for(name))
+        self.pub = {name: self.create_publisher(topics.message_class(TYPES[name]), TOPIC[name], topics.qos_for(name))
                     for name in ("leg_state", "clock", "truth", "plant_input", "diagnostics")}
-        self.create_subscription(graph.message_class(TYPES["command"]), graph.TOPICS["command"][0],
-                                 self.on_command, graph.STREAM_QOS, raw=True)
-        self.readiness = graph.Readiness(self)
+        self.create_subscription(topics.message_class(TYPES["command"]), TOPIC["command"],
+                                 self.on_command, topics.stream_qos(), raw=True)
+        self.readiness = handshake.Readiness(self)
         waits = set(p["wait_for"])
-        topic = {name: graph.TOPICS[name][0] for name in graph.TOPICS}
+        topic = TOPIC
         recorder = int("recorder" in waits)
-        self.gate = graph.StartGate(
+        self.gate = handshake.StartGate(
             self, self.readiness, nodes=p["wait_for"], timeout=p["start_timeout"],
             publishers={topic["command"]: int("controller" in waits)},
             subscribers={topic["leg_state"]: int("fk" in waits) + int("controller" in waits) + recorder,
@@ -84,7 +86,7 @@ class PlantNode(graph.GraphNode):
         self.last_command = None          # the last accepted force (held when one is refused or missing)
         self.latest = None                # realtime: (sample, force) of the newest command received
         self.counts = dict(late=0, missing=0, rejected=0)
-        self.status = "starting"
+        self.status, self.reason = status.STARTING, ""
         self.wall_start = 0.0
 
     # ------------------------------------------------------------------ publishing one sample
@@ -92,7 +94,7 @@ class PlantNode(graph.GraphNode):
         """/pm5dof/leg_state of the current sample: the critical path, published first."""
         k = self.plant.k
         lengths, rates, _, _ = self.current
-        self.pub["leg_state"].publish(wire.encode(TYPES["leg_state"], dict(
+        self.pub["leg_state"].publish(codec.encode(TYPES["leg_state"], dict(
             header=(k * self.period_ns, "base"), sample=k, length=lengths, velocity=rates)))
         self.waiting_since = time.monotonic()
 
@@ -100,16 +102,16 @@ class PlantNode(graph.GraphNode):
         """/clock and /pm5dof/truth of the current sample."""
         k = self.plant.k
         stamp = k * self.period_ns
-        self.pub["clock"].publish(wire.encode(TYPES["clock"], dict(clock=stamp)))
-        self.pub["truth"].publish(wire.encode(TYPES["truth"], dict(
+        self.pub["clock"].publish(codec.encode(TYPES["clock"], dict(clock=stamp)))
+        self.pub["truth"].publish(codec.encode(TYPES["truth"], dict(
             header=(stamp, "base"), sample=k, q=self.plant.q, qd=self.plant.qd, gamma=self.current[2],
             source="truth", valid=True, iterations=0)))
 
     def publish_diagnostics(self) -> None:
-        self.pub["diagnostics"].publish(wire.encode(TYPES["diagnostics"], dict(
+        self.pub["diagnostics"].publish(codec.encode(TYPES["diagnostics"], dict(
             header=(self.plant.k * self.period_ns, "base"), sample=self.plant.k, mode=self.mode, samples=self.plant.k,
             late_commands=self.counts["late"], missing_commands=self.counts["missing"],
-            rejected_commands=self.counts["rejected"], status=self.status)))
+            rejected_commands=self.counts["rejected"], status=self.status, reason=self.reason)))
 
     # ------------------------------------------------------------------ one step
     def safe_force(self) -> np.ndarray:
@@ -146,14 +148,14 @@ class PlantNode(graph.GraphNode):
         last = self.plant.k >= self.samples
         if not last and not problem:
             self.publish_measurement()
-        self.pub["plant_input"].publish(wire.encode(TYPES["plant_input"], dict(
+        self.pub["plant_input"].publish(codec.encode(TYPES["plant_input"], dict(
             header=(k * self.period_ns, "base"), sample=k, force=force, friction=friction,
             disturbance=noise, command_rejected=rejected)))
         if problem:
-            self.finish(f"stopped: {problem}", 3)
+            self.finish(status.STOPPED, problem, 3)
             return
         if last:
-            self.finish("finished", 0)
+            self.finish(status.FINISHED, "", 0)
             return
         self.publish_state()
         if self.progress_every and self.plant.k % self.progress_every == 0:
@@ -163,23 +165,23 @@ class PlantNode(graph.GraphNode):
         if self.plant.k % 100 == 0:
             self.publish_diagnostics()  # progress for the trajectory node and the recorder, 10 Hz of sim time
 
-    def finish(self, status: str, code: int) -> None:
-        self.status = status
+    def finish(self, state: int, reason: str, code: int) -> None:
+        self.status, self.reason = state, reason
         self.exit_code = code
         self.publish_diagnostics()
         wall = time.monotonic() - self.wall_start
-        print(f"plant: {status} after {self.plant.k} samples, wall {wall:.3f} s, real-time factor "
+        print(f"plant: {status.describe(state, reason)} after {self.plant.k} samples, wall {wall:.3f} s, real-time factor "
               f"{self.plant.time / max(wall, 1e-9):.2f}; late {self.counts['late']}, missing {self.counts['missing']}, "
               f"refused {self.counts['rejected']}", flush=True)
         if code:
-            print(f"error: {status}", file=sys.stderr, flush=True)
+            print(f"error: {status.describe(state, reason)}", file=sys.stderr, flush=True)
         self.done = True
 
     # ------------------------------------------------------------------ callbacks
     def on_command(self, data: bytes) -> None:
         if not self.started or self.done:
             return
-        message = wire.decode(TYPES["command"], data)
+        message = codec.decode(TYPES["command"], data)
         k = message["sample"]
         if self.mode == "lockstep":
             if k == self.plant.k:  # else a duplicate or stale command
@@ -194,7 +196,7 @@ class PlantNode(graph.GraphNode):
 
     def start(self) -> None:
         self.started = True
-        self.status = "running"
+        self.status = status.RUNNING
         self.publish_diagnostics()
         self.wall_start = time.monotonic()
         self.next_tick = self.wall_start + self.period_ns / 1e9
@@ -227,16 +229,17 @@ class PlantNode(graph.GraphNode):
                     self.start()
             return
         if self.mode == "lockstep" and time.monotonic() - self.waiting_since > self.command_timeout:
-            self.finish(f"timeout: no {graph.TOPICS['command'][0]} for sample {self.plant.k} "
-                        f"(t = {self.plant.time:.3f} s) within command_timeout = {self.command_timeout:g} s", 3)
+            self.finish(status.STOPPED, f"timeout: no {self.resolve_topic_name(TOPIC['command'])} for sample "
+                        f"{self.plant.k} (t = {self.plant.time:.3f} s) within command_timeout = "
+                        f"{self.command_timeout:g} s", 3)
 
     def on_interrupt(self) -> None:
-        self.status = f"interrupted at sample {self.plant.k}"
+        self.status, self.reason = status.INTERRUPTED, f"at sample {self.plant.k}"
         self.publish_diagnostics()
 
 
 def main(args=None) -> int:
-    return graph.run_node(PlantNode, args)
+    return spin.run_node(PlantNode, args)
 
 
 if __name__ == "__main__":

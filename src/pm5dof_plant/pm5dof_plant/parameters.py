@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from .config import ConfigError, Field, config_path, read_params_file, validate_section
+from pm5dof_graph.params import ConfigError, Field, config_path, read_params_file, validate_section
 
 _MASS = Field(float, positive=True, description="kg")
 _INERTIA = Field(float, positive=True, description="kg m^2")

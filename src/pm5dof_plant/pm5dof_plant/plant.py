@@ -31,8 +31,9 @@ class Plant:
         if self.q.shape != (5,) or self.qd.shape != (5,):
             raise ValueError("q0 and qd0 must have shape (5,)")
         self.k = 0
-        self._step = compiled.functions()["rk4_step"]
-        self._outputs = compiled.functions()["plant_outputs"]
+        workspace = compiled.functions()  # buffers of this plant's own
+        self._step = workspace["rk4_step"]
+        self._outputs = workspace["plant_outputs"]
         self._p = mechanism.parameters.vector()
         self._fp = self.friction.vector()
         self._h = np.array([self.sample_period / self.substeps])
@@ -57,7 +58,7 @@ class Plant:
             inputs[1][:] = self.qd
             inputs[2][:] = force
             inputs[3][:] = disturbance
-            inputs[4][:] = self._p  # the buffers are shared by every user of the function: set them all
+            inputs[4][:] = self._p
             inputs[5][:] = self._fp
             inputs[6][:] = self._h
             for _ in range(self.substeps):

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import ConfigError, Field, config_path, read_params_file, validate_section
+from pm5dof_graph.params import ConfigError, Field, config_path, read_params_file, validate_section
 
 SCENARIO_SCHEMA = {
     "signal": Field(str, description="a signal of config/trajectories.yaml"),

@@ -9,28 +9,29 @@ from __future__ import annotations
 
 import sys
 
-from pm5dof_plant import graph, wire
-from pm5dof_plant.scenario import load_scenario
+from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParameterError, ParamSpec
 from pm5dof_plant.model import Mechanism, WorkspaceError
 from pm5dof_plant.parameters import load_mechanism, load_plant
+from pm5dof_plant.scenario import load_scenario
 
 from .signals import load_signal
 from .validation import check_trajectory
 
-REFERENCE = graph.TOPICS["reference"][1]
+REFERENCE, DIAGNOSTICS = topics.type_name("reference"), topics.type_name("diagnostics")
 SPECS = (
-    graph.ParamSpec("scenario", "case2", "scenario of config/scenarios.yaml whose signal to play"),
-    graph.ParamSpec("signal", "", "a signal of config/trajectories.yaml; empty: the scenario's"),
-    graph.ParamSpec("omega", -1.0, "angular frequency (rad/s); negative: the signal's own", minimum=-1.0, maximum=1e6),
-    graph.ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
-    graph.ParamSpec("lead", 2000, "samples published ahead of the plant", minimum=200, maximum=5000),
-    graph.WITH_RECORDER,
-    graph.START_TIMEOUT,
-    graph.MECHANISM_CONFIG,
+    ParamSpec("scenario", "case2", "scenario of config/scenarios.yaml whose signal to play"),
+    ParamSpec("signal", "", "a signal of config/trajectories.yaml; empty: the scenario's"),
+    ParamSpec("omega", -1.0, "angular frequency (rad/s); negative: the signal's own", minimum=-1.0, maximum=1e6),
+    ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
+    ParamSpec("lead", 2000, "samples published ahead of the plant", minimum=200, maximum=5000),
+    WITH_RECORDER,
+    START_TIMEOUT,
+    ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
 )
 
 
-class TrajectoryNode(graph.GraphNode):
+class TrajectoryNode(GraphNode):
     def __init__(self):
         super().__init__("trajectory", SPECS)
         p = self.params
@@ -44,27 +45,27 @@ class TrajectoryNode(graph.GraphNode):
         try:
             check_trajectory(self.signal, mechanism, p["duration"], integrator.sample_period, integrator.force_limit)
         except WorkspaceError as exc:
-            raise graph.ParameterError(f"trajectory refused: {exc}") from exc
+            raise ParameterError(f"trajectory refused: {exc}") from exc
         self.lead = p["lead"]
-        self.publisher = self.create_publisher(graph.message_class(REFERENCE), graph.TOPICS["reference"][0],
-                                               graph.STREAM_QOS)
-        self.create_subscription(graph.message_class(graph.TOPICS["diagnostics"][1]), graph.TOPICS["diagnostics"][0],
-                                 self.on_diagnostics, graph.LATCHED_QOS, raw=True)
-        self.gate = graph.StartGate(self, graph.Readiness(self), timeout=p["start_timeout"],
-                                    subscribers={graph.TOPICS["reference"][0]: 1 + int(p["with_recorder"])})
+        self.publisher = self.create_publisher(topics.message_class(REFERENCE), topics.topic_name("reference"),
+                                               topics.stream_qos())
+        self.create_subscription(topics.message_class(DIAGNOSTICS), topics.topic_name("diagnostics"),
+                                 self.on_diagnostics, topics.latched_qos(), raw=True)
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), timeout=p["start_timeout"],
+                                        subscribers={topics.topic_name("reference"): 1 + int(p["with_recorder"])})
         self.published = 0
 
     def publish_until(self, end: int) -> None:
         while self.published < min(end, self.samples):
             k = self.published
             q, qd, qdd = self.signal.evaluate(k * self.sample_period)  # t_k exactly as the plant computes it
-            self.publisher.publish(wire.encode(REFERENCE, dict(header=(k * self.period_ns, "base"), sample=k,
+            self.publisher.publish(codec.encode(REFERENCE, dict(header=(k * self.period_ns, "base"), sample=k,
                                                                q=q, qd=qd, qdd=qdd)))
             self.published += 1
 
     def on_diagnostics(self, data: bytes) -> None:
-        report = wire.decode(graph.TOPICS["diagnostics"][1], data)
-        if report["status"] not in ("starting", "running"):
+        report = codec.decode(DIAGNOSTICS, data)
+        if status.ended(report["status"]):
             self.done = True
         elif self.published:
             self.publish_until(report["sample"] + self.lead)
@@ -75,7 +76,7 @@ class TrajectoryNode(graph.GraphNode):
 
 
 def main(args=None) -> int:
-    return graph.run_node(TrajectoryNode, args)
+    return spin.run_node(TrajectoryNode, args)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pm5dof_plant.config import ConfigError, Field, config_path, read_params_file, validate_section
+from pm5dof_graph.params import ConfigError, Field, config_path, read_params_file, validate_section
 
 SIGNAL_SCHEMA = {
     "offset": Field(list, length=5, description="m, m, m, rad, rad"),

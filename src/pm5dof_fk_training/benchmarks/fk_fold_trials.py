@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Two trials at the fold (``pm5dof_fk.fold``), each against plain least squares side by side. Not part of the
+"""Two trials at the fold (``pm5dof_fk_training.fold``), each against plain least squares side by side. Not part of the
 library: negative results, kept so that their figures can be measured again.
 
 * ``feature``: a sixth network input that carries the fold: sqrt of a degree-6 polynomial in the normalised
@@ -10,7 +10,7 @@ library: negative results, kept so that their figures can be measured again.
   training split, so that the corner where the fresh poses' errors are largest is as densely sampled as the
   errors there need, with new poses rather than weights on the old ones.
 
-    python benchmarks/fk_fold_trials.py --arm plain --minutes 30 & python benchmarks/fk_fold_trials.py --arm feature --minutes 30
+    python src/pm5dof_fk_training/benchmarks/fk_fold_trials.py --arm plain --minutes 30 & python src/pm5dof_fk_training/benchmarks/fk_fold_trials.py --arm feature --minutes 30
 
 Each arm (one thread; run two side by side) starts from the 400,000-pose plain fit
 (``results/fk/fk_dnn_400k_plain_continued.json``) and goes on with phase 3's plain least squares (CG <= 100,
@@ -30,7 +30,8 @@ import numpy as np
 from pm5dof_fk.model_file import load_model, save_model
 from pm5dof_fk.network import Dataset, make_dataset
 from pm5dof_fk.table3 import TABLE3_MAX, TABLE3_MSE
-from pm5dof_fk.training import Trainer, accuracy
+from pm5dof_fk.table3 import accuracy
+from pm5dof_fk_training.training import Trainer
 from pm5dof_plant import Mechanism
 
 START = "results/fk/fk_dnn_400k_plain_continued.json"

@@ -2,7 +2,7 @@
 """Phase 3 (full-batch Levenberg-Marquardt, plain least squares) with CG's products in float64 and in float32,
 side by side from the same weights for the same minutes each: steps taken and loss bought.
 
-    python benchmarks/fk_cg_precision.py [--model FILE] [--minutes 2] [--threads 2]
+    python src/pm5dof_fk_training/benchmarks/fk_cg_precision.py [--model FILE] [--minutes 2] [--threads 2]
 
 Starts from a model file's weights (default: the shipped network) and its recipe's data, CG <= 100, an
 8,000-sample preconditioner refreshed every 20 steps (the shipped recipe's settings).
@@ -12,7 +12,7 @@ import copy
 import warnings
 from pathlib import Path
 
-from pm5dof_fk.training import Trainer
+from pm5dof_fk_training.training import Trainer
 from pm5dof_plant import Mechanism
 
 

@@ -1,6 +1,6 @@
 """Train the forward-kinematics network (section 5.1) with torch on CPU, resumable.
 
-    python -m pm5dof_fk.training --out MODEL.json [--adam-minutes 5] [--lm-minutes 30] [--full-lm-minutes 0]
+    python -m pm5dof_fk_training.training --out MODEL.json [--adam-minutes 5] [--lm-minutes 30] [--full-lm-minutes 0]
                                  [--tail-threshold 0] [--resume | --init-from FILE]
                                  [--samples 100000] [--seed 1] [--hidden 30 30 20 20 20] [--threads 2]
 
@@ -25,8 +25,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .network import (PAPER_HIDDEN, Dataset, Normalisation, numpy_from_torch, region_part, torch_network,
-                      training_data)
+from pm5dof_fk.network import PAPER_HIDDEN, Dataset, Normalisation, region_part, training_data
+from pm5dof_fk.table3 import accuracy
+
+from .torch_network import numpy_from_torch, torch_network
 
 
 def _torch():
@@ -34,18 +36,6 @@ def _torch():
 
     torch.set_default_dtype(torch.float64)
     return torch
-
-
-def accuracy(network, dataset, mechanism) -> dict:
-    """Table 3's figures: max |error| and MSE per coordinate, and of ||IK(q^) - L||."""
-    estimate = network(dataset.lengths)
-    error = estimate - dataset.poses
-    residual = np.array([np.linalg.norm(mechanism.leg_lengths(q) - l) for q, l in zip(estimate, dataset.lengths)])
-    names = ("x", "y", "z", "alpha", "beta")
-    result = {name: {"max": float(np.max(np.abs(error[:, i]))), "mse": float(np.mean(error[:, i] ** 2))}
-              for i, name in enumerate(names)}
-    result["L"] = {"max": float(residual.max()), "mse": float(np.mean(residual ** 2))}
-    return result
 
 
 class Trainer:
@@ -75,7 +65,7 @@ class Trainer:
         """A trainer on a model file's own data (its recipe's samples, seed, hidden layers and margin) started
         from its weights; returns (trainer, network, info) as ``load_model`` gives them (path None: the shipped
         model)."""
-        from .model_file import load_model
+        from pm5dof_fk.model_file import load_model
 
         network, info = load_model(path, mechanism)
         recipe = info["recipe"]
@@ -298,7 +288,7 @@ class Trainer:
         where the errors are large rather than the training poses that happen to lie there.
 
         ``cg_precision="float32"`` takes CG's ``J^T J v`` products in single precision (about half the time of
-        the float64 ones, ``benchmarks/fk_training_products.py``); the residuals, the gradient, the step's
+        the float64 ones, ``src/pm5dof_fk_training/benchmarks/fk_training_products.py``); the residuals, the gradient, the step's
         trial and its acceptance stay float64, so every accepted step still lowers the float64 loss. The
         products only steer CG: they agree with float64 ones to ~1e-7 relative, far inside CG's tolerance.
 
@@ -488,7 +478,7 @@ def _preconditioned_cg(product, rhs, cholesky_factor, iterations, tolerance):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m pm5dof_fk.training", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m pm5dof_fk_training.training", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, required=True, help="the model file to write")
     parser.add_argument("--adam-minutes", type=float, default=5.0)
@@ -552,7 +542,7 @@ def main(argv=None) -> int:
 
     from pm5dof_plant import Mechanism
 
-    from .model_file import save_model
+    from pm5dof_fk.model_file import save_model
 
     torch = _torch()
     if not 0.0 <= args.margin <= 0.5:
@@ -593,7 +583,7 @@ def main(argv=None) -> int:
             return 2
         trainer.load(torch.load(checkpoint, weights_only=False))
     elif args.init_from:
-        from .model_file import load_model
+        from pm5dof_fk.model_file import load_model
 
         initial, initial_info = load_model(args.init_from, trainer.mechanism)
         try:

@@ -5,7 +5,7 @@
 acceleration (``--geodesic-acceleration``). It shows whether CG's truncation limits phase 3 (if the CG step
 bought much less than the exact one) and what the acceleration buys on the step's curve.
 
-    python benchmarks/fk_lm_step.py [--model FILE] [--mu 1e-5 1e-6 ...] [--threads 2]
+    python src/pm5dof_fk_training/benchmarks/fk_lm_step.py [--model FILE] [--mu 1e-5 1e-6 ...] [--threads 2]
 
 Plain least squares on the model file's own training split (its recipe's samples and seed), no tail or output
 weights; "loss bought" is the fall of the training loss in per cent (negative: the step raised it). Forming
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pm5dof_fk.training import Trainer, _preconditioned_cg
+from pm5dof_fk_training.training import Trainer, _preconditioned_cg
 from pm5dof_plant import Mechanism
 
 
@@ -45,7 +45,7 @@ def main():
     import torch
     from torch.nn.utils import parameters_to_vector
 
-    from pm5dof_fk.linearisation import Linearisation, layer_shapes
+    from pm5dof_fk_training.linearisation import Linearisation, layer_shapes
 
     mechanism = Mechanism()
     trainer = Trainer.from_model_file(args.model, mechanism, args.threads)[0]

@@ -104,7 +104,7 @@ def config_dir() -> Path:
     """The folder of the config files.
 
     ``$PM5DOF_CONFIG_DIR`` if set; else ``config/`` of the source tree this module was built from
-    (a symlink install or a checkout); else ``share/pm5dof_plant/config`` of the installed package.
+    (a symlink install or a checkout); else ``share/pm5dof_graph/config`` of the installed package.
     """
     env = os.environ.get("PM5DOF_CONFIG_DIR")
     if env:
@@ -112,12 +112,12 @@ def config_dir() -> Path:
     here = Path(__file__).resolve()
     for parent in here.parents:
         candidate = parent / "config" / "mechanism.yaml"
-        if candidate.is_file() and (parent / "src" / "pm5dof_plant").is_dir():
+        if candidate.is_file() and (parent / "src" / "pm5dof_graph").is_dir():
             return parent / "config"
     try:
         from ament_index_python.packages import get_package_share_directory
 
-        share = Path(get_package_share_directory("pm5dof_plant")) / "config"
+        share = Path(get_package_share_directory("pm5dof_graph")) / "config"
         if share.is_dir():
             return share
     except Exception:  # not installed through ament, or no ament index: fall through to the error

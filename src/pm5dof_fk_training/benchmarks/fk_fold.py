@@ -2,7 +2,7 @@
 """Why the network's largest errors sit where they do: a fold of the mechanism (det W = 0, W = dL/dq) just
 outside the Table 2 region, and the one saturated unit the network grows towards it.
 
-    python benchmarks/fk_fold.py [--model FILE] [--fresh 80000] [--seed 2023] [--top 8]
+    python src/pm5dof_fk_training/benchmarks/fk_fold.py [--model FILE] [--fresh 80000] [--seed 2023] [--top 8]
 
 1. The fresh poses (``--fresh`` uniform poses of ``--seed``, one pass of the network) binned by |det W|: each
    bin's RMS error per output in units of that output's RMS over all poses. Near the fold the forward
@@ -23,7 +23,7 @@ import argparse
 
 import numpy as np
 
-from pm5dof_fk.fold import fold_distance
+from pm5dof_fk_training.fold import fold_distance
 from pm5dof_fk.model_file import DEFAULT_MODEL, load_model
 from pm5dof_fk.network import make_dataset
 from pm5dof_fk.symmetry import MirrorAveraged

@@ -3,10 +3,10 @@
 
 One product ``J^T J v`` over the 80,000 training samples at the shipped network's weights, by
 ``torch.func`` (jvp + vjp on the flat weight vector, as phase 3 first did) and by
-``pm5dof_fk.linearisation.Linearisation`` (hand-written tangent and backward passes over a kept forward pass),
+``pm5dof_fk_training.linearisation.Linearisation`` (hand-written tangent and backward passes over a kept forward pass),
 and by the same in float32 (``--cg-precision float32``); the answers are compared with torch.func's and all
 are timed in the same run, alternating.
-    python benchmarks/fk_training_products.py [--repeat 20] [--threads 2]
+    python src/pm5dof_fk_training/benchmarks/fk_training_products.py [--repeat 20] [--threads 2]
 """
 import argparse
 import time
@@ -16,8 +16,8 @@ from torch.func import jvp, vjp
 from torch.nn.utils import parameters_to_vector
 
 from pm5dof_fk import load_model
-from pm5dof_fk.linearisation import Linearisation, functional_model, layer_shapes
-from pm5dof_fk.training import Trainer
+from pm5dof_fk_training.linearisation import Linearisation, functional_model, layer_shapes
+from pm5dof_fk_training.training import Trainer
 from pm5dof_plant import Mechanism
 
 

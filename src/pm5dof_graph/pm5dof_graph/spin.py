@@ -1,0 +1,144 @@
+"""The spin loop of the graph's processes: init rclpy, build the nodes, spin until every one is done.
+
+``run_node(Build)`` runs one node per process (the default layout); ``run_nodes([...])`` runs several on one
+executor (``--composed``). Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up),
+130 interrupted. The last line a process prints is ``NAME: exit CODE, cpu SECONDS s`` (the supervisor reads it).
+"""
+from __future__ import annotations
+
+import time
+
+import rclpy
+
+from .node import ParameterError
+
+
+def make_executor():
+    """rclpy's EventsExecutor (about 3x the single-threaded executor's rate here).
+
+    rclpy 7.1.6: its ``spin()`` without a timeout never dispatches; ``run_nodes`` spins with a timeout.
+    """
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor()
+
+
+def wait_for_acknowledgements(nodes, timeout: float = 30.0) -> None:
+    """Block until every reliable reader (the recorder above all) has acknowledged what we published.
+
+    A reader that lags (the recorder runs at a lower priority) may still need retransmissions, which only
+    a live writer can send: without this wait, messages published just before the end could be lost.
+    """
+    from rclpy.duration import Duration
+
+    deadline = time.monotonic() + timeout
+    for node in nodes:
+        for publisher in list(node.publishers):
+            remaining = deadline - time.monotonic()
+            if remaining <= 0 or not publisher.wait_for_all_acked(Duration(nanoseconds=int(remaining * 1e9))):
+                print(f"{node.get_name()}: warning: {publisher.topic_name} not acknowledged by every reader "
+                      f"within {timeout:g} s", flush=True)
+                return
+
+
+def run_node(build, args=None) -> int:
+    """Run one node in this process until it is done (see run_nodes)."""
+    return run_nodes([build], args)
+
+
+def run_nodes(builds, args=None) -> int:
+    """Init rclpy, build the nodes (each ``build() -> node``), spin them on one executor until all are done.
+
+    The executor dispatches events in its own C++ loop (``spin_until_future_complete``); a 100 Hz timer calls
+    each node's ``poll()`` (start-up gates, timeouts), notices when every node is ``done`` or a SIGINT/SIGTERM
+    came, and ends the spin. A node may have ``poll()``, ``exit_code``, ``linger`` (seconds to keep serving
+    after done), ``on_interrupt()`` (a signal before done) and ``close()``.
+
+    Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up), 130 interrupted; with
+    several nodes the first non-zero one.
+    """
+    import resource
+    import signal
+    import sys
+
+    from rclpy.signals import SignalHandlerOptions
+    from rclpy.task import Future
+
+    from .params import ConfigError
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    executor = make_executor()
+    nodes = []
+    code = 0
+    state = {"signal": None, "error": None}
+
+    def on_signal(number, _frame):
+        state["signal"] = number
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+
+    def spin_until(stop) -> None:
+        future = Future()
+
+        def tick():
+            if future.done():
+                return
+            try:
+                if stop():
+                    future.set_result(True)
+            except Exception as exc:  # an error in poll(): end the spin and raise it below
+                state["error"] = exc
+                future.set_result(False)
+
+        timer = nodes[0].create_timer(0.01, tick)
+        while not future.done() and rclpy.ok():
+            executor.spin_until_future_complete(future, timeout_sec=1.0)
+        nodes[0].destroy_timer(timer)
+        if state["error"] is not None:
+            raise state["error"]
+
+    def all_done():
+        if state["signal"] is not None:
+            return True
+        for node in nodes:
+            if not node.done and hasattr(node, "poll"):
+                node.poll()
+        return all(node.done for node in nodes)
+
+    try:
+        for build in builds:
+            nodes.append(build())
+            executor.add_node(nodes[-1])
+        spin_until(all_done)
+        codes = []
+        for node in nodes:
+            if state["signal"] is not None and not node.done:
+                codes.append(130)
+                if hasattr(node, "on_interrupt"):
+                    node.on_interrupt()
+            else:
+                codes.append(node.exit_code)
+        code = next((c for c in codes if c), 0)
+        linger_end = time.monotonic() + max(getattr(node, "linger", 0.0) for node in nodes)
+        spin_until(lambda: time.monotonic() >= linger_end)
+        wait_for_acknowledgements(nodes)
+    except (ParameterError, ConfigError) as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 2
+    except TimeoutError as exc:
+        print(f"error: {exc}", file=sys.stderr, flush=True)
+        code = 3
+    finally:
+        for node in nodes:
+            if hasattr(node, "close"):
+                node.close()
+        usage = resource.getrusage(resource.RUSAGE_SELF)
+        names = ", ".join(node.get_name() for node in nodes) or "node"
+        print(f"{names}: exit {code}, cpu {usage.ru_utime + usage.ru_stime:.2f} s", flush=True)
+        for node in nodes:
+            node.destroy_node()
+        executor.shutdown()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return code

@@ -1,0 +1,170 @@
+"""The supervisor of a run: start the graph's processes, watch them, stop them, say what happened.
+
+``scripts/run.sh`` (``pm5dof_bringup.launch``) builds the command lines; this starts each node as a process of
+its own session with its log in ``<out>/logs/<node>.log``, watches the exit codes and the exit lines the nodes
+print (``pm5dof_graph.spin``), stops every node when one fails or on SIGINT / SIGTERM, and reports progress.
+"""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+
+def background_priority() -> None:
+    """The recorder and the trajectory are off the lockstep loop's critical path (plant -> fk -> controller ->
+    plant): a lower priority (nice 10) lets the loop's nodes run first; the others catch up in the gaps
+    (their queues are deep enough: see pm5dof_graph.topics.qos_profiles). SCHED_IDLE measured no faster and
+    could starve the recorder for longer than its queue covers."""
+    os.nice(10)
+
+
+RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
+TEARDOWN_GRACE = 15.0  # seconds a node that has said it is done ('NAME: exit 0, cpu ...') may take to exit
+EXIT_LINE = re.compile(r"^\S.*: exit (-?\d+), cpu \d")  # spin.run_nodes' last line, before rclpy's teardown
+
+
+def executable(package: str, name: str) -> list[str]:
+    from ament_index_python.packages import get_package_prefix
+
+    path = Path(get_package_prefix(package)) / "lib" / package / name
+    if not path.exists():
+        raise FileNotFoundError(f"{path} not found: run scripts/setup.sh (colcon build) first")
+    return [str(path)]
+
+
+class Supervisor:
+    def __init__(self, out: Path, environment: dict, quiet: bool):
+        self.out, self.environment, self.quiet = out, environment, quiet
+        self.processes: dict[str, subprocess.Popen] = {}
+        self.logs: dict[str, Path] = {}
+        self.said_done: dict[str, float] = {}  # when a still-running node's log first showed its exit line
+        self.assumed: dict[str, int] = {}      # nodes stopped in their teardown: the exit code they had printed
+
+    def start(self, name: str, command: list[str], background: bool = False) -> None:
+        log = self.out / "logs" / f"{name}.log"
+        self.logs[name] = log
+        with open(log, "w") as handle:
+            handle.write("$ " + " ".join(command) + "\n")
+            handle.flush()
+            self.processes[name] = subprocess.Popen(
+                command, stdout=handle, stderr=subprocess.STDOUT, env=self.environment, start_new_session=True,
+                preexec_fn=background_priority if background else None)
+
+    def stop_all(self, grace: float = 10.0) -> None:
+        for process in self.processes.values():
+            if process.poll() is None:
+                process.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + grace
+        for name, process in self.processes.items():
+            try:
+                process.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                process.terminate()
+                try:
+                    process.wait(timeout=3)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+                    process.wait()
+
+    def printed_exit(self, name: str) -> int | None:
+        """The exit code a node printed when it had finished its work (``run_nodes``' last line, written before
+        rclpy's teardown), or None if its log does not end with one."""
+        try:
+            with open(self.logs[name], "rb") as handle:
+                handle.seek(0, os.SEEK_END)
+                handle.seek(max(0, handle.tell() - 512))
+                lines = handle.read().decode(errors="replace").splitlines()
+        except OSError:
+            return None
+        match = EXIT_LINE.match(lines[-1]) if lines else None
+        return int(match.group(1)) if match else None
+
+    def exit_codes(self) -> dict[str, int | None]:
+        """Each node's exit code, None while it runs. A node that printed its exit line but has not exited
+        within ``TEARDOWN_GRACE`` s hangs in its DDS teardown (seen with Fast DDS: ``destroy_participant``
+        spinning in ``set_listener``): its work is done and published, so it is killed and counted with the
+        code it printed, and a warning says so."""
+        codes = {}
+        for name, process in self.processes.items():
+            code = self.assumed.get(name, process.poll())
+            if code is None:
+                printed = self.printed_exit(name)
+                if printed is not None:
+                    since = self.said_done.setdefault(name, time.monotonic())
+                    if time.monotonic() - since > TEARDOWN_GRACE:
+                        process.kill()
+                        process.wait()
+                        self.assumed[name] = code = printed
+                        print(f"warning: node '{name}' had finished (exit {printed}) but did not exit within "
+                              f"{TEARDOWN_GRACE:g} s (hung in its DDS teardown); killed it, its work is kept",
+                              file=sys.stderr, flush=True)
+            codes[name] = code
+        return codes
+
+    def tail(self, name: str, lines: int = 8) -> str:
+        try:
+            return "\n".join(self.logs[name].read_text().splitlines()[-lines:])
+        except OSError:
+            return ""
+
+    def progress(self) -> str:
+        for line in reversed(self.tail("plant" if "plant" in self.logs else "graph", 5).splitlines()):
+            if line.startswith("progress "):
+                return line[len("progress "):]
+        return "starting"
+
+    def watch(self) -> tuple[int, str]:
+        """Wait for the run; return (exit code, message)."""
+        interrupted = {"flag": False}
+
+        def on_signal(number, _frame):
+            interrupted["flag"] = True
+
+        previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        shown = ""
+        others_ended = None  # when every node but the recorder had exited
+        try:
+            while True:
+                if interrupted["flag"]:
+                    self.stop_all()
+                    return 130, "interrupted: every node stopped, the bag finalised (marked incomplete)"
+                codes = self.exit_codes()
+                # the loop's nodes first: when the plant stops, the recorder's failure is only a consequence
+                failed = sorted((name for name, code in codes.items() if code not in (None, 0)),
+                                key=lambda n: ("plant", "fk", "controller", "trajectory", "recorder", "graph").index(n))
+                if failed:
+                    name = failed[0]
+                    self.stop_all()
+                    return 1, (f"node '{name}' failed (exit {codes[name]}); stopped the others. "
+                               f"Last lines of {self.logs[name]}:\n{self.tail(name)}")
+                if all(code == 0 for code in codes.values()):
+                    return 0, "finished"
+                if codes.get("recorder") == 0 and all(code is not None for name, code in codes.items()
+                                                      if name not in ("recorder", "trajectory")):
+                    self.stop_all()  # the bag is closed and the loop is over; stragglers are told to stop
+                    return 0, "finished"
+                if "recorder" in codes and codes["recorder"] is None and \
+                        all(code is not None for name, code in codes.items() if name != "recorder"):
+                    others_ended = others_ended or time.monotonic()
+                    if time.monotonic() - others_ended > RECORDER_GRACE:
+                        self.stop_all()
+                        return 1, (f"the recorder did not close the bag within {RECORDER_GRACE:g} s of the end of the "
+                                   f"run; stopped it (the bag is marked incomplete)")
+                if not self.quiet:
+                    text = self.progress()
+                    if text != shown and sys.stderr.isatty():
+                        print(f"\r{text:<70}", end="", file=sys.stderr, flush=True)
+                    shown = text
+                time.sleep(0.1)
+        finally:
+            if not self.quiet and sys.stderr.isatty():
+                print(file=sys.stderr)
+            for number, handler in previous.items():
+                signal.signal(number, handler)
+
+
