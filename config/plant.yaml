@@ -1,16 +1,20 @@
 # The simulated plant: friction, the cutting disturbance and the integrator (section 5.3, docs/model.md).
+# ROS 2 params file: the keys are the parameters the nodes declare (friction.coulomb, ...).
 /**:
   ros__parameters:
     friction:
-      # Per limb Ff_i = coulomb tanh(Ldot_i / stribeck_velocity) + viscous Ldot_i  (shared decision)
+      # Per limb Ff_i = coulomb tanh(Ldot_i / smoothing_velocity) + viscous Ldot_i  (shared decision)
       coulomb: 30.0             # Fc (N)
       viscous: 200.0            # Fv (N s/m)
       smoothing_velocity: 0.01  # vs (m/s)
+    integrator:
+      sample_period: 0.001      # control sample (s); the command and disturbance are held over it
+      force_limit: 20000.0      # |F_i| above this is refused by the plant, and by the pre-flight check (N)
+/**/plant:
+  ros__parameters:
     disturbance:
       # Eq. 35: N = [U(-a, a), U(-a, a), U(-a, a), 0, 0], drawn anew every sample and held
       amplitude: [500.0, 500.0, 500.0, 0.0, 0.0]   # N, N, N, N m, N m
       seed: 1
     integrator:
-      sample_period: 0.001      # control sample (s); the command and disturbance are held over it
       substeps: 4               # classical RK4 steps per sample (4: 1e-9 m against 1/16 of the step, docs/model.md)
-      force_limit: 20000.0      # |F_i| above this is refused by the plant (N)

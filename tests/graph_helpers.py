@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from pm5dof_graph.domains import reserve_domain
@@ -51,3 +52,18 @@ def start(out: Path, *arguments: str, domain: str) -> subprocess.Popen:
     environment = {**os.environ, "ROS_DOMAIN_ID": domain}
     command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=environment)
+
+
+def progress_lines(out: Path, process: subprocess.Popen, at_least: int, timeout: float = 120.0,
+                   log: str = "plant.log") -> int:
+    """Wait until the plant's log (``graph.log`` for ``--composed``) holds ``at_least`` progress lines (one per
+    simulated second); return how many it holds. Fails if the run ends or the wait times out first."""
+    log = out / "logs" / log
+    deadline = time.monotonic() + timeout
+    while True:
+        count = log.read_text().count("\nprogress ") if log.exists() else 0
+        if count >= at_least:
+            return count
+        assert process.poll() is None, f"the run ended before {at_least} progress lines"
+        assert time.monotonic() < deadline, f"no {at_least} progress lines within {timeout:g} s"
+        time.sleep(0.1)

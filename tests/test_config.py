@@ -7,7 +7,7 @@ import pytest
 from pm5dof_control.laws import load_control
 from pm5dof_plant.scenario import load_scenario, load_scenarios
 from pm5dof_plant import ConfigError, Mechanism, load_mechanism, load_plant
-from pm5dof_graph.params import config_dir
+from pm5dof_graph.params import config_dir, default_files
 from pm5dof_trajectory import load_signal, load_signals
 
 MECHANISM = (Path(__file__).resolve().parents[1] / "config" / "mechanism.yaml").read_text()
@@ -47,14 +47,15 @@ def test_from_yaml_reads_another_file(tmp_path):
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda t: t.replace("      m1: 34.443        # sleeve mass (kg)\n", ""), "mechanism.yaml: mechanism.m1: missing key"),
+    (lambda t: t.replace("      m1: 34.443        # sleeve mass (kg)\n", ""), "mechanism.yaml: missing 'mechanism.m1' \\(kg\\)"),
     (lambda t: t.replace("m2: 5.756", "m2: -5.756"), "mechanism.yaml: mechanism.m2: must be > 0, got -5.756"),
-    (lambda t: t.replace("m3: 15.0", "m3: 15.0\n      m4: 2.0"), "unknown key 'mechanism.m4'"),
+    (lambda t: t.replace("m3: 15.0", "m3: 15.0\n      m4: 2.0"), "unknown parameter 'mechanism.m4'"),
     (lambda t: t.replace("R1: 0.6", "R1: big"), "mechanism.R1: expected a number, got 'big'"),
     (lambda t: t.replace("x: [-0.15, 0.15]", "x: [0.15, -0.15]"), r"limits.x: expected \[low, high\] with low < high"),
     (lambda t: t.replace("H: 0.3", "H: .nan"), "mechanism.H: must be finite"),
-    (lambda t: t.replace("/**:", "pm5dof:"), "top-level '/\\*\\*:' entry"),
-    (lambda t: t.replace("    limits:", "    limitz:"), "missing section 'limits'"),
+    (lambda t: t.replace("/**:", "pm5dof:"), "missing 'mechanism.l_total'"),  # a section of a node named pm5dof
+    (lambda t: t.replace("    limits:", "    limitz:"), "missing 'limits.x'"),
+    (lambda t: t.replace("m1: 34.443", "m1: 34"), "mechanism.m1: expected a floating-point number, got the integer 34"),
     (lambda t: t + "\n  : [", "not valid YAML"),
 ])
 def test_bad_mechanism_config_names_file_and_key(tmp_path, edit, message):
@@ -79,5 +80,5 @@ def test_unknown_names_list_the_valid_ones():
 def test_bad_control_config(tmp_path):
     text = (Path(config_dir()) / "control.yaml").read_text()
     path = write(tmp_path, text.replace("controller: computed_torque", "controller: lqr"), "control.yaml")
-    with pytest.raises(ConfigError, match="control.controller: 'lqr' is not one of pd, feedforward, computed_torque"):
-        load_control(path)
+    with pytest.raises(ConfigError, match="control.yaml: controller: 'lqr' is not one of pd, feedforward, computed_torque"):
+        load_control([*default_files()[:2], path])

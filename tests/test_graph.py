@@ -2,12 +2,13 @@
 from __future__ import annotations
 
 import math
+import signal
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import finish, free_domain, launch, start
+from graph_helpers import finish, free_domain, launch, progress_lines, start
 
 from pm5dof_bag.reader import read_run
 from pm5dof_control.simulation import simulate_scenario
@@ -86,20 +87,12 @@ def test_legs_outside_the_networks_region_fall_back_to_newton_and_back(tmp_path)
     """A run that starts outside the Table 2 region (x = 0.17 m, the limit 0.15) and is pulled back in by joint PD:
     the estimates of the samples outside come from Newton's method (exact), those inside from the network, and the
     summary and the FK node's log count the fallbacks."""
-    import shutil
-
-    import yaml
-
-    config = tmp_path / "config"
-    shutil.copytree(Path(__file__).resolve().parents[1] / "config", config)
-    scenarios = yaml.safe_load((config / "scenarios.yaml").read_text())
-    scenarios["/**"]["ros__parameters"]["scenarios"]["outside"] = {
-        "signal": "validation_positioning", "friction": True, "disturbance": False,
-        "initial_pose": [0.17, 0.0, -0.6, 0.0, 0.0]}
-    (config / "scenarios.yaml").write_text(yaml.safe_dump(scenarios))
+    outside = tmp_path / "outside.yaml"  # the positioning scenario, started beyond the region in x
+    outside.write_text("/**:\n  ros__parameters:\n    scenario:\n      friction: true\n"
+                       "      initial_pose: [0.17, 0.0, -0.6, 0.0, 0.0]\n")
     out = tmp_path / "run"
-    process = launch(out, "--scenario", "outside", "--controller", "pd", "--duration", "1",
-                     env={"PM5DOF_CONFIG_DIR": str(config)})
+    process = launch(out, "--scenario", "validation_positioning", "--params-file", str(outside), "--controller", "pd",
+                     "--duration", "1")
     assert process.returncode == 0, process.stdout + process.stderr
     run = read_run(out / "bag")
     estimate, truth = run["/pm5dof/estimate"], run["/pm5dof/truth"]
@@ -135,7 +128,7 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
     from rcl_interfaces.srv import SetParameters
 
     domain = free_domain()
-    process = start(tmp_path / "run", "--controller", "pd", "--duration", "6", domain=domain)
+    process = start(tmp_path / "run", "--controller", "pd", "--duration", "60", domain=domain)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=int(domain))
     try:
@@ -146,7 +139,7 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
         deadline = time.monotonic() + 60
         while not client.wait_for_service(timeout_sec=0.5):
             assert time.monotonic() < deadline, "the controller's parameter service never appeared"
-        time.sleep(2.0)  # the run is going by now
+        progress_lines(tmp_path / "run", process, 1)  # the run is going: the switch cannot land before sample 0
 
         def set_controller(value):
             request = SetParameters.Request(parameters=[ParameterMsg(
@@ -166,8 +159,11 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
         executor.spin_until_future_complete(future, timeout_sec=10)
         assert not future.result().results[0].successful  # the gains are fixed for a run (read-only)
         assert "read-only" in future.result().results[0].reason
+        seen = progress_lines(tmp_path / "run", process, 0)
+        progress_lines(tmp_path / "run", process, seen + 1)  # a simulated second more: the new law has acted
+        process.send_signal(signal.SIGINT)  # stop the run as a user does (the bag is closed, marked incomplete)
         output, _ = finish(process, 120)
-        assert process.returncode == 0, output
+        assert process.returncode == 130, output
     finally:
         if process.poll() is None:
             process.kill()
@@ -180,7 +176,7 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
     assert len(changes) == 1, f"expected one switch, got {len(changes)}"
     switch = changes[0] + 1
     assert set(laws[:switch]) == {"pd"} and set(laws[switch:]) == {"feedforward"}
-    assert 0 < switch < 6000
+    assert 1000 <= switch <= len(laws) - 1000
 
 
 def test_a_trajectory_the_mechanism_cannot_follow_is_refused_before_start(tmp_path):
@@ -225,15 +221,10 @@ def test_bag_opens_with_stock_readers(runs):
 
 
 def test_ctrl_c_stops_every_node_and_finalises_the_bag(tmp_path):
-    import signal
 
     domain = free_domain()
     process = start(tmp_path / "run", "--duration", "60", domain=domain)
-    log = tmp_path / "run" / "logs" / "plant.log"
-    deadline = time.monotonic() + 60
-    while not (log.exists() and "progress" in log.read_text()):
-        assert time.monotonic() < deadline and process.poll() is None, "the run never got going"
-        time.sleep(0.2)
+    progress_lines(tmp_path / "run", process, 1, timeout=90)
     children = __import__("subprocess").run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True)
     pids = [int(pid) for pid in children.stdout.split()]
     assert len(pids) == 5, children.stdout

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import finish, free_domain, start
+from graph_helpers import finish, free_domain, progress_lines, start
 
 from pm5dof_bag.reader import read_run
 from pm5dof_graph import codec, status, topics
@@ -20,20 +20,26 @@ pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def node_command(package: str, executable: str, *parameters: str) -> list[str]:
+def node_command(package: str, executable: str, *parameters: str, scenario: str = "case1", files=()) -> list[str]:
+    """A node's command line as the launcher builds it: the params files of a run of ``scenario`` (then
+    ``files``), then each ``name:=value`` of ``parameters``."""
     from ament_index_python.packages import get_package_prefix
+
+    from pm5dof_plant.scenario import run_files
 
     path = Path(get_package_prefix(package)) / "lib" / package / executable
     command = [str(path), "--ros-args"]
+    for file in run_files(scenario, files):
+        command += ["--params-file", str(file)]
     for parameter in parameters:
         command += ["-p", parameter]
     return command
 
 
-def run_node(package, executable, *parameters, timeout=60):
+def run_node(package, executable, *parameters, timeout=60, files=()):
     environment = {**os.environ, "ROS_DOMAIN_ID": free_domain()}
-    return subprocess.run(node_command(package, executable, *parameters), capture_output=True, text=True,
-                          env=environment, timeout=timeout)
+    return subprocess.run(node_command(package, executable, *parameters, files=files), capture_output=True,
+                          text=True, env=environment, timeout=timeout)
 
 
 # ----------------------------------------------------------------------------- parameters and config
@@ -44,22 +50,31 @@ def run_node(package, executable, *parameters, timeout=60):
     ("pm5dof_fk", "fk", "method:=magic", "parameter 'method' = 'magic' is not one of newton, dnn, hybrid"),
     ("pm5dof_control", "controller", "controller:=lqr",
      "parameter 'controller' = 'lqr' is not one of pd, feedforward, computed_torque"),
-    ("pm5dof_trajectory", "trajectory", "omega:=1000.0", "trajectory refused: .* beyond the force limit"),
-    ("pm5dof_plant", "plant", "scenario:=case9", "unknown scenario 'case9'; the scenarios are: case1, case2"),
+    ("pm5dof_trajectory", "trajectory", "signal.omega:=1000.0", "trajectory refused: .* beyond the force limit"),
+    ("pm5dof_plant", "plant", "disturbance.seed:=-3", "parameter 'disturbance.seed'"),
+    ("pm5dof_plant", "plant", "friction.coulomb:=30", "parameter 'friction.coulomb'"),  # an integer for a double
 ])
-def test_wrong_parameter_at_start_stops_the_node_naming_it(package, executable, parameter, message):
-    result = run_node(package, executable, parameter)
+def test_wrong_parameter_at_start_stops_the_node_naming_it(package, executable, parameter, message, tmp_path):
+    """The value given to that node in a params file of its own (as a user's --params-file would, applied last)."""
+    import yaml
+
+    name, value = parameter.split(":=")
+    override = tmp_path / "override.yaml"
+    override.write_text(yaml.safe_dump({f"/**/{executable}": {"ros__parameters": {name: yaml.safe_load(value)}}}))
+    result = run_node(package, executable, files=[override])
     assert result.returncode == 2, result.stdout + result.stderr
     import re
     assert re.search(message, result.stderr), result.stderr
 
 
-def test_bad_config_file_given_to_a_node_names_file_and_key(tmp_path):
+def test_a_bad_value_in_a_params_file_given_to_a_node_stops_it_naming_the_parameter(tmp_path):
+    """A node started by hand with a bad file (not through the launcher, which checks the files first): rclpy
+    refuses the value by the descriptor the parameter's declaration gives, and the node says which and why."""
     bad = tmp_path / "mechanism.yaml"
     bad.write_text((ROOT / "config" / "mechanism.yaml").read_text().replace("m1: 34.443", "m1: -34.443"))
-    result = run_node("pm5dof_plant", "plant", f"mechanism_config:={bad}")
+    result = run_node("pm5dof_plant", "plant", files=[bad])
     assert result.returncode == 2
-    assert f"{bad}: mechanism.m1: must be > 0, got -34.443" in result.stderr
+    assert "plant: parameter 'mechanism.m1'" in result.stderr and "allowed: > 0" in result.stderr
 
 
 # ----------------------------------------------------------------------------- a plant driven by the test
@@ -123,7 +138,7 @@ class FakeController:
 def drive_plant(answer, *parameters, duration=0.05):
     domain = free_domain()
     plant = subprocess.Popen(node_command("pm5dof_plant", "plant", f"duration:={duration}", "wait_for:=[controller]",
-                                          "scenario:=case1", *parameters),
+                                          *parameters),
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              env={**os.environ, "ROS_DOMAIN_ID": domain})
     fake = FakeController(domain, answer)
@@ -171,11 +186,7 @@ def test_a_silent_controller_times_out_naming_the_topic():
 
 # ----------------------------------------------------------------------------- whole runs
 def wait_for_progress(tmp_path: Path, process: subprocess.Popen) -> None:
-    log = tmp_path / "run" / "logs" / "plant.log"
-    deadline = time.monotonic() + 60
-    while not (log.exists() and "progress" in log.read_text()):
-        assert time.monotonic() < deadline and process.poll() is None, "the run never got going"
-        time.sleep(0.2)
+    progress_lines(tmp_path / "run", process, 1, timeout=60)
 
 
 def child(process: subprocess.Popen, name: str) -> int:

@@ -12,6 +12,8 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("../../config/*.yaml")),
+        ("share/" + package_name + "/config/scenarios", glob("../../config/scenarios/*.yaml")),
+        ("share/" + package_name + "/config/signals", glob("../../config/signals/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

@@ -50,6 +50,33 @@ def extended_text(result: dict) -> str:
     return "\n".join(lines)
 
 
+def parameters_text(run) -> str:
+    """The run's effective parameters (what the launcher resolved and handed every node, from the bag's metadata):
+    a value every node that declares it shares, once; a node's own values under its name."""
+    parameters = run.custom_data.get("parameters")
+    if not isinstance(parameters, dict) or not parameters:
+        return "parameters: not recorded in this bag (a bag of an earlier version)"
+    shared, own = {}, {}
+    names = sorted({name for values in parameters.values() for name in values})
+    for name in names:
+        values = {node: json.dumps(params[name]) for node, params in parameters.items() if name in params}
+        if len(set(values.values())) == 1 and len(values) > 1:
+            shared[name] = next(iter(values.values()))
+        else:
+            for node, value in values.items():
+                own.setdefault(node, {})[name] = value
+    lines = ["parameters (effective; shared by every node that declares them):"]
+    groups = {}
+    for name, value in shared.items():
+        prefix, _, key = name.rpartition(".")
+        groups.setdefault(prefix, []).append(f"{key}={value}")
+    for prefix, items in groups.items():
+        lines.append(f"  {prefix or '-'}: " + " ".join(items))
+    for node, values in own.items():
+        lines.append(f"  {node}: " + " ".join(f"{name}={value}" for name, value in values.items()))
+    return "\n".join(lines)
+
+
 def compare_table(results: list[dict], labels: list[str]) -> str:
     rows = [("position RMS (m)", lambda r: r["tracking"]["position"]["rms"]),
             ("position max (m)", lambda r: r["tracking"]["position"]["max"]),
@@ -74,8 +101,8 @@ def write_csv(run, folder: Path, name: str) -> Path:
             by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(COORDINATES, values)})
     for topic, prefix, field in (("estimate", "est", "q"), ("command", "F", "force"),
                                  ("plant_input", "N", "disturbance")):
-        if topic in run.topics:
-            data = run[topic]
+        if run.has(topic):
+            data = run.by_name(topic)
             names = COORDINATES if prefix == "est" else [str(i + 1) for i in range(5)] if prefix == "F" else COORDINATES
             for k, values in zip(data.fields["sample"], data.fields[field]):
                 by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(names, values)})
@@ -112,8 +139,8 @@ def main(argv=None) -> int:
     if args.compare and len(results) > 1:
         print(compare_table(results, labels))
     else:
-        for result in results:
-            print(extended_text(result) + "\n")
+        for result, run in zip(results, runs):
+            print(extended_text(result) + "\n" + parameters_text(run) + "\n")
     if args.json:
         args.json.write_text(json.dumps({"runs": [dict(r, label=l) for r, l in zip(results, labels)]}, indent=2) + "\n")
     if args.csv:

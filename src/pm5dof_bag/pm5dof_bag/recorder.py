@@ -13,25 +13,26 @@ import sys
 import time
 
 from pm5dof_graph import codec, handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, GraphNode, ParameterError, ParamSpec
+from pm5dof_graph.node import START_TIMEOUT, GraphNode, ParameterError
+from pm5dof_graph.params import Param
 from pm5dof_graph.topics import PER_SAMPLE
 
 from .writer import BagWriter, qos_yaml
 
 # In realtime mode the FK and the controller answer only the newest sample: fewer messages, by design.
 ANSWERS = ("estimate", "command")
-SPECS = (
-    ParamSpec("output", "", "folder of the bag to write (must not exist or be empty)"),
-    ParamSpec("run_info", "{}", "JSON object stored in the bag metadata (custom_data)"),
-    ParamSpec("finish_timeout", 10.0, "seconds to wait for the last messages after the plant's end",
-                    minimum=0.0, maximum=600.0),
+PARAMETERS = (
+    Param("output", kind=str, default="", description="folder of the bag to write (must not exist or be empty)"),
+    Param("run_info", kind=str, default="{}", description="JSON object stored in the bag metadata (custom_data)"),
+    Param("finish_timeout", default=10.0, minimum=0.0, maximum=600.0,
+          description="seconds to wait for the last messages after the plant's end"),
     START_TIMEOUT,
 )
 
 
 class RecorderNode(GraphNode):
     def __init__(self):
-        super().__init__("recorder", SPECS)
+        super().__init__("recorder", PARAMETERS)
         p = self.params
         if not p["output"]:
             raise ParameterError("recorder: parameter 'output' (the bag folder) is required")

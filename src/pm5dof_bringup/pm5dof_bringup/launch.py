@@ -1,13 +1,18 @@
 """Start a run: the five nodes as separate processes over DDS, supervised until the end, then a summary.
 
-    scripts/run.sh [--controller pd|feedforward|computed_torque] [--case 1|2] [--duration S] [--omega W]
-                   [--mode lockstep|realtime] [--fk dnn|newton|hybrid] [--fk-one-pass] [--seed N] [--out DIR] [--composed]
-                   [--namespace /NS]
+    scripts/run.sh [--controller pd|feedforward|computed_torque] [--case 1|2 | --scenario NAME] [--duration S]
+                   [--omega W] [--mode lockstep|realtime] [--fk dnn|newton|hybrid] [--fk-one-pass] [--seed N]
+                   [--params-file FILE ...] [--namespace /NS] [--out DIR] [--composed]
 
-The trajectory is checked before anything starts. Each node's output goes to ``<out>/logs/<node>.log``;
-the bag to ``<out>/bag``. If any node fails, the others are stopped and the exit code is non-zero; Ctrl-C
-stops every node and the recorder finalises the bag. Each run gets its own ROS domain id (unless
-ROS_DOMAIN_ID is set), so runs at the same time do not hear each other.
+One configuration: the run's parameters are the params files of ``config/`` (``mechanism.yaml``, ``plant.yaml``,
+``control.yaml``, ``fk.yaml``, the scenario's ``scenarios/<name>.yaml`` and its signal's ``signals/<name>.yaml``),
+then each ``--params-file`` (later wins), then the options above (written to ``<out>/params.yaml``). They are
+checked once, before anything starts (an unknown key, a wrong type, a value out of range, a trajectory the
+mechanism cannot follow is refused naming the file, the node and the key), and every node gets the same files
+with ``--params-file``. The effective parameters of every node go into ``<out>/run.json`` and the bag's metadata.
+Each node's output goes to ``<out>/logs/<node>.log``; the bag to ``<out>/bag``. If any node fails, the others are
+stopped and the exit code is non-zero; Ctrl-C stops every node and the recorder finalises the bag. Each run gets
+its own ROS domain id (unless ROS_DOMAIN_ID is set), so runs at the same time do not hear each other.
 """
 from __future__ import annotations
 
@@ -18,20 +23,23 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import yaml
-from pm5dof_control.laws import CONTROLLERS, load_control
-from pm5dof_fk.estimators import DEFAULT_METHOD, METHODS
+from pm5dof_control.laws import CONTROLLERS
+from pm5dof_fk.estimators import METHODS
 from pm5dof_fk.model_file import ModelFileError
 from pm5dof_graph.domains import reserve_domain
-from pm5dof_graph.params import ConfigError, config_dir
+from pm5dof_graph.params import ConfigError, check_files, config_dir
 from pm5dof_graph.supervisor import Supervisor, executable
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
-from pm5dof_plant import Mechanism, WorkspaceError, load_plant
-from pm5dof_plant.scenario import load_scenario
-from pm5dof_trajectory import check_trajectory, load_signal
+from pm5dof_plant import Mechanism, WorkspaceError
+from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
+from pm5dof_plant.scenario import run_files
+from pm5dof_trajectory import check_trajectory
+from pm5dof_trajectory.signals import signal_from_values
 
 NODES = (  # (name, package, executable); the recorder first so it is subscribed before anything flows
     ("recorder", "pm5dof_bag", "recorder"),
@@ -42,24 +50,39 @@ NODES = (  # (name, package, executable); the recorder first so it is subscribed
 )
 
 
+def parameter_tables() -> dict:
+    """Each node's declared parameters (``PARAMETERS`` of its module), for checking the files before start."""
+    from pm5dof_bag.recorder import PARAMETERS as recorder
+    from pm5dof_control.node import PARAMETERS as controller
+    from pm5dof_fk.node import PARAMETERS as fk
+    from pm5dof_plant.node import PARAMETERS as plant
+    from pm5dof_trajectory.node import PARAMETERS as trajectory
+
+    return {"recorder": recorder, "plant": plant, "fk": fk, "controller": controller, "trajectory": trajectory}
+
+
 def parse_args(argv):
     parser = argparse.ArgumentParser(prog="scripts/run.sh", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--controller", choices=CONTROLLERS, default="computed_torque")
+    parser.add_argument("--controller", choices=CONTROLLERS, help="control law (default: config/control.yaml's, "
+                                                                   "computed_torque)")
     parser.add_argument("--case", type=int, choices=(1, 2), default=2,
                         help="1: friction; 2: friction and the cutting disturbance (section 5.3)")
-    parser.add_argument("--scenario", help="a scenario of config/scenarios.yaml instead of --case")
+    parser.add_argument("--scenario", help="a scenario of config/scenarios/ instead of --case")
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
-    parser.add_argument("--omega", type=float, help="signal frequency in rad/s (default: the signal's, 2 pi for section 5.3)")
+    parser.add_argument("--omega", type=float, help="signal frequency in rad/s (default: the signal's, 2 pi for "
+                                                    "section 5.3)")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
-    parser.add_argument("--fk", choices=METHODS, default=DEFAULT_METHOD,
-                        help="forward-kinematics estimator: dnn (default, the paper's network, Newton answering the "
-                             "samples it flags), newton or hybrid (the exact baselines)")
+    parser.add_argument("--fk", choices=METHODS,
+                        help="forward-kinematics estimator (default: config/fk.yaml's, dnn: the paper's network, "
+                             "Newton answering the samples it flags); newton and hybrid are the exact baselines")
     parser.add_argument("--fk-one-pass", action="store_true",
                         help="dnn, hybrid: evaluate the network once, as the paper does (default: averaged over the "
                              "mechanism's mirror symmetry)")
-    parser.add_argument("--seed", type=int, default=-1, help="disturbance seed (default: config/plant.yaml)")
-    parser.add_argument("--out", type=Path, help="output folder (default runs/<time>_<controller>_case<k>)")
+    parser.add_argument("--seed", type=int, help="disturbance seed (default: config/plant.yaml's)")
+    parser.add_argument("--params-file", type=Path, action="append", default=[], dest="params_files",
+                        metavar="FILE", help="a ROS 2 params file applied after config/'s (repeatable, later wins)")
+    parser.add_argument("--out", type=Path, help="output folder (default runs/<time>_<controller>_<scenario>)")
     parser.add_argument("--composed", action="store_true",
                         help="all five nodes in one process (faster; the default is one process per node)")
     parser.add_argument("--namespace", default=DEFAULT_NAMESPACE,
@@ -74,27 +97,56 @@ def parse_args(argv):
         parser.error(f"--duration must be in (0, 3600] s, got {args.duration}")
     if args.omega is not None and (not (args.omega >= 0) or not math.isfinite(args.omega)):
         parser.error(f"--omega must be a finite number >= 0, got {args.omega}")
-    if args.seed < -1:
+    if args.seed is not None and args.seed < 0:
         parser.error(f"--seed must be >= 0, got {args.seed}")
     args.scenario = args.scenario or f"case{args.case}"
+    args.params_files = [path.resolve() for path in args.params_files]
     skip = {"--out", "--quiet"}  # where a run goes and how it talks, not what it computes
-    args.arguments = [a for i, a in enumerate(argv) if a not in skip and not (i and argv[i - 1] == "--out")]
+    args.arguments = [a for i, a in enumerate(argv)
+                      if a not in skip and not a.startswith("--out=") and not (i and argv[i - 1] == "--out")]
     return args
 
 
-def preflight(args) -> None:
-    """Refuse a run that cannot work before any process starts (bad scenario, trajectory out of range)."""
-    scenario = load_scenario(args.scenario)
-    signal_ = load_signal(scenario.signal, omega=args.omega)
-    if args.omega is None:
-        args.omega = signal_.omega
-    _, _, integrator = load_plant()
-    mechanism = Mechanism()
-    check_trajectory(signal_, mechanism, args.duration, integrator.sample_period, integrator.force_limit)
-    if args.fk in ("dnn", "hybrid"):
+def run_choices(args) -> dict:
+    """The options of this run as a params file's sections (the last file every node gets)."""
+    choices = {"/**": {"mode": args.mode, "duration": float(args.duration)},
+               "/**/fk": {}, "/**/controller": {}, "/**/plant": {}, "/**/trajectory": {}}
+    if args.fk:
+        choices["/**/fk"]["method"] = args.fk
+    if args.fk_one_pass:
+        choices["/**/fk"]["mirror"] = False
+    if args.controller:
+        choices["/**/controller"]["controller"] = args.controller
+    if args.seed is not None:
+        choices["/**/plant"]["disturbance"] = {"seed": args.seed}
+    if args.omega is not None:
+        choices["/**/trajectory"]["signal"] = {"omega": float(args.omega)}
+    return {section: {"ros__parameters": values} for section, values in choices.items() if values}
+
+
+def write_params(path: Path, sections: dict) -> Path:
+    path.write_text("# written by scripts/run.sh for this run\n" + yaml.safe_dump(sections, sort_keys=False))
+    return path
+
+
+def preflight(args, files) -> dict:
+    """Check every params file and the trajectory before any process starts; return each node's effective
+    parameters. Raises ConfigError, WorkspaceError or ModelFileError with the reason."""
+    effective = check_files(files, parameter_tables(), args.namespace)
+    trajectory = effective["trajectory"]
+    signal = signal_from_values(trajectory)
+    integrator = IntegratorParameters.from_values(trajectory)
+    mechanism = Mechanism(*mechanism_from_values(trajectory))
+    started = time.monotonic()
+    check_trajectory(signal, mechanism, args.duration, integrator.sample_period, integrator.force_limit)
+    print(f"pre-flight: {int(round(args.duration / integrator.sample_period)) + 1} samples of signal "
+          f"'{signal.name}' checked in {time.monotonic() - started:.2f} s (force limit "
+          f"{integrator.force_limit:g} N, sample period {integrator.sample_period:g} s)", file=sys.stderr)
+    if effective["fk"]["method"] in ("dnn", "hybrid"):
         from pm5dof_fk.model_file import load_model
 
-        load_model(None, mechanism)  # the shipped network must be there and fit this mechanism
+        load_model(effective["fk"]["model"] or None, mechanism)  # the network must be there and fit this mechanism
+    return effective
 
 
 def git_commit() -> str:
@@ -109,50 +161,49 @@ def git_commit() -> str:
         return "unknown"
 
 
-def node_parameters(args, out: Path, run_info: dict) -> dict[str, dict]:
-    common = {"scenario": args.scenario}
-    return {
-        "recorder": {"output": str(out / "bag"), "run_info": json.dumps(run_info)},
-        "plant": {**common, "mode": args.mode, "duration": args.duration, "seed": args.seed},
-        "fk": {**common, "method": args.fk, "mode": args.mode, "mirror": not args.fk_one_pass},
-        "controller": {**common, "controller": args.controller, "mode": args.mode},
-        "trajectory": {**common, "duration": args.duration, "omega": args.omega},
-    }
-
-
 def main(argv=None) -> int:
-    args = parse_args(sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else argv
+    args = parse_args(argv)
+    scratch = tempfile.TemporaryDirectory()
     try:
-        preflight(args)
+        files = [*run_files(args.scenario, args.params_files),
+                 write_params(Path(scratch.name) / "params.yaml", run_choices(args))]
+        effective = preflight(args, files)
     except (WorkspaceError, ConfigError, ModelFileError) as exc:
         print(f"error: will not run: {exc}", file=sys.stderr)
         return 2
+    controller, fk = effective["controller"]["controller"], effective["fk"]["method"]
+    omega = effective["trajectory"]["signal.omega"]
     stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = args.out or Path("runs") / f"{stamp}_{args.controller}_{args.scenario}"
+    out = args.out or Path("runs") / f"{stamp}_{controller}_{args.scenario}"
     if out.exists() and any(out.iterdir()):
         print(f"error: {out} exists and is not empty; choose another --out", file=sys.stderr)
         return 2
     (out / "logs").mkdir(parents=True, exist_ok=True)
+    files[-1] = write_params(out / "params.yaml", run_choices(args))
     domain, lock = reserve_domain()
     environment = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
-    control = load_control()
-    run_info = {"scenario": args.scenario, "controller": args.controller, "duration": str(args.duration),
-                "omega": str(args.omega), "mode": args.mode, "fk": args.fk, "seed": str(args.seed),
-                "git_commit": git_commit(), "gains": json.dumps({"kp": control.kp, "kv": control.kv}),
+    shown = {node: {key: value for key, value in values.items() if key not in ("output", "run_info")}
+             for node, values in effective.items()}
+    run_info = {"scenario": args.scenario, "controller": controller, "duration": str(args.duration),
+                "omega": str(omega), "mode": args.mode, "fk": fk,
+                "seed": str(effective["plant"]["disturbance.seed"]), "git_commit": git_commit(),
+                "gains": json.dumps({"kp": effective["controller"]["kp"], "kv": effective["controller"]["kv"]}),
                 "ros_domain_id": str(domain), "composed": str(args.composed).lower(), "namespace": args.namespace,
-                "arguments": args.arguments}
+                "arguments": args.arguments, "params_files": [str(path) for path in files],
+                "parameters": shown}
     (out / "run.json").write_text(json.dumps(run_info, indent=2) + "\n")
-    parameters = node_parameters(args, out, run_info)
+    recorder = write_params(out / "recorder.yaml", {"/**/recorder": {"ros__parameters": {
+        "output": str((out / "bag").resolve()), "run_info": json.dumps(run_info)}}})
     supervisor = Supervisor(out, environment, args.quiet)
-    print(f"pm5dof run: {args.controller}, {args.scenario}, {args.duration:g} s, omega {args.omega:.4g} rad/s, "
-          f"{args.mode}, fk {args.fk}{', composed' if args.composed else ''}; ROS domain {domain}"
+    print(f"pm5dof run: {controller}, {args.scenario}, {args.duration:g} s, omega {omega:.4g} rad/s, "
+          f"{args.mode}, fk {fk}{', composed' if args.composed else ''}; ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {out}",
           file=sys.stderr)
+    ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
+    for path in [*files, recorder]:
+        ros += ["--params-file", str(path)]
     wall = time.monotonic()
-    run_params = out / "params.yaml"  # this run's node parameters, one section per node (its full name)
-    run_params.write_text(yaml.safe_dump({f"{args.namespace.rstrip('/')}/{name}": {"ros__parameters": values}
-                                          for name, values in parameters.items()}, sort_keys=False))
-    ros = ["--ros-args", "-r", f"__ns:={args.namespace}", "--params-file", str(run_params)]
     try:
         if args.composed:
             supervisor.start("graph", executable("pm5dof_bringup", "composed") + ros)
@@ -164,6 +215,7 @@ def main(argv=None) -> int:
         supervisor.stop_all()
         if lock is not None:
             lock.close()
+        scratch.cleanup()
     wall = time.monotonic() - wall
     if code != 0:
         print(f"error: {message}", file=sys.stderr)

@@ -7,22 +7,24 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
-
-from pm5dof_graph.params import Field, config_path, read_params_file, validate_section
+from pm5dof_graph.params import Param, load_values
 from pm5dof_plant.friction import limb_friction
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import FrictionParameters
 
 CONTROLLERS = ("pd", "feedforward", "computed_torque")
 
-GAINS_SCHEMA = {
-    "controller": Field(str, choices=CONTROLLERS),
-    "kp": Field(float, positive=True, description="position gain"),
-    "kv": Field(float, minimum=0.0, description="velocity gain"),
-    "friction_compensation": Field(bool),
-}
+CONTROL = (  # the controller node's parameters (config/control.yaml)
+    Param("controller", kind=str, choices=CONTROLLERS, read_only=False,
+          description="control law (eqs. 32-34); settable at runtime"),
+    Param("kp", positive=True, description="position gain Kp: joint (N/m) for pd and feedforward, task (1/s^2) "
+                                           "for computed torque"),
+    Param("kv", minimum=0.0, description="velocity gain Kv: joint (N s/m), task (1/s)"),
+    Param("friction_compensation", kind=bool, description="add the friction model at the measured Ldot (eqs. 33-34)"),
+)
 
 
 @dataclass(frozen=True)
@@ -32,10 +34,14 @@ class ControlSettings:
     kv: float
     friction_compensation: bool
 
+    @classmethod
+    def from_values(cls, values: dict) -> "ControlSettings":
+        return cls(values["controller"], values["kp"], values["kv"], values["friction_compensation"])
 
-def load_control(path: str | os.PathLike | None = None) -> ControlSettings:
-    path = os.fspath(path) if path is not None else os.fspath(config_path("control.yaml"))
-    return ControlSettings(**validate_section(read_params_file(path), "control", GAINS_SCHEMA, path))
+
+def load_control(files: Sequence[str | os.PathLike] | None = None) -> ControlSettings:
+    """The controller's settings as its node sees them in ``files`` (default: the defaults of config/)."""
+    return ControlSettings.from_values(load_values(CONTROL, files, node="controller"))
 
 
 @dataclass

@@ -9,51 +9,32 @@ from __future__ import annotations
 import sys
 
 from pm5dof_graph import codec, handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParamSpec, mode_spec
+from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, mode_param
 from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import load_mechanism, load_plant
-from pm5dof_plant.scenario import load_scenario
+from pm5dof_plant.parameters import SHARED, FrictionParameters, mechanism_from_values
+from pm5dof_plant.scenario import SCENARIO, Scenario
 
-from .laws import CONTROLLERS, Sample, load_control, make_law
+from .laws import CONTROL, CONTROLLERS, ControlSettings, Sample, make_law
 
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 TYPE = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
-
-
-def specs(control):
-    return (
-        ParamSpec("controller", control.controller, "control law (eqs. 32-34); settable at runtime",
-                        choices=CONTROLLERS, read_only=False),
-        ParamSpec("kp", control.kp, "position gain Kp", minimum=0.0, maximum=1e9),
-        ParamSpec("kv", control.kv, "velocity gain Kv", minimum=0.0, maximum=1e9),
-        ParamSpec("scenario", "case2", "scenario of config/scenarios.yaml: is friction compensated"),
-        mode_spec("lockstep: answer every sample in order; realtime: only the newest"),
-        WITH_RECORDER,
-        START_TIMEOUT,
-        ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
-        ParamSpec("control_config", "", "path of a control params file; empty: config/control.yaml"),
-    )
-
-
-def specs_from_config(node) -> tuple:
-    """The specs with their defaults from config/control.yaml, or from the file ``control_config`` names."""
-    node.declare_parameter("control_config", "")
-    path = node.get_parameter("control_config").value or None
-    node.undeclare_parameter("control_config")
-    node.control_settings = load_control(path)
-    return specs(node.control_settings)
+PARAMETERS = SHARED + SCENARIO + CONTROL + (
+    mode_param("lockstep: answer every sample in order; realtime: only the newest"),
+    WITH_RECORDER,
+    START_TIMEOUT,
+)
 
 
 class ControllerNode(GraphNode):
     def __init__(self):
-        super().__init__("controller", specs_from_config)
-        p, control = self.params, self.control_settings
-        friction, _, _ = load_plant()
-        scenario = load_scenario(p["scenario"])
-        self.mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
+        super().__init__("controller", PARAMETERS)
+        p = self.params
+        control, scenario = ControlSettings.from_values(p), Scenario.from_values(p)
+        friction = FrictionParameters.from_values(p)
+        self.mechanism = Mechanism(*mechanism_from_values(p))
         compensated = friction if (scenario.friction and control.friction_compensation) else None
-        self.laws = {name: make_law(name, self.mechanism, p["kp"], p["kv"], compensated) for name in CONTROLLERS}
-        self.law = self.laws[p["controller"]]
+        self.laws = {name: make_law(name, self.mechanism, control.kp, control.kv, compensated) for name in CONTROLLERS}
+        self.law = self.laws[control.controller]
         self.references, self.legs, self.estimates = {}, {}, {}
         self.publisher = self.create_publisher(topics.message_class(TYPE["command"]), TOPIC["command"], topics.stream_qos())
         for name, store in (("reference", self.references), ("leg_state", self.legs), ("estimate", self.estimates)):

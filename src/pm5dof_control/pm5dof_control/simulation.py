@@ -6,17 +6,20 @@ graph, the tests and the benchmarks.
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
-
 from pm5dof_fk import make_estimator
-from pm5dof_fk.estimators import DEFAULT_METHOD
-from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, load_plant
-from pm5dof_trajectory import SinusoidalSignal, load_signal
+from pm5dof_fk.estimators import estimator_options, load_fk_settings
+from pm5dof_graph.params import load_values
+from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, load_mechanism, load_plant
+from pm5dof_plant.scenario import SCENARIO, Scenario, run_files
+from pm5dof_trajectory import SinusoidalSignal
+from pm5dof_trajectory.signals import SIGNAL, signal_from_values
 
 from .laws import ControlLaw, Sample, load_control, make_law
-from pm5dof_plant.scenario import load_scenario
 
 
 @dataclass
@@ -63,22 +66,33 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
     return SimulationResult(time=times, **arrays)
 
 
-def simulate_scenario(scenario_name: str, controller: str, duration: float, omega: float | None = None,
-                      fk_method: str = DEFAULT_METHOD, seed: int | None = None, substeps: int | None = None,
-                      mechanism: Mechanism | None = None) -> SimulationResult:
-    """A scenario of config/scenarios.yaml under one controller, everything else from config/."""
-    scenario = load_scenario(scenario_name)
-    mechanism = mechanism or Mechanism()
-    friction, disturbance_parameters, integrator = load_plant()
-    control = load_control()
-    signal = load_signal(scenario.signal, omega=omega)
+def simulate_scenario(scenario_name: str, controller: str | None = None, duration: float = 10.0,
+                      omega: float | None = None, fk_method: str | None = None, seed: int | None = None,
+                      substeps: int | None = None, mechanism: Mechanism | None = None,
+                      params_files: Sequence[str | os.PathLike] = ()) -> SimulationResult:
+    """A scenario of config/scenarios/ under one controller: the same params files a run of the graph reads
+    (``pm5dof_plant.scenario.run_files``, then ``params_files``), each node's part as that node sees it; the
+    arguments replace what the files say, as scripts/run.sh's options do."""
+    files = run_files(scenario_name, params_files)
+    scenario = Scenario.from_values(load_values(SCENARIO, files))
+    mechanism = mechanism or Mechanism(*load_mechanism(files))
+    friction, disturbance_parameters, integrator = load_plant(files)
+    control = load_control(files)
+    fk = load_fk_settings(files)
+    signal = signal_from_values(load_values(SIGNAL, files, node="trajectory"))
+    if omega is not None:
+        signal = signal.with_omega(omega)
     plant = Plant(mechanism, integrator, friction if scenario.friction else None, scenario.initial_pose,
                   substeps=substeps)
-    law = make_law(controller, mechanism, control.kp, control.kv,
+    law = make_law(controller or control.controller, mechanism, control.kp, control.kv,
                    friction if (scenario.friction and control.friction_compensation) else None)
     disturbance = None
     if scenario.disturbance:
         disturbance = CuttingDisturbance(disturbance_parameters.amplitude,
                                          disturbance_parameters.seed if seed is None else seed)
-    estimator = make_estimator(fk_method, mechanism, initial_guess=scenario.initial_pose) if law.needs_estimate else None
+    estimator = None
+    if law.needs_estimate:
+        settings = {**fk, "method": fk_method or fk["method"]}
+        estimator = make_estimator(settings["method"], mechanism,
+                                   **estimator_options(settings, initial_guess=scenario.initial_pose))
     return simulate(plant, signal, law, duration, disturbance, estimator)

@@ -20,13 +20,36 @@ from __future__ import annotations
 import hashlib
 
 import numpy as np
-
+from pm5dof_graph.params import Param, load_values
 from pm5dof_plant.model import ForwardKinematicsError, Mechanism
 
 from .network import within
 
 METHODS = ("newton", "dnn", "hybrid")
-DEFAULT_METHOD = "dnn"  # the FK node's, the launcher's and the plain loop's default (issue 22: the paper's loop)
+FK = (  # the FK node's parameters; their values: config/fk.yaml (method dnn since issue 22: the paper's loop)
+    Param("method", kind=str, choices=METHODS, description="forward-kinematics estimator"),
+    Param("fallback", kind=bool, description="dnn: a sample the network flags as outside its region is solved by "
+                                             "Newton's method instead (false: the flagged answer, marked invalid)"),
+    Param("tolerance", minimum=1e-15, maximum=1e-2,
+          description="newton and the dnn's fallback: stop when the step is below this (m, rad)"),
+    Param("mirror", kind=bool, description="dnn, hybrid: average the network on the legs and on their mirror "
+                                           "image (the mechanism's y-z symmetry); false: one evaluation, as the paper"),
+    Param("model", kind=str, description="dnn, hybrid: path of the model file; empty: the shipped one"),
+)
+
+
+def load_fk_settings(files=None) -> dict:
+    """The FK node's settings (``method``, ``fallback``, ``tolerance``, ``mirror``, ``model``) from the files."""
+    return load_values(FK, files, node="fk")
+
+
+def estimator_options(settings: dict, initial_guess=None) -> dict:
+    """``make_estimator``'s options for the node's settings (each method takes its own)."""
+    newton = {"tolerance": settings["tolerance"], "initial_guess": initial_guess}
+    model = settings["model"] or None
+    return {"newton": newton,
+            "dnn": {"model_path": model, "mirror": settings["mirror"], "fallback": settings["fallback"], **newton},
+            "hybrid": {"model_path": model, "mirror": settings["mirror"]}}[settings["method"]]
 HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
 
 

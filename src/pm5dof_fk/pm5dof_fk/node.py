@@ -11,28 +11,18 @@ import sys
 import time
 
 from pm5dof_graph import codec, handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParameterError, ParamSpec, mode_spec
+from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParameterError, mode_param
 from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import load_mechanism
-from pm5dof_plant.scenario import load_scenario
+from pm5dof_plant.parameters import SHARED, mechanism_from_values
+from pm5dof_plant.scenario import SCENARIO, Scenario
 
-from .estimators import DEFAULT_METHOD, METHODS, make_estimator
+from .estimators import FK, estimator_options, make_estimator
 from .model_file import ModelFileError
 
-SPECS = (
-    ParamSpec("method", DEFAULT_METHOD, "forward-kinematics estimator", choices=METHODS),
-    ParamSpec("fallback", True, "dnn: a sample the network flags as outside its region is solved by Newton's "
-                    "method instead (false: the flagged answer goes out marked invalid)"),
-    ParamSpec("tolerance", 1e-5, "Newton (and the dnn's fallback): stop when the step is below this (m, rad)",
-                    minimum=1e-15, maximum=1e-2),
-    ParamSpec("scenario", "case2", "scenario whose initial pose seeds the first Newton solve"),
-    ParamSpec("model", "", "dnn, hybrid: path of the model file; empty: the shipped one"),
-    ParamSpec("mirror", True, "dnn, hybrid: average the network on the legs and on their mirror image "
-                    "(the mechanism's y-z symmetry); false: one evaluation, as the paper"),
-    mode_spec("lockstep: answer every sample; realtime: only the newest"),
+PARAMETERS = SHARED + SCENARIO + FK + (
+    mode_param("lockstep: answer every sample; realtime: only the newest"),
     WITH_RECORDER,
     START_TIMEOUT,
-    ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
 )
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 LEG_STATE, ESTIMATE, DIAGNOSTICS = (topics.type_name(name) for name in ("leg_state", "estimate", "diagnostics"))
@@ -40,13 +30,10 @@ LEG_STATE, ESTIMATE, DIAGNOSTICS = (topics.type_name(name) for name in ("leg_sta
 
 class FkNode(GraphNode):
     def __init__(self):
-        super().__init__("fk", SPECS)
+        super().__init__("fk", PARAMETERS)
         p = self.params
-        self.mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
-        newton = {"tolerance": p["tolerance"], "initial_guess": load_scenario(p["scenario"]).initial_pose}
-        options = {"newton": newton,
-                   "dnn": {"model_path": p["model"] or None, "mirror": p["mirror"], "fallback": p["fallback"], **newton},
-                   "hybrid": {"model_path": p["model"] or None, "mirror": p["mirror"]}}[p["method"]]
+        self.mechanism = Mechanism(*mechanism_from_values(p))
+        options = estimator_options(p, initial_guess=Scenario.from_values(p).initial_pose)
         try:
             self.estimator = make_estimator(p["method"], self.mechanism, **options)
         except ModelFileError as exc:

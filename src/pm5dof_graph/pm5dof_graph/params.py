@@ -1,58 +1,82 @@
-"""Loading and validating the ROS 2 params files in ``config/``.
+"""The one configuration of the workbench: ROS 2 params files, the parameters they may hold, one loader.
 
-Every parameter of the workbench lives in one ``config/*.yaml`` file in the ROS 2 params-file form::
+Every parameter lives in a params file of ``config/`` in the form ROS 2 reads (``--params-file``)::
 
-    /**:
+    /**:                       # every node
       ros__parameters:
-        section:
-          key: value
+        friction:
+          coulomb: 30.0        # the parameter friction.coulomb
+    /**/plant:                 # the node named plant, in any namespace
+      ros__parameters:
+        disturbance:
+          seed: 1
 
-The nodes get the same files through ``--params-file``; the libraries read them here. A section is
-validated against a schema of :class:`Field` entries: a missing key, an unknown key, a wrong type or a
-value out of range raises :class:`ConfigError` naming the file and the dotted key.
+The keys are the parameters' names as the nodes declare them (nested as ROS nests them: ``friction.coulomb``).
+A parameter is a :class:`Param`: its name, type, range or allowed names, description and default (or none: then
+a file must give it). The same declaration gives the node its rclpy ``ParameterDescriptor`` (rclpy then enforces
+the type, the range and read-only) and checks a file before any node starts (``check_files``), so one rule says
+what a value may be. ``resolve(files, node)`` merges the files as ROS does (later files win; within a file a
+node's own section wins over ``/**``) into the values one node sees; the libraries load through it too
+(``load_values``), so a run's plant, controller, trajectory and pre-flight check read the same values.
 """
 from __future__ import annotations
 
+import difflib
 import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping, Sequence
 
 import yaml
 
 
 class ConfigError(ValueError):
-    """A config file or value is wrong; the message names the file and the key."""
+    """A params file or value is wrong; the message names the file, the node and the key."""
+
+
+class _Required:
+    def __repr__(self) -> str:
+        return "REQUIRED"
+
+
+REQUIRED = _Required()  # a Param without a default: a params file must give it
+FLOATS, STRINGS = "floats", "strings"  # the list kinds
 
 
 @dataclass(frozen=True)
-class Field:
-    """One expected key of a config section.
+class Param:
+    """One parameter: how it is named, what it may be, what it means.
 
-    kind: ``float``, ``int``, ``str``, ``bool`` or ``list`` (a list of floats).
-    minimum / maximum: inclusive bounds; ``positive`` demands > 0.
-    length: the exact length of a list; ``choices``: the allowed values of a str.
-    ``ordered_pair`` demands a list [low, high] with low < high.
+    kind: ``float``, ``int``, ``bool``, ``str``, ``FLOATS`` (a list of numbers) or ``STRINGS``.
+    minimum / maximum: inclusive bounds; ``positive`` demands > 0; ``length`` the exact length of a list;
+    ``choices`` the allowed values of a str; ``ordered_pair`` a list [low, high] with low < high.
     """
 
-    kind: type = float
-    positive: bool = False
+    name: str
+    kind: Any = float
+    default: Any = REQUIRED
+    description: str = ""
     minimum: float | None = None
     maximum: float | None = None
+    positive: bool = False
     length: int | None = None
-    choices: tuple[str, ...] | None = None
+    choices: tuple | None = None
     ordered_pair: bool = False
-    description: str = ""
+    read_only: bool = True
 
-    def check(self, value: Any, where: str) -> Any:
-        """Return ``value`` converted to the field's kind, or raise ConfigError naming ``where``."""
+    # ------------------------------------------------------------------ checks
+    def check(self, value: Any, where: str = "") -> Any:
+        """``value`` converted to the parameter's kind, or ConfigError naming ``where`` and the parameter."""
+        where = f"{where}: {self.name}" if where else self.name
         if self.kind is float:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ConfigError(f"{where}: expected a number, got {value!r}")
-            value = float(value)
+            if isinstance(value, int):  # as ROS reads a params file: 30 is an integer, not a double
+                raise ConfigError(f"{where}: expected a floating-point number, got the integer {value} "
+                                  f"(write {value}.0: ROS reads {value} as an integer)")
             self._check_number(value, where)
-            return value
+            return float(value)
         if self.kind is int:
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ConfigError(f"{where}: expected an integer, got {value!r}")
@@ -68,14 +92,20 @@ class Field:
             if self.choices is not None and value not in self.choices:
                 raise ConfigError(f"{where}: {value!r} is not one of {', '.join(self.choices)}")
             return value
-        if self.kind is list:
+        if self.kind == STRINGS:
+            if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
+                raise ConfigError(f"{where}: expected a list of strings, got {value!r}")
+            return list(value)
+        if self.kind == FLOATS:
             if not isinstance(value, (list, tuple)):
                 raise ConfigError(f"{where}: expected a list of numbers, got {value!r}")
             items = []
             for i, item in enumerate(value):
                 if isinstance(item, bool) or not isinstance(item, (int, float)):
                     raise ConfigError(f"{where}[{i}]: expected a number, got {item!r}")
-                item = float(item)
+                if isinstance(item, int):
+                    raise ConfigError(f"{where}[{i}]: expected a floating-point number, got the integer {item} "
+                                      f"(write {item}.0: ROS reads a list with integers as an integer list)")
                 self._check_number(item, f"{where}[{i}]")
                 items.append(item)
             length = 2 if self.ordered_pair else self.length
@@ -84,7 +114,7 @@ class Field:
             if self.ordered_pair and not items[0] < items[1]:
                 raise ConfigError(f"{where}: expected [low, high] with low < high, got {items}")
             return items
-        raise TypeError(f"unsupported field kind {self.kind}")  # a schema bug, not a user error
+        raise TypeError(f"{self.name}: unsupported kind {self.kind}")  # a declaration bug, not a user error
 
     def _check_number(self, value: float, where: str) -> None:
         if not math.isfinite(value):
@@ -96,10 +126,62 @@ class Field:
         if self.maximum is not None and value > self.maximum:
             raise ConfigError(f"{where}: must be <= {self.maximum}, got {value}")
 
+    def check_choice(self, value) -> str | None:
+        """The one check rclpy's descriptors cannot make: None if ``value`` is an allowed name, else the reason."""
+        if self.choices and value not in self.choices:
+            return f"parameter '{self.name}' = {value!r} is not one of {', '.join(map(str, self.choices))}"
+        return None
 
-Schema = Mapping[str, Field]
+    def allowed(self) -> str:
+        """What values are allowed, in words (the descriptor's additional constraints)."""
+        if self.choices:
+            return "one of " + ", ".join(map(str, self.choices))
+        parts = []
+        if self.positive:
+            parts.append("> 0")
+        if self.minimum is not None:
+            parts.append(f">= {self.minimum}")
+        if self.maximum is not None:
+            parts.append(f"<= {self.maximum}")
+        if self.ordered_pair:
+            parts.append("[low, high] with low < high")
+        elif self.length is not None:
+            parts.append(f"{self.length} numbers")
+        return ", ".join(parts)
+
+    # ------------------------------------------------------------------ rclpy
+    def descriptor(self):
+        """The rclpy ParameterDescriptor: type, range (numbers), read-only, description."""
+        from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+        descriptor = ParameterDescriptor(name=self.name, type=self.parameter_type(), description=self.description,
+                                         additional_constraints=self.allowed(), read_only=self.read_only)
+        low = self.minimum if self.minimum is not None else (5e-324 if self.positive else None)
+        if self.kind is int and (low is not None or self.maximum is not None):
+            descriptor.integer_range = [IntegerRange(
+                from_value=int(math.ceil(low)) if low is not None else -2**62,
+                to_value=int(self.maximum) if self.maximum is not None else 2**62, step=0)]
+        elif self.kind is float and (low is not None or self.maximum is not None):
+            descriptor.floating_point_range = [FloatingPointRange(
+                from_value=float(low) if low is not None else -1.7e308,
+                to_value=float(self.maximum) if self.maximum is not None else 1.7e308, step=0.0)]
+        return descriptor
+
+    def parameter_type(self) -> int:
+        from rcl_interfaces.msg import ParameterType
+
+        return {float: ParameterType.PARAMETER_DOUBLE, int: ParameterType.PARAMETER_INTEGER,
+                bool: ParameterType.PARAMETER_BOOL, str: ParameterType.PARAMETER_STRING,
+                FLOATS: ParameterType.PARAMETER_DOUBLE_ARRAY,
+                STRINGS: ParameterType.PARAMETER_STRING_ARRAY}[self.kind]
 
 
+def group(prefix: str, **params: Param) -> tuple[Param, ...]:
+    """Params named ``prefix.key`` from keyword declarations (the ``name`` given to each is the key)."""
+    return tuple(Param(**{**param.__dict__, "name": f"{prefix}.{key}" if prefix else key}) for key, param in params.items())
+
+
+# ----------------------------------------------------------------------------- files
 def config_dir() -> Path:
     """The folder of the config files.
 
@@ -122,60 +204,155 @@ def config_dir() -> Path:
             return share
     except Exception:  # not installed through ament, or no ament index: fall through to the error
         pass
-    raise ConfigError(
-        "cannot find the pm5dof config folder: set PM5DOF_CONFIG_DIR to the repository's config/ folder"
-    )
+    raise ConfigError("cannot find the pm5dof config folder: set PM5DOF_CONFIG_DIR to the repository's config/ folder")
 
 
 def config_path(name: str) -> Path:
-    """Path of ``config/<name>`` (``name`` like ``"mechanism.yaml"``)."""
+    """Path of ``config/<name>`` (``name`` like ``"mechanism.yaml"`` or ``"scenarios/case1.yaml"``)."""
     return config_dir() / name
 
 
-def read_params_file(path: str | os.PathLike, node: str = "/**") -> dict[str, Any]:
-    """The ``ros__parameters`` mapping of ``node`` (default the ``/**`` wildcard) in a params file."""
+DEFAULT_FILES = ("mechanism.yaml", "plant.yaml", "control.yaml", "fk.yaml")  # the defaults every run starts from
+
+
+def default_files() -> list[Path]:
+    return [config_path(name) for name in DEFAULT_FILES]
+
+
+def read_params_file(path: str | os.PathLike) -> dict[str, dict[str, Any]]:
+    """A params file as ``{section: {dotted name: value}}`` (section ``/**``, ``/**/plant`` or ``/ns/plant``)."""
     path = Path(path)
     try:
         text = path.read_text()
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the config file ({exc.strerror})") from exc
+        raise ConfigError(f"{path}: cannot read the params file ({exc.strerror})") from exc
     try:
         document = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML: {exc}") from exc
-    if not isinstance(document, dict) or node not in document:
-        raise ConfigError(f"{path}: expected a ROS 2 params file with a top-level '{node}:' entry")
-    section = document[node]
-    if not isinstance(section, dict) or not isinstance(section.get("ros__parameters"), dict):
-        raise ConfigError(f"{path}: '{node}' must hold a 'ros__parameters:' mapping")
-    return section["ros__parameters"]
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        raise ConfigError(f"{path}: not valid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
+    if not isinstance(document, dict) or not document:
+        raise ConfigError(f"{path}: expected a ROS 2 params file: '/**:' or '<node>:' entries holding "
+                          "'ros__parameters:'")
+    sections = {}
+    for section, body in document.items():
+        if not isinstance(body, dict) or not isinstance(body.get("ros__parameters"), dict) or len(body) != 1:
+            raise ConfigError(f"{path}: '{section}' must hold exactly one 'ros__parameters:' mapping")
+        sections[str(section)] = dict(_flatten(body["ros__parameters"]))
+    return sections
 
 
-def validate_section(params: Mapping[str, Any], section: str, schema: Schema, path: str | os.PathLike,
-                     optional: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """Check ``params[section]`` against ``schema``; return the converted values.
+def _flatten(mapping: Mapping, prefix: str = ""):
+    for key, value in mapping.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            yield from _flatten(value, name + ".")
+        else:
+            yield name, value
 
-    Keys in ``optional`` may be missing and then take the given default; every other schema key is
-    required, and a key not in the schema is refused (a typo must not be silently ignored).
-    """
-    optional = optional or {}
-    if section not in params:
-        raise ConfigError(f"{path}: missing section '{section}'")
-    values = params[section]
-    if not isinstance(values, dict):
-        raise ConfigError(f"{path}: '{section}' must be a mapping of keys to values")
-    unknown = sorted(set(values) - set(schema))
-    if unknown:
-        raise ConfigError(
-            f"{path}: unknown key '{section}.{unknown[0]}' (known keys: {', '.join(schema)})"
-        )
+
+def section_applies(section: str, node: str, namespace: str = "/pm5dof") -> bool:
+    """Whether a params-file section applies to ``node`` in ``namespace``, as rcl matches it: ``/**`` every node,
+    ``/**/plant`` (or ``plant``, ``/**plant``) the node named plant anywhere, ``/ns/plant`` exactly."""
+    if section == "/**":
+        return True
+    full = f"{namespace.rstrip('/')}/{node}"
+    if section.startswith("/**/"):
+        return section[4:] == node
+    if not section.startswith("/"):
+        return section == node or "/" + section == full
+    return section == full
+
+
+def merge(files: Iterable[str | os.PathLike]) -> dict[str, dict[str, tuple[Any, str]]]:
+    """The files merged as rcl merges them: one entry per section in the order sections first appear, a later
+    file's value replacing an earlier one within the same section; each value with the file it came from."""
+    merged: dict[str, dict[str, tuple[Any, str]]] = {}
+    for path in files:
+        for section, entries in read_params_file(path).items():
+            merged.setdefault(section, {}).update({name: (value, str(path)) for name, value in entries.items()})
+    return merged
+
+
+def _view(merged: dict, node: str, namespace: str) -> dict[str, tuple[Any, str]]:
+    """What ``node`` gets: the sections that apply to it, applied in the merged order (as rclpy does)."""
+    values: dict[str, tuple[Any, str]] = {}
+    for section, entries in merged.items():
+        if section_applies(section, node, namespace):
+            values.update(entries)
+    return values
+
+
+def resolve(files: Iterable[str | os.PathLike], node: str, namespace: str = "/pm5dof") -> dict[str, Any]:
+    """The values ``node`` sees from ``files``, as rclpy hands them to it (``merge``). Not checked."""
+    return {name: value for name, (value, _) in _view(merge(files), node, namespace).items()}
+
+
+def check_files(files: Sequence[str | os.PathLike], tables: Mapping[str, Sequence[Param]],
+                namespace: str = "/pm5dof") -> dict[str, dict[str, Any]]:
+    """Check every key of every file against the parameters the nodes declare (``tables``: node -> Params) and
+    return each node's effective values (its Params' defaults overridden by the files, as ``resolve`` merges
+    them). An unknown key, a value of the wrong type or out of range, a section that matches no node, or a
+    required parameter that no file gives raises ConfigError naming the file, the node and the key."""
+    by_node = {node: {param.name: param for param in params} for node, params in tables.items()}
+    anywhere = {name for params in by_node.values() for name in params}
+    for path in files:
+        for section, entries in read_params_file(path).items():
+            nodes = [node for node in by_node if section_applies(section, node, namespace)]
+            if not nodes:
+                raise ConfigError(f"{path}: section '{section}' matches no node of the graph "
+                                  f"(nodes: {', '.join(by_node)}; use '/**' or '/**/<node>')")
+            known = anywhere if section == "/**" else {name for node in nodes for name in by_node[node]}
+            for name, value in entries.items():
+                if name not in known:
+                    close = difflib.get_close_matches(name, sorted(known), n=1)
+                    hint = f"; did you mean '{close[0]}'?" if close else ""
+                    raise ConfigError(f"{path}: {section}: unknown parameter '{name}'{hint}")
+                for node in nodes:
+                    if name in by_node[node]:
+                        by_node[node][name].check(value, f"{path}: node '{node}'")
+    merged = merge(files)
+    effective = {}
+    for node, params in by_node.items():
+        view = _view(merged, node, namespace)
+        values = {}
+        for name, param in params.items():
+            if name in view:
+                value, path = view[name]
+                values[name] = param.check(value, f"{path}: node '{node}'")
+            elif param.default is REQUIRED:
+                raise ConfigError(f"node '{node}': no params file gives '{name}'"
+                                  + (f" ({param.description})" if param.description else "")
+                                  + f"; the files were: {', '.join(map(str, files))}")
+            else:
+                values[name] = param.default
+        effective[node] = values
+    return effective
+
+
+def load_values(params: Sequence[Param], files: Sequence[str | os.PathLike] | None = None, node: str = "plant",
+                namespace: str = "/pm5dof") -> dict[str, Any]:
+    """The checked values of ``params`` as ``node`` sees them in ``files`` (default: ``default_files()``): the
+    libraries' loader, the same merge (``resolve``) and the same checks (``Param.check``) the nodes' values go
+    through. A key under one of the params' prefixes (``mechanism.``) that none of them names is refused: a typo
+    must not pass silently."""
+    files = list(files) if files is not None else default_files()
+    where = ", ".join(map(str, files))
+    view = _view(merge(files), node, namespace)
+    names = {param.name for param in params}
+    prefixes = {param.name.rsplit(".", 1)[0] + "." for param in params if "." in param.name}
+    for name, (_, path) in view.items():
+        if name not in names and any(name.startswith(prefix) for prefix in prefixes):
+            close = difflib.get_close_matches(name, sorted(names), n=1)
+            raise ConfigError(f"{path}: unknown parameter '{name}'" + (f"; did you mean '{close[0]}'?" if close else ""))
     result = {}
-    for key, field in schema.items():
-        where = f"{path}: {section}.{key}"
-        if key not in values:
-            if key in optional:
-                result[key] = optional[key]
-                continue
-            raise ConfigError(f"{where}: missing key" + (f" ({field.description})" if field.description else ""))
-        result[key] = field.check(values[key], where)
+    for param in params:
+        if param.name in view:
+            value, path = view[param.name]
+            result[param.name] = param.check(value, path)
+        elif param.default is not REQUIRED:
+            result[param.name] = param.default
+        else:
+            raise ConfigError(f"{where}: missing '{param.name}'" + (f" ({param.description})" if param.description else ""))
     return result

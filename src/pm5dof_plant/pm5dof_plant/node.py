@@ -18,26 +18,25 @@ import time
 import numpy as np
 
 from pm5dof_graph import codec, handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, GraphNode, ParamSpec, mode_spec
+from pm5dof_graph.node import START_TIMEOUT, GraphNode, mode_param
+from pm5dof_graph.params import STRINGS, Param
 
 from .disturbance import CuttingDisturbance
 from .model import Mechanism
-from .parameters import load_mechanism, load_plant
+from .parameters import (PLANT_ONLY, SHARED, DisturbanceParameters, FrictionParameters, IntegratorParameters,
+                         mechanism_from_values)
 from .plant import Plant
+from .scenario import SCENARIO, Scenario
 
-SPECS = (
-    mode_spec("lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz"),
-    ParamSpec("scenario", "case2", "a scenario of config/scenarios.yaml (initial pose, friction, disturbance)"),
-    ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
-    ParamSpec("seed", -1, "disturbance seed; -1 takes config/plant.yaml disturbance.seed", minimum=-1),
-    ParamSpec("command_timeout", 5.0, "lockstep: seconds to wait for a command before giving up",
-                    minimum=0.01, maximum=600.0),
+PARAMETERS = SHARED + PLANT_ONLY + SCENARIO + (
+    mode_param("lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz"),
+    Param("duration", default=10.0, minimum=0.001, maximum=3600.0, description="simulated seconds"),
+    Param("command_timeout", default=5.0, minimum=0.01, maximum=600.0,
+          description="lockstep: seconds to wait for a command before giving up"),
     START_TIMEOUT,
-    ParamSpec("wait_for", ["fk", "controller", "trajectory", "recorder"],
-                    "nodes whose readiness the plant waits for before sample 0"),
-    ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
-    ParamSpec("plant_config", "", "path of a plant params file; empty: config/plant.yaml"),
-    ParamSpec("progress_period", 1.0, "simulated seconds between progress lines on stdout", minimum=0.0),
+    Param("wait_for", kind=STRINGS, default=["fk", "controller", "trajectory", "recorder"],
+          description="nodes whose readiness the plant waits for before sample 0"),
+    Param("progress_period", default=1.0, minimum=0.0, description="simulated seconds between progress lines"),
 )
 TYPES = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
@@ -45,18 +44,17 @@ TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 
 class PlantNode(GraphNode):
     def __init__(self):
-        super().__init__("plant", SPECS)
+        super().__init__("plant", PARAMETERS)
         p = self.params
-        from .scenario import load_scenario
-
-        parameters, limits = load_mechanism(p["mechanism_config"] or None)
-        friction, disturbance, integrator = load_plant(p["plant_config"] or None)
-        self.scenario = load_scenario(p["scenario"])
+        parameters, limits = mechanism_from_values(p)
+        friction, disturbance = FrictionParameters.from_values(p), DisturbanceParameters.from_values(p)
+        integrator = IntegratorParameters.from_values(p)
+        self.scenario = Scenario.from_values(p)
         self.mechanism = Mechanism(parameters, limits)
         self.plant = Plant(self.mechanism, integrator, friction if self.scenario.friction else None,
                            self.scenario.initial_pose)
-        seed = disturbance.seed if p["seed"] < 0 else p["seed"]
-        self.disturbance = CuttingDisturbance(disturbance.amplitude if self.scenario.disturbance else np.zeros(5), seed)
+        self.disturbance = CuttingDisturbance(disturbance.amplitude if self.scenario.disturbance else np.zeros(5),
+                                              disturbance.seed)
         self.force_limit = integrator.force_limit
         self.l_total, self.leg_min = parameters.l_total, limits.leg_length_min
         self.mode = p["mode"]

@@ -1,22 +1,58 @@
-"""Typed, validated parameter sets of the mechanism and the plant, read from ``config/*.yaml``.
+"""The parameters of the mechanism and the plant: their declarations and typed, validated sets of them.
 
-``config/mechanism.yaml`` holds Table 1 (section ``mechanism``) and the accepted region (``limits``);
-``config/plant.yaml`` holds ``friction``, ``disturbance`` and ``integrator``. The defaults live in those
-files only; these classes say what must be there and check it.
+``config/mechanism.yaml`` holds Table 1 (``mechanism.*``) and the accepted region (``limits.*``);
+``config/plant.yaml`` holds ``friction.*``, ``integrator.*`` and the plant's ``disturbance.*``. The values live
+in those files only; the declarations here say what each may be (``pm5dof_graph.params.Param``): the nodes declare
+them with rclpy descriptors made from them, and ``load_mechanism`` / ``load_plant`` read the same files through
+the same checks.
 """
 from __future__ import annotations
 
 import math
 import os
 from dataclasses import asdict, dataclass, fields
+from typing import Sequence
 
 import numpy as np
+from pm5dof_graph.params import FLOATS, ConfigError, Param, group, load_values
 
-from pm5dof_graph.params import ConfigError, Field, config_path, read_params_file, validate_section
+_MASS = Param("", positive=True, description="kg")
+_INERTIA = Param("", positive=True, description="kg m^2")
+_LENGTH = Param("", positive=True, description="m")
+_PAIR = dict(kind=FLOATS, ordered_pair=True)
 
-_MASS = Field(float, positive=True, description="kg")
-_INERTIA = Field(float, positive=True, description="kg m^2")
-_LENGTH = Field(float, positive=True, description="m")
+MECHANISM = group(
+    "mechanism", l_total=_LENGTH, H=_LENGTH, R1=_LENGTH, R2=_LENGTH,
+    e1=Param("", minimum=0.0, description="sleeve CoM behind B_i (m)"),
+    e2=Param("", minimum=0.0, description="screw CoM from P_i (m)"),
+    m1=_MASS, m2=_MASS, m3=_MASS,
+    Jc1=Param("", minimum=0.0, description="kg m^2"), Jc2=Param("", minimum=0.0, description="kg m^2"),
+    Ixx=_INERTIA, Iyy=_INERTIA, Izz=_INERTIA,
+    e3=Param("", description="end-effector CoM offset, a fraction of H (docs/model.md)"),
+    g=Param("", minimum=0.0, description="m/s^2"))
+LIMITS = group(
+    "limits", x=Param("", description="m", **_PAIR), y=Param("", description="m", **_PAIR),
+    z=Param("", maximum=0.0, description="m", **_PAIR),
+    alpha=Param("", minimum=-math.pi / 2, maximum=math.pi / 2, description="rad", **_PAIR),
+    beta=Param("", minimum=-math.pi / 2, maximum=math.pi / 2, description="rad", **_PAIR),
+    leg_length_min=Param("", minimum=0.0, description="m"),
+    max_condition=Param("", minimum=1.0, description="limit on cond(W)"))
+FRICTION = group(
+    "friction", coulomb=Param("", minimum=0.0, description="Fc (N)"),
+    viscous=Param("", minimum=0.0, description="Fv (N s/m)"),
+    smoothing_velocity=Param("", positive=True, description="vs (m/s)"))
+INTEGRATOR = group(  # the parts every node of a run shares
+    "integrator", sample_period=Param("", positive=True, maximum=0.1, description="control sample (s)"),
+    force_limit=Param("", positive=True, description="|F_i| the plant accepts (N)"))
+PLANT_ONLY = group(
+    "disturbance", amplitude=Param("", kind=FLOATS, length=5, minimum=0.0, description="N, N, N, N m, N m"),
+    seed=Param("", kind=int, minimum=0, description="seed of the disturbance generator")) + group(
+    "integrator", substeps=Param("", kind=int, minimum=1, maximum=1000, description="RK4 steps per sample"))
+SHARED = MECHANISM + LIMITS + FRICTION + INTEGRATOR  # what every node of the loop declares
+
+
+def _section(values: dict, prefix: str) -> dict:
+    return {name[len(prefix) + 1:]: value for name, value in values.items() if name.startswith(prefix + ".")}
 
 
 @dataclass(frozen=True)
@@ -40,15 +76,9 @@ class MechanismParameters:
     e3: float
     g: float
 
-    SCHEMA = {
-        "l_total": _LENGTH, "H": _LENGTH, "R1": _LENGTH, "R2": _LENGTH,
-        "e1": Field(float, minimum=0.0, description="m"), "e2": Field(float, minimum=0.0, description="m"),
-        "m1": _MASS, "m2": _MASS, "m3": _MASS,
-        "Jc1": Field(float, minimum=0.0, description="kg m^2"), "Jc2": Field(float, minimum=0.0, description="kg m^2"),
-        "Ixx": _INERTIA, "Iyy": _INERTIA, "Izz": _INERTIA,
-        "e3": Field(float, description="dimensionless fraction of H"),
-        "g": Field(float, minimum=0.0, description="m/s^2"),
-    }
+    @classmethod
+    def from_values(cls, values: dict) -> "MechanismParameters":
+        return cls(**_section(values, "mechanism"))
 
     def vector(self) -> np.ndarray:
         """The parameters in the order the generated model code takes them (``PARAMETER_ORDER``)."""
@@ -70,15 +100,9 @@ class Limits:
     leg_length_min: float
     max_condition: float
 
-    SCHEMA = {
-        "x": Field(list, ordered_pair=True, description="m"),
-        "y": Field(list, ordered_pair=True, description="m"),
-        "z": Field(list, ordered_pair=True, maximum=0.0, description="m"),
-        "alpha": Field(list, ordered_pair=True, minimum=-math.pi / 2, maximum=math.pi / 2, description="rad"),
-        "beta": Field(list, ordered_pair=True, minimum=-math.pi / 2, maximum=math.pi / 2, description="rad"),
-        "leg_length_min": Field(float, minimum=0.0, description="m"),
-        "max_condition": Field(float, minimum=1.0, description="limit on cond(W)"),
-    }
+    @classmethod
+    def from_values(cls, values: dict) -> "Limits":
+        return cls(**{k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in _section(values, "limits").items()})
 
     @property
     def lower(self) -> np.ndarray:
@@ -97,11 +121,9 @@ class FrictionParameters:
     viscous: float
     smoothing_velocity: float
 
-    SCHEMA = {
-        "coulomb": Field(float, minimum=0.0, description="N"),
-        "viscous": Field(float, minimum=0.0, description="N s/m"),
-        "smoothing_velocity": Field(float, positive=True, description="m/s"),
-    }
+    @classmethod
+    def from_values(cls, values: dict) -> "FrictionParameters":
+        return cls(**_section(values, "friction"))
 
     def vector(self) -> np.ndarray:
         return np.array([self.coulomb, self.viscous, self.smoothing_velocity])
@@ -114,10 +136,10 @@ class DisturbanceParameters:
     amplitude: tuple[float, ...]
     seed: int
 
-    SCHEMA = {
-        "amplitude": Field(list, length=5, minimum=0.0, description="N for x, y, z; N m for alpha, beta"),
-        "seed": Field(int, minimum=0, description="seed of the disturbance generator"),
-    }
+    @classmethod
+    def from_values(cls, values: dict) -> "DisturbanceParameters":
+        section = _section(values, "disturbance")
+        return cls(tuple(section["amplitude"]), section["seed"])
 
 
 @dataclass(frozen=True)
@@ -128,38 +150,33 @@ class IntegratorParameters:
     substeps: int
     force_limit: float
 
-    SCHEMA = {
-        "sample_period": Field(float, positive=True, maximum=0.1, description="s"),
-        "substeps": Field(int, minimum=1, maximum=1000, description="RK4 steps per sample"),
-        "force_limit": Field(float, positive=True, description="N"),
-    }
+    @classmethod
+    def from_values(cls, values: dict) -> "IntegratorParameters":
+        section = _section(values, "integrator")
+        return cls(section["sample_period"], section.get("substeps", 4), section["force_limit"])
 
 
-def _load(cls, path, section):
-    values = validate_section(read_params_file(path), section, cls.SCHEMA, path)
-    values = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
-    return cls(**values)
+def mechanism_from_values(values: dict, where: str = "") -> tuple[MechanismParameters, Limits]:
+    parameters, limits = MechanismParameters.from_values(values), Limits.from_values(values)
+    if limits.leg_length_min >= parameters.l_total:
+        raise ConfigError(f"{where + ': ' if where else ''}limits.leg_length_min: must be below mechanism.l_total "
+                          f"({parameters.l_total})")
+    return parameters, limits
 
 
-def _default(path, name):
-    return os.fspath(path) if path is not None else os.fspath(config_path(name))
+def load_mechanism(files: str | os.PathLike | Sequence[str | os.PathLike] | None = None):
+    """Table 1 and the limits, as every node sees them in ``files`` (default ``config/*.yaml``'s defaults)."""
+    files = [files] if isinstance(files, (str, os.PathLike)) else files
+    values = load_values(MECHANISM + LIMITS, files)
+    return mechanism_from_values(values, ", ".join(map(str, files or ["config"])))
 
 
-def load_mechanism(path: str | os.PathLike | None = None) -> tuple[MechanismParameters, Limits]:
-    """Table 1 and the limits from ``path`` (default ``config/mechanism.yaml``)."""
-    path = _default(path, "mechanism.yaml")
-    params = _load(MechanismParameters, path, "mechanism")
-    limits = _load(Limits, path, "limits")
-    if limits.leg_length_min >= params.l_total:
-        raise ConfigError(f"{path}: limits.leg_length_min: must be below mechanism.l_total ({params.l_total})")
-    return params, limits
-
-
-def load_plant(path: str | os.PathLike | None = None):
-    """(friction, disturbance, integrator) from ``path`` (default ``config/plant.yaml``)."""
-    path = _default(path, "plant.yaml")
-    return (_load(FrictionParameters, path, "friction"), _load(DisturbanceParameters, path, "disturbance"),
-            _load(IntegratorParameters, path, "integrator"))
+def load_plant(files: str | os.PathLike | Sequence[str | os.PathLike] | None = None):
+    """(friction, disturbance, integrator) as the plant node sees them in ``files`` (default: the defaults)."""
+    files = [files] if isinstance(files, (str, os.PathLike)) else files
+    values = load_values(FRICTION + INTEGRATOR + PLANT_ONLY, files, node="plant")
+    return (FrictionParameters.from_values(values), DisturbanceParameters.from_values(values),
+            IntegratorParameters.from_values(values))
 
 
 def as_dict(parameters) -> dict:

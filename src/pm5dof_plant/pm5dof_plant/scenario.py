@@ -1,19 +1,27 @@
-"""Experiments of the paper as named scenarios (``config/scenarios.yaml``)."""
+"""Experiments of the paper as named scenarios: one params file each, ``config/scenarios/<name>.yaml``.
+
+A scenario's parameters (``scenario.*``: its name, the signal it plays, whether friction and disturbance act, the
+initial pose) are declared here. ``run_files(name, extra)`` is the list of params files a run of it reads, in
+order: the defaults (``config/mechanism.yaml``, ``plant.yaml``, ``control.yaml``), the scenario's file, its
+signal's (``config/signals/<signal>.yaml``), then ``extra`` (a user's ``--params-file``s, later wins). The
+launcher hands the nodes exactly these files; the plain loop (``pm5dof_control.simulation``) reads them too.
+"""
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
 
 import numpy as np
+from pm5dof_graph.params import FLOATS, ConfigError, Param, config_dir, default_files, group, load_values, resolve
 
-from pm5dof_graph.params import ConfigError, Field, config_path, read_params_file, validate_section
-
-SCENARIO_SCHEMA = {
-    "signal": Field(str, description="a signal of config/trajectories.yaml"),
-    "friction": Field(bool),
-    "disturbance": Field(bool),
-    "initial_pose": Field(list, length=5, description="m, m, m, rad, rad"),
-}
+SCENARIO = group(
+    "scenario", name=Param("", kind=str, description="the scenario's name (its file's)"),
+    signal=Param("", kind=str, description="the leading signal it plays: config/signals/<signal>.yaml"),
+    friction=Param("", kind=bool, description="limb friction acts (and the laws compensate it)"),
+    disturbance=Param("", kind=bool, description="the cutting disturbance of eq. 35 acts"),
+    initial_pose=Param("", kind=FLOATS, length=5, description="where the plant starts, at rest (m, m, m, rad, rad)"))
 
 
 @dataclass(frozen=True)
@@ -24,22 +32,45 @@ class Scenario:
     disturbance: bool
     initial_pose: np.ndarray
 
-
-def load_scenarios(path: str | os.PathLike | None = None) -> dict[str, Scenario]:
-    path = os.fspath(path) if path is not None else os.fspath(config_path("scenarios.yaml"))
-    section = read_params_file(path).get("scenarios")
-    if not isinstance(section, dict) or not section:
-        raise ConfigError(f"{path}: missing section 'scenarios' (a mapping of scenario names)")
-    scenarios = {}
-    for name in section:
-        values = validate_section(section, name, SCENARIO_SCHEMA, f"{path}: scenarios")
-        scenarios[name] = Scenario(name, values["signal"], values["friction"], values["disturbance"],
-                                   np.array(values["initial_pose"]))
-    return scenarios
+    @classmethod
+    def from_values(cls, values: dict) -> "Scenario":
+        return cls(values["scenario.name"], values["scenario.signal"], values["scenario.friction"],
+                   values["scenario.disturbance"], np.array(values["scenario.initial_pose"], dtype=float))
 
 
-def load_scenario(name: str, path: str | os.PathLike | None = None) -> Scenario:
-    scenarios = load_scenarios(path)
-    if name not in scenarios:
-        raise ConfigError(f"unknown scenario {name!r}; the scenarios are: {', '.join(scenarios)}")
-    return scenarios[name]
+def scenario_names() -> list[str]:
+    return sorted(path.stem for path in (config_dir() / "scenarios").glob("*.yaml"))
+
+
+def scenario_file(name: str) -> Path:
+    path = config_dir() / "scenarios" / f"{name}.yaml"
+    if not path.is_file():
+        raise ConfigError(f"unknown scenario {name!r}; the scenarios are: {', '.join(scenario_names())} "
+                          f"(config/scenarios/<name>.yaml)")
+    return path
+
+
+def signal_file(name: str) -> Path:
+    path = config_dir() / "signals" / f"{name}.yaml"
+    if not path.is_file():
+        names = sorted(p.stem for p in (config_dir() / "signals").glob("*.yaml"))
+        raise ConfigError(f"unknown signal {name!r}; the signals are: {', '.join(names)} (config/signals/<name>.yaml)")
+    return path
+
+
+def run_files(name: str, extra: Sequence[str | os.PathLike] = ()) -> list[Path]:
+    """The params files of a run of scenario ``name``, in the order they apply (see the module's docstring). The
+    signal is the one the scenario names after ``extra`` is applied (a user's file may name another)."""
+    first = [*default_files(), scenario_file(name)]
+    signal = resolve([*first, *extra], "plant").get("scenario.signal")
+    if not isinstance(signal, str):
+        raise ConfigError(f"{scenario_file(name)}: scenario.signal must name a signal of config/signals/")
+    return [*first, signal_file(signal), *map(Path, extra)]
+
+
+def load_scenario(name: str, extra: Sequence[str | os.PathLike] = ()) -> Scenario:
+    return Scenario.from_values(load_values(SCENARIO, run_files(name, extra)))
+
+
+def load_scenarios() -> dict[str, Scenario]:
+    return {name: load_scenario(name) for name in scenario_names()}

@@ -10,38 +10,33 @@ from __future__ import annotations
 import sys
 
 from pm5dof_graph import codec, handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParameterError, ParamSpec
+from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParameterError
+from pm5dof_graph.params import Param
 from pm5dof_plant.model import Mechanism, WorkspaceError
-from pm5dof_plant.parameters import load_mechanism, load_plant
-from pm5dof_plant.scenario import load_scenario
+from pm5dof_plant.parameters import SHARED, IntegratorParameters, mechanism_from_values
 
-from .signals import load_signal
+from .signals import SIGNAL, signal_from_values
 from .validation import check_trajectory
 
 REFERENCE, DIAGNOSTICS = topics.type_name("reference"), topics.type_name("diagnostics")
-SPECS = (
-    ParamSpec("scenario", "case2", "scenario of config/scenarios.yaml whose signal to play"),
-    ParamSpec("signal", "", "a signal of config/trajectories.yaml; empty: the scenario's"),
-    ParamSpec("omega", -1.0, "angular frequency (rad/s); negative: the signal's own", minimum=-1.0, maximum=1e6),
-    ParamSpec("duration", 10.0, "simulated seconds", minimum=0.001, maximum=3600.0),
-    ParamSpec("lead", 2000, "samples published ahead of the plant", minimum=200, maximum=5000),
+PARAMETERS = SHARED + SIGNAL + (
+    Param("duration", default=10.0, minimum=0.001, maximum=3600.0, description="simulated seconds"),
+    Param("lead", kind=int, default=2000, minimum=200, maximum=5000, description="samples published ahead of the plant"),
     WITH_RECORDER,
     START_TIMEOUT,
-    ParamSpec("mechanism_config", "", "path of a mechanism params file; empty: config/mechanism.yaml"),
 )
 
 
 class TrajectoryNode(GraphNode):
     def __init__(self):
-        super().__init__("trajectory", SPECS)
+        super().__init__("trajectory", PARAMETERS)
         p = self.params
-        scenario = load_scenario(p["scenario"])
-        self.signal = load_signal(p["signal"] or scenario.signal, omega=p["omega"] if p["omega"] >= 0 else None)
-        _, _, integrator = load_plant()
+        self.signal = signal_from_values(p)
+        integrator = IntegratorParameters.from_values(p)
         self.period_ns = int(round(integrator.sample_period * 1e9))
         self.sample_period = integrator.sample_period
         self.samples = int(round(p["duration"] / integrator.sample_period))
-        mechanism = Mechanism(*load_mechanism(p["mechanism_config"] or None))
+        mechanism = Mechanism(*mechanism_from_values(p))
         try:
             check_trajectory(self.signal, mechanism, p["duration"], integrator.sample_period, integrator.force_limit)
         except WorkspaceError as exc:

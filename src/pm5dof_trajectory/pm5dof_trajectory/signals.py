@@ -1,23 +1,23 @@
 """The paper's leading signals (sections 4, 5.1, 5.3): sinusoids per coordinate with exact derivatives.
 
 Each coordinate of ``q = [x, y, z, alpha, beta]`` follows ``offset + amplitude sin(omega t + phase)``;
-the four signals of the paper are the entries of ``config/trajectories.yaml``.
+the four signals of the paper are the params files of ``config/signals/`` (parameters ``signal.*``).
 """
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass, replace
+from typing import Sequence
 
 import numpy as np
+from pm5dof_graph.params import FLOATS, Param, config_dir, group, load_values
 
-from pm5dof_graph.params import ConfigError, Field, config_path, read_params_file, validate_section
-
-SIGNAL_SCHEMA = {
-    "offset": Field(list, length=5, description="m, m, m, rad, rad"),
-    "amplitude": Field(list, length=5, minimum=0.0, description="m, m, m, rad, rad"),
-    "phase": Field(list, length=5, description="rad"),
-    "omega": Field(float, minimum=0.0, description="rad/s"),
-}
+SIGNAL = group(
+    "signal", name=Param("", kind=str, description="the signal's name (its file's)"),
+    offset=Param("", kind=FLOATS, length=5, description="m, m, m, rad, rad"),
+    amplitude=Param("", kind=FLOATS, length=5, minimum=0.0, description="m, m, m, rad, rad"),
+    phase=Param("", kind=FLOATS, length=5, description="rad"),
+    omega=Param("", minimum=0.0, description="angular frequency (rad/s)", read_only=True))
 
 
 @dataclass(frozen=True)
@@ -53,24 +53,20 @@ class SinusoidalSignal:
                 -self.amplitude * self.omega ** 2 * s)
 
 
-def load_signals(path: str | os.PathLike | None = None) -> dict[str, SinusoidalSignal]:
-    """All signals of ``config/trajectories.yaml`` (or ``path``), by name."""
-    path = os.fspath(path) if path is not None else os.fspath(config_path("trajectories.yaml"))
-    params = read_params_file(path)
-    signals_section = params.get("signals")
-    if not isinstance(signals_section, dict) or not signals_section:
-        raise ConfigError(f"{path}: missing section 'signals' (a mapping of signal names)")
-    signals = {}
-    for name in signals_section:
-        values = validate_section(signals_section, name, SIGNAL_SCHEMA, f"{path}: signals")
-        signals[name] = SinusoidalSignal(name, np.array(values["offset"]), np.array(values["amplitude"]),
-                                         np.array(values["phase"]), values["omega"])
-    return signals
+def signal_from_values(values: dict) -> SinusoidalSignal:
+    return SinusoidalSignal(values["signal.name"], np.array(values["signal.offset"], dtype=float),
+                            np.array(values["signal.amplitude"], dtype=float), np.array(values["signal.phase"], dtype=float),
+                            float(values["signal.omega"]))
 
 
-def load_signal(name: str, path: str | os.PathLike | None = None, omega: float | None = None) -> SinusoidalSignal:
-    signals = load_signals(path)
-    if name not in signals:
-        raise ConfigError(f"unknown signal {name!r}; the signals are: {', '.join(signals)}")
-    signal = signals[name]
+def load_signal(name: str, omega: float | None = None, files: Sequence[str | os.PathLike] = ()) -> SinusoidalSignal:
+    """The signal of ``config/signals/<name>.yaml`` (then ``files``, later wins); ``omega`` replaces its own."""
+    from pm5dof_plant.scenario import signal_file
+
+    signal = signal_from_values(load_values(SIGNAL, [signal_file(name), *files]))
     return signal.with_omega(omega) if omega is not None else signal
+
+
+def load_signals() -> dict[str, SinusoidalSignal]:
+    """Every signal of ``config/signals/``, by name."""
+    return {path.stem: load_signal(path.stem) for path in sorted((config_dir() / "signals").glob("*.yaml"))}
