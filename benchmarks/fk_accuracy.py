@@ -18,8 +18,7 @@ import numpy as np
 from pm5dof_fk import load_model, make_estimator
 from pm5dof_fk.network import Dataset, make_dataset, region_part, training_data
 from pm5dof_fk.symmetry import MIRROR_LEGS, MIRROR_SIGNS
-from pm5dof_fk.table3 import OUTPUTS, TABLE3
-from pm5dof_fk.table3 import accuracy
+from pm5dof_fk.table3 import OUTPUTS, TABLE3, accuracy
 from pm5dof_plant import Mechanism
 
 

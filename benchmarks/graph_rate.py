@@ -55,7 +55,7 @@ def main():
     results = {}
     with tempfile.TemporaryDirectory() as folder:
         for round_ in range(args.repeat):  # interleaved, so drift of the machine hits every configuration
-            for index, (layout, mode, controller, extra) in enumerate(CONFIGS):
+            for index, (_layout, mode, controller, extra) in enumerate(CONFIGS):
                 out = Path(folder) / f"{round_}_{index}"
                 results.setdefault(index, []).append(one_run(out, mode, controller, extra, args))
     print(f"case {args.case}, {args.duration:g} s simulated, {args.repeat} runs each, median (min-max)\n")

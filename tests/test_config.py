@@ -5,9 +5,9 @@ from pathlib import Path
 import pytest
 
 from pm5dof_control.laws import load_control
-from pm5dof_plant.scenario import load_scenario, load_scenarios
-from pm5dof_plant import ConfigError, Mechanism, load_mechanism, load_plant
 from pm5dof_graph.params import config_dir, default_files
+from pm5dof_plant import ConfigError, Mechanism, load_mechanism, load_plant
+from pm5dof_plant.scenario import load_scenario, load_scenarios
 from pm5dof_trajectory import load_signal, load_signals
 
 MECHANISM = (Path(__file__).resolve().parents[1] / "config" / "mechanism.yaml").read_text()

@@ -51,7 +51,7 @@ def test_training_lowers_the_loss_in_every_phase(tiny):
     assert after_lm < after_adam
     assert after_full < after_lm
     full = [entry["loss"] for entry in trainer.history if entry["phase"] == "full_lm"]
-    assert len(full) >= 3 and all(b <= a for a, b in zip(full, full[1:]))  # every full-batch step is a descent
+    assert len(full) >= 3 and all(b <= a for a, b in zip(full, full[1:], strict=False))  # every full-batch step is a descent
 
 
 def test_preconditioned_cg_solves_the_system():
@@ -224,7 +224,7 @@ def test_float32_cg_products_take_the_float64_steps(mechanism, warm):
     assert len(runs["float64"]) == len(runs["float32"]) == 4
     start = warm.history[-1]["loss"]
     for losses in runs.values():
-        assert all(b <= a for a, b in zip([start] + losses, losses)) and losses[-1] < start
+        assert all(b <= a for a, b in zip([start] + losses, losses, strict=False)) and losses[-1] < start
     # CG stops at a relative residual of 1e-3 and its path shifts with the products' rounding: the steps are
     # not bit-equal, but they buy the same
     assert start - runs["float32"][-1] == pytest.approx(start - runs["float64"][-1], rel=0.2)
@@ -252,7 +252,7 @@ def test_geodesic_acceleration_follows_the_valley_further_than_plain_steps(mecha
         mus[accelerated] = trainer.full_mu
         assert trainer.history[-1]["phase"] == ("full_lm_accelerated" if accelerated else "full_lm")
     start = warm.history[-1]["loss"]
-    assert all(b <= a for a, b in zip([start] + losses[True], losses[True]))
+    assert all(b <= a for a, b in zip([start] + losses[True], losses[True], strict=False))
     # further than the plain steps; by how much depends on the machine's BLAS kernels (the LM path's rounding):
     # 1.23 times on an AMD EPYC here (2026-12-16), above 1.5 times on the machine the test was written on
     assert start - losses[True][-1] > 1.05 * (start - losses[False][-1])
@@ -273,9 +273,9 @@ def test_accumulated_tail_weights_multiply_into_the_previous_ones_and_survive_a_
     import copy
 
     import torch
+    from torch.nn.utils import parameters_to_vector
 
     from pm5dof_fk_training.linearisation import layer_shapes, outputs, tail_weights
-    from torch.nn.utils import parameters_to_vector
 
     trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
     trainer.load(copy.deepcopy(tiny[0].state()))
@@ -423,10 +423,10 @@ def test_estimators_agree_with_the_inverse_kinematics_round_trip(tiny, mechanism
     dnn = make_estimator("dnn", mechanism, model_path=path)
     rough = dnn.solve_batch(lengths)
     assert np.max(np.abs(rough - poses)) < 0.2            # a rough start from the tiny network
-    refined = np.array([hybrid.solve(l) for l in lengths])
+    refined = np.array([hybrid.solve(legs) for legs in lengths])
     assert np.max(np.abs(refined - poses)) <= 1e-10      # the hybrid's target
     # Newton from the home pose each time (warm starts across unrelated poses can land on another assembly mode)
-    from_home = np.array([make_estimator("newton", mechanism, tolerance=1e-10).solve(l) for l in lengths])
+    from_home = np.array([make_estimator("newton", mechanism, tolerance=1e-10).solve(legs) for legs in lengths])
     assert np.max(np.abs(from_home - poses)) <= 1e-9
     assert np.max(np.abs(np.array([mechanism.leg_lengths(q) for q in refined]) - lengths)) <= 1e-12
 
@@ -572,8 +572,8 @@ def test_the_mirror_averaged_network_has_the_mechanisms_symmetry(tiny, mechanism
     network = single.network
     expected = (network(lengths) + network(lengths[:, legs]) * signs) / 2
     assert np.max(np.abs(averaged.solve_batch(lengths) - expected)) < 1e-14
-    assert np.max(np.abs(np.array([averaged.solve(l) for l in lengths]) - expected)) < 1e-12    # the C code
-    assert np.max(np.abs(np.array([averaged.solve(l[legs]) for l in lengths]) - expected * signs)) < 1e-12
+    assert np.max(np.abs(np.array([averaged.solve(row) for row in lengths]) - expected)) < 1e-12    # the C code
+    assert np.max(np.abs(np.array([averaged.solve(row[legs]) for row in lengths]) - expected * signs)) < 1e-12
     assert np.max(np.abs(single.solve_batch(lengths) - network(lengths))) == 0
     assert np.max(np.abs(expected - network(lengths))) > 1e-6   # the average is not the network alone
     lopsided = Mechanism(mechanism.parameters, dataclasses.replace(mechanism.limits, x=(-0.1, 0.15)))
@@ -645,7 +645,7 @@ def test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy
     averaged = make_estimator("dnn", mechanism).solve_batch(fresh.lengths) - fresh.poses
     assert np.all(np.mean(averaged ** 2, axis=0) < 0.8 * np.mean(error ** 2, axis=0))
     hybrid = make_estimator("hybrid", mechanism)
-    refined = np.array([hybrid.solve(l) for l in fresh.lengths[:300]])
+    refined = np.array([hybrid.solve(legs) for legs in fresh.lengths[:300]])
     assert np.max(np.abs(refined - fresh.poses[:300])) <= 1e-10
     assert info["recipe"]["hidden"] == [30, 30, 20, 20, 20]
 
@@ -689,7 +689,7 @@ def test_a_widened_network_starts_from_the_file_function_and_trains_its_new_unit
     first = linear[0].weight.detach().numpy()
     copied = [min(range(12), key=lambda j: np.abs(first[unit] - first[j]).max()) for unit in range(12, 16)]
     assert all(0 < np.abs(first[unit] - first[j]).max() < 1e-2 * np.abs(first[j]).max()
-               for unit, j in zip(range(12, 16), copied))  # copies of old units, their symmetry broken
+               for unit, j in zip(range(12, 16), copied, strict=True))  # copies of old units, their symmetry broken
     start = wide.loss()
     wide.full_batch_levenberg_marquardt(60.0, preconditioner_subset=600, max_steps=3)
     assert wide.loss() < start

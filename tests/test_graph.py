@@ -4,12 +4,11 @@ from __future__ import annotations
 import math
 import signal
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import finish, free_domain, launch, progress_lines, start
 
+from graph_helpers import finish, free_domain, launch, progress_lines, start
 from pm5dof_bag.reader import read_run
 from pm5dof_control.simulation import simulate_scenario
 

@@ -114,7 +114,7 @@ def test_leg_rates_are_jacobian_times_velocity(mechanism):
 
 def test_mass_matrix_symmetric_positive_definite_over_region(mechanism):
     poses = np.vstack([region_poses(mechanism, 300, seed=5),
-                       np.array(np.meshgrid(*zip(mechanism.limits.lower, mechanism.limits.upper))).reshape(5, -1).T])
+                       np.array(np.meshgrid(*zip(mechanism.limits.lower, mechanism.limits.upper, strict=True))).reshape(5, -1).T])
     for q in poses:
         mass = mechanism.mass_matrix(q)
         assert np.max(np.abs(mass - mass.T)) <= 1e-12 * np.max(np.abs(mass))
@@ -214,9 +214,9 @@ def test_compiled_and_casadi_backends_agree(mechanism):
         assert np.allclose(compiled.functions()["forward_dynamics"](*args)[0], reference["forward_dynamics"](*args)[0],
                            rtol=1e-12, atol=1e-12)
         step_args = (q, qd, force, np.zeros(5), p, np.array([30.0, 200.0, 0.01]), np.array([2.5e-4]))
-        for a, b in zip(compiled.functions()["rk4_step"](*step_args), reference["rk4_step"](*step_args)):
+        for a, b in zip(compiled.functions()["rk4_step"](*step_args), reference["rk4_step"](*step_args), strict=True):
             assert np.allclose(a, b, rtol=1e-13, atol=1e-15)
         terms_compiled = compiled.functions()["dynamics_terms"](q, qd, p)
         terms_reference = reference["dynamics_terms"](q, qd, p)
-        for a, b in zip(terms_compiled, terms_reference):
+        for a, b in zip(terms_compiled, terms_reference, strict=True):
             assert np.allclose(a, b, rtol=1e-12, atol=1e-12)

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import finish, free_domain, progress_lines, start
 
+from graph_helpers import finish, free_domain, progress_lines, start
 from pm5dof_bag.reader import read_run
 from pm5dof_graph import codec, status, topics
 from pm5dof_plant import Mechanism
@@ -274,7 +274,7 @@ def test_two_runs_at_once_do_not_hear_each_other(tmp_path):
     processes = [subprocess.Popen(c, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=environment)
                  for c in commands]
     outputs = [finish(p, 240)[0] for p in processes]
-    for process, output in zip(processes, outputs):
+    for process, output in zip(processes, outputs, strict=True):
         assert process.returncode == 0, output
     for name, controller in (("a", "pd"), ("b", "computed_torque")):
         run = read_run(tmp_path / name / "bag")

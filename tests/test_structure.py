@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from graph_helpers import finish, free_domain, launch, progress_lines, start
 
+from graph_helpers import finish, free_domain, launch, progress_lines, start
 from pm5dof_bag.reader import read_run
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -55,7 +55,7 @@ def test_two_plants_in_one_process_give_what_each_gives_alone():
     alone = [run([Plant(Mechanism(), integrator, friction, q0)])[0] for q0 in starts]
     together = run([Plant(Mechanism(), integrator, friction, q0) for q0 in starts])
     assert not np.array_equal(alone[0], alone[1])
-    for a, b in zip(alone, together):
+    for a, b in zip(alone, together, strict=True):
         assert np.array_equal(a, b)
 
 
@@ -152,7 +152,7 @@ def test_a_second_graph_in_another_namespace_runs_beside_the_first_in_one_domain
     runs = {"a": ("/pm5dof", "pd"), "b": ("/cell2", "computed_torque")}
     processes = {name: start(tmp_path / name, "--namespace", namespace, "--controller", controller, "--duration", "1",
                              domain=domain) for name, (namespace, controller) in runs.items()}
-    for name, process in processes.items():
+    for process in processes.values():
         output, _ = finish(process, 240)
         assert process.returncode == 0, output
     for name, (namespace, controller) in runs.items():
@@ -185,7 +185,10 @@ def test_experiments_rerun_a_killed_run_and_reuse_only_the_same_complete_one(tmp
     assert "incomplete" in experiments.reuse_problem(out, wanted)
     rerun = experiments.run(out, Namespace(separate=False), *arguments)  # the killed run is replaced
     assert not rerun.partial and len(rerun.by_name("truth")) == 6000
-    monkeypatch.setattr(experiments, "git_commit", lambda: json.loads((out / "run.json").read_text())["git_commit"])
+    again = json.loads((out / "run.json").read_text())
+    again["git_commit"] = again["git_commit"].removesuffix("-dirty")  # (the tests run on a clean tree in CI)
+    (out / "run.json").write_text(json.dumps(again))
+    monkeypatch.setattr(experiments, "git_commit", lambda: again["git_commit"])
     assert experiments.reuse_problem(out, wanted) is None
     assert "arguments" in experiments.reuse_problem(out, ["--controller", "pd", "--duration", "7", "--composed"])
     monkeypatch.setattr(experiments, "git_commit", lambda: "0" * 40)

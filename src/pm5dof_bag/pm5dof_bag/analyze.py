@@ -97,15 +97,15 @@ def write_csv(run, folder: Path, name: str) -> Path:
     truth, reference = run.by_name("truth"), run.by_name("reference")
     by_sample = {}
     for data, prefix, field in ((reference, "ref", "q"), (truth, "q", "q")):
-        for k, values in zip(data.fields["sample"], data.fields[field]):
-            by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(COORDINATES, values)})
+        for k, values in zip(data.fields["sample"], data.fields[field], strict=True):
+            by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(COORDINATES, values, strict=True)})
     for topic, prefix, field in (("estimate", "est", "q"), ("command", "F", "force"),
                                  ("plant_input", "N", "disturbance")):
         if run.has(topic):
             data = run.by_name(topic)
             names = COORDINATES if prefix == "est" else [str(i + 1) for i in range(5)] if prefix == "F" else COORDINATES
-            for k, values in zip(data.fields["sample"], data.fields[field]):
-                by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(names, values)})
+            for k, values in zip(data.fields["sample"], data.fields[field], strict=True):
+                by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(names, values, strict=True)})
     path = folder / f"{name}.csv"
     columns = sorted({key for row in by_sample.values() for key in row})
     with open(path, "w", newline="") as handle:
@@ -139,12 +139,12 @@ def main(argv=None) -> int:
     if args.compare and len(results) > 1:
         print(compare_table(results, labels))
     else:
-        for result, run in zip(results, runs):
+        for result, run in zip(results, runs, strict=True):
             print(extended_text(result) + "\n" + parameters_text(run) + "\n")
     if args.json:
-        args.json.write_text(json.dumps({"runs": [dict(r, label=l) for r, l in zip(results, labels)]}, indent=2) + "\n")
+        args.json.write_text(json.dumps({"runs": [dict(r, label=name) for r, name in zip(results, labels, strict=True)]}, indent=2) + "\n")
     if args.csv:
-        for run, name in zip(runs, labels):
+        for run, name in zip(runs, labels, strict=True):
             write_csv(run, args.csv, name.replace("/", "_"))
     if args.plots:
         from .plots import plot_runs

@@ -48,7 +48,7 @@ def estimate_sources(run: Run) -> dict:
     """How many samples each method answered (``source`` of /pm5dof/estimate): with the dnn estimator, the
     samples the network flagged and Newton's method answered instead count as ``newton``."""
     names, counts = np.unique(run.by_name("estimate").fields["source"], return_counts=True)
-    return {str(name): int(count) for name, count in zip(names, counts)}
+    return {str(name): int(count) for name, count in zip(names, counts, strict=True)}
 
 
 def real_time_factor(run: Run) -> float:
@@ -80,7 +80,7 @@ def latencies(run: Run) -> dict:
         if not run.has(name):
             return None
         data = run.by_name(name)
-        return dict(zip(data.fields["sample"].tolist(), data.receive_times.tolist()))
+        return dict(zip(data.fields["sample"].tolist(), data.receive_times.tolist(), strict=True))
 
     legs, estimates, commands, inputs = (receive(n) for n in ("leg_state", "estimate", "command", "plant_input"))
     result = {}

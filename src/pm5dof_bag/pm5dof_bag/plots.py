@@ -8,7 +8,6 @@ import numpy as np
 
 from pm5dof_graph.topics import COORDINATES
 
-
 UNITS = ("m", "m", "m", "rad", "rad")
 
 
@@ -40,7 +39,7 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
     t_ref, reference = _series(runs[0], "reference", "q")
     for i, axis in enumerate(axes):
         axis.plot(t_ref, reference[:, i], "k--", linewidth=1.2, label="LS (leading signal)")
-        for run, label in zip(runs, labels):
+        for run, label in zip(runs, labels, strict=True):
             t, q = _series(run, "truth", "q")
             axis.plot(t, q[:, i], linewidth=0.9, label=label)
         axis.set_ylabel(f"{COORDINATES[i]} ({UNITS[i]})")
@@ -50,7 +49,7 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
 
     # tracking errors
     figure, axes = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
-    for run, label in zip(runs, labels):
+    for run, label in zip(runs, labels, strict=True):
         t, q = _series(run, "truth", "q")
         _, q_d = _series(run, "reference", "q")
         n = min(len(q), len(q_d))
@@ -65,7 +64,7 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
     # control forces with a zoom window
     figure, axes = plt.subplots(len(runs), 2, figsize=(11, 2.6 * len(runs)), squeeze=False,
                                 gridspec_kw={"width_ratios": [3, 1]})
-    for row, (run, label) in enumerate(zip(runs, labels)):
+    for row, (run, label) in enumerate(zip(runs, labels, strict=True)):
         if not run.has("command"):
             continue
         t, force = _series(run, "command", "force")
@@ -94,7 +93,7 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
 
     # FK estimate error
     figure, axis = plt.subplots(figsize=(8, 3))
-    for run, label in zip(runs, labels):
+    for run, label in zip(runs, labels, strict=True):
         if run.has("estimate"):
             t, estimate = _series(run, "estimate", "q")
             _, truth = _series(run, "truth", "q")
@@ -108,7 +107,7 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
 
     # loop timing: the cycle between consecutive samples, wall clock
     figure, axis = plt.subplots(figsize=(8, 3))
-    for run, label in zip(runs, labels):
+    for run, label in zip(runs, labels, strict=True):
         data = run.by_name("leg_state")
         cycle = np.diff(np.sort(data.receive_times)) / 1e6
         if len(cycle):

@@ -89,7 +89,7 @@ def legs_figure(runs, labels, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     figure, axes = plt.subplots(2, len(runs), figsize=(6 * len(runs), 6), squeeze=False)
-    for column, (run_, label) in enumerate(zip(runs, labels)):
+    for column, (run_, label) in enumerate(zip(runs, labels, strict=True)):
         legs = run_.by_name("leg_state")
         order = np.argsort(legs.fields["sample"])
         t = legs.stamps[order] / 1e9
@@ -122,7 +122,7 @@ def validation(args) -> str:
     from pm5dof_plant import Mechanism
 
     mechanism = Mechanism()
-    for run_, label, result in zip(runs, labels, results):
+    for run_, label, result in zip(runs, labels, results, strict=True):
         legs, command = run_.by_name("leg_state"), run_.by_name("command")
         last_legs = legs.fields["length"][np.argmax(legs.fields["sample"])]
         last_force = command.fields["force"][np.argmax(command.fields["sample"])]
@@ -138,7 +138,7 @@ def validation(args) -> str:
             "quantities from its Runge-Kutta solution and ADAMS). At rest the PD forces converge to the holding "
             "forces W^-T G of the model, which is what a steady joint PD must deliver:\n\n" + "\n".join(rows) + "\n")
     (folder / "README.md").write_text(text)
-    (folder / "metrics.json").write_text(json.dumps(dict(zip(labels, results)), indent=2) + "\n")
+    (folder / "metrics.json").write_text(json.dumps(dict(zip(labels, results, strict=True)), indent=2) + "\n")
     return text
 
 
@@ -157,7 +157,7 @@ def control(args) -> str:
         results = [summary(r) for r in runs]
         plot_runs(runs, list(CONTROLLERS), folder / case)
         parts.append(f"\n## {case}\n\n" + compare_table(results, list(CONTROLLERS)) + "\n")
-        metrics[case] = dict(zip(CONTROLLERS, results))
+        metrics[case] = dict(zip(CONTROLLERS, results, strict=True))
     text = "".join(parts)
     (folder / "README.md").write_text(text)
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
@@ -217,7 +217,7 @@ def _sweep_figure(data, path):
     import matplotlib.pyplot as plt
 
     figure, axes = plt.subplots(1, len(data), figsize=(6 * len(data), 4), squeeze=False)
-    for axis, (case, rows) in zip(axes[0], data.items()):
+    for axis, (case, rows) in zip(axes[0], data.items(), strict=True):
         omegas = [r[0] for r in rows]
         axis.semilogy(omegas, [r[1] for r in rows], "o-", label="feedforward")
         axis.semilogy(omegas, [r[2] for r in rows], "s-", label="computed torque")

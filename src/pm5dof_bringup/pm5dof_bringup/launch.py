@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 
 import yaml
+
 from pm5dof_control.laws import CONTROLLERS
 from pm5dof_fk.estimators import METHODS
 from pm5dof_fk.model_file import ModelFileError

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+
 from pm5dof_graph.params import Param, load_values
 from pm5dof_plant.friction import limb_friction
 from pm5dof_plant.model import Mechanism

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+
 from pm5dof_fk import make_estimator
 from pm5dof_fk.estimators import estimator_options, load_fk_settings
 from pm5dof_graph.params import load_values

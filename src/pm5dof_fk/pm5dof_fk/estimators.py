@@ -20,6 +20,7 @@ from __future__ import annotations
 import hashlib
 
 import numpy as np
+
 from pm5dof_graph.params import Param, load_values
 from pm5dof_plant.model import ForwardKinematicsError, Mechanism
 
@@ -55,13 +56,13 @@ HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
 
 def box(lower, upper) -> list[tuple[float, float]]:
     """Bounds as (low, high) pairs for ``inside_box``."""
-    return list(zip(np.asarray(lower, dtype=float).tolist(), np.asarray(upper, dtype=float).tolist()))
+    return list(zip(np.asarray(lower, dtype=float).tolist(), np.asarray(upper, dtype=float).tolist(), strict=True))
 
 
 def inside_box(q, bounds) -> bool:
     """One answer (5,) within ``bounds`` (``box``), NaN outside: five comparisons in plain Python, ~1 us
     against ~8 us for numpy's calls on one sample (``network.within`` is for batches)."""
-    return all(low <= value <= high for value, (low, high) in zip(q.tolist(), bounds))
+    return all(low <= value <= high for value, (low, high) in zip(q.tolist(), bounds, strict=True))
 
 
 class Estimator:

@@ -61,7 +61,7 @@ def load_model(path=None, mechanism=None) -> tuple[NumpyNetwork, dict]:
     if checksum != body.get("checksum"):
         raise ModelFileError(f"{path}: the weights do not match the file's checksum (edited or damaged)")
     width = 5
-    for i, (w, b) in enumerate(zip(weights, biases)):
+    for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
         if w.ndim != 2 or w.shape[1] != width or b.shape != (w.shape[0],):
             raise ModelFileError(f"{path}: layer {i + 1} has weights {w.shape} and biases {b.shape}; "
                                  f"expected ({'n'}, {width}) and (n,)")

@@ -106,7 +106,7 @@ class NumpyNetwork:
     def __call__(self, lengths) -> np.ndarray:
         x = (np.asarray(lengths, dtype=float) - self._in_offset) / self._in_scale
         last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = x @ w.T + b
             if i < last:
                 x = np.tanh(x)
@@ -119,7 +119,7 @@ class NumpyNetwork:
 
         x = (lengths - ca.DM(self._in_offset)) / ca.DM(self._in_scale)
         last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = ca.mtimes(ca.DM(w), x) + ca.DM(b)
             if i < last:
                 x = ca.tanh(x)

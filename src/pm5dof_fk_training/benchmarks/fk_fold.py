@@ -23,11 +23,11 @@ import argparse
 
 import numpy as np
 
-from pm5dof_fk_training.fold import fold_distance
 from pm5dof_fk.model_file import DEFAULT_MODEL, load_model
 from pm5dof_fk.network import make_dataset
 from pm5dof_fk.symmetry import MirrorAveraged
 from pm5dof_fk.table3 import OUTPUTS, TABLE3_MAX, TABLE3_MSE
+from pm5dof_fk_training.fold import fold_distance
 from pm5dof_plant import Mechanism
 
 
@@ -59,7 +59,7 @@ def main():
     print("|---|---:|" + "---:|" * len(OUTPUTS))
     edges = [0.0, 0.001, 0.01, 0.1, 0.5, 1.0]
     order = np.argsort(determinant)
-    for low, high in zip(edges[:-1], edges[1:]):
+    for low, high in zip(edges[:-1], edges[1:], strict=True):
         part = order[int(low * len(order)):int(high * len(order))]
         ratio = np.sqrt((errors[part] ** 2).mean(axis=0)) / rms
         print(f"| {low:g}-{high:g} | {len(part)} | " + " | ".join(f"{r:.2f}" for r in ratio) + " |")
@@ -79,7 +79,7 @@ def main():
     norm = network.norm
     activation = (fresh.lengths - np.asarray(norm.input_offset)) / np.asarray(norm.input_scale)
     largest = (0.0, None, None, None)
-    for layer, (weight, bias) in enumerate(zip(network.weights[:-1], network.biases[:-1])):
+    for layer, (weight, bias) in enumerate(zip(network.weights[:-1], network.biases[:-1], strict=True)):
         pre = activation @ weight.T + bias
         rows = np.linalg.norm(weight, axis=1)
         if rows.max() > largest[0]:

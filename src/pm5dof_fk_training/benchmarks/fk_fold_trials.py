@@ -29,8 +29,7 @@ import numpy as np
 
 from pm5dof_fk.model_file import load_model, save_model
 from pm5dof_fk.network import Dataset, make_dataset
-from pm5dof_fk.table3 import TABLE3_MAX, TABLE3_MSE
-from pm5dof_fk.table3 import accuracy
+from pm5dof_fk.table3 import TABLE3_MAX, TABLE3_MSE, accuracy
 from pm5dof_fk_training.training import Trainer
 from pm5dof_plant import Mechanism
 

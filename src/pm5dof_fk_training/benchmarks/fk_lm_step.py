@@ -76,7 +76,7 @@ def main():
         acceleration = torch.cholesky_solve(-linear.vjp(curvature).unsqueeze(1), factor).squeeze(1)
         products = []
 
-        def normal_product(v):
+        def normal_product(v, products=products, mu=mu):
             products.append(1)
             return linear.normal_product(v) + mu * diagonal * v
 

@@ -15,9 +15,9 @@ import argparse
 
 import numpy as np
 
-from pm5dof_fk_training.linearisation import local_mean_squares
 from pm5dof_fk.network import make_dataset
 from pm5dof_fk.table3 import OUTPUTS
+from pm5dof_fk_training.linearisation import local_mean_squares
 from pm5dof_fk_training.training import Trainer
 from pm5dof_plant import Mechanism
 

@@ -34,7 +34,7 @@ def functional_model(net, x):
 
     def model(theta):
         pieces = theta.split(sizes)
-        return functional_call(net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes)}, (x,)).reshape(-1)
+        return functional_call(net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes, strict=True)}, (x,)).reshape(-1)
 
     return model
 

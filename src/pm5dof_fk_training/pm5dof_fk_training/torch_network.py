@@ -18,5 +18,5 @@ def torch_network(hidden=PAPER_HIDDEN):
 
 def numpy_from_torch(module, normalisation: Normalisation) -> NumpyNetwork:
     linear = [layer for layer in module if hasattr(layer, "weight")]
-    return NumpyNetwork([l.weight.detach().cpu().numpy().copy() for l in linear],
-                        [l.bias.detach().cpu().numpy().copy() for l in linear], normalisation)
+    return NumpyNetwork([layer.weight.detach().cpu().numpy().copy() for layer in linear],
+                        [layer.bias.detach().cpu().numpy().copy() for layer in linear], normalisation)

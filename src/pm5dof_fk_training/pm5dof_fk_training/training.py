@@ -127,7 +127,7 @@ class Trainer:
         shapes = [tuple(layer.weight.shape) for layer in linear]
         given = [w.shape for w in network.weights]
         fits = (len(shapes) == len(given)
-                and all(new[0] >= old[0] and new[1] >= old[1] for new, old in zip(shapes, given))
+                and all(new[0] >= old[0] and new[1] >= old[1] for new, old in zip(shapes, given, strict=True))
                 and shapes[-1][0] == given[-1][0] and shapes[0][1] == given[0][1])
         if shapes != given and not (widen and fits):
             advice = ("" if widen else "; to train a wider network from these weights pass widen (--widen)")
@@ -149,7 +149,7 @@ class Trainer:
             weights[i], biases[i] = incoming, bias
             weights[i + 1] = weights[i + 1][:, source] / copies[source]
         with torch.no_grad():
-            for layer, weight, bias in zip(linear, weights, biases):
+            for layer, weight, bias in zip(linear, weights, biases, strict=True):
                 layer.weight.copy_(torch.tensor(weight))
                 layer.bias.copy_(torch.tensor(bias))
         self.set_normalisation(network.norm)  # the weights mean what they meant in their file
@@ -384,7 +384,7 @@ class Trainer:
             products = linear if low == theta.dtype else Linearisation(theta.to(low), shapes, x_low, y_low,
                                                                         weights_low)
 
-            def normal_product(v):
+            def normal_product(v, products=products, diagonal=diagonal):
                 return products.normal_product(v.to(low)).to(v.dtype) + self.full_mu * diagonal * v
 
             improved = False
@@ -540,9 +540,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     from tqdm import tqdm
 
-    from pm5dof_plant import Mechanism
-
     from pm5dof_fk.model_file import save_model
+    from pm5dof_plant import Mechanism
 
     torch = _torch()
     if not 0.0 <= args.margin <= 0.5:

@@ -66,8 +66,11 @@ def declare_parameters(node: Node, params) -> dict:
     (InvalidParameterValueException); both are reported naming the parameter and what it allows, as is a
     required parameter no params file gave.
     """
-    from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                                  ParameterUninitializedException)
+    from rclpy.exceptions import (
+        InvalidParameterTypeException,
+        InvalidParameterValueException,
+        ParameterUninitializedException,
+    )
 
     values = {}
     for param in params:

@@ -52,9 +52,10 @@ class MujocoPlant:
     """One MuJoCo simulation of the mechanism, started at rest at pose ``q0``."""
 
     def __init__(self, mechanism: Mechanism, q0, sample_period: float = 1e-3,
-                 settings: EngineSettings = EngineSettings()):
+                 settings: EngineSettings | None = None):
         mujoco = self._mj = _mujoco()
         self.mechanism = mechanism
+        settings = settings or EngineSettings()
         self.settings = settings
         self.xml = build_mjcf(mechanism.parameters, settings)
         self.model = mujoco.MjModel.from_xml_string(self.xml)

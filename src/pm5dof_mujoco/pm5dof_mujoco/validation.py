@@ -68,7 +68,7 @@ def run_side_by_side(mechanism: Mechanism, q0, duration: float, force_of, settin
     revolute_rows = theirs.equality_rows(5)  # the revolute's second connect (the rows do not change: no contacts)
     traces = (Trace(), Trace())
     for _ in range(int(round(duration / integrator.sample_period))):
-        for plant, trace in zip((ours, theirs), traces):
+        for plant, trace in zip((ours, theirs), traces, strict=True):
             lengths, rates = _measure(plant)
             force = force_of(plant.time, lengths, rates)
             trace.time.append(plant.time)
@@ -155,9 +155,10 @@ def compare_holding(mechanism: Mechanism, settings: EngineSettings) -> dict:
     return result
 
 
-def validate(mechanism: Mechanism | None = None, short: bool = False, settings: EngineSettings = EngineSettings()):
+def validate(mechanism: Mechanism | None = None, short: bool = False, settings: EngineSettings | None = None):
     """Everything the report shows: {"holding": ..., "runs": {name: metrics}}, and the traces for the plots."""
     mechanism = mechanism or Mechanism()
+    settings = settings or EngineSettings()
     report = {"settings": settings.__dict__ | {"solref": list(settings.solref), "solimp": list(settings.solimp)},
               "holding": compare_holding(mechanism, settings), "runs": {}}
     traces = {}

@@ -3,6 +3,7 @@
 The library parts (everything but ``node``) import without ROS.
 """
 from pm5dof_graph.params import ConfigError
+
 from .disturbance import CuttingDisturbance
 from .friction import limb_friction
 from .model import COORDINATES, ForwardKinematicsError, Mechanism, WorkspaceError

@@ -137,11 +137,11 @@ class CompiledFunction:
             raise RuntimeError(f"{self.name}: the generated code reported an error")
 
     def __call__(self, *args):
-        for buffer, value in zip(self.inputs, args):
+        for buffer, value in zip(self.inputs, args, strict=True):
             buffer[:] = np.ravel(value, order="F")
         self.run()
         return [out.reshape(shape, order="F").copy() if shape[1] > 1 else out.copy()
-                for out, shape in zip(self.outputs, self._shapes)]
+                for out, shape in zip(self.outputs, self._shapes, strict=True)]
 
 
 class VirtualMachineFunction:
@@ -157,7 +157,7 @@ class VirtualMachineFunction:
         if not isinstance(results, (list, tuple)):
             results = [results]
         return [np.array(r, dtype=float) if shape[1] > 1 else np.array(r, dtype=float).ravel()
-                for r, shape in zip(results, self._shapes)]
+                for r, shape in zip(results, self._shapes, strict=True)]
 
 
 _SHARED: dict | None = None  # the immutable part, built once per process: the CasADi functions and the library

@@ -10,6 +10,7 @@ import os
 
 import casadi as ca
 import numpy as np
+
 from pm5dof_graph.topics import COORDINATES  # the messages' convention, re-exported here
 
 from . import compiled, symbolic
@@ -135,7 +136,7 @@ class Mechanism:
     def region_violation(self, q) -> str | None:
         """None if q is inside the configured Table 2 region, else which coordinate is out and by how much."""
         q = _vector(q, "q")
-        for name, value, low, high in zip(COORDINATES, q, self.limits.lower, self.limits.upper):
+        for name, value, low, high in zip(COORDINATES, q, self.limits.lower, self.limits.upper, strict=True):
             if not np.isfinite(value):
                 return f"{name} = {value} is not finite"
             if value < low or value > high:

@@ -23,8 +23,14 @@ from pm5dof_graph.params import STRINGS, Param
 
 from .disturbance import CuttingDisturbance
 from .model import Mechanism
-from .parameters import (PLANT_ONLY, SHARED, DisturbanceParameters, FrictionParameters, IntegratorParameters,
-                         mechanism_from_values)
+from .parameters import (
+    PLANT_ONLY,
+    SHARED,
+    DisturbanceParameters,
+    FrictionParameters,
+    IntegratorParameters,
+    mechanism_from_values,
+)
 from .plant import Plant
 from .scenario import SCENARIO, Scenario
 

@@ -68,7 +68,7 @@ class NumericModel:
         omega_body = np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
         omega = R @ omega_body
         energy = 0.0
-        for b, p_local in zip(self.base, self.platform):
+        for b, p_local in zip(self.base, self.platform, strict=True):
             arm = R @ p_local
             leg = q[:3] + arm - b
             length = np.linalg.norm(leg)
@@ -88,7 +88,7 @@ class NumericModel:
         par = self.par
         R = self.rotation(q)
         energy = 0.0
-        for b, p_local in zip(self.base, self.platform):
+        for b, p_local in zip(self.base, self.platform, strict=True):
             leg = q[:3] + R @ p_local - b
             length = np.linalg.norm(leg)
             unit = leg / length

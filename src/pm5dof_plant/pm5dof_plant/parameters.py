@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import Sequence
 
 import numpy as np
+
 from pm5dof_graph.params import FLOATS, ConfigError, Param, group, load_values
 
 _MASS = Param("", positive=True, description="kg")

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Sequence
 
 import numpy as np
+
 from pm5dof_graph.params import FLOATS, ConfigError, Param, config_dir, default_files, group, load_values, resolve
 
 SCENARIO = group(

@@ -100,7 +100,7 @@ class Expressions:
         # (mu, position expression) pairs of the kinetic energy; see the class docstring
         terms = []
         legs, potential = [], 0
-        for b, p_local in zip(base_points(par["R1"]), platform_points(par["R2"], par["H"])):
+        for b, p_local in zip(base_points(par["R1"]), platform_points(par["R2"], par["H"]), strict=True):
             tip = position + R @ p_local                # eq. 6: P_i = R P_i' + T
             leg = tip - b                               # eq. 8: l_i u_i = P_i - B_i
             length = ca.norm_2(leg)

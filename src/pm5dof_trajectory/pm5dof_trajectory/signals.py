@@ -10,6 +10,7 @@ from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
+
 from pm5dof_graph.params import FLOATS, Param, config_dir, group, load_values
 
 SIGNAL = group(
