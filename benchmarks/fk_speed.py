@@ -61,7 +61,8 @@ def main():
         for label, values in passes.items():
             spread[label] = max(spread.get(label, 1.0), max(values) / min(values))
         print(f"| {multiple} pi | {row['newton'][1]:.2f} | {row['newton'][0]:.1f} | {row['dnn'][0]:.1f} | "
-              f"{row['one pass'][0]:.1f} | {row['hybrid'][0]:.1f} | {row['hybrid'][1]:.2f} | {row['dnn'][2]:.2e} | {row['hybrid'][2]:.2e} |")
+              f"{row['one pass'][0]:.1f} | {row['hybrid'][0]:.1f} | {row['hybrid'][1]:.2f} | {row['dnn'][2]:.2e} | "
+              f"{row['hybrid'][2]:.2e} |")
     print("\nslowest pass / fastest pass, the largest over the speeds: "
           + ", ".join(f"{label} {ratio:.2f}" for label, ratio in spread.items()))
 

@@ -66,8 +66,8 @@ def main():
         rtf = [r["rtf"] for r in runs]
         missed = spread([100 * r["missing"] for r in runs], "{:.1f}") + " %" if mode == "realtime" else "-"
         completed = sum(r["status"] == "finished" for r in runs)
-        print(f"| {layout} | {mode} | {controller} | {spread(rtf, '{:.2f}')} | {statistics.median(rtf) * 1000:.0f} | {missed} | "
-              f"{completed}/{len(runs)} |")
+        print(f"| {layout} | {mode} | {controller} | {spread(rtf, '{:.2f}')} | {statistics.median(rtf) * 1000:.0f} | "
+              f"{missed} | {completed}/{len(runs)} |")
     print("\n" + json.dumps({str(k): v for k, v in results.items()}))
 
 

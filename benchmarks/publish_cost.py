@@ -87,7 +87,8 @@ def main():
         os.environ["ROS_DOMAIN_ID"] = environment["ROS_DOMAIN_ID"]
         sinks = [subprocess.Popen([sys.executable, __file__, "--sink", str(args.messages)], env=environment)
                  for _ in range(readers)]
-        result = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {os.path.dirname(os.path.abspath(__file__))!r}); "
+        here = os.path.dirname(os.path.abspath(__file__))
+        result = subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {here!r}); "
                                  f"import publish_cost as p; print(*p.source({args.messages}, {readers}))"],
                                 capture_output=True, text=True, env=environment)
         for process in sinks:

@@ -39,7 +39,8 @@ def make_bag(folder, rtf=0.5):
             "leg_state": dict(header=(stamp, "base"), sample=k, length=np.ones(5), velocity=np.zeros(5)),
             "clock": dict(clock=stamp),
             "plant_input": dict(header=(stamp, "base"), sample=k, force=10.0 * np.arange(1, 6) * t[k],
-                                friction=np.zeros(5), disturbance=[100.0, -100.0, 50.0, 0.0, 0.0], command_rejected=False),
+                                friction=np.zeros(5), disturbance=[100.0, -100.0, 50.0, 0.0, 0.0],
+                                command_rejected=False),
         }
         for name, values in messages.items():
             writer.write(resolve(name), codec.encode(TOPICS[name][1], values),

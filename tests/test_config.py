@@ -23,8 +23,10 @@ def test_shipped_config_is_table_1():
     assert config_dir() == Path(__file__).resolve().parents[1] / "config"
     parameters, limits = load_mechanism()
     assert (parameters.l_total, parameters.H, parameters.R1, parameters.R2) == (1.5, 0.3, 0.6, 0.065)
-    assert (parameters.e1, parameters.e2, parameters.m1, parameters.m2, parameters.m3) == (0.063, 0.75, 34.443, 5.756, 15.0)
-    assert (parameters.Jc1, parameters.Jc2, parameters.Ixx, parameters.Iyy, parameters.Izz) == (0.145, 1.079, 0.419, 0.088, 0.419)
+    masses = (parameters.e1, parameters.e2, parameters.m1, parameters.m2, parameters.m3)
+    assert masses == (0.063, 0.75, 34.443, 5.756, 15.0)
+    inertias = (parameters.Jc1, parameters.Jc2, parameters.Ixx, parameters.Iyy, parameters.Izz)
+    assert inertias == (0.145, 1.079, 0.419, 0.088, 0.419)
     assert (parameters.e3, parameters.g) == (0.0, 9.8)
     assert limits.x == (-0.15, 0.15) and limits.z == (-0.8, -0.5)
     friction, disturbance, integrator = load_plant()
@@ -47,7 +49,8 @@ def test_from_yaml_reads_another_file(tmp_path):
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda t: t.replace("      m1: 34.443        # sleeve mass (kg)\n", ""), "mechanism.yaml: missing 'mechanism.m1' \\(kg\\)"),
+    (lambda t: t.replace("      m1: 34.443        # sleeve mass (kg)\n", ""),
+     "mechanism.yaml: missing 'mechanism.m1' \\(kg\\)"),
     (lambda t: t.replace("m2: 5.756", "m2: -5.756"), "mechanism.yaml: mechanism.m2: must be > 0, got -5.756"),
     (lambda t: t.replace("m3: 15.0", "m3: 15.0\n      m4: 2.0"), "unknown parameter 'mechanism.m4'"),
     (lambda t: t.replace("R1: 0.6", "R1: big"), "mechanism.R1: expected a number, got 'big'"),
@@ -80,5 +83,6 @@ def test_unknown_names_list_the_valid_ones():
 def test_bad_control_config(tmp_path):
     text = (Path(config_dir()) / "control.yaml").read_text()
     path = write(tmp_path, text.replace("controller: computed_torque", "controller: lqr"), "control.yaml")
-    with pytest.raises(ConfigError, match="control.yaml: controller: 'lqr' is not one of pd, feedforward, computed_torque"):
+    with pytest.raises(ConfigError,
+                       match="control.yaml: controller: 'lqr' is not one of pd, feedforward, computed_torque"):
         load_control([*default_files()[:2], path])

@@ -95,7 +95,8 @@ def test_signal_derivatives_are_exact():
 def test_trajectories_are_refused_before_a_run(mechanism):
     _, _, integrator = load_plant()
     check_trajectory(load_signal("control"), mechanism, 10.0, 1e-3, integrator.force_limit)
-    with pytest.raises(WorkspaceError, match=r"at t = 0\.\d+ s needs .* N on leg \d just to follow it, beyond the force limit"):
+    with pytest.raises(WorkspaceError,
+                       match=r"at t = 0\.\d+ s needs .* N on leg \d just to follow it, beyond the force limit"):
         check_trajectory(load_signal("control", omega=1000.0), mechanism, 10.0, 1e-3, integrator.force_limit)
     # the Fig. 8 signal leaves the Table 2 box (x, y up to 0.14 are inside; z down to -0.77 inside) -> fine
     check_trajectory(load_signal("fk_motion"), mechanism, 1.0, 1e-3)
@@ -113,5 +114,6 @@ def test_stroke_and_conditioning_limits_refuse_a_trajectory(mechanism):
     with pytest.raises(WorkspaceError, match=r"at t = \d\.\d{3} s: cond\(W\) = .* exceeds limits.max_condition = 8"):
         check_trajectory(signal, tight, 1.0, 1e-3)
     short = Mechanism(dataclasses.replace(mechanism.parameters, l_total=0.8), mechanism.limits)
-    with pytest.raises(WorkspaceError, match=r"at t = 0\.000 s: leg \d length .* exceeds the screw length l_total = 0.8 m"):
+    with pytest.raises(WorkspaceError,
+                       match=r"at t = 0\.000 s: leg \d length .* exceeds the screw length l_total = 0.8 m"):
         check_trajectory(signal, short, 1.0, 1e-3)

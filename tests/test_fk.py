@@ -51,7 +51,8 @@ def test_training_lowers_the_loss_in_every_phase(tiny):
     assert after_lm < after_adam
     assert after_full < after_lm
     full = [entry["loss"] for entry in trainer.history if entry["phase"] == "full_lm"]
-    assert len(full) >= 3 and all(b <= a for a, b in zip(full, full[1:], strict=False))  # every full-batch step is a descent
+    # every full-batch step is a descent
+    assert len(full) >= 3 and all(b <= a for a, b in zip(full, full[1:], strict=False))
 
 
 def test_preconditioned_cg_solves_the_system():
@@ -655,7 +656,8 @@ def test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation
 
     lower, upper = training_box(mechanism, 0.1)
     width = mechanism.limits.upper - mechanism.limits.lower
-    assert np.allclose(lower, mechanism.limits.lower - 0.1 * width) and np.allclose(upper, mechanism.limits.upper + 0.1 * width)
+    assert np.allclose(lower, mechanism.limits.lower - 0.1 * width)
+    assert np.allclose(upper, mechanism.limits.upper + 0.1 * width)
     wide = make_dataset(mechanism, 2000, seed=3, margin=0.1)
     inside = inside_region(mechanism, wide.poses)
     assert 0.33 < inside.mean() < 0.47  # the region is (1/1.2)^5 = 0.40 of the widened box
@@ -706,7 +708,8 @@ def test_a_widened_network_starts_from_the_file_function_and_trains_its_new_unit
                                     ["--tail-exponent", "0", "--tail-keep"], ["--status-every", "-1"],
                                     ["--tail-weights-from", "w.tails.npz", "--resume"],
                                     ["--tail-weights-from", "w.tails.npz", "--tail-threshold", "2"],
-                                    ["--tail-neighbours", "16"], ["--widen"], ["--tail-neighbours", "1", "--tail-threshold", "2"]])
+                                    ["--tail-neighbours", "16"], ["--widen"],
+                                    ["--tail-neighbours", "1", "--tail-threshold", "2"]])
 def test_the_training_command_refuses_bad_options_before_any_work(option, tmp_path, capsys):
     from pm5dof_fk_training.training import main
 
@@ -808,7 +811,8 @@ def test_a_fold_lies_just_outside_the_regions_corner_and_its_mirror_image(mechan
     assert 1.0 < distance < 1.2
     direction = (corner - centre) / half
     direction /= np.abs(direction).max()
-    before, after = (np.linalg.det(mechanism.jacobian(centre + half * direction * (distance + d))) for d in (-1e-6, 1e-6))
+    before, after = (np.linalg.det(mechanism.jacobian(centre + half * direction * (distance + d)))
+                     for d in (-1e-6, 1e-6))
     assert before > 0 > after
     mirrored = corner * np.array([-1, 1, 1, 1, -1])
     assert fold_distance(mechanism, mirrored) == pytest.approx(distance, abs=1e-6)

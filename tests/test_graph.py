@@ -57,7 +57,8 @@ def test_same_seed_gives_the_same_messages_bit_for_bit(runs):
     first, _ = runs["computed_torque"]
     second, _ = runs["computed_torque_again"]
     for topic in PER_SAMPLE:
-        assert ordered_raw(first, topic) == ordered_raw(second, topic), f"{topic} differs between two runs with the same seed"
+        assert ordered_raw(first, topic) == ordered_raw(second, topic), \
+            f"{topic} differs between two runs with the same seed"
 
 
 def test_graph_equals_the_plain_python_loop(runs):
@@ -104,7 +105,8 @@ def test_legs_outside_the_networks_region_fall_back_to_newton_and_back(tmp_path)
     assert np.max(np.abs(estimate.fields["q"][outside] - truth.fields["q"][outside])) < 1e-8
     fallbacks = int(np.sum(sources == "newton"))
     assert f"fk estimates by method: dnn {SAMPLES - fallbacks}, newton {fallbacks}" in process.stdout
-    assert f"fk: {SAMPLES} samples, {fallbacks} answered by the Newton fallback" in (out / "logs" / "fk.log").read_text()
+    fk_log = (out / "logs" / "fk.log").read_text()
+    assert f"fk: {SAMPLES} samples, {fallbacks} answered by the Newton fallback" in fk_log
 
 
 def test_case2_error_orders_pd_feedforward_computed_torque(runs):

@@ -78,7 +78,8 @@ def test_gamma_satisfies_the_spr_plane_constraint(mechanism):
     for q in region_poses(mechanism, 200, seed=1):
         x, y, z, _, beta = q
         g = mechanism.gamma(q)
-        residual = z * np.sin(g) + r1 * np.cos(g) * np.sin(beta) - x * np.cos(g) * np.cos(beta) - y * np.cos(g) * np.sin(beta)
+        residual = (z * np.sin(g) + r1 * np.cos(g) * np.sin(beta) - x * np.cos(g) * np.cos(beta)
+                    - y * np.cos(g) * np.sin(beta))
         assert abs(residual) <= 1e-12
         # eq. 2: B1, P1, o', p' coplanar
         rotation = mechanism.rotation(q)
@@ -98,8 +99,8 @@ def test_rotation_is_a_rotation(mechanism):
 def test_jacobian_matches_finite_differences(mechanism):
     step = 1e-6
     for q in region_poses(mechanism, 30, seed=3):
-        numeric = np.column_stack([(mechanism.leg_lengths(q + step * e) - mechanism.leg_lengths(q - step * e)) / (2 * step)
-                                   for e in np.eye(5)])
+        numeric = np.column_stack([(mechanism.leg_lengths(q + step * e) - mechanism.leg_lengths(q - step * e))
+                                   / (2 * step) for e in np.eye(5)])
         assert np.max(np.abs(mechanism.jacobian(q) - numeric)) <= 1e-8
 
 
@@ -114,7 +115,8 @@ def test_leg_rates_are_jacobian_times_velocity(mechanism):
 
 def test_mass_matrix_symmetric_positive_definite_over_region(mechanism):
     poses = np.vstack([region_poses(mechanism, 300, seed=5),
-                       np.array(np.meshgrid(*zip(mechanism.limits.lower, mechanism.limits.upper, strict=True))).reshape(5, -1).T])
+                       np.array(np.meshgrid(*zip(mechanism.limits.lower, mechanism.limits.upper, strict=True)))
+                       .reshape(5, -1).T])
     for q in poses:
         mass = mechanism.mass_matrix(q)
         assert np.max(np.abs(mass - mass.T)) <= 1e-12 * np.max(np.abs(mass))
@@ -205,7 +207,8 @@ def test_compiled_and_casadi_backends_agree(mechanism):
     """The generated C and CasADi's own evaluation of the same functions give the same numbers."""
     if not isinstance(compiled.functions()["forward_dynamics"], compiled.CompiledFunction):
         pytest.skip(f"the compiled backend is not in use: {compiled.backend()}")
-    reference = {f.name().removeprefix("pm5dof_"): compiled.VirtualMachineFunction(f) for f in symbolic.build_functions()}
+    reference = {f.name().removeprefix("pm5dof_"): compiled.VirtualMachineFunction(f)
+                 for f in symbolic.build_functions()}
     rng = np.random.default_rng(15)
     p = mechanism.parameters.vector()
     for q in region_poses(mechanism, 5, seed=15):

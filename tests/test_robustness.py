@@ -341,7 +341,8 @@ def test_a_test_that_times_out_stops_its_launcher_by_sigterm_and_kills_only_afte
         finish(process, 2.0, grace=20.0)
     assert process.returncode == 0 and marker.read_text() == "stopped"
     assert info.value.output == "running\nstopping nodes\n"
-    stubborn = "import signal, time\nsignal.signal(signal.SIGTERM, signal.SIG_IGN)\nprint('running', flush=True)\ntime.sleep(60)\n"
+    stubborn = ("import signal, time\nsignal.signal(signal.SIGTERM, signal.SIG_IGN)\n"
+                "print('running', flush=True)\ntime.sleep(60)\n")
     process = subprocess.Popen([sys.executable, "-c", stubborn], stdout=subprocess.PIPE, text=True)
     with pytest.raises(subprocess.TimeoutExpired) as info:
         finish(process, 2.0, grace=1.0)

@@ -69,7 +69,8 @@ def test_the_reader_decodes_every_topic_by_the_bags_own_schema(tmp_path):
     with open(path, "wb") as stream:
         writer = Writer(stream)
         text = writer.register_msgdef("std_msgs/msg/String", "string data")
-        pairs = writer.register_msgdef("test_msgs/msg/Samples", "# a sequence: not in the codec\nint32[] values\nstring name")
+        pairs = writer.register_msgdef("test_msgs/msg/Samples",
+                                       "# a sequence: not in the codec\nint32[] values\nstring name")
         for k in range(3):
             writer.write_message("/chatter", text, {"data": f"hello {k}"}, log_time=k, publish_time=k)
             writer.write_message("/samples", pairs, {"values": list(range(k + 1)), "name": f"s{k}"}, log_time=k,

@@ -44,7 +44,8 @@ def test_codec_agrees_with_rclpy(type_name, frame_id):
         message = to_message(type_name, values)
         assert deserialize_message(ours, message_class(type_name)) == message
         theirs = serialize_message(message)
-        assert len(ours) == len(theirs) + (-len(theirs)) % 4 and ours[len(theirs):] == b"\x00" * (len(ours) - len(theirs))
+        assert len(ours) == len(theirs) + (-len(theirs)) % 4
+        assert ours[len(theirs):] == b"\x00" * (len(ours) - len(theirs))
         assert len(ours) % 4 == 0
         decoded = codec.decode(type_name, theirs)
         for field, kind in codec.layout(type_name):

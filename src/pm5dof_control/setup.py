@@ -14,7 +14,8 @@ setup(
     zip_safe=True,
     maintainer="pm5dof maintainers",
     maintainer_email="maintainers@pm5dof.org",
-    description="The control laws of Guo et al. 2023 (joint PD, dynamic feedforward, computed torque with DNN feedback; eqs. 32-34), a ROS-free closed-loop simulation, and the controller node.",
+    description="The control laws of Guo et al. 2023 (joint PD, dynamic feedforward, computed torque with DNN "
+                "feedback; eqs. 32-34), a ROS-free closed-loop simulation, and the controller node.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -15,7 +15,8 @@ setup(
     zip_safe=True,
     maintainer="pm5dof maintainers",
     maintainer_email="maintainers@pm5dof.org",
-    description="Forward-kinematics estimators of the 5-DoF mechanism: Newton's method and the DNN of section 5.1, and the FK node.",
+    description="Forward-kinematics estimators of the 5-DoF mechanism: Newton's method and the DNN of section 5.1, "
+                "and the FK node.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -77,14 +78,19 @@ def parameters_text(run) -> str:
     return "\n".join(lines)
 
 
+def _rms_of(coordinate: str):
+    return lambda result: result["tracking"][coordinate]["rms"]
+
+
 def compare_table(results: list[dict], labels: list[str]) -> str:
     rows = [("position RMS (m)", lambda r: r["tracking"]["position"]["rms"]),
             ("position max (m)", lambda r: r["tracking"]["position"]["max"]),
             ("position mean (m)", lambda r: r["tracking"]["position"]["mean"])]
-    rows += [(f"{c} RMS", (lambda c: lambda r: r["tracking"][c]["rms"])(c)) for c in COORDINATES]
+    rows += [(f"{c} RMS", _rms_of(c)) for c in COORDINATES]
     rows += [("FK position RMS (m)", lambda r: r.get("estimation", {}).get("position", {}).get("rms", float("nan"))),
-             ("force RMS mean (N)", lambda r: float(np.mean(r["forces"]["rms"])) if "forces" in r else float("nan")),
-             ("roughness mean (N/s)", lambda r: float(np.mean(r["forces"]["roughness"])) if "forces" in r else float("nan")),
+             ("force RMS mean (N)", lambda r: float(np.mean(r["forces"]["rms"])) if "forces" in r else math.nan),
+             ("roughness mean (N/s)",
+              lambda r: float(np.mean(r["forces"]["roughness"])) if "forces" in r else math.nan),
              ("real-time factor", lambda r: r["real_time_factor"])]
     out = ["| metric | " + " | ".join(labels) + " |", "|---|" + "---:|" * len(labels)]
     for name, get in rows:
@@ -98,14 +104,16 @@ def write_csv(run, folder: Path, name: str) -> Path:
     by_sample = {}
     for data, prefix, field in ((reference, "ref", "q"), (truth, "q", "q")):
         for k, values in zip(data.fields["sample"], data.fields[field], strict=True):
-            by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(COORDINATES, values, strict=True)})
+            row = {f"{prefix}_{c}": v for c, v in zip(COORDINATES, values, strict=True)}
+            by_sample.setdefault(int(k), {}).update(row)
     for topic, prefix, field in (("estimate", "est", "q"), ("command", "F", "force"),
                                  ("plant_input", "N", "disturbance")):
         if run.has(topic):
             data = run.by_name(topic)
             names = COORDINATES if prefix == "est" else [str(i + 1) for i in range(5)] if prefix == "F" else COORDINATES
             for k, values in zip(data.fields["sample"], data.fields[field], strict=True):
-                by_sample.setdefault(int(k), {}).update({f"{prefix}_{c}": v for c, v in zip(names, values, strict=True)})
+                row = {f"{prefix}_{c}": v for c, v in zip(names, values, strict=True)}
+                by_sample.setdefault(int(k), {}).update(row)
     path = folder / f"{name}.csv"
     columns = sorted({key for row in by_sample.values() for key in row})
     with open(path, "w", newline="") as handle:
@@ -142,7 +150,8 @@ def main(argv=None) -> int:
         for result, run in zip(results, runs, strict=True):
             print(extended_text(result) + "\n" + parameters_text(run) + "\n")
     if args.json:
-        args.json.write_text(json.dumps({"runs": [dict(r, label=name) for r, name in zip(results, labels, strict=True)]}, indent=2) + "\n")
+        labelled = [dict(r, label=name) for r, name in zip(results, labels, strict=True)]
+        args.json.write_text(json.dumps({"runs": labelled}, indent=2) + "\n")
     if args.csv:
         for run, name in zip(runs, labels, strict=True):
             write_csv(run, args.csv, name.replace("/", "_"))

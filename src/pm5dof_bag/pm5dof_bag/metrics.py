@@ -129,7 +129,8 @@ def final_diagnostics(run: Run) -> dict:
 
 
 def format_summary(result: dict) -> str:
-    lines = [f"bag: {result['path']}" + ("  (PARTIAL: " + "; ".join(result["problems"]) + ")" if result["partial"] else "")]
+    partial = "  (PARTIAL: " + "; ".join(result["problems"]) + ")" if result["partial"] else ""
+    lines = [f"bag: {result['path']}{partial}"]
     lines.append(f"samples: {result['samples']}, real-time factor {result['real_time_factor']:.2f}, "
                  f"controller(s): {', '.join(result.get('controllers', []))}")
     if "diagnostics" in result:
@@ -139,8 +140,9 @@ def format_summary(result: dict) -> str:
                      f"refused {d['rejected_commands']}")
     if result.get("estimate_sources"):
         sources = result["estimate_sources"]
-        lines.append("fk estimates by method: " + ", ".join(f"{name} {count}" for name, count in sorted(sources.items()))
-                     + (" (newton: the samples the network flagged)" if "dnn" in sources and "newton" in sources else ""))
+        counts = ", ".join(f"{name} {count}" for name, count in sorted(sources.items()))
+        flagged = " (newton: the samples the network flagged)" if "dnn" in sources and "newton" in sources else ""
+        lines.append(f"fk estimates by method: {counts}{flagged}")
     lines.append("tracking error (truth - reference):")
     lines.append("  coordinate      RMS          max")
     for name in (*COORDINATES, "position"):

@@ -4,8 +4,9 @@
 :class:`TopicData` per topic: the decoded fields stacked by message, the stamps, and the recorder's receive
 times. Every topic is decoded by the bag's own ``ros2msg`` schema: by ``pm5dof_graph.codec`` where its fields
 allow (the graph's types, and e.g. ``std_msgs/msg/String``), else by ``mcap_ros2``'s decoder (nested messages,
-sequences: the fields then hold the decoded values as objects). The MCAP is read as a stream of records, so a file without its summary (a recorder killed mid-run)
-is read up to its last complete chunk; the run is then marked ``partial`` with the reason.
+sequences: the fields then hold the decoded values as objects). The MCAP is read as a stream of records, so a file
+without its summary (a recorder killed mid-run) is read up to its last complete chunk; the run is then marked
+``partial`` with the reason.
 """
 from __future__ import annotations
 

@@ -31,7 +31,8 @@ def recover(source, destination) -> tuple[int, str | None]:
     copied, problem = 0, None
     with open(mcap_path, "rb") as stream:
         try:
-            for schema, channel, message in NonSeekingReader(stream, validate_crcs=True).iter_messages(log_time_order=False):
+            reader = NonSeekingReader(stream, validate_crcs=True)
+            for schema, channel, message in reader.iter_messages(log_time_order=False):
                 if channel.topic not in writer.topics:
                     qos = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "") or "[]") or []
                     writer.add_topic(channel.topic, schema.name, qos)

@@ -54,7 +54,8 @@ class BagWriter:
                 name=type_name, encoding="ros2msg", data=schema_text(type_name).encode())
         channel = self._writer.register_channel(
             topic=topic, message_encoding="cdr", schema_id=self._schemas[type_name],
-            metadata={"offered_qos_profiles": yaml.safe_dump(qos, sort_keys=False), "topic_type_hash": type_hash(type_name)})
+            metadata={"offered_qos_profiles": yaml.safe_dump(qos, sort_keys=False),
+                      "topic_type_hash": type_hash(type_name)})
         self.topics[topic] = {"id": channel, "type": type_name, "count": 0, "qos": qos}
         return channel
 
@@ -82,7 +83,8 @@ class BagWriter:
             "message_count": count,
             "topics_with_message_count": [
                 {"topic_metadata": {"name": topic, "type": entry["type"], "serialization_format": "cdr",
-                                    "offered_qos_profiles": entry["qos"], "type_description_hash": type_hash(entry["type"])},
+                                    "offered_qos_profiles": entry["qos"],
+                                    "type_description_hash": type_hash(entry["type"])},
                  "message_count": entry["count"]}
                 for topic, entry in self.topics.items()],
             "compression_format": "",

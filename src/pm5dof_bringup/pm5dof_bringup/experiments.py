@@ -97,7 +97,8 @@ def legs_figure(runs, labels, path: Path) -> None:
         corder = np.argsort(command.fields["sample"])
         for leg in range(5):
             axes[0][column].plot(t, legs.fields["length"][order, leg], label=f"l{leg + 1}")
-            axes[1][column].plot(command.stamps[corder] / 1e9, command.fields["force"][corder, leg], label=f"F{leg + 1}")
+            axes[1][column].plot(command.stamps[corder] / 1e9, command.fields["force"][corder, leg],
+                                 label=f"F{leg + 1}")
         axes[0][column].set_title(label)
         axes[0][column].set_ylabel("leg length (m)")
         axes[1][column].set_ylabel("axial force (N)")
@@ -128,12 +129,14 @@ def validation(args) -> str:
         last_force = command.fields["force"][np.argmax(command.fields["sample"])]
         target = run_.by_name("reference").fields["q"][np.argmax(run_.by_name("reference").fields["sample"])]
         holding = mechanism.holding_forces(target)
-        rows.append(f"| {label} | {np.array2string(last_legs, precision=4)} | {np.array2string(last_force, precision=1)} | "
+        rows.append(f"| {label} | {np.array2string(last_legs, precision=4)} | "
+                    f"{np.array2string(last_force, precision=1)} | "
                     f"{np.array2string(holding, precision=1)} | {result['tracking']['z']['max']:.3e} |")
     text = ("# Section 4: the dynamic model under joint PD (Figs. 4-5)\n\n"
             f"Command: `{command_line('validation', args)}`\n\n"
             "Joint PD (eq. 32, Kp = 20000, Kv = 400) at 1 kHz, ideal actuation (no friction, no disturbance). "
-            "Positioning to [0, 0, -0.55, 0, 0] from rest at [0, 0, -0.6, 0, 0]; periodic z = -0.6 + 0.05 sin(pi t / 2). "
+            "Positioning to [0, 0, -0.55, 0, 0] from rest at [0, 0, -0.6, 0, 0]; "
+            "periodic z = -0.6 + 0.05 sin(pi t / 2). "
             "Leg lengths and axial forces over time: `legs_and_forces.png` (the paper's Figs. 4 and 5 show the same "
             "quantities from its Runge-Kutta solution and ADAMS). At rest the PD forces converge to the holding "
             "forces W^-T G of the model, which is what a steady joint PD must deliver:\n\n" + "\n".join(rows) + "\n")
@@ -148,8 +151,9 @@ def control(args) -> str:
               f"Command: `{command_line('control', args)}`\n\n"
               "The section 5.3 trajectory (omega = 2 pi), Kp = 20000, Kv = 400; case 1 friction, case 2 friction and "
               "the cutting disturbance of eq. 35. Computed torque takes its feedback from the FK node: the network "
-              "(`dnn`, the default since issue 22; Newton's method answers the samples it flags). Figures per case: `caseK/tracking.png` (11a/12a), `caseK/tracking_error.png` (11b/12b), "
-              "`caseK/forces.png` (13), `caseK/disturbance.png` (10), `caseK/fk_error.png`, `caseK/loop_timing.png`.\n")]
+              "(`dnn`, the default since issue 22; Newton's method answers the samples it flags). Figures per case: "
+              "`caseK/tracking.png` (11a/12a), `caseK/tracking_error.png` (11b/12b), `caseK/forces.png` (13), "
+              "`caseK/disturbance.png` (10), `caseK/fk_error.png`, `caseK/loop_timing.png`.\n")]
     metrics = {}
     for case in ("case1", "case2"):
         runs = [run(folder / "runs" / f"{case}_{c}", args, "--scenario", case, "--controller", c,
@@ -197,13 +201,14 @@ def sweep(args) -> str:
     _sweep_figure(data, folder / "sweep.png")
     text = ("# Fig. 14: mean position error against the signal's speed\n\n"
             f"Command: `{command_line('sweep', args)}`\n\n"
-            f"omega = 2 pi x {', '.join(f'{m:g}' for m in SWEEP_MULTIPLES)} rad/s. Why these: the paper does not list its "
+            f"omega = 2 pi x {', '.join(f'{m:g}' for m in SWEEP_MULTIPLES)} rad/s. "
+            "Why these: the paper does not list its "
             "omegas. The signal's amplitude does not change with omega (it stays in the Table 2 region), its velocity "
             "grows with omega and its acceleration with omega^2. The plant starts at rest on the signal's pose while "
-            "the signal moves at 0.1 omega m/s; at 6 pi the start-up commands of computed torque exceed the 20 kN force "
-            "limit, the plant refuses them (holding the last accepted one) and the run never recovers, so the sweep "
-            "stops at 5 pi. The error is the mean of the position error norm from t = 1 s to the end of each 3 s run "
-            "(past the start-up transient).\n\n"
+            "the signal moves at 0.1 omega m/s; at 6 pi the start-up commands of computed torque exceed the 20 kN "
+            "force limit, the plant refuses them (holding the last accepted one) and the run never recovers, so the "
+            "sweep stops at 5 pi. The error is the mean of the position error norm from t = 1 s to the end of each "
+            "3 s run (past the start-up transient).\n\n"
             + "\n".join(table) + "\n\n" + "\n".join(growth) + "\n\nFigure: `sweep.png`.\n")
     (folder / "README.md").write_text(text)
     (folder / "metrics.json").write_text(json.dumps(data, indent=2) + "\n")
@@ -236,7 +241,8 @@ def fk(args) -> str:
 
     folder = args.out / "fk"
     benchmarks = config_dir().parent / "benchmarks"
-    outputs = [f"`python benchmarks/{script}`\n\n{_tool_output([sys.executable, str(benchmarks / script)], script).strip()}\n"
+    outputs = [f"`python benchmarks/{script}`\n\n"
+               f"{_tool_output([sys.executable, str(benchmarks / script)], script).strip()}\n"
                for script in ("fk_accuracy.py", "fk_speed.py")]
     text = ("# Section 5.1: forward kinematics (Table 3, Fig. 8)\n\n"
             f"Command: `{command_line('fk', args)}`, which runs:\n\n" + "\n".join(outputs))

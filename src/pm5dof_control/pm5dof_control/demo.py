@@ -22,7 +22,8 @@ def main(argv=None) -> int:
     parser.add_argument("--omega", type=float, default=2 * math.pi)
     args = parser.parse_args(argv)
     print(f"section 5.3 trajectory, case {args.case}, omega = {args.omega:.4g} rad/s, {args.duration:g} s, 1 kHz")
-    print("| controller | RMS position error (mm) | max |x|,|y|,|z| error (mm) | max |alpha|,|beta| error (mrad) | wall time (s) |")
+    print("| controller | RMS position error (mm) | max |x|,|y|,|z| error (mm) | max |alpha|,|beta| error (mrad) "
+          "| wall time (s) |")
     print("|---|---:|---:|---:|---:|")
     for controller in CONTROLLERS:
         start = time.perf_counter()

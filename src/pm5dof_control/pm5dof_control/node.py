@@ -36,7 +36,8 @@ class ControllerNode(GraphNode):
         self.laws = {name: make_law(name, self.mechanism, control.kp, control.kv, compensated) for name in CONTROLLERS}
         self.law = self.laws[control.controller]
         self.references, self.legs, self.estimates = {}, {}, {}
-        self.publisher = self.create_publisher(topics.message_class(TYPE["command"]), TOPIC["command"], topics.stream_qos())
+        self.publisher = self.create_publisher(topics.message_class(TYPE["command"]), TOPIC["command"],
+                                               topics.stream_qos())
         for name, store in (("reference", self.references), ("leg_state", self.legs), ("estimate", self.estimates)):
             qos = topics.stream_qos() if (name == "reference" or p["mode"] == "lockstep") else topics.newest_qos()
             self.create_subscription(topics.message_class(TYPE[name]), TOPIC[name], self.receiver(name, store),

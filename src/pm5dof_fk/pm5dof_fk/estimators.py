@@ -124,12 +124,14 @@ class NewtonEstimator(Estimator):
     def solve(self, lengths) -> np.ndarray:
         lengths = np.asarray(lengths, dtype=float)
         try:
-            q, self.iterations = self.mechanism.forward_kinematics(lengths, self.guess, self.tolerance, self.max_iterations)
+            q, self.iterations = self.mechanism.forward_kinematics(lengths, self.guess, self.tolerance,
+                                                                   self.max_iterations)
         except ForwardKinematicsError:
             # a lost warm start (a jump in L): try once more from the home pose before giving up
             if not np.all(np.isfinite(lengths)):
                 raise
-            q, self.iterations = self.mechanism.forward_kinematics(lengths, HOME_POSE, self.tolerance, self.max_iterations)
+            q, self.iterations = self.mechanism.forward_kinematics(lengths, HOME_POSE, self.tolerance,
+                                                                   self.max_iterations)
         self.valid = inside_box(q, self._pose_bounds)
         self.guess = q
         return q.copy()
@@ -181,7 +183,8 @@ class DnnEstimator(Estimator):
             if self.previous is not None:
                 self.fallback.guess = self.previous
             q = self.fallback.solve(lengths)
-            self.valid, self.iterations, self.source = self.fallback.valid, self.fallback.iterations, self.fallback.method
+            fallback = self.fallback
+            self.valid, self.iterations, self.source = fallback.valid, fallback.iterations, fallback.method
             self.fallbacks += 1
         self.previous = np.array(q, dtype=float)
         return q

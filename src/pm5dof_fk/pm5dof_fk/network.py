@@ -101,7 +101,8 @@ class NumpyNetwork:
         self.biases = [np.ascontiguousarray(b, dtype=float) for b in biases]
         self.norm = normalisation
         self._in_offset, self._in_scale = np.asarray(normalisation.input_offset), np.asarray(normalisation.input_scale)
-        self._out_offset, self._out_scale = np.asarray(normalisation.output_offset), np.asarray(normalisation.output_scale)
+        self._out_offset = np.asarray(normalisation.output_offset)
+        self._out_scale = np.asarray(normalisation.output_scale)
 
     def __call__(self, lengths) -> np.ndarray:
         x = (np.asarray(lengths, dtype=float) - self._in_offset) / self._in_scale
@@ -156,7 +157,8 @@ class NumpyNetwork:
 
         function = self.casadi_function(bounds)
         try:
-            path = compiled.compile_functions(lambda: [function], compiled.cache_dir() / f"pm5dof_fk_network_{key[:24]}.so")
+            target = compiled.cache_dir() / f"pm5dof_fk_network_{key[:24]}.so"
+            path = compiled.compile_functions(lambda: [function], target)
             runner = compiled.CompiledFunction(ctypes.CDLL(str(path)), function)
         except (RuntimeError, OSError):
             return in_numpy

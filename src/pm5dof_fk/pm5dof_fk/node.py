@@ -69,7 +69,8 @@ class FkNode(GraphNode):
 
     def close(self) -> None:
         if self.method == "dnn":
-            print(f"fk: {self.published} samples, {self.estimator.fallbacks} answered by the Newton fallback", flush=True)
+            print(f"fk: {self.published} samples, {self.estimator.fallbacks} answered by the Newton fallback",
+                  flush=True)
 
     def on_diagnostics(self, data: bytes) -> None:
         report = codec.decode(DIAGNOSTICS, data)

@@ -15,7 +15,8 @@ def accuracy(network, dataset, mechanism) -> dict:
     """Table 3's figures: max |error| and MSE per coordinate, and of ||IK(q^) - L||."""
     estimate = network(dataset.lengths)
     error = estimate - dataset.poses
-    residual = np.array([np.linalg.norm(mechanism.leg_lengths(q) - legs) for q, legs in zip(estimate, dataset.lengths, strict=True)])
+    residual = np.array([np.linalg.norm(mechanism.leg_lengths(q) - legs)
+                         for q, legs in zip(estimate, dataset.lengths, strict=True)])
     names = ("x", "y", "z", "alpha", "beta")
     result = {name: {"max": float(np.max(np.abs(error[:, i]))), "mse": float(np.mean(error[:, i] ** 2))}
               for i, name in enumerate(names)}

@@ -53,7 +53,8 @@ def main():
 
     print(f"{args.fresh} fresh poses of seed {args.seed}, {args.model or DEFAULT_MODEL} (one pass)")
     print(f"|det W| over them: median {np.median(determinant):.3g}, min {determinant.min():.3g}; cond(W): median "
-          f"{np.median(condition):.1f}, 99.9th percentile {np.quantile(condition, 0.999):.1f}, max {condition.max():.1f}\n")
+          f"{np.median(condition):.1f}, 99.9th percentile {np.quantile(condition, 0.999):.1f}, "
+          f"max {condition.max():.1f}\n")
     print("1. RMS error in each |det W| bin, in units of the output's RMS over all poses\n")
     print("| |det W| quantiles | poses | " + " | ".join(OUTPUTS) + " |")
     print("|---|---:|" + "---:|" * len(OUTPUTS))
@@ -68,7 +69,8 @@ def main():
     centre, half = (upper + lower) / 2, (upper - lower) / 2
     worst = np.argsort(-relative.max(axis=1))[:args.top]
     print(f"\n2. The {args.top} poses with the largest |error| / RMS (any output)\n")
-    print("| largest / RMS (output) | pose in box units (x, y, z, alpha, beta) | |det W| | cond(W) | fold along the ray |")
+    print("| largest / RMS (output) | pose in box units (x, y, z, alpha, beta) | |det W| | cond(W) "
+          "| fold along the ray |")
     print("|---:|---|---:|---:|---:|")
     for i in worst:
         j = int(np.argmax(relative[i]))

@@ -10,7 +10,8 @@ library: negative results, kept so that their figures can be measured again.
   training split, so that the corner where the fresh poses' errors are largest is as densely sampled as the
   errors there need, with new poses rather than weights on the old ones.
 
-    python src/pm5dof_fk_training/benchmarks/fk_fold_trials.py --arm plain --minutes 30 & python src/pm5dof_fk_training/benchmarks/fk_fold_trials.py --arm feature --minutes 30
+    python src/pm5dof_fk_training/benchmarks/fk_fold_trials.py --arm plain --minutes 30 &
+    python src/pm5dof_fk_training/benchmarks/fk_fold_trials.py --arm feature --minutes 30
 
 Each arm (one thread; run two side by side) starts from the 400,000-pose plain fit
 (``results/fk/fk_dnn_400k_plain_continued.json``) and goes on with phase 3's plain least squares (CG <= 100,
@@ -136,7 +137,8 @@ def main():
             recipe = dict({"samples": samples, "seed": 1, "hidden": list(trainer.hidden), "margin": 0.0}
                           if args.from_scratch else start_info["recipe"],
                           trial=f"benchmarks/fk_fold_trials.py --arm {args.arm}, {5 * k} min of phase 3")
-            save_model(args.out, network, mechanism, recipe, {"test": accuracy(network, trainer.region_test(), mechanism)})
+            test = accuracy(network, trainer.region_test(), mechanism)
+            save_model(args.out, network, mechanism, recipe, {"test": test})
 
 
 if __name__ == "__main__":

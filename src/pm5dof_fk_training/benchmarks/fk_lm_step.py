@@ -59,8 +59,9 @@ def main():
     exact_diagonal = torch.diagonal(exact_matrix).clone() + 1e-12
     index = torch.randperm(len(trainer.x), generator=torch.Generator().manual_seed(5))[:8000]
     approximate, diagonal = trainer.subset_normal_matrix(index)
-    print(f"one LM step from {args.model or 'the shipped model'} (training loss {current / linear.residual.numel():.4e}, "
-          f"{len(trainer.x)} samples, {theta.numel()} weights; J^T J formed in {formed:.0f} s, {args.threads} threads)\n")
+    print(f"one LM step from {args.model or 'the shipped model'} "
+          f"(training loss {current / linear.residual.numel():.4e}, {len(trainer.x)} samples, {theta.numel()} weights; "
+          f"J^T J formed in {formed:.0f} s, {args.threads} threads)\n")
     print("| mu | exact step: loss bought | CG step: loss bought | CG iterations | CG relative residual "
           "| exact + acceleration: loss bought | 2 abs(a) / abs(v) |")
     print("|---:|---:|---:|---:|---:|---:|---:|")

@@ -6,7 +6,8 @@ poses with the largest errors and the training poses' local mean at each of them
 fresh poses' worst errors say that the failing regions can be found from the training data, which single-pose
 tail weights (``--tail-threshold`` alone) do not use.
 
-    python src/pm5dof_fk_training/benchmarks/fk_local_errors.py [--model FILE] [--neighbours 64] [--fresh 80000] [--seed 2023] [--top 8]
+    python src/pm5dof_fk_training/benchmarks/fk_local_errors.py [--model FILE] [--neighbours 64] [--fresh 80000]
+                                                                [--seed 2023] [--top 8]
 
 The training poses are the model file's own training split (its recipe's samples and seed); the fresh poses
 are ``--fresh`` uniform poses of ``--seed`` (a set the network was not trained on).

@@ -55,7 +55,8 @@ def main():
     print()
     for name in list(ways)[1:]:
         print(f"ratio torch.func / {name}: {seconds['torch.func jvp + vjp'] / seconds[name]:.2f}; largest difference "
-              f"{float((answers[name] - reference).abs().max()):.1e} (largest entry {float(reference.abs().max()):.1e})")
+              f"{float((answers[name] - reference).abs().max()):.1e} "
+              f"(largest entry {float(reference.abs().max()):.1e})")
     print(f"ratio Linearisation / Linearisation, float32: "
           f"{seconds['Linearisation'] / seconds['Linearisation, float32']:.2f}")
 

@@ -2,8 +2,8 @@
 
 On a fold the forward kinematics L -> q has a square-root branch point (two solutions meet), so its derivatives
 grow without bound towards it. One lies just outside the Table 2 region, beyond its corner x, y high, alpha,
-beta low and the mirror image of that corner (``src/pm5dof_fk_training/benchmarks/fk_fold.py``): that is where the network's largest
-errors sit.
+beta low and the mirror image of that corner (``src/pm5dof_fk_training/benchmarks/fk_fold.py``): that is where
+the network's largest errors sit.
 """
 from __future__ import annotations
 

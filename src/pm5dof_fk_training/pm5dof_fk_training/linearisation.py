@@ -9,9 +9,10 @@ training set). One forward pass keeps every linear layer's input ``a_l`` and eve
 - ``J^T u``: the usual backward pass, ``dW_l = g_l^T a_l``, ``db_l = sum g_l``, ``g_{l-1} = (g_l W_l) * s_{l-1}``.
 
 Each costs two matrix products a layer and no tanh, about half of what ``torch.func.jvp`` + ``vjp`` spend on the
-same products (they recompute the forward pass each time; ``src/pm5dof_fk_training/benchmarks/fk_training_products.py``). The flat
-weight vector is ordered as ``torch.nn.utils.parameters_to_vector`` orders a ``Sequential`` of Linear/Tanh
-layers: each layer's weight (row-major, out x in), then its bias.
+same products (they recompute the forward pass each time;
+``src/pm5dof_fk_training/benchmarks/fk_training_products.py``). The flat weight vector is ordered as
+``torch.nn.utils.parameters_to_vector`` orders a ``Sequential`` of Linear/Tanh layers: each layer's weight
+(row-major, out x in), then its bias.
 """
 from __future__ import annotations
 
@@ -34,7 +35,8 @@ def functional_model(net, x):
 
     def model(theta):
         pieces = theta.split(sizes)
-        return functional_call(net, {n: c.view(s) for n, c, s in zip(names, pieces, shapes, strict=True)}, (x,)).reshape(-1)
+        weights = {n: c.view(s) for n, c, s in zip(names, pieces, shapes, strict=True)}
+        return functional_call(net, weights, (x,)).reshape(-1)
 
     return model
 

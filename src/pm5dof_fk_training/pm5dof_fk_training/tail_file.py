@@ -67,7 +67,8 @@ def load_tail_weights(path, trainer) -> np.ndarray:
     recorded = (int(fields["samples"]), int(fields["seed"]), float(fields["margin"]))
     if recorded != (trainer.samples, trainer.seed, trainer.margin) or int(fields["count"]) != expected_count:
         raise TailFileError(f"{path}: weights of the training set of samples, seed, margin = {recorded}, "
-                            f"{int(fields['count'])} residuals; this run's is {(trainer.samples, trainer.seed, trainer.margin)}, "
+                            f"{int(fields['count'])} residuals; this run's is "
+                            f"{(trainer.samples, trainer.seed, trainer.margin)}, "
                             f"{expected_count}: pass the same --samples, --seed and --margin")
     fingerprint = dataset_fingerprint(trainer.x.numpy(), trainer.y.numpy())
     if fields["fingerprint"].shape != fingerprint.shape or not np.allclose(fields["fingerprint"], fingerprint,

@@ -92,7 +92,8 @@ class Trainer:
     def state(self) -> dict:
         return {"net": self.net.state_dict(), "history": self.history, "adam_seconds": self.adam_seconds,
                 "lm_seconds": self.lm_seconds, "mu": self.mu, "full_lm_seconds": self.full_lm_seconds,
-                "full_mu": self.full_mu, "initialised_from": self.initialised_from, "seed": self.seed, "hidden": self.hidden,
+                "full_mu": self.full_mu, "initialised_from": self.initialised_from, "seed": self.seed,
+                "hidden": self.hidden,
                 "samples": self.samples, "margin": self.margin, "normalisation": self.norm.as_dict(),
                 "tail_weights": self.tail_weights, "calls": self.calls}
 
@@ -269,8 +270,8 @@ class Trainer:
 
         ``tail_threshold`` > 0 minimises a weighted sum instead: residuals beyond ``tail_threshold`` times their
         output's RMS weigh ``(|e| / (tail_threshold rms))^tail_power`` (``linearisation.tail_weights``, set from
-        the errors at the start of the call), which trades some MSE for smaller largest errors (those sit at the region's
-        corners, where plain least squares hardly looks). The history records the plain MSE either way.
+        the errors at the start of the call), which trades some MSE for smaller largest errors (those sit at the
+        region's corners, where plain least squares hardly looks). The history records the plain MSE either way.
         ``accumulate_tails`` multiplies these weights into the previous weighted call's (kept in the
         checkpoint), as Lawson's iteration for the smallest largest error does: a point that was in the tails
         keeps its weight when the fit has pulled it in, so the tails do not grow back. ``keep_tails`` goes on
@@ -288,9 +289,9 @@ class Trainer:
         where the errors are large rather than the training poses that happen to lie there.
 
         ``cg_precision="float32"`` takes CG's ``J^T J v`` products in single precision (about half the time of
-        the float64 ones, ``src/pm5dof_fk_training/benchmarks/fk_training_products.py``); the residuals, the gradient, the step's
-        trial and its acceptance stay float64, so every accepted step still lowers the float64 loss. The
-        products only steer CG: they agree with float64 ones to ~1e-7 relative, far inside CG's tolerance.
+        the float64 ones, ``src/pm5dof_fk_training/benchmarks/fk_training_products.py``); the residuals, the
+        gradient, the step's trial and its acceptance stay float64, so every accepted step still lowers the float64
+        loss. The products only steer CG: they agree with float64 ones to ~1e-7 relative, far inside CG's tolerance.
 
         ``geodesic_acceleration`` adds Transtrum and Sethna's second-order correction to each step (Transtrum &
         Sethna 2012, "Improvements to the Levenberg-Marquardt algorithm for nonlinear least-squares
@@ -327,8 +328,8 @@ class Trainer:
         if not (math.isfinite(acceleration_limit) and acceleration_limit > 0):
             raise ValueError(f"acceleration_limit must be a positive number, got {acceleration_limit}")
         if tail_neighbours and (tail_neighbours < 2 or tail_threshold <= 0 or keep_tails):
-            raise ValueError(f"tail_neighbours must be 0 or at least 2 and goes with fresh weights (tail_threshold > 0, "
-                             f"keep_tails off), got {tail_neighbours}")
+            raise ValueError(f"tail_neighbours must be 0 or at least 2 and goes with fresh weights "
+                             f"(tail_threshold > 0, keep_tails off), got {tail_neighbours}")
         if tail_exponent != 1.0 and not keep_tails:
             raise ValueError("tail_exponent applies to kept weights: pass keep_tails=True with it")
         if keep_tails and self.tail_weights is None:
@@ -603,8 +604,8 @@ def main(argv=None) -> int:
     if (args.tail_accumulate or args.tail_keep) and trainer.tail_weights is None:
         option = "--tail-accumulate" if args.tail_accumulate else "--tail-keep"
         print(f"error: {option}: no tail weights in the checkpoint; they come from an earlier weighted run "
-              "(--tail-threshold, without --tail-accumulate) of this checkpoint: pass --resume, or --tail-weights-from the "
-              "NAME.tails.npz of that run", file=sys.stderr)
+              "(--tail-threshold, without --tail-accumulate) of this checkpoint: pass --resume, or "
+              "--tail-weights-from the NAME.tails.npz of that run", file=sys.stderr)
         return 2
     args.out.parent.mkdir(parents=True, exist_ok=True)  # the checkpoint goes there from the first minute
     # this command in the recipe: its options and where its part of the history starts
@@ -646,10 +647,12 @@ def main(argv=None) -> int:
     network = trainer.numpy_network()
     # each command's phase-3 options are in "calls" (files written by earlier versions also carry a "full_lm" entry:
     # the last command's options alone, which misdescribed files continued with other options)
-    recipe = {"samples": args.samples, "split": [0.8, 0.1, 0.1], "seed": args.seed, "margin": args.margin, "hidden": list(args.hidden),
+    recipe = {"samples": args.samples, "split": [0.8, 0.1, 0.1], "seed": args.seed, "margin": args.margin,
+              "hidden": list(args.hidden),
               "activation": "tanh", "dtype": "float64", "adam_seconds": trainer.adam_seconds,
               "lm_seconds": trainer.lm_seconds, "lm_subset": 4000, "full_lm_seconds": trainer.full_lm_seconds,
-              "final_loss": trainer.loss(), "stages": _stages(trainer.history, [c["history_start"] for c in trainer.calls]),
+              "final_loss": trainer.loss(),
+              "stages": _stages(trainer.history, [c["history_start"] for c in trainer.calls]),
               "calls": trainer.calls}
     if trainer.initialised_from:
         recipe["initialised_from"] = trainer.initialised_from

@@ -64,5 +64,6 @@ class StartGate:
             self.readiness.announce()
             return True
         if time.monotonic() > self.deadline:
-            raise TimeoutError(f"{self.node.get_name()}: after {self.timeout:g} s still waiting for " + ", ".join(short))
+            raise TimeoutError(f"{self.node.get_name()}: after {self.timeout:g} s still waiting for "
+                               + ", ".join(short))
         return False

@@ -178,7 +178,8 @@ class Param:
 
 def group(prefix: str, **params: Param) -> tuple[Param, ...]:
     """Params named ``prefix.key`` from keyword declarations (the ``name`` given to each is the key)."""
-    return tuple(Param(**{**param.__dict__, "name": f"{prefix}.{key}" if prefix else key}) for key, param in params.items())
+    return tuple(Param(**{**param.__dict__, "name": f"{prefix}.{key}" if prefix else key})
+                 for key, param in params.items())
 
 
 # ----------------------------------------------------------------------------- files
@@ -345,7 +346,8 @@ def load_values(params: Sequence[Param], files: Sequence[str | os.PathLike] | No
     for name, (_, path) in view.items():
         if name not in names and any(name.startswith(prefix) for prefix in prefixes):
             close = difflib.get_close_matches(name, sorted(names), n=1)
-            raise ConfigError(f"{path}: unknown parameter '{name}'" + (f"; did you mean '{close[0]}'?" if close else ""))
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise ConfigError(f"{path}: unknown parameter '{name}'{hint}")
     result = {}
     for param in params:
         if param.name in view:
@@ -354,5 +356,6 @@ def load_values(params: Sequence[Param], files: Sequence[str | os.PathLike] | No
         elif param.default is not REQUIRED:
             result[param.name] = param.default
         else:
-            raise ConfigError(f"{where}: missing '{param.name}'" + (f" ({param.description})" if param.description else ""))
+            meaning = f" ({param.description})" if param.description else ""
+            raise ConfigError(f"{where}: missing '{param.name}'{meaning}")
     return result

@@ -104,7 +104,8 @@ def build_mjcf(p: MechanismParameters, settings: EngineSettings = EngineSettings
 
 
 def main(argv=None) -> int:
-    """Print (or write) the MJCF of a mechanism parameters file: ``python -m pm5dof_mujoco.mjcf [--config F] [--out F]``."""
+    """Print (or write) the MJCF of a mechanism parameters file:
+    ``python -m pm5dof_mujoco.mjcf [--config F] [--out F]``."""
     import argparse
     import sys
     from pathlib import Path

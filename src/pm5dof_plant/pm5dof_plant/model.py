@@ -149,16 +149,19 @@ class Mechanism:
             if not np.isfinite(length):
                 return f"leg {i + 1} length {length} is not finite"
             if length > self.parameters.l_total:
-                return f"leg {i + 1} length {length:.6g} m exceeds the screw length l_total = {self.parameters.l_total} m"
+                return (f"leg {i + 1} length {length:.6g} m exceeds the screw length "
+                        f"l_total = {self.parameters.l_total} m")
             if length < self.limits.leg_length_min:
-                return f"leg {i + 1} length {length:.6g} m is below limits.leg_length_min = {self.limits.leg_length_min} m"
+                return (f"leg {i + 1} length {length:.6g} m is below "
+                        f"limits.leg_length_min = {self.limits.leg_length_min} m")
         return None
 
     def conditioning_violation(self, q) -> str | None:
         """None if cond(W) is below limits.max_condition, else the value."""
         condition = self.condition_number(q)
         if not condition <= self.limits.max_condition:
-            return f"cond(W) = {condition:.4g} exceeds limits.max_condition = {self.limits.max_condition:.4g} (near a singularity)"
+            return (f"cond(W) = {condition:.4g} exceeds limits.max_condition = {self.limits.max_condition:.4g} "
+                    "(near a singularity)")
         return None
 
     def check_pose(self, q, region: bool = True) -> None:

@@ -174,9 +174,9 @@ class PlantNode(GraphNode):
         self.exit_code = code
         self.publish_diagnostics()
         wall = time.monotonic() - self.wall_start
-        print(f"plant: {status.describe(state, reason)} after {self.plant.k} samples, wall {wall:.3f} s, real-time factor "
-              f"{self.plant.time / max(wall, 1e-9):.2f}; late {self.counts['late']}, missing {self.counts['missing']}, "
-              f"refused {self.counts['rejected']}", flush=True)
+        print(f"plant: {status.describe(state, reason)} after {self.plant.k} samples, wall {wall:.3f} s, "
+              f"real-time factor {self.plant.time / max(wall, 1e-9):.2f}; late {self.counts['late']}, "
+              f"missing {self.counts['missing']}, refused {self.counts['rejected']}", flush=True)
         if code:
             print(f"error: {status.describe(state, reason)}", file=sys.stderr, flush=True)
         self.done = True

@@ -77,10 +77,12 @@ class NumericModel:
             length_rate = unit @ v_tip
             swing = np.cross(unit, v_tip) / length
             energy += 0.5 * (par.Jc1 + par.m1 * par.e1 ** 2) * swing @ swing                    # eq. 16
-            energy += 0.5 * par.m2 * length_rate ** 2 + 0.5 * (par.Jc2 + par.m2 * (length - par.e2) ** 2) * swing @ swing  # eq. 17
+            energy += (0.5 * par.m2 * length_rate ** 2                                         # eq. 17
+                       + 0.5 * (par.Jc2 + par.m2 * (length - par.e2) ** 2) * swing @ swing)
         com_arm = par.e3 * R @ np.array([0.0, 0.0, par.H])
         v_com = qd[:3] + np.cross(omega, com_arm)
-        energy += 0.5 * par.m3 * v_com @ v_com + 0.5 * omega_body @ np.diag([par.Ixx, par.Iyy, par.Izz]) @ omega_body  # eq. 18
+        inertia = np.diag([par.Ixx, par.Iyy, par.Izz])
+        energy += 0.5 * par.m3 * v_com @ v_com + 0.5 * omega_body @ inertia @ omega_body  # eq. 18
         return energy
 
     def potential_energy(self, q):

@@ -103,7 +103,8 @@ class Limits:
 
     @classmethod
     def from_values(cls, values: dict) -> "Limits":
-        return cls(**{k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in _section(values, "limits").items()})
+        section = _section(values, "limits")
+        return cls(**{k: tuple(v) if isinstance(v, (list, tuple)) else v for k, v in section.items()})
 
     @property
     def lower(self) -> np.ndarray:

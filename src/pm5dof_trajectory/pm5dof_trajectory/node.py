@@ -21,7 +21,8 @@ from .validation import check_trajectory
 REFERENCE, DIAGNOSTICS = topics.type_name("reference"), topics.type_name("diagnostics")
 PARAMETERS = SHARED + SIGNAL + (
     Param("duration", default=10.0, minimum=0.001, maximum=3600.0, description="simulated seconds"),
-    Param("lead", kind=int, default=2000, minimum=200, maximum=5000, description="samples published ahead of the plant"),
+    Param("lead", kind=int, default=2000, minimum=200, maximum=5000,
+          description="samples published ahead of the plant"),
     WITH_RECORDER,
     START_TIMEOUT,
 )

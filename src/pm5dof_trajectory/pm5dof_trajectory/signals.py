@@ -55,8 +55,10 @@ class SinusoidalSignal:
 
 
 def signal_from_values(values: dict) -> SinusoidalSignal:
-    return SinusoidalSignal(values["signal.name"], np.array(values["signal.offset"], dtype=float),
-                            np.array(values["signal.amplitude"], dtype=float), np.array(values["signal.phase"], dtype=float),
+    def vector(name):
+        return np.array(values[f"signal.{name}"], dtype=float)
+
+    return SinusoidalSignal(values["signal.name"], vector("offset"), vector("amplitude"), vector("phase"),
                             float(values["signal.omega"]))
 
 

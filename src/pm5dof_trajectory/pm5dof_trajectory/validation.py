@@ -23,17 +23,20 @@ def check_trajectory(signal: SinusoidalSignal, mechanism: Mechanism, duration: f
     if outside.any():
         k, i = np.argwhere(outside)[0]
         raise WorkspaceError(
-            f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) leaves the configured region at t = {times[k]:.3f} s: "
-            f"{COORDINATES[i]} = {poses[k, i]:.6g} outside [{lower[i]:.6g}, {upper[i]:.6g}] (config limits.{COORDINATES[i]})")
+            f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) leaves the configured region at "
+            f"t = {times[k]:.3f} s: {COORDINATES[i]} = {poses[k, i]:.6g} outside [{lower[i]:.6g}, {upper[i]:.6g}] "
+            f"(config limits.{COORDINATES[i]})")
     for k in range(count):
-        problem = mechanism.stroke_violation(mechanism.leg_lengths(poses[k])) or mechanism.conditioning_violation(poses[k])
+        problem = (mechanism.stroke_violation(mechanism.leg_lengths(poses[k]))
+                   or mechanism.conditioning_violation(poses[k]))
         if problem:
-            raise WorkspaceError(f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) at t = {times[k]:.3f} s: {problem}")
+            raise WorkspaceError(f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) at t = {times[k]:.3f} s: "
+                                 f"{problem}")
         if force_limit is not None:
             force = mechanism.inverse_dynamics(poses[k], rates[k], accelerations[k])
             leg = int(np.argmax(np.abs(force)))
             if not abs(force[leg]) <= force_limit:
                 raise WorkspaceError(
                     f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) at t = {times[k]:.3f} s needs "
-                    f"{force[leg]:.4g} N on leg {leg + 1} just to follow it, beyond the force limit of {force_limit:g} N "
-                    f"(config integrator.force_limit); lower omega")
+                    f"{force[leg]:.4g} N on leg {leg + 1} just to follow it, beyond the force limit of "
+                    f"{force_limit:g} N (config integrator.force_limit); lower omega")
