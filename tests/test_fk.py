@@ -615,8 +615,10 @@ def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanis
     with pytest.raises(ModelFileError, match="trained on the region .* retrain for this region"):
         load_model(path, wide)
     heavy = Mechanism(dataclasses.replace(mechanism.parameters, m3=20.0), mechanism.limits)
-    with pytest.raises(ModelFileError, match="other mechanism parameters"):
-        load_model(path, heavy)
+    load_model(path, heavy)  # the legs-to-pose map does not depend on the masses: a heavier tool keeps the network
+    smaller = Mechanism(dataclasses.replace(mechanism.parameters, R2=0.06), mechanism.limits)
+    with pytest.raises(ModelFileError, match=r"another geometry \(H, R1, R2\)"):
+        load_model(path, smaller)
 
 
 def test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy(mechanism):

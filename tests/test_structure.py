@@ -113,6 +113,8 @@ def test_a_params_file_reaches_the_plant_the_controller_the_trajectory_and_the_p
         assert {key: recorded[node][key] for key in expected} == expected, node
     run = read_run(out / "bag")
     assert run.custom_data["parameters"]["plant"]["friction.coulomb"] == 45.0
+    shown = subprocess.run([sys.executable, "-m", "pm5dof_bag.analyze", str(out)], capture_output=True, text=True)
+    assert "  friction: coulomb=45.0" in shown.stdout and "force_limit=18000.0" in shown.stdout, shown.stdout
     stamps = np.sort(run["/pm5dof/truth"].stamps)
     assert len(stamps) == 500 and np.array_equal(stamps, np.arange(500) * 2_000_000)
 

@@ -72,7 +72,7 @@ def parameters_text(run) -> str:
         prefix, _, key = name.rpartition(".")
         groups.setdefault(prefix, []).append(f"{key}={value}")
     for prefix, items in groups.items():
-        lines.append(f"  {prefix or '-'}: " + " ".join(items))
+        lines.append(f"  {prefix or '(unprefixed)'}: " + " ".join(items))
     for node, values in own.items():
         lines.append(f"  {node}: " + " ".join(f"{name}={value}" for name, value in values.items()))
     return "\n".join(lines)

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pm5dof_plant.parameters import PARAMETER_ORDER
+
 from .network import Normalisation, NumpyNetwork
 
 FORMAT = "pm5dof-fk-dnn/1"
@@ -76,6 +78,12 @@ def load_model(path=None, mechanism=None) -> tuple[NumpyNetwork, dict]:
         if not np.allclose(trained.get("region", []), expected["region"], rtol=0, atol=1e-12):
             raise ModelFileError(f"{path}: trained on the region {trained.get('region')}, but config limits are "
                                  f"{expected['region']}; retrain for this region")
-        if not np.allclose(trained.get("parameters", []), expected["parameters"], rtol=1e-12, atol=0):
-            raise ModelFileError(f"{path}: trained for other mechanism parameters than config/mechanism.yaml; retrain")
+        # the map from legs to pose (eqs. 1-7) depends on the geometry alone: H, R1, R2; masses, inertias and the
+        # stroke do not change it, so a heavier tool keeps the network
+        geometry = [PARAMETER_ORDER.index(name) for name in ("H", "R1", "R2")]
+        recorded = np.asarray(trained.get("parameters", []), dtype=float)
+        if len(recorded) != len(PARAMETER_ORDER) or not np.allclose(
+                recorded[geometry], np.asarray(expected["parameters"])[geometry], rtol=1e-12, atol=0):
+            raise ModelFileError(f"{path}: trained for another geometry (H, R1, R2) than the configured mechanism's; "
+                                 "retrain")
     return NumpyNetwork(weights, biases, norm), body
