@@ -40,7 +40,7 @@ if [[ $FORCE == 1 || ! -x "$VENV/bin/python" || "$(cat "$VENV/.pm5dof-requiremen
     log "creating $VENV with $PYTHON"
     "$PYTHON" -m venv "$VENV"
   fi
-  log "installing the pinned packages (requirements.txt, constraints.txt); the first time downloads about 3 GB"
+  log "installing the pinned packages (requirements.txt, constraints.txt); the first time fills .venv/ with about 6 GB"
   "$VENV/bin/python" -m pip install --disable-pip-version-check -q -r requirements.txt -c constraints.txt
   echo "$REQ_HASH" > "$VENV/.pm5dof-requirements"
 else

@@ -93,12 +93,14 @@ def test_cli_json_round_trips_and_plots_are_written(bag, tmp_path, capsys):
 
 def test_bad_input_gives_clear_errors(tmp_path, bag, capsys):
     assert analyze.main([str(tmp_path / "missing")]) == 2
-    assert "no such bag" in capsys.readouterr().err
+    error = capsys.readouterr().err
+    assert "no such bag" in error and error.count(str(tmp_path / "missing")) == 1  # the path once, not twice
     foreign = tmp_path / "foreign"
     foreign.mkdir()
     (foreign / "notes.mcap").write_text("hello")
     assert analyze.main([str(foreign)]) == 2
-    assert "not an MCAP file" in capsys.readouterr().err
+    error = capsys.readouterr().err
+    assert "not an MCAP file" in error and error.count("notes.mcap") == 1
     with pytest.raises(BagError, match="no .mcap file in this folder"):
         read_run(tmp_path)
 

@@ -824,15 +824,16 @@ def test_a_fold_lies_just_outside_the_regions_corner_and_its_mirror_image(mechan
         fold_distance(mechanism, centre)
 
 
-def test_table3_holds_the_figures_model_md_gives():
-    """The targets every FK benchmark divides by (pm5dof_fk.table3) are the ones ../shared/docs/model.md quotes
-    from the paper: the six max errors exactly, the MSEs within its stated range "3.3e-13 to 8.4e-12"."""
+def test_table3_holds_the_figures_the_shared_model_page_quotes():
+    """The targets every FK benchmark divides by (pm5dof_fk.table3) are the ones the shared model page quotes from
+    the paper (tests/data/paper_figures.md, copied from it): the six max errors exactly, the MSEs within its stated
+    range "3.3e-13 to 8.4e-12"."""
     import re
     from pathlib import Path
 
     from pm5dof_fk.table3 import OUTPUTS, TABLE3, TABLE3_MAX, TABLE3_MSE
 
-    text = (Path(__file__).resolve().parents[1].parent / "shared" / "docs" / "model.md").read_text()
+    text = (Path(__file__).resolve().parent / "data" / "paper_figures.md").read_text()
     line = re.search(r"Table 3, DNN max abs error[^\n]*\n[^\n]*", text).group(0)
     quoted = {name: float(value) for name, value in re.findall(r"(x|y|z|alpha|beta|\|\|L\|\|) ([0-9.]+e-[0-9]+)", line)}
     assert {("L" if name == "||L||" else name): value for name, value in quoted.items()} == {

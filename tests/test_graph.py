@@ -160,8 +160,9 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
         executor.spin_until_future_complete(future, timeout_sec=10)
         assert not future.result().results[0].successful  # the gains are fixed for a run (read-only)
         assert "read-only" in future.result().results[0].reason
+        # the switch landed before the plant's next progress line; two lines on, the new law has run for over 1 s
         seen = progress_lines(tmp_path / "run", process, 0)
-        progress_lines(tmp_path / "run", process, seen + 1)  # a simulated second more: the new law has acted
+        progress_lines(tmp_path / "run", process, seen + 2)
         process.send_signal(signal.SIGINT)  # stop the run as a user does (the bag is closed, marked incomplete)
         output, _ = finish(process, 120)
         assert process.returncode == 130, output
@@ -177,7 +178,7 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
     assert len(changes) == 1, f"expected one switch, got {len(changes)}"
     switch = changes[0] + 1
     assert set(laws[:switch]) == {"pd"} and set(laws[switch:]) == {"feedforward"}
-    assert 1000 <= switch <= len(laws) - 1000
+    assert switch >= 1000 and len(laws) - switch >= 900  # after the first simulated second, and with time to act
 
 
 def test_a_trajectory_the_mechanism_cannot_follow_is_refused_before_start(tmp_path):

@@ -9,13 +9,11 @@ import pytest
 from pm5dof_plant import Mechanism, WorkspaceError, compiled, symbolic
 from pm5dof_plant.numeric_model import NumericModel
 
-VECTORS = Path(__file__).resolve().parents[1].parent / "shared" / "testdata" / "model_vectors.json"
+VECTORS = Path(__file__).resolve().parent / "data" / "model_vectors.json"  # origin: tests/data/README.md
 
 
 def reference_cases():
-    if not VECTORS.exists():
-        pytest.skip(f"reference vectors not found at {VECTORS}")
-    return json.loads(VECTORS.read_text())["cases"]
+    return json.loads(VECTORS.read_text())["cases"]  # a missing file fails loudly
 
 
 def region_poses(mechanism, count, seed):

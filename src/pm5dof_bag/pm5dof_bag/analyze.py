@@ -139,7 +139,8 @@ def main(argv=None) -> int:
             run = read_run(resolve(path))
             result = summary(run)
         except (BagError, KeyError, OSError) as exc:
-            print(f"error: {path}: {exc}", file=sys.stderr)
+            text = str(exc).strip("'\"")  # a KeyError's message comes quoted
+            print(f"error: {text}" if str(path) in text else f"error: {path}: {text}", file=sys.stderr)
             return 2
         runs.append(run)
         results.append(result)
