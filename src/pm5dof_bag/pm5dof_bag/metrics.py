@@ -122,7 +122,7 @@ def final_diagnostics(run: Run) -> dict:
     state = last["status"]
     reason = last.get("reason", "")
     if isinstance(state, int):
-        state = status.NAMES.get(state, f"unknown status {state}")
+        state = status.name(state)
     result = {"status": state, "reason": reason}
     result.update({key: last[key] for key in ("mode", "late_commands", "missing_commands", "rejected_commands")})
     return result

@@ -103,7 +103,7 @@ class _Decoder:
 
             self.layout, self.fast = None, False
             self._decode = DecoderFactory().decoder_for("cdr", schema)
-            self.fields = _schema_field_names(text)
+            self.fields = [name for name, _ in codec.schema_fields(text)]
         self.type_name = schema.name
 
     def __call__(self, data: bytes) -> dict:
@@ -115,15 +115,6 @@ class _Decoder:
 
 def decoder_for(schema) -> _Decoder:
     return _Decoder(schema)
-
-
-def _schema_field_names(text: str) -> list[str]:
-    names = []
-    for line in text.split("=" * 80)[0].splitlines():
-        parts = line.split("#", 1)[0].split()
-        if len(parts) >= 2 and "=" not in parts[1] and not (len(parts) > 2 and parts[2].startswith("=")):
-            names.append(parts[1])
-    return names
 
 
 def _object_array(values: list) -> np.ndarray:

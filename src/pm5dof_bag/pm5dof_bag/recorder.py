@@ -99,7 +99,7 @@ class RecorderNode(GraphNode):
             self.finalise(complete=not short and self.status == status.FINISHED)
 
     def finalise(self, complete: bool, note: str = "") -> None:
-        self.bag.custom_data["status"] = status.NAMES.get(self.status, str(self.status))
+        self.bag.custom_data["status"] = status.name(self.status)
         self.bag.custom_data["reason"] = "; ".join(part for part in (self.reason, note) if part)
         self.bag.close(complete=complete)
         print(f"recorder: wrote {self.bag.folder} ({sum(self.counts().values())} per-sample messages, "

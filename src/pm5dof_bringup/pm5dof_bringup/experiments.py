@@ -40,9 +40,9 @@ def run(out: Path, args, *arguments: str):
     and run again, so a killed, failed or outdated run never feeds the figures."""
     arguments = [*arguments, *([] if args.separate else ["--composed"])]
     if out.exists():
-        problem = reuse_problem(out, arguments)
-        if problem is None:
-            return read_run(out / "bag")
+        recorded, problem = reusable(out, arguments)
+        if recorded is not None:
+            return recorded
         print(f"rerunning {out}: {problem}", file=sys.stderr)
         shutil.rmtree(out)
     command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
@@ -52,27 +52,32 @@ def run(out: Path, args, *arguments: str):
     return read_run(out / "bag")
 
 
-def reuse_problem(out: Path, arguments: list[str]) -> str | None:
-    """None if the run in ``out`` can stand for a new one with ``arguments``: its ``run.json`` names this commit
-    (a clean tree's), the same launcher arguments, and its bag is complete; else why not."""
+def reusable(out: Path, arguments: list[str]):
+    """(the run in ``out``, None) if it can stand for a new one with ``arguments``: its ``run.json`` names this
+    commit (a clean tree's), the same launcher arguments, and its bag is complete; else (None, why not)."""
     try:
         info = json.loads((out / "run.json").read_text())
     except (OSError, ValueError) as exc:
-        return f"no readable run.json ({exc})"
+        return None, f"no readable run.json ({exc})"
     commit = git_commit()
     if commit.endswith("-dirty") or commit == "unknown":
-        return f"the working tree's code is not a commit ({commit})"
+        return None, f"the working tree's code is not a commit ({commit})"
     if info.get("git_commit") != commit:
-        return f"recorded at commit {info.get('git_commit')}, the code is at {commit}"
+        return None, f"recorded at commit {info.get('git_commit')}, the code is at {commit}"
     if info.get("arguments") != arguments:
-        return f"recorded with arguments {info.get('arguments')}, asked for {arguments}"
+        return None, f"recorded with arguments {info.get('arguments')}, asked for {arguments}"
     try:
         recorded = read_run(out / "bag")
     except BagError as exc:
-        return f"its bag is not readable ({exc})"
+        return None, f"its bag is not readable ({exc})"
     if recorded.partial:
-        return "its bag is incomplete: " + "; ".join(recorded.problems)
-    return None
+        return None, "its bag is incomplete: " + "; ".join(recorded.problems)
+    return recorded, None
+
+
+def reuse_problem(out: Path, arguments: list[str]) -> str | None:
+    """None if the run in ``out`` can be reused (``reusable``), else why not."""
+    return reusable(out, arguments)[1]
 
 
 def command_line(experiment: str, args) -> str:

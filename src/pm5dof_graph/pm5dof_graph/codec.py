@@ -71,21 +71,25 @@ def layout(type_name: str) -> tuple[tuple[str, str], ...]:
         raise UnsupportedType(f"{type_name}: {exc}") from None
 
 
-def layout_from_schema(schema: str) -> tuple[tuple[str, str], ...]:
-    """The (field, kind) layout of the top-level type of a ``ros2msg`` schema text (a bag's own schema);
-    comments, blank lines and constants are skipped. Raises UnsupportedType for a field this codec lacks."""
+def schema_fields(schema: str) -> list[tuple[str, str]]:
+    """(field, type) of the top-level type of a ``ros2msg`` schema text (a bag's own schema), in order; comments,
+    blank lines and constants (``TYPE NAME=VALUE``) are skipped."""
     fields = []
     for line in schema.split("=" * 80)[0].splitlines():
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        parts = line.split()
+        parts = line.split("#", 1)[0].split()
         if len(parts) < 2 or "=" in parts[1] or (len(parts) > 2 and parts[2].startswith("=")):
-            continue  # a constant (TYPE NAME=VALUE) or a default value
-        fields.append((parts[1], kind_of(parts[0])))
+            continue
+        fields.append((parts[1], parts[0]))
+    return fields
+
+
+def layout_from_schema(schema: str) -> tuple[tuple[str, str], ...]:
+    """The (field, kind) layout of a schema's top-level type (``schema_fields``). Raises UnsupportedType for a
+    field this codec lacks."""
+    fields = tuple((name, kind_of(field_type)) for name, field_type in schema_fields(schema))
     if not fields:
         raise UnsupportedType("the schema has no fields")
-    return tuple(fields)
+    return fields
 
 
 def _pad(offset: int, alignment: int) -> int:

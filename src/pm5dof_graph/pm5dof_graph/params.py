@@ -25,6 +25,7 @@ import difflib
 import math
 import os
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -221,8 +222,23 @@ def default_files() -> list[Path]:
 
 
 def read_params_file(path: str | os.PathLike) -> dict[str, dict[str, Any]]:
-    """A params file as ``{section: {dotted name: value}}`` (section ``/**``, ``/**/plant`` or ``/ns/plant``)."""
+    """A params file as ``{section: {dotted name: value}}`` (section ``/**``, ``/**/plant`` or ``/ns/plant``).
+
+    Parsed once while the file is unchanged (a run's check, its pre-flight and the libraries' loaders read the
+    same files many times); each call gets dictionaries of its own."""
     path = Path(path)
+    try:
+        stat = path.stat()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the params file ({exc.strerror})") from exc
+    sections = _parsed(str(path), stat.st_mtime_ns, stat.st_size)
+    return {section: {name: list(value) if isinstance(value, list) else value for name, value in entries.items()}
+            for section, entries in sections.items()}
+
+
+@lru_cache(maxsize=64)
+def _parsed(name: str, _mtime_ns: int, _size: int) -> dict[str, dict[str, Any]]:
+    path = Path(name)
     try:
         text = path.read_text()
     except OSError as exc:

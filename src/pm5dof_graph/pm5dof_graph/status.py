@@ -17,7 +17,11 @@ def ended(status: int) -> bool:
     return status not in (STARTING, RUNNING)
 
 
+def name(status: int) -> str:
+    """``finished``, ``stopped``, ...; a value this version does not know named as such."""
+    return NAMES.get(status, f"unknown status {status}")
+
+
 def describe(status: int, reason: str = "") -> str:
     """``finished``, or ``stopped: end stop at t = ...``: the status name and its reason."""
-    name = NAMES.get(status, f"unknown status {status}")
-    return f"{name}: {reason}" if reason else name
+    return f"{name(status)}: {reason}" if reason else name(status)

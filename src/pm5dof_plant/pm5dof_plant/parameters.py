@@ -146,16 +146,17 @@ class DisturbanceParameters:
 
 @dataclass(frozen=True)
 class IntegratorParameters:
-    """The plant's sample period, RK4 substeps per sample, and the force it accepts."""
+    """The plant's sample period, RK4 substeps per sample (None where a node does not declare them: only the plant
+    integrates), and the force it accepts."""
 
     sample_period: float
-    substeps: int
+    substeps: int | None
     force_limit: float
 
     @classmethod
     def from_values(cls, values: dict) -> "IntegratorParameters":
         section = _section(values, "integrator")
-        return cls(section["sample_period"], section.get("substeps", 4), section["force_limit"])
+        return cls(section["sample_period"], section.get("substeps"), section["force_limit"])
 
 
 def mechanism_from_values(values: dict, where: str = "") -> tuple[MechanismParameters, Limits]:

@@ -23,7 +23,10 @@ class Plant:
         self.mechanism = mechanism
         self.friction = friction or NO_FRICTION
         self.sample_period = integrator.sample_period
-        self.substeps = int(substeps if substeps is not None else integrator.substeps)
+        substeps = substeps if substeps is not None else integrator.substeps
+        if substeps is None:
+            raise ValueError("the integrator's substeps are not given (integrator.substeps: the plant's parameter)")
+        self.substeps = int(substeps)
         if self.substeps < 1:
             raise ValueError(f"substeps must be >= 1, got {self.substeps}")
         self.q = np.array(q0, dtype=float)
