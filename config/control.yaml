@@ -6,3 +6,4 @@
     kp: 20000.0                   # Kp: joint (N/m) for pd and feedforward, task (1/s^2) for computed torque
     kv: 400.0                     # Kv: joint (N s/m) for pd and feedforward, task (1/s) for computed torque
     friction_compensation: true   # add the friction model at the measured Ldot (eqs. 33-34)
+    switches: ""                  # scheduled switches "TIME:LAW,..." in s of simulated time, e.g. "5.0:feedforward"

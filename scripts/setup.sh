@@ -41,7 +41,17 @@ if [[ $FORCE == 1 || ! -x "$VENV/bin/python" || "$(cat "$VENV/.pm5dof-requiremen
     "$PYTHON" -m venv "$VENV"
   fi
   log "installing the pinned packages (requirements.txt, constraints.txt); the first time fills .venv/ with about 6 GB"
-  "$VENV/bin/python" -m pip install --disable-pip-version-check -q -r requirements.txt -c constraints.txt
+  # pip's own lines, each new package counted against the pinned set ("[setup] pip 12/208: numpy==2.2.6"),
+  # the download sizes shown; pip's output in full goes to .venv/pip.log
+  TOTAL="$(grep -c '==' constraints.txt)"
+  "$VENV/bin/python" -m pip install --disable-pip-version-check --progress-bar off \
+      -r requirements.txt -c constraints.txt 2>&1 | tee "$VENV/pip.log" | awk -v total="$TOTAL" '
+    /^Collecting / { n++; printf "[setup] pip %d/%d: %s\n", n, total, $2; fflush(); next }
+    /^ *Downloading / { printf "[setup]     downloading %s %s%s\n", $2, $3, $4; fflush(); next }
+    /^Installing collected packages/ { print "[setup] pip: unpacking into .venv/ (a few minutes for torch)"; fflush(); next }
+    /^Successfully installed/ { print "[setup] pip: installed"; fflush(); next }
+    /^Requirement already satisfied|^ *Using cached|^ *Obtaining|^ *Preparing|^ *Getting requirements|^ *Building wheel|^ *Created wheel|^ *Stored in|^ *Installing build|^ *Attempting uninstall|^ *Found existing|^ *Uninstalling|^ *Successfully uninstalled/ { next }
+    { print; fflush() }'
   echo "$REQ_HASH" > "$VENV/.pm5dof-requirements"
 else
   log "packages up to date"

@@ -117,3 +117,43 @@ def test_stroke_and_conditioning_limits_refuse_a_trajectory(mechanism):
     with pytest.raises(WorkspaceError,
                        match=r"at t = 0\.000 s: leg \d length .* exceeds the screw length l_total = 0.8 m"):
         check_trajectory(signal, short, 1.0, 1e-3)
+
+
+def test_switch_schedules_parse_and_land_on_their_samples():
+    from pm5dof_control.laws import LawSchedule, parse_switches
+
+    assert parse_switches("") == ()
+    assert parse_switches("5:feedforward, 6.5:pd") == ((5.0, "feedforward"), (6.5, "pd"))
+    for text, problem in (("5feedforward", "write TIME:LAW"), ("-1:pd", "write TIME:LAW"), ("nan:pd", "TIME:LAW"),
+                          ("5:lqr", "'lqr' is not one of"), ("5:pd,4:feedforward", "must increase")):
+        with pytest.raises(ValueError, match=problem):
+            parse_switches(text)
+    schedule = LawSchedule(((0.25, "computed_torque"), (0.6, "pd")), 0.001)
+    due = {k: schedule.due(k) for k in range(1000)}
+    assert {k: law for k, law in due.items() if law} == {250: "computed_torque", 600: "pd"}
+    skipping = LawSchedule(((0.25, "computed_torque"), (0.26, "pd")), 0.001)  # realtime: samples skipped
+    assert skipping.due(100) is None and skipping.due(300) == "pd" and skipping.due(301) is None
+    with pytest.raises(ValueError, match="same sample"):
+        LawSchedule(((0.2501, "pd"), (0.2502, "feedforward")), 0.001)
+
+
+def test_a_switched_plain_loop_runs_each_law_on_its_samples():
+    """The plain loop with a switch equals, sample for sample, the runs of each law from the same state: the law
+    changes exactly at sample round(T / period) and nothing else does."""
+    switched = simulate_scenario("case1", "pd", 0.2, switches=[(0.1, "feedforward")])
+    pd = simulate_scenario("case1", "pd", 0.2, switches=[])
+    assert np.array_equal(switched.force[:100], pd.force[:100])
+    assert not np.array_equal(switched.force[100], pd.force[100])
+    assert np.array_equal(switched.truth[:101], pd.truth[:101])  # the state at 100 is pd's; the force there is not
+
+
+def test_run_folder_names_every_scheduled_law():
+    import datetime
+
+    from pm5dof_bringup.launch import default_out
+    from pm5dof_control.laws import ControlSettings
+
+    when = datetime.datetime(2026, 12, 16, 14, 0, 0)
+    switched = ControlSettings("pd", 1.0, 1.0, True, ((5.0, "feedforward"), (6.0, "pd")))
+    assert default_out(switched, "case2", when).name == "20261216-140000_pd+feedforward_case2"
+    assert default_out(ControlSettings("pd", 1.0, 1.0, True), "case1", when).name == "20261216-140000_pd_case1"

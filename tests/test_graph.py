@@ -1,6 +1,7 @@
 """The node graph as real processes over DDS: counts, stamps, determinism, controller switching, ordering."""
 from __future__ import annotations
 
+import json
 import math
 import signal
 import time
@@ -118,6 +119,61 @@ def test_case2_error_orders_pd_feedforward_computed_torque(runs):
             reference.fields["q"][np.argsort(reference.fields["sample"])]
         rms[controller] = math.sqrt(np.mean(np.sum(error[:, :3] ** 2, axis=1)))
     assert rms["pd"] > rms["feedforward"] > rms["computed_torque"], rms
+
+
+SWITCHES = ("--controller", "pd", "--switch", "0.25:computed_torque", "--switch", "0.6:feedforward")
+
+
+@pytest.fixture(scope="module")
+def switched(tmp_path_factory):
+    """Two 1 s runs with the same seed and the same scheduled switches, FK by Newton (whose warm start carries
+    from sample to sample, so the plain loop must estimate every sample as the FK node does)."""
+    runs = []
+    for name in ("first", "second"):
+        out = tmp_path_factory.mktemp(f"switched_{name}") / "run"
+        process = launch(out, *SWITCHES, "--duration", str(DURATION), "--seed", "7", "--fk", "newton")
+        assert process.returncode == 0, f"{name}: exit {process.returncode}\n{process.stdout}\n{process.stderr}"
+        runs.append((read_run(out / "bag", keep_raw=True), process, out))
+    return runs
+
+
+def test_scheduled_switches_land_on_exactly_their_samples(switched):
+    run, process, out = switched[0]
+    command = run["/pm5dof/command"]
+    order = np.argsort(command.fields["sample"])
+    assert np.array_equal(command.fields["sample"][order], np.arange(SAMPLES))
+    laws = command.fields["controller"][order]
+    assert set(laws[:250]) == {"pd"} and set(laws[250:600]) == {"computed_torque"} and set(laws[600:]) == {
+        "feedforward"}
+    assert "controller(s): pd, computed_torque from sample 250, feedforward from sample 600" in process.stdout
+    info = json.loads((out / "run.json").read_text())
+    assert info["controller"] == "pd" and info["switches"] == "0.25 s: computed_torque, 0.6 s: feedforward"
+    log = (out / "logs" / "controller.log").read_text()
+    assert "controller switched to computed_torque from sample 250" in log
+    assert "controller switched to feedforward from sample 600" in log
+
+
+def test_runs_with_the_same_switches_are_bit_identical_and_equal_the_plain_loop(switched):
+    (first, _, _), (second, _, _) = switched
+    for topic in PER_SAMPLE:
+        assert ordered_raw(first, topic) == ordered_raw(second, topic), f"{topic} differs between the two runs"
+    reference = simulate_scenario("case2", "pd", DURATION, seed=7, fk_method="newton",
+                                  switches=[(0.25, "computed_torque"), (0.6, "feedforward")])
+    truth = first["/pm5dof/truth"]
+    assert np.array_equal(truth.fields["q"][np.argsort(truth.fields["sample"])], reference.truth)
+    command = first["/pm5dof/command"]
+    assert np.array_equal(command.fields["force"][np.argsort(command.fields["sample"])], reference.force)
+
+
+@pytest.mark.parametrize("switch, message", [
+    ("12:pd", "--switch at 12 s: after the run's end (10 s)"),
+    ("5:lqr", "'lqr' is not one of pd, feedforward, computed_torque"),
+    ("five:pd", "write TIME:LAW with TIME in seconds >= 0"),
+])
+def test_a_wrong_switch_is_refused_before_start(tmp_path, switch, message):
+    process = launch(tmp_path / "run", "--switch", switch, "--duration", "10", timeout=60)
+    assert process.returncode == 2 and message in process.stderr, process.stderr
+    assert not (tmp_path / "run").exists()
 
 
 def test_runtime_switch_through_the_parameter_service(tmp_path):

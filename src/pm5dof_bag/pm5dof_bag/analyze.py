@@ -30,8 +30,9 @@ def resolve(path: Path) -> Path:
 
 def label(result: dict, run) -> str:
     custom = run.custom_data
-    if custom.get("controller"):
-        return f"{custom.get('controller')}/{custom.get('scenario', '?')}"
+    laws = [law for _, law in result.get("controller_switches", [])]  # every law the run used, in order
+    if laws or custom.get("controller"):
+        return f"{'>'.join(laws) or custom.get('controller')}/{custom.get('scenario', '?')}"
     return Path(result["path"]).parent.name or result["path"]
 
 

@@ -107,11 +107,23 @@ def summary(run: Run) -> dict:
         result["estimate_sources"] = estimate_sources(run)
     if run.has("command"):
         result["forces"] = forces(run)
-        result["controllers"] = sorted(set(run.by_name("command").fields["controller"].tolist()))
+        result["controller_switches"] = controller_switches(run)
+        result["controllers"] = list(dict.fromkeys(law for _, law in result["controller_switches"]))
     result["latency_ms"] = latencies(run)
     if run.has("diagnostics"):
         result["diagnostics"] = final_diagnostics(run)
     return result
+
+
+def controller_switches(run: Run) -> list[list]:
+    """[[sample, law], ...]: the law of the first command and each sample from which another law computed."""
+    fields = run.by_name("command").fields
+    order = np.argsort(fields["sample"], kind="stable")
+    samples, laws = fields["sample"][order], fields["controller"][order]
+    if not len(laws):
+        return []
+    changes = [0, *(np.flatnonzero(laws[1:] != laws[:-1]) + 1).tolist()]
+    return [[int(samples[i]), str(laws[i])] for i in changes]
 
 
 def final_diagnostics(run: Run) -> dict:
@@ -131,8 +143,10 @@ def final_diagnostics(run: Run) -> dict:
 def format_summary(result: dict) -> str:
     partial = "  (PARTIAL: " + "; ".join(result["problems"]) + ")" if result["partial"] else ""
     lines = [f"bag: {result['path']}{partial}"]
+    switches = result.get("controller_switches", [])
+    laws = ", ".join(law if not i else f"{law} from sample {sample}" for i, (sample, law) in enumerate(switches))
     lines.append(f"samples: {result['samples']}, real-time factor {result['real_time_factor']:.2f}, "
-                 f"controller(s): {', '.join(result.get('controllers', []))}")
+                 f"controller(s): {laws}")
     if "diagnostics" in result:
         d = result["diagnostics"]
         state = f"{d['status']}: {d['reason']}" if d.get("reason") else d["status"]

@@ -17,6 +17,16 @@ def _series(run, name, field):
     return data.stamps[order] / 1e9, data.fields[field][order]
 
 
+def steady_range(t: np.ndarray, force: np.ndarray) -> tuple[float, float]:
+    """The y range of the forces after the start-up transient (the first tenth of the run, at most 0.2 s), with
+    a tenth of margin: the scale on which the steady forces show."""
+    steady = force[t >= t[0] + min(0.2, 0.1 * (t[-1] - t[0]))]
+    steady = steady if len(steady) else force
+    low, high = float(np.min(steady)), float(np.max(steady))
+    margin = 0.1 * (high - low) or 1.0
+    return low - margin, high + margin
+
+
 def plot_runs(runs, labels, folder: Path) -> list[Path]:
     import matplotlib
 
@@ -61,20 +71,35 @@ def plot_runs(runs, labels, folder: Path) -> list[Path]:
     axes[-1].set_xlabel("t (s)")
     save(figure, "tracking_error.png")
 
-    # control forces with a zoom window
+    # control forces, each run on the scale of its steady forces (a start-up peak off that scale is marked with
+    # its value), and a zoom window, the same 50 ms for every run
+    commanded = [_series(run, "command", "force") if run.has("command") else None for run in runs]
+    ends = [t[-1] for t, _ in filter(None, commanded) if len(t)]
+    zoom_start = 0.5 * min(ends) if ends else 0.0
     figure, axes = plt.subplots(len(runs), 2, figsize=(11, 2.6 * len(runs)), squeeze=False,
                                 gridspec_kw={"width_ratios": [3, 1]})
-    for row, (run, label) in enumerate(zip(runs, labels, strict=True)):
-        if not run.has("command"):
+    for row, (series, label) in enumerate(zip(commanded, labels, strict=True)):
+        if series is None or not len(series[0]):
             continue
-        t, force = _series(run, "command", "force")
-        window = (t >= t[len(t) // 2]) & (t <= t[len(t) // 2] + 0.05)
+        t, force = series
+        window = (t >= zoom_start) & (t <= zoom_start + 0.05)
         for leg in range(5):
             axes[row][0].plot(t, force[:, leg], linewidth=0.6, label=f"F{leg + 1}")
             axes[row][1].plot(t[window], force[window, leg], linewidth=0.8)
+        low, high = steady_range(t, force)
+        axes[row][0].set_ylim(low, high)
+        peak = int(np.argmax(np.abs(force).max(axis=1)))
+        value = force[peak][np.argmax(np.abs(force[peak]))]
+        if not low <= value <= high:
+            clipped = high if value > high else low
+            axes[row][0].plot([t[peak]], [clipped], marker="^" if value > high else "v", color="red")
+            axes[row][0].annotate(f"peak {value:.0f} N at t = {t[peak]:.3f} s (off scale)", (t[peak], clipped),
+                                  xytext=(8, -12 if value > high else 4), textcoords="offset points", fontsize=7,
+                                  color="red")
         axes[row][0].set_title(label, fontsize=9)
         axes[row][0].set_ylabel("F (N)")
-        axes[row][1].set_title("zoom, 50 ms", fontsize=9)
+        axes[row][1].set_title(f"zoom, {zoom_start:.2f}-{zoom_start + 0.05:.2f} s", fontsize=9)
+        axes[row][1].set_xlabel("t (s)")
     axes[0][0].legend(fontsize=7, ncol=5)
     axes[-1][0].set_xlabel("t (s)")
     save(figure, "forces.png")

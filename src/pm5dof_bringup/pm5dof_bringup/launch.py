@@ -1,8 +1,9 @@
 """Start a run: the five nodes as separate processes over DDS, supervised until the end, then a summary.
 
-    scripts/run.sh [--controller pd|feedforward|computed_torque] [--case 1|2 | --scenario NAME] [--duration S]
-                   [--omega W] [--mode lockstep|realtime] [--fk dnn|newton|hybrid] [--fk-one-pass] [--seed N]
-                   [--params-file FILE ...] [--namespace /NS] [--out DIR] [--composed]
+    scripts/run.sh [--controller pd|feedforward|computed_torque] [--switch TIME:LAW ...]
+                   [--case 1|2 | --scenario NAME] [--duration S] [--omega W] [--mode lockstep|realtime]
+                   [--fk dnn|newton|hybrid] [--fk-one-pass] [--seed N] [--params-file FILE ...]
+                   [--namespace /NS] [--out DIR] [--composed]
 
 One configuration: the run's parameters are the params files of ``config/`` (``mechanism.yaml``, ``plant.yaml``,
 ``control.yaml``, ``fk.yaml``, the scenario's ``scenarios/<name>.yaml`` and its signal's ``signals/<name>.yaml``),
@@ -29,7 +30,7 @@ from pathlib import Path
 
 import yaml
 
-from pm5dof_control.laws import CONTROLLERS
+from pm5dof_control.laws import CONTROLLERS, ControlSettings, parse_switches
 from pm5dof_fk.estimators import METHODS
 from pm5dof_fk.model_file import ModelFileError
 from pm5dof_graph.domains import reserve_domain
@@ -67,6 +68,9 @@ def parse_args(argv):
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--controller", choices=CONTROLLERS, help="control law (default: config/control.yaml's, "
                                                                    "computed_torque)")
+    parser.add_argument("--switch", action="append", default=[], metavar="TIME:LAW", dest="switches",
+                        help="switch to LAW at TIME s of simulated time, on exactly that sample in lockstep "
+                             "(repeatable: --switch 2:pd --switch 6:computed_torque)")
     parser.add_argument("--case", type=int, choices=(1, 2), default=2,
                         help="1: friction; 2: friction and the cutting disturbance (section 5.3)")
     parser.add_argument("--scenario", help="a scenario of config/scenarios/ instead of --case")
@@ -100,6 +104,14 @@ def parse_args(argv):
         parser.error(f"--omega must be a finite number >= 0, got {args.omega}")
     if args.seed is not None and args.seed < 0:
         parser.error(f"--seed must be >= 0, got {args.seed}")
+    try:
+        switches = parse_switches(",".join(args.switches))
+    except ValueError as exc:
+        parser.error(f"--switch: {exc}")
+    late = [f"{time:g}" for time, _ in switches if time >= args.duration]
+    if late:
+        parser.error(f"--switch at {', '.join(late)} s: after the run's end ({args.duration:g} s); "
+                     f"choose a time below --duration")
     args.scenario = args.scenario or f"case{args.case}"
     args.params_files = [path.resolve() for path in args.params_files]
     skip = {"--out", "--quiet"}  # where a run goes and how it talks, not what it computes
@@ -118,6 +130,8 @@ def run_choices(args) -> dict:
         choices["/**/fk"]["mirror"] = False
     if args.controller:
         choices["/**/controller"]["controller"] = args.controller
+    if args.switches:
+        choices["/**/controller"]["switches"] = ",".join(args.switches)
     if args.seed is not None:
         choices["/**/plant"]["disturbance"] = {"seed": args.seed}
     if args.omega is not None:
@@ -150,6 +164,13 @@ def preflight(args, files) -> dict:
     return effective
 
 
+def default_out(control: ControlSettings, scenario: str, now: datetime.datetime | None = None) -> Path:
+    """``runs/<time>_<laws>_<scenario>``, the laws every law the run is scheduled to use in order (``pd+feedforward``
+    for ``--controller pd --switch 5:feedforward``; a live switch is in run.json's parameters and the summary)."""
+    stamp = (now or datetime.datetime.now()).strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"{stamp}_{'+'.join(dict.fromkeys(control.laws))}_{scenario}"
+
+
 def git_commit() -> str:
     try:
         root = config_dir().parent
@@ -173,10 +194,10 @@ def main(argv=None) -> int:
     except (WorkspaceError, ConfigError, ModelFileError) as exc:
         print(f"error: will not run: {exc}", file=sys.stderr)
         return 2
-    controller, fk = effective["controller"]["controller"], effective["fk"]["method"]
+    control = ControlSettings.from_values(effective["controller"])
+    controller, fk = control.controller, effective["fk"]["method"]
     omega = effective["trajectory"]["signal.omega"]
-    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = args.out or Path("runs") / f"{stamp}_{controller}_{args.scenario}"
+    out = args.out or default_out(control, args.scenario)
     if out.exists() and any(out.iterdir()):
         print(f"error: {out} exists and is not empty; choose another --out", file=sys.stderr)
         return 2
@@ -186,7 +207,9 @@ def main(argv=None) -> int:
     environment = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
     shown = {node: {key: value for key, value in values.items() if key not in ("output", "run_info")}
              for node, values in effective.items()}
-    run_info = {"scenario": args.scenario, "controller": controller, "duration": str(args.duration),
+    run_info = {"scenario": args.scenario, "controller": controller,
+                "switches": ", ".join(f"{time:g} s: {law}" for time, law in control.switches) or "none",
+                "duration": str(args.duration),
                 "omega": str(omega), "mode": args.mode, "fk": fk,
                 "seed": str(effective["plant"]["disturbance.seed"]), "git_commit": git_commit(),
                 "gains": json.dumps({"kp": effective["controller"]["kp"], "kv": effective["controller"]["kv"]}),
@@ -197,7 +220,8 @@ def main(argv=None) -> int:
     recorder = write_params(out / "recorder.yaml", {"/**/recorder": {"ros__parameters": {
         "output": str((out / "bag").resolve()), "run_info": json.dumps(run_info)}}})
     supervisor = Supervisor(out, environment, args.quiet)
-    print(f"pm5dof run: {controller}, {args.scenario}, {args.duration:g} s, omega {omega:.4g} rad/s, "
+    scheduled = "".join(f" -> {law} at {time:g} s" for time, law in control.switches)
+    print(f"pm5dof run: {controller}{scheduled}, {args.scenario}, {args.duration:g} s, omega {omega:.4g} rad/s, "
           f"{args.mode}, fk {fk}{', composed' if args.composed else ''}; ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {out}",
           file=sys.stderr)

@@ -5,6 +5,7 @@ docs/model.md evaluated at the measured leg velocities (when friction compensati
 """
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from typing import Sequence
@@ -18,6 +19,60 @@ from pm5dof_plant.parameters import FrictionParameters
 
 CONTROLLERS = ("pd", "feedforward", "computed_torque")
 
+
+def parse_switches(text: str) -> tuple[tuple[float, str], ...]:
+    """Scheduled switches ``"T:law,T:law"`` (T in s of simulated time, increasing) as ((T, law), ...).
+
+    ``""`` is no switch. Raises ValueError saying which entry is wrong and how to write it."""
+    switches = []
+    for entry in (part.strip() for part in text.replace(" ", ",").split(",")):
+        if not entry:
+            continue
+        time_text, colon, law = entry.partition(":")
+        try:
+            time = float(time_text)
+        except ValueError:
+            time = math.nan
+        if not colon or not math.isfinite(time) or time < 0:
+            raise ValueError(f"switch {entry!r}: write TIME:LAW with TIME in seconds >= 0, as 5:feedforward")
+        if law not in CONTROLLERS:
+            raise ValueError(f"switch {entry!r}: {law!r} is not one of {', '.join(CONTROLLERS)}")
+        if switches and time <= switches[-1][0]:
+            raise ValueError(f"switch {entry!r}: the switches' times must increase ({switches[-1][0]:g} s before it)")
+        switches.append((time, law))
+    return tuple(switches)
+
+
+def _switches_problem(text: str) -> str | None:
+    try:
+        parse_switches(text)
+    except ValueError as exc:
+        return str(exc)
+    return None
+
+
+class LawSchedule:
+    """Which law computes sample k: the start law, then each scheduled switch from sample round(T / period) on.
+
+    ``due(k)`` returns the law that takes over at or before sample k (once), else None; the controller node and
+    the plain loop (``simulation.simulate``) both ask it, so a run with switches is as reproducible as one
+    without."""
+
+    def __init__(self, switches: Sequence[tuple[float, str]], sample_period: float):
+        self.samples = [(int(round(time / sample_period)), law) for time, law in switches]
+        for (first, _), (second, law) in zip(self.samples, self.samples[1:], strict=False):
+            if second <= first:
+                raise ValueError(f"switches to {law} and the one before land on the same sample {first}")
+        self._next = 0
+
+    def due(self, k: int) -> str | None:
+        law = None
+        while self._next < len(self.samples) and self.samples[self._next][0] <= k:
+            law = self.samples[self._next][1]
+            self._next += 1
+        return law
+
+
 CONTROL = (  # the controller node's parameters (config/control.yaml)
     Param("controller", kind=str, choices=CONTROLLERS, read_only=False,
           description="control law (eqs. 32-34); settable at runtime"),
@@ -25,6 +80,9 @@ CONTROL = (  # the controller node's parameters (config/control.yaml)
                                            "for computed torque"),
     Param("kv", minimum=0.0, description="velocity gain Kv: joint (N s/m), task (1/s)"),
     Param("friction_compensation", kind=bool, description="add the friction model at the measured Ldot (eqs. 33-34)"),
+    Param("switches", kind=str, validate=_switches_problem,
+          description="scheduled switches TIME:LAW,... in s of simulated time (scripts/run.sh --switch 5:feedforward)"
+                      "; each lands on sample round(TIME / sample_period)"),
 )
 
 
@@ -34,10 +92,17 @@ class ControlSettings:
     kp: float
     kv: float
     friction_compensation: bool
+    switches: tuple[tuple[float, str], ...] = ()
 
     @classmethod
     def from_values(cls, values: dict) -> "ControlSettings":
-        return cls(values["controller"], values["kp"], values["kv"], values["friction_compensation"])
+        return cls(values["controller"], values["kp"], values["kv"], values["friction_compensation"],
+                   parse_switches(values["switches"]))
+
+    @property
+    def laws(self) -> tuple[str, ...]:
+        """The laws the run uses in order: the start law, then each scheduled one."""
+        return (self.controller, *(law for _, law in self.switches))
 
 
 def load_control(files: Sequence[str | os.PathLike] | None = None) -> ControlSettings:

@@ -1,12 +1,15 @@
 """The controller node: reference + measured legs (+ FK estimate) of sample k -> /pm5dof/command for sample k.
 
-Parameter ``controller`` (pd, feedforward, computed_torque) can be set at start (``-p controller:=pd``) and at
-runtime through the parameter service; the new law computes the next sample's command, an unknown name is
-refused with the valid ones and the running law stays.
+Parameter ``controller`` (pd, feedforward, computed_torque) can be set at start (``-p controller:=pd``), on a
+schedule (``switches``: ``"5:feedforward"`` switches at the sample of t = 5 s, exactly, so a run with switches is
+as reproducible as one without) and at runtime through the parameter service (scripts/pm5dof-param); the new law
+computes the next sample's command, an unknown name is refused with the valid ones and the running law stays.
 """
 from __future__ import annotations
 
 import sys
+
+from rclpy.parameter import Parameter
 
 from pm5dof_graph import codec, handshake, spin, status, topics
 from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, mode_param
@@ -14,7 +17,7 @@ from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import SHARED, FrictionParameters, mechanism_from_values
 from pm5dof_plant.scenario import SCENARIO, Scenario
 
-from .laws import CONTROL, CONTROLLERS, ControlSettings, Sample, make_law
+from .laws import CONTROL, CONTROLLERS, ControlSettings, LawSchedule, Sample, make_law
 
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 TYPE = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
@@ -35,6 +38,7 @@ class ControllerNode(GraphNode):
         compensated = friction if (scenario.friction and control.friction_compensation) else None
         self.laws = {name: make_law(name, self.mechanism, control.kp, control.kv, compensated) for name in CONTROLLERS}
         self.law = self.laws[control.controller]
+        self.schedule = LawSchedule(control.switches, p["integrator.sample_period"])
         self.references, self.legs, self.estimates = {}, {}, {}
         self.publisher = self.create_publisher(topics.message_class(TYPE["command"]), TOPIC["command"],
                                                topics.stream_qos())
@@ -59,6 +63,12 @@ class ControllerNode(GraphNode):
                 self.law = self.laws[parameter.value]
                 self.get_logger().info(f"controller switched to {parameter.value} from sample {self.next_sample}")
 
+    def apply_schedule(self, k: int) -> None:
+        """A scheduled switch due at sample k sets the parameter, as a live switch does (the same log line)."""
+        law = self.schedule.due(k)
+        if law is not None and law != self.law.name:
+            self.set_parameters([Parameter("controller", value=law)])
+
     def receiver(self, name, store):
         type_name = TYPE[name]
 
@@ -79,7 +89,10 @@ class ControllerNode(GraphNode):
                 del self.legs[stale]
             self.next_sample = max(self.next_sample, newest)
         k = self.next_sample
-        while k in self.legs and k in self.references and (not self.law.needs_estimate or k in self.estimates):
+        while k in self.legs and k in self.references:
+            self.apply_schedule(k)
+            if self.law.needs_estimate and k not in self.estimates:
+                break
             reference, legs = self.references.pop(k), self.legs.pop(k)
             estimate = self.estimates.pop(k, None)
             sample = Sample(reference["q"], reference["qd"], reference["qdd"], legs["length"], legs["velocity"])

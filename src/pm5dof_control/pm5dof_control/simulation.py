@@ -20,7 +20,7 @@ from pm5dof_plant.scenario import SCENARIO, Scenario, run_files
 from pm5dof_trajectory import SinusoidalSignal
 from pm5dof_trajectory.signals import SIGNAL, signal_from_values
 
-from .laws import ControlLaw, Sample, load_control, make_law
+from .laws import ControlLaw, LawSchedule, Sample, load_control, make_law
 
 
 @dataclass
@@ -39,9 +39,16 @@ class SimulationResult:
 
 
 def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: float,
-             disturbance: CuttingDisturbance | None = None, estimator=None) -> SimulationResult:
-    """Run ``duration`` seconds (``round(duration / T)`` samples) of the closed loop from the plant's state."""
+             disturbance: CuttingDisturbance | None = None, estimator=None,
+             switches: Sequence[tuple[float, ControlLaw]] = ()) -> SimulationResult:
+    """Run ``duration`` seconds (``round(duration / T)`` samples) of the closed loop from the plant's state.
+
+    ``switches``: (time, law) pairs, each law computing from sample round(time / T) on (``laws.LawSchedule``, as
+    the controller node). With an ``estimator`` every sample is estimated, as the FK node does, whichever law
+    runs (so a Newton estimator's warm start is the graph's)."""
     count = int(round(duration / plant.sample_period))
+    by_name = {switched.name: switched for _, switched in switches}
+    schedule = LawSchedule([(time, switched.name) for time, switched in switches], plant.sample_period)
     mechanism = plant.mechanism
     arrays = {name: np.full((count, 5), np.nan) for name in
               ("reference", "truth", "truth_rate", "estimate", "force", "disturbance")}
@@ -51,7 +58,9 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
         q_d, qd_d, qdd_d = signal.evaluate(t)
         lengths, rates = mechanism.leg_state(plant.q, plant.qd)
         sample = Sample(q_d, qd_d, qdd_d, lengths, rates)
-        if law.needs_estimate:
+        due = schedule.due(i)
+        law = by_name[due] if due is not None else law
+        if estimator is not None:
             sample.q_hat = estimator.solve(lengths)
             sample.qd_hat = estimator.velocity(sample.q_hat, rates)
             arrays["estimate"][i] = sample.q_hat
@@ -70,7 +79,8 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
 def simulate_scenario(scenario_name: str, controller: str | None = None, duration: float = 10.0,
                       omega: float | None = None, fk_method: str | None = None, seed: int | None = None,
                       substeps: int | None = None, mechanism: Mechanism | None = None,
-                      params_files: Sequence[str | os.PathLike] = ()) -> SimulationResult:
+                      params_files: Sequence[str | os.PathLike] = (),
+                      switches: Sequence[tuple[float, str]] | None = None) -> SimulationResult:
     """A scenario of config/scenarios/ under one controller: the same params files a run of the graph reads
     (``pm5dof_plant.scenario.run_files``, then ``params_files``), each node's part as that node sees it; the
     arguments replace what the files say, as scripts/run.sh's options do."""
@@ -85,15 +95,17 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
         signal = signal.with_omega(omega)
     plant = Plant(mechanism, integrator, friction if scenario.friction else None, scenario.initial_pose,
                   substeps=substeps)
-    law = make_law(controller or control.controller, mechanism, control.kp, control.kv,
-                   friction if (scenario.friction and control.friction_compensation) else None)
+    compensated = friction if (scenario.friction and control.friction_compensation) else None
+    law = make_law(controller or control.controller, mechanism, control.kp, control.kv, compensated)
+    switches = control.switches if switches is None else tuple(switches)
+    switched = [(time, make_law(name, mechanism, control.kp, control.kv, compensated)) for time, name in switches]
     disturbance = None
     if scenario.disturbance:
         disturbance = CuttingDisturbance(disturbance_parameters.amplitude,
                                          disturbance_parameters.seed if seed is None else seed)
     estimator = None
-    if law.needs_estimate:
+    if law.needs_estimate or any(other.needs_estimate for _, other in switched):
         settings = {**fk, "method": fk_method or fk["method"]}
         estimator = make_estimator(settings["method"], mechanism,
                                    **estimator_options(settings, initial_guess=scenario.initial_pose))
-    return simulate(plant, signal, law, duration, disturbance, estimator)
+    return simulate(plant, signal, law, duration, disturbance, estimator, switched)

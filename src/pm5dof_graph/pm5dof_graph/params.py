@@ -51,7 +51,9 @@ class Param:
 
     kind: ``float``, ``int``, ``bool``, ``str``, ``FLOATS`` (a list of numbers) or ``STRINGS``.
     minimum / maximum: inclusive bounds; ``positive`` demands > 0; ``length`` the exact length of a list;
-    ``choices`` the allowed values of a str; ``ordered_pair`` a list [low, high] with low < high.
+    ``choices`` the allowed values of a str; ``ordered_pair`` a list [low, high] with low < high; ``validate`` a
+    function of the value returning None or what is wrong with it (a rule the others cannot say, as a schedule's
+    syntax), applied to the files and to every runtime set.
     """
 
     name: str
@@ -65,6 +67,7 @@ class Param:
     choices: tuple | None = None
     ordered_pair: bool = False
     read_only: bool = True
+    validate: Any = None
 
     # ------------------------------------------------------------------ checks
     def check(self, value: Any, where: str = "") -> Any:
@@ -92,6 +95,9 @@ class Param:
                 raise ConfigError(f"{where}: expected a string, got {value!r}")
             if self.choices is not None and value not in self.choices:
                 raise ConfigError(f"{where}: {value!r} is not one of {', '.join(self.choices)}")
+            problem = self.validate(value) if self.validate is not None else None
+            if problem:
+                raise ConfigError(f"{where}: {problem}")
             return value
         if self.kind == STRINGS:
             if not isinstance(value, (list, tuple)) or not all(isinstance(v, str) for v in value):
@@ -131,7 +137,8 @@ class Param:
         """The one check rclpy's descriptors cannot make: None if ``value`` is an allowed name, else the reason."""
         if self.choices and value not in self.choices:
             return f"parameter '{self.name}' = {value!r} is not one of {', '.join(map(str, self.choices))}"
-        return None
+        problem = self.validate(value) if self.validate is not None else None
+        return f"parameter '{self.name}' = {value!r}: {problem}" if problem else None
 
     def allowed(self) -> str:
         """What values are allowed, in words (the descriptor's additional constraints)."""

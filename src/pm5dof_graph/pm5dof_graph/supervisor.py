@@ -25,6 +25,7 @@ def background_priority() -> None:
 
 RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
 TEARDOWN_GRACE = 15.0  # seconds a node that has said it is done ('NAME: exit 0, cpu ...') may take to exit
+LOG_PROGRESS_PERIOD = 5.0  # wall seconds between progress lines when stderr is not a terminal
 EXIT_LINE = re.compile(r"^\S.*: exit (-?\d+), cpu \d")  # spin.run_nodes' last line, before rclpy's teardown
 
 
@@ -126,7 +127,8 @@ class Supervisor:
             interrupted["flag"] = True
 
         previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-        shown = ""
+        shown, printed_at = "", time.monotonic()
+        terminal = sys.stderr.isatty()
         others_ended = None  # when every node but the recorder had exited
         try:
             while True:
@@ -157,12 +159,15 @@ class Supervisor:
                                    f"run; stopped it (the bag is marked incomplete)")
                 if not self.quiet:
                     text = self.progress()
-                    if text != shown and sys.stderr.isatty():
+                    if text != shown and terminal:  # a live line on a terminal
                         print(f"\r{text:<70}", end="", file=sys.stderr, flush=True)
-                    shown = text
+                        shown = text
+                    elif text != shown and time.monotonic() - printed_at >= LOG_PROGRESS_PERIOD:
+                        print(text, file=sys.stderr, flush=True)  # a line every few seconds into a log or a pipe
+                        shown, printed_at = text, time.monotonic()
                 time.sleep(0.1)
         finally:
-            if not self.quiet and sys.stderr.isatty():
+            if not self.quiet and terminal:
                 print(file=sys.stderr)
             for number, handler in previous.items():
                 signal.signal(number, handler)
