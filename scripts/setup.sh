@@ -10,6 +10,9 @@ cd "$ROOT"
 FORCE=0
 [[ "${1:-}" == "--force" ]] && FORCE=1
 log() { printf '[setup] %s\n' "$*" >&2; }
+# what is already in place: said unless PM5DOF_SETUP_QUIET=1 (the scripts that print results set it)
+QUIET="${PM5DOF_SETUP_QUIET:-0}"
+info() { [[ "$QUIET" == 1 ]] || log "$@"; }
 
 # ---- 1. Python 3.11 (the ROS 2 Jazzy wheels are built for CPython 3.11)
 PYTHON="${PM5DOF_PYTHON:-}"
@@ -54,7 +57,7 @@ if [[ $FORCE == 1 || ! -x "$VENV/bin/python" || "$(cat "$VENV/.pm5dof-requiremen
     { print; fflush() }'
   echo "$REQ_HASH" > "$VENV/.pm5dof-requirements"
 else
-  log "packages up to date"
+  info "packages up to date"
 fi
 # the ROS packages of the wheels live in the venv: make it part of the ament index on activation
 if ! grep -q "pm5dof: ament index" "$VENV/bin/activate"; then
@@ -80,7 +83,7 @@ if [[ $FORCE == 1 || ! -f install/setup.bash || "$(cat install/.pm5dof-src 2>/de
   fi
   echo "$SRC_HASH" > install/.pm5dof-src
 else
-  log "install/ up to date"
+  info "install/ up to date"
 fi
 
 # ---- 4. the compiled model (generated C, cached under ~/.cache/pm5dof; about 15 s the first time)
@@ -88,5 +91,9 @@ set +u  # the colcon setup scripts read unset variables
 # shellcheck disable=SC1091
 source install/setup.bash
 set -u
-python -c "import sys; from pm5dof_plant.compiled import main; sys.exit(main([]))" >&2
-log "ready: source .venv/bin/activate && source install/setup.bash"
+if [[ "$QUIET" == 1 ]]; then
+  python -c "import sys; from pm5dof_plant.compiled import main; sys.exit(main([]))" >/dev/null
+else
+  python -c "import sys; from pm5dof_plant.compiled import main; sys.exit(main([]))" >&2
+fi
+info "ready: source .venv/bin/activate && source install/setup.bash"

@@ -4,7 +4,8 @@ from __future__ import annotations
 import json
 import math
 import signal
-import time
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ from pm5dof_bag.reader import read_run
 from pm5dof_control.simulation import simulate_scenario
 
 pytestmark = pytest.mark.ros
+ROOT = Path(__file__).resolve().parents[1]
 DURATION = 1.0
 SAMPLES = 1000
 PER_SAMPLE = ("/pm5dof/reference", "/pm5dof/leg_state", "/pm5dof/estimate", "/pm5dof/truth", "/pm5dof/command",
@@ -176,58 +178,49 @@ def test_a_wrong_switch_is_refused_before_start(tmp_path, switch, message):
     assert not (tmp_path / "run").exists()
 
 
-def test_runtime_switch_through_the_parameter_service(tmp_path):
-    """pd -> feedforward mid-run acts from one sample on; an unknown law is refused and changes nothing."""
-    import rclpy
-    import rclpy.executors
-    from rcl_interfaces.msg import Parameter as ParameterMsg
-    from rcl_interfaces.msg import ParameterType, ParameterValue
-    from rcl_interfaces.srv import SetParameters
+def param_command(*arguments: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """scripts/pm5dof-param as a user types it."""
+    return subprocess.run([str(ROOT / "scripts" / "pm5dof-param"), *arguments], capture_output=True, text=True,
+                          timeout=timeout)
 
-    domain = free_domain()
-    process = start(tmp_path / "run", "--controller", "pd", "--duration", "60", domain=domain)
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=int(domain))
+
+def test_live_switch_with_pm5dof_param(tmp_path):
+    """pd -> feedforward mid-run through scripts/pm5dof-param, addressing the run by its folder: the new law acts
+    from one sample on; an unknown law and a read-only gain are refused with the node's reason and exit 1; a
+    parameter that does not exist says so; once the run has ended the command says it is not running."""
+    out = tmp_path / "run"
+    process = start(out, "--controller", "pd", "--duration", "60", domain=free_domain())
     try:
-        node = rclpy.create_node("switch_test", context=context)
-        client = node.create_client(SetParameters, "/pm5dof/controller/set_parameters")
-        executor = rclpy.executors.SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        deadline = time.monotonic() + 60
-        while not client.wait_for_service(timeout_sec=0.5):
-            assert time.monotonic() < deadline, "the controller's parameter service never appeared"
-        progress_lines(tmp_path / "run", process, 1)  # the run is going: the switch cannot land before sample 0
-
-        def set_controller(value):
-            request = SetParameters.Request(parameters=[ParameterMsg(
-                name="controller", value=ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value))])
-            future = client.call_async(request)
-            executor.spin_until_future_complete(future, timeout_sec=10)
-            return future.result().results[0]
-
-        refused = set_controller("lqr")
-        assert not refused.successful
-        assert "'lqr' is not one of pd, feedforward, computed_torque" in refused.reason
-        accepted = set_controller("feedforward")
-        assert accepted.successful, accepted.reason
-        request = SetParameters.Request(parameters=[ParameterMsg(
-            name="kp", value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=1.0))])
-        future = client.call_async(request)
-        executor.spin_until_future_complete(future, timeout_sec=10)
-        assert not future.result().results[0].successful  # the gains are fixed for a run (read-only)
-        assert "read-only" in future.result().results[0].reason
+        progress_lines(out, process, 1)  # the run is going: the switch cannot land before sample 0
+        run = ("--run", str(out))
+        listed = param_command("list", "controller", *run)
+        assert listed.returncode == 0 and listed.stdout.startswith("/pm5dof/controller:\n"), listed
+        assert "\n  controller\n" in listed.stdout and "\n  switches\n" in listed.stdout
+        got = param_command("get", "controller", "controller", *run)
+        assert (got.returncode, got.stdout) == (0, "String value is: pd\n"), got
+        refused = param_command("set", "controller", "controller", "lqr", *run)
+        assert refused.returncode == 1, refused
+        assert "Set parameter failed: parameter 'controller' = 'lqr' is not one of pd, feedforward, " \
+               "computed_torque" in refused.stderr
+        read_only = param_command("set", "/pm5dof/controller", "kp", "1", *run)
+        assert read_only.returncode == 1 and "read-only parameter: kp" in read_only.stderr, read_only
+        missing = param_command("get", "controller", "gain", *run)
+        assert missing.returncode == 1 and "has no parameter 'gain'" in missing.stderr, missing
+        accepted = param_command("set", "controller", "controller", "feedforward", *run)
+        assert (accepted.returncode, accepted.stdout) == (0, "Set parameter successful\n"), accepted
+        assert param_command("get", "controller", "controller", *run).stdout == "String value is: feedforward\n"
         # the switch landed before the plant's next progress line; two lines on, the new law has run for over 1 s
-        seen = progress_lines(tmp_path / "run", process, 0)
-        progress_lines(tmp_path / "run", process, seen + 2)
+        seen = progress_lines(out, process, 0)
+        progress_lines(out, process, seen + 2)
         process.send_signal(signal.SIGINT)  # stop the run as a user does (the bag is closed, marked incomplete)
         output, _ = finish(process, 120)
         assert process.returncode == 130, output
     finally:
         if process.poll() is None:
             process.kill()
-        rclpy.shutdown(context=context)
-    run = read_run(tmp_path / "run" / "bag")
-    command = run["/pm5dof/command"]
+    ended = param_command("get", "controller", "controller", *run)
+    assert ended.returncode == 1 and f"run {out} is not running" in ended.stderr, ended
+    command = read_run(out / "bag")["/pm5dof/command"]
     order = np.argsort(command.fields["sample"])
     laws = command.fields["controller"][order]
     changes = np.flatnonzero(laws[1:] != laws[:-1])
@@ -235,6 +228,8 @@ def test_runtime_switch_through_the_parameter_service(tmp_path):
     switch = changes[0] + 1
     assert set(laws[:switch]) == {"pd"} and set(laws[switch:]) == {"feedforward"}
     assert switch >= 1000 and len(laws) - switch >= 900  # after the first simulated second, and with time to act
+    log = (out / "logs" / "controller.log").read_text()
+    assert f"controller switched to feedforward from sample {switch}" in log
 
 
 def test_a_trajectory_the_mechanism_cannot_follow_is_refused_before_start(tmp_path):

@@ -20,6 +20,7 @@ setup(
         "console_scripts": [
             "run = pm5dof_bringup.launch:main",
             "composed = pm5dof_bringup.composed:main",
+            "pm5dof-param = pm5dof_bringup.param:main",
         ],
     },
 )

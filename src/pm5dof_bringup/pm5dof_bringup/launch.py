@@ -216,7 +216,8 @@ def main(argv=None) -> int:
                 "ros_domain_id": str(domain), "composed": str(args.composed).lower(), "namespace": args.namespace,
                 "arguments": args.arguments, "params_files": [str(path) for path in files],
                 "parameters": shown}
-    (out / "run.json").write_text(json.dumps(run_info, indent=2) + "\n")
+    # the launcher's process id: scripts/pm5dof-param tells a running run from one that ended (not in the bag)
+    (out / "run.json").write_text(json.dumps({**run_info, "launcher_pid": os.getpid()}, indent=2) + "\n")
     recorder = write_params(out / "recorder.yaml", {"/**/recorder": {"ros__parameters": {
         "output": str((out / "bag").resolve()), "run_info": json.dumps(run_info)}}})
     supervisor = Supervisor(out, environment, args.quiet)

@@ -1,0 +1,284 @@
+"""pm5dof-param: list, get and set the parameters of a running graph, as ``ros2 param`` does, without ros2cli.
+
+    scripts/pm5dof-param [--run RUN_FOLDER] list [NODE]
+    scripts/pm5dof-param [--run RUN_FOLDER] get NODE NAME
+    scripts/pm5dof-param [--run RUN_FOLDER] set NODE NAME VALUE
+
+The run is addressed by its folder (``--run runs/<folder>``; default the newest folder of ``runs/`` with a
+``run.json``), which holds its ROS domain and namespace: ``set controller controller feedforward`` switches the
+law of that run from its next sample. NODE is a node's name (``controller``) or its full name
+(``/pm5dof/controller``). VALUE is read as ``ros2 param set`` reads it (YAML: ``true``, ``2``, ``2.0``, a word),
+then converted to the parameter's declared type where that loses nothing (``2`` for a double is 2.0).
+
+The output is ``ros2 param``'s (``String value is: pd``, ``Set parameter successful``); the exit code is 0 on
+success and 1 when a value is refused (the node's reason is printed), a parameter or node does not exist, or the
+run is not running.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import yaml
+
+from pm5dof_graph.topics import DEFAULT_NAMESPACE
+
+NODE_NAMES = ("recorder", "plant", "fk", "controller", "trajectory")  # the graph's nodes (launch.NODES)
+
+
+class ParamError(RuntimeError):
+    """What went wrong, said for the user; the command exits 1 with it."""
+
+
+# ----------------------------------------------------------------------------- the run
+def newest_run(runs: Path) -> Path:
+    folders = [path.parent for path in runs.glob("*/run.json")] if runs.is_dir() else []
+    if not folders:
+        raise ParamError(f"no run folder with a run.json in {runs}/: start a run (scripts/run.sh) or name one "
+                         f"with --run")
+    return max(folders, key=lambda folder: (folder / "run.json").stat().st_mtime)
+
+
+def run_address(folder: Path) -> dict:
+    """The run's ROS domain, namespace and launcher process, from its run.json."""
+    path = folder / "run.json"
+    try:
+        info = json.loads(path.read_text())
+        return {"folder": folder, "domain": int(info["ros_domain_id"]),
+                "namespace": info.get("namespace", DEFAULT_NAMESPACE), "pid": info.get("launcher_pid")}
+    except FileNotFoundError:
+        raise ParamError(f"{folder} is not a run folder (no run.json): name one of runs/ with --run") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ParamError(f"{path}: cannot read the run's ROS domain ({exc})") from None
+
+
+def launcher_alive(pid) -> bool | None:
+    """True if the run's launcher process is there, False if not, None if the run folder does not say."""
+    if not isinstance(pid, int):
+        return None
+    try:
+        return b"pm5dof_bringup" in Path(f"/proc/{pid}/cmdline").read_bytes()
+    except OSError:
+        return False
+
+
+def not_running(address: dict) -> str:
+    folder = address["folder"]
+    ended = "it finished (summary.json)" if (folder / "summary.json").exists() else "its launcher has exited"
+    return f"run {folder} is not running: {ended}; start one with scripts/run.sh"
+
+
+# ----------------------------------------------------------------------------- values
+def parse_value(text: str):
+    """A value as ``ros2 param set`` reads it: YAML (true, 2, 2.0, [1.0, 2.0]), else the text as a string."""
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+    return text if value is None or isinstance(value, dict) else value
+
+
+def to_parameter_value(value, declared_type: int):
+    """An rcl_interfaces ParameterValue of the declared type, or ParamError saying what would be needed."""
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+
+    kinds = {ParameterType.PARAMETER_BOOL: ("bool_value", bool, "true or false"),
+             ParameterType.PARAMETER_INTEGER: ("integer_value", int, "an integer"),
+             ParameterType.PARAMETER_DOUBLE: ("double_value", float, "a number"),
+             ParameterType.PARAMETER_STRING: ("string_value", str, "a string"),
+             ParameterType.PARAMETER_DOUBLE_ARRAY: ("double_array_value", list, "a list of numbers [1.0, 2.0]"),
+             ParameterType.PARAMETER_STRING_ARRAY: ("string_array_value", list, "a list of strings [a, b]"),
+             ParameterType.PARAMETER_INTEGER_ARRAY: ("integer_array_value", list, "a list of integers"),
+             ParameterType.PARAMETER_BOOL_ARRAY: ("bool_array_value", list, "a list of true/false")}
+    if declared_type not in kinds:
+        raise ParamError(f"cannot set a parameter of type {declared_type}")
+    field, kind, wanted = kinds[declared_type]
+    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+        value = float(value)
+    elif kind is str and isinstance(value, (int, float, bool)):
+        value = str(value).lower() if isinstance(value, bool) else str(value)
+    elif declared_type == ParameterType.PARAMETER_DOUBLE_ARRAY and isinstance(value, list):
+        value = [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
+    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
+        raise ParamError(f"Set parameter failed: expected {wanted}, got {value!r}")
+    return ParameterValue(type=declared_type, **{field: value})
+
+
+def format_value(value) -> str:
+    """``ros2 param get``'s line for a ParameterValue."""
+    from rcl_interfaces.msg import ParameterType as T
+
+    labels = {T.PARAMETER_BOOL: ("Boolean value is:", "bool_value"),
+              T.PARAMETER_INTEGER: ("Integer value is:", "integer_value"),
+              T.PARAMETER_DOUBLE: ("Double value is:", "double_value"),
+              T.PARAMETER_STRING: ("String value is:", "string_value"),
+              T.PARAMETER_BYTE_ARRAY: ("Byte values are:", "byte_array_value"),
+              T.PARAMETER_BOOL_ARRAY: ("Boolean values are:", "bool_array_value"),
+              T.PARAMETER_INTEGER_ARRAY: ("Integer values are:", "integer_array_value"),
+              T.PARAMETER_DOUBLE_ARRAY: ("Double values are:", "double_array_value"),
+              T.PARAMETER_STRING_ARRAY: ("String values are:", "string_array_value")}
+    if value.type not in labels:
+        return "Parameter not set."
+    label, field = labels[value.type]
+    return f"{label} {getattr(value, field)}"
+
+
+# ----------------------------------------------------------------------------- the services
+class GraphParameters:
+    """Parameter-service clients to the nodes of one run (its ROS domain, its namespace)."""
+
+    def __init__(self, address: dict, timeout: float):
+        import rclpy
+        import rclpy.executors
+
+        self.address, self.timeout = address, timeout
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=address["domain"])
+        self.node = rclpy.create_node("pm5dof_param", context=self.context, enable_rosout=False,
+                                      start_parameter_services=False)
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.clients = {}
+
+    def close(self) -> None:
+        import rclpy
+
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+    def full_name(self, node: str) -> str:
+        namespace = self.address["namespace"].rstrip("/")
+        return node if node.startswith("/") else f"{namespace}/{node}"
+
+    def call(self, node: str, service: str, request):
+        from rcl_interfaces import srv
+
+        name = f"{self.full_name(node)}/{service}"
+        if name not in self.clients:
+            kind = {"list_parameters": srv.ListParameters, "get_parameters": srv.GetParameters,
+                    "set_parameters": srv.SetParameters, "describe_parameters": srv.DescribeParameters}[service]
+            self.clients[name] = self.node.create_client(kind, name)
+        client = self.clients[name]
+        if not client.wait_for_service(timeout_sec=self.timeout):
+            if launcher_alive(self.address["pid"]) is False:
+                raise ParamError(not_running(self.address))
+            raise ParamError(f"Node not found: {self.full_name(node)} (no parameter service within "
+                             f"{self.timeout:g} s in ROS domain {self.address['domain']}; the nodes are "
+                             f"{', '.join(NODE_NAMES)})")
+        future = client.call_async(request)
+        self.executor.spin_until_future_complete(future, timeout_sec=self.timeout)
+        if future.result() is None:
+            if launcher_alive(self.address["pid"]) is False:
+                raise ParamError(not_running(self.address))
+            raise ParamError(f"{name}: no answer within {self.timeout:g} s")
+        return future.result()
+
+    def names(self, node: str) -> list[str]:
+        from rcl_interfaces.srv import ListParameters
+
+        return sorted(self.call(node, "list_parameters", ListParameters.Request()).result.names)
+
+    def get(self, node: str, name: str):
+        from rcl_interfaces.srv import GetParameters
+
+        values = self.call(node, "get_parameters", GetParameters.Request(names=[name])).values
+        return values[0] if values else None  # rclpy answers nothing for a name the node did not declare
+
+    def describe(self, node: str, name: str):
+        from rcl_interfaces.srv import DescribeParameters
+
+        return self.call(node, "describe_parameters", DescribeParameters.Request(names=[name])).descriptors[0]
+
+    def set(self, node: str, name: str, value):
+        from rcl_interfaces.msg import Parameter
+        from rcl_interfaces.srv import SetParameters
+
+        request = SetParameters.Request(parameters=[Parameter(name=name, value=value)])
+        return self.call(node, "set_parameters", request).results[0]
+
+
+# ----------------------------------------------------------------------------- the command
+def run_command(args, graph: GraphParameters) -> int:
+    from rcl_interfaces.msg import ParameterType
+
+    if args.verb == "list":
+        for node in [args.node] if args.node else NODE_NAMES:
+            try:
+                names = graph.names(node)
+            except ParamError:
+                if args.node:
+                    raise
+                continue  # a node of the other layout (the recorder can be absent): list what is there
+            print(f"{graph.full_name(node)}:")
+            for name in names:
+                print(f"  {name}")
+        return 0
+    if args.verb == "get":
+        value = graph.get(args.node, args.name)
+        if value is None or value.type == ParameterType.PARAMETER_NOT_SET:
+            raise ParamError(f"Parameter not set: {graph.full_name(args.node)} has no parameter '{args.name}' "
+                             f"(list them: scripts/pm5dof-param list {args.node})")
+        print(format_value(value))
+        return 0
+    descriptor = graph.describe(args.node, args.name)
+    if descriptor.type == ParameterType.PARAMETER_NOT_SET:
+        raise ParamError(f"Set parameter failed: {graph.full_name(args.node)} has no parameter '{args.name}' "
+                         f"(list them: scripts/pm5dof-param list {args.node})")
+    result = graph.set(args.node, args.name, to_parameter_value(parse_value(args.value), descriptor.type))
+    if result.successful:
+        print("Set parameter successful" + (f": {result.reason}" if result.reason else ""))
+        return 0
+    print("Set parameter failed" + (f": {result.reason}" if result.reason else ""), file=sys.stderr)
+    return 1
+
+
+def parse_args(argv):
+    def options(parser, **defaults):
+        parser.add_argument("--run", type=Path, help="the run's folder (default: the newest of runs/)",
+                            **({"default": None} if defaults else {}))
+        parser.add_argument("--timeout", type=float, help="seconds to wait for a node (default 10)",
+                            **({"default": 10.0} if defaults else {}))
+
+    parser = argparse.ArgumentParser(prog="scripts/pm5dof-param", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    options(parser, defaults=True)
+    common = argparse.ArgumentParser(add_help=False, argument_default=argparse.SUPPRESS)
+    options(common)  # the options are also taken after the verb, where they do not reset the ones before
+    verbs = parser.add_subparsers(dest="verb", required=True)
+    listing = verbs.add_parser("list", help="the parameters of every node, or of NODE", parents=[common])
+    listing.add_argument("node", nargs="?")
+    getting = verbs.add_parser("get", help="a parameter's value", parents=[common])
+    getting.add_argument("node")
+    getting.add_argument("name")
+    setting = verbs.add_parser("set", help="set a parameter (refused values print the node's reason, exit 1)",
+                               parents=[common])
+    setting.add_argument("node")
+    setting.add_argument("name")
+    setting.add_argument("value")
+    return parser.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    graph = None
+    try:
+        address = run_address(args.run or newest_run(Path("runs")))
+        if launcher_alive(address["pid"]) is False:
+            raise ParamError(not_running(address))
+        graph = GraphParameters(address, args.timeout)
+        return run_command(args, graph)
+    except ParamError as exc:
+        print(str(exc), file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        if graph is not None:
+            graph.close()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
