@@ -18,7 +18,7 @@ import tempfile
 from pathlib import Path
 
 # (layout, mode, controller, extra arguments). Realtime rows use joint PD: computed torque with Kp = 20000
-# does not survive the commands that miss their deadline (it is stopped at an end stop; see README).
+# does not survive the commands that miss their deadline (stopped at an end stop: docs/results.md, "Loop rate").
 CONFIGS = [("separate processes", "lockstep", "computed_torque", []),
            ("composed (one process)", "lockstep", "computed_torque", ["--composed"]),
            ("separate processes", "lockstep", "pd", []),

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 
 import yaml
@@ -52,6 +53,16 @@ def run_address(folder: Path) -> dict:
         raise ParamError(f"{folder} is not a run folder (no run.json): name one of runs/ with --run") from None
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ParamError(f"{path}: cannot read the run's ROS domain ({exc})") from None
+
+
+def wait_for_run_file(folder: Path, timeout: float) -> None:
+    """A run started in the background writes its run.json after its pre-flight check: wait for it a while."""
+    deadline, said = time.monotonic() + timeout, False
+    while not (folder / "run.json").exists() and time.monotonic() < deadline:
+        if not said and time.monotonic() > deadline - timeout + 1.0:
+            print(f"waiting for {folder / 'run.json'} (is the run starting?)", file=sys.stderr, flush=True)
+            said = True
+        time.sleep(0.1)
 
 
 def launcher_alive(pid) -> bool | None:
@@ -150,8 +161,13 @@ class GraphParameters:
         rclpy.shutdown(context=self.context)
 
     def full_name(self, node: str) -> str:
+        """``/NS/node`` for ``node`` or ``/NS/node``; ParamError for a node the graph does not have."""
         namespace = self.address["namespace"].rstrip("/")
-        return node if node.startswith("/") else f"{namespace}/{node}"
+        full = node if node.startswith("/") else f"{namespace}/{node}"
+        if full not in {f"{namespace}/{name}" for name in NODE_NAMES}:
+            raise ParamError(f"Node not found: {full}; the run's nodes are "
+                             f"{', '.join(f'{namespace}/{name}' for name in NODE_NAMES)}")
+        return full
 
     def call(self, node: str, service: str, request):
         from rcl_interfaces import srv
@@ -166,8 +182,8 @@ class GraphParameters:
             if launcher_alive(self.address["pid"]) is False:
                 raise ParamError(not_running(self.address))
             raise ParamError(f"Node not found: {self.full_name(node)} (no parameter service within "
-                             f"{self.timeout:g} s in ROS domain {self.address['domain']}; the nodes are "
-                             f"{', '.join(NODE_NAMES)})")
+                             f"{self.timeout:g} s in ROS domain {self.address['domain']}: is the run still starting?"
+                             f" try a longer --timeout)")
         future = client.call_async(request)
         self.executor.spin_until_future_complete(future, timeout_sec=self.timeout)
         if future.result() is None:
@@ -205,16 +221,21 @@ def run_command(args, graph: GraphParameters) -> int:
     from rcl_interfaces.msg import ParameterType
 
     if args.verb == "list":
+        listed, problem = 0, None
         for node in [args.node] if args.node else NODE_NAMES:
             try:
                 names = graph.names(node)
-            except ParamError:
+            except ParamError as exc:
                 if args.node:
                     raise
-                continue  # a node of the other layout (the recorder can be absent): list what is there
+                problem = exc
+                continue  # a node that is not there (the recorder can be off): list the others
             print(f"{graph.full_name(node)}:")
             for name in names:
                 print(f"  {name}")
+            listed += 1
+        if not listed and problem is not None:
+            raise problem
         return 0
     if args.verb == "get":
         value = graph.get(args.node, args.name)
@@ -239,8 +260,8 @@ def parse_args(argv):
     def options(parser, **defaults):
         parser.add_argument("--run", type=Path, help="the run's folder (default: the newest of runs/)",
                             **({"default": None} if defaults else {}))
-        parser.add_argument("--timeout", type=float, help="seconds to wait for a node (default 10)",
-                            **({"default": 10.0} if defaults else {}))
+        parser.add_argument("--timeout", type=float, help="seconds to wait for a node of a starting run (default 30)",
+                            **({"default": 30.0} if defaults else {}))
 
     parser = argparse.ArgumentParser(prog="scripts/pm5dof-param", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -265,6 +286,8 @@ def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
     graph = None
     try:
+        if args.run is not None:
+            wait_for_run_file(args.run, args.timeout)
         address = run_address(args.run or newest_run(Path("runs")))
         if launcher_alive(address["pid"]) is False:
             raise ParamError(not_running(address))
