@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
 
 from pm5dof_graph import codec
@@ -71,19 +70,23 @@ class Run:
         return self.topic(name) in self.topics
 
 
+def _metadata(path: Path) -> dict:
+    if not path.exists():
+        return {}
+    try:
+        metadata = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        raise BagError(f"{path}: not valid YAML ({str(exc).splitlines()[0]}); read the .mcap file alone by "
+                       f"naming it") from None
+    return metadata if isinstance(metadata, dict) else {}
+
+
 def _mcap_file(path: Path) -> tuple[Path, dict]:
     if path.is_file():
-        metadata_path = path.parent / "metadata.yaml"
-        return path, (yaml.safe_load(metadata_path.read_text()) if metadata_path.exists() else {})
+        return path, _metadata(path.parent / "metadata.yaml")
     if not path.is_dir():
         raise BagError(f"{path}: no such bag (give a bag folder with metadata.yaml, or an .mcap file)")
-    metadata = {}
-    metadata_path = path / "metadata.yaml"
-    if metadata_path.exists():
-        try:
-            metadata = yaml.safe_load(metadata_path.read_text()) or {}
-        except yaml.YAMLError as exc:
-            raise BagError(f"{metadata_path}: not valid YAML ({exc})") from exc
+    metadata = _metadata(path / "metadata.yaml")
     files = sorted(path.glob("*.mcap"))
     if not files:
         raise BagError(f"{path}: no .mcap file in this folder (is it a pm5dof bag?)")
@@ -123,6 +126,31 @@ def _object_array(values: list) -> np.ndarray:
     return array
 
 
+def damage(exc: Exception) -> str:
+    """What a parse failure says, in one line, whatever library raised it (struct, zstd, lz4, mcap)."""
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def count_problems(info: dict, topics: dict) -> list[str]:
+    """Where metadata.yaml's message counts disagree with the file: fewer held than listed (a file cut after its
+    metadata was written, or metadata that lies), or more held than a bag marked complete lists."""
+    complete = str((info.get("custom_data") or {}).get("complete")) == "true"
+    differ = []
+    for entry in info.get("topics_with_message_count") or []:
+        try:
+            topic, listed = entry["topic_metadata"]["name"], int(entry["message_count"])
+        except (KeyError, TypeError, ValueError):
+            continue
+        held = len(topics[topic]) if topic in topics else 0
+        if held < listed or (complete and held > listed):
+            differ.append(f"{topic} {held} of {listed}")
+    if not differ:
+        return []
+    return [f"metadata.yaml's message counts disagree with the file on {len(differ)} topic(s) (held of listed: "
+            f"{', '.join(differ)})"]
+
+
 def read_run(path, keep_raw: bool = False) -> Run:
     path = Path(path)
     mcap_path, metadata = _mcap_file(path)
@@ -153,22 +181,28 @@ def read_run(path, keep_raw: bool = False) -> Run:
                 entry["receive"].append(message.log_time)
                 if keep_raw:
                     entry["raw"].append(bytes(message.data))
-        except (McapError, EOFError, ValueError, OSError) as exc:
-            problems.append(f"{mcap_path.name} ends early or is damaged ({type(exc).__name__}: {exc}); "
-                            "read what was before it")
+        except Exception as exc:  # noqa: BLE001 - any failure to parse the byte stream is damage: keep what came before
+            read = sum(len(entry["messages"]) for entry in collected.values() if entry)
+            problems.append(f"{mcap_path.name} ends early or is damaged near byte {stream.tell()} of "
+                            f"{mcap_path.stat().st_size} ({damage(exc)}); read the {read} messages before it")
     collected = {topic: entry for topic, entry in collected.items() if entry is not None}
     if not collected and problems:
         raise BagError(f"{mcap_path}: nothing readable: {problems[0]}")
     topics = {}
     for topic, entry in collected.items():
-        fields = {}
-        for name in entry["decode"].fields:
-            values = [m[name] for m in entry["messages"]]
-            if name == "header" and entry["decode"].fast:
-                values = [v[0] for v in values]
-            fields[name] = np.array(values) if entry["decode"].fast else _object_array(values)
+        try:
+            fields = {}
+            for name in entry["decode"].fields:
+                values = [m[name] for m in entry["messages"]]
+                if name == "header" and entry["decode"].fast:
+                    values = [v[0] for v in values]
+                fields[name] = np.array(values) if entry["decode"].fast else _object_array(values)
+        except ValueError as exc:  # messages of one topic that do not stack: its schema or data are damaged
+            problems.append(f"{topic}: skipped, its messages do not fit its schema ({exc})")
+            continue
         topics[topic] = TopicData(topic, entry["type"], np.array(entry["stamps"], dtype=np.int64),
                                   np.array(entry["receive"], dtype=np.int64), fields, entry["raw"])
+    problems += count_problems(info, topics)
     if custom.get("complete") == "false":
         problems.append("the bag's metadata marks it incomplete (status: " + custom.get("status", "unknown") + ")")
     if not metadata:

@@ -30,12 +30,20 @@ def _fingerprint(mechanism) -> dict:
             "region": [mechanism.limits.lower.tolist(), mechanism.limits.upper.tolist()]}
 
 
+def content_checksum(body: dict) -> str:
+    """sha256 of everything in the file but its checksums, canonically written: any changed value (a weight, the
+    normalisation, the region) changes it, the file's layout does not."""
+    content = {key: value for key, value in body.items() if key not in ("checksum", "content_checksum")}
+    return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()
+
+
 def save_model(path, network: NumpyNetwork, mechanism, recipe: dict, accuracy: dict) -> None:
     weights = [w.tolist() for w in network.weights]
     biases = [b.tolist() for b in network.biases]
     body = {"format": FORMAT, "mechanism": _fingerprint(mechanism), "normalisation": network.norm.as_dict(),
             "weights": weights, "biases": biases, "recipe": recipe, "accuracy": accuracy}
     body["checksum"] = hashlib.sha256(json.dumps([weights, biases]).encode()).hexdigest()
+    body["content_checksum"] = content_checksum(body)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     Path(path).write_text(json.dumps(body, indent=1) + "\n")
 
@@ -48,11 +56,14 @@ def load_model(path=None, mechanism=None) -> tuple[NumpyNetwork, dict]:
                              "`python -m pm5dof_fk_training.training --out <file>` or use the shipped one")
     try:
         body = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise ModelFileError(f"{path}: not a readable model file ({exc})") from exc
+    except (OSError, ValueError) as exc:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+        raise ModelFileError(f"{path}: not a readable model file ({str(exc).splitlines()[0]})") from None
     if not isinstance(body, dict) or body.get("format") != FORMAT:
         raise ModelFileError(f"{path}: format {body.get('format') if isinstance(body, dict) else None!r}, "
                              f"expected {FORMAT!r}")
+    if "content_checksum" in body and content_checksum(body) != body["content_checksum"]:
+        raise ModelFileError(f"{path}: the file's contents do not match its checksum (edited or damaged); use the "
+                             f"shipped model or retrain")
     try:
         weights = [np.array(w, dtype=float) for w in body["weights"]]
         biases = [np.array(b, dtype=float) for b in body["biases"]]

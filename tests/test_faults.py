@@ -1,0 +1,132 @@
+"""Faults, round two (issue 24): damaged inputs of every kind give one line, or the readable part with a warning
+saying how much; never a traceback, never a hang."""
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from graph_helpers import launch
+from pm5dof_bag import analyze
+from pm5dof_bag.reader import BagError, read_run
+from pm5dof_fk.model_file import DEFAULT_MODEL, ModelFileError, load_model
+
+
+@pytest.fixture(scope="module")
+def small_bag(tmp_path_factory):
+    """A real recorded bag of 0.3 s (several 64 KiB chunks), its MCAP bytes and its chunks' offsets."""
+    out = tmp_path_factory.mktemp("small") / "run"
+    process = launch(out, "--controller", "pd", "--duration", "0.3")
+    assert process.returncode == 0, process.stderr
+    mcap = out / "bag" / "bag_0.mcap"
+    with open(mcap, "rb") as stream:
+        summary = make_reader(stream).get_summary()
+    chunks = sorted((index.chunk_start_offset, index.chunk_length) for index in summary.chunk_indexes)
+    assert len(chunks) >= 3, chunks
+    return out / "bag", mcap.read_bytes(), chunks
+
+
+def analyse(folder: Path) -> tuple[int, str, str]:
+    """pm5dof-analyze on ``folder`` in this process: (exit code, stdout, stderr); an exception fails the test."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = analyze.main([str(folder)])
+    return code, out.getvalue(), err.getvalue()
+
+
+def damaged_copy(bag: Path, content: bytes, folder: Path, metadata: str | None = None) -> Path:
+    shutil.rmtree(folder, ignore_errors=True)
+    folder.mkdir(parents=True)
+    (folder / "bag_0.mcap").write_bytes(content)
+    (folder / "metadata.yaml").write_text(metadata if metadata is not None else (bag / "metadata.yaml").read_text())
+    return folder
+
+
+def test_a_bag_cut_at_any_offset_reads_in_part_or_is_refused_in_one_line(small_bag, tmp_path):
+    bag, data, chunks = small_bag
+    size = len(data)
+    first_chunk, (last_start, last_length) = chunks[0][0], chunks[-1]
+    summary_start = last_start + last_length
+    offsets = sorted({0, 4, 8, 9, 12, 20, first_chunk - 1, first_chunk, first_chunk + 1, first_chunk + 40,
+                      *(start + length // 2 for start, length in chunks),
+                      *(start + length + d for start, length in chunks for d in (-1, 0, 1)),
+                      summary_start + 10, (summary_start + size) // 2, size - 30, size - 9, size - 8, size - 1,
+                      *np.linspace(0, size, 25, endpoint=False).astype(int).tolist()})
+    held_before, refused = 0, []
+    for offset in offsets:
+        folder = damaged_copy(bag, data[:offset], tmp_path / "cut")
+        code, out, err = analyse(folder)
+        assert "Traceback" not in out + err
+        if code != 0:  # nothing readable: one line saying so
+            assert code == 2 and err.count("\n") == 1 and err.startswith("error: "), (offset, err)
+            assert held_before == 0, f"a cut at {offset} lost what a shorter cut could read: {err}"
+            refused.append(offset)
+            continue
+        assert "warning:" in err and "read the" in err and "messages before it" in err, (offset, err)
+        held = len(read_run(folder).by_name("leg_state"))
+        assert held >= held_before, f"a cut at {offset} read fewer messages than a shorter one"
+        held_before = held
+        # a cut inside the data loses the samples from its chunk on; one inside the summary loses none of them
+        assert (held == 300) == (offset >= summary_start), (offset, held)
+    assert len(refused) < len(offsets) / 2, f"{len(refused)} of {len(offsets)} cuts gave nothing to read"
+
+
+def test_a_corrupted_chunk_keeps_the_chunks_before_it(small_bag, tmp_path):
+    bag, data, chunks = small_bag
+    start, length = chunks[-1]  # the first chunks hold the references, which run 2 s ahead
+    damaged = bytearray(data)
+    damaged[start + length // 2] ^= 0xFF
+    folder = damaged_copy(bag, bytes(damaged), tmp_path / "flipped")
+    code, _, err = analyse(folder)
+    assert code == 0 and "damaged" in err and "CRC" in err.upper(), err
+    assert 0 < len(read_run(folder).by_name("leg_state")) < 300
+
+
+def test_metadata_that_lies_about_its_counts_is_said(small_bag, tmp_path):
+    bag, data, _ = small_bag
+    text = (bag / "metadata.yaml").read_text().replace("message_count: 300\n", "message_count: 400\n")
+    folder = damaged_copy(bag, data, tmp_path / "lying", text)
+    code, _, err = analyse(folder)
+    assert code == 0 and "message counts disagree with the file" in err and "300 of 400" in err, err
+    broken = damaged_copy(bag, data, tmp_path / "broken", "rosbag2_bagfile_information: [unclosed\n")
+    code, _, err = analyse(broken)
+    assert code == 2 and "metadata.yaml: not valid YAML" in err and err.count("\n") == 1, err
+
+
+def test_a_flipped_byte_in_the_network_file_is_refused_or_changes_nothing(tmp_path):
+    original = DEFAULT_MODEL.read_bytes()
+    network, _ = load_model()
+    rng = np.random.default_rng(0)
+    offsets = sorted({*range(40), *range(len(original) - 40, len(original)),
+                      *rng.choice(len(original), 300, replace=False).tolist()})
+    refused = 0
+    for offset in offsets:
+        damaged = bytearray(original)
+        damaged[offset] ^= 0x01 if damaged[offset] != 0x0a else 0x02
+        path = tmp_path / "fk_dnn.json"
+        path.write_bytes(bytes(damaged))
+        try:
+            loaded, _ = load_model(path)
+        except ModelFileError as exc:
+            assert str(exc).startswith(str(path)) and "\n" not in str(exc), str(exc)
+            refused += 1
+            continue
+        # accepted: only where the byte was layout (whitespace), so nothing the network computes changed
+        assert all(np.array_equal(a, b) for a, b in zip(loaded.weights, network.weights, strict=True))
+        assert all(np.array_equal(a, b) for a, b in zip(loaded.biases, network.biases, strict=True))
+        assert json.dumps(loaded.norm.as_dict()) == json.dumps(network.norm.as_dict()), offset
+    assert refused > 0.8 * len(offsets)
+
+
+def test_a_file_that_is_not_a_bag_is_one_line(tmp_path):
+    (tmp_path / "x.mcap").write_bytes(b"not a bag at all")
+    code, _, err = analyse(tmp_path / "x.mcap")
+    assert code == 2 and err == f"error: {tmp_path / 'x.mcap'}: not an MCAP file (bad magic bytes)\n"
+    with pytest.raises(BagError, match="no such bag"):
+        read_run(tmp_path / "missing")
