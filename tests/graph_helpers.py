@@ -67,3 +67,11 @@ def progress_lines(out: Path, process: subprocess.Popen, at_least: int, timeout:
         assert process.poll() is None, f"the run ended before {at_least} progress lines"
         assert time.monotonic() < deadline, f"no {at_least} progress lines within {timeout:g} s"
         time.sleep(0.1)
+
+
+def child(process: subprocess.Popen, name: str) -> int:
+    """The pid of the launcher's node process whose executable path holds ``lib/<name>``."""
+    for pid in subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split():
+        if f"lib/{name}" in open(f"/proc/{pid}/cmdline").read().replace("\0", " "):
+            return int(pid)
+    raise AssertionError(f"no {name} process under the launcher")

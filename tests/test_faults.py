@@ -5,14 +5,17 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import os
 import shutil
+import signal
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from graph_helpers import launch
+from graph_helpers import child, finish, free_domain, launch, progress_lines, start
 from pm5dof_bag import analyze
 from pm5dof_bag.reader import BagError, read_run
 from pm5dof_fk.model_file import DEFAULT_MODEL, ModelFileError, load_model
@@ -130,3 +133,58 @@ def test_a_file_that_is_not_a_bag_is_one_line(tmp_path):
     assert code == 2 and err == f"error: {tmp_path / 'x.mcap'}: not an MCAP file (bad magic bytes)\n"
     with pytest.raises(BagError, match="no such bag"):
         read_run(tmp_path / "missing")
+
+
+# ----------------------------------------------------------------------------- how a run ends (launcher level)
+def ended(out: Path) -> tuple[dict, dict]:
+    """(the bag's custom metadata, summary.json) of a run folder."""
+    run = read_run(out / "bag")
+    return run.custom_data, json.loads((out / "summary.json").read_text())
+
+
+def test_an_end_stop_marks_the_bag_incomplete_and_still_summarises(tmp_path):
+    weak = tmp_path / "weak.yaml"  # no gains to speak of, shorter screws: the platform sinks until a leg hits its stop
+    weak.write_text("/**:\n  ros__parameters:\n    mechanism: {l_total: 1.2}\n"
+                    "/**/controller:\n  ros__parameters:\n    kp: 1.0\n    kv: 0.0\n")
+    out = tmp_path / "run"
+    process = launch(out, "--controller", "pd", "--duration", "3", "--params-file", str(weak))
+    assert process.returncode == 1, process.stderr
+    assert "node 'plant' failed (exit 3)" in process.stderr  # the cause, not the recorder that follows it
+    custom, result = ended(out)
+    assert custom["complete"] == "false" and custom["status"] == "stopped" and "end stop" in custom["reason"]
+    assert result["ended"]["status"] == "stopped" and "exceeds the screw length" in result["ended"]["reason"]
+    assert result["partial"] and 1000 < result["samples"] < 3000
+    assert f"run ended: stopped: end stop at t = {result['samples'] / 1000:.3f} s" in process.stdout
+    assert "tracking error" in process.stdout
+
+
+def test_a_command_timeout_marks_the_bag_incomplete_and_still_summarises(tmp_path):
+    quick = tmp_path / "quick.yaml"
+    quick.write_text("/**/plant:\n  ros__parameters:\n    command_timeout: 1.0\n")
+    out = tmp_path / "run"
+    process = start(out, "--controller", "pd", "--duration", "60", "--params-file", str(quick), domain=free_domain())
+    controller = None
+    try:
+        progress_lines(out, process, 1)
+        controller = child(process, "pm5dof_control/controller")
+        os.kill(controller, signal.SIGSTOP)  # a controller that stops answering, alive
+        deadline = time.monotonic() + 60
+        while "timeout: no /pm5dof/command" not in (out / "logs" / "plant.log").read_text():
+            assert time.monotonic() < deadline and process.poll() is None, "the plant did not time out"
+            time.sleep(0.1)
+        os.kill(controller, signal.SIGCONT)
+        output, _ = finish(process, 90)
+    finally:
+        if controller is not None:
+            try:
+                os.kill(controller, signal.SIGCONT)
+            except ProcessLookupError:
+                pass
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 1, output
+    custom, result = ended(out)
+    assert custom["complete"] == "false" and custom["status"] == "stopped"
+    assert custom["reason"].startswith("timeout: no /pm5dof/command for sample")
+    assert result["ended"]["status"] == "stopped" and result["ended"]["reason"] == custom["reason"]
+    assert "run ended: stopped: timeout: no /pm5dof/command" in output

@@ -293,6 +293,10 @@ def test_ctrl_c_stops_every_node_and_finalises_the_bag(tmp_path):
     assert 1000 < len(run["/pm5dof/truth"]) < 60000
     samples = np.sort(run["/pm5dof/truth"].fields["sample"])
     assert np.array_equal(samples, np.arange(len(samples)))  # nothing lost up to the stop
+    assert (tmp_path / "run" / "summary.json").exists(), output
+    result = json.loads((tmp_path / "run" / "summary.json").read_text())  # summarised up to the stop
+    assert result["ended"]["exit_code"] == 130 and result["ended"]["status"] == "interrupted"
+    assert result["samples"] == len(samples) and "run ended: interrupted" in output
 
 
 def test_composed_graph_gives_the_same_messages(runs, tmp_path):

@@ -1,6 +1,7 @@
 """Bad input, faults and limits: each refused or survived with a clear message and nothing lost."""
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -11,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from graph_helpers import finish, free_domain, progress_lines, start
+from graph_helpers import child, finish, free_domain, progress_lines, start
 from pm5dof_bag.reader import read_run
 from pm5dof_graph import codec, status, topics
 from pm5dof_plant import Mechanism
@@ -189,13 +190,6 @@ def wait_for_progress(tmp_path: Path, process: subprocess.Popen) -> None:
     progress_lines(tmp_path / "run", process, 1, timeout=60)
 
 
-def child(process: subprocess.Popen, name: str) -> int:
-    for pid in subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split():
-        if f"lib/{name}" in open(f"/proc/{pid}/cmdline").read().replace("\0", " "):
-            return int(pid)
-    raise AssertionError(f"no {name} process under the launcher")
-
-
 def test_a_node_that_dies_stops_the_run_and_leaves_a_bag_marked_incomplete(tmp_path):
     process = start(tmp_path / "run", "--duration", "60", domain=free_domain())
     wait_for_progress(tmp_path, process)
@@ -205,6 +199,9 @@ def test_a_node_that_dies_stops_the_run_and_leaves_a_bag_marked_incomplete(tmp_p
     assert "node 'fk' failed (exit -9); stopped the others" in output
     run = read_run(tmp_path / "run" / "bag")
     assert run.custom_data["complete"] == "false" and run.partial
+    result = json.loads((tmp_path / "run" / "summary.json").read_text())  # summarised all the same
+    assert result["ended"]["exit_code"] == 1 and "node 'fk' failed" in result["ended"]["launcher"]
+    assert result["samples"] == len(run["/pm5dof/truth"]) and "run ended:" in output
     samples = np.sort(run["/pm5dof/truth"].fields["sample"])
     assert len(samples) > 500 and np.array_equal(samples, np.arange(len(samples)))
 

@@ -52,8 +52,9 @@ def estimate_sources(run: Run) -> dict:
 
 
 def real_time_factor(run: Run) -> float:
-    """Simulated time over the wall time between the first and last clock messages."""
-    clock = run.by_name("clock")
+    """Simulated time over the wall time between the first and last clock messages (the truth's, in a bag cut
+    before its first /clock message was recorded)."""
+    clock = run.by_name("clock") if run.has("clock") else run.by_name("truth")
     if len(clock) < 2:
         return float("nan")
     wall = (clock.receive_times[-1] - clock.receive_times[0]) / 1e9

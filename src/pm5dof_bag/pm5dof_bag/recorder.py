@@ -108,6 +108,8 @@ class RecorderNode(GraphNode):
         self.exit_code = 0 if complete else 3
 
     def on_interrupt(self) -> None:
+        if not status.ended(self.status):  # stopped before the plant's end reached it (or before its first report)
+            self.status = status.INTERRUPTED
         self.finalise(complete=False, note="recorder interrupted")
 
     def close(self) -> None:

@@ -245,17 +245,45 @@ def main(argv=None) -> int:
     wall = time.monotonic() - wall
     if code != 0:
         print(f"error: {message}", file=sys.stderr)
-        if (out / "bag" / "metadata.yaml").exists():
-            print(f"the bag so far: {out / 'bag'}", file=sys.stderr)
-        return code
-    from pm5dof_bag.metrics import format_summary, summary
-    from pm5dof_bag.reader import read_run
+    result = summarise(out, code, message.splitlines()[0] if message else "")
+    if result is None:
+        return code or 1
+    print(f"wall time {wall:.1f} s (with start-up); logs in {out / 'logs'}")
+    return code if code != 0 else (0 if not result["partial"] else 1)
 
-    result = summary(read_run(out / "bag"))
+
+def summarise(out: Path, code: int, message: str) -> dict | None:
+    """Every run that recorded a sample gets its summary.json and printed summary, finished or not, with how it
+    ended (``ended``: the plant's status and reason from the bag, the launcher's exit code and message). None,
+    with the reason printed, when the bag holds nothing to summarise."""
+    from pm5dof_bag.metrics import format_summary, summary
+    from pm5dof_bag.reader import BagError, read_run
+
+    bag = out / "bag"
+    if not (bag / "metadata.yaml").exists():
+        print(f"no summary: the run recorded nothing ({bag} was not written)", file=sys.stderr)
+        return None
+    try:
+        run = read_run(bag)
+        if not len(run.by_name("truth")):
+            raise KeyError("no sample recorded")
+        result = summary(run)
+    except (BagError, KeyError, OSError, ValueError) as exc:
+        print(f"no summary: {str(exc).strip(chr(39))}; the bag so far: {bag}", file=sys.stderr)
+        return None
+    # the recorder's last word on the run (the plant's final report, or its own interruption) before the last
+    # diagnostics it recorded (10 Hz: a run stopped between two reports shows 'running' there)
+    diagnostics = result.get("diagnostics", {})
+    state = run.custom_data.get("status") or diagnostics.get("status", "unknown")
+    reason = diagnostics.get("reason", "") if diagnostics.get("status") == state else ""
+    result["ended"] = {"status": state, "reason": reason or run.custom_data.get("reason", ""),
+                       "exit_code": code, "launcher": message or "finished"}
     (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
     print(format_summary(result))
-    print(f"wall time {wall:.1f} s (with start-up); logs in {out / 'logs'}")
-    return 0 if not result["partial"] else 1
+    if code != 0:
+        print(f"run ended: {state}{': ' + result['ended']['reason'] if result['ended']['reason'] else ''} "
+              f"(exit {code}); the summary covers the {result['samples']} samples recorded; the bag: {bag}")
+    return result
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ def background_priority() -> None:
 
 RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
 TEARDOWN_GRACE = 15.0  # seconds a node that has said it is done ('NAME: exit 0, cpu ...') may take to exit
+CAUSE_GRACE = 5.0  # seconds to wait for the plant's exit after the recorder's (which it causes)
 LOG_PROGRESS_PERIOD = 5.0  # wall seconds between progress lines when stderr is not a terminal
 EXIT_LINE = re.compile(r"^\S.*: exit (-?\d+), cpu \d")  # spin.run_nodes' last line, before rclpy's teardown
 
@@ -107,11 +108,14 @@ class Supervisor:
             codes[name] = code
         return codes
 
-    def tail(self, name: str, lines: int = 8) -> str:
+    def tail(self, name: str, lines: int = 8, width: int = 240) -> str:
+        """The last lines of a node's log, each cut to ``width`` characters (its command and parameter lines are
+        long; the whole log is in the file)."""
         try:
-            return "\n".join(self.logs[name].read_text().splitlines()[-lines:])
+            last = self.logs[name].read_text(errors="replace").splitlines()[-lines:]
         except OSError:
             return ""
+        return "\n".join(line if len(line) <= width else line[:width] + " [...]" for line in last)
 
     def progress(self) -> str:
         for line in reversed(self.tail("plant" if "plant" in self.logs else "graph", 5).splitlines()):
@@ -130,6 +134,7 @@ class Supervisor:
         shown, printed_at = "", time.monotonic()
         terminal = sys.stderr.isatty()
         others_ended = None  # when every node but the recorder had exited
+        recorder_failed = None  # when the recorder exited with an incomplete bag
         try:
             while True:
                 if interrupted["flag"]:
@@ -139,6 +144,12 @@ class Supervisor:
                 # the loop's nodes first: when the plant stops, the recorder's failure is only a consequence
                 failed = sorted((name for name, code in codes.items() if code not in (None, 0)),
                                 key=lambda n: ("plant", "fk", "controller", "trajectory", "recorder", "graph").index(n))
+                if failed == ["recorder"] and codes["recorder"] == 3 and codes.get("plant", 0) is None:
+                    # the recorder closes an incomplete bag when the plant stops the run: the plant's exit, a
+                    # moment later, says why; name the plant, not its consequence
+                    recorder_failed = recorder_failed or time.monotonic()
+                    if time.monotonic() - recorder_failed < CAUSE_GRACE:
+                        failed = []
                 if failed:
                     name = failed[0]
                     self.stop_all()
