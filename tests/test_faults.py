@@ -188,3 +188,66 @@ def test_a_command_timeout_marks_the_bag_incomplete_and_still_summarises(tmp_pat
     assert custom["reason"].startswith("timeout: no /pm5dof/command for sample")
     assert result["ended"]["status"] == "stopped" and result["ended"]["reason"] == custom["reason"]
     assert "run ended: stopped: timeout: no /pm5dof/command" in output
+
+
+# ----------------------------------------------------------------------------- a full disk
+@contextlib.contextmanager
+def small_disk(folder: Path, size: str):
+    """A tmpfs of ``size`` mounted at ``folder`` (the tests run as root here, as the brief's machines do)."""
+    import subprocess
+
+    folder.mkdir(parents=True, exist_ok=True)
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)],
+                             capture_output=True, text=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here ({mounted.stderr.strip()}): the full-disk tests need root")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", "-l", str(folder)], capture_output=True)
+
+
+def test_a_run_that_cannot_fit_its_disk_is_refused_before_start(tmp_path):
+    with small_disk(tmp_path / "tiny", "600k") as disk:
+        process = launch(disk / "run", "--controller", "pd", "--duration", "4", timeout=120)
+        assert process.returncode == 2, process.stderr
+        assert "error: will not run: a 4 s run needs about 3.3 MB for its bag, and " in process.stderr
+        assert "MB free: choose another --out or a shorter --duration" in process.stderr
+        assert not (disk / "run").exists()
+
+
+def test_the_size_estimate_covers_a_real_run(small_bag):
+    """The estimate the refusal rests on is above what a real run writes, and not wildly so."""
+    from pm5dof_bringup.launch import bytes_needed
+
+    bag, _, _ = small_bag
+    written = sum(path.stat().st_size for path in bag.parent.rglob("*") if path.is_file())
+    assert written < bytes_needed(0.3, 0.001) < 4 * written
+
+
+def test_a_disk_that_fills_mid_run_stops_it_in_one_line_and_keeps_the_bag(tmp_path):
+    with small_disk(tmp_path / "small", "3m") as disk:
+        out = disk / "run"
+        process = start(out, "--controller", "pd", "--duration", "3", domain=free_domain())
+        try:
+            progress_lines(out, process, 1)
+            with open(disk / "filler", "wb", buffering=0) as filler:  # fill the disk, racing the recorder
+                with contextlib.suppress(OSError):
+                    while True:
+                        filler.write(b"\0" * 16384)
+            output, _ = finish(process, 120)
+        finally:
+            if process.poll() is None:
+                process.kill()
+        assert process.returncode == 1, output
+        failures = [line for line in output.splitlines() if line.startswith("error: ")]
+        assert len(failures) == 1 and "node 'recorder' failed (exit 4)" in failures[0], output
+        assert "cannot write the bag (No space left on device) at t = " in failures[0]
+        assert f"the part written is readable: {out / 'bag'}" in failures[0]
+        assert "python -m pm5dof_bag.recover" in failures[0]
+        assert "Traceback" not in output and "Traceback" in (out / "logs" / "recorder.log").read_text()
+        (disk / "filler").unlink()
+        run = read_run(out / "bag")
+        assert run.partial and 0 < len(run.by_name("truth")) < 3000
+        samples = np.sort(run.by_name("truth").fields["sample"])
+        assert np.array_equal(samples, np.arange(len(samples)))  # what was written is whole up to its end

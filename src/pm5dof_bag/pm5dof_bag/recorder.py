@@ -64,10 +64,17 @@ class RecorderNode(GraphNode):
         self.realtime = False
         self.finish_deadline = None
         self.status, self.reason = status.STARTING, ""
+        self.failed = False
 
     def writer_for(self, name, topic):
         def write(data: bytes) -> None:
-            self.bag.write(topic, data, time.time_ns(), codec.stamp_of(data))
+            if self.failed:
+                return
+            try:
+                self.bag.write(topic, data, time.time_ns(), codec.stamp_of(data))
+            except OSError as exc:  # a full disk, a folder gone, a read-only file system
+                self.write_failed(exc, codec.stamp_of(data))
+                return
             if name == "diagnostics":
                 message = codec.decode(topics.type_name("diagnostics"), data)
                 self.status, self.reason = message["status"], message["reason"]
@@ -82,7 +89,7 @@ class RecorderNode(GraphNode):
 
     def poll(self) -> None:
         self.gate.poll()
-        if self.expected is None or self.done:
+        if self.expected is None or self.done or self.failed:
             return
         counts = self.counts()
         if self.realtime:
@@ -98,6 +105,24 @@ class RecorderNode(GraphNode):
                       f"{short}", file=sys.stderr, flush=True)
             self.finalise(complete=not short and self.status == status.FINISHED)
 
+    def write_failed(self, exc: OSError, stamp_ns: int) -> None:
+        """Stop recording at the first write error: the traceback into this node's log, then one line saying
+        what failed, where and what can be read, and exit 4 (the supervisor stops the run and shows that line)."""
+        import traceback
+
+        traceback.print_exc(file=sys.stdout)  # the log keeps the detail; the terminal gets the line below
+        self.failed = True
+        bag = self.bag.folder
+        try:
+            self.bag.close(complete=False)
+        except OSError:
+            pass  # the same disk: the file stays as it is, readable up to its last complete chunk
+        print(f"error: recorder: cannot write the bag ({exc.strerror or exc}) at t = {stamp_ns / 1e9:.3f} s; the part "
+              f"written is readable: {bag} (pm5dof-analyze reads it; a clean copy: python -m pm5dof_bag.recover "
+              f"{bag} <new folder>)", file=sys.stderr, flush=True)
+        self.done = True
+        self.exit_code = 4
+
     def finalise(self, complete: bool, note: str = "") -> None:
         self.bag.custom_data["status"] = status.name(self.status)
         self.bag.custom_data["reason"] = "; ".join(part for part in (self.reason, note) if part)
@@ -108,12 +133,14 @@ class RecorderNode(GraphNode):
         self.exit_code = 0 if complete else 3
 
     def on_interrupt(self) -> None:
+        if self.failed:
+            return
         if not status.ended(self.status):  # stopped before the plant's end reached it (or before its first report)
             self.status = status.INTERRUPTED
         self.finalise(complete=False, note="recorder interrupted")
 
     def close(self) -> None:
-        if not self.bag.closed:
+        if not self.bag.closed and not self.failed:
             self.finalise(complete=False)
 
 

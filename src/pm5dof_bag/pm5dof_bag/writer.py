@@ -103,7 +103,12 @@ class BagWriter:
     def close(self, complete: bool = True) -> None:
         if self.closed:
             return
-        self._writer.finish()
-        self._stream.close()
-        self.write_metadata(complete)
         self.closed = True
+        try:
+            self._writer.finish()
+        finally:  # a failed finish (a full disk) still closes the file and marks the metadata
+            try:
+                self._stream.close()
+            except OSError:
+                pass
+            self.write_metadata(complete)

@@ -22,6 +22,7 @@ import datetime
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -171,6 +172,31 @@ def default_out(control: ControlSettings, scenario: str, now: datetime.datetime 
     return Path("runs") / f"{stamp}_{'+'.join(dict.fromkeys(control.laws))}_{scenario}"
 
 
+# A run's folder grows by about 650 bytes a sample (the bag's seven per-sample topics, zstd chunks): 649 B measured
+# between a 1 s and a 4 s default run (bag_0.mcap 642,846 and 2,590,046 B); the estimate adds a margin and what
+# does not grow with the duration (the references 2 s ahead, schemas, summary, metadata, logs, summary.json).
+BYTES_PER_SAMPLE = 700
+FIXED_BYTES = 500_000
+
+
+def bytes_needed(duration: float, sample_period: float) -> int:
+    return int(round(duration / sample_period)) * BYTES_PER_SAMPLE + FIXED_BYTES
+
+
+def space_problem(out: Path, duration: float, sample_period: float) -> str | None:
+    """None if the run's folder can be written and its estimated size fits the free space, else what is wrong."""
+    existing = out.resolve()
+    while not existing.exists():
+        existing = existing.parent
+    if not os.access(existing, os.W_OK):
+        return f"{existing} is not writable: choose another --out"
+    free, needed = shutil.disk_usage(existing).free, bytes_needed(duration, sample_period)
+    if free < needed:
+        return (f"a {duration:g} s run needs about {needed / 1e6:.1f} MB for its bag, and {existing} has "
+                f"{free / 1e6:.1f} MB free: choose another --out or a shorter --duration")
+    return None
+
+
 def git_commit() -> str:
     try:
         root = config_dir().parent
@@ -200,6 +226,10 @@ def main(argv=None) -> int:
     out = args.out or default_out(control, args.scenario)
     if out.exists() and any(out.iterdir()):
         print(f"error: {out} exists and is not empty; choose another --out", file=sys.stderr)
+        return 2
+    problem = space_problem(out, args.duration, effective["plant"]["integrator.sample_period"])
+    if problem:
+        print(f"error: will not run: {problem}", file=sys.stderr)
         return 2
     (out / "logs").mkdir(parents=True, exist_ok=True)
     files[-1] = write_params(out / "params.yaml", run_choices(args))
@@ -278,7 +308,12 @@ def summarise(out: Path, code: int, message: str) -> dict | None:
     reason = diagnostics.get("reason", "") if diagnostics.get("status") == state else ""
     result["ended"] = {"status": state, "reason": reason or run.custom_data.get("reason", ""),
                        "exit_code": code, "launcher": message or "finished"}
-    (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
+    try:
+        (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
+    except OSError as exc:  # the disk that stopped the recorder
+        (out / "summary.json").unlink(missing_ok=True)
+        print(f"summary.json not written ({exc.strerror or exc}); pm5dof-analyze {out} gives it again",
+              file=sys.stderr)
     print(format_summary(result))
     if code != 0:
         print(f"run ended: {state}{': ' + result['ended']['reason'] if result['ended']['reason'] else ''} "

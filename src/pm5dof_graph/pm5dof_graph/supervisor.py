@@ -117,6 +117,13 @@ class Supervisor:
             return ""
         return "\n".join(line if len(line) <= width else line[:width] + " [...]" for line in last)
 
+    def error_line(self, name: str) -> str:
+        """The last ``error: ...`` line a node printed (its own one-line account of a failure), or ''."""
+        for line in reversed(self.tail(name, 20, width=1000).splitlines()):
+            if line.startswith("error: "):
+                return line[len("error: "):]
+        return ""
+
     def progress(self) -> str:
         for line in reversed(self.tail("plant" if "plant" in self.logs else "graph", 5).splitlines()):
             if line.startswith("progress "):
@@ -153,6 +160,10 @@ class Supervisor:
                 if failed:
                     name = failed[0]
                     self.stop_all()
+                    said = self.error_line(name)
+                    if said:  # the node said what went wrong in one line; the detail stays in its log
+                        return 1, (f"node '{name}' failed (exit {codes[name]}); stopped the others: {said} "
+                                   f"(its log: {self.logs[name]})")
                     return 1, (f"node '{name}' failed (exit {codes[name]}); stopped the others. "
                                f"Last lines of {self.logs[name]}:\n{self.tail(name)}")
                 if all(code == 0 for code in codes.values()):
