@@ -251,3 +251,78 @@ def test_a_disk_that_fills_mid_run_stops_it_in_one_line_and_keeps_the_bag(tmp_pa
         assert run.partial and 0 < len(run.by_name("truth")) < 3000
         samples = np.sort(run.by_name("truth").fields["sample"])
         assert np.array_equal(samples, np.arange(len(samples)))  # what was written is whole up to its end
+
+
+# ----------------------------------------------------------------------------- a start that fails
+def run_processes(launcher: int) -> list[int]:
+    """Every process of a run: the launcher's children (each node runs in a session of its own)."""
+    import subprocess
+
+    listed = subprocess.run(["pgrep", "-P", str(launcher)], capture_output=True, text=True).stdout.split()
+    return [int(pid) for pid in listed]
+
+
+def alive(pid: int) -> bool:
+    try:
+        return open(f"/proc/{pid}/stat").read().split()[2] != "Z"
+    except OSError:
+        return False
+
+
+def test_a_node_that_never_says_ready_ends_the_run_in_bounded_time_naming_it(tmp_path):
+    out = tmp_path / "run"
+    began = time.monotonic()
+    process = start(out, "--controller", "pd", "--duration", "5", "--start-timeout", "5", domain=free_domain())
+    pids, fk = [], None
+    try:
+        deadline = time.monotonic() + 60
+        while fk is None:  # catch the fk node while it is still importing: it never gets to say ready
+            assert time.monotonic() < deadline and process.poll() is None, "no fk process appeared"
+            with contextlib.suppress(AssertionError):
+                fk = child(process, "pm5dof_fk/fk")
+            time.sleep(0.02)
+        os.kill(fk, signal.SIGSTOP)
+        while len(pids) < 5 and time.monotonic() < deadline:
+            pids = run_processes(process.pid)
+            time.sleep(0.1)
+        output, _ = finish(process, 120)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    took = time.monotonic() - began
+    assert process.returncode == 1, output
+    failure = [line for line in output.splitlines() if line.startswith("error: ")][0]
+    assert "still waiting for" in failure and ("node 'fk' to report ready" in failure or "the fk node" in failure)
+    assert took < 5 + 10 + 30, f"the failed start took {took:.0f} s"  # timeout, stop grace, start-up
+    assert "fk: ready" not in (out / "logs" / "fk.log").read_text()
+    assert not [pid for pid in [*pids, fk] if alive(pid)], "a process of the run was left behind"
+
+
+def test_sigterm_to_the_run_script_leaves_no_process_behind(tmp_path):
+    import subprocess
+
+    out = tmp_path / "run"
+    script = Path(__file__).resolve().parents[1] / "scripts" / "run.sh"
+    process = subprocess.Popen([str(script), "--controller", "pd", "--duration", "60", "--quiet", "--out", str(out)],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                               env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
+    try:
+        progress_lines(out, process, 1)
+        pids = run_processes(process.pid)
+        assert len(pids) == 5, pids
+        process.send_signal(signal.SIGTERM)
+        output, _ = finish(process, 90)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 130 and "interrupted" in output, output
+    assert not [pid for pid in pids if alive(pid)], "a process of the run was left behind"
+    assert read_run(out / "bag").custom_data["status"] == "interrupted"
+
+
+def test_a_missing_network_file_is_refused_before_start(tmp_path):
+    missing = tmp_path / "fk.yaml"
+    missing.write_text(f"/**/fk:\n  ros__parameters:\n    model: {tmp_path / 'nowhere.json'}\n")
+    process = launch(tmp_path / "run", "--params-file", str(missing), timeout=120)
+    assert process.returncode == 2 and not (tmp_path / "run").exists()
+    assert f"error: will not run: {tmp_path / 'nowhere.json'}: no forward-kinematics model here" in process.stderr

@@ -35,6 +35,7 @@ from pm5dof_control.laws import CONTROLLERS, ControlSettings, parse_switches
 from pm5dof_fk.estimators import METHODS
 from pm5dof_fk.model_file import ModelFileError
 from pm5dof_graph.domains import reserve_domain
+from pm5dof_graph.node import START_TIMEOUT
 from pm5dof_graph.params import ConfigError, check_files, config_dir
 from pm5dof_graph.supervisor import Supervisor, executable
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
@@ -94,6 +95,9 @@ def parse_args(argv):
     parser.add_argument("--namespace", default=DEFAULT_NAMESPACE,
                         help="the graph's ROS namespace (default /pm5dof): a second graph in another namespace runs "
                              "beside it in the same ROS domain without cross-talk")
+    parser.add_argument("--start-timeout", type=float, default=START_TIMEOUT.default, metavar="S",
+                        help=f"seconds the nodes wait for each other at start before the run is ended naming the "
+                             f"one missing (default {START_TIMEOUT.default:g})")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(argv)
     problem = check_namespace(args.namespace)
@@ -103,6 +107,8 @@ def parse_args(argv):
         parser.error(f"--duration must be in (0, 3600] s, got {args.duration}")
     if args.omega is not None and (not (args.omega >= 0) or not math.isfinite(args.omega)):
         parser.error(f"--omega must be a finite number >= 0, got {args.omega}")
+    if not (START_TIMEOUT.minimum <= args.start_timeout <= START_TIMEOUT.maximum):
+        parser.error(f"--start-timeout must be in [{START_TIMEOUT.minimum:g}, {START_TIMEOUT.maximum:g}] s")
     if args.seed is not None and args.seed < 0:
         parser.error(f"--seed must be >= 0, got {args.seed}")
     try:
@@ -123,7 +129,8 @@ def parse_args(argv):
 
 def run_choices(args) -> dict:
     """The options of this run as a params file's sections (the last file every node gets)."""
-    choices = {"/**": {"mode": args.mode, "duration": float(args.duration)},
+    choices = {"/**": {"mode": args.mode, "duration": float(args.duration),
+                       "start_timeout": float(args.start_timeout)},
                "/**/fk": {}, "/**/controller": {}, "/**/plant": {}, "/**/trajectory": {}}
     if args.fk:
         choices["/**/fk"]["method"] = args.fk
@@ -250,7 +257,7 @@ def main(argv=None) -> int:
     (out / "run.json").write_text(json.dumps({**run_info, "launcher_pid": os.getpid()}, indent=2) + "\n")
     recorder = write_params(out / "recorder.yaml", {"/**/recorder": {"ros__parameters": {
         "output": str((out / "bag").resolve()), "run_info": json.dumps(run_info)}}})
-    supervisor = Supervisor(out, environment, args.quiet)
+    supervisor = Supervisor(out, environment, args.quiet, args.start_timeout)
     scheduled = "".join(f" -> {law} at {time:g} s" for time, law in control.switches)
     print(f"pm5dof run: {controller}{scheduled}, {args.scenario}, {args.duration:g} s, omega {omega:.4g} rad/s, "
           f"{args.mode}, fk {fk}{', composed' if args.composed else ''}; ROS domain {domain}"

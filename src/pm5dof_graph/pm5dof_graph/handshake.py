@@ -9,7 +9,7 @@ import time
 
 from rclpy.node import Node
 
-from .topics import READY, latched_qos, message_class
+from .topics import PUBLISHED_BY, READY, SUBSCRIBED_BY, latched_qos, message_class
 
 
 class Readiness:
@@ -35,9 +35,16 @@ def graph_shortfall(node: Node, publishers: dict[str, int] | None = None,
         resolved = node.resolve_topic_name(topic)
         return node.count_publishers(resolved) if kind == "publishers" else node.count_subscribers(resolved)
 
-    short = [f"{node.resolve_topic_name(t)} (publishers {count(t, 'publishers')}/{n})"
+    def by(topic, table):  # the nodes that should be there, by the graph's table
+        name = topic.rsplit("/", 1)[-1]
+        nodes = table.get(name, ())
+        nodes = (nodes,) if isinstance(nodes, str) else nodes
+        return f": the {' or '.join(nodes)} node" if nodes else ""
+
+    short = [f"{node.resolve_topic_name(t)} (publishers {count(t, 'publishers')}/{n}{by(t, PUBLISHED_BY)})"
              for t, n in (publishers or {}).items() if count(t, "publishers") < n]
-    short += [f"{node.resolve_topic_name(t)} (subscribers {count(t, 'subscribers')}/{n})"
+    short += [f"{node.resolve_topic_name(t)} (subscribers {count(t, 'subscribers')}/{n}"
+              f"{by(t, {**{k: (*v, 'recorder') for k, v in SUBSCRIBED_BY.items()}})})"
               for t, n in (subscribers or {}).items() if count(t, "subscribers") < n]
     return short
 
@@ -62,6 +69,7 @@ class StartGate:
         if not short:
             self.open = True
             self.readiness.announce()
+            print(f"{self.node.get_name()}: ready", flush=True)  # the supervisor reads it (a start that hangs)
             return True
         if time.monotonic() > self.deadline:
             raise TimeoutError(f"{self.node.get_name()}: after {self.timeout:g} s still waiting for "

@@ -23,7 +23,7 @@ class ParameterError(ValueError):
 
 
 # Parameters that several nodes share, declared once here.
-START_TIMEOUT = Param("start_timeout", default=60.0, minimum=0.1, maximum=600.0,
+START_TIMEOUT = Param("start_timeout", default=30.0, minimum=0.1, maximum=600.0,
                       description="seconds to wait for the graph at start")
 WITH_RECORDER = Param("with_recorder", kind=bool, default=True,
                       description="wait for the recorder to subscribe before reporting ready")

@@ -25,6 +25,8 @@ def background_priority() -> None:
 
 RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
 TEARDOWN_GRACE = 15.0  # seconds a node that has said it is done ('NAME: exit 0, cpu ...') may take to exit
+STARTED_LINE = "plant: sample 0"  # the plant's line when the run starts (a start that hangs is told by its absence)
+START_GRACE = 10.0  # seconds past the nodes' start_timeout before the supervisor ends a run that has not started
 CAUSE_GRACE = 5.0  # seconds to wait for the plant's exit after the recorder's (which it causes)
 LOG_PROGRESS_PERIOD = 5.0  # wall seconds between progress lines when stderr is not a terminal
 EXIT_LINE = re.compile(r"^\S.*: exit (-?\d+), cpu \d")  # spin.run_nodes' last line, before rclpy's teardown
@@ -40,8 +42,11 @@ def executable(package: str, name: str) -> list[str]:
 
 
 class Supervisor:
-    def __init__(self, out: Path, environment: dict, quiet: bool):
+    def __init__(self, out: Path, environment: dict, quiet: bool, start_timeout: float | None = None):
+        """``start_timeout``: the nodes' own (they give up waiting for the graph after it, naming what they
+        waited for); a run that has not started ``START_GRACE`` s after it is ended here all the same."""
         self.out, self.environment, self.quiet = out, environment, quiet
+        self.start_timeout, self.began = start_timeout, None
         self.processes: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}
         self.said_done: dict[str, float] = {}  # when a still-running node's log first showed its exit line
@@ -50,6 +55,7 @@ class Supervisor:
     def start(self, name: str, command: list[str], background: bool = False) -> None:
         log = self.out / "logs" / f"{name}.log"
         self.logs[name] = log
+        self.began = self.began or time.monotonic()
         with open(log, "w") as handle:
             handle.write("$ " + " ".join(command) + "\n")
             handle.flush()
@@ -61,6 +67,7 @@ class Supervisor:
         for process in self.processes.values():
             if process.poll() is None:
                 process.send_signal(signal.SIGINT)
+                process.send_signal(signal.SIGCONT)  # a stopped process (SIGSTOP, a debugger) hears it too
         deadline = time.monotonic() + grace
         for process in self.processes.values():
             try:
@@ -117,6 +124,32 @@ class Supervisor:
             return ""
         return "\n".join(line if len(line) <= width else line[:width] + " [...]" for line in last)
 
+    def read_log(self, name: str) -> str:
+        try:
+            return self.logs[name].read_text(errors="replace")
+        except OSError:
+            return ""
+
+    def not_started(self) -> str | None:
+        """None while the run may still start (or has), else why it has not: the nodes that never said ready,
+        each with its last lines."""
+        if self.start_timeout is None or self.began is None:
+            return None
+        logs = {name: self.read_log(name) for name in self.logs}
+        if any(f"\n{STARTED_LINE}" in text for text in logs.values()):
+            self.start_timeout = None  # started: no more checks
+            return None
+        waited = time.monotonic() - self.began
+        if waited < self.start_timeout + START_GRACE:
+            return None
+        names = ("recorder", "plant", "fk", "controller", "trajectory")
+        silent = [name for name in names
+                  if not any(f"\n{name}: ready" in text for text in logs.values())] or list(self.logs)
+        detail = "; ".join(f"{name}: {self.tail(name if name in self.logs else 'graph', 3)!r}"
+                           for name in silent if name in self.logs or "graph" in self.logs)
+        return (f"the run did not start within {waited:.0f} s (start_timeout {self.start_timeout:g} s): "
+                f"not ready: {', '.join(silent)}; their last log lines: {detail}")
+
     def error_line(self, name: str) -> str:
         """The last ``error: ...`` line a node printed (its own one-line account of a failure), or ''."""
         for line in reversed(self.tail(name, 20, width=1000).splitlines()):
@@ -168,6 +201,10 @@ class Supervisor:
                                f"Last lines of {self.logs[name]}:\n{self.tail(name)}")
                 if all(code == 0 for code in codes.values()):
                     return 0, "finished"
+                hung = self.not_started()
+                if hung:
+                    self.stop_all()
+                    return 1, hung
                 if codes.get("recorder") == 0 and all(code is not None for name, code in codes.items()
                                                       if name not in ("recorder", "trajectory")):
                     self.stop_all()  # the bag is closed and the loop is over; stragglers are told to stop

@@ -20,6 +20,7 @@ import numpy as np
 from pm5dof_graph import codec, handshake, spin, status, topics
 from pm5dof_graph.node import START_TIMEOUT, GraphNode, mode_param
 from pm5dof_graph.params import STRINGS, Param
+from pm5dof_graph.supervisor import STARTED_LINE
 
 from .disturbance import CuttingDisturbance
 from .model import Mechanism
@@ -199,6 +200,7 @@ class PlantNode(GraphNode):
             self.latest = (k, message["force"])
 
     def start(self) -> None:
+        print(STARTED_LINE, flush=True)  # the supervisor reads it: the run has started
         self.started = True
         self.status = status.RUNNING
         self.publish_diagnostics()
