@@ -326,3 +326,69 @@ def test_a_missing_network_file_is_refused_before_start(tmp_path):
     process = launch(tmp_path / "run", "--params-file", str(missing), timeout=120)
     assert process.returncode == 2 and not (tmp_path / "run").exists()
     assert f"error: will not run: {tmp_path / 'nowhere.json'}: no forward-kinematics model here" in process.stderr
+
+
+# ----------------------------------------------------------------------------- nothing lost silently
+def message(type_name: str, k: int, **values) -> bytes:
+    """Sample k of a topic, its fields zero but the header, the sample index and ``values``."""
+    from pm5dof_graph import codec
+
+    defaults = {"header": (k * 1_000_000, "base"), "f64x5": [0.0] * 5, "f64": 0.0, "string": "test", "bool": True,
+                "time": k * 1_000_000}
+    fields = {name: k if name == "sample" else defaults.get(kind, 0) for name, kind in codec.layout(type_name)}
+    return codec.encode(type_name, {**fields, **values})
+
+
+def test_messages_the_recorder_never_received_mark_the_bag_and_the_summary(tmp_path):
+    """The test process plays the graph to a real recorder: 50 samples on every per-sample topic but three
+    estimates never sent, then the plant's final report. The bag is marked incomplete with the missing count,
+    and pm5dof-analyze says so."""
+    import subprocess
+
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from test_robustness import node_command
+
+    from pm5dof_graph import status, topics
+
+    domain = free_domain()
+    recorder = subprocess.Popen(node_command("pm5dof_bag", "recorder", f"output:={tmp_path / 'bag'}",
+                                             "finish_timeout:=1.0"),
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env={**os.environ, "ROS_DOMAIN_ID": domain})
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(domain))
+    try:
+        node = rclpy.create_node("plant", namespace=topics.DEFAULT_NAMESPACE, context=context)
+        executor = EventsExecutor(context=context)
+        executor.add_node(node)
+        publishers = {name: node.create_publisher(topics.message_class(topics.type_name(name)),
+                                                  topics.topic_name(name),
+                                                  topics.latched_qos() if name == "diagnostics" else
+                                                  topics.stream_qos())
+                      for name in (*topics.PER_SAMPLE, "diagnostics")}
+        deadline = time.monotonic() + 60
+        while not all(p.get_subscription_count() >= 1 for p in publishers.values()):
+            assert time.monotonic() < deadline and recorder.poll() is None, "the recorder never subscribed"
+            executor.spin_once(timeout_sec=0.05)
+        for k in range(50):
+            for name in topics.PER_SAMPLE:
+                if not (name == "estimate" and k in (10, 11, 12)):
+                    publishers[name].publish(message(topics.type_name(name), k))
+        publishers["diagnostics"].publish(message(topics.type_name("diagnostics"), 50, samples=50, mode="lockstep",
+                                                  status=status.FINISHED, reason=""))
+        while recorder.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        out, err = recorder.communicate(timeout=30)
+    finally:
+        if recorder.poll() is None:
+            recorder.kill()
+        rclpy.shutdown(context=context)
+    assert recorder.returncode == 3, out + err  # an incomplete bag
+    assert "still missing messages of the 50 samples the plant ran: /pm5dof/estimate 3" in err
+    run = read_run(tmp_path / "bag")
+    assert run.custom_data["complete"] == "false" and json.loads(run.custom_data["missing_messages"]) == {
+        "/pm5dof/estimate": 3}
+    assert "missing 3 on /pm5dof/estimate" in " ".join(run.problems)
+    code, shown, warned = analyse(tmp_path / "bag")
+    assert code == 0 and "PARTIAL" in shown and "missing 3 on /pm5dof/estimate" in warned

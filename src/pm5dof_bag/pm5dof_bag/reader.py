@@ -203,6 +203,13 @@ def read_run(path, keep_raw: bool = False) -> Run:
         topics[topic] = TopicData(topic, entry["type"], np.array(entry["stamps"], dtype=np.int64),
                                   np.array(entry["receive"], dtype=np.int64), fields, entry["raw"])
     problems += count_problems(info, topics)
+    if custom.get("missing_messages"):
+        try:
+            missing = json.loads(custom["missing_messages"])
+            problems.append("the recorder did not receive every message the plant ran: missing "
+                            + ", ".join(f"{count} on {topic}" for topic, count in missing.items()))
+        except (ValueError, AttributeError):
+            problems.append(f"the recorder did not receive every message ({custom['missing_messages']})")
     if custom.get("complete") == "false":
         problems.append("the bag's metadata marks it incomplete (status: " + custom.get("status", "unknown") + ")")
     if not metadata:

@@ -99,11 +99,16 @@ class RecorderNode(GraphNode):
                 return
         complete = all(count >= self.expected for count in counts.values())
         if complete or time.monotonic() > self.finish_deadline:
-            short = {name: count for name, count in counts.items() if count < self.expected}
+            # nothing lost silently: what the plant says it ran against what arrived, per topic, into the bag
+            short = {self.recorded[name]: self.expected - count for name, count in counts.items()
+                     if count < self.expected}
+            note = ""
             if short:
-                print(f"recorder: after {self.finish_timeout:g} s still missing messages of {self.expected} samples: "
-                      f"{short}", file=sys.stderr, flush=True)
-            self.finalise(complete=not short and self.status == status.FINISHED)
+                note = (f"missing messages of the {self.expected} samples the plant ran: "
+                        + ", ".join(f"{topic} {missing}" for topic, missing in short.items()))
+                self.bag.custom_data["missing_messages"] = json.dumps(short)
+                print(f"recorder: after {self.finish_timeout:g} s still {note}", file=sys.stderr, flush=True)
+            self.finalise(complete=not short and self.status == status.FINISHED, note=note)
 
     def write_failed(self, exc: OSError, stamp_ns: int) -> None:
         """Stop recording at the first write error: the traceback into this node's log, then one line saying

@@ -3,7 +3,7 @@
     scripts/run.sh [--controller pd|feedforward|computed_torque] [--switch TIME:LAW ...]
                    [--case 1|2 | --scenario NAME] [--duration S] [--omega W] [--mode lockstep|realtime]
                    [--fk dnn|newton|hybrid] [--fk-one-pass] [--seed N] [--params-file FILE ...]
-                   [--namespace /NS] [--out DIR] [--composed]
+                   [--namespace /NS] [--out DIR] [--composed] [--start-timeout S]
 
 One configuration: the run's parameters are the params files of ``config/`` (``mechanism.yaml``, ``plant.yaml``,
 ``control.yaml``, ``fk.yaml``, the scenario's ``scenarios/<name>.yaml`` and its signal's ``signals/<name>.yaml``),
