@@ -602,7 +602,7 @@ def test_a_missing_corrupt_or_mismatched_model_file_fails_clearly(tiny, mechanis
     body["weights"][0][0][0] += 1e-3
     edited = tmp_path / "edited.json"
     edited.write_text(json.dumps(body))
-    with pytest.raises(ModelFileError, match="do not match the file's checksum"):
+    with pytest.raises(ModelFileError, match="contents do not match its checksum"):
         load_model(edited)
     body = json.loads(path.read_text())
     body["format"] = "something-else/9"
