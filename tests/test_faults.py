@@ -392,3 +392,46 @@ def test_messages_the_recorder_never_received_mark_the_bag_and_the_summary(tmp_p
     assert "missing 3 on /pm5dof/estimate" in " ".join(run.problems)
     code, shown, warned = analyse(tmp_path / "bag")
     assert code == 0 and "PARTIAL" in shown and "missing 3 on /pm5dof/estimate" in warned
+
+
+# ----------------------------------------------------------------------------- a realtime run that does not hold
+def test_a_realtime_run_that_misses_its_deadlines_stops_with_the_reason_and_is_summarised(tmp_path):
+    strict = tmp_path / "strict.yaml"  # every missed deadline counts from sample 200 on; the wall clock is not judged
+    strict.write_text("/**/plant:\n  ros__parameters:\n    max_missed_share: 0.0\n    deadline_window: 200\n"
+                      "    max_lag: 60.0\n")
+    out = tmp_path / "run"
+    process = launch(out, "--controller", "pd", "--mode", "realtime", "--duration", "5", "--params-file", str(strict))
+    assert process.returncode == 1, process.stdout + process.stderr
+    custom, result = ended(out)
+    assert custom["complete"] == "false" and custom["status"] == "stopped"
+    assert custom["reason"].startswith("realtime: ") and "deadlines missed" in custom["reason"]
+    assert "more than max_missed_share = 0.0%" in custom["reason"]
+    assert result["ended"]["reason"] == custom["reason"] and result["samples"] < 5000
+    assert result["diagnostics"]["missing_commands"] > 0
+    assert "run ended: stopped: realtime: " in process.stdout
+
+
+def test_a_realtime_plant_that_falls_behind_the_wall_clock_stops(tmp_path):
+    lenient = tmp_path / "lenient.yaml"  # misses allowed: only the wall clock is judged
+    lenient.write_text("/**/plant:\n  ros__parameters:\n    max_missed_share: 1.0\n    max_lag: 0.2\n")
+    out = tmp_path / "run"
+    process = start(out, "--controller", "pd", "--mode", "realtime", "--duration", "60", "--params-file",
+                    str(lenient), domain=free_domain())
+    try:
+        deadline = time.monotonic() + 90
+        while "plant: sample 0" not in ((out / "logs" / "plant.log").read_text()
+                                        if (out / "logs" / "plant.log").exists() else ""):
+            assert time.monotonic() < deadline and process.poll() is None, "the run did not start"
+            time.sleep(0.05)
+        plant = child(process, "pm5dof_plant/plant")
+        os.kill(plant, signal.SIGSTOP)  # half a second in which the plant does not run: it is then behind
+        time.sleep(0.5)
+        os.kill(plant, signal.SIGCONT)
+        output, _ = finish(process, 90)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 1, output
+    custom, result = ended(out)
+    assert custom["status"] == "stopped" and custom["reason"].startswith("realtime: cannot hold the wall clock, ")
+    assert "(max_lag = 0.2 s)" in custom["reason"] and result["ended"]["status"] == "stopped"

@@ -44,6 +44,13 @@ PARAMETERS = SHARED + PLANT_ONLY + SCENARIO + (
     Param("wait_for", kind=STRINGS, default=["fk", "controller", "trajectory", "recorder"],
           description="nodes whose readiness the plant waits for before sample 0"),
     Param("progress_period", default=1.0, minimum=0.0, description="simulated seconds between progress lines"),
+    Param("max_missed_share", default=0.05, minimum=0.0, maximum=1.0,
+          description="realtime: stop the run when more than this share of the deadlines so far were missed "
+                      "(judged from deadline_window samples on)"),
+    Param("deadline_window", kind=int, default=1000, minimum=1,
+          description="realtime: samples before the missed share is judged"),
+    Param("max_lag", default=0.1, minimum=0.001, maximum=60.0,
+          description="realtime: stop the run when the plant falls this many seconds behind the wall clock"),
 )
 TYPES = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
@@ -68,6 +75,8 @@ class PlantNode(GraphNode):
         self.samples = int(round(p["duration"] / integrator.sample_period))
         self.period_ns = int(round(integrator.sample_period * 1e9))
         self.command_timeout = p["command_timeout"]
+        self.max_missed_share, self.deadline_window, self.max_lag = (
+            p["max_missed_share"], p["deadline_window"], p["max_lag"])
         self.progress_every = max(1, int(round(p["progress_period"] / integrator.sample_period))) \
             if p["progress_period"] > 0 else 0
 
@@ -212,9 +221,27 @@ class PlantNode(GraphNode):
         if self.mode == "realtime":
             self.create_timer(self.period_ns / 1e9 / 4, self.on_tick)
 
+    def realtime_problem(self, lag: float) -> str | None:
+        """None while the realtime loop holds: it keeps up with the wall clock (``max_lag``) and misses at most
+        ``max_missed_share`` of its deadlines (once ``deadline_window`` samples have run); else why it stops."""
+        if lag > self.max_lag:
+            return (f"realtime: cannot hold the wall clock, {lag * 1e3:.0f} ms behind at t = {self.plant.time:.3f} s "
+                    f"(max_lag = {self.max_lag:g} s); this machine does not run the loop at 1 kHz: run lockstep")
+        ran, missed = self.plant.k, self.counts["missing"]
+        if ran >= self.deadline_window and missed > self.max_missed_share * ran:
+            return (f"realtime: {missed} of {ran} deadlines missed ({missed / ran:.1%}, more than max_missed_share "
+                    f"= {self.max_missed_share:.1%}) at t = {self.plant.time:.3f} s; the loop is too slow for "
+                    f"realtime here: run lockstep, or --composed")
+        return None
+
     def on_tick(self) -> None:
-        """realtime: integrate every sample whose period of wall time has passed, with what has arrived."""
+        """realtime: integrate every sample whose period of wall time has passed, with what has arrived; stop
+        the run when the loop does not hold (``realtime_problem``)."""
         while not self.done and time.monotonic() >= self.next_tick:
+            problem = self.realtime_problem(time.monotonic() - self.next_tick)
+            if problem:
+                self.finish(status.STOPPED, problem, 3)
+                return
             self.next_tick += self.period_ns / 1e9
             if self.latest is None or self.latest[0] != self.plant.k:
                 self.counts["missing"] += 1  # no command for this sample by its deadline
