@@ -435,3 +435,12 @@ def test_a_realtime_plant_that_falls_behind_the_wall_clock_stops(tmp_path):
     custom, result = ended(out)
     assert custom["status"] == "stopped" and custom["reason"].startswith("realtime: cannot hold the wall clock, ")
     assert "(max_lag = 0.2 s)" in custom["reason"] and result["ended"]["status"] == "stopped"
+
+
+def test_an_output_folder_that_is_not_empty_is_refused_not_mixed_into(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    process = launch(out, "--duration", "1", timeout=120)
+    assert process.returncode == 2 and f"error: {out} exists and is not empty; choose another --out" in process.stderr
+    assert [path.name for path in out.iterdir()] == ["notes.txt"] and (out / "notes.txt").read_text() == "mine"
