@@ -344,3 +344,30 @@ def test_a_test_that_times_out_stops_its_launcher_by_sigterm_and_kills_only_afte
     with pytest.raises(subprocess.TimeoutExpired) as info:
         finish(process, 2.0, grace=1.0)
     assert process.returncode == -signal.SIGKILL and info.value.output == "running\n"
+
+
+def test_the_realtime_plant_counts_late_and_missing_commands_exactly():
+    """A stand-in controller answers chosen samples after their tick (late) and skips others, at 50 Hz so that the
+    other answers are surely in time: the plant counts exactly those, holds the newest command over a missed
+    deadline, and applies a late command at the next tick when nothing newer came."""
+    holding = Mechanism().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
+    late, skipped = {10, 30}, {11, 20, 31}
+
+    def answer(k, _message):
+        if k in skipped:
+            return None
+        if k in late:
+            time.sleep(0.03)  # 1.5 sample periods: past this sample's tick, before the next one
+        return holding + 0.001 * k  # each sample's command told apart by its force
+
+    code, out, err, fake = drive_plant(answer, "mode:=realtime", "integrator.sample_period:=0.02", duration=1.0)
+    assert code == 0, out + err
+    final = fake.diagnostics[-1]
+    assert final["status"] == status.FINISHED and final["mode"] == "realtime"
+    assert (final["late_commands"], final["missing_commands"]) == (len(late), len(late) + len(skipped)), final
+    applied = {m["sample"]: m["force"] for m in fake.inputs}
+    assert sorted(applied) == list(range(50))
+    for k in range(1, 50):
+        source = k - 1 if k in late | skipped else k  # a missed deadline holds the newest command
+        assert np.allclose(applied[k], holding + 0.001 * source, rtol=0, atol=1e-12), (k, applied[k] - holding)
+    assert np.allclose(applied[11], holding + 0.001 * 10)  # the late command of sample 10, at the next tick
