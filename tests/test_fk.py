@@ -1,5 +1,6 @@
 """Forward kinematics: the network pipeline (data, training, model file), and the dnn / hybrid estimators."""
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -843,3 +844,32 @@ def test_table3_holds_the_figures_the_shared_model_page_quotes():
     assert round(min(mses), 14) == low and round(max(mses), 13) == high
     assert list(TABLE3_MAX) == [TABLE3[name][0] for name in OUTPUTS]
     assert list(TABLE3_MSE) == [TABLE3[name][1] for name in OUTPUTS]
+
+
+def test_compiled_caches_are_keyed_by_their_generators_source(tmp_path):
+    """An edit of a generator (the symbolic model; the network's expression or its mirror) changes the cache key,
+    so a stale library is never loaded (issue 25: a wrong leg permutation planted in the generator kept loading
+    the old .so); and the shipped network's C path equals its numpy path."""
+    from pm5dof_fk import network, symmetry
+    from pm5dof_plant import compiled, symbolic
+
+    def edited(module) -> Path:
+        copy = tmp_path / Path(module.__file__).name
+        copy.write_text(Path(module.__file__).read_text() + "\n# an edit\n")
+        return copy
+
+    model_sources = [symbolic.__file__, compiled.parameters.__file__, compiled.__file__]
+    assert compiled.source_hash() == compiled.source_hash(model_sources)
+    assert compiled.source_hash([edited(symbolic), *model_sources[1:]]) != compiled.source_hash()
+    network_sources = [network.__file__, symmetry.__file__, compiled.__file__]
+    key = network.network_cache_key("weights+bounds", network_sources)
+    assert network.network_cache_key("weights+bounds") == key
+    assert network.network_cache_key("weights+bounds", [edited(network), *network_sources[1:]]) != key
+    assert network.network_cache_key("weights+bounds", [network.__file__, edited(symmetry), compiled.__file__]) != key
+    assert network.network_cache_key("other weights", network_sources) != key
+    dnn = make_estimator("dnn", Mechanism())
+    rng = np.random.default_rng(3)
+    poses = Mechanism().limits.lower + rng.random((200, 5)) * (Mechanism().limits.upper - Mechanism().limits.lower)
+    legs = np.array([Mechanism().leg_lengths(q) for q in poses])
+    c_path = np.array([dnn.evaluate(sample)[0] for sample in legs])
+    assert np.max(np.abs(c_path - dnn.network(legs))) < 1e-12

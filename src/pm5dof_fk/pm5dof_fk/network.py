@@ -10,6 +10,7 @@ so the FK node imports no torch (training, with torch, is the package pm5dof_fk_
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -88,6 +89,25 @@ def within(lengths, q, bounds):
             & np.all(q >= pose_low, axis=-1) & np.all(q <= pose_high, axis=-1))
 
 
+def network_cache_key(key: str, sources=None) -> str:
+    """The compiled network's cache key: ``key`` (the weights, the bounds, the mirror flag) and the generator's
+    source (this module and symmetry.py, which write its expression, and pm5dof_plant.compiled, which writes the
+    C), so an edited generator never loads an old library. ``sources``: files to hash instead (a test's copy)."""
+    import hashlib
+
+    import casadi as ca
+
+    from pm5dof_plant import compiled
+
+    from . import symmetry
+
+    digest = hashlib.sha256(key.encode())
+    for path in sources or (__file__, symmetry.__file__, compiled.__file__):
+        digest.update(Path(path).read_bytes())
+    digest.update(ca.__version__.encode())
+    return digest.hexdigest()[:24]
+
+
 class NumpyNetwork:
     """The trained MLP evaluated with numpy: ``__call__(L) -> q`` for one (5,) or a batch (n, 5) of inputs.
 
@@ -141,7 +161,7 @@ class NumpyNetwork:
             inside = inside * checks[i]
         return ca.Function("pm5dof_fk_network_checked", [lengths], [q, inside], ["L"], ["q", "inside"])
 
-    def checked(self, key: str, bounds):
+    def checked(self, key: str, bounds, sources=None):
         """A callable ``f(L) -> (q, inside)`` for single samples (5,) in generated C (CasADi, cached under
         ``key``, which must name the weights and the bounds): one C call computes the network and the check
         that L and q lie within ``bounds`` = (input_low, input_high, pose_low, pose_high), in a few microseconds
@@ -157,7 +177,7 @@ class NumpyNetwork:
 
         function = self.casadi_function(bounds)
         try:
-            target = compiled.cache_dir() / f"pm5dof_fk_network_{key[:24]}.so"
+            target = compiled.cache_dir() / f"pm5dof_fk_network_{network_cache_key(key, sources)}.so"
             path = compiled.compile_functions(lambda: [function], target)
             runner = compiled.CompiledFunction(ctypes.CDLL(str(path)), function)
         except (RuntimeError, OSError):

@@ -55,10 +55,13 @@ def _compiler() -> list[str] | None:
     return None
 
 
-def source_hash() -> str:
+def source_hash(sources=None) -> str:
+    """The cache key of the model library: the generator's source (the symbolic model, the parameters it reads
+    and this module, which writes the C), the CasADi version and the compiler flags. ``sources``: the files to
+    hash instead of the generator's own (a test's edited copy)."""
     digest = hashlib.sha256()
-    for module in (symbolic, parameters):
-        digest.update(Path(module.__file__).read_bytes())
+    for path in sources or (symbolic.__file__, parameters.__file__, __file__):
+        digest.update(Path(path).read_bytes())
     digest.update(ca.__version__.encode())
     digest.update(" ".join(_CFLAGS).encode())
     return digest.hexdigest()[:16]
