@@ -1,6 +1,7 @@
 """Bag analysis: metrics of a bag made from known signals, the CLI's outputs and its errors."""
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -127,3 +128,56 @@ def test_rerunning_an_experiment_keeps_the_hand_written_sections_of_its_readme()
     assert result == "# Section 5.1\n\nnew table\n\n## The trial files\n\nkept text\n\n## Another\n\nmore\n"
     assert with_kept_sections("# Section 5.1\n\nnew table\n", "") == "# Section 5.1\n\nnew table\n"
     assert with_kept_sections("# G\n", "# Section 5.1\n\nno sections\n") == "# G\n"
+
+
+def synthetic_run():
+    """Four samples, out of order, whose every metric is known by hand."""
+    from pm5dof_bag.reader import Run, TopicData
+
+    order = np.array([2, 0, 3, 1])  # the recorder's order is not the samples'
+    ms = 1_000_000
+    truth = np.array([[0, 0, 0, 0, 0], [0.3, 0.4, 0, 0, 0], [0, 0, 0.12, 0.1, 0], [0, 0, 0, 0, -0.2]], dtype=float)
+    legs = np.arange(1.0, 6.0)
+    force = np.array([legs * (k + 1) for k in range(4)])  # leg j: (j + 1) (k + 1) N
+
+    def topic(name, type_name, fields, offset_ms):
+        fields = {"sample": order, **{key: value[order] for key, value in fields.items()}}
+        receive = (order * 2 * ms + int(offset_ms * ms)).astype(np.int64)
+        return TopicData(f"/pm5dof/{name}", type_name, order * ms, receive, fields)
+
+    topics = {t.topic: t for t in (
+        topic("reference", "pm5dof_msgs/msg/TaskReference", {"q": np.zeros((4, 5))}, 0.0),
+        topic("truth", "pm5dof_msgs/msg/TaskState", {"q": truth}, 0.0),
+        topic("leg_state", "pm5dof_msgs/msg/LegState", {"length": np.ones((4, 5))}, 0.0),
+        topic("estimate", "pm5dof_msgs/msg/TaskState",
+              {"q": truth + [0.001, 0, 0, 0, 0], "source": np.array(["dnn", "newton", "dnn", "dnn"])}, 0.3),
+        topic("command", "pm5dof_msgs/msg/LegForce",
+              {"force": force, "controller": np.array(["pd", "pd", "feedforward", "feedforward"])}, 0.5),
+        topic("plant_input", "pm5dof_msgs/msg/PlantInput", {"force": force}, 0.9),
+    )}
+    clock = TopicData("/clock", "rosgraph_msgs/msg/Clock", order * ms, order * 2 * ms, {})
+    topics["/clock"] = clock
+    return Run(Path("synthetic"), topics, {}, {})
+
+
+def test_every_metric_the_analysis_reports_has_its_known_value():
+    result = summary(synthetic_run())
+    expected = {"x": (0.15, 0.3), "y": (0.2, 0.4), "z": (0.06, 0.12), "alpha": (0.05, 0.1), "beta": (0.1, 0.2)}
+    for name, (rms, peak) in expected.items():
+        assert result["tracking"][name] == pytest.approx({"rms": rms, "max": peak}, abs=1e-15), name
+    assert result["tracking"]["position"] == pytest.approx(
+        {"rms": math.sqrt((0.25 + 0.0144) / 4), "max": 0.5, "mean": (0.5 + 0.12) / 4}, abs=1e-15)
+    assert result["estimation"]["x"] == pytest.approx({"rms": 0.001, "max": 0.001}, abs=1e-15)
+    assert result["estimation"]["y"] == {"rms": 0.0, "max": 0.0}
+    assert result["estimate_sources"] == {"dnn": 3, "newton": 1}
+    legs = np.arange(1.0, 6.0)
+    assert result["forces"]["rms"] == pytest.approx((legs * math.sqrt(7.5)).tolist(), rel=1e-14)  # per leg
+    assert result["forces"]["roughness"] == pytest.approx((legs * 1000.0).tolist(), rel=1e-12)  # N/s
+    assert result["controller_switches"] == [[0, "pd"], [2, "feedforward"]]
+    assert result["controllers"] == ["pd", "feedforward"]
+    assert result["real_time_factor"] == pytest.approx(0.5, rel=1e-12)  # 3 ms simulated over 6 ms of wall time
+    assert result["samples"] == 4
+    latency = result["latency_ms"]
+    for hop, value in (("leg_state->estimate", 0.3), ("estimate->command", 0.2), ("command->plant_input", 0.4),
+                       ("cycle", 2.0)):
+        assert latency[hop] == pytest.approx({"median": value, "p99": value}, abs=1e-9), hop

@@ -157,3 +157,52 @@ def test_run_folder_names_every_scheduled_law():
     switched = ControlSettings("pd", 1.0, 1.0, True, ((5.0, "feedforward"), (6.0, "pd")))
     assert default_out(switched, "case2", when).name == "20261216-140000_pd+feedforward_case2"
     assert default_out(ControlSettings("pd", 1.0, 1.0, True), "case1", when).name == "20261216-140000_pd_case1"
+
+
+PAPER_SIGNALS = {  # the leading signals as the paper writes them: q(t) and its derivative, by hand
+    "control": (lambda t: [0.1 * math.sin(2 * math.pi * t), 0.1 * math.cos(2 * math.pi * t),
+                           -0.65 + 0.1 * math.cos(2 * math.pi * t), math.pi / 10 * math.sin(2 * math.pi * t),
+                           math.pi / 10 * math.sin(2 * math.pi * t)],
+                lambda t: [0.2 * math.pi * math.cos(2 * math.pi * t), -0.2 * math.pi * math.sin(2 * math.pi * t),
+                           -0.2 * math.pi * math.sin(2 * math.pi * t), math.pi ** 2 / 5 * math.cos(2 * math.pi * t),
+                           math.pi ** 2 / 5 * math.cos(2 * math.pi * t)]),                    # section 5.3
+    "fk_motion": (lambda t: [0.14 * math.sin(2 * math.pi * t), 0.14 * math.cos(2 * math.pi * t),
+                             -0.65 + 0.12 * math.cos(2 * math.pi * t), 0.0, 0.0],
+                  lambda t: [0.28 * math.pi * math.cos(2 * math.pi * t), -0.28 * math.pi * math.sin(2 * math.pi * t),
+                             -0.24 * math.pi * math.sin(2 * math.pi * t), 0.0, 0.0]),          # Fig. 8
+    "validation_periodic": (lambda t: [0.0, 0.0, -0.6 + 0.05 * math.sin(math.pi * t / 2), 0.0, 0.0],
+                            lambda t: [0.0, 0.0, 0.025 * math.pi * math.cos(math.pi * t / 2), 0.0, 0.0]),  # Fig. 4b
+    "validation_positioning": (lambda t: [0.0, 0.0, -0.55, 0.0, 0.0], lambda t: [0.0] * 5),       # Fig. 4a
+}
+
+
+@pytest.mark.parametrize("name", sorted(PAPER_SIGNALS))
+@pytest.mark.parametrize("t", [0.137, 1.9])
+def test_every_shipped_signal_is_the_papers_at_two_instants(name, t):
+    from pm5dof_trajectory.signals import load_signals
+
+    assert set(load_signals()) == set(PAPER_SIGNALS), "a new signal of config/signals/ needs its pin here"
+    q, qd, _ = load_signal(name).evaluate(t)
+    position, rate = PAPER_SIGNALS[name]
+    assert np.allclose(q, position(t), rtol=0, atol=1e-15) and np.allclose(qd, rate(t), rtol=0, atol=1e-14)
+
+
+def test_the_closed_loop_gives_its_pinned_numbers():
+    """The plain loop's tracking errors over 0.5 s for each controller and case, and where it ends, against the
+    numbers tests/data/pin_closed_loop.py stored (the loop is deterministic: a wrong gain, signal, tolerance or
+    model moves them; orderings alone did not catch a Newton tolerance of 1e-2 or a wrong alpha amplitude)."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    data = Path(__file__).with_name("data")
+    stored = json.loads((data / "closed_loop.json").read_text())
+    spec = importlib.util.spec_from_file_location("pin_closed_loop", data / "pin_closed_loop.py")
+    pin = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(pin)
+    assert stored["duration"] == pin.DURATION
+    computed = pin.pins()
+    assert set(computed) == set(stored["runs"]) and len(computed) == 8
+    for name, values in stored["runs"].items():
+        for key in ("rms", "max", "final_q"):
+            assert np.allclose(computed[name][key], values[key], rtol=1e-9, atol=1e-12), (name, key)

@@ -57,8 +57,8 @@ def real_time_factor(run: Run) -> float:
     clock = run.by_name("clock") if run.has("clock") else run.by_name("truth")
     if len(clock) < 2:
         return float("nan")
-    wall = (clock.receive_times[-1] - clock.receive_times[0]) / 1e9
-    sim = (clock.stamps[-1] - clock.stamps[0]) / 1e9
+    wall = (clock.receive_times.max() - clock.receive_times.min()) / 1e9  # whatever order they were written in
+    sim = (clock.stamps.max() - clock.stamps.min()) / 1e9
     return sim / wall if wall > 0 else float("nan")
 
 
