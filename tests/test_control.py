@@ -206,3 +206,39 @@ def test_the_closed_loop_gives_its_pinned_numbers():
     for name, values in stored["runs"].items():
         for key in ("rms", "max", "final_q"):
             assert np.allclose(computed[name][key], values[key], rtol=1e-9, atol=1e-12), (name, key)
+
+
+def reference_first_failure(signal, mechanism, duration, period, force_limit):
+    """The pre-flight check as it was, one sample at a time: the first failing sample, or None."""
+    for k in range(int(round(duration / period)) + 1):
+        q, qd, qdd = signal.evaluate(k * period)
+        if (mechanism.stroke_violation(mechanism.leg_lengths(q)) or mechanism.conditioning_violation(q)
+                or not np.max(np.abs(mechanism.inverse_dynamics(q, qd, qdd))) <= force_limit):
+            return k
+    return None
+
+
+@pytest.mark.parametrize("change", ["fast", "short screws", "strict conditioning", "none"])
+def test_the_batched_preflight_check_finds_the_sample_a_per_sample_one_finds(mechanism, change):
+    """The pre-flight check runs over all samples in generated-C batches (Mechanism.path_terms): it names the
+    same first failing sample as the per-sample check it replaced, across batch boundaries."""
+    import dataclasses
+
+    signal, checked = load_signal("control"), mechanism
+    limit = 20000.0
+    if change == "fast":  # the force limit, in the first batch
+        signal, limit = signal.with_omega(20.0), 1585.0
+    elif change == "short screws":  # a slow signal whose legs grow: the stroke fails in the second batch
+        signal = signal.with_omega(1.0)
+        checked = Mechanism(dataclasses.replace(mechanism.parameters, l_total=0.89), mechanism.limits)
+    elif change == "strict conditioning":
+        signal = signal.with_omega(1.0)
+        checked = Mechanism(mechanism.parameters, dataclasses.replace(mechanism.limits, max_condition=6.8))
+    expected = reference_first_failure(signal, checked, 2.5, 0.001, limit)
+    assert (expected is None) == (change == "none"), expected
+    assert expected is None or expected > (1000 if change != "fast" else 100)
+    if expected is None:
+        check_trajectory(signal, checked, 2.5, 0.001, limit)
+        return
+    with pytest.raises(WorkspaceError, match=f"at t = {expected * 0.001:.3f} s"):
+        check_trajectory(signal, checked, 2.5, 0.001, limit)

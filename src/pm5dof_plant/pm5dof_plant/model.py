@@ -82,6 +82,27 @@ class Mechanism:
         gamma, rates = self._f["fk_outputs"](_vector(q, "q"), _vector(length_rates, "length_rates"), self._p)
         return float(gamma[0]), rates
 
+    def path_terms(self, poses, rates, accelerations) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Leg lengths (n, 5), W (n, 5, 5) and the frictionless inverse dynamics F (n, 5) along a sampled path,
+        in generated-C batches of ``symbolic.PATH_BATCH`` samples (a 60 s trajectory in 61 calls)."""
+        from .symbolic import PATH_BATCH
+
+        poses, rates, accelerations = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (poses, rates, accelerations))
+        count = len(poses)
+        lengths, jacobians, forces = np.empty((count, 5)), np.empty((count, 5, 5)), np.empty((count, 5))
+        batch = self._f["path_batch"]
+        for start in range(0, count, PATH_BATCH):
+            stop = min(start + PATH_BATCH, count)
+            chunk = [np.zeros((5, PATH_BATCH)) for _ in range(3)]
+            for target, source in zip(chunk, (poses, rates, accelerations), strict=True):
+                target[:, :stop - start] = source[start:stop].T
+                target[:, stop - start:] = source[start:start + 1].T  # padding: a valid pose, results dropped
+            legs, jacobian, force = batch(*chunk, self._p)
+            lengths[start:stop] = legs.reshape(5, PATH_BATCH).T[:stop - start]
+            jacobians[start:stop] = jacobian.reshape(5, PATH_BATCH, 5).transpose(1, 0, 2)[:stop - start]
+            forces[start:stop] = force.reshape(5, PATH_BATCH).T[:stop - start]
+        return lengths, jacobians, forces
+
     def condition_number(self, q) -> float:
         return float(np.linalg.cond(self.jacobian(q)))
 

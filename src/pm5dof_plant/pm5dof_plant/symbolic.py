@@ -21,6 +21,7 @@ import numpy as np
 from .parameters import PARAMETER_ORDER
 
 N_COORDINATES = 5
+PATH_BATCH = 1000  # samples per call of pm5dof_path_batch (the pre-flight check of a whole trajectory)
 
 
 def _params(p):
@@ -197,7 +198,15 @@ def build_functions() -> list[ca.Function]:
     newton_step = ca.solve(e.jacobian, e.leg_lengths - target)
     rates = ca.SX.sym("Ldot", n)
 
+    # A trajectory's check in batches (pm5dof_trajectory.validation): legs, W and the frictionless inverse
+    # dynamics of PATH_BATCH samples per call, p shared (not repeated)
+    path_terms = ca.Function("pm5dof_path_terms", [q, qd, qdd, p],
+                             [e.leg_lengths, e.jacobian, e.inverse_dynamics(qdd, ca.SX.zeros(n))],
+                             ["q", "qd", "qdd", "p"], ["leg_lengths", "jacobian", "F"])
+    path_batch = path_terms.map("pm5dof_path_batch", "serial", PATH_BATCH, [3], [])
+
     return [
+        path_batch,
         ca.Function("pm5dof_fk_newton_step", [q, target, p], [q - newton_step, ca.mmax(ca.fabs(newton_step))],
                     ["q", "L", "p"], ["q_next", "step"]),
         ca.Function("pm5dof_fk_outputs", [q, rates, p], [e.gamma, ca.solve(e.jacobian, rates)],

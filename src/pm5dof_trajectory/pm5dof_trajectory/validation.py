@@ -26,17 +26,26 @@ def check_trajectory(signal: SinusoidalSignal, mechanism: Mechanism, duration: f
             f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) leaves the configured region at "
             f"t = {times[k]:.3f} s: {COORDINATES[i]} = {poses[k, i]:.6g} outside [{lower[i]:.6g}, {upper[i]:.6g}] "
             f"(config limits.{COORDINATES[i]})")
-    for k in range(count):
-        problem = (mechanism.stroke_violation(mechanism.leg_lengths(poses[k]))
-                   or mechanism.conditioning_violation(poses[k]))
-        if problem:
-            raise WorkspaceError(f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) at t = {times[k]:.3f} s: "
-                                 f"{problem}")
-        if force_limit is not None:
-            force = mechanism.inverse_dynamics(poses[k], rates[k], accelerations[k])
-            leg = int(np.argmax(np.abs(force)))
-            if not abs(force[leg]) <= force_limit:
-                raise WorkspaceError(
-                    f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) at t = {times[k]:.3f} s needs "
-                    f"{force[leg]:.4g} N on leg {leg + 1} just to follow it, beyond the force limit of "
-                    f"{force_limit:g} N (config integrator.force_limit); lower omega")
+    # every sample in one batch (Mechanism.path_terms): the first failing sample of any check is reported,
+    # with the per-sample check's own words
+    lengths, jacobians, forces = mechanism.path_terms(poses, rates, accelerations)
+    stroke = ~np.all(np.isfinite(lengths) & (lengths <= mechanism.parameters.l_total)
+                     & (lengths >= mechanism.limits.leg_length_min), axis=1)
+    finite = np.all(np.isfinite(jacobians), axis=(1, 2))
+    condition = np.full(count, np.inf)
+    condition[finite] = np.linalg.cond(jacobians[finite])
+    conditioning = ~(condition <= mechanism.limits.max_condition)
+    force = ~np.all(np.abs(forces) <= force_limit, axis=1) if force_limit is not None else np.zeros(count, bool)
+    failing = stroke | conditioning | force
+    if not failing.any():
+        return
+    k = int(np.argmax(failing))
+    if stroke[k] or conditioning[k]:
+        problem = (mechanism.stroke_violation(lengths[k]) or mechanism.conditioning_violation(poses[k]))
+        raise WorkspaceError(f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) at t = {times[k]:.3f} s: "
+                             f"{problem}")
+    leg = int(np.argmax(np.abs(forces[k])))
+    raise WorkspaceError(
+        f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) at t = {times[k]:.3f} s needs "
+        f"{forces[k, leg]:.4g} N on leg {leg + 1} just to follow it, beyond the force limit of "
+        f"{force_limit:g} N (config integrator.force_limit); lower omega")
