@@ -115,3 +115,24 @@ def test_disturbance_is_reproducible_bounded_and_indexed_by_sample():
     assert not np.array_equal(other.sample(0), values[0])
     with pytest.raises(ValueError, match="5 finite non-negative"):
         CuttingDisturbance([500.0, -1.0, 0, 0, 0], seed=1)
+
+
+def test_the_disturbance_realisation_is_pinned():
+    """Eq. 35's realisation for seed 1 (docs/model.md's amplitudes) at stored samples, on both sides of a block
+    boundary: a change of the generator (its block size, its seeding) changes every case-2 result silently."""
+    pinned = {0: [11.821624700256717, 450.4636963259353, -355.84038728036626, 0.0, 0.0],
+              999: [-151.37958672568232, 76.98176329368734, 251.0713306790604, 0.0, 0.0],
+              1000: [-168.12760813189954, 111.89597364565873, 7.632659892416571, 0.0, 0.0],
+              2500: [-286.51676322846754, -343.65725463670213, -352.27720949790677, 0.0, 0.0]}
+    amplitude = [500.0, 500.0, 500.0, 0.0, 0.0]
+    for k, value in pinned.items():
+        assert np.array_equal(CuttingDisturbance(amplitude, seed=1).sample(k), value), k  # each from a fresh one
+    walked = CuttingDisturbance(amplitude, seed=1)
+    assert [walked.sample(k).tolist() for k in sorted(pinned)] == [pinned[k] for k in sorted(pinned)]
+    parameters = load_plant()[1]
+    assert np.array_equal(CuttingDisturbance.from_parameters(parameters).sample(1000), pinned[1000])
+    assert np.array_equal(CuttingDisturbance.from_parameters(parameters, enabled=False).sample(1000), np.zeros(5))
+    with pytest.raises(ValueError, match=r"^disturbance amplitude must be 5 finite non-negative numbers, got \[1"):
+        CuttingDisturbance([1.0, 2.0], seed=1)
+    with pytest.raises(ValueError, match=r"^sample index must be >= 0, got -1$"):
+        walked.sample(-1)

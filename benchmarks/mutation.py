@@ -1,0 +1,80 @@
+"""Mutation testing of the pure libraries with mutmut (pinned in requirements.txt): small changes are planted in
+each module one at a time (an operator flipped, a constant changed, a line dropped) and the module's tests run
+against each; a mutant the tests do not notice "survives". Not run by CI (it takes long): run it by hand.
+
+    python benchmarks/mutation.py [--modules friction disturbance ...] [--out results/mutation.json]
+
+mutmut changes the files in place (and puts each back), so run it in a tree where nothing else runs: a worktree
+(`git worktree add ../mut HEAD`, then `colcon build --symlink-install` there) keeps the working tree free. The
+compiled model's generator (pm5dof_plant.symbolic, .compiled) is left out: each of its mutants would rebuild the
+C library (25 s); its tests against reference values, MuJoCo and the numeric model stand for it. Prints each
+module's mutants, killed (timeouts count as killed: the mutant hangs the tests) and survivors, and the kill rate;
+with --out, writes them and each survivor's diff.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path.cwd()
+FAST = "python -m pytest -x -q -p no:cacheprovider -m 'not ros' "
+MODULES = {  # name: (file, the tests that cover it, fastest first)
+    "friction": ("src/pm5dof_plant/pm5dof_plant/friction.py", "tests/test_plant.py tests/test_control.py"),
+    "disturbance": ("src/pm5dof_plant/pm5dof_plant/disturbance.py", "tests/test_plant.py tests/test_control.py"),
+    "signals": ("src/pm5dof_trajectory/pm5dof_trajectory/signals.py", "tests/test_control.py tests/test_config.py"),
+    "validation": ("src/pm5dof_trajectory/pm5dof_trajectory/validation.py", "tests/test_control.py"),
+    "plant": ("src/pm5dof_plant/pm5dof_plant/plant.py", "tests/test_plant.py tests/test_control.py"),
+    "laws": ("src/pm5dof_control/pm5dof_control/laws.py", "tests/test_control.py"),
+    "metrics": ("src/pm5dof_bag/pm5dof_bag/metrics.py", "tests/test_analysis.py"),
+    "model": ("src/pm5dof_plant/pm5dof_plant/model.py",
+              "tests/test_model.py tests/test_plant.py tests/test_control.py"),
+    "estimators": ("src/pm5dof_fk/pm5dof_fk/estimators.py", "tests/test_fk.py"),
+}
+KILLED = ("ok_killed", "bad_timeout")
+
+
+def run_module(name: str) -> dict:
+    path, tests = MODULES[name]
+    cache = ROOT / ".mutmut-cache"
+    cache.unlink(missing_ok=True)
+    started = time.monotonic()
+    subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", FAST + tests, "--no-progress"],
+                   cwd=ROOT, capture_output=True, text=True)
+    with sqlite3.connect(cache) as db:
+        rows = db.execute("select id, status from Mutant").fetchall()
+    survivors = [mutant for mutant, status in rows if status not in KILLED]
+    diffs = {str(mutant): subprocess.run(["mutmut", "show", str(mutant)], cwd=ROOT, capture_output=True,
+                                         text=True).stdout for mutant in survivors}
+    killed = sum(status in KILLED for _, status in rows)
+    return {"file": path, "tests": tests, "mutants": len(rows), "killed": killed,
+            "kill_rate": killed / len(rows) if rows else None, "survivors": diffs,
+            "minutes": (time.monotonic() - started) / 60}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--modules", nargs="+", choices=sorted(MODULES), default=list(MODULES))
+    parser.add_argument("--out", type=Path)
+    args = parser.parse_args(argv)
+    results = json.loads(args.out.read_text()) if args.out and args.out.exists() else {}
+    for name in args.modules:
+        results[name] = run_module(name)
+        r = results[name]
+        print(f"{name:<12} {r['mutants']:>4} mutants, {r['killed']:>4} killed, {len(r['survivors']):>3} survived: "
+              f"kill rate {r['kill_rate']:.1%} ({r['minutes']:.1f} min)", flush=True)
+        if args.out:
+            args.out.parent.mkdir(parents=True, exist_ok=True)
+            args.out.write_text(json.dumps(results, indent=1) + "\n")
+    total = sum(r["mutants"] for r in results.values())
+    killed = sum(r["killed"] for r in results.values())
+    print(f"{'all':<12} {total:>4} mutants, {killed:>4} killed: kill rate {killed / max(total, 1):.1%}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
