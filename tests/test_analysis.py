@@ -17,16 +17,17 @@ N = 2000
 PERIOD = 1_000_000
 
 
-def make_bag(folder, rtf=0.5):
+def make_bag(folder, rtf=0.5, period=None):
     """Reference 0; truth with x error 1 mm, y error 2 mm sin(2 pi t), z error 0; estimate = truth + 1e-6 on
     alpha; forces F_i = 10 i t (a ramp: |dF/dt| = 10 i N/s); received at 1/rtf of real time."""
     writer = BagWriter(folder)
     for name in RECORDED:
         writer.add_topic(resolve(name), TOPICS[name][1], qos_yaml("reliable", "volatile", 10))
     writer.custom_data.update({"controller": "pd", "scenario": "test"})
-    t = np.arange(N) * 1e-3
+    period = PERIOD if period is None else period
+    t = np.arange(N) * period / 1e9
     for k in range(N):
-        stamp = k * PERIOD
+        stamp = k * period
         receive = 10**18 + int(stamp / rtf)
         error = np.array([1e-3, 2e-3 * math.sin(2 * math.pi * t[k]), 0.0, 0.0, 0.0])
         truth = error
@@ -47,8 +48,8 @@ def make_bag(folder, rtf=0.5):
             writer.write(resolve(name), codec.encode(TOPICS[name][1], values),
                          receive + 1000 * list(messages).index(name), stamp)
     writer.write(resolve("diagnostics"), codec.encode(TOPICS["diagnostics"][1], dict(
-        header=(N * PERIOD, "base"), sample=N, mode="lockstep", samples=N, late_commands=0, missing_commands=0,
-        rejected_commands=0, status=status.FINISHED, reason="")), 10**18 + int(N * PERIOD / rtf), N * PERIOD)
+        header=(N * period, "base"), sample=N, mode="lockstep", samples=N, late_commands=0, missing_commands=0,
+        rejected_commands=0, status=status.FINISHED, reason="")), 10**18 + int(N * period / rtf), N * period)
     writer.custom_data["status"] = "finished"
     writer.close(complete=True)
     return folder
@@ -181,3 +182,12 @@ def test_every_metric_the_analysis_reports_has_its_known_value():
     for hop, value in (("leg_state->estimate", 0.3), ("estimate->command", 0.2), ("command->plant_input", 0.4),
                        ("cycle", 2.0)):
         assert latency[hop] == pytest.approx({"median": value, "p99": value}, abs=1e-9), hop
+
+
+def test_the_csv_time_column_is_the_samples_stamp(tmp_path):
+    """The time series' t is each sample's stamp, whatever the sample period (it was k * 1 ms)."""
+    bag = make_bag(tmp_path / "bag", period=2_000_000)  # 2 ms samples
+    assert analyze.main([str(bag), "--csv", str(tmp_path / "csv")]) == 0
+    rows = (tmp_path / "csv" / "pd_test.csv").read_text().splitlines()
+    header, row = rows[0].split(","), rows[11].split(",")
+    assert header[:2] == ["sample", "t"] and row[0] == "10" and float(row[1]) == pytest.approx(0.020, abs=1e-15)

@@ -102,11 +102,12 @@ def compare_table(results: list[dict], labels: list[str]) -> str:
 def write_csv(run, folder: Path, name: str) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     truth, reference = run.by_name("truth"), run.by_name("reference")
-    by_sample = {}
+    by_sample, times = {}, {}
     for data, prefix, field in ((reference, "ref", "q"), (truth, "q", "q")):
-        for k, values in zip(data.fields["sample"], data.fields[field], strict=True):
+        for k, values, stamp in zip(data.fields["sample"], data.fields[field], data.stamps, strict=True):
             row = {f"{prefix}_{c}": v for c, v in zip(COORDINATES, values, strict=True)}
             by_sample.setdefault(int(k), {}).update(row)
+            times[int(k)] = stamp / 1e9  # the sample's time as stamped (any sample period)
     for topic, prefix, field in (("estimate", "est", "q"), ("command", "F", "force"),
                                  ("plant_input", "N", "disturbance")):
         if run.has(topic):
@@ -121,7 +122,7 @@ def write_csv(run, folder: Path, name: str) -> Path:
         writer = csv.writer(handle)
         writer.writerow(["sample", "t"] + columns)
         for k in sorted(by_sample):
-            writer.writerow([k, k * 1e-3] + [by_sample[k].get(c, "") for c in columns])
+            writer.writerow([k, times.get(k, "")] + [by_sample[k].get(c, "") for c in columns])
     return path
 
 
