@@ -7,7 +7,8 @@ against each; a mutant the tests do not notice "survives". Not run by CI (it tak
 mutmut changes the files in place (and puts each back), so run it in a tree where nothing else runs: a worktree
 (`git worktree add ../mut HEAD`, then `colcon build --symlink-install` there) keeps the working tree free. The
 compiled model's generator (pm5dof_plant.symbolic, .compiled) is left out: each of its mutants would rebuild the
-C library (25 s); its tests against reference values, MuJoCo and the numeric model stand for it. Prints each
+C library (25 s); its tests against reference values, MuJoCo and the numeric model stand for it. Strings are not
+mutated (SKIPPED below says why). Prints each
 module's mutants, killed (timeouts count as killed: the mutant hangs the tests) and survivors, and the kill rate;
 with --out, writes them and each survivor's diff.
 """
@@ -36,6 +37,10 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
     "estimators": ("src/pm5dof_fk/pm5dof_fk/estimators.py", "tests/test_fk.py"),
 }
 KILLED = ("ok_killed", "bad_timeout")
+# Text is left alone: mutmut wraps a string in "XX...XX", which changes a parameter's description or a message's
+# first and last words; the tests check the messages a user sees by their content (substrings), which such a
+# mutant keeps, so every string would survive without saying anything about the code's behaviour.
+SKIPPED = "string,fstring"
 
 
 def run_module(name: str) -> dict:
@@ -43,8 +48,8 @@ def run_module(name: str) -> dict:
     cache = ROOT / ".mutmut-cache"
     cache.unlink(missing_ok=True)
     started = time.monotonic()
-    subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", FAST + tests, "--no-progress"],
-                   cwd=ROOT, capture_output=True, text=True)
+    subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", FAST + tests, "--no-progress",
+                    "--disable-mutation-types", SKIPPED], cwd=ROOT, capture_output=True, text=True)
     with sqlite3.connect(cache) as db:
         rows = db.execute("select id, status from Mutant").fetchall()
     survivors = [mutant for mutant, status in rows if status not in KILLED]

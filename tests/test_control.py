@@ -182,9 +182,30 @@ def test_every_shipped_signal_is_the_papers_at_two_instants(name, t):
     from pm5dof_trajectory.signals import load_signals
 
     assert set(load_signals()) == set(PAPER_SIGNALS), "a new signal of config/signals/ needs its pin here"
-    q, qd, _ = load_signal(name).evaluate(t)
+    q, qd, qdd = load_signal(name).evaluate(t)
     position, rate = PAPER_SIGNALS[name]
     assert np.allclose(q, position(t), rtol=0, atol=1e-15) and np.allclose(qd, rate(t), rtol=0, atol=1e-14)
+    omega, centre = {"control": (2 * math.pi, -0.65), "fk_motion": (2 * math.pi, -0.65),
+                     "validation_periodic": (math.pi / 2, -0.6), "validation_positioning": (0.0, -0.55)}[name]
+    offset = np.array([0.0, 0.0, centre, 0.0, 0.0])
+    assert np.allclose(qdd, -omega ** 2 * (np.array(position(t)) - offset), rtol=0, atol=1e-13)  # a sinusoid's
+
+
+def test_a_signal_is_frozen_and_its_speed_changes_only_as_allowed():
+    import dataclasses
+
+    from pm5dof_trajectory.signals import SIGNAL
+
+    signal = load_signal("control")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        signal.omega = 1.0
+    assert signal.with_omega(0.0).omega == 0.0 and signal.with_omega(0.5).omega == 0.5  # at rest, and slow
+    assert signal.omega == 2 * math.pi  # with_omega makes a new signal
+    for bad in (-1.0, math.nan, math.inf):
+        with pytest.raises(ValueError, match=rf"^omega must be a finite number >= 0, got {bad}$"):
+            signal.with_omega(bad)
+    omega = {param.name: param for param in SIGNAL}["signal.omega"]
+    assert omega.read_only and omega.descriptor().read_only  # a run's speed is fixed once it starts
 
 
 def test_the_closed_loop_gives_its_pinned_numbers():
