@@ -136,3 +136,16 @@ def test_the_disturbance_realisation_is_pinned():
         CuttingDisturbance([1.0, 2.0], seed=1)
     with pytest.raises(ValueError, match=r"^sample index must be >= 0, got -1$"):
         walked.sample(-1)
+
+
+def test_the_disturbance_draws_a_block_once(monkeypatch):
+    """Samples are drawn 1000 at a time: 2500 consecutive samples take three draws, not one per sample."""
+    from pm5dof_plant import disturbance
+
+    draws = []
+    real = np.random.default_rng
+    monkeypatch.setattr(disturbance.np.random, "default_rng", lambda seed: draws.append(seed) or real(seed))
+    generator = CuttingDisturbance([500.0, 500.0, 500.0, 0.0, 0.0], seed=1)
+    for k in range(2500):
+        generator.sample(k)
+    assert draws == [[1, 0], [1, 1], [1, 2]]
