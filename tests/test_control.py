@@ -263,3 +263,31 @@ def test_the_batched_preflight_check_finds_the_sample_a_per_sample_one_finds(mec
         return
     with pytest.raises(WorkspaceError, match=f"at t = {expected * 0.001:.3f} s"):
         check_trajectory(signal, checked, 2.5, 0.001, limit)
+
+
+def test_the_preflight_check_includes_its_ends_and_its_limits(mechanism):
+    """The check covers samples 0..N (the run's last state too), and a value exactly at a limit is allowed: the
+    region's bounds, the stroke, the conditioning and the force limit are inclusive."""
+    import dataclasses
+
+    from pm5dof_trajectory.signals import SinusoidalSignal
+
+    fast = load_signal("control").with_omega(20.0)
+    forces = mechanism.path_terms(*fast.evaluate_many(np.arange(253) * 0.001))[2]
+    first = int(np.argmax(np.abs(forces).max(axis=1) > 1585.0))
+    assert first == 252
+    leg = int(np.argmax(np.abs(forces[first])))
+    with pytest.raises(WorkspaceError, match=rf"at t = 0.252 s needs -?[\d.]+ N on leg {leg + 1} just to follow it"):
+        check_trajectory(fast, mechanism, 0.252, 0.001, 1585.0)  # the failing sample is the last one
+    check_trajectory(fast, mechanism, 0.251, 0.001, 1585.0)      # one sample short of it: nothing to refuse
+
+    still = SinusoidalSignal("still", np.array([0.0, 0.0, -0.5, 0.0, 0.0]), np.zeros(5), np.zeros(5), 0.0)
+    check_trajectory(still, mechanism, 0.01, 0.001)              # z on the region's upper bound
+    low = dataclasses.replace(still, offset=np.array([0.0, 0.0, -0.8, 0.0, 0.0]))
+    check_trajectory(low, mechanism, 0.01, 0.001)                # and on its lower bound
+    legs, jacobians, _ = mechanism.path_terms(still.offset[None], np.zeros((1, 5)), np.zeros((1, 5)))
+    exact = Mechanism(dataclasses.replace(mechanism.parameters, l_total=float(legs.max())),
+                      dataclasses.replace(mechanism.limits, leg_length_min=float(legs.min()),
+                                          max_condition=float(np.linalg.cond(jacobians)[0])))
+    holding = exact.path_terms(still.offset[None], np.zeros((1, 5)), np.zeros((1, 5)))[2]  # its own masses
+    check_trajectory(still, exact, 0.01, 0.001, float(np.abs(holding).max()))  # every limit met exactly
