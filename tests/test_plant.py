@@ -149,3 +149,30 @@ def test_the_disturbance_draws_a_block_once(monkeypatch):
     for k in range(2500):
         generator.sample(k)
     assert draws == [[1, 0], [1, 1], [1, 2]]
+
+
+def test_the_plants_measurement_and_both_step_paths(config):
+    """measure() is the legs, their rates, gamma and the friction at the state (what the plant node publishes);
+    the generated-C step and the CasADi fallback (no compiler) integrate alike; a state of the wrong shape is
+    refused whichever of q0 and qd0 it is."""
+    friction, _, integrator = config
+    mechanism = Mechanism()
+    fast = Plant(mechanism, integrator, friction, Q0, QD0)
+    lengths, rates, gamma, limb = fast.measure()
+    expected_lengths, expected_rates = mechanism.leg_state(Q0, QD0)
+    assert np.allclose(lengths, expected_lengths, rtol=0, atol=1e-14)
+    assert np.allclose(rates, expected_rates, rtol=0, atol=1e-14)
+    assert gamma == pytest.approx(mechanism.gamma(Q0), abs=1e-15)
+    assert np.allclose(limb, limb_friction(expected_rates, friction), rtol=0, atol=1e-12)
+    fallback = Plant(mechanism, integrator, friction, Q0, QD0)
+    fallback._fast = False  # the path taken where no C compiler is found
+    force = mechanism.holding_forces(Q0) + 5.0
+    for _ in range(20):
+        fast.step(force, [10.0, -5.0, 2.0, 0.0, 0.0])
+        fallback.step(force, [10.0, -5.0, 2.0, 0.0, 0.0])
+    assert fast.k == fallback.k == 20
+    assert np.allclose(fast.q, fallback.q, rtol=0, atol=1e-13) and np.allclose(fast.qd, fallback.qd, rtol=0, atol=1e-11)
+    assert not np.allclose(fast.q, Q0)  # it moved
+    for q0, qd0 in ((np.zeros(4), np.zeros(5)), (np.zeros(5), np.zeros(6))):
+        with pytest.raises(ValueError, match=r"^q0 and qd0 must have shape \(5,\)$"):
+            Plant(mechanism, integrator, friction, q0, qd0)
