@@ -181,7 +181,7 @@ def test_every_metric_the_analysis_reports_has_its_known_value():
     latency = result["latency_ms"]
     for hop, value in (("leg_state->estimate", 0.3), ("estimate->command", 0.2), ("command->plant_input", 0.4),
                        ("cycle", 2.0)):
-        assert latency[hop] == pytest.approx({"median": value, "p99": value}, abs=1e-9), hop
+        assert latency[hop] == pytest.approx({"median": value, "p99": value, "max": value}, abs=1e-9), hop
 
 
 def test_the_csv_time_column_is_the_samples_stamp(tmp_path):

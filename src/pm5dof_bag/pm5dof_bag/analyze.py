@@ -47,8 +47,9 @@ def extended_text(result: dict) -> str:
         lines.append("forces per leg: RMS " + ", ".join(f"{v:.1f}" for v in result["forces"]["rms"]) + " N; roughness "
                      + ", ".join(f"{v:.3g}" for v in result["forces"]["roughness"]) + " N/s")
     if result.get("latency_ms"):
-        lines.append("latency (recorder receive times, ms, median / p99): " + "; ".join(
-            f"{k} {v['median']:.3f} / {v['p99']:.3f}" for k, v in result["latency_ms"].items()))
+        lines.append("latency (recorder receive times, ms, median / p99 / max): " + "; ".join(
+            f"{k} {v['median']:.3f} / {v['p99']:.3f} / {v.get('max', float('nan')):.3f}"
+            for k, v in result["latency_ms"].items()))
     return "\n".join(lines)
 
 

@@ -74,7 +74,7 @@ def forces(run: Run) -> dict:
 
 
 def latencies(run: Run) -> dict:
-    """Per-hop latency (ms, median and 99th percentile) from the recorder's receive times of each sample's
+    """Per-hop latency (ms, median, 99th percentile and max) from the recorder's receive times of each sample's
     messages: plant (leg_state) -> fk (estimate) -> controller (command) -> plant (plant_input), and the whole
     cycle leg_state k -> leg_state k+1. Receive times are the recorder's, so they include its own lag."""
     def receive(name):
@@ -91,11 +91,13 @@ def latencies(run: Run) -> dict:
         if first and second:
             values = np.array([second[k] - first[k] for k in first if k in second]) / 1e6
             if len(values):
-                result[name] = {"median": float(np.median(values)), "p99": float(np.percentile(values, 99))}
+                result[name] = {"median": float(np.median(values)), "p99": float(np.percentile(values, 99)),
+                                "max": float(np.max(values))}
     if legs and len(legs) > 1:
         samples = sorted(legs)
         cycle = np.diff([legs[k] for k in samples]) / 1e6
-        result["cycle"] = {"median": float(np.median(cycle)), "p99": float(np.percentile(cycle, 99))}
+        result["cycle"] = {"median": float(np.median(cycle)), "p99": float(np.percentile(cycle, 99)),
+                           "max": float(np.max(cycle))}
     return result
 
 
