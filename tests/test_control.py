@@ -291,3 +291,44 @@ def test_the_preflight_check_includes_its_ends_and_its_limits(mechanism):
                                           max_condition=float(np.linalg.cond(jacobians)[0])))
     holding = exact.path_terms(still.offset[None], np.zeros((1, 5)), np.zeros((1, 5)))[2]  # its own masses
     check_trajectory(still, exact, 0.01, 0.001, float(np.abs(holding).max()))  # every limit met exactly
+
+
+def test_the_laws_declarations_and_their_edges(mechanism):
+    """What each law needs, its parameters' rules, a law without friction compensation, a half-given estimate,
+    and the switch syntax's edges (the mutation survivors of laws.py)."""
+    import dataclasses
+
+    from pm5dof_control.laws import CONTROL, ControlSettings, parse_switches
+    from pm5dof_graph.params import ConfigError
+
+    assert [make_law(name, mechanism, 1.0, 1.0, None).needs_estimate for name in ("pd", "feedforward",
+                                                                                 "computed_torque")] == [
+        False, False, True]
+    params = {param.name: param for param in CONTROL}
+    assert not params["controller"].read_only and not params["controller"].descriptor().read_only  # live switch
+    assert params["kp"].read_only and params["kv"].read_only and params["switches"].read_only
+    with pytest.raises(ConfigError, match="must be > 0"):
+        params["kp"].check(0.0)
+    assert params["kv"].check(0.0) == 0.0 and params["kv"].check(0.5) == 0.5
+    with pytest.raises(ConfigError, match="must be >= 0.0"):
+        params["kv"].check(-1.0)
+    settings = ControlSettings("pd", 1.0, 1.0, True, ((1.0, "feedforward"),))
+    assert settings.laws == ("pd", "feedforward")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        settings.kp = 2.0
+    # feedforward without friction compensation: the model's terms alone, five of them
+    q_d, qd_d, qdd_d = load_signal("control").evaluate(0.3)
+    lengths, rates = mechanism.leg_state(q_d, qd_d)
+    bare = make_law("feedforward", mechanism, 20000.0, 400.0, None)
+    force = bare.compute(Sample(q_d, qd_d, qdd_d, lengths, rates))
+    assert force.shape == (5,) and np.allclose(force, mechanism.inverse_dynamics(q_d, qd_d, qdd_d), atol=1e-9)
+    for half in (dict(q_hat=q_d), dict(qd_hat=qd_d)):  # an estimate given in half is no estimate
+        with pytest.raises(ValueError, match="needs the forward-kinematics estimate"):
+            make_law("computed_torque", mechanism, 1.0, 1.0, None).compute(Sample(q_d, qd_d, qdd_d, lengths, rates,
+                                                                                   **half))
+    assert parse_switches("0:pd, 0.5:feedforward") == ((0.0, "pd"), (0.5, "feedforward"))  # from the start
+    for text in ("x:pd", "five:pd"):
+        with pytest.raises(ValueError, match="write TIME:LAW with TIME in seconds >= 0"):
+            parse_switches(text)
+    with pytest.raises(ValueError, match="must increase"):
+        parse_switches("5:pd,5:feedforward")
