@@ -23,7 +23,10 @@ import time
 from pathlib import Path
 
 ROOT = Path.cwd()
-FAST = "python -m pytest -x -q -p no:cacheprovider -m 'not ros' "
+# Each run first drops the repository's compiled bytecode: a mutant of the same length written within the same
+# second as the original (``*`` -> ``/``, ``[-1]`` -> ``[-2]``) would otherwise run from the stale .pyc and "survive".
+FAST = ("bash -c \"find build src -name __pycache__ -type d -prune -exec rm -rf {} + ; "
+        "python -m pytest -x -q -p no:cacheprovider -m 'not ros' ")
 MODULES = {  # name: (file, the tests that cover it, fastest first)
     "friction": ("src/pm5dof_plant/pm5dof_plant/friction.py", "tests/test_plant.py tests/test_control.py"),
     "disturbance": ("src/pm5dof_plant/pm5dof_plant/disturbance.py", "tests/test_plant.py tests/test_control.py"),
@@ -48,7 +51,7 @@ def run_module(name: str) -> dict:
     cache = ROOT / ".mutmut-cache"
     cache.unlink(missing_ok=True)
     started = time.monotonic()
-    subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", FAST + tests, "--no-progress",
+    subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", FAST + tests + '"', "--no-progress",
                     "--disable-mutation-types", SKIPPED], cwd=ROOT, capture_output=True, text=True)
     with sqlite3.connect(cache) as db:
         rows = db.execute("select id, status from Mutant").fetchall()

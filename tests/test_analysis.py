@@ -147,11 +147,11 @@ def synthetic_run():
         return TopicData(f"/pm5dof/{name}", type_name, order * ms, receive, fields)
 
     topics = {t.topic: t for t in (
-        topic("reference", "pm5dof_msgs/msg/TaskReference", {"q": np.zeros((4, 5))}, 0.0),
-        topic("truth", "pm5dof_msgs/msg/TaskState", {"q": truth}, 0.0),
+        topic("reference", "pm5dof_msgs/msg/TaskReference", {"q": np.full((4, 5), 0.01)}, 0.0),
+        topic("truth", "pm5dof_msgs/msg/TaskState", {"q": truth + 0.01}, 0.0),  # errors on a moving reference
         topic("leg_state", "pm5dof_msgs/msg/LegState", {"length": np.ones((4, 5))}, 0.0),
         topic("estimate", "pm5dof_msgs/msg/TaskState",
-              {"q": truth + [0.001, 0, 0, 0, 0], "source": np.array(["dnn", "newton", "dnn", "dnn"])}, 0.3),
+              {"q": truth + 0.01 + [0.001, 0, 0, 0, 0], "source": np.array(["dnn", "newton", "dnn", "dnn"])}, 0.3),
         topic("command", "pm5dof_msgs/msg/LegForce",
               {"force": force, "controller": np.array(["pd", "pd", "feedforward", "feedforward"])}, 0.5),
         topic("plant_input", "pm5dof_msgs/msg/PlantInput", {"force": force}, 0.9),
@@ -165,10 +165,10 @@ def test_every_metric_the_analysis_reports_has_its_known_value():
     result = summary(synthetic_run())
     expected = {"x": (0.15, 0.3), "y": (0.2, 0.4), "z": (0.06, 0.12), "alpha": (0.05, 0.1), "beta": (0.1, 0.2)}
     for name, (rms, peak) in expected.items():
-        assert result["tracking"][name] == pytest.approx({"rms": rms, "max": peak}, abs=1e-15), name
+        assert result["tracking"][name] == pytest.approx({"rms": rms, "max": peak}, abs=1e-14), name
     assert result["tracking"]["position"] == pytest.approx(
-        {"rms": math.sqrt((0.25 + 0.0144) / 4), "max": 0.5, "mean": (0.5 + 0.12) / 4}, abs=1e-15)
-    assert result["estimation"]["x"] == pytest.approx({"rms": 0.001, "max": 0.001}, abs=1e-15)
+        {"rms": math.sqrt((0.25 + 0.0144) / 4), "max": 0.5, "mean": (0.5 + 0.12) / 4}, abs=1e-14)
+    assert result["estimation"]["x"] == pytest.approx({"rms": 0.001, "max": 0.001}, abs=1e-14)
     assert result["estimation"]["y"] == {"rms": 0.0, "max": 0.0}
     assert result["estimate_sources"] == {"dnn": 3, "newton": 1}
     legs = np.arange(1.0, 6.0)
@@ -191,3 +191,60 @@ def test_the_csv_time_column_is_the_samples_stamp(tmp_path):
     rows = (tmp_path / "csv" / "pd_test.csv").read_text().splitlines()
     header, row = rows[0].split(","), rows[11].split(",")
     assert header[:2] == ["sample", "t"] and row[0] == "10" and float(row[1]) == pytest.approx(0.020, abs=1e-15)
+
+
+def test_the_summary_text_and_the_metrics_edges():
+    """The printed summary line by line, and the metrics' edges: two clock messages, a clock not starting at
+    zero, no wall time, one and two commands, a hop whose topic is missing, spread latencies, the last of
+    several diagnostics."""
+    from pm5dof_bag.metrics import final_diagnostics, forces, format_summary, latencies, real_time_factor
+    from pm5dof_bag.reader import Run, TopicData
+
+    ms = 1_000_000
+
+    def run_of(**topics):
+        return Run(Path("edges"), {f"/pm5dof/{name}" if name != "clock" else "/clock": data
+                                   for name, data in topics.items()}, {}, {})
+
+    def data(name, stamps, receive, **fields):
+        return TopicData(name, "t", np.asarray(stamps, dtype=np.int64), np.asarray(receive, dtype=np.int64), fields)
+
+    two = run_of(clock=data("/clock", [5 * ms, 7 * ms], [0, 4 * ms]))
+    assert real_time_factor(two) == pytest.approx(0.5)  # 2 ms simulated over 4 ms, from t = 5 ms
+    assert math.isnan(real_time_factor(run_of(clock=data("/clock", [0, ms], [3, 3]))))  # no wall time
+    assert math.isnan(real_time_factor(run_of(clock=data("/clock", [0], [0]))))
+    one = run_of(command=data("command", [0], [0], sample=np.array([0]), force=np.ones((1, 5))))
+    assert forces(one) == {"rms": [1.0] * 5, "roughness": [0.0] * 5}
+    pair = run_of(command=data("command", [0, ms], [0, 0], sample=np.array([0, 1]),
+                               force=np.array([np.ones(5), 3 * np.ones(5)])))
+    assert forces(pair)["roughness"] == pytest.approx([2000.0] * 5)
+    samples = np.arange(101)
+    spread = run_of(leg_state=data("leg_state", samples * ms, samples * 2 * ms, sample=samples),
+                    command=data("command", samples * ms, samples * 2 * ms + samples * 1000, sample=samples),
+                    plant_input=data("plant_input", samples * ms, samples * 2 * ms + samples * 3000, sample=samples))
+    hops = latencies(spread)
+    assert set(hops) == {"command->plant_input", "cycle"}  # no estimate topic: its hops are left out
+    assert hops["command->plant_input"] == pytest.approx({"median": 0.1, "p99": 0.198, "max": 0.2})
+    assert latencies(run_of(leg_state=data("leg_state", [0], [0], sample=np.array([0])))) == {}
+    assert "cycle" in latencies(run_of(leg_state=data("leg_state", [0, ms], [0, 2 * ms], sample=np.array([0, 1]))))
+    diagnostics = data("diagnostics", [0, ms, 2 * ms], [0, 1, 2], status=np.array([1, 1, 3]),
+                       reason=np.array(["", "", "end stop"]), mode=np.array(["lockstep"] * 3),
+                       late_commands=np.array([0, 0, 1]), missing_commands=np.array([0, 0, 2]),
+                       rejected_commands=np.array([0, 0, 3]))
+    final = final_diagnostics(run_of(diagnostics=diagnostics))
+    assert final == {"status": "stopped", "reason": "end stop", "mode": "lockstep", "late_commands": 1,
+                     "missing_commands": 2, "rejected_commands": 3}
+    result = summary(synthetic_run())
+    result.update(partial=True, problems=["cut short"], diagnostics=final)
+    lines = format_summary(result).splitlines()
+    assert lines[0] == "bag: synthetic  (PARTIAL: cut short)"
+    assert lines[1] == "samples: 4, real-time factor 0.50, controller(s): pd, feedforward from sample 2"
+    assert lines[2] == "plant: stopped: end stop (lockstep); late 1, missing 2, refused 3"
+    assert lines[3] == "fk estimates by method: dnn 3, newton 1 (newton: the samples the network flagged)"
+    assert lines[4] == "tracking error (truth - reference):"
+    units = [line.split()[-1] for line in lines[6:12]]
+    assert [line.split()[0] for line in lines[6:12]] == ["x", "y", "z", "alpha", "beta", "position"]
+    assert units == ["m", "m", "m", "rad", "rad", "m"]
+    del result["diagnostics"]
+    result["estimate_sources"] = {"newton": 4}
+    assert "fk estimates by method: newton 4\n" in format_summary(result) + "\n"  # no network: nothing flagged
