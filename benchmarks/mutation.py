@@ -53,7 +53,8 @@ def run_module(name: str) -> dict:
     started = time.monotonic()
     # "|| exit 1": mutmut counts only exit code 1 as failing tests, so a mutant that is not valid Python (pytest
     # exits 2: collection error) would count as a survivor
-    subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", FAST + tests + ' || exit 1"', "--no-progress",
+    runner = FAST + tests + ' || exit 1"'
+    subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", runner, "--no-progress",
                     "--disable-mutation-types", SKIPPED], cwd=ROOT, capture_output=True, text=True)
     with sqlite3.connect(cache) as db:
         rows = db.execute("select id, status from Mutant").fetchall()
