@@ -64,16 +64,16 @@ class RecorderNode(GraphNode):
         self.realtime = False
         self.finish_deadline = None
         self.status, self.reason = status.STARTING, ""
-        self.failed = False
 
     def writer_for(self, name, topic):
         def write(data: bytes) -> None:
-            if self.failed:
+            if self.bag.closed:  # finalised, or stopped by a write error: what still arrives is not recorded
                 return
+            stamp = codec.stamp_of(data)
             try:
-                self.bag.write(topic, data, time.time_ns(), codec.stamp_of(data))
+                self.bag.write(topic, data, time.time_ns(), stamp)
             except OSError as exc:  # a full disk, a folder gone, a read-only file system
-                self.write_failed(exc, codec.stamp_of(data))
+                self.write_failed(exc, stamp)
                 return
             if name == "diagnostics":
                 message = codec.decode(topics.type_name("diagnostics"), data)
@@ -89,7 +89,7 @@ class RecorderNode(GraphNode):
 
     def poll(self) -> None:
         self.gate.poll()
-        if self.expected is None or self.done or self.failed:
+        if self.expected is None or self.done:
             return
         counts = self.counts()
         if self.realtime:
@@ -116,10 +116,9 @@ class RecorderNode(GraphNode):
         import traceback
 
         traceback.print_exc(file=sys.stdout)  # the log keeps the detail; the terminal gets the line below
-        self.failed = True
         bag = self.bag.folder
         try:
-            self.bag.close(complete=False)
+            self.bag.close(complete=False)  # marks it closed even when it fails
         except OSError:
             pass  # the same disk: the file stays as it is, readable up to its last complete chunk
         print(f"error: recorder: cannot write the bag ({exc.strerror or exc}) at t = {stamp_ns / 1e9:.3f} s; the part "
@@ -138,14 +137,12 @@ class RecorderNode(GraphNode):
         self.exit_code = 0 if complete else 3
 
     def on_interrupt(self) -> None:
-        if self.failed:
-            return
         if not status.ended(self.status):  # stopped before the plant's end reached it (or before its first report)
             self.status = status.INTERRUPTED
         self.finalise(complete=False, note="recorder interrupted")
 
     def close(self) -> None:
-        if not self.bag.closed and not self.failed:
+        if not self.bag.closed:
             self.finalise(complete=False)
 
 

@@ -24,9 +24,7 @@ from pathlib import Path
 
 import yaml
 
-from pm5dof_graph.topics import DEFAULT_NAMESPACE
-
-NODE_NAMES = ("recorder", "plant", "fk", "controller", "trajectory")  # the graph's nodes (launch.NODES)
+from pm5dof_graph.topics import DEFAULT_NAMESPACE, GRAPH_NODES
 
 
 class ParamError(RuntimeError):
@@ -91,49 +89,46 @@ def parse_value(text: str):
     return text if value is None or isinstance(value, dict) else value
 
 
-def to_parameter_value(value, declared_type: int):
-    """An rcl_interfaces ParameterValue of the declared type, or ParamError saying what would be needed."""
-    from rcl_interfaces.msg import ParameterType, ParameterValue
+# ros2 param get's label of each parameter type, and what a value of that type is, in words
+_TYPES = {  # rcl_interfaces ParameterType: (label, wanted)
+    1: ("Boolean value is:", "true or false"), 2: ("Integer value is:", "an integer"),
+    3: ("Double value is:", "a number"), 4: ("String value is:", "a string"), 5: ("Byte values are:", "bytes"),
+    6: ("Boolean values are:", "a list of true/false"), 7: ("Integer values are:", "a list of integers"),
+    8: ("Double values are:", "a list of numbers [1.0, 2.0]"), 9: ("String values are:", "a list of strings [a, b]"),
+}
 
-    kinds = {ParameterType.PARAMETER_BOOL: ("bool_value", bool, "true or false"),
-             ParameterType.PARAMETER_INTEGER: ("integer_value", int, "an integer"),
-             ParameterType.PARAMETER_DOUBLE: ("double_value", float, "a number"),
-             ParameterType.PARAMETER_STRING: ("string_value", str, "a string"),
-             ParameterType.PARAMETER_DOUBLE_ARRAY: ("double_array_value", list, "a list of numbers [1.0, 2.0]"),
-             ParameterType.PARAMETER_STRING_ARRAY: ("string_array_value", list, "a list of strings [a, b]"),
-             ParameterType.PARAMETER_INTEGER_ARRAY: ("integer_array_value", list, "a list of integers"),
-             ParameterType.PARAMETER_BOOL_ARRAY: ("bool_array_value", list, "a list of true/false")}
-    if declared_type not in kinds:
-        raise ParamError(f"cannot set a parameter of type {declared_type}")
-    field, kind, wanted = kinds[declared_type]
-    if kind is float and isinstance(value, int) and not isinstance(value, bool):
+
+def to_parameter_value(value, declared_type: int):
+    """An rcl_interfaces ParameterValue of the declared type (rclpy's Parameter checks the type and fills the
+    field), the value first converted where nothing is lost (2 for a double is 2.0), or ParamError saying what
+    would be needed."""
+    from rclpy.parameter import Parameter
+
+    kind = Parameter.Type(declared_type)
+    if kind is Parameter.Type.DOUBLE and isinstance(value, int) and not isinstance(value, bool):
         value = float(value)
-    elif kind is str and isinstance(value, (int, float, bool)):
+    elif kind is Parameter.Type.STRING and isinstance(value, (int, float, bool)):
         value = str(value).lower() if isinstance(value, bool) else str(value)
-    elif declared_type == ParameterType.PARAMETER_DOUBLE_ARRAY and isinstance(value, list):
+    elif kind is Parameter.Type.DOUBLE_ARRAY and isinstance(value, list):
         value = [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
-    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
-        raise ParamError(f"Set parameter failed: expected {wanted}, got {value!r}")
-    return ParameterValue(type=declared_type, **{field: value})
+    if declared_type not in _TYPES:
+        raise ParamError(f"cannot set a parameter of type {declared_type}")
+    items = value if isinstance(value, list) else [value]
+    if kind in (Parameter.Type.INTEGER, Parameter.Type.INTEGER_ARRAY) and any(isinstance(v, bool) for v in items):
+        raise ParamError(f"Set parameter failed: expected {_TYPES[declared_type][1]}, got {value!r}")
+    try:
+        return Parameter("value", kind, value).get_parameter_value()
+    except (ValueError, TypeError):
+        raise ParamError(f"Set parameter failed: expected {_TYPES[declared_type][1]}, got {value!r}") from None
 
 
 def format_value(value) -> str:
     """``ros2 param get``'s line for a ParameterValue."""
-    from rcl_interfaces.msg import ParameterType as T
+    from rclpy.parameter import parameter_value_to_python
 
-    labels = {T.PARAMETER_BOOL: ("Boolean value is:", "bool_value"),
-              T.PARAMETER_INTEGER: ("Integer value is:", "integer_value"),
-              T.PARAMETER_DOUBLE: ("Double value is:", "double_value"),
-              T.PARAMETER_STRING: ("String value is:", "string_value"),
-              T.PARAMETER_BYTE_ARRAY: ("Byte values are:", "byte_array_value"),
-              T.PARAMETER_BOOL_ARRAY: ("Boolean values are:", "bool_array_value"),
-              T.PARAMETER_INTEGER_ARRAY: ("Integer values are:", "integer_array_value"),
-              T.PARAMETER_DOUBLE_ARRAY: ("Double values are:", "double_array_value"),
-              T.PARAMETER_STRING_ARRAY: ("String values are:", "string_array_value")}
-    if value.type not in labels:
+    if value.type not in _TYPES:
         return "Parameter not set."
-    label, field = labels[value.type]
-    return f"{label} {getattr(value, field)}"
+    return f"{_TYPES[value.type][0]} {parameter_value_to_python(value)}"
 
 
 # ----------------------------------------------------------------------------- the services
@@ -164,9 +159,9 @@ class GraphParameters:
         """``/NS/node`` for ``node`` or ``/NS/node``; ParamError for a node the graph does not have."""
         namespace = self.address["namespace"].rstrip("/")
         full = node if node.startswith("/") else f"{namespace}/{node}"
-        if full not in {f"{namespace}/{name}" for name in NODE_NAMES}:
+        if full not in {f"{namespace}/{name}" for name in GRAPH_NODES}:
             raise ParamError(f"Node not found: {full}; the run's nodes are "
-                             f"{', '.join(f'{namespace}/{name}' for name in NODE_NAMES)}")
+                             f"{', '.join(f'{namespace}/{name}' for name in GRAPH_NODES)}")
         return full
 
     def call(self, node: str, service: str, request):
@@ -222,7 +217,7 @@ def run_command(args, graph: GraphParameters) -> int:
 
     if args.verb == "list":
         listed, problem = 0, None
-        for node in [args.node] if args.node else NODE_NAMES:
+        for node in [args.node] if args.node else GRAPH_NODES:
             try:
                 names = graph.names(node)
             except ParamError as exc:

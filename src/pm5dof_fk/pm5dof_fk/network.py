@@ -10,7 +10,6 @@ so the FK node imports no torch (training, with torch, is the package pm5dof_fk_
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -93,19 +92,11 @@ def network_cache_key(key: str, sources=None) -> str:
     """The compiled network's cache key: ``key`` (the weights, the bounds, the mirror flag) and the generator's
     source (this module and symmetry.py, which write its expression, and pm5dof_plant.compiled, which writes the
     C), so an edited generator never loads an old library. ``sources``: files to hash instead (a test's copy)."""
-    import hashlib
-
-    import casadi as ca
-
     from pm5dof_plant import compiled
 
     from . import symmetry
 
-    digest = hashlib.sha256(key.encode())
-    for path in sources or (__file__, symmetry.__file__, compiled.__file__):
-        digest.update(Path(path).read_bytes())
-    digest.update(ca.__version__.encode())
-    return digest.hexdigest()[:24]
+    return compiled.generated_code_key(sources or (__file__, symmetry.__file__, compiled.__file__), key)[:24]
 
 
 class NumpyNetwork:

@@ -35,18 +35,17 @@ def graph_shortfall(node: Node, publishers: dict[str, int] | None = None,
         resolved = node.resolve_topic_name(topic)
         return node.count_publishers(resolved) if kind == "publishers" else node.count_subscribers(resolved)
 
-    def by(topic, table):  # the nodes that should be there, by the graph's table
+    def behind(topic, kind):  # the nodes that should be there, by the graph's tables
         name = topic.rsplit("/", 1)[-1]
-        nodes = table.get(name, ())
-        nodes = (nodes,) if isinstance(nodes, str) else nodes
+        if kind == "publishers":
+            nodes = (PUBLISHED_BY[name],) if name in PUBLISHED_BY else ()
+        else:
+            nodes = (*SUBSCRIBED_BY[name], "recorder") if name in SUBSCRIBED_BY else ()
         return f": the {' or '.join(nodes)} node" if nodes else ""
 
-    short = [f"{node.resolve_topic_name(t)} (publishers {count(t, 'publishers')}/{n}{by(t, PUBLISHED_BY)})"
-             for t, n in (publishers or {}).items() if count(t, "publishers") < n]
-    short += [f"{node.resolve_topic_name(t)} (subscribers {count(t, 'subscribers')}/{n}"
-              f"{by(t, {**{k: (*v, 'recorder') for k, v in SUBSCRIBED_BY.items()}})})"
-              for t, n in (subscribers or {}).items() if count(t, "subscribers") < n]
-    return short
+    return [f"{node.resolve_topic_name(t)} ({kind} {count(t, kind)}/{n}{behind(t, kind)})"
+            for kind, required in (("publishers", publishers), ("subscribers", subscribers))
+            for t, n in (required or {}).items() if count(t, kind) < n]
 
 
 class StartGate:

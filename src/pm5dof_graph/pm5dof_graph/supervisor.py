@@ -14,6 +14,8 @@ import sys
 import time
 from pathlib import Path
 
+from .topics import GRAPH_NODES
+
 
 def background_priority() -> None:
     """The recorder and the trajectory are off the lockstep loop's critical path (plant -> fk -> controller ->
@@ -118,10 +120,7 @@ class Supervisor:
     def tail(self, name: str, lines: int = 8, width: int = 240) -> str:
         """The last lines of a node's log, each cut to ``width`` characters (its command and parameter lines are
         long; the whole log is in the file)."""
-        try:
-            last = self.logs[name].read_text(errors="replace").splitlines()[-lines:]
-        except OSError:
-            return ""
+        last = self.read_log(name).splitlines()[-lines:]
         return "\n".join(line if len(line) <= width else line[:width] + " [...]" for line in last)
 
     def read_log(self, name: str) -> str:
@@ -142,8 +141,7 @@ class Supervisor:
         waited = time.monotonic() - self.began
         if waited < self.start_timeout + START_GRACE:
             return None
-        names = ("recorder", "plant", "fk", "controller", "trajectory")
-        silent = [name for name in names
+        silent = [name for name in GRAPH_NODES
                   if not any(f"\n{name}: ready" in text for text in logs.values())] or list(self.logs)
         detail = "; ".join(f"{name}: {self.tail(name if name in self.logs else 'graph', 3)!r}"
                            for name in silent if name in self.logs or "graph" in self.logs)

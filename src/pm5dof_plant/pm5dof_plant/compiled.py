@@ -55,16 +55,24 @@ def _compiler() -> list[str] | None:
     return None
 
 
-def source_hash(sources=None) -> str:
-    """The cache key of the model library: the generator's source (the symbolic model, the parameters it reads
-    and this module, which writes the C), the CasADi version and the compiler flags. ``sources``: the files to
-    hash instead of the generator's own (a test's edited copy)."""
+def generated_code_key(sources, *inputs: str) -> str:
+    """The cache key of generated code: its generator's source files, its ``inputs`` (what else it is built
+    from), the CasADi version and the compiler flags (the model library's and the network's caches)."""
     digest = hashlib.sha256()
-    for path in sources or (symbolic.__file__, parameters.__file__, __file__):
+    for text in inputs:
+        digest.update(text.encode())
+    for path in sources:
         digest.update(Path(path).read_bytes())
     digest.update(ca.__version__.encode())
     digest.update(" ".join(_CFLAGS).encode())
-    return digest.hexdigest()[:16]
+    return digest.hexdigest()
+
+
+def source_hash(sources=None) -> str:
+    """The cache key of the model library: the generator's source (the symbolic model, the parameters it reads
+    and this module, which writes the C). ``sources``: the files to hash instead of the generator's own (a
+    test's edited copy)."""
+    return generated_code_key(sources or (symbolic.__file__, parameters.__file__, __file__))[:16]
 
 
 def library_path() -> Path:
