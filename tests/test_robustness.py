@@ -114,10 +114,12 @@ class FakeController:
 
     def on_leg_state(self, data: bytes) -> None:
         message = codec.decode(topics.type_name("leg_state"), data)
-        force = self.answer(message["sample"], message)
-        if force is not None:
+        answer = self.answer(message["sample"], message)  # None, a force, or [(sample, force), ...]
+        if answer is None:
+            return
+        for sample, force in answer if isinstance(answer, list) else [(message["sample"], answer)]:
             self.publisher.publish(codec.encode(topics.type_name("command"), dict(
-                header=message["header"], sample=message["sample"], force=force, controller="test")))
+                header=message["header"], sample=sample, force=force, controller="test")))
 
     def spin_until(self, process: subprocess.Popen, timeout: float = 60.0) -> None:
         deadline = time.monotonic() + timeout
@@ -347,27 +349,31 @@ def test_a_test_that_times_out_stops_its_launcher_by_sigterm_and_kills_only_afte
 
 
 def test_the_realtime_plant_counts_late_and_missing_commands_exactly():
-    """A stand-in controller answers chosen samples after their tick (late) and skips others, at 50 Hz so that the
+    """A stand-in controller answers chosen samples after their tick (late) and skips others, at 20 Hz so that the
     other answers are surely in time: the plant counts exactly those, holds the newest command over a missed
-    deadline, and applies a late command at the next tick when nothing newer came."""
+    deadline, and applies a late command at the next tick when nothing newer came. A late sample is answered when
+    the next sample's state arrives, which the plant publishes only once the late sample's tick has passed: late by
+    construction, not by a sleep that a loaded machine can stretch past the next tick as well."""
     holding = Mechanism().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
     late, skipped = {10, 30}, {11, 20, 31}
+    samples = 40
 
     def answer(k, _message):
-        if k in skipped:
-            return None
+        command = holding + 0.001 * k  # each sample's command told apart by its force
+        earlier = [(k - 1, holding + 0.001 * (k - 1))] if k - 1 in late else []
         if k in late:
-            time.sleep(0.03)  # 1.5 sample periods: past this sample's tick, before the next one
-        return holding + 0.001 * k  # each sample's command told apart by its force
+            return None  # answered with the next sample's state: after this sample's tick
+        return earlier + ([] if k in skipped else [(k, command)])
 
-    code, out, err, fake = drive_plant(answer, "mode:=realtime", "integrator.sample_period:=0.02", duration=1.0)
+    code, out, err, fake = drive_plant(answer, "mode:=realtime", "integrator.sample_period:=0.05",
+                                       duration=samples * 0.05)
     assert code == 0, out + err
     final = fake.diagnostics[-1]
     assert final["status"] == status.FINISHED and final["mode"] == "realtime"
     assert (final["late_commands"], final["missing_commands"]) == (len(late), len(late) + len(skipped)), final
     applied = {m["sample"]: m["force"] for m in fake.inputs}
-    assert sorted(applied) == list(range(50))
-    for k in range(1, 50):
+    assert sorted(applied) == list(range(samples))
+    for k in range(1, samples):
         source = k - 1 if k in late | skipped else k  # a missed deadline holds the newest command
         assert np.allclose(applied[k], holding + 0.001 * source, rtol=0, atol=1e-12), (k, applied[k] - holding)
     assert np.allclose(applied[11], holding + 0.001 * 10)  # the late command of sample 10, at the next tick
