@@ -16,6 +16,7 @@ from pm5dof_fk import make_estimator
 from pm5dof_fk.estimators import estimator_options, load_fk_settings
 from pm5dof_graph.params import load_values
 from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, load_mechanism, load_plant
+from pm5dof_plant.parameters import FRICTION, LIMITS, MECHANISM, FrictionParameters, mechanism_from_values
 from pm5dof_plant.scenario import SCENARIO, Scenario, run_files
 from pm5dof_trajectory import SinusoidalSignal
 from pm5dof_trajectory.signals import SIGNAL, signal_from_values
@@ -83,22 +84,29 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
                       switches: Sequence[tuple[float, str]] | None = None) -> SimulationResult:
     """A scenario of config/scenarios/ under one controller: the same params files a run of the graph reads
     (``pm5dof_plant.scenario.run_files``, then ``params_files``), each node's part as that node sees it; the
-    arguments replace what the files say, as scripts/run.sh's options do."""
+    arguments replace what the files say, as scripts/run.sh's options do.
+
+    The plant, the controller and the estimator each take the mechanism (and the controller its friction model)
+    as their own node sees them, so a params file for one node alone (``/**/controller``: a model mismatch) acts
+    on that part only, as in the graph. ``mechanism`` replaces all three."""
     files = run_files(scenario_name, params_files)
     scenario = Scenario.from_values(load_values(SCENARIO, files))
-    mechanism = mechanism or Mechanism(*load_mechanism(files))
+    plant_mechanism = mechanism or Mechanism(*load_mechanism(files))
+    model = mechanism or Mechanism(*mechanism_from_values(load_values(MECHANISM + LIMITS, files, node="controller")))
+    fk_mechanism = mechanism or Mechanism(*mechanism_from_values(load_values(MECHANISM + LIMITS, files, node="fk")))
     friction, disturbance_parameters, integrator = load_plant(files)
+    modelled_friction = FrictionParameters.from_values(load_values(FRICTION, files, node="controller"))
     control = load_control(files)
     fk = load_fk_settings(files)
     signal = signal_from_values(load_values(SIGNAL, files, node="trajectory"))
     if omega is not None:
         signal = signal.with_omega(omega)
-    plant = Plant(mechanism, integrator, friction if scenario.friction else None, scenario.initial_pose,
+    plant = Plant(plant_mechanism, integrator, friction if scenario.friction else None, scenario.initial_pose,
                   substeps=substeps)
-    compensated = friction if (scenario.friction and control.friction_compensation) else None
-    law = make_law(controller or control.controller, mechanism, control.kp, control.kv, compensated)
+    compensated = modelled_friction if (scenario.friction and control.friction_compensation) else None
+    law = make_law(controller or control.controller, model, control.kp, control.kv, compensated)
     switches = control.switches if switches is None else tuple(switches)
-    switched = [(time, make_law(name, mechanism, control.kp, control.kv, compensated)) for time, name in switches]
+    switched = [(time, make_law(name, model, control.kp, control.kv, compensated)) for time, name in switches]
     disturbance = None
     if scenario.disturbance:
         disturbance = CuttingDisturbance(disturbance_parameters.amplitude,
@@ -106,6 +114,6 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
     estimator = None
     if law.needs_estimate or any(other.needs_estimate for _, other in switched):
         settings = {**fk, "method": fk_method or fk["method"]}
-        estimator = make_estimator(settings["method"], mechanism,
+        estimator = make_estimator(settings["method"], fk_mechanism,
                                    **estimator_options(settings, initial_guess=scenario.initial_pose))
     return simulate(plant, signal, law, duration, disturbance, estimator, switched)

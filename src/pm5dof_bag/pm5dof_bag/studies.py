@@ -1,0 +1,222 @@
+"""The results of a study over many runs (``scripts/pm5dof-study``): its table of points, the statistics over seeds,
+the table ``pm5dof-analyze --study DIR`` prints, and its figures. Pure functions of the rows of ``points.csv``.
+
+A row is one point: its axes (controller, case, omega, seed, kp, kv, mismatch, fk: the values its run used), its
+status (``done`` or ``failed``), its metrics (``rms``, ``max``, ``settled_mean``, ... of the position error norm,
+``pm5dof_study.point.error_metrics``) and, when it failed, its error.
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+AXES = ("controller", "case", "omega", "seed", "kp", "kv", "mismatch", "fk")
+NUMERIC_AXES = {"omega": float, "seed": int, "kp": float, "kv": float}
+SUMMARISED = ("rms", "max", "settled_mean")  # the metrics whose spread over seeds the summary gives
+CONFIDENCE = 0.95
+
+
+def write_points(rows: list[dict], path: Path) -> Path:
+    metric_columns = sorted({key for row in rows for key in row.get("metrics", {})})
+    with open(path, "w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["id", "status", *AXES, *metric_columns, "error"])
+        for row in rows:
+            metrics = row.get("metrics", {})
+            writer.writerow([row["id"], row["status"], *(row[axis] for axis in AXES),
+                             *(_cell(metrics.get(column)) for column in metric_columns), row.get("error", "")])
+    return path
+
+
+def _cell(value):
+    if value is None:
+        return ""
+    return repr(value) if isinstance(value, float) else value
+
+
+def read_points(path: Path) -> list[dict]:
+    """The rows of a ``points.csv`` (axes and metrics converted back to numbers)."""
+    rows = []
+    with open(path, newline="") as handle:
+        for record in csv.DictReader(handle):
+            row = {"id": record.pop("id"), "status": record.pop("status"), "error": record.pop("error")}
+            for axis in AXES:
+                value = record.pop(axis)
+                row[axis] = NUMERIC_AXES[axis](float(value)) if axis in NUMERIC_AXES and value != "" else value
+            row["metrics"] = {key: float(value) if _is_number(value) else value
+                              for key, value in record.items() if value != ""}
+            rows.append(row)
+    return rows
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def spread(values) -> dict:
+    """Mean, sample standard deviation and the 95 % confidence interval of the mean (Student's t) of ``values``;
+    with one value the deviation and the interval are nan."""
+    from scipy import stats
+
+    values = np.asarray(values, dtype=float)
+    n = len(values)
+    mean = float(np.mean(values))
+    if n < 2:
+        return {"n": n, "mean": mean, "std": math.nan, "ci95": [math.nan, math.nan]}
+    std = float(np.std(values, ddof=1))
+    half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1) * std / math.sqrt(n))
+    return {"n": n, "mean": mean, "std": std, "ci95": [mean - half, mean + half]}
+
+
+def group_key(row: dict, varying: list[str]) -> tuple:
+    return tuple(row[axis] for axis in varying if axis != "seed")
+
+
+def summarise(rows: list[dict]) -> dict:
+    """Per group of points that differ only in their seed (per controller, case, omega, and mismatch or gains where
+    the study varies them): how many ran and failed, and the spread of each of SUMMARISED over the seeds."""
+    varying = [axis for axis in AXES if len({row[axis] for row in rows}) > 1]
+    by = [axis for axis in varying if axis != "seed"]
+    groups: dict[tuple, list[dict]] = {}
+    for row in rows:
+        groups.setdefault(group_key(row, varying), []).append(row)
+    summary = []
+    for key, members in groups.items():
+        done = [row for row in members if row["status"] == "done"]
+        entry = {**dict(zip(by, key, strict=True)), "points": len(members), "done": len(done),
+                 "failed": sum(row["status"] == "failed" for row in members)}
+        fixed = {axis: members[0][axis] for axis in AXES if axis not in by and axis != "seed"}
+        entry["fixed"] = fixed
+        for metric in SUMMARISED:
+            entry[metric] = spread([row["metrics"][metric] for row in done]) if done else None
+        summary.append(entry)
+    return {"by": by, "varying": varying, "points": len(rows), "done": sum(row["status"] == "done" for row in rows),
+            "failed": sum(row["status"] == "failed" for row in rows), "groups": summary}
+
+
+def format_table(summary: dict) -> str:
+    """The summary as a markdown table: a row per group, mean +- std and the 95 % interval of each metric."""
+    by = summary["by"]
+    header = [*by, "done", "failed", *(f"{metric} (m): mean ± std [95 % CI]" for metric in SUMMARISED)]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(by) + "---:|" * (len(header) - len(by))]
+    for group in summary["groups"]:
+        cells = [_axis_text(axis, group[axis]) for axis in by]
+        cells += [f"{group['done']}/{group['points']}", str(group["failed"])]
+        for metric in SUMMARISED:
+            s = group[metric]
+            cells.append("-" if s is None else f"{s['mean']:.3e}" if s["n"] < 2 else
+                         f"{s['mean']:.3e} ± {s['std']:.1e} [{s['ci95'][0]:.3e}, {s['ci95'][1]:.3e}]")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _axis_text(axis: str, value) -> str:
+    if axis == "omega":
+        return f"{value:.4g} (2π × {value / (2 * math.pi):.3g})"
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def study_text(folder: Path) -> str:
+    """What ``pm5dof-analyze --study DIR`` prints: the study's points, failures and its table."""
+    summary = json.loads((folder / "summary.json").read_text())
+    failed = [row for row in read_points(folder / "points.csv") if row["status"] != "done"]
+    lines = [f"study {summary.get('name', folder.name)}: {summary['points']} points, {summary['done']} done, "
+             f"{summary['failed']} failed "
+             f"({summary.get('layout', '?')} layout, {summary.get('duration', '?')} s each)"]
+    fixed = summary["groups"][0]["fixed"] if summary["groups"] else {}
+    if fixed:
+        lines.append("fixed: " + ", ".join(f"{axis} {_axis_text(axis, value)}" for axis, value in fixed.items()))
+    lines += ["", format_table(summary)]
+    for row in failed:
+        lines.append(f"failed {row['id']}: {row['error']}")
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- figures
+def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> list[Path]:
+    """The figures that the study's axes allow: error against omega with 95 % bands (omega varies), the error's
+    distribution per controller (seeds vary), and the sensitivity to mismatch (mismatch varies)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    done = [row for row in rows if row["status"] == "done"]
+    if not done:
+        return []
+    folder.mkdir(parents=True, exist_ok=True)
+    varying = [axis for axis in AXES if len({row[axis] for row in done}) > 1]
+    cases = sorted({row["case"] for row in done})
+    controllers = sorted({row["controller"] for row in done})
+    written = []
+    label = {"settled_mean": "mean position error after settling (m)", "rms": "RMS position error (m)"}[metric]
+
+    def groups(**fixed):
+        selected = [row for row in done if all(row[axis] == value for axis, value in fixed.items())]
+        return selected
+
+    if "omega" in varying:
+        figure, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4), squeeze=False)
+        for axis, case in zip(axes[0], cases, strict=True):
+            for controller in controllers:
+                omegas = sorted({row["omega"] for row in groups(case=case, controller=controller)})
+                stats = [spread([row["metrics"][metric] for row in groups(case=case, controller=controller,
+                                                                            omega=omega)]) for omega in omegas]
+                means = np.array([s["mean"] for s in stats])
+                axis.semilogy(omegas, means, "o-", label=controller)
+                low = np.array([s["ci95"][0] for s in stats])
+                high = np.array([s["ci95"][1] for s in stats])
+                if np.isfinite(low).all():
+                    axis.fill_between(omegas, np.maximum(low, means * 1e-3), high, alpha=0.25)
+            axis.set_title(f"{case}: mean over seeds, 95 % band")
+            axis.set_xlabel("omega (rad/s)")
+            axis.set_ylabel(label)
+            axis.legend()
+        figure.tight_layout()
+        written.append(folder / "error_vs_omega.png")
+        figure.savefig(written[-1], dpi=110)
+        plt.close(figure)
+    if "seed" in varying:
+        figure, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4), squeeze=False)
+        for axis, case in zip(axes[0], cases, strict=True):
+            data = [[row["metrics"]["rms"] for row in groups(case=case, controller=c)] for c in controllers]
+            axis.boxplot(data, tick_labels=controllers)
+            axis.set_yscale("log")
+            axis.set_title(f"{case}: RMS position error over seeds")
+            axis.set_ylabel("RMS position error (m)")
+        figure.tight_layout()
+        written.append(folder / "error_distributions.png")
+        figure.savefig(written[-1], dpi=110)
+        plt.close(figure)
+    if "mismatch" in varying:
+        mismatches = list(dict.fromkeys(row["mismatch"] for row in done))
+        figure, axes = plt.subplots(1, len(cases), figsize=(7 * len(cases), 4), squeeze=False)
+        width = 0.8 / len(controllers)
+        for axis, case in zip(axes[0], cases, strict=True):
+            for j, controller in enumerate(controllers):
+                stats = [spread([row["metrics"][metric] for row in groups(case=case, controller=controller,
+                                                                            mismatch=m)] or [math.nan])
+                         for m in mismatches]
+                means = np.array([s["mean"] for s in stats])
+                errors = np.array([[s["mean"] - s["ci95"][0], s["ci95"][1] - s["mean"]] for s in stats]).T
+                axis.bar(np.arange(len(mismatches)) + j * width, means, width,
+                         yerr=np.nan_to_num(errors), label=controller)
+            axis.set_xticks(np.arange(len(mismatches)) + width * (len(controllers) - 1) / 2, mismatches,
+                            rotation=20)
+            axis.set_yscale("log")
+            axis.set_title(f"{case}: model mismatch")
+            axis.set_ylabel(label)
+            axis.legend()
+        figure.tight_layout()
+        written.append(folder / "mismatch.png")
+        figure.savefig(written[-1], dpi=110)
+        plt.close(figure)
+    return written

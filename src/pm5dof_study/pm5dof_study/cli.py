@@ -1,0 +1,70 @@
+"""Studies beyond one run: a grid (or a list) of runs over controller, case, omega, seed, gains and model mismatch,
+run on Dask, with the spread of the errors over seeds.
+
+    scripts/pm5dof-study SPEC.yaml [--workers N] [--scheduler ADDRESS] [--out DIR] [--layout plain|graph]
+
+Each point runs as the plain closed loop (pm5dof_control.simulation: the graph's lockstep computation without
+messaging, bit-identical to it) or, with --layout graph, as the recorded node graph (its bag under
+DIR/points/<id>/run/). The spec's format: pm5dof_study.spec. Run the same command again after an interruption
+and only the points not done run. Results: DIR/points.csv, DIR/summary.json, the figures, and
+`scripts/pm5dof-analyze --study DIR`. Exit status: 0 all points done, 1 some failed, 2 a spec or option refused,
+130 interrupted.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from pm5dof_graph.params import ConfigError
+
+from .runner import run_study
+from .spec import LAYOUTS, SpecError, load_study
+
+
+def parse_args(argv):
+    parser = argparse.ArgumentParser(prog="scripts/pm5dof-study", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("spec", type=Path, help="the study's YAML spec (studies/*.yaml)")
+    parser.add_argument("--workers", type=int, help="LocalCluster worker processes (default: one per core)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="an existing Dask scheduler (tcp://host:8786) instead of a LocalCluster; DIR must be on "
+                             "a file system its workers share")
+    parser.add_argument("--out", type=Path, help="output folder (default results/studies/<spec name>)")
+    parser.add_argument("--layout", choices=LAYOUTS, help="plain (default) or graph: the recorded node graph")
+    parser.add_argument("--composed", action="store_true", help="graph layout: the five nodes in one process")
+    parser.add_argument("--quiet", action="store_true", help="no progress")
+    args = parser.parse_args(argv)
+    if args.workers is not None and args.workers < 1:
+        parser.error(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        parser.error("--workers is for the LocalCluster; with --scheduler the scheduler's workers run the points")
+    return args
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        study = load_study(args.spec, layout=args.layout)
+    except (SpecError, ConfigError) as exc:
+        print(f"error: {args.spec}: {exc}; nothing was run", file=sys.stderr)
+        return 2
+    out = args.out or Path("results") / "studies" / study.name
+    outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler, composed=args.composed,
+                        quiet=args.quiet)
+    for pid, error in outcome.failed.items():
+        print(f"failed {pid}: {error}", file=sys.stderr)
+    total = len(study.points)
+    done = outcome.skipped + outcome.done
+    print(f"study {study.name}: {done} of {total} points done ({outcome.done} now, {outcome.skipped} before), "
+          f"{len(outcome.failed)} failed, {outcome.seconds:.0f} s; results in {out} "
+          f"(scripts/pm5dof-analyze --study {out})", file=sys.stderr)
+    if outcome.interrupted:
+        print(f"interrupted: run the same command again to run the {total - done - len(outcome.failed)} points "
+              "not done", file=sys.stderr)
+        return 130
+    return 1 if outcome.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

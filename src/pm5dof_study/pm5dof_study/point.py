@@ -1,0 +1,129 @@
+"""One point of a study: its run (the plain closed loop or the recorded node graph) and its metrics.
+
+Each point keeps, under ``<study>/points/<id>/``: ``point.json`` (its choices and what they mean), ``params.yaml``
+(the params file its run reads after config/'s: the same for both layouts), ``metrics.json`` (written last, in one
+rename: a point is done when it is there) or ``error.txt`` (why it failed), and with the graph layout the run's
+folder ``run/`` (bag, logs, summary).
+"""
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from .spec import Point, Study, point_files
+
+METRICS = "metrics.json"
+ERROR = "error.txt"
+
+
+class PointError(RuntimeError):
+    """A point whose run failed: the reason, and where its output is."""
+
+
+def error_metrics(time_s: np.ndarray, error: np.ndarray, settle: float) -> dict:
+    """The tracking error of one run (truth - reference, (n, 5)): the position norm's RMS, max and mean over the
+    whole run, its mean and max from ``settle`` on (past the start-up transient, as Fig. 14 is read), and each
+    coordinate's RMS and max."""
+    from pm5dof_graph.topics import COORDINATES
+
+    norm = np.linalg.norm(error[:, :3], axis=1)
+    settled = norm[time_s >= settle - 1e-12]
+    metrics = {"rms": float(np.sqrt(np.mean(norm ** 2))), "max": float(np.max(norm)), "mean": float(np.mean(norm)),
+               "settled_mean": float(np.mean(settled)), "settled_max": float(np.max(settled)),
+               "samples": int(len(norm))}
+    for i, name in enumerate(COORDINATES):
+        metrics[f"{name}_rms"] = float(np.sqrt(np.mean(error[:, i] ** 2)))
+        metrics[f"{name}_max"] = float(np.max(np.abs(error[:, i])))
+        metrics[f"{name}_settled_mean"] = float(np.mean(error[time_s >= settle - 1e-12, i]))
+    return metrics
+
+
+def write_atomically(path: Path, text: str) -> None:
+    scratch = path.with_name(path.name + ".part")
+    scratch.write_text(text)
+    os.replace(scratch, path)
+
+
+def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str | None = None,
+              composed: bool = False) -> dict:
+    """Run ``point`` into ``folder`` and return its metrics (also in ``folder/metrics.json``); PointError when
+    its run fails (also in ``folder/error.txt``). Any earlier partial output of the point is replaced."""
+    folder = Path(folder)
+    layout = layout or study.layout
+    folder.mkdir(parents=True, exist_ok=True)
+    for stale in (METRICS, ERROR):
+        (folder / stale).unlink(missing_ok=True)
+    sections, used = point_files(study, point)
+    params = folder / "params.yaml"
+    params.write_text("# the point's choices and mismatch, after config/'s files (pm5dof-study)\n"
+                      + yaml.safe_dump(sections, sort_keys=False))
+    (folder / "point.json").write_text(json.dumps(
+        {"id": folder.name, **study.definition(point), "layout": layout, "study": study.name, "used": used},
+        indent=1) + "\n")
+    started = time.monotonic()
+    try:
+        if layout == "graph":
+            metrics = _graph(study, point, folder, params, composed)
+        else:
+            metrics = _plain(study, point, params)
+    except Exception as exc:  # the point fails; the study goes on (its error is kept and reported)
+        text = str(exc) if isinstance(exc, PointError) else f"{type(exc).__name__}: {exc}"
+        write_atomically(folder / ERROR, text + "\n")
+        if isinstance(exc, PointError):
+            raise
+        raise PointError(text) from exc
+    metrics.update(layout=layout, wall_seconds=time.monotonic() - started,
+                   worker=f"{socket.gethostname()}:{os.getpid()}")
+    write_atomically(folder / METRICS, json.dumps(metrics, indent=1) + "\n")
+    return metrics
+
+
+def _plain(study: Study, point: Point, params: Path) -> dict:
+    from pm5dof_control.simulation import simulate_scenario
+
+    result = simulate_scenario(point.case, duration=study.duration, params_files=[params])
+    metrics = error_metrics(result.time, result.position_error, study.settle)
+    if np.isfinite(result.estimate).all():
+        metrics["estimate_rms"] = float(np.sqrt(np.mean(np.linalg.norm((result.estimate - result.truth)[:, :3],
+                                                                       axis=1) ** 2)))
+    return metrics
+
+
+def _graph(study: Study, point: Point, folder: Path, params: Path, composed: bool) -> dict:
+    """The recorded node graph, through the launcher (which reserves a ROS domain of its own for the run)."""
+    from pm5dof_bag.metrics import aligned
+    from pm5dof_bag.reader import BagError, read_run
+
+    run = folder / "run"
+    if run.exists():  # a point interrupted mid-run: its partial run goes
+        import shutil
+
+        shutil.rmtree(run)
+    command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--scenario", point.case,
+               "--duration", repr(study.duration), "--params-file", str(params), "--out", str(run),
+               *(["--composed"] if composed else [])]
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        lines = [line for line in (result.stdout + result.stderr).splitlines() if line.strip()]
+        raise PointError(f"the run exited {result.returncode}: " + " | ".join(lines[-4:]) + f" (its folder: {run})")
+    try:
+        recorded = read_run(run / "bag")
+        samples, truth, reference = aligned(recorded, "truth", "q", "reference", "q")
+    except (BagError, KeyError) as exc:
+        raise PointError(f"its bag {run / 'bag'} is not readable: {exc}") from None
+    info = json.loads((run / "run.json").read_text())
+    period = info["parameters"]["plant"]["integrator.sample_period"]
+    metrics = error_metrics(samples * period, truth - reference, study.settle)
+    if recorded.has("estimate"):
+        _, estimate, truth_at = aligned(recorded, "estimate", "q", "truth", "q")
+        metrics["estimate_rms"] = float(np.sqrt(np.mean(np.linalg.norm((estimate - truth_at)[:, :3], axis=1) ** 2)))
+    metrics["ros_domain_id"] = int(info["ros_domain_id"])
+    return metrics

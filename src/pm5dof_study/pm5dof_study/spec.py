@@ -1,0 +1,437 @@
+"""A study: a grid (or a list) of runs, each point one run, read from a YAML spec and checked before any run.
+
+    study:                        # how every point runs
+      name: monte_carlo           # default: the spec file's name
+      duration: 5.0               # simulated seconds per point
+      settle: 1.0                 # the settled error is taken from this time on (s)
+      layout: plain               # plain (the closed loop without ROS) | graph (the recorded node graph)
+    grid:                         # every combination of these axes; a single value fixes the axis
+      controller: [pd, feedforward, computed_torque]
+      case: [case1, case2]        # a scenario of config/scenarios/
+      seed: {from: 1, count: 50}  # the disturbance's seed (integers from..from+count-1)
+      frequency: [1.0, 2.0]       # the signal's omega / (2 pi) in Hz; or omega: [...] in rad/s
+      kp: [20000.0]               # the controller's gains (config/control.yaml's meaning)
+      kv: [400.0]
+      mismatch: [none, heavy_tool]
+      fk: [dnn]                   # the forward-kinematics estimator
+    points:                       # and/or single points, each a mapping of the same axes
+      - {controller: pd, case: case1}
+    defaults: {case: case2}       # values of the axes that the grid and the points leave out
+    mismatches:                   # what each mismatch name of the grid means: which node's parameters change
+      heavy_tool: {plant: {mechanism.m3: {scale: 1.2}}}       # the real tool 20 % heavier than modelled
+      com_shift: {plant: {mechanism.e3: {add: 0.0667}}}       # its CoM 2 cm higher (e3 is a fraction of H)
+      friction_unmodelled: {controller: {friction_compensation: false}}
+
+A mismatch gives a node (``plant``: the real machine differs from the model; ``controller``: the controller's
+model differs from the machine; ``fk``) parameter values as ``{scale: x}``, ``{add: x}`` of the value that node
+has, or a value. It becomes a params file for that node alone (``/**/<node>``), which the graph's nodes and the
+plain loop (``pm5dof_control.simulation``) read alike. ``none`` is always defined: no change.
+
+Every key, value and range is checked by ``load_study`` before anything runs; a problem raises SpecError naming
+the spec's key (``grid.seed``, ``mismatches.heavy_tool.plant.mechanism.m3``).
+"""
+from __future__ import annotations
+
+import difflib
+import hashlib
+import itertools
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from pm5dof_graph.params import ConfigError, Param, resolve
+
+AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "fk")
+STUDY_KEYS = {"name", "description", "duration", "settle", "layout"}
+TOP_KEYS = {"study", "defaults", "grid", "points", "mismatches"}
+LAYOUTS = ("plain", "graph")
+MISMATCH_NODES = ("plant", "controller", "fk")
+NO_MISMATCH = "none"
+
+
+class SpecError(ValueError):
+    """A study spec that cannot run: what is wrong, under which key."""
+
+
+@dataclass(frozen=True)
+class Point:
+    """One run of a study: the choices that differ from the configuration's defaults (None: config/'s)."""
+
+    controller: str | None = None
+    case: str = "case2"
+    omega: float | None = None
+    seed: int | None = None
+    kp: float | None = None
+    kv: float | None = None
+    mismatch: str = NO_MISMATCH
+    fk: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {axis: getattr(self, axis) for axis in POINT_AXES}
+
+
+POINT_AXES = ("controller", "case", "omega", "seed", "kp", "kv", "mismatch", "fk")
+
+
+@dataclass
+class Study:
+    name: str
+    path: Path | None
+    duration: float
+    settle: float
+    layout: str
+    points: list[Point]
+    mismatches: dict[str, dict[str, dict[str, Any]]]  # name -> node -> parameter -> change
+    description: str = ""
+    varying: tuple[str, ...] = field(default=())       # the axes that take more than one value
+
+    def point_id(self, point: Point) -> str:
+        """A folder name: the varying axes' values, readable, and a hash of everything the point's run depends
+        on (so the same id is always the same run, and a changed spec never reuses another run's result)."""
+        words = []
+        for axis in self.varying:
+            value = getattr(point, axis)
+            words.append(f"{axis}{value:g}" if isinstance(value, float) else
+                         f"{axis}{value}" if axis == "seed" else str(value))
+        definition = self.definition(point)
+        digest = hashlib.sha256(json.dumps(definition, sort_keys=True).encode()).hexdigest()[:8]
+        return "_".join([*words, digest]).replace("/", "-")
+
+    def definition(self, point: Point) -> dict[str, Any]:
+        """What a point's run depends on: its choices, the mismatch's meaning, the duration."""
+        return {**point.as_dict(), "mismatch_changes": self.mismatches[point.mismatch], "duration": self.duration}
+
+
+# ----------------------------------------------------------------------------- checks of single values
+def _controllers() -> tuple[str, ...]:
+    from pm5dof_control.laws import CONTROLLERS
+
+    return CONTROLLERS
+
+
+def _methods() -> tuple[str, ...]:
+    from pm5dof_fk.estimators import METHODS
+
+    return METHODS
+
+
+def _gain(name: str) -> Param:
+    from pm5dof_control.laws import CONTROL
+
+    return next(param for param in CONTROL if param.name == name)
+
+
+def _number(value, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise SpecError(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def check_value(axis: str, value, where: str):
+    """``value`` of ``axis`` converted and checked, or SpecError naming ``where``."""
+    if axis == "controller":
+        if value not in _controllers():
+            raise SpecError(f"{where}: {value!r} is not a controller; the controllers are {', '.join(_controllers())}")
+        return value
+    if axis == "case":
+        from pm5dof_plant.scenario import scenario_names
+
+        if value not in scenario_names():
+            raise SpecError(f"{where}: {value!r} is not a scenario of config/scenarios/; the scenarios are "
+                            f"{', '.join(scenario_names())}")
+        return value
+    if axis == "fk":
+        if value not in _methods():
+            raise SpecError(f"{where}: {value!r} is not an estimator; the estimators are {', '.join(_methods())}")
+        return value
+    if axis in ("omega", "frequency"):
+        number = _number(value, where)
+        if number < 0:
+            raise SpecError(f"{where}: must be >= 0, got {value!r}")
+        return number
+    if axis == "seed":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise SpecError(f"{where}: a seed is an integer >= 0, got {value!r}")
+        return value
+    if axis in ("kp", "kv"):
+        try:
+            return _gain(axis).check(_number(value, where), where)
+        except ConfigError as exc:
+            raise SpecError(str(exc)) from None
+    if axis == "mismatch":
+        if not isinstance(value, str):
+            raise SpecError(f"{where}: a mismatch is named by a string, got {value!r}")
+        return value
+    raise SpecError(f"{where}: unknown axis")
+
+
+def _unknown(keys, known, where: str) -> None:
+    for key in keys:
+        if key not in known:
+            close = difflib.get_close_matches(str(key), sorted(known), n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else ""
+            raise SpecError(f"{where}{key}: unknown key{hint} (known: {', '.join(sorted(known))})")
+
+
+def _axis_values(axis: str, raw, where: str) -> list:
+    """The values of one grid axis: a list, a single value, or (seeds) ``{from: a, count: n}``."""
+    if isinstance(raw, dict):
+        if axis != "seed":
+            raise SpecError(f"{where}: a mapping is only for seeds ({{from: 1, count: 50}}); give a list")
+        _unknown(raw, {"from", "count"}, f"{where}.")
+        start, count = raw.get("from", 1), raw.get("count")
+        if isinstance(count, bool) or not isinstance(count, int) or count < 0:
+            raise SpecError(f"{where}.count: expected an integer >= 0, got {count!r}")
+        check_value("seed", start, f"{where}.from")
+        raw = list(range(start, start + count))
+    values = raw if isinstance(raw, list) else [raw]
+    checked = [check_value(axis, value, f"{where}[{i}]" if isinstance(raw, list) else where)
+               for i, value in enumerate(values)]
+    if not checked:
+        raise SpecError(f"{where}: no values: the grid is empty")
+    if len(set(map(repr, checked))) != len(checked):
+        raise SpecError(f"{where}: a value is listed twice: {values}")
+    return checked
+
+
+# ----------------------------------------------------------------------------- mismatches
+def _parameter_tables() -> dict:
+    from pm5dof_bringup.launch import parameter_tables
+
+    return parameter_tables()
+
+
+def check_mismatches(raw, where: str = "mismatches") -> dict[str, dict[str, dict[str, Any]]]:
+    """The spec's mismatches, their nodes and parameter names checked (the values are checked per scenario,
+    ``mismatch_sections``)."""
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise SpecError(f"{where}: expected a mapping of names to changes, got {raw!r}")
+    tables = _parameter_tables()
+    mismatches: dict[str, dict[str, dict[str, Any]]] = {NO_MISMATCH: {}}
+    for name, nodes in raw.items():
+        here = f"{where}.{name}"
+        if name == NO_MISMATCH:
+            if nodes:
+                raise SpecError(f"{here}: 'none' is the matched run and cannot change anything")
+            continue
+        if not isinstance(nodes, dict) or not nodes:
+            raise SpecError(f"{here}: expected a mapping of nodes ({', '.join(MISMATCH_NODES)}) to changes")
+        _unknown(nodes, set(MISMATCH_NODES), f"{here}.")
+        mismatches[name] = {}
+        for node, changes in nodes.items():
+            if not isinstance(changes, dict) or not changes:
+                raise SpecError(f"{here}.{node}: expected a mapping of parameters to changes")
+            declared = {param.name: param for param in tables[node]}
+            for parameter, change in changes.items():
+                key = f"{here}.{node}.{parameter}"
+                if parameter not in declared:
+                    close = difflib.get_close_matches(parameter, sorted(declared), n=1)
+                    hint = f"; did you mean '{close[0]}'?" if close else ""
+                    raise SpecError(f"{key}: the {node} node has no parameter '{parameter}'{hint}")
+                if isinstance(change, dict):
+                    _unknown(change, {"scale", "add"}, f"{key}.")
+                    if len(change) != 1:
+                        raise SpecError(f"{key}: give one of scale or add, got {change}")
+                    (operation, amount), = change.items()
+                    _number(amount, f"{key}.{operation}")
+                    if declared[parameter].kind is not float:
+                        raise SpecError(f"{key}: scale and add are for numbers; '{parameter}' is "
+                                        f"{getattr(declared[parameter].kind, '__name__', declared[parameter].kind)}")
+            mismatches[name][node] = dict(changes)
+    return mismatches
+
+
+def mismatch_sections(changes: dict[str, dict[str, Any]], files, where: str) -> dict:
+    """The params-file sections of a mismatch: for each node, its parameters' new values, computed from the
+    values that node has in ``files`` and checked by the parameters' own rules (SpecError naming ``where``)."""
+    tables = _parameter_tables()
+    sections = {}
+    for node, node_changes in changes.items():
+        declared = {param.name: param for param in tables[node]}
+        seen = resolve(files, node)
+        values = {}
+        for parameter, change in node_changes.items():
+            key = f"{where}.{node}.{parameter}"
+            if isinstance(change, dict):
+                (operation, amount), = change.items()
+                if parameter not in seen:
+                    raise SpecError(f"{key}: no params file gives {node} a value of '{parameter}' to {operation}")
+                value = seen[parameter] * amount if operation == "scale" else seen[parameter] + amount
+            else:
+                value = change
+            if declared[parameter].kind is float and isinstance(value, int) and not isinstance(value, bool):
+                value = float(value)
+            try:
+                values[parameter] = declared[parameter].check(value, key)
+            except ConfigError as exc:
+                raise SpecError(str(exc)) from None
+        sections[f"/**/{node}"] = {"ros__parameters": _nest(values)}
+    return sections
+
+
+def _nest(flat: dict[str, Any]) -> dict:
+    nested: dict = {}
+    for name, value in flat.items():
+        *parents, last = name.split(".")
+        target = nested
+        for parent in parents:
+            target = target.setdefault(parent, {})
+        target[last] = value
+    return nested
+
+
+# ----------------------------------------------------------------------------- the spec
+def _point_from(values: dict, where: str) -> Point:
+    values = dict(values)
+    if "frequency" in values:
+        if "omega" in values:
+            raise SpecError(f"{where}: give omega or frequency, not both")
+        values["omega"] = 2 * math.pi * values.pop("frequency")
+    return Point(**values)
+
+
+def _axes_mapping(raw, where: str) -> dict:
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise SpecError(f"{where}: expected a mapping of axes ({', '.join(AXES)}) to values")
+    _unknown(raw, set(AXES), f"{where}.")
+    if "omega" in raw and "frequency" in raw:
+        raise SpecError(f"{where}: give omega or frequency, not both")
+    return raw
+
+
+def load_study(path: str | os.PathLike | None = None, text: str | None = None, layout: str | None = None) -> Study:
+    """The study of a spec file (or its ``text``), every point checked; ``layout`` replaces the spec's."""
+    source = Path(path) if path is not None else None
+    try:
+        raw = yaml.safe_load(text if text is not None else source.read_text())
+    except OSError as exc:
+        raise SpecError(f"{path}: cannot read the spec ({exc.strerror})") from None
+    except yaml.YAMLError as exc:
+        raise SpecError(f"{path or 'spec'}: not YAML ({exc})") from None
+    if not isinstance(raw, dict):
+        raise SpecError(f"{path or 'spec'}: expected a mapping with {', '.join(sorted(TOP_KEYS))}")
+    _unknown(raw, TOP_KEYS, "")
+    settings = raw.get("study") or {}
+    if not isinstance(settings, dict):
+        raise SpecError("study: expected a mapping")
+    _unknown(settings, STUDY_KEYS, "study.")
+    duration = _number(settings.get("duration", 5.0), "study.duration")
+    if not 0 < duration <= 3600:
+        raise SpecError(f"study.duration: must be in (0, 3600] s, got {duration:g}")
+    settle = _number(settings.get("settle", 1.0), "study.settle")
+    if not 0 <= settle < duration:
+        raise SpecError(f"study.settle: must be in [0, duration) = [0, {duration:g}) s, got {settle:g}")
+    layout = layout or settings.get("layout", "plain")
+    if layout not in LAYOUTS:
+        raise SpecError(f"study.layout: {layout!r} is not one of {', '.join(LAYOUTS)}")
+    mismatches = check_mismatches(raw.get("mismatches"))
+
+    defaults = {axis: check_value(axis, value, f"defaults.{axis}")
+                for axis, value in _axes_mapping(raw.get("defaults"), "defaults").items()}
+    grid = _axes_mapping(raw.get("grid"), "grid")
+    axes = {axis: _axis_values(axis, values, f"grid.{axis}") for axis, values in grid.items()}
+    listed = raw.get("points")
+    if listed is not None and not isinstance(listed, list):
+        raise SpecError("points: expected a list of mappings")
+    if not axes and not listed:
+        raise SpecError("grid: the study has no points: give grid axes or a list of points")
+    points: list[Point] = []
+    sources: list[str] = []  # where each point came from, for the messages
+    if axes:
+        names = list(axes)
+        base = {axis: value for axis, value in defaults.items()
+                if axis not in names and not ({axis, *names} >= {"omega", "frequency"})}
+        for combination in itertools.product(*(axes[name] for name in names)):
+            points.append(_point_from({**base, **dict(zip(names, combination, strict=True))}, "grid"))
+            sources.append("grid")
+    for i, entry in enumerate(listed or []):
+        where = f"points[{i}]"
+        entry = _axes_mapping(entry, where) if isinstance(entry, dict) else None
+        if not entry:
+            raise SpecError(f"{where}: expected a mapping of axes ({', '.join(AXES)}) to values")
+        checked = {axis: check_value(axis, value, f"{where}.{axis}") for axis, value in entry.items()}
+        base = {axis: value for axis, value in defaults.items()
+                if axis not in checked and not ({axis, *checked} >= {"omega", "frequency"})}
+        points.append(_point_from({**base, **checked}, where))
+        sources.append(where)
+    for point, origin in zip(points, sources, strict=True):
+        if point.mismatch not in mismatches:
+            where = f"{origin}.mismatch" if origin != "grid" or "mismatch" in grid else "defaults.mismatch"
+            raise SpecError(f"{where}: {point.mismatch!r} is not defined under mismatches "
+                            f"(defined: {', '.join(mismatches)})")
+    keys = [json.dumps(point.as_dict(), sort_keys=True) for point in points]
+    if len(set(keys)) != len(keys):
+        twice = next(key for key in keys if keys.count(key) > 1)
+        raise SpecError(f"points: the same point twice: {twice}")
+    varying = tuple(axis for axis in POINT_AXES if len({getattr(point, axis) for point in points}) > 1)
+    name = settings.get("name") or (source.stem if source else "study")
+    study = Study(name=str(name), path=source, duration=duration, settle=settle, layout=layout, points=points,
+                  mismatches=mismatches, description=str(settings.get("description", "")), varying=varying)
+    for point in points:  # every mismatch's values in every scenario it meets, before any run
+        point_files(study, point)
+    return study
+
+
+def point_sections(study: Study, point: Point, files) -> dict:
+    """The params-file sections of a point's choices: what scripts/run.sh's options would write, and the
+    mismatch's nodes."""
+    choices: dict[str, dict] = {"/**/controller": {}, "/**/plant": {}, "/**/trajectory": {}, "/**/fk": {}}
+    if point.controller is not None:
+        choices["/**/controller"]["controller"] = point.controller
+    if point.kp is not None:
+        choices["/**/controller"]["kp"] = point.kp
+    if point.kv is not None:
+        choices["/**/controller"]["kv"] = point.kv
+    if point.seed is not None:
+        choices["/**/plant"]["disturbance"] = {"seed": point.seed}
+    if point.omega is not None:
+        choices["/**/trajectory"]["signal"] = {"omega": point.omega}
+    if point.fk is not None:
+        choices["/**/fk"]["method"] = point.fk
+    sections = {section: {"ros__parameters": values} for section, values in choices.items() if values}
+    mismatch = mismatch_sections(study.mismatches[point.mismatch], files, f"mismatches.{point.mismatch}")
+    for section, values in mismatch.items():
+        merged = sections.setdefault(section, {"ros__parameters": {}})["ros__parameters"]
+        _merge(merged, values["ros__parameters"])
+    return sections
+
+
+def _merge(target: dict, extra: dict) -> None:
+    for key, value in extra.items():
+        if isinstance(value, dict) and isinstance(target.get(key), dict):
+            _merge(target[key], value)
+        else:
+            target[key] = value
+
+
+def point_files(study: Study, point: Point) -> tuple[dict, dict]:
+    """The point's params-file sections, checked against the nodes' declared parameters as a run's files are,
+    and the axes' values its run will use (``None`` of a point resolved to config/'s value)."""
+    import tempfile
+
+    from pm5dof_graph.params import check_files
+    from pm5dof_plant.scenario import run_files
+
+    files = run_files(point.case)
+    sections = point_sections(study, point, files)
+    with tempfile.TemporaryDirectory() as folder:
+        extra = Path(folder) / "point.yaml"
+        extra.write_text(yaml.safe_dump(sections, sort_keys=False))
+        try:
+            effective = check_files([*files, extra], _parameter_tables())
+        except ConfigError as exc:
+            raise SpecError(f"point {point.as_dict()}: {str(exc).replace(str(extra), 'its params')}") from None
+    control = effective["controller"]
+    used = {"controller": control["controller"], "case": point.case,
+            "omega": effective["trajectory"]["signal.omega"], "seed": effective["plant"]["disturbance.seed"],
+            "kp": control["kp"], "kv": control["kv"], "mismatch": point.mismatch, "fk": effective["fk"]["method"]}
+    return sections, used

@@ -1,0 +1,24 @@
+from setuptools import find_packages, setup
+
+package_name = "pm5dof_study"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="pm5dof maintainers",
+    maintainer_email="maintainers@pm5dof.org",
+    description="Studies over many runs (Monte Carlo, sweeps, model mismatch) on Dask",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "pm5dof-study = pm5dof_study.cli:main",
+        ],
+    },
+)
