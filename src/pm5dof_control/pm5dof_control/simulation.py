@@ -6,6 +6,7 @@ graph, the tests and the benchmarks.
 """
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from typing import Sequence
@@ -17,6 +18,7 @@ from pm5dof_fk.estimators import estimator_options, load_fk_settings
 from pm5dof_graph.params import load_values
 from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, load_mechanism, load_plant
 from pm5dof_plant.parameters import FRICTION, LIMITS, MECHANISM, FrictionParameters, mechanism_from_values
+from pm5dof_plant.plant import Guard, PlantStopped
 from pm5dof_plant.scenario import SCENARIO, Scenario, run_files
 from pm5dof_trajectory import SinusoidalSignal
 from pm5dof_trajectory.signals import SIGNAL, signal_from_values
@@ -33,6 +35,7 @@ class SimulationResult:
     estimate: np.ndarray      # (n, 5) q^(t_k) (nan when the law needs none)
     force: np.ndarray         # (n, 5) F_k applied over [t_k, t_k+1)
     disturbance: np.ndarray   # (n, 5) N_k
+    rejected: int = 0         # commands the plant refused (not finite or above the force limit), the last held
 
     @property
     def position_error(self) -> np.ndarray:
@@ -41,12 +44,14 @@ class SimulationResult:
 
 def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: float,
              disturbance: CuttingDisturbance | None = None, estimator=None,
-             switches: Sequence[tuple[float, ControlLaw]] = ()) -> SimulationResult:
+             switches: Sequence[tuple[float, ControlLaw]] = (), force_limit: float = math.inf) -> SimulationResult:
     """Run ``duration`` seconds (``round(duration / T)`` samples) of the closed loop from the plant's state.
 
     ``switches``: (time, law) pairs, each law computing from sample round(time / T) on (``laws.LawSchedule``, as
     the controller node). With an ``estimator`` every sample is estimated, as the FK node does, whichever law
-    runs (so a Newton estimator's warm start is the graph's)."""
+    runs (so a Newton estimator's warm start is the graph's). The plant node's rules hold (``Guard``): a command
+    above ``force_limit`` or not finite is refused and the last accepted one held; an end stop or a state that is
+    not finite raises PlantStopped with the reason."""
     count = int(round(duration / plant.sample_period))
     by_name = {switched.name: switched for _, switched in switches}
     schedule = LawSchedule([(time, switched.name) for time, switched in switches], plant.sample_period)
@@ -54,10 +59,11 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
     arrays = {name: np.full((count, 5), np.nan) for name in
               ("reference", "truth", "truth_rate", "estimate", "force", "disturbance")}
     times = np.empty(count)
+    guard = Guard(plant, force_limit)
+    lengths, rates = mechanism.leg_state(plant.q, plant.qd)
     for i in range(count):
         t = plant.time
         q_d, qd_d, qdd_d = signal.evaluate(t)
-        lengths, rates = mechanism.leg_state(plant.q, plant.qd)
         sample = Sample(q_d, qd_d, qdd_d, lengths, rates)
         due = schedule.due(i)
         law = by_name[due] if due is not None else law
@@ -65,7 +71,7 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
             sample.q_hat = estimator.solve(lengths)
             sample.qd_hat = estimator.velocity(sample.q_hat, rates)
             arrays["estimate"][i] = sample.q_hat
-        force = law.compute(sample)
+        force, _ = guard.accept(law.compute(sample))
         noise = disturbance.sample(plant.k) if disturbance is not None else np.zeros(5)
         times[i] = t
         arrays["reference"][i] = q_d
@@ -74,7 +80,11 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
         arrays["force"][i] = force
         arrays["disturbance"][i] = noise
         plant.step(force, noise)
-    return SimulationResult(time=times, **arrays)
+        lengths, rates = mechanism.leg_state(plant.q, plant.qd)
+        problem = guard.state_problem(lengths)
+        if problem:
+            raise PlantStopped(problem)
+    return SimulationResult(time=times, **arrays, rejected=guard.rejected)
 
 
 def simulate_scenario(scenario_name: str, controller: str | None = None, duration: float = 10.0,
@@ -116,4 +126,4 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
         settings = {**fk, "method": fk_method or fk["method"]}
         estimator = make_estimator(settings["method"], fk_mechanism,
                                    **estimator_options(settings, initial_guess=scenario.initial_pose))
-    return simulate(plant, signal, law, duration, disturbance, estimator, switched)
+    return simulate(plant, signal, law, duration, disturbance, estimator, switched, integrator.force_limit)

@@ -32,7 +32,7 @@ from .parameters import (
     IntegratorParameters,
     mechanism_from_values,
 )
-from .plant import Plant
+from .plant import Guard, Plant
 from .scenario import SCENARIO, Scenario
 
 PARAMETERS = SHARED + PLANT_ONLY + SCENARIO + (
@@ -69,8 +69,7 @@ class PlantNode(GraphNode):
                            self.scenario.initial_pose)
         self.disturbance = CuttingDisturbance(disturbance.amplitude if self.scenario.disturbance else np.zeros(5),
                                               disturbance.seed)
-        self.force_limit = integrator.force_limit
-        self.l_total, self.leg_min = parameters.l_total, limits.leg_length_min
+        self.guard = Guard(self.plant, integrator.force_limit)  # the refused commands and the end stops
         self.mode = p["mode"]
         self.samples = int(round(p["duration"] / integrator.sample_period))
         self.period_ns = int(round(integrator.sample_period * 1e9))
@@ -97,7 +96,6 @@ class PlantNode(GraphNode):
         self.linger = 0.5  # seconds to keep serving after the end, so the latched diagnostics get out
         self.started = False
         self.waiting_since = 0.0
-        self.last_command = None          # the last accepted force (held when one is refused or missing)
         self.latest = None                # realtime: (sample, force) of the newest command received
         self.counts = dict(late=0, missing=0, rejected=0)
         self.status, self.reason = status.STARTING, ""
@@ -128,28 +126,14 @@ class PlantNode(GraphNode):
             rejected_commands=self.counts["rejected"], status=self.status, reason=self.reason)))
 
     # ------------------------------------------------------------------ one step
-    def safe_force(self) -> np.ndarray:
-        """What the plant holds instead of a refused command: the last accepted one, else the holding forces."""
-        return self.last_command if self.last_command is not None else self.mechanism.holding_forces(self.plant.q)
-
     def accept(self, force: np.ndarray) -> tuple[np.ndarray, bool]:
-        if np.all(np.isfinite(force)) and np.max(np.abs(force)) <= self.force_limit:
-            self.last_command = force
-            return force, False
-        self.counts["rejected"] += 1
-        if self.counts["rejected"] == 1 or self.counts["rejected"] % 1000 == 0:
-            self.get_logger().warning(f"sample {self.plant.k}: refused command {force} (not finite or above the "
-                                      f"force limit {self.force_limit:g} N); holding {self.safe_force()}")
-        return self.safe_force(), True
-
-    def check_state(self) -> str | None:
-        """None while the state is finite and every leg within its stroke, else why the run must stop."""
-        lengths = self.current[0]
-        if not (np.all(np.isfinite(self.plant.q)) and np.all(np.isfinite(self.plant.qd))):
-            return f"integration blew up before t = {self.plant.time:.3f} s (state not finite)"
-        if np.all(lengths <= self.l_total) and np.all(lengths >= self.leg_min):
-            return None
-        return f"end stop at t = {self.plant.time:.3f} s: {self.mechanism.stroke_violation(lengths)}"
+        applied, rejected = self.guard.accept(force)
+        if rejected:
+            self.counts["rejected"] += 1
+            if self.counts["rejected"] == 1 or self.counts["rejected"] % 1000 == 0:
+                self.get_logger().warning(f"sample {self.plant.k}: refused command {force} (not finite or above "
+                                          f"the force limit {self.guard.force_limit:g} N); holding {applied}")
+        return applied, rejected
 
     def advance(self, force: np.ndarray, rejected: bool) -> None:
         """Integrate sample k with ``force`` held, publish sample k+1's measurement and k's plant input."""
@@ -158,7 +142,7 @@ class PlantNode(GraphNode):
         friction = self.current[3]
         self.plant.step(force, noise)
         self.current = self.plant.measure()
-        problem = self.check_state()
+        problem = self.guard.state_problem(self.current[0])
         last = self.plant.k >= self.samples
         if not last and not problem:
             self.publish_measurement()
@@ -246,7 +230,7 @@ class PlantNode(GraphNode):
             if self.latest is None or self.latest[0] != self.plant.k:
                 self.counts["missing"] += 1  # no command for this sample by its deadline
             if self.latest is None:
-                force, rejected = self.safe_force(), False
+                force, rejected = self.guard.safe_force(), False
             else:
                 force, rejected = self.accept(self.latest[1])
             self.advance(force, rejected)

@@ -76,3 +76,42 @@ class Plant:
                 q, qd = self._step(q, qd, force, disturbance, self._p, self._fp, self._h)
             self.q, self.qd = q, qd
         self.k += 1
+
+
+class PlantStopped(RuntimeError):
+    """The run ends: the plant's state left what the mechanism allows (``Guard.state_problem``)."""
+
+
+class Guard:
+    """The plant's rules on its commands and its state, the plant node's and the plain loop's alike: a command
+    that is not finite or above ``force_limit`` is refused and the last accepted one held (the holding forces at
+    the current pose before any was accepted); a state that is not finite or a leg out of its stroke ends the run."""
+
+    def __init__(self, plant: Plant, force_limit: float):
+        self.plant = plant
+        self.force_limit = force_limit
+        self.last_command: np.ndarray | None = None
+        self.rejected = 0
+        limits, parameters = plant.mechanism.limits, plant.mechanism.parameters
+        self.l_total, self.leg_min = parameters.l_total, limits.leg_length_min
+
+    def safe_force(self) -> np.ndarray:
+        """What the plant holds instead of a refused command: the last accepted one, else the holding forces."""
+        return self.last_command if self.last_command is not None else self.plant.mechanism.holding_forces(self.plant.q)
+
+    def accept(self, force: np.ndarray) -> tuple[np.ndarray, bool]:
+        """(the force to apply, whether ``force`` was refused)."""
+        if np.all(np.isfinite(force)) and np.max(np.abs(force)) <= self.force_limit:
+            self.last_command = force
+            return force, False
+        self.rejected += 1
+        return self.safe_force(), True
+
+    def state_problem(self, lengths: np.ndarray) -> str | None:
+        """None while the state is finite and every leg (``lengths``, at the state) within its stroke, else why
+        the run must stop."""
+        if not (np.all(np.isfinite(self.plant.q)) and np.all(np.isfinite(self.plant.qd))):
+            return f"integration blew up before t = {self.plant.time:.3f} s (state not finite)"
+        if np.all(lengths <= self.l_total) and np.all(lengths >= self.leg_min):
+            return None
+        return f"end stop at t = {self.plant.time:.3f} s: {self.plant.mechanism.stroke_violation(lengths)}"
