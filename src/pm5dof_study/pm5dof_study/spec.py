@@ -3,7 +3,7 @@
     study:                        # how every point runs
       name: monte_carlo           # default: the spec file's name
       duration: 5.0               # simulated seconds per point
-      settle: 1.0                 # the settled error is taken from this time on (s)
+      settle: 1.0                 # the settled error from this time on (s; default 1 s, at most duration / 2)
       layout: plain               # plain (the closed loop without ROS) | graph (the recorded node graph)
     grid:                         # every combination of these axes; a single value fixes the axis
       controller: [pd, feedforward, computed_torque]
@@ -159,15 +159,21 @@ def check_value(axis: str, value, where: str):
             raise SpecError(f"{where}: a seed is an integer >= 0, got {value!r}")
         return value
     if axis in ("kp", "kv"):
-        try:
-            return _gain(axis).check(_number(value, where), where)
-        except ConfigError as exc:
-            raise SpecError(str(exc)) from None
+        return _checked(_gain(axis), _number(value, where), where)
     if axis == "mismatch":
         if not isinstance(value, str):
             raise SpecError(f"{where}: a mismatch is named by a string, got {value!r}")
         return value
     raise SpecError(f"{where}: unknown axis")
+
+
+def _checked(param: Param, value, where: str):
+    """``param.check(value)``, its error as a SpecError naming the spec's key ``where``."""
+    try:
+        return param.check(value)
+    except ConfigError as exc:
+        text = str(exc)
+        raise SpecError(f"{where}: {text.removeprefix(param.name + ': ')}") from None
 
 
 def _unknown(keys, known, where: str) -> None:
@@ -268,10 +274,7 @@ def mismatch_sections(changes: dict[str, dict[str, Any]], files, where: str) -> 
                 value = change
             if declared[parameter].kind is float and isinstance(value, int) and not isinstance(value, bool):
                 value = float(value)
-            try:
-                values[parameter] = declared[parameter].check(value, key)
-            except ConfigError as exc:
-                raise SpecError(str(exc)) from None
+            values[parameter] = _checked(declared[parameter], value, key)
         sections[f"/**/{node}"] = {"ros__parameters": _nest(values)}
     return sections
 
@@ -327,7 +330,7 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
     duration = _number(settings.get("duration", 5.0), "study.duration")
     if not 0 < duration <= 3600:
         raise SpecError(f"study.duration: must be in (0, 3600] s, got {duration:g}")
-    settle = _number(settings.get("settle", 1.0), "study.settle")
+    settle = _number(settings.get("settle", min(1.0, duration / 2)), "study.settle")
     if not 0 <= settle < duration:
         raise SpecError(f"study.settle: must be in [0, duration) = [0, {duration:g}) s, got {settle:g}")
     layout = layout or settings.get("layout", "plain")

@@ -1,0 +1,324 @@
+"""Studies over many runs (issue 23): specs refused before any run, model mismatch acting on one node only and as
+the model predicts, the statistics over seeds, and studies on a real Dask LocalCluster that are interrupted, lose a
+worker, fail a point, and resume."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from pm5dof_bag import studies
+from pm5dof_control.simulation import simulate_scenario
+from pm5dof_plant import Mechanism
+from pm5dof_study.point import error_metrics
+from pm5dof_study.spec import SpecError, load_study, point_files
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = """
+study: {duration: 0.2, settle: 0.1}
+grid:
+  controller: [pd, computed_torque]
+  seed: {from: 3, count: 3}
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "spec.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def study_command(*arguments, **kwargs):
+    return subprocess.run([sys.executable, "-m", "pm5dof_study.cli", *map(str, arguments)], capture_output=True,
+                          text=True, timeout=600, **kwargs)
+
+
+# ----------------------------------------------------------------------------- the spec
+def test_a_grid_expands_to_every_combination_with_stable_distinct_ids():
+    study = load_study(text=SMALL + "  frequency: [1.0, 1.5]\ndefaults: {case: case1, kp: 15000.0}\n")
+    assert len(study.points) == 2 * 3 * 2
+    assert {p.omega for p in study.points} == {2 * math.pi, 3 * math.pi}
+    assert {(p.case, p.kp) for p in study.points} == {("case1", 15000.0)}  # the defaults
+    assert study.varying == ("controller", "omega", "seed")
+    ids = [study.point_id(p) for p in study.points]
+    assert len(set(ids)) == len(ids)
+    again = load_study(text=SMALL + "  frequency: [1.0, 1.5]\ndefaults: {case: case1, kp: 15000.0}\n")
+    assert ids == [again.point_id(p) for p in again.points]
+    longer = load_study(text=SMALL.replace("0.2,", "0.3,") + "  frequency: [1.0, 1.5]\n"
+                        "defaults: {case: case1, kp: 15000.0}\n")
+    assert not set(ids) & {longer.point_id(p) for p in longer.points}  # another duration is another run
+    listed = load_study(text="points:\n  - {controller: pd, seed: 2}\n  - {controller: feedforward, omega: 3.0}\n")
+    assert [(p.controller, p.seed, p.omega) for p in listed.points] == [("pd", 2, None), ("feedforward", None, 3.0)]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("grid: {controler: [pd]}", "grid.controler: unknown key; did you mean 'controller'?"),
+    ("study: {duraton: 1.0}\ngrid: {seed: [1]}", "study.duraton: unknown key; did you mean 'duration'?"),
+    ("grdi: {seed: [1]}", "grdi: unknown key; did you mean 'grid'?"),
+    ("grid: {seed: []}", "grid.seed: no values: the grid is empty"),
+    ("grid: {}", "grid: the study has no points"),
+    ("study: {duration: 1.0}", "grid: the study has no points"),
+    ("grid: {seed: {from: 1, count: 0}}", "grid.seed: no values: the grid is empty"),
+    ("grid: {kp: [20000.0, -5.0]}", "grid.kp[1]: must be > 0, got -5.0"),
+    ("grid: {seed: [1, -2]}", "grid.seed[1]: a seed is an integer >= 0, got -2"),
+    ("grid: {case: [case3]}", "grid.case[0]: 'case3' is not a scenario of config/scenarios/"),
+    ("grid: {controller: [pid]}", "grid.controller[0]: 'pid' is not a controller"),
+    ("grid: {omega: [6.0], frequency: [1.0]}", "grid: give omega or frequency, not both"),
+    ("grid: {seed: [1, 1]}", "grid.seed: a value is listed twice"),
+    ("study: {duration: 1.0, settle: 2.0}\ngrid: {seed: [1]}", "study.settle: must be in [0, duration)"),
+    ("grid: {mismatch: [heavy]}", "grid.mismatch: 'heavy' is not defined under mismatches"),
+    ("grid: {mismatch: [heavy]}\nmismatches: {heavy: {plnt: {mechanism.m3: {scale: 1.2}}}}",
+     "mismatches.heavy.plnt: unknown key; did you mean 'plant'?"),
+    ("grid: {mismatch: [heavy]}\nmismatches: {heavy: {plant: {mechanism.m4: {scale: 1.2}}}}",
+     "mismatches.heavy.plant.mechanism.m4: the plant node has no parameter 'mechanism.m4'; did you mean "
+     "'mechanism.m3'?"),
+    ("grid: {mismatch: [heavy]}\nmismatches: {heavy: {plant: {mechanism.m3: {times: 1.2}}}}",
+     "mismatches.heavy.plant.mechanism.m3.times: unknown key"),
+    ("grid: {mismatch: [light]}\nmismatches: {light: {plant: {mechanism.m3: {scale: -1.0}}}}",
+     "mismatches.light.plant.mechanism.m3: must be > 0"),
+    ("grid: {mismatch: [odd]}\nmismatches: {odd: {controller: {friction_compensation: {scale: 2.0}}}}",
+     "mismatches.odd.controller.friction_compensation: scale and add are for numbers"),
+])
+def test_a_spec_that_cannot_run_is_refused_naming_the_key(text, message):
+    with pytest.raises(SpecError) as error:
+        load_study(text=text)
+    assert message in str(error.value)
+
+
+def test_the_command_refuses_a_bad_spec_before_any_run_and_writes_nothing(tmp_path):
+    spec = write(tmp_path, "grid: {seed: [1]}\nmismatches: {heavy: {plant: {mechanism.m3: {scale: 0.0}}}}\n"
+                           "points: [{mismatch: heavy}]\n")
+    result = study_command(spec, "--out", tmp_path / "out")
+    assert result.returncode == 2
+    assert "mismatches.heavy.plant.mechanism.m3: must be > 0" in result.stderr and "nothing was run" in result.stderr
+    assert not (tmp_path / "out").exists()
+
+
+# ----------------------------------------------------------------------------- model mismatch
+def mismatch_files(tmp_path: Path, text: str, case: str) -> Path:
+    study = load_study(text=text)
+    (point,) = [p for p in study.points if p.case == case]
+    sections, _ = point_files(study, point)
+    return write(tmp_path, yaml.safe_dump(sections), "point.yaml")
+
+
+def test_a_zero_mismatch_reproduces_the_matched_run_bit_for_bit(tmp_path):
+    """The same values given to the plant, the controller and the estimator as their own (scale 1, add 0) change
+    nothing: the parts read their model from their own node's view without a difference."""
+    params = mismatch_files(tmp_path, """
+points: [{case: case2, mismatch: zero}]
+mismatches:
+  zero:
+    plant: {mechanism.m3: {scale: 1.0}, mechanism.e3: {add: 0.0}}
+    controller: {mechanism.m3: {scale: 1.0}, friction.coulomb: {scale: 1.0}}
+    fk: {mechanism.R1: {scale: 1.0}}
+""", "case2")
+    for controller in ("feedforward", "computed_torque"):
+        matched = simulate_scenario("case2", controller, duration=0.3, fk_method="newton")
+        zero = simulate_scenario("case2", controller, duration=0.3, fk_method="newton", params_files=[params])
+        for field in ("truth", "force", "estimate", "disturbance"):
+            assert np.array_equal(getattr(matched, field), getattr(zero, field), equal_nan=True), (controller, field)
+
+
+def steady_error(tmp_path, side: str, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """Computed torque at rest on the positioning target with one side's m3 scaled: the measured steady error
+    q - q_d, and the model's prediction -(Kp M^(q))^-1 (G(q) - G^(q)) (at rest eq. 33 leaves Kp M^ e = G - G^)."""
+    params = mismatch_files(tmp_path, f"""
+points: [{{case: validation_positioning, controller: computed_torque, fk: newton, mismatch: m}}]
+mismatches: {{m: {{{side}: {{mechanism.m3: {{scale: {scale}}}}}}}}}
+""", "validation_positioning")
+    result = simulate_scenario("validation_positioning", duration=3.0, params_files=[params])
+    nominal = Mechanism()
+    changed = Mechanism(dataclasses.replace(nominal.parameters, m3=nominal.parameters.m3 * scale), nominal.limits)
+    plant, model = (changed, nominal) if side == "plant" else (nominal, changed)
+    q = result.truth[-1]
+    predicted = -np.linalg.solve(20000.0 * model.mass_matrix(q), plant.gravity(q) - model.gravity(q))
+    return result.truth[-1] - result.reference[-1], predicted
+
+
+def test_a_heavier_plant_makes_computed_torque_sag_under_gravity_as_the_model_predicts(tmp_path):
+    errors = {}
+    for scale in (1.1, 1.2):
+        error, predicted = steady_error(tmp_path, "plant", scale)
+        assert error[2] < -1e-5  # the tool sags below the reference
+        assert np.allclose(error, predicted, rtol=1e-5, atol=1e-12), (error, predicted)
+        errors[scale] = error[2]
+    assert errors[1.2] < errors[1.1]  # more mismatch, more sag
+
+
+def test_a_controller_that_thinks_the_tool_heavier_lifts_it_above_the_reference(tmp_path):
+    """The same change on the controller's side only: it overcompensates gravity (the opposite sign), which it
+    could not if the mismatch reached the plant too or not the controller."""
+    error, predicted = steady_error(tmp_path, "controller", 1.2)
+    assert error[2] > 1e-5
+    assert np.allclose(error, predicted, rtol=1e-5, atol=1e-12), (error, predicted)
+
+
+# ----------------------------------------------------------------------------- statistics
+def test_the_summary_gives_each_groups_mean_deviation_and_t_interval_over_seeds():
+    rows = []
+    values = {"pd": [1.0, 2.0, 4.0], "computed_torque": [0.1, 0.3]}
+    for controller, rms in values.items():
+        for seed, value in enumerate(rms):
+            rows.append({"id": f"{controller}{seed}", "status": "done", "controller": controller, "case": "case2",
+                         "omega": 6.0, "seed": seed, "kp": 1.0, "kv": 1.0, "mismatch": "none", "fk": "dnn",
+                         "metrics": {"rms": value, "max": 2 * value, "settled_mean": value / 2}})
+    rows.append({**rows[0], "id": "failed", "seed": 9, "status": "failed", "metrics": {}, "error": "end stop"})
+    summary = studies.summarise(rows)
+    assert summary["by"] == ["controller"] and (summary["points"], summary["done"], summary["failed"]) == (6, 5, 1)
+    pd, ct = summary["groups"]
+    assert (pd["controller"], pd["points"], pd["done"], pd["failed"]) == ("pd", 4, 3, 1)
+    assert pd["rms"]["mean"] == pytest.approx(7 / 3)
+    assert pd["rms"]["std"] == pytest.approx(np.std([1, 2, 4], ddof=1))
+    half = 4.302652729911275 * np.std([1, 2, 4], ddof=1) / math.sqrt(3)  # t(0.975, 2 degrees of freedom)
+    assert pd["rms"]["ci95"] == pytest.approx([7 / 3 - half, 7 / 3 + half])
+    assert ct["max"]["mean"] == pytest.approx(0.4) and ct["settled_mean"]["n"] == 2
+    table = studies.format_table(summary)
+    assert "| pd | 3/4 | 1 | 2.333e+00 ± 1.5e+00 [" in table
+
+
+def test_the_error_metrics_are_those_of_the_position_norm_and_its_settled_part():
+    t = np.arange(5) * 0.5
+    error = np.zeros((5, 5))
+    error[:, 0] = [3.0, 0.0, 0.0, 0.0, 3.0]
+    error[:, 1] = [4.0, 1.0, 0.0, 2.0, 4.0]
+    metrics = error_metrics(t, error, settle=1.0)
+    norms = np.array([5.0, 1.0, 0.0, 2.0, 5.0])
+    assert metrics["rms"] == pytest.approx(np.sqrt(np.mean(norms ** 2))) and metrics["max"] == 5.0
+    assert metrics["settled_mean"] == pytest.approx(7 / 3) and metrics["settled_max"] == 5.0
+    assert metrics["y_settled_mean"] == pytest.approx(2.0) and metrics["x_rms"] == pytest.approx(np.sqrt(18 / 5))
+
+
+# ----------------------------------------------------------------------------- studies on Dask
+def read_csv(out: Path) -> list[dict]:
+    return studies.read_points(out / "points.csv")
+
+
+def test_a_study_runs_on_a_local_cluster_and_its_points_are_the_plain_loops_runs(tmp_path):
+    spec = write(tmp_path, SMALL)
+    result = study_command(spec, "--out", tmp_path / "out", "--workers", "2", "--quiet")
+    assert result.returncode == 0, result.stderr
+    rows = read_csv(tmp_path / "out")
+    assert len(rows) == 6 and {row["status"] for row in rows} == {"done"}
+    assert {row["seed"] for row in rows} == {3, 4, 5} and {row["kp"] for row in rows} == {20000.0}
+    workers = {row["metrics"]["worker"] for row in rows}
+    assert len(workers) == 2  # two worker processes shared the points
+    row = next(row for row in rows if row["controller"] == "computed_torque" and row["seed"] == 4)
+    alone = simulate_scenario("case2", "computed_torque", duration=0.2, seed=4)
+    expected = error_metrics(alone.time, alone.position_error, 0.1)
+    assert row["metrics"]["rms"] == expected["rms"] and row["metrics"]["settled_mean"] == expected["settled_mean"]
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["by"] == ["controller"] and [g["done"] for g in summary["groups"]] == [3, 3]
+    pd_rms = [r["metrics"]["rms"] for r in rows if r["controller"] == "pd"]
+    assert summary["groups"][0]["rms"]["mean"] == pytest.approx(np.mean(pd_rms), rel=1e-12)
+    assert (tmp_path / "out" / "error_distributions.png").stat().st_size > 10_000
+    printed = subprocess.run([sys.executable, "-m", "pm5dof_bag.analyze", "--study", tmp_path / "out"],
+                             capture_output=True, text=True, timeout=60)
+    assert printed.returncode == 0 and "study spec: 6 points, 6 done, 0 failed" in printed.stdout
+    assert f"| pd | 3/3 | 0 | {summary['groups'][0]['rms']['mean']:.3e} ± " in printed.stdout
+
+
+def test_a_failed_point_is_reported_and_the_others_run(tmp_path):
+    """A plant 400 times heavier (a 6 t tool) falls onto its end stop under either law: those points fail with
+    the plant's reason, the rest of the study runs."""
+    spec = write(tmp_path, """
+study: {duration: 1.0}
+grid: {controller: [pd, computed_torque], mismatch: [none, anvil]}
+mismatches: {anvil: {plant: {mechanism.m3: {scale: 400.0}}}}
+""")
+    result = study_command(spec, "--out", tmp_path / "out", "--workers", "2", "--quiet")
+    rows = {(r["controller"], r["mismatch"]): r for r in read_csv(tmp_path / "out")}
+    failed = sorted(key for key, row in rows.items() if row["status"] == "failed")
+    assert result.returncode == 1 and failed == [("computed_torque", "anvil"), ("pd", "anvil")], result.stderr
+    for key in failed:
+        assert "end stop at t = " in rows[key]["error"] and "exceeds the screw length" in rows[key]["error"]
+        assert f"failed {rows[key]['id']}: PlantStopped: end stop at t = " in result.stderr
+    assert rows["pd", "none"]["status"] == rows["computed_torque", "none"]["status"] == "done"
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert (summary["done"], summary["failed"]) == (2, 2)
+
+
+def done_points(out: Path) -> dict[str, int]:
+    return {path.parent.name: path.stat().st_mtime_ns for path in (out / "points").glob("*/metrics.json")}
+
+
+def wait_for(condition, timeout: float = 120.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError("timed out")
+
+
+def test_an_interrupted_study_started_again_runs_only_the_missing_points(tmp_path):
+    spec = write(tmp_path, "study: {duration: 1.0}\ngrid: {controller: [pd], seed: {from: 1, count: 8}}\n")
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "pm5dof_study.cli", str(spec), "--out", str(out),
+                                "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for(lambda: len(done_points(out)) >= 2)
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    first = done_points(out)
+    assert 2 <= len(first) < 8 and "interrupted: run the same command again" in err
+    result = study_command(spec, "--out", out, "--workers", "2")
+    assert result.returncode == 0, result.stderr
+    assert f"{len(first)} done before, {8 - len(first)} to run" in result.stderr
+    after = done_points(out)
+    assert len(after) == 8 and all(after[pid] == stamp for pid, stamp in first.items())  # not run again
+    assert [row["status"] for row in read_csv(out)] == ["done"] * 8
+
+
+def test_a_killed_worker_loses_no_point(tmp_path):
+    """SIGKILL to the worker process that ran the first point: its nanny starts another and the scheduler gives
+    the dead worker's point to a live one; every point ends done."""
+    spec = write(tmp_path, "study: {duration: 1.0}\ngrid: {controller: [pd], seed: {from: 1, count: 8}}\n")
+    out = tmp_path / "out"
+    process = subprocess.Popen([sys.executable, "-m", "pm5dof_study.cli", str(spec), "--out", str(out),
+                                "--workers", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    first = wait_for(lambda: next(iter((out / "points").glob("*/metrics.json")), None) if out.exists() else None)
+    worker = json.loads(first.read_text())["worker"]
+    os.kill(int(worker.rsplit(":", 1)[1]), signal.SIGKILL)
+    before = set(done_points(out))
+    _, err = process.communicate(timeout=300)
+    assert process.returncode == 0, err
+    rows = read_csv(out)
+    assert len(before) < 8 and [row["status"] for row in rows] == ["done"] * 8
+    assert all(row["metrics"]["worker"] != worker for row in rows if row["id"] not in before)
+
+
+@pytest.mark.ros
+def test_a_graph_layout_point_records_its_bag_and_equals_the_plain_loops_point(tmp_path):
+    """Two points of the recorded graph at once, each in a ROS domain of its own, against the same points as the
+    plain loop: the same numbers (the plain loop is the graph's lockstep computation), with a mismatch on the
+    plant and one on the controller."""
+    spec = write(tmp_path, """
+study: {duration: 0.3, settle: 0.1}
+grid: {controller: [pd, computed_torque], fk: [newton], mismatch: [both]}
+mismatches:
+  both: {plant: {mechanism.m3: {scale: 1.2}}, controller: {friction_compensation: false}}
+""")
+    graph = study_command(spec, "--out", tmp_path / "graph", "--workers", "2", "--layout", "graph", "--composed",
+                          "--quiet")
+    plain = study_command(spec, "--out", tmp_path / "plain", "--workers", "2", "--quiet")
+    assert graph.returncode == 0 and plain.returncode == 0, graph.stderr + plain.stderr
+    graph_rows, plain_rows = read_csv(tmp_path / "graph"), read_csv(tmp_path / "plain")
+    for g, p in zip(graph_rows, plain_rows, strict=True):
+        assert g["id"] == p["id"] and g["metrics"]["layout"] == "graph" and p["metrics"]["layout"] == "plain"
+        for metric in ("rms", "max", "settled_mean", "z_settled_mean"):
+            assert g["metrics"][metric] == p["metrics"][metric], (g["id"], metric)
+        assert (tmp_path / "graph" / "points" / g["id"] / "run" / "bag" / "metadata.yaml").exists()
+    assert len({row["metrics"]["ros_domain_id"] for row in graph_rows}) == 2
