@@ -16,12 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from pm5dof_study.point import error_metrics
-from pm5dof_study.spec import SpecError, load_study, point_files
 
 from pm5dof_bag import studies
 from pm5dof_control.simulation import simulate_scenario
 from pm5dof_plant import Mechanism
+from pm5dof_study.point import error_metrics
+from pm5dof_study.spec import SpecError, load_study, point_files
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = """
