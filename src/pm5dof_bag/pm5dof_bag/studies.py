@@ -63,14 +63,14 @@ def _is_number(text: str) -> bool:
 
 def spread(values) -> dict:
     """Mean, sample standard deviation and the 95 % confidence interval of the mean (Student's t) of ``values``;
-    with one value the deviation and the interval are nan."""
+    with one value the deviation and the interval are None."""
     from scipy import stats
 
     values = np.asarray(values, dtype=float)
     n = len(values)
     mean = float(np.mean(values))
     if n < 2:
-        return {"n": n, "mean": mean, "std": math.nan, "ci95": [math.nan, math.nan]}
+        return {"n": n, "mean": mean, "std": None, "ci95": None}
     std = float(np.std(values, ddof=1))
     half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1) * std / math.sqrt(n))
     return {"n": n, "mean": mean, "std": std, "ci95": [mean - half, mean + half]}
@@ -172,8 +172,8 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
                                                                             omega=omega)]) for omega in omegas]
                 means = np.array([s["mean"] for s in stats])
                 axis.semilogy(omegas, means, "o-", label=controller)
-                low = np.array([s["ci95"][0] for s in stats])
-                high = np.array([s["ci95"][1] for s in stats])
+                low = np.array([s["ci95"][0] if s["ci95"] else np.nan for s in stats])
+                high = np.array([s["ci95"][1] if s["ci95"] else np.nan for s in stats])
                 if np.isfinite(low).all():
                     axis.fill_between(omegas, np.maximum(low, means * 1e-3), high, alpha=0.25)
             axis.set_title(f"{case}: mean over seeds, 95 % band")
@@ -206,7 +206,8 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
                                                                             mismatch=m)] or [math.nan])
                          for m in mismatches]
                 means = np.array([s["mean"] for s in stats])
-                errors = np.array([[s["mean"] - s["ci95"][0], s["ci95"][1] - s["mean"]] for s in stats]).T
+                errors = np.array([[s["mean"] - s["ci95"][0], s["ci95"][1] - s["mean"]] if s["ci95"] else [0, 0]
+                                   for s in stats]).T
                 axis.bar(np.arange(len(mismatches)) + j * width, means, width,
                          yerr=np.nan_to_num(errors), label=controller)
             axis.set_xticks(np.arange(len(mismatches)) + width * (len(controllers) - 1) / 2, mismatches,

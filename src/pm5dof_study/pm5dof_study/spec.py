@@ -5,7 +5,8 @@
       duration: 5.0               # simulated seconds per point
       settle: 1.0                 # the settled error from this time on (s; default 1 s, at most duration / 2)
       layout: plain               # plain (the closed loop without ROS) | graph (the recorded node graph)
-    grid:                         # every combination of these axes; a single value fixes the axis
+    grid:                         # every combination of these axes; a single value fixes the axis (a list of
+                                  # such mappings: the union of their grids)
       controller: [pd, feedforward, computed_torque]
       case: [case1, case2]        # a scenario of config/scenarios/
       seed: {from: 1, count: 50}  # the disturbance's seed (integers from..from+count-1)
@@ -96,6 +97,8 @@ class Study:
         words = []
         for axis in self.varying:
             value = getattr(point, axis)
+            if value is None:  # config/'s value
+                continue
             words.append(f"{axis}{value:g}" if isinstance(value, float) else
                          f"{axis}{value}" if axis == "seed" else str(value))
         definition = self.definition(point)
@@ -340,22 +343,29 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
 
     defaults = {axis: check_value(axis, value, f"defaults.{axis}")
                 for axis, value in _axes_mapping(raw.get("defaults"), "defaults").items()}
-    grid = _axes_mapping(raw.get("grid"), "grid")
-    axes = {axis: _axis_values(axis, values, f"grid.{axis}") for axis, values in grid.items()}
+    raw_grids = raw.get("grid")
+    many = isinstance(raw_grids, list)  # a list of grids: their union
+    grids = [(f"grid[{i}]" if many else "grid", _axes_mapping(mapping, f"grid[{i}]" if many else "grid"))
+             for i, mapping in enumerate(raw_grids if many else [raw_grids])]
     listed = raw.get("points")
     if listed is not None and not isinstance(listed, list):
         raise SpecError("points: expected a list of mappings")
-    if not axes and not listed:
+    if not any(grid for _, grid in grids) and not listed:
         raise SpecError("grid: the study has no points: give grid axes or a list of points")
     points: list[Point] = []
     sources: list[str] = []  # where each point came from, for the messages
-    if axes:
+    for where, grid in grids:
+        if not grid:
+            if many:
+                raise SpecError(f"{where}: an empty grid")
+            continue
+        axes = {axis: _axis_values(axis, values, f"{where}.{axis}") for axis, values in grid.items()}
         names = list(axes)
         base = {axis: value for axis, value in defaults.items()
                 if axis not in names and not ({axis, *names} >= {"omega", "frequency"})}
         for combination in itertools.product(*(axes[name] for name in names)):
-            points.append(_point_from({**base, **dict(zip(names, combination, strict=True))}, "grid"))
-            sources.append("grid")
+            points.append(_point_from({**base, **dict(zip(names, combination, strict=True))}, where))
+            sources.append(where if "mismatch" in grid else "defaults")
     for i, entry in enumerate(listed or []):
         where = f"points[{i}]"
         entry = _axes_mapping(entry, where) if isinstance(entry, dict) else None
@@ -368,7 +378,7 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
         sources.append(where)
     for point, origin in zip(points, sources, strict=True):
         if point.mismatch not in mismatches:
-            where = f"{origin}.mismatch" if origin != "grid" or "mismatch" in grid else "defaults.mismatch"
+            where = f"{origin}.mismatch"
             raise SpecError(f"{where}: {point.mismatch!r} is not defined under mismatches "
                             f"(defined: {', '.join(mismatches)})")
     keys = [json.dumps(point.as_dict(), sort_keys=True) for point in points]
