@@ -185,6 +185,10 @@ def test_the_summary_gives_each_groups_mean_deviation_and_t_interval_over_seeds(
     assert ct["max"]["mean"] == pytest.approx(0.4) and ct["settled_mean"]["n"] == 2
     table = studies.format_table(summary)
     assert "| pd | 3/4 | 1 | 2.333e+00 ± 1.5e+00 [" in table
+    (ranked,) = studies.orderings(rows)  # seeds 0 and 1 have both controllers, seed 2 only pd
+    assert ranked["seeds"] == 2 and ranked["rankings"] == {"computed_torque < pd": 2}
+    rows[4]["metrics"]["rms"] = 5.0  # computed torque's seed 1 worse than pd's (2.0)
+    assert studies.orderings(rows)[0]["rankings"] == {"computed_torque < pd": 1, "pd < computed_torque": 1}
 
 
 def test_the_error_metrics_are_those_of_the_position_norm_and_its_settled_part():
@@ -303,8 +307,9 @@ def test_a_killed_worker_loses_no_point(tmp_path):
 @pytest.mark.ros
 def test_a_graph_layout_point_records_its_bag_and_equals_the_plain_loops_point(tmp_path):
     """Two points of the recorded graph at once, each in a ROS domain of its own, against the same points as the
-    plain loop: the same numbers (the plain loop is the graph's lockstep computation), with a mismatch on the
-    plant and one on the controller."""
+    plain loop with --bags: the same numbers and the same messages byte for byte (the plain loop is the graph's
+    lockstep computation, its bag what the nodes publish), with a mismatch on the plant and one on the
+    controller."""
     spec = write(tmp_path, """
 study: {duration: 0.3, settle: 0.1}
 grid: {controller: [pd, computed_torque], fk: [newton], mismatch: [both]}
@@ -313,12 +318,34 @@ mismatches:
 """)
     graph = study_command(spec, "--out", tmp_path / "graph", "--workers", "2", "--layout", "graph", "--composed",
                           "--quiet")
-    plain = study_command(spec, "--out", tmp_path / "plain", "--workers", "2", "--quiet")
+    plain = study_command(spec, "--out", tmp_path / "plain", "--workers", "2", "--bags", "--quiet")
     assert graph.returncode == 0 and plain.returncode == 0, graph.stderr + plain.stderr
     graph_rows, plain_rows = read_csv(tmp_path / "graph"), read_csv(tmp_path / "plain")
     for g, p in zip(graph_rows, plain_rows, strict=True):
         assert g["id"] == p["id"] and g["metrics"]["layout"] == "graph" and p["metrics"]["layout"] == "plain"
         for metric in ("rms", "max", "settled_mean", "z_settled_mean"):
             assert g["metrics"][metric] == p["metrics"][metric], (g["id"], metric)
-        assert (tmp_path / "graph" / "points" / g["id"] / "run" / "bag" / "metadata.yaml").exists()
+        graph_bag = messages(tmp_path / "graph" / "points" / g["id"] / "run" / "bag")
+        plain_bag = messages(tmp_path / "plain" / "points" / p["id"] / "bag")
+        assert sorted(graph_bag) == sorted(plain_bag) and len(graph_bag) == 8  # every topic of the graph
+        for topic, by_stamp in graph_bag.items():  # the same messages, byte for byte, diagnostics too
+            assert by_stamp == plain_bag[topic], topic
+        assert len(graph_bag["/pm5dof/command"]) == 300
     assert len({row["metrics"]["ros_domain_id"] for row in graph_rows}) == 2
+    from pm5dof_bag.metrics import summary
+    from pm5dof_bag.reader import read_run
+
+    plain_run = read_run(tmp_path / "plain" / "points" / plain_rows[0]["id"] / "bag")
+    assert plain_run.custom_data["layout"] == "plain" and plain_run.custom_data["parameters"]["plant"]
+    assert summary(plain_run)["tracking"]["position"]["rms"] == plain_rows[0]["metrics"]["rms"]
+
+
+def messages(bag: Path) -> dict[str, dict[int, bytes]]:
+    """Each topic's messages of a bag by their publish time (the sample's stamp)."""
+    from mcap.reader import make_reader
+
+    by_topic: dict[str, dict[int, bytes]] = {}
+    with open(next(bag.glob("*.mcap")), "rb") as handle:
+        for _, channel, message in make_reader(handle).iter_messages():
+            by_topic.setdefault(channel.topic, {})[message.publish_time] = message.data
+    return by_topic

@@ -102,6 +102,32 @@ def summarise(rows: list[dict]) -> dict:
             "failed": sum(row["status"] == "failed" for row in rows), "groups": summary}
 
 
+def orderings(rows: list[dict], metric: str = "rms") -> list[dict]:
+    """How the controllers rank by ``metric`` seed by seed: per group of points that differ only in their controller
+    and seed, the count of seeds giving each ranking (best first), over the seeds where every controller ran."""
+    done = [row for row in rows if row["status"] == "done"]
+    varying = [axis for axis in AXES if len({row[axis] for row in done}) > 1]
+    if "controller" not in varying:
+        return []
+    by = [axis for axis in varying if axis not in ("controller", "seed")]
+    controllers = list(dict.fromkeys(row["controller"] for row in done))
+    groups: dict[tuple, dict] = {}
+    for row in done:
+        groups.setdefault(tuple(row[axis] for axis in by), {}).setdefault(row["seed"], {})[row["controller"]] = \
+            row["metrics"][metric]
+    result = []
+    for key, seeds in groups.items():
+        rankings: dict[str, int] = {}
+        for values in seeds.values():
+            if set(values) != set(controllers):
+                continue
+            ranking = " < ".join(sorted(values, key=values.get))
+            rankings[ranking] = rankings.get(ranking, 0) + 1
+        result.append({**dict(zip(by, key, strict=True)), "metric": metric, "seeds": sum(rankings.values()),
+                       "rankings": dict(sorted(rankings.items(), key=lambda item: -item[1]))})
+    return result
+
+
 def format_table(summary: dict) -> str:
     """The summary as a markdown table: a row per group, mean +- std and the 95 % interval of each metric."""
     by = summary["by"]
@@ -135,6 +161,14 @@ def study_text(folder: Path) -> str:
     if fixed:
         lines.append("fixed: " + ", ".join(f"{axis} {_axis_text(axis, value)}" for axis, value in fixed.items()))
     lines += ["", format_table(summary)]
+    rankings = summary.get("orderings") or []
+    if rankings:
+        lines += ["", "the controllers ranked by RMS position error, seed by seed (best first):"]
+    for group in rankings:
+        where = ", ".join(f"{axis} {_axis_text(axis, group[axis])}" for axis in group
+                          if axis not in ("metric", "seeds", "rankings"))
+        counts = "; ".join(f"{ranking} in {count} of {group['seeds']}" for ranking, count in group["rankings"].items())
+        lines.append(f"  {where or 'all'}: {counts}")
     for row in failed:
         lines.append(f"failed {row['id']}: {row['error']}")
     return "\n".join(lines)
@@ -155,7 +189,7 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
     folder.mkdir(parents=True, exist_ok=True)
     varying = [axis for axis in AXES if len({row[axis] for row in done}) > 1]
     cases = sorted({row["case"] for row in done})
-    controllers = sorted({row["controller"] for row in done})
+    controllers = list(dict.fromkeys(row["controller"] for row in done))  # the spec's order
     written = []
     label = {"settled_mean": "mean position error after settling (m)", "rms": "RMS position error (m)"}[metric]
 

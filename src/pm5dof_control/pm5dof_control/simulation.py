@@ -44,14 +44,16 @@ class SimulationResult:
 
 def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: float,
              disturbance: CuttingDisturbance | None = None, estimator=None,
-             switches: Sequence[tuple[float, ControlLaw]] = (), force_limit: float = math.inf) -> SimulationResult:
+             switches: Sequence[tuple[float, ControlLaw]] = (), force_limit: float = math.inf,
+             recorder=None) -> SimulationResult:
     """Run ``duration`` seconds (``round(duration / T)`` samples) of the closed loop from the plant's state.
 
     ``switches``: (time, law) pairs, each law computing from sample round(time / T) on (``laws.LawSchedule``, as
     the controller node). With an ``estimator`` every sample is estimated, as the FK node does, whichever law
     runs (so a Newton estimator's warm start is the graph's). The plant node's rules hold (``Guard``): a command
     above ``force_limit`` or not finite is refused and the last accepted one held; an end stop or a state that is
-    not finite raises PlantStopped with the reason."""
+    not finite raises PlantStopped with the reason. A ``recorder`` (``pm5dof_bag.loop_bag.LoopRecorder``) gets
+    every sample's messages, as the graph's nodes would publish them, and is closed at the end or the stop."""
     count = int(round(duration / plant.sample_period))
     by_name = {switched.name: switched for _, switched in switches}
     schedule = LawSchedule([(time, switched.name) for time, switched in switches], plant.sample_period)
@@ -60,6 +62,7 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
               ("reference", "truth", "truth_rate", "estimate", "force", "disturbance")}
     times = np.empty(count)
     guard = Guard(plant, force_limit)
+    period_ns = int(round(plant.sample_period * 1e9))
     lengths, rates = mechanism.leg_state(plant.q, plant.qd)
     for i in range(count):
         t = plant.time
@@ -67,12 +70,20 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
         sample = Sample(q_d, qd_d, qdd_d, lengths, rates)
         due = schedule.due(i)
         law = by_name[due] if due is not None else law
-        if estimator is not None:
-            sample.q_hat = estimator.solve(lengths)
-            sample.qd_hat = estimator.velocity(sample.q_hat, rates)
+        estimate = None
+        if estimator is not None:  # as the FK node: a failed solve holds the last estimate, marked invalid
+            sample.q_hat, sample.qd_hat, gamma_hat, _ = estimator.estimate(lengths, rates)
             arrays["estimate"][i] = sample.q_hat
-        force, _ = guard.accept(law.compute(sample))
+            estimate = (sample.q_hat, sample.qd_hat, gamma_hat, estimator.source, estimator.valid,
+                        estimator.iterations)
+        command = law.compute(sample)
+        force, rejected = guard.accept(command)
         noise = disturbance.sample(plant.k) if disturbance is not None else np.zeros(5)
+        if recorder is not None:
+            _, _, gamma, friction = plant.measure()
+            recorder.sample(plant.k, period_ns, (q_d, qd_d, qdd_d), lengths, rates, (plant.q, plant.qd, gamma),
+                            estimate, dict(force=command, controller=law.name),
+                            dict(force=force, friction=friction, disturbance=noise, rejected=rejected))
         times[i] = t
         arrays["reference"][i] = q_d
         arrays["truth"][i] = plant.q
@@ -83,7 +94,11 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
         lengths, rates = mechanism.leg_state(plant.q, plant.qd)
         problem = guard.state_problem(lengths)
         if problem:
+            if recorder is not None:
+                recorder.close(plant.k, period_ns, problem)
             raise PlantStopped(problem)
+    if recorder is not None:
+        recorder.close(plant.k, period_ns)
     return SimulationResult(time=times, **arrays, rejected=guard.rejected)
 
 
@@ -91,7 +106,7 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
                       omega: float | None = None, fk_method: str | None = None, seed: int | None = None,
                       substeps: int | None = None, mechanism: Mechanism | None = None,
                       params_files: Sequence[str | os.PathLike] = (),
-                      switches: Sequence[tuple[float, str]] | None = None) -> SimulationResult:
+                      switches: Sequence[tuple[float, str]] | None = None, recorder=None) -> SimulationResult:
     """A scenario of config/scenarios/ under one controller: the same params files a run of the graph reads
     (``pm5dof_plant.scenario.run_files``, then ``params_files``), each node's part as that node sees it; the
     arguments replace what the files say, as scripts/run.sh's options do.
@@ -126,4 +141,4 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
         settings = {**fk, "method": fk_method or fk["method"]}
         estimator = make_estimator(settings["method"], fk_mechanism,
                                    **estimator_options(settings, initial_guess=scenario.initial_pose))
-    return simulate(plant, signal, law, duration, disturbance, estimator, switched, integrator.force_limit)
+    return simulate(plant, signal, law, duration, disturbance, estimator, switched, integrator.force_limit, recorder)

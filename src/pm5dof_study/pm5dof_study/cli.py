@@ -1,7 +1,7 @@
 """Studies beyond one run: a grid (or a list) of runs over controller, case, omega, seed, gains and model mismatch,
 run on Dask, with the spread of the errors over seeds.
 
-    scripts/pm5dof-study SPEC.yaml [--workers N] [--scheduler ADDRESS] [--out DIR] [--layout plain|graph]
+    scripts/pm5dof-study SPEC.yaml [--workers N] [--scheduler ADDRESS] [--out DIR] [--layout plain|graph] [--bags]
 
 Each point runs as the plain closed loop (pm5dof_control.simulation: the graph's lockstep computation without
 messaging, bit-identical to it) or, with --layout graph, as the recorded node graph (its bag under
@@ -33,6 +33,9 @@ def parse_args(argv):
     parser.add_argument("--out", type=Path, help="output folder (default results/studies/<spec name>)")
     parser.add_argument("--layout", choices=LAYOUTS, help="plain (default) or graph: the recorded node graph")
     parser.add_argument("--composed", action="store_true", help="graph layout: the five nodes in one process")
+    parser.add_argument("--bags", action="store_true",
+                        help="plain layout: write each point's bag too (DIR/points/<id>/bag; the graph layout always "
+                             "keeps its run's)")
     parser.add_argument("--quiet", action="store_true", help="no progress")
     args = parser.parse_args(argv)
     if args.workers is not None and args.workers < 1:
@@ -51,7 +54,7 @@ def main(argv=None) -> int:
         return 2
     out = args.out or Path("results") / "studies" / study.name
     outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler, composed=args.composed,
-                        quiet=args.quiet)
+                        quiet=args.quiet, bags=args.bags)
     for pid, error in outcome.failed.items():
         print(f"failed {pid}: {error}", file=sys.stderr)
     total = len(study.points)

@@ -53,9 +53,10 @@ def write_atomically(path: Path, text: str) -> None:
 
 
 def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str | None = None,
-              composed: bool = False) -> dict:
+              composed: bool = False, bags: bool = False) -> dict:
     """Run ``point`` into ``folder`` and return its metrics (also in ``folder/metrics.json``); PointError when
-    its run fails (also in ``folder/error.txt``). Any earlier partial output of the point is replaced."""
+    its run fails (also in ``folder/error.txt``). Any earlier partial output of the point is replaced. ``bags``:
+    the plain layout writes its bag too (``folder/bag``, ``pm5dof_bag.loop_bag``)."""
     folder = Path(folder)
     layout = layout or study.layout
     folder.mkdir(parents=True, exist_ok=True)
@@ -73,7 +74,7 @@ def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str
         if layout == "graph":
             metrics = _graph(study, point, folder, params, composed)
         else:
-            metrics = _plain(study, point, params)
+            metrics = _plain(study, point, params, folder / "bag" if bags else None, used)
     except Exception as exc:  # the point fails; the study goes on (its error is kept and reported)
         text = str(exc) if isinstance(exc, PointError) else f"{type(exc).__name__}: {exc}"
         write_atomically(folder / ERROR, text + "\n")
@@ -86,10 +87,30 @@ def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str
     return metrics
 
 
-def _plain(study: Study, point: Point, params: Path) -> dict:
+def _plain(study: Study, point: Point, params: Path, bag: Path | None = None, used: dict | None = None) -> dict:
     from pm5dof_control.simulation import simulate_scenario
 
-    result = simulate_scenario(point.case, duration=study.duration, params_files=[params])
+    recorder = None
+    if bag is not None:
+        import shutil
+
+        from pm5dof_bag.loop_bag import LoopRecorder
+
+        if bag.exists():  # a point interrupted mid-run: its partial bag goes
+            shutil.rmtree(bag)
+        from pm5dof_bringup.launch import parameter_tables
+        from pm5dof_graph.params import check_files
+        from pm5dof_plant.scenario import run_files
+
+        files = [*run_files(point.case), params]
+        effective = check_files(files, parameter_tables())  # each node's values, as the launcher records them
+        shown = {node: {key: value for key, value in values.items() if key not in ("output", "run_info")}
+                 for node, values in effective.items() if node != "recorder"}
+        recorder = LoopRecorder(bag, {"study": study.name, "point": params.parent.name, "scenario": point.case,
+                                      "duration": str(study.duration), **{k: str(v) for k, v in (used or {}).items()},
+                                      "mode": "lockstep", "params_files": [str(f) for f in files],
+                                      "parameters": shown})
+    result = simulate_scenario(point.case, duration=study.duration, params_files=[params], recorder=recorder)
     metrics = error_metrics(result.time, result.position_error, study.settle)
     if np.isfinite(result.estimate).all():
         metrics["estimate_rms"] = float(np.sqrt(np.mean(np.linalg.norm((result.estimate - result.truth)[:, :3],

@@ -34,11 +34,13 @@ class Outcome:
     seconds: float = 0.0
 
 
-def point_done(folder: Path, layout: str) -> bool:
+def point_done(folder: Path, layout: str, bags: bool = False) -> bool:
+    """Whether the point in ``folder`` ran in ``layout`` (and, ``bags``, has its bag)."""
     try:
-        return json.loads((folder / METRICS).read_text()).get("layout") == layout
+        ran = json.loads((folder / METRICS).read_text()).get("layout") == layout
     except (OSError, ValueError):
         return False
+    return ran and (not bags or layout == "graph" or (folder / "bag" / "metadata.yaml").exists())
 
 
 def prepare(study: Study, out: Path) -> None:
@@ -97,13 +99,13 @@ class Progress:
 
 
 def run_study(study: Study, out: Path, workers: int | None = None, scheduler: str | None = None,
-              composed: bool = False, quiet: bool = False) -> Outcome:
+              composed: bool = False, quiet: bool = False, bags: bool = False) -> Outcome:
     """Run the points of ``study`` that ``out`` does not hold yet, then write its tables and figures."""
     from dask.distributed import as_completed
 
     prepare(study, out)
     ids = {study.point_id(point): point for point in study.points}
-    todo = {pid: point for pid, point in ids.items() if not point_done(out / "points" / pid, study.layout)}
+    todo = {pid: point for pid, point in ids.items() if not point_done(out / "points" / pid, study.layout, bags)}
     outcome = Outcome(skipped=len(ids) - len(todo))
     started = time.monotonic()
     if not quiet:
@@ -120,7 +122,7 @@ def run_study(study: Study, out: Path, workers: int | None = None, scheduler: st
                 print(f"dask: {count} workers ({scheduler or 'LocalCluster'})", file=sys.stderr, flush=True)
             for pid, point in todo.items():
                 future = client.submit(run_point, study, point, str(out / "points" / pid), study.layout, composed,
-                                       key=f"point-{pid}-{time.monotonic_ns()}", pure=False)
+                                       bags, key=f"point-{pid}-{time.monotonic_ns()}", pure=False)
                 futures[future] = pid
             for future in as_completed(futures):
                 pid = futures[future]
@@ -170,7 +172,7 @@ def write_results(study: Study, out: Path) -> dict:
     studies.write_points(table, out / "points.csv")
     summary = studies.summarise(table)
     summary.update(name=study.name, layout=study.layout, duration=study.duration, settle=study.settle,
-                   not_run=sum(row["status"] == "not run" for row in table))
+                   not_run=sum(row["status"] == "not run" for row in table), orderings=studies.orderings(table))
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     studies.plot_study(table, out)
     return summary
