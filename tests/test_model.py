@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pm5dof_plant import Mechanism, WorkspaceError, compiled, symbolic
+from pm5dof_plant import ForwardKinematicsError, Mechanism, WorkspaceError, compiled, symbolic
 from pm5dof_plant.numeric_model import NumericModel
 
 VECTORS = Path(__file__).resolve().parent / "data" / "model_vectors.json"  # origin: tests/data/README.md
@@ -221,3 +221,67 @@ def test_compiled_and_casadi_backends_agree(mechanism):
         terms_reference = reference["dynamics_terms"](q, qd, p)
         for a, b in zip(terms_compiled, terms_reference, strict=True):
             assert np.allclose(a, b, rtol=1e-12, atol=1e-12)
+
+
+# ----------------------------------------------------------------------------- the edges (mutation testing found)
+def test_a_mechanism_given_one_part_takes_the_other_from_the_config(mechanism, tmp_path):
+    heavier = dataclasses.replace(mechanism.parameters, m3=20.0)
+    narrower = dataclasses.replace(mechanism.limits, leg_length_min=0.45)
+    only_parameters, only_limits = Mechanism(heavier, None), Mechanism(None, narrower)
+    assert only_parameters.parameters.m3 == 20.0 and only_parameters.limits == mechanism.limits
+    assert only_limits.limits.leg_length_min == 0.45 and only_limits.parameters == mechanism.parameters
+    from pm5dof_graph.params import config_dir
+
+    text = (config_dir() / "mechanism.yaml").read_text().replace("m3: 15.0", "m3: 16.5")
+    (tmp_path / "mechanism.yaml").write_text(text)
+    from_file = Mechanism.from_yaml(tmp_path / "mechanism.yaml")
+    assert from_file.parameters.m3 == 16.5 and from_file.limits == mechanism.limits
+
+
+def test_the_ranges_include_their_bounds_and_name_the_leg(mechanism):
+    lower, upper = mechanism.limits.lower, mechanism.limits.upper
+    for corner in (lower, upper):
+        assert mechanism.region_violation(corner) is None  # the bounds themselves are inside
+    l_total, shortest = mechanism.parameters.l_total, mechanism.limits.leg_length_min
+    assert mechanism.stroke_violation([0.7, l_total, 0.7, shortest, 0.7]) is None
+    assert mechanism.stroke_violation([0.7, 0.7, np.nan, 0.7, 0.7]) == "leg 3 length nan is not finite"
+    assert mechanism.stroke_violation([0.7, 0.3, 0.7, 0.7, 0.7]).startswith("leg 2 length 0.3 m is below")
+    assert mechanism.stroke_violation([0.7, 0.7, 0.7, 0.7, 1.6]).startswith("leg 5 length 1.6 m exceeds")
+    pose = np.array([0.0123456789, 0.0, -0.65, 0.0, 0.0])
+    condition = mechanism.condition_number(pose)
+    at_the_limit = Mechanism(mechanism.parameters, dataclasses.replace(mechanism.limits, max_condition=condition))
+    assert at_the_limit.conditioning_violation(pose) is None
+    below = Mechanism(mechanism.parameters, dataclasses.replace(mechanism.limits, max_condition=condition * 0.999))
+    assert below.conditioning_violation(pose).startswith(f"cond(W) = {condition:.4g} exceeds")
+    with pytest.raises(WorkspaceError) as error:
+        below.check_pose(pose)
+    assert str(error.value).startswith("pose [ 0.01235  0.      -0.65     0.       0.     ]: cond(W) = ")
+
+
+def test_newton_takes_exactly_the_iterations_it_reports(mechanism):
+    """The iteration count is the number of Newton steps taken: allowed exactly that many it converges to the
+    same answer, allowed one fewer it raises."""
+    q = np.array([0.1, -0.05, -0.6, 0.2, -0.1])
+    home = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
+    solution, iterations = mechanism.forward_kinematics(mechanism.leg_lengths(q), home)
+    again, same = mechanism.forward_kinematics(mechanism.leg_lengths(q), home, max_iterations=iterations)
+    assert same == iterations and np.array_equal(again, solution)
+    with pytest.raises(ForwardKinematicsError, match=f"did not converge in {iterations - 1} iterations"):
+        mechanism.forward_kinematics(mechanism.leg_lengths(q), home, max_iterations=iterations - 1)
+    # a looser tolerance stops earlier, a tighter one (below what a step reaches) never converges
+    _, loose = mechanism.forward_kinematics(mechanism.leg_lengths(q), home, tolerance=1e-3)
+    assert loose < iterations
+    with pytest.raises(ForwardKinematicsError):
+        mechanism.forward_kinematics(mechanism.leg_lengths(q), home, tolerance=0.0, max_iterations=60)
+
+
+def test_path_terms_of_a_batch_that_does_not_fill_its_chunk_equal_each_poses(mechanism):
+    rng = np.random.default_rng(5)
+    count = symbolic.PATH_BATCH + 7
+    poses = region_poses(mechanism, count, seed=6)
+    rates, accelerations = rng.normal(0, 0.1, (count, 5)), rng.normal(0, 1.0, (count, 5))
+    batched = mechanism.path_terms(poses, rates, accelerations)
+    for i in (0, count - 8, count - 1):  # the first chunk's start, the second's padded end
+        single = mechanism.path_terms(poses[i:i + 1], rates[i:i + 1], accelerations[i:i + 1])
+        for whole, one in zip(batched, single, strict=True):
+            assert np.allclose(whole[i], one[0], rtol=1e-13, atol=1e-12)
