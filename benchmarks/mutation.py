@@ -40,6 +40,10 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
     "estimators": ("src/pm5dof_fk/pm5dof_fk/estimators.py", "tests/test_fk.py"),
 }
 KILLED = ("ok_killed", "bad_timeout")
+# mutmut ends a mutant's tests after baseline x multiplier + base seconds and counts it killed (a mutant that
+# hangs them). Its defaults (2x, 0 s) let a machine busy with other work pass for a hang: a mutant the tests would
+# not notice then counts as killed. Wider here, and the timeouts are reported apart.
+TIME_MULTIPLIER, TIME_BASE = 4.0, 10.0
 # Text is left alone: mutmut wraps a string in "XX...XX", which changes a parameter's description or a message's
 # first and last words; the tests check the messages a user sees by their content (substrings), which such a
 # mutant keeps, so every string would survive without saying anything about the code's behaviour.
@@ -55,14 +59,16 @@ def run_module(name: str) -> dict:
     # exits 2: collection error) would count as a survivor
     runner = FAST + tests + ' || exit 1"'
     subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", runner, "--no-progress",
-                    "--disable-mutation-types", SKIPPED], cwd=ROOT, capture_output=True, text=True)
+                    "--disable-mutation-types", SKIPPED, "--test-time-multiplier", str(TIME_MULTIPLIER),
+                    "--test-time-base", str(TIME_BASE)], cwd=ROOT, capture_output=True, text=True)
     with sqlite3.connect(cache) as db:
         rows = db.execute("select id, status from Mutant").fetchall()
     survivors = [mutant for mutant, status in rows if status not in KILLED]
     diffs = {str(mutant): subprocess.run(["mutmut", "show", str(mutant)], cwd=ROOT, capture_output=True,
                                          text=True).stdout for mutant in survivors}
     killed = sum(status in KILLED for _, status in rows)
-    return {"file": path, "tests": tests, "mutants": len(rows), "killed": killed,
+    timeouts = sum(status == "bad_timeout" for _, status in rows)
+    return {"file": path, "tests": tests, "mutants": len(rows), "killed": killed, "timeouts": timeouts,
             "kill_rate": killed / len(rows) if rows else None, "survivors": diffs,
             "minutes": (time.monotonic() - started) / 60}
 
@@ -76,8 +82,9 @@ def main(argv=None) -> int:
     for name in args.modules:
         results[name] = run_module(name)
         r = results[name]
-        print(f"{name:<12} {r['mutants']:>4} mutants, {r['killed']:>4} killed, {len(r['survivors']):>3} survived: "
-              f"kill rate {r['kill_rate']:.1%} ({r['minutes']:.1f} min)", flush=True)
+        print(f"{name:<12} {r['mutants']:>4} mutants, {r['killed']:>4} killed ({r['timeouts']} by a timeout), "
+              f"{len(r['survivors']):>3} survived: kill rate {r['kill_rate']:.1%} ({r['minutes']:.1f} min)",
+              flush=True)
         if args.out:
             args.out.parent.mkdir(parents=True, exist_ok=True)
             args.out.write_text(json.dumps(results, indent=1) + "\n")
