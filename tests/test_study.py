@@ -210,7 +210,8 @@ def read_csv(out: Path) -> list[dict]:
 
 def test_a_study_runs_on_a_local_cluster_and_its_points_are_the_plain_loops_runs(tmp_path):
     spec = write(tmp_path, SMALL)
-    result = study_command(spec, "--out", tmp_path / "out", "--workers", "2", "--quiet")
+    result = subprocess.run([str(ROOT / "scripts" / "pm5dof-study"), spec, "--out", tmp_path / "out", "--workers",
+                             "2", "--quiet"], capture_output=True, text=True, timeout=600)  # the user's command
     assert result.returncode == 0, result.stderr
     rows = read_csv(tmp_path / "out")
     assert len(rows) == 6 and {row["status"] for row in rows} == {"done"}
