@@ -58,11 +58,13 @@ def run_module(name: str) -> dict:
     # "|| exit 1": mutmut counts only exit code 1 as failing tests, so a mutant that is not valid Python (pytest
     # exits 2: collection error) would count as a survivor
     runner = FAST + tests + ' || exit 1"'
-    subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", runner, "--no-progress",
+    done = subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", runner, "--no-progress",
                     "--disable-mutation-types", SKIPPED, "--test-time-multiplier", str(TIME_MULTIPLIER),
                     "--test-time-base", str(TIME_BASE)], cwd=ROOT, capture_output=True, text=True)
     with sqlite3.connect(cache) as db:
         rows = db.execute("select id, status from Mutant").fetchall()
+    if not rows:  # mutmut stops before any mutant when the tests fail on the unmutated code
+        raise RuntimeError(f"mutmut ran no mutant of {path}:\n{done.stdout[-3000:]}\n{done.stderr[-2000:]}")
     survivors = [mutant for mutant, status in rows if status not in KILLED]
     diffs = {str(mutant): subprocess.run(["mutmut", "show", str(mutant)], cwd=ROOT, capture_output=True,
                                          text=True).stdout for mutant in survivors}
