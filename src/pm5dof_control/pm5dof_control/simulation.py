@@ -137,7 +137,9 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
         disturbance = CuttingDisturbance(disturbance_parameters.amplitude,
                                          disturbance_parameters.seed if seed is None else seed)
     estimator = None
-    if law.needs_estimate or any(other.needs_estimate for _, other in switched):
+    # the FK node estimates every sample whatever the law: a recorded loop does too, so its bag has the graph's
+    # estimate messages (the laws that use none compute the same either way)
+    if recorder is not None or law.needs_estimate or any(other.needs_estimate for _, other in switched):
         settings = {**fk, "method": fk_method or fk["method"]}
         estimator = make_estimator(settings["method"], fk_mechanism,
                                    **estimator_options(settings, initial_guess=scenario.initial_pose))
