@@ -52,6 +52,10 @@ SKIPPED = "string,fstring"
 
 def run_module(name: str) -> dict:
     path, tests = MODULES[name]
+    # mutmut writes each mutant into the file itself: a run killed mid-mutant leaves that mutant there, and the
+    # next run's baseline fails on it (0 mutants). Start only from the committed file.
+    if subprocess.run(["git", "diff", "--quiet", "--", path], cwd=ROOT).returncode != 0:
+        raise RuntimeError(f"{path} differs from the commit (a mutant left by a killed run?): git checkout {path}")
     cache = ROOT / ".mutmut-cache"
     cache.unlink(missing_ok=True)
     started = time.monotonic()
