@@ -285,3 +285,12 @@ def test_path_terms_of_a_batch_that_does_not_fill_its_chunk_equal_each_poses(mec
         single = mechanism.path_terms(poses[i:i + 1], rates[i:i + 1], accelerations[i:i + 1])
         for whole, one in zip(batched, single, strict=True):
             assert np.allclose(whole[i], one[0], rtol=1e-13, atol=1e-12)
+
+
+def test_newton_counts_its_first_step_as_one_and_reports_angles_in_minus_pi_to_pi(mechanism):
+    q = np.array([0.05, 0.02, -0.62, 0.1, -0.15])
+    solution, iterations = mechanism.forward_kinematics(mechanism.leg_lengths(q), q)  # from the answer itself
+    assert iterations == 1 and np.max(np.abs(solution - q)) <= 1e-12
+    turned = q + np.array([0.0, 0.0, 0.0, 2 * np.pi, -2 * np.pi])  # L(q) is 2 pi periodic in alpha and beta
+    solution, _ = mechanism.forward_kinematics(mechanism.leg_lengths(q), turned)
+    assert np.max(np.abs(solution - q)) <= 1e-11
