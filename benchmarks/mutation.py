@@ -37,7 +37,18 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
     "metrics": ("src/pm5dof_bag/pm5dof_bag/metrics.py", "tests/test_analysis.py"),
     "model": ("src/pm5dof_plant/pm5dof_plant/model.py",
               "tests/test_model.py tests/test_plant.py tests/test_control.py"),
-    "estimators": ("src/pm5dof_fk/pm5dof_fk/estimators.py", "tests/test_fk.py"),
+    # the closed loop with each estimator, then the FK tests that use the estimators (the rest of test_fk.py trains
+    # networks and never runs estimators.py: 80 s a mutant for nothing)
+    "estimators": ("src/pm5dof_fk/pm5dof_fk/estimators.py",
+                   "tests/test_control.py " + " ".join(f"tests/test_fk.py::{test}" for test in (
+                       "test_estimators_agree_with_the_inverse_kinematics_round_trip",
+                       "test_a_failed_solve_holds_the_last_estimate_marked_invalid",
+                       "test_the_dnn_falls_back_to_newton_outside_its_region_and_back",
+                       "test_out_of_region_inputs_are_flagged", "test_the_generated_region_check_agrees_with_numpy",
+                       "test_the_mirror_averaged_network_has_the_mechanisms_symmetry",
+                       "test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy",
+                       "test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation",
+                       "test_compiled_caches_are_keyed_by_their_generators_source"))),
 }
 KILLED = ("ok_killed", "bad_timeout")
 # mutmut ends a mutant's tests after baseline x multiplier + base seconds and counts it killed (a mutant that
