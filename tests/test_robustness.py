@@ -377,3 +377,40 @@ def test_the_realtime_plant_counts_late_and_missing_commands_exactly():
         source = k - 1 if k in late | skipped else k  # a missed deadline holds the newest command
         assert np.allclose(applied[k], holding + 0.001 * source, rtol=0, atol=1e-12), (k, applied[k] - holding)
     assert np.allclose(applied[11], holding + 0.001 * 10)  # the late command of sample 10, at the next tick
+
+
+def test_a_realtime_run_puts_its_loop_at_sched_fifo_and_says_so(tmp_path):
+    """The loop's three processes run at SCHED_FIFO 50 (read from the kernel while the run goes), the recorder
+    and the trajectory at normal priority; the plant says how it is scheduled, run.json and the bag record it.
+    ``--rt-priority 0`` and lockstep runs stay at normal scheduling."""
+    patient = tmp_path / "patient.yaml"  # a loaded machine misses deadlines; this test is about the scheduling
+    patient.write_text("/**/plant:\n  ros__parameters: {max_missed_share: 1.0, max_lag: 30.0}\n")
+    process = start(tmp_path / "rt", "--mode", "realtime", "--controller", "pd", "--duration", "3",
+                    "--params-file", str(patient), domain=free_domain())
+    try:
+        progress_lines(tmp_path / "rt", process, 1)
+        policies = {name: os.sched_getscheduler(child(process, f"pm5dof_{package}/{name}"))
+                    for name, package in (("plant", "plant"), ("fk", "fk"), ("controller", "control"),
+                                          ("recorder", "bag"), ("trajectory", "trajectory"))}
+        priority = os.sched_getparam(child(process, "pm5dof_plant/plant")).sched_priority
+    finally:
+        finish(process, 120)
+    assert policies == {"plant": os.SCHED_FIFO, "fk": os.SCHED_FIFO, "controller": os.SCHED_FIFO,
+                        "recorder": os.SCHED_OTHER, "trajectory": os.SCHED_OTHER} and priority == 50
+    assert "plant: realtime, scheduling SCHED_FIFO 50\n" in (tmp_path / "rt" / "logs" / "plant.log").read_text()
+    info = json.loads((tmp_path / "rt" / "run.json").read_text())
+    assert info["scheduling"] == "SCHED_FIFO 50 (plant, fk, controller)"
+    from pm5dof_bag.reader import read_run
+
+    assert read_run(tmp_path / "rt" / "bag").custom_data["scheduling"] == info["scheduling"]
+    for arguments, expected in ((["--mode", "realtime", "--rt-priority", "0", "--params-file", str(patient)],
+                                 "realtime"), ([], "lockstep")):
+        out = tmp_path / expected
+        code = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out),
+                               "--controller", "pd", "--duration", "0.2", *arguments], capture_output=True,
+                              text=True, timeout=120, env={**os.environ, "ROS_DOMAIN_ID": free_domain()}).returncode
+        assert code == 0 and json.loads((out / "run.json").read_text())["scheduling"] == "normal"
+        assert f"plant: {expected}, scheduling normal (nice 0)\n" in (out / "logs" / "plant.log").read_text()
+    refused = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--rt-priority", "150"],
+                             capture_output=True, text=True, timeout=60)
+    assert refused.returncode == 2 and "--rt-priority must be in [0, 99]" in refused.stderr

@@ -37,7 +37,7 @@ from pm5dof_fk.model_file import ModelFileError
 from pm5dof_graph.domains import reserve_domain
 from pm5dof_graph.node import START_TIMEOUT
 from pm5dof_graph.params import ConfigError, check_files, config_dir
-from pm5dof_graph.supervisor import Supervisor, executable
+from pm5dof_graph.supervisor import REALTIME_PRIORITY, Supervisor, executable, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
 from pm5dof_plant import Mechanism, WorkspaceError
 from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
@@ -52,6 +52,9 @@ NODES = (  # (name, package, executable); the recorder first so it is subscribed
     ("controller", "pm5dof_control", "controller"),
     ("trajectory", "pm5dof_trajectory", "trajectory"),
 )
+
+
+LOOP = ("plant", "fk", "controller")  # the realtime loop's processes: plant -> fk -> controller -> plant
 
 
 def parameter_tables() -> dict:
@@ -98,6 +101,10 @@ def parse_args(argv):
     parser.add_argument("--start-timeout", type=float, default=START_TIMEOUT.default, metavar="S",
                         help=f"seconds the nodes wait for each other at start before the run is ended naming the "
                              f"one missing (default {START_TIMEOUT.default:g})")
+    parser.add_argument("--rt-priority", type=int, default=REALTIME_PRIORITY, metavar="N",
+                        help=f"realtime mode: the loop's processes (plant, fk, controller; composed: the graph) at "
+                             f"SCHED_FIFO priority N where the system allows it (default {REALTIME_PRIORITY}, as "
+                             f"ros2_control's update loop; 0: normal scheduling)")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(argv)
     problem = check_namespace(args.namespace)
@@ -109,6 +116,8 @@ def parse_args(argv):
         parser.error(f"--omega must be a finite number >= 0, got {args.omega}")
     if not (START_TIMEOUT.minimum <= args.start_timeout <= START_TIMEOUT.maximum):
         parser.error(f"--start-timeout must be in [{START_TIMEOUT.minimum:g}, {START_TIMEOUT.maximum:g}] s")
+    if not 0 <= args.rt_priority <= 99:
+        parser.error(f"--rt-priority must be in [0, 99] (0: normal scheduling), got {args.rt_priority}")
     if args.seed is not None and args.seed < 0:
         parser.error(f"--seed must be >= 0, got {args.seed}")
     try:
@@ -240,6 +249,16 @@ def main(argv=None) -> int:
         return 2
     (out / "logs").mkdir(parents=True, exist_ok=True)
     files[-1] = write_params(out / "params.yaml", run_choices(args))
+    priority, scheduling = None, "normal"
+    if args.mode == "realtime" and args.rt_priority:
+        refused = realtime_scheduling(args.rt_priority)
+        if refused:
+            scheduling = f"normal (SCHED_FIFO refused here: {refused})"
+            print(f"warning: realtime scheduling refused here: {refused}; the loop runs at normal priority",
+                  file=sys.stderr)
+        else:
+            priority = args.rt_priority
+            scheduling = f"SCHED_FIFO {priority} ({'the graph' if args.composed else 'plant, fk, controller'})"
     domain, lock = reserve_domain()
     environment = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
     shown = {node: {key: value for key, value in values.items() if key not in ("output", "run_info")}
@@ -250,6 +269,7 @@ def main(argv=None) -> int:
                 "omega": str(omega), "mode": args.mode, "fk": fk,
                 "seed": str(effective["plant"]["disturbance.seed"]), "git_commit": git_commit(),
                 "gains": json.dumps({"kp": effective["controller"]["kp"], "kv": effective["controller"]["kv"]}),
+                "scheduling": scheduling,
                 "ros_domain_id": str(domain), "composed": str(args.composed).lower(), "namespace": args.namespace,
                 "arguments": args.arguments, "params_files": [str(path) for path in files],
                 "parameters": shown}
@@ -260,7 +280,8 @@ def main(argv=None) -> int:
     supervisor = Supervisor(out, environment, args.quiet, args.start_timeout)
     scheduled = "".join(f" -> {law} at {time:g} s" for time, law in control.switches)
     print(f"pm5dof run: {controller}{scheduled}, {args.scenario}, {args.duration:g} s, omega {omega:.4g} rad/s, "
-          f"{args.mode}, fk {fk}{', composed' if args.composed else ''}; ROS domain {domain}"
+          f"{args.mode}{' at ' + scheduling if priority else ''}, fk {fk}{', composed' if args.composed else ''}; "
+          f"ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {out}",
           file=sys.stderr)
     ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
@@ -269,10 +290,11 @@ def main(argv=None) -> int:
     wall = time.monotonic()
     try:
         if args.composed:
-            supervisor.start("graph", executable("pm5dof_bringup", "composed") + ros)
+            supervisor.start("graph", executable("pm5dof_bringup", "composed") + ros, priority=priority)
         else:
             for name, package, exe in NODES:
-                supervisor.start(name, executable(package, exe) + ros, background=name in ("recorder", "trajectory"))
+                supervisor.start(name, executable(package, exe) + ros, background=name in ("recorder", "trajectory"),
+                                 priority=priority if name in LOOP else None)
         code, message = supervisor.watch()
     finally:
         supervisor.stop_all()

@@ -25,6 +25,36 @@ def background_priority() -> None:
     os.nice(10)
 
 
+REALTIME_PRIORITY = 50  # SCHED_FIFO priority of the realtime loop's processes (ros2_control's update thread: 50)
+
+
+def realtime_scheduling(priority: int) -> str | None:
+    """None if this system lets a process take SCHED_FIFO at ``priority`` (tried on the calling process, which
+    then goes back to normal scheduling), else why not."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, OSError) as exc:
+        return f"{exc.strerror or exc} (needs root or CAP_SYS_NICE, or an rtprio limit: ulimit -r)"
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    return None
+
+
+def realtime_priority(priority: int):
+    """A preexec_fn: the child runs at SCHED_FIFO ``priority`` (checked beforehand by ``realtime_scheduling``)."""
+    def apply() -> None:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    return apply
+
+
+def scheduling_text(pid: int = 0) -> str:
+    """How a process is scheduled, as the nodes say it at start: 'SCHED_FIFO 50' or 'normal (nice 0)'."""
+    policy = os.sched_getscheduler(pid)
+    if policy in (os.SCHED_FIFO, os.SCHED_RR):
+        name = "SCHED_FIFO" if policy == os.SCHED_FIFO else "SCHED_RR"
+        return f"{name} {os.sched_getparam(pid).sched_priority}"
+    return f"normal (nice {os.getpriority(os.PRIO_PROCESS, pid)})"
+
+
 RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
 TEARDOWN_GRACE = 15.0  # seconds a node that has said it is done ('NAME: exit 0, cpu ...') may take to exit
 STARTED_LINE = "plant: sample 0"  # the plant's line when the run starts (a start that hangs is told by its absence)
@@ -54,7 +84,8 @@ class Supervisor:
         self.said_done: dict[str, float] = {}  # when a still-running node's log first showed its exit line
         self.assumed: dict[str, int] = {}      # nodes stopped in their teardown: the exit code they had printed
 
-    def start(self, name: str, command: list[str], background: bool = False) -> None:
+    def start(self, name: str, command: list[str], background: bool = False, priority: int | None = None) -> None:
+        """Start a node's process: ``background`` at nice 10, ``priority`` at SCHED_FIFO (the realtime loop)."""
         log = self.out / "logs" / f"{name}.log"
         self.logs[name] = log
         self.began = self.began or time.monotonic()
@@ -63,7 +94,7 @@ class Supervisor:
             handle.flush()
             self.processes[name] = subprocess.Popen(
                 command, stdout=handle, stderr=subprocess.STDOUT, env=self.environment, start_new_session=True,
-                preexec_fn=background_priority if background else None)
+                preexec_fn=background_priority if background else realtime_priority(priority) if priority else None)
 
     def stop_all(self, grace: float = 10.0) -> None:
         for process in self.processes.values():

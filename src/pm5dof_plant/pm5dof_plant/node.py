@@ -20,7 +20,7 @@ import numpy as np
 from pm5dof_graph import codec, handshake, spin, status, topics
 from pm5dof_graph.node import START_TIMEOUT, GraphNode, mode_param
 from pm5dof_graph.params import STRINGS, Param
-from pm5dof_graph.supervisor import STARTED_LINE
+from pm5dof_graph.supervisor import STARTED_LINE, scheduling_text
 
 from .disturbance import CuttingDisturbance
 from .model import Mechanism
@@ -193,6 +193,7 @@ class PlantNode(GraphNode):
             self.latest = (k, message["force"])
 
     def start(self) -> None:
+        print(f"plant: {self.mode}, scheduling {scheduling_text()}", flush=True)
         print(STARTED_LINE, flush=True)  # the supervisor reads it: the run has started
         self.started = True
         self.status = status.RUNNING
