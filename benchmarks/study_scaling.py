@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 
 SPEC = """
-study: {{name: scaling, duration: {duration}, settle: 0.5}}
+study: {{name: scaling, duration: {duration}}}
 grid:
   controller: [pd, computed_torque]
   case: case2
