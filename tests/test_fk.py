@@ -873,3 +873,39 @@ def test_compiled_caches_are_keyed_by_their_generators_source(tmp_path):
     legs = np.array([Mechanism().leg_lengths(q) for q in poses])
     c_path = np.array([dnn.evaluate(sample)[0] for sample in legs])
     assert np.max(np.abs(c_path - dnn.network(legs))) < 1e-12
+
+
+# ----------------------------------------------------------------------------- the edges (mutation testing found)
+def test_a_fresh_estimator_reports_an_exact_answer_and_holds_the_home_pose(mechanism):
+    """Before any solve: zero iterations, valid, its own method as the source; a first solve that fails (NaN
+    legs) holds the home pose [0, 0, -0.65, 0, 0], marked invalid."""
+    from pm5dof_fk.estimators import HOME_POSE
+
+    assert np.array_equal(HOME_POSE, [0.0, 0.0, -0.65, 0.0, 0.0])
+    for method in ("newton", "dnn", "hybrid"):
+        estimator = make_estimator(method, mechanism)
+        assert (estimator.iterations, estimator.valid, estimator.source) == (0, True, method)
+    newton = make_estimator("newton", mechanism)
+    q, qd, gamma, error = newton.estimate(np.full(5, np.nan), np.zeros(5))
+    assert error and np.array_equal(q, HOME_POSE) and not newton.valid and np.isnan(gamma)
+
+
+def test_the_fk_settings_reach_the_estimator_and_their_ranges_hold(tmp_path):
+    from pm5dof_fk.estimators import estimator_options, inside_box, load_fk_settings
+    from pm5dof_graph.params import ConfigError, default_files
+
+    def settings(**values):
+        path = tmp_path / "fk.yaml"
+        path.write_text(json.dumps({"/**/fk": {"ros__parameters": values}}))
+        return load_fk_settings([*default_files(), path])
+
+    assert settings(tolerance=1.5e-15)["tolerance"] == 1.5e-15 and settings(tolerance=0.01)["tolerance"] == 0.01
+    for wrong in (5e-16, 0.02):
+        with pytest.raises(ConfigError, match="tolerance"):
+            settings(tolerance=wrong)
+    options = estimator_options(settings(method="dnn", model="/models/other.npz"))
+    assert options["model_path"] == "/models/other.npz" and options["tolerance"] == settings()["tolerance"]
+    assert estimator_options(settings(method="hybrid", model=""))["model_path"] is None  # empty: the shipped one
+    bounds = [(0.0, 1.0)] * 5
+    assert inside_box(np.zeros(5), bounds) and inside_box(np.ones(5), bounds)  # the bounds are inside
+    assert not inside_box(np.full(5, 1.0 + 1e-12), bounds)

@@ -380,15 +380,20 @@ def test_the_realtime_plant_counts_late_and_missing_commands_exactly():
 
 
 def test_a_realtime_run_puts_its_loop_at_sched_fifo_and_says_so(tmp_path):
-    """The loop's three processes run at SCHED_FIFO 50 (read from the kernel while the run goes), the recorder
-    and the trajectory at normal priority; the plant says how it is scheduled, run.json and the bag record it.
-    ``--rt-priority 0`` and lockstep runs stay at normal scheduling."""
+    """The loop's three processes run at SCHED_FIFO 50 once the run has started (read from the kernel at its first
+    sample; their imports and start-up wait at normal priority), the recorder and the trajectory at normal
+    priority; the plant says how it is scheduled, run.json and the bag record it. ``--rt-priority 0`` and lockstep
+    runs stay at normal scheduling."""
     patient = tmp_path / "patient.yaml"  # a loaded machine misses deadlines; this test is about the scheduling
     patient.write_text("/**/plant:\n  ros__parameters: {max_missed_share: 1.0, max_lag: 30.0}\n")
     process = start(tmp_path / "rt", "--mode", "realtime", "--controller", "pd", "--duration", "3",
                     "--params-file", str(patient), domain=free_domain())
     try:
-        progress_lines(tmp_path / "rt", process, 1)
+        log = tmp_path / "rt" / "logs" / "plant.log"
+        deadline = time.monotonic() + 90  # from the first sample on (a loaded machine's realtime run may end early)
+        while "plant: sample 0" not in (log.read_text() if log.exists() else ""):
+            assert time.monotonic() < deadline and process.poll() is None, "the run did not start"
+            time.sleep(0.01)
         policies = {name: os.sched_getscheduler(child(process, f"pm5dof_{package}/{name}"))
                     for name, package in (("plant", "plant"), ("fk", "fk"), ("controller", "control"),
                                           ("recorder", "bag"), ("trajectory", "trajectory"))}

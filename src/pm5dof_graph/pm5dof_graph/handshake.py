@@ -9,6 +9,7 @@ import time
 
 from rclpy.node import Node
 
+from .supervisor import enter_realtime
 from .topics import PUBLISHED_BY, READY, SUBSCRIBED_BY, latched_qos, message_class
 
 
@@ -67,6 +68,7 @@ class StartGate:
         short += [f"node '{n}' to report ready" for n in self.nodes if n not in self.readiness.ready_nodes]
         if not short:
             self.open = True
+            enter_realtime()  # the realtime loop's processes: SCHED_FIFO from here on (pm5dof_graph.supervisor)
             self.readiness.announce()
             print(f"{self.node.get_name()}: ready", flush=True)  # the supervisor reads it (a start that hangs)
             return True

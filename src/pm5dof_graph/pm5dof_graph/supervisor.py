@@ -39,11 +39,16 @@ def realtime_scheduling(priority: int) -> str | None:
     return None
 
 
-def realtime_priority(priority: int):
-    """A preexec_fn: the child runs at SCHED_FIFO ``priority`` (checked beforehand by ``realtime_scheduling``)."""
-    def apply() -> None:
+RT_PRIORITY_VARIABLE = "PM5DOF_RT_PRIORITY"  # set by the supervisor for the realtime loop's processes
+
+
+def enter_realtime() -> None:
+    """SCHED_FIFO at the priority the supervisor gave this process (``RT_PRIORITY_VARIABLE``), if any: called by
+    a node when its start gate opens, so that its imports and its start-up wait at normal priority and do not
+    starve the graph's other processes while they start (checked beforehand by ``realtime_scheduling``)."""
+    priority = int(os.environ.get(RT_PRIORITY_VARIABLE, "0") or 0)
+    if priority and os.sched_getscheduler(0) != os.SCHED_FIFO:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    return apply
 
 
 def scheduling_text(pid: int = 0) -> str:
@@ -85,7 +90,9 @@ class Supervisor:
         self.assumed: dict[str, int] = {}      # nodes stopped in their teardown: the exit code they had printed
 
     def start(self, name: str, command: list[str], background: bool = False, priority: int | None = None) -> None:
-        """Start a node's process: ``background`` at nice 10, ``priority`` at SCHED_FIFO (the realtime loop)."""
+        """Start a node's process: ``background`` at nice 10; ``priority``: at SCHED_FIFO from its start on (the
+        realtime loop; ``enter_realtime``)."""
+        environment = {**self.environment, RT_PRIORITY_VARIABLE: str(priority)} if priority else self.environment
         log = self.out / "logs" / f"{name}.log"
         self.logs[name] = log
         self.began = self.began or time.monotonic()
@@ -93,8 +100,8 @@ class Supervisor:
             handle.write("$ " + " ".join(command) + "\n")
             handle.flush()
             self.processes[name] = subprocess.Popen(
-                command, stdout=handle, stderr=subprocess.STDOUT, env=self.environment, start_new_session=True,
-                preexec_fn=background_priority if background else realtime_priority(priority) if priority else None)
+                command, stdout=handle, stderr=subprocess.STDOUT, env=environment, start_new_session=True,
+                preexec_fn=background_priority if background else None)
 
     def stop_all(self, grace: float = 10.0) -> None:
         for process in self.processes.values():
