@@ -350,3 +350,39 @@ def messages(bag: Path) -> dict[str, dict[int, bytes]]:
         for _, channel, message in make_reader(handle).iter_messages():
             by_topic.setdefault(channel.topic, {})[message.publish_time] = message.data
     return by_topic
+
+
+def test_a_study_runs_on_an_existing_scheduler_and_its_workers(tmp_path):
+    """--scheduler: a scheduler and a worker started apart (as dask-jobqueue starts them on a cluster) run the
+    points, the study waiting for the worker to join; the output is the LocalCluster's, number for number. No
+    scheduler at the address: refused in one line, exit 2."""
+    import socket
+
+    with socket.socket() as probe:  # a free port
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    dask = str(Path(sys.executable).with_name("dask"))
+    scheduler = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-dashboard"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        spec = write(tmp_path, "study: {duration: 0.2, settle: 0.1}\ngrid: {controller: [pd, feedforward]}\n")
+        remote = study_command(spec, "--out", tmp_path / "remote", "--scheduler", address)
+        assert remote.returncode == 0, remote.stderr
+        assert f"dask: 1 workers ({address})" in remote.stderr
+        local = study_command(spec, "--out", tmp_path / "local", "--workers", "1", "--quiet")
+        assert local.returncode == 0, local.stderr
+        remote_rows, local_rows = read_csv(tmp_path / "remote"), read_csv(tmp_path / "local")
+        assert [r["metrics"]["rms"] for r in remote_rows] == [r["metrics"]["rms"] for r in local_rows]
+        assert [r["status"] for r in remote_rows] == ["done", "done"]
+        nobody = study_command(spec, "--out", tmp_path / "nobody", "--scheduler", "tcp://127.0.0.1:1")
+        assert nobody.returncode == 2 and "error: Timed out trying to connect to tcp://127.0.0.1:1" in nobody.stderr
+    finally:
+        for process in (worker, scheduler):
+            process.terminate()
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                process.kill()

@@ -53,8 +53,12 @@ def main(argv=None) -> int:
         print(f"error: {args.spec}: {exc}; nothing was run", file=sys.stderr)
         return 2
     out = args.out or Path("results") / "studies" / study.name
-    outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler, composed=args.composed,
-                        quiet=args.quiet, bags=args.bags)
+    try:
+        outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler, composed=args.composed,
+                            quiet=args.quiet, bags=args.bags)
+    except (OSError, RuntimeError) as exc:  # no scheduler at the address, no worker joining it
+        print(f"error: {exc}; the points done so far are kept in {out}", file=sys.stderr)
+        return 2
     for pid, error in outcome.failed.items():
         print(f"failed {pid}: {error}", file=sys.stderr)
     total = len(study.points)

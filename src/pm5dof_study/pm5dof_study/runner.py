@@ -23,6 +23,7 @@ from .point import ERROR, METRICS, PointError, run_point
 from .spec import Study, point_files
 
 PROGRESS_PERIOD = 5.0  # s between progress lines when the output is not a terminal
+WORKER_WAIT = 120.0  # s an existing scheduler may take to have a worker
 
 
 @dataclass
@@ -117,6 +118,12 @@ def run_study(study: Study, out: Path, workers: int | None = None, scheduler: st
         progress = Progress(len(todo), quiet)
         futures = {}
         try:
+            if scheduler:  # a cluster's workers may still be joining: the points wait for the first one
+                try:
+                    client.wait_for_workers(1, timeout=WORKER_WAIT)
+                except TimeoutError:
+                    raise RuntimeError(f"no worker joined the scheduler {scheduler} within {WORKER_WAIT:g} s: start "
+                                       f"one (dask worker {scheduler}) in this repository's environment") from None
             if not quiet:
                 count = len(client.scheduler_info(n_workers=-1)["workers"])
                 print(f"dask: {count} workers ({scheduler or 'LocalCluster'})", file=sys.stderr, flush=True)
