@@ -318,7 +318,7 @@ mismatches:
   both: {plant: {mechanism.m3: {scale: 1.2}}, controller: {friction_compensation: false}}
 """)
     graph = study_command(spec, "--out", tmp_path / "graph", "--workers", "2", "--layout", "graph", "--composed",
-                          "--quiet")
+                          "--quiet", env={**os.environ, "ROS_DOMAIN_ID": "7"})  # a user's shell that sets one
     plain = study_command(spec, "--out", tmp_path / "plain", "--workers", "2", "--bags", "--quiet")
     assert graph.returncode == 0 and plain.returncode == 0, graph.stderr + plain.stderr
     graph_rows, plain_rows = read_csv(tmp_path / "graph"), read_csv(tmp_path / "plain")

@@ -131,7 +131,10 @@ def _graph(study: Study, point: Point, folder: Path, params: Path, composed: boo
     command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--scenario", point.case,
                "--duration", repr(study.duration), "--params-file", str(params), "--out", str(run),
                *(["--composed"] if composed else [])]
-    result = subprocess.run(command, capture_output=True, text=True)
+    # a domain of its own for every run, even where the user's shell sets ROS_DOMAIN_ID (which the launcher
+    # would take as it is: the workers' runs at the same time would hear each other)
+    environment = {key: value for key, value in os.environ.items() if key != "ROS_DOMAIN_ID"}
+    result = subprocess.run(command, capture_output=True, text=True, env=environment)
     if result.returncode != 0:
         lines = [line for line in (result.stdout + result.stderr).splitlines() if line.strip()]
         raise PointError(f"the run exited {result.returncode}: " + " | ".join(lines[-4:]) + f" (its folder: {run})")
