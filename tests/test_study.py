@@ -108,7 +108,7 @@ def test_the_command_refuses_a_bad_spec_before_any_run_and_writes_nothing(tmp_pa
 def mismatch_files(tmp_path: Path, text: str, case: str) -> Path:
     study = load_study(text=text)
     (point,) = [p for p in study.points if p.case == case]
-    sections, _ = point_files(study, point)
+    sections, _, _ = point_files(study, point)
     return write(tmp_path, yaml.safe_dump(sections), "point.yaml")
 
 

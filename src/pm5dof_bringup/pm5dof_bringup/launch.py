@@ -136,6 +136,13 @@ def parse_args(argv):
     return args
 
 
+def recorded_parameters(effective: dict) -> dict:
+    """Each node's effective parameters as a run records them (run.json, the bag): without the recorder's own
+    output and run_info, which hold the record itself."""
+    return {node: {key: value for key, value in values.items() if key not in ("output", "run_info")}
+            for node, values in effective.items()}
+
+
 def run_choices(args) -> dict:
     """The options of this run as a params file's sections (the last file every node gets)."""
     choices = {"/**": {"mode": args.mode, "duration": float(args.duration),
@@ -261,8 +268,7 @@ def main(argv=None) -> int:
             scheduling = f"SCHED_FIFO {priority} ({'the graph' if args.composed else 'plant, fk, controller'})"
     domain, lock = reserve_domain()
     environment = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
-    shown = {node: {key: value for key, value in values.items() if key not in ("output", "run_info")}
-             for node, values in effective.items()}
+    shown = recorded_parameters(effective)
     run_info = {"scenario": args.scenario, "controller": controller,
                 "switches": ", ".join(f"{time:g} s: {law}" for time, law in control.switches) or "none",
                 "duration": str(args.duration),

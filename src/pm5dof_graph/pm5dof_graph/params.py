@@ -32,6 +32,12 @@ from typing import Any, Iterable, Mapping, Sequence
 import yaml
 
 
+def did_you_mean(name: str, known) -> str:
+    """``"; did you mean 'x'?"`` with the known name nearest ``name``, or "" when none is near."""
+    close = difflib.get_close_matches(str(name), sorted(known), n=1)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
 class ConfigError(ValueError):
     """A params file or value is wrong; the message names the file, the node and the key."""
 
@@ -330,8 +336,7 @@ def check_files(files: Sequence[str | os.PathLike], tables: Mapping[str, Sequenc
             known = anywhere if section == "/**" else {name for node in nodes for name in by_node[node]}
             for name, value in entries.items():
                 if name not in known:
-                    close = difflib.get_close_matches(name, sorted(known), n=1)
-                    hint = f"; did you mean '{close[0]}'?" if close else ""
+                    hint = did_you_mean(name, known)
                     raise ConfigError(f"{path}: {section}: unknown parameter '{name}'{hint}")
                 for node in nodes:
                     if name in by_node[node]:
@@ -368,8 +373,7 @@ def load_values(params: Sequence[Param], files: Sequence[str | os.PathLike] | No
     prefixes = {param.name.rsplit(".", 1)[0] + "." for param in params if "." in param.name}
     for name, (_, path) in view.items():
         if name not in names and any(name.startswith(prefix) for prefix in prefixes):
-            close = difflib.get_close_matches(name, sorted(names), n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else ""
+            hint = did_you_mean(name, names)
             raise ConfigError(f"{path}: unknown parameter '{name}'{hint}")
     result = {}
     for param in params:

@@ -97,7 +97,7 @@ class PlantNode(GraphNode):
         self.started = False
         self.waiting_since = 0.0
         self.latest = None                # realtime: (sample, force) of the newest command received
-        self.counts = dict(late=0, missing=0, rejected=0)
+        self.counts = dict(late=0, missing=0)  # realtime; the refused commands: self.guard.rejected
         self.status, self.reason = status.STARTING, ""
         self.wall_start = 0.0
 
@@ -123,14 +123,13 @@ class PlantNode(GraphNode):
         self.pub["diagnostics"].publish(codec.encode(TYPES["diagnostics"], dict(
             header=(self.plant.k * self.period_ns, "base"), sample=self.plant.k, mode=self.mode, samples=self.plant.k,
             late_commands=self.counts["late"], missing_commands=self.counts["missing"],
-            rejected_commands=self.counts["rejected"], status=self.status, reason=self.reason)))
+            rejected_commands=self.guard.rejected, status=self.status, reason=self.reason)))
 
     # ------------------------------------------------------------------ one step
     def accept(self, force: np.ndarray) -> tuple[np.ndarray, bool]:
         applied, rejected = self.guard.accept(force)
         if rejected:
-            self.counts["rejected"] += 1
-            if self.counts["rejected"] == 1 or self.counts["rejected"] % 1000 == 0:
+            if self.guard.rejected == 1 or self.guard.rejected % 1000 == 0:
                 self.get_logger().warning(f"sample {self.plant.k}: refused command {force} (not finite or above "
                                           f"the force limit {self.guard.force_limit:g} N); holding {applied}")
         return applied, rejected
@@ -170,7 +169,7 @@ class PlantNode(GraphNode):
         wall = time.monotonic() - self.wall_start
         print(f"plant: {status.describe(state, reason)} after {self.plant.k} samples, wall {wall:.3f} s, "
               f"real-time factor {self.plant.time / max(wall, 1e-9):.2f}; late {self.counts['late']}, "
-              f"missing {self.counts['missing']}, refused {self.counts['rejected']}", flush=True)
+              f"missing {self.counts['missing']}, refused {self.guard.rejected}", flush=True)
         if code:
             print(f"error: {status.describe(state, reason)}", file=sys.stderr, flush=True)
         self.done = True

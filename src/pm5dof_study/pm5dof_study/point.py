@@ -35,15 +35,21 @@ def error_metrics(time_s: np.ndarray, error: np.ndarray, settle: float) -> dict:
     from pm5dof_graph.topics import COORDINATES
 
     norm = np.linalg.norm(error[:, :3], axis=1)
-    settled = norm[time_s >= settle - 1e-12]
+    after = time_s >= settle - 1e-12
+    settled = norm[after]
     metrics = {"rms": float(np.sqrt(np.mean(norm ** 2))), "max": float(np.max(norm)), "mean": float(np.mean(norm)),
                "settled_mean": float(np.mean(settled)), "settled_max": float(np.max(settled)),
                "samples": int(len(norm))}
     for i, name in enumerate(COORDINATES):
         metrics[f"{name}_rms"] = float(np.sqrt(np.mean(error[:, i] ** 2)))
         metrics[f"{name}_max"] = float(np.max(np.abs(error[:, i])))
-        metrics[f"{name}_settled_mean"] = float(np.mean(error[time_s >= settle - 1e-12, i]))
+        metrics[f"{name}_settled_mean"] = float(np.mean(error[after, i]))
     return metrics
+
+
+def position_rms(error: np.ndarray) -> float:
+    """RMS of the position norm of an (n, 5) error."""
+    return float(np.sqrt(np.mean(np.linalg.norm(error[:, :3], axis=1) ** 2)))
 
 
 def write_atomically(path: Path, text: str) -> None:
@@ -62,7 +68,7 @@ def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str
     folder.mkdir(parents=True, exist_ok=True)
     for stale in (METRICS, ERROR):
         (folder / stale).unlink(missing_ok=True)
-    sections, used = point_files(study, point)
+    sections, used, effective = point_files(study, point)
     params = folder / "params.yaml"
     params.write_text("# the point's choices and mismatch, after config/'s files (pm5dof-study)\n"
                       + yaml.safe_dump(sections, sort_keys=False))
@@ -74,7 +80,7 @@ def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str
         if layout == "graph":
             metrics = _graph(study, point, folder, params, composed)
         else:
-            metrics = _plain(study, point, params, folder / "bag" if bags else None, used)
+            metrics = _plain(study, point, params, folder / "bag" if bags else None, used, effective)
     except Exception as exc:  # the point fails; the study goes on (its error is kept and reported)
         text = str(exc) if isinstance(exc, PointError) else f"{type(exc).__name__}: {exc}"
         write_atomically(folder / ERROR, text + "\n")
@@ -87,7 +93,8 @@ def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str
     return metrics
 
 
-def _plain(study: Study, point: Point, params: Path, bag: Path | None = None, used: dict | None = None) -> dict:
+def _plain(study: Study, point: Point, params: Path, bag: Path | None = None, used: dict | None = None,
+           effective: dict | None = None) -> dict:
     from pm5dof_control.simulation import simulate_scenario
 
     recorder = None
@@ -98,23 +105,18 @@ def _plain(study: Study, point: Point, params: Path, bag: Path | None = None, us
 
         if bag.exists():  # a point interrupted mid-run: its partial bag goes
             shutil.rmtree(bag)
-        from pm5dof_bringup.launch import parameter_tables
-        from pm5dof_graph.params import check_files
+        from pm5dof_bringup.launch import recorded_parameters
         from pm5dof_plant.scenario import run_files
 
         files = [*run_files(point.case), params]
-        effective = check_files(files, parameter_tables())  # each node's values, as the launcher records them
-        shown = {node: {key: value for key, value in values.items() if key not in ("output", "run_info")}
-                 for node, values in effective.items() if node != "recorder"}
         recorder = LoopRecorder(bag, {"study": study.name, "point": params.parent.name, "scenario": point.case,
                                       "duration": str(study.duration), **{k: str(v) for k, v in (used or {}).items()},
                                       "mode": "lockstep", "params_files": [str(f) for f in files],
-                                      "parameters": shown})
+                                      "parameters": recorded_parameters(effective or {})})
     result = simulate_scenario(point.case, duration=study.duration, params_files=[params], recorder=recorder)
     metrics = error_metrics(result.time, result.position_error, study.settle)
     if np.isfinite(result.estimate).all():
-        metrics["estimate_rms"] = float(np.sqrt(np.mean(np.linalg.norm((result.estimate - result.truth)[:, :3],
-                                                                       axis=1) ** 2)))
+        metrics["estimate_rms"] = position_rms(result.estimate - result.truth)
     return metrics
 
 
@@ -148,6 +150,6 @@ def _graph(study: Study, point: Point, folder: Path, params: Path, composed: boo
     metrics = error_metrics(samples * period, truth - reference, study.settle)
     if recorded.has("estimate"):
         _, estimate, truth_at = aligned(recorded, "estimate", "q", "truth", "q")
-        metrics["estimate_rms"] = float(np.sqrt(np.mean(np.linalg.norm((estimate - truth_at)[:, :3], axis=1) ** 2)))
+        metrics["estimate_rms"] = position_rms(estimate - truth_at)
     metrics["ros_domain_id"] = int(info["ros_domain_id"])
     return metrics

@@ -20,7 +20,7 @@ from pathlib import Path
 from pm5dof_bag import studies
 
 from .point import ERROR, METRICS, PointError, run_point
-from .spec import Study, point_files
+from .spec import Study
 
 PROGRESS_PERIOD = 5.0  # s between progress lines when the output is not a terminal
 WORKER_WAIT = 120.0  # s an existing scheduler may take to have a worker
@@ -162,7 +162,7 @@ def rows(study: Study, out: Path) -> list[dict]:
     for point in study.points:
         pid = study.point_id(point)
         folder = out / "points" / pid
-        row = {"id": pid, **point_files(study, point)[1], "metrics": {}}
+        row = {"id": pid, **study.used[pid], "metrics": {}}
         if point_done(folder, study.layout):
             row.update(status="done", metrics=json.loads((folder / METRICS).read_text()))
         elif (folder / ERROR).exists():

@@ -33,7 +33,6 @@ the spec's key (``grid.seed``, ``mismatches.heavy_tool.plant.mechanism.m3``).
 """
 from __future__ import annotations
 
-import difflib
 import hashlib
 import itertools
 import json
@@ -45,7 +44,7 @@ from typing import Any
 
 import yaml
 
-from pm5dof_graph.params import ConfigError, Param, resolve
+from pm5dof_graph.params import ConfigError, Param, did_you_mean, resolve
 
 AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "fk")
 STUDY_KEYS = {"name", "description", "duration", "settle", "layout"}
@@ -90,6 +89,7 @@ class Study:
     mismatches: dict[str, dict[str, dict[str, Any]]]  # name -> node -> parameter -> change
     description: str = ""
     varying: tuple[str, ...] = field(default=())       # the axes that take more than one value
+    used: dict[str, dict] = field(default_factory=dict)  # point id -> the axes' values its run uses (load_study)
 
     def point_id(self, point: Point) -> str:
         """A folder name: the varying axes' values, readable, and a hash of everything the point's run depends
@@ -182,8 +182,7 @@ def _checked(param: Param, value, where: str):
 def _unknown(keys, known, where: str) -> None:
     for key in keys:
         if key not in known:
-            close = difflib.get_close_matches(str(key), sorted(known), n=1)
-            hint = f"; did you mean '{close[0]}'?" if close else ""
+            hint = did_you_mean(key, known)
             raise SpecError(f"{where}{key}: unknown key{hint} (known: {', '.join(sorted(known))})")
 
 
@@ -241,8 +240,7 @@ def check_mismatches(raw, where: str = "mismatches") -> dict[str, dict[str, dict
             for parameter, change in changes.items():
                 key = f"{here}.{node}.{parameter}"
                 if parameter not in declared:
-                    close = difflib.get_close_matches(parameter, sorted(declared), n=1)
-                    hint = f"; did you mean '{close[0]}'?" if close else ""
+                    hint = did_you_mean(parameter, declared)
                     raise SpecError(f"{key}: the {node} node has no parameter '{parameter}'{hint}")
                 if isinstance(change, dict):
                     _unknown(change, {"scale", "add"}, f"{key}.")
@@ -390,7 +388,7 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
     study = Study(name=str(name), path=source, duration=duration, settle=settle, layout=layout, points=points,
                   mismatches=mismatches, description=str(settings.get("description", "")), varying=varying)
     for point in points:  # every mismatch's values in every scenario it meets, before any run
-        point_files(study, point)
+        study.used[study.point_id(point)] = point_files(study, point)[1]
     return study
 
 
@@ -426,9 +424,10 @@ def _merge(target: dict, extra: dict) -> None:
             target[key] = value
 
 
-def point_files(study: Study, point: Point) -> tuple[dict, dict]:
-    """The point's params-file sections, checked against the nodes' declared parameters as a run's files are,
-    and the axes' values its run will use (``None`` of a point resolved to config/'s value)."""
+def point_files(study: Study, point: Point) -> tuple[dict, dict, dict]:
+    """The point's params-file sections, checked against the nodes' declared parameters as a run's files are;
+    the axes' values its run will use (``None`` of a point resolved to config/'s value); and each node's
+    effective parameters (``check_files``)."""
     import tempfile
 
     from pm5dof_graph.params import check_files
@@ -447,4 +446,4 @@ def point_files(study: Study, point: Point) -> tuple[dict, dict]:
     used = {"controller": control["controller"], "case": point.case,
             "omega": effective["trajectory"]["signal.omega"], "seed": effective["plant"]["disturbance.seed"],
             "kp": control["kp"], "kv": control["kv"], "mismatch": point.mismatch, "fk": effective["fk"]["method"]}
-    return sections, used
+    return sections, used, effective
