@@ -10,15 +10,19 @@ compiled model's generator (pm5dof_plant.symbolic, .compiled) is left out: each 
 C library (25 s); its tests against reference values, MuJoCo and the numeric model stand for it. Strings are not
 mutated (SKIPPED below says why). Prints each
 module's mutants, killed (timeouts count as killed: the mutant hangs the tests) and survivors, and the kill rate;
-with --out, writes them and each survivor's diff.
+with --out, writes them and each survivor's diff. A mutmut that makes no progress for ten minutes is killed and
+started again (it resumes from its cache), at most three times.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sqlite3
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -59,6 +63,8 @@ TIME_MULTIPLIER, TIME_BASE = 4.0, 10.0
 # first and last words; the tests check the messages a user sees by their content (substrings), which such a
 # mutant keeps, so every string would survive without saying anything about the code's behaviour.
 SKIPPED = "string,fstring"
+# A mutant's tests take under a minute and its timeout is 4x that + 10 s; ten minutes without a new status is a hang
+STALL_SECONDS, MAX_RESTARTS = 600, 3
 
 
 def run_module(name: str) -> dict:
@@ -73,13 +79,26 @@ def run_module(name: str) -> dict:
     # "|| exit 1": mutmut counts only exit code 1 as failing tests, so a mutant that is not valid Python (pytest
     # exits 2: collection error) would count as a survivor
     runner = FAST + tests + ' || exit 1"'
-    done = subprocess.run(["mutmut", "run", "--paths-to-mutate", path, "--runner", runner, "--no-progress",
-                    "--disable-mutation-types", SKIPPED, "--test-time-multiplier", str(TIME_MULTIPLIER),
-                    "--test-time-base", str(TIME_BASE)], cwd=ROOT, capture_output=True, text=True)
-    with sqlite3.connect(cache) as db:
-        rows = db.execute("select id, status from Mutant").fetchall()
+    command = ["mutmut", "run", "--paths-to-mutate", path, "--runner", runner, "--no-progress",
+               "--disable-mutation-types", SKIPPED, "--test-time-multiplier", str(TIME_MULTIPLIER),
+               "--test-time-base", str(TIME_BASE)]
+    restarts = 0
+    while True:
+        stalled, output = run_watched(command, cache)
+        if not stalled:
+            break
+        # mutmut has been seen to hang between two mutants (no test running, for over ten minutes). Its cache
+        # keeps every result so far: put the module back and start it again, and it goes on with the untested.
+        restarts += 1
+        subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
+        print(f"{name}: mutmut made no progress for {STALL_SECONDS} s; restarted it ({restarts})", flush=True)
+        if restarts > MAX_RESTARTS:
+            raise RuntimeError(f"mutmut stalled {restarts} times on {path}; its cache is {cache}")
+    rows = mutant_statuses(cache)
     if not rows:  # mutmut stops before any mutant when the tests fail on the unmutated code
-        raise RuntimeError(f"mutmut ran no mutant of {path}:\n{done.stdout[-3000:]}\n{done.stderr[-2000:]}")
+        raise RuntimeError(f"mutmut ran no mutant of {path}:\n{output[-3000:]}")
+    if any(status == "untested" for _, status in rows):
+        raise RuntimeError(f"mutmut ended with untested mutants of {path}:\n{output[-3000:]}")
     survivors = [mutant for mutant, status in rows if status not in KILLED]
     diffs = {str(mutant): subprocess.run(["mutmut", "show", str(mutant)], cwd=ROOT, capture_output=True,
                                          text=True).stdout for mutant in survivors}
@@ -87,7 +106,37 @@ def run_module(name: str) -> dict:
     timeouts = sum(status == "bad_timeout" for _, status in rows)
     return {"file": path, "tests": tests, "mutants": len(rows), "killed": killed, "timeouts": timeouts,
             "kill_rate": killed / len(rows) if rows else None, "survivors": diffs,
-            "minutes": (time.monotonic() - started) / 60}
+            "minutes": (time.monotonic() - started) / 60, "restarts": restarts}
+
+
+def mutant_statuses(cache: Path) -> list:
+    if not cache.exists():
+        return []
+    with sqlite3.connect(cache) as db:
+        try:
+            return db.execute("select id, status from Mutant").fetchall()
+        except sqlite3.OperationalError:  # the table is not made yet
+            return []
+
+
+def run_watched(command: list, cache: Path) -> tuple:
+    """Runs mutmut, watching its cache: returns (True, output) when no mutant's status changed for STALL_SECONDS
+    (the process group is then killed), else (False, output) when it ended."""
+    log = tempfile.TemporaryFile(mode="w+")
+    process = subprocess.Popen(command, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    last, changed = None, time.monotonic()
+    while process.poll() is None:
+        time.sleep(10)
+        state = mutant_statuses(cache)
+        if state != last:
+            last, changed = state, time.monotonic()
+        elif time.monotonic() - changed > STALL_SECONDS:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+            log.seek(0)
+            return True, log.read()
+    log.seek(0)
+    return False, log.read()
 
 
 def main(argv=None) -> int:
