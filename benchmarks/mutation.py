@@ -52,7 +52,9 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
                        "test_the_mirror_averaged_network_has_the_mechanisms_symmetry",
                        "test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy",
                        "test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation",
-                       "test_compiled_caches_are_keyed_by_their_generators_source"))),
+                       "test_compiled_caches_are_keyed_by_their_generators_source",
+                       "test_a_fresh_estimator_reports_an_exact_answer_and_holds_the_home_pose",
+                       "test_the_fk_settings_reach_the_estimator_and_their_ranges_hold"))),
 }
 KILLED = ("ok_killed", "bad_timeout")
 # mutmut ends a mutant's tests after baseline x multiplier + base seconds and counts it killed (a mutant that
