@@ -1,12 +1,14 @@
 #!/usr/bin/env python3
-"""Rate of the node graph: samples per second in lockstep, deadline misses in realtime.
+"""Rate of the node graph: samples per second in lockstep, deadline misses in realtime, start-up.
 
-Runs scripts/run.sh's launcher several times per configuration, interleaved in one session:
-separate processes (the default) and composed (one process), lockstep and realtime.
+Runs scripts/run.sh's launcher several times per configuration, interleaved in one session: separate processes
+(the default) and composed (one process), lockstep and realtime; and the plain closed loop
+(``pm5dof_control.simulation``: the same computation in one process with no messaging, the limit for this code).
     python benchmarks/graph_rate.py [--duration 10] [--repeat 3] [--case 2]
-Prints a markdown table of medians (min-max): the plant's real-time factor (simulated time over wall time
-from sample 0 to the end, 1.00 = 1000 samples/s) and, in realtime mode, the share of samples whose command
-missed its 1 ms deadline.
+Prints a markdown table of medians (min-max): the real-time factor (simulated time over wall time from sample 0
+to the end, 1.00 = 1000 samples/s; the plain loop's includes its set-up), in realtime mode the share of samples
+whose command missed its 1 ms deadline, and the start-up (the nodes' start to sample 0, the launcher's
+``startup_seconds``); then the ratios of issue 21 (five processes over composed, and over the plain loop).
 """
 import argparse
 import json
@@ -15,31 +17,52 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
-# (layout, mode, controller, extra arguments). Realtime rows use joint PD: computed torque with Kp = 20000
+PLAIN = "plain loop (no messaging)"
+
+# (layout, mode, controller, extra arguments; None: the plain loop). The loop's processes run at SCHED_FIFO 50 (the
+# launcher's default) but in the row that says otherwise. Realtime rows use joint PD: computed torque with Kp = 20000
 # does not survive the commands that miss their deadline (stopped at an end stop: docs/results.md, "Loop rate").
 CONFIGS = [("separate processes", "lockstep", "computed_torque", []),
            ("composed (one process)", "lockstep", "computed_torque", ["--composed"]),
+           (PLAIN, "lockstep", "computed_torque", None),
+           ("separate processes, --rt-priority 0", "lockstep", "computed_torque", ["--rt-priority", "0"]),
            ("separate processes", "lockstep", "pd", []),
            ("separate processes", "realtime", "pd", []),
            ("composed (one process)", "realtime", "pd", ["--composed"])]
 
 
+def plain_run(controller: str, args) -> dict:
+    """The plain closed loop in a fresh interpreter (as a node's process would be), timed around the simulation."""
+    code = ("import time, sys; from pm5dof_control.simulation import simulate_scenario; t = time.perf_counter(); "
+            f"simulate_scenario('case{args.case}', {controller!r}, {args.duration}); "
+            "print(time.perf_counter() - t)")
+    wall = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+    return {"status": "finished", "samples": int(round(args.duration * 1000)), "rtf": args.duration / wall,
+            "missing": 0.0, "exit": 0, "startup": None}
+
+
 def one_run(out: Path, mode: str, controller: str, extra: list, args) -> dict:
+    if extra is None:
+        return plain_run(controller, args)
     command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), "--mode", mode,
                "--duration", str(args.duration), "--controller", controller, "--case", str(args.case), *extra]
     process = subprocess.run(command, capture_output=True, text=True)
-    log = (out / "logs" / ("graph.log" if extra else "plant.log")).read_text()
+    log = (out / "logs" / ("graph.log" if "--composed" in extra else "plant.log")).read_text()
     match = re.search(r"plant: (\S+).* after (\d+) samples, wall [\d.]+ s, real-time factor ([\d.]+); late (\d+), "
                       r"missing (\d+), refused (\d+)", log)
     if not match:
         print(f"warning: run {out.name} ended without a plant summary (exit {process.returncode}):\n"
               f"{process.stderr[-800:]}", file=sys.stderr)
-        return {"status": "failed", "samples": 0, "rtf": 0.0, "missing": 1.0, "exit": process.returncode}
+        return {"status": "failed", "samples": 0, "rtf": 0.0, "missing": 1.0, "exit": process.returncode,
+                "startup": None}
     samples = int(match.group(2))
+    summary = out / "summary.json"
+    startup = json.loads(summary.read_text()).get("startup_seconds") if summary.exists() else None
     return {"status": match.group(1), "samples": samples, "rtf": float(match.group(3)),
-            "missing": int(match.group(5)) / max(samples, 1), "exit": process.returncode}
+            "missing": int(match.group(5)) / max(samples, 1), "exit": process.returncode, "startup": startup}
 
 
 def spread(values, fmt):
@@ -53,21 +76,35 @@ def main():
     parser.add_argument("--case", type=int, default=2)
     args = parser.parse_args()
     results = {}
+    started = time.monotonic()
     with tempfile.TemporaryDirectory() as folder:
         for round_ in range(args.repeat):  # interleaved, so drift of the machine hits every configuration
             for index, (_layout, mode, controller, extra) in enumerate(CONFIGS):
                 out = Path(folder) / f"{round_}_{index}"
                 results.setdefault(index, []).append(one_run(out, mode, controller, extra, args))
-    print(f"case {args.case}, {args.duration:g} s simulated, {args.repeat} runs each, median (min-max)\n")
-    print("| layout | mode | controller | real-time factor | samples/s | missed deadlines | runs completed |")
-    print("|---|---|---|---:|---:|---:|---:|")
+    print(f"case {args.case}, {args.duration:g} s simulated, {args.repeat} runs each, median (min-max); "
+          f"{(time.monotonic() - started) / 60:.1f} min\n")
+    print("| layout | mode | controller | real-time factor | samples/s | missed deadlines | start-up (s) | "
+          "runs completed |")
+    print("|---|---|---|---:|---:|---:|---:|---:|")
     for index, (layout, mode, controller, _) in enumerate(CONFIGS):
         runs = results[index]
         rtf = [r["rtf"] for r in runs]
         missed = spread([100 * r["missing"] for r in runs], "{:.1f}") + " %" if mode == "realtime" else "-"
+        startups = [r["startup"] for r in runs if r["startup"] is not None]
+        startup = spread(startups, "{:.2f}") if startups else "-"
         completed = sum(r["status"] == "finished" for r in runs)
         print(f"| {layout} | {mode} | {controller} | {spread(rtf, '{:.2f}')} | {statistics.median(rtf) * 1000:.0f} | "
-              f"{missed} | {completed}/{len(runs)} |")
+              f"{missed} | {startup} | {completed}/{len(runs)} |")
+    rate = {CONFIGS[index][0]: statistics.median(r["rtf"] for r in results[index]) for index in (0, 1, 2)}
+    five, composed, plain = rate["separate processes"], rate["composed (one process)"], rate[PLAIN]
+    print("\n| computed torque, lockstep | ratio | target (issue 21) |\n|---|---:|---:|")
+    print(f"| five processes / composed | {five / composed:.2f} | >= 0.7 |")
+    print(f"| five processes / plain loop | {five / plain:.2f} | >= 0.5 |")
+    print(f"| composed / plain loop | {composed / plain:.2f} | - |")
+    startups = [r["startup"] for runs in results.values() for r in runs if r["startup"] is not None]
+    if startups:
+        print(f"| start-up, every run: the nodes' start to sample 0 | max {max(startups):.2f} s | <= 2 s |")
     print("\n" + json.dumps({str(k): v for k, v in results.items()}))
 
 

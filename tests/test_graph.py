@@ -29,12 +29,15 @@ def ordered_raw(run, topic):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    """One 1 s lockstep run of case 2 per controller, and a second computed-torque run for determinism."""
+    """One 1 s lockstep run of case 2 per controller, and a second computed-torque run for determinism, with the
+    nodes' probes on (benchmarks/loop_cost.py's timings: they must not change a message)."""
     results = {}
     for name in ("pd", "feedforward", "computed_torque", "computed_torque_again"):
         controller = name.replace("_again", "")
         out = tmp_path_factory.mktemp(name) / "run"
-        process = launch(out, "--controller", controller, "--case", "2", "--duration", str(DURATION), "--seed", "7")
+        probed = {"PM5DOF_PROBE": str(out.parent / "probe")} if name.endswith("_again") else {}
+        process = launch(out, "--controller", controller, "--case", "2", "--duration", str(DURATION), "--seed", "7",
+                         env=probed)
         assert process.returncode == 0, f"{name}: exit {process.returncode}\n{process.stdout}\n{process.stderr}"
         results[name] = (read_run(out / "bag", keep_raw=True), process)
     return results
@@ -54,6 +57,40 @@ def test_exact_message_counts_and_stamps(runs, controller):
             assert np.array_equal(np.sort(data.fields["sample"]), np.arange(SAMPLES))
     assert set(run["/pm5dof/command"].fields["controller"]) == {controller}
     assert "tracking error" in process.stdout and "real-time factor" in process.stdout
+
+
+def test_the_probes_time_every_sample_once_and_each_hop_after_its_publish(runs):
+    """The probed run's timings (pm5dof_graph.probe): each part of the loop once per sample, the recorder's writes
+    once per recorded message, and every hop's reader starting on sample k after its writer began publishing it;
+    the run's start-up (summary.json) is measured, within the launcher's own wall time."""
+    from pm5dof_graph import probe
+
+    _, process = runs["computed_torque_again"]
+    out = Path(process.args[process.args.index("--out") + 1])
+    nodes = probe.load(out.parent / "probe")
+    _, unprobed = runs["computed_torque"]  # off unless PM5DOF_PROBE is set: nothing written
+    assert not (Path(unprobed.args[unprobed.args.index("--out") + 1]).parent / "probe").exists()
+    assert set(nodes) == {"plant", "fk", "controller", "trajectory", "recorder"}
+    every = np.arange(SAMPLES)
+    for node, part in (("plant", "decode command"), ("plant", "compute physics"), ("plant", "publish leg_state"),
+                       ("plant", "publish truth"), ("plant", "publish plant_input"), ("fk", "decode leg_state"),
+                       ("fk", "compute estimate"), ("fk", "publish estimate"), ("controller", "compute law"),
+                       ("controller", "publish command"), ("trajectory", "publish reference")):
+        assert np.array_equal(np.sort(nodes[node][part][:, 0]), every), (node, part)
+    for name in ("leg_state", "estimate", "command", "truth", "plant_input", "reference", "clock"):
+        assert len(nodes["recorder"][f"write {name}"]) == SAMPLES, name
+    start = {(node, part): dict(zip(rows[:, 0], rows[:, 1], strict=True))
+             for node, parts in nodes.items() for part, rows in parts.items() if not part.endswith("_cpu_ns")}
+    for (writer, reader), topic in {("plant", "fk"): "leg_state", ("plant", "controller"): "leg_state",
+                                    ("fk", "controller"): "estimate", ("controller", "plant"): "command"}.items():
+        sent, got = start[(writer, f"publish {topic}")], start[(reader, f"decode {topic}")]
+        assert all(got[k] > sent[k] for k in every), (writer, reader)
+    for parts in nodes.values():
+        assert 0 < parts["loop_cpu_ns"] < parts["process_cpu_ns"]
+        assert all((rows[:, 2:] >= 0).all() for key, rows in parts.items() if not key.endswith("_cpu_ns"))
+    startup = json.loads((out / "summary.json").read_text())["startup_seconds"]
+    wall = float(process.stdout.split("wall time ")[1].split(" s")[0])
+    assert 0 < startup < wall
 
 
 def test_same_seed_gives_the_same_messages_bit_for_bit(runs):

@@ -69,12 +69,14 @@ class RecorderNode(GraphNode):
         def write(data: bytes) -> None:
             if self.bag.closed:  # finalised, or stopped by a write error: what still arrives is not recorded
                 return
+            started = self.probe.start()
             stamp = codec.stamp_of(data)
             try:
                 self.bag.write(topic, data, time.time_ns(), stamp)
             except OSError as exc:  # a full disk, a folder gone, a read-only file system
                 self.write_failed(exc, stamp)
                 return
+            self.probe.stop("write", name, -1, started)
             if name == "diagnostics":
                 message = codec.decode(topics.type_name("diagnostics"), data)
                 self.status, self.reason = message["status"], message["reason"]

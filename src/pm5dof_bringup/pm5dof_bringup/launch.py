@@ -102,9 +102,9 @@ def parse_args(argv):
                         help=f"seconds the nodes wait for each other at start before the run is ended naming the "
                              f"one missing (default {START_TIMEOUT.default:g})")
     parser.add_argument("--rt-priority", type=int, default=REALTIME_PRIORITY, metavar="N",
-                        help=f"realtime mode: the loop's processes (plant, fk, controller; composed: the graph) at "
-                             f"SCHED_FIFO priority N where the system allows it (default {REALTIME_PRIORITY}, as "
-                             f"ros2_control's update loop; 0: normal scheduling)")
+                        help=f"the loop's processes (plant, fk, controller; composed: the graph) at SCHED_FIFO "
+                             f"priority N from sample 0 on where the system allows it, in both modes (default "
+                             f"{REALTIME_PRIORITY}, as ros2_control's update loop; 0: normal scheduling)")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(argv)
     problem = check_namespace(args.namespace)
@@ -147,7 +147,9 @@ def run_choices(args) -> dict:
     """The options of this run as a params file's sections (the last file every node gets)."""
     choices = {"/**": {"mode": args.mode, "duration": float(args.duration),
                        "start_timeout": float(args.start_timeout)},
-               "/**/fk": {}, "/**/controller": {}, "/**/plant": {}, "/**/trajectory": {}}
+               "/**/fk": {}, "/**/controller": {}, "/**/plant": {},
+               # preflight() checks the signal over the whole run before any node starts (or the run is refused)
+               "/**/trajectory": {"preflight_checked": True}}
     if args.fk:
         choices["/**/fk"]["method"] = args.fk
     if args.fk_one_pass:
@@ -257,7 +259,7 @@ def main(argv=None) -> int:
     (out / "logs").mkdir(parents=True, exist_ok=True)
     files[-1] = write_params(out / "params.yaml", run_choices(args))
     priority, scheduling = None, "normal"
-    if args.mode == "realtime" and args.rt_priority:
+    if args.rt_priority:  # both modes: in lockstep it keeps the recorder and the trajectory off the loop's cores
         refused = realtime_scheduling(args.rt_priority)
         if refused:
             scheduling = f"normal (SCHED_FIFO refused here: {refused})"
@@ -293,7 +295,7 @@ def main(argv=None) -> int:
     ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
     for path in [*files, recorder]:
         ros += ["--params-file", str(path)]
-    wall = time.monotonic()
+    wall, startup = time.monotonic(), None
     try:
         if args.composed:
             supervisor.start("graph", executable("pm5dof_bringup", "composed") + ros, priority=priority)
@@ -302,6 +304,7 @@ def main(argv=None) -> int:
                 supervisor.start(name, executable(package, exe) + ros, background=name in ("recorder", "trajectory"),
                                  priority=priority if name in LOOP else None)
         code, message = supervisor.watch()
+        startup = supervisor.startup_seconds()
     finally:
         supervisor.stop_all()
         if lock is not None:
@@ -310,17 +313,19 @@ def main(argv=None) -> int:
     wall = time.monotonic() - wall
     if code != 0:
         print(f"error: {message}", file=sys.stderr)
-    result = summarise(out, code, message.splitlines()[0] if message else "")
+    result = summarise(out, code, message.splitlines()[0] if message else "", startup)
     if result is None:
         return code or 1
-    print(f"wall time {wall:.1f} s (with start-up); logs in {out / 'logs'}")
+    started = f"; sample 0 came {startup:.2f} s after the nodes' start" if startup is not None else ""
+    print(f"wall time {wall:.1f} s (with start-up){started}; logs in {out / 'logs'}")
     return code if code != 0 else (0 if not result["partial"] else 1)
 
 
-def summarise(out: Path, code: int, message: str) -> dict | None:
+def summarise(out: Path, code: int, message: str, startup: float | None = None) -> dict | None:
     """Every run that recorded a sample gets its summary.json and printed summary, finished or not, with how it
-    ended (``ended``: the plant's status and reason from the bag, the launcher's exit code and message). None,
-    with the reason printed, when the bag holds nothing to summarise."""
+    ended (``ended``: the plant's status and reason from the bag, the launcher's exit code and message) and its
+    start-up (``startup_seconds``: the nodes' start to sample 0). None, with the reason printed, when the bag holds
+    nothing to summarise."""
     from pm5dof_bag.metrics import format_summary, summary
     from pm5dof_bag.reader import BagError, read_run
 
@@ -343,6 +348,8 @@ def summarise(out: Path, code: int, message: str) -> dict | None:
     reason = diagnostics.get("reason", "") if diagnostics.get("status") == state else ""
     result["ended"] = {"status": state, "reason": reason or run.custom_data.get("reason", ""),
                        "exit_code": code, "launcher": message or "finished"}
+    if startup is not None:
+        result["startup_seconds"] = round(startup, 3)
     try:
         (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
     except OSError as exc:  # the disk that stopped the recorder

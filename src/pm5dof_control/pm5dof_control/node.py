@@ -11,7 +11,7 @@ import sys
 
 from rclpy.parameter import Parameter
 
-from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph import handshake, spin, status, topics
 from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, mode_param
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import SHARED, FrictionParameters, mechanism_from_values
@@ -70,10 +70,8 @@ class ControllerNode(GraphNode):
             self.set_parameters([Parameter("controller", value=law)])
 
     def receiver(self, name, store):
-        type_name = TYPE[name]
-
         def receive(data: bytes) -> None:
-            message = codec.decode(type_name, data)
+            message = self.decode(name, data)
             if message["sample"] < self.next_sample:
                 return  # an estimate for a sample already answered (the law did not need it)
             store[message["sample"]] = message
@@ -98,9 +96,11 @@ class ControllerNode(GraphNode):
             sample = Sample(reference["q"], reference["qd"], reference["qdd"], legs["length"], legs["velocity"])
             if estimate is not None:
                 sample.q_hat, sample.qd_hat = estimate["q"], estimate["qd"]
+            started = self.probe.start()
             force = self.law.compute(sample)
-            self.publisher.publish(codec.encode(TYPE["command"], dict(
-                header=legs["header"], sample=k, force=force, controller=self.law.name)))
+            self.probe.stop("compute", "law", k, started)
+            self.send(self.publisher, "command", dict(header=legs["header"], sample=k, force=force,
+                                                      controller=self.law.name))
             k += 1
             self.next_sample = k
         if self.realtime and self.next_sample - self.pruned > 100:
@@ -110,7 +110,7 @@ class ControllerNode(GraphNode):
             self.pruned = self.next_sample
 
     def on_diagnostics(self, data: bytes) -> None:
-        if status.ended(codec.decode(TYPE["diagnostics"], data)["status"]):
+        if status.ended(self.decode("diagnostics", data)["status"]):
             self.done = True
 
     def poll(self) -> None:

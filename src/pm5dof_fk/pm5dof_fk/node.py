@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 import time
 
-from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph import handshake, spin, status, topics
 from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParameterError, mode_param
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import SHARED, mechanism_from_values
@@ -54,17 +54,19 @@ class FkNode(GraphNode):
                                  topics.latched_qos(), raw=True)
 
     def on_leg_state(self, data: bytes) -> None:
-        message = codec.decode(LEG_STATE, data)
+        message = self.decode("leg_state", data)
+        started = self.probe.start()
         q, qd, gamma, error = self.estimator.estimate(message["length"], message["velocity"])
+        self.probe.stop("compute", "estimate", message["sample"], started)
         if error and not self.warned:
             # no solution near the last one (the plant left the workspace): the last estimate goes out marked
             # invalid rather than the node dying; the plant's own checks stop such a run
             self.get_logger().error(f"sample {message['sample']}: {error}")
             self.warned = True
-        self.publisher.publish(codec.encode(ESTIMATE, dict(
+        self.send(self.publisher, "estimate", dict(
             header=message["header"], sample=message["sample"], q=q, qd=qd, gamma=gamma,
             source=self.estimator.source, valid=bool(self.estimator.valid),
-            iterations=int(self.estimator.iterations))))
+            iterations=int(self.estimator.iterations)))
         self.published = message["sample"] + 1
 
     def close(self) -> None:
@@ -73,7 +75,7 @@ class FkNode(GraphNode):
                   flush=True)
 
     def on_diagnostics(self, data: bytes) -> None:
-        report = codec.decode(DIAGNOSTICS, data)
+        report = self.decode("diagnostics", data)
         if status.ended(report["status"]) and self.end is None:
             # the plant is done; finish the samples still queued (a law that does not wait for the estimate
             # lets the plant run ahead), then stop

@@ -14,8 +14,12 @@ import json
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from . import codec
 from .params import REQUIRED, Param
-from .topics import DEFAULT_NAMESPACE
+from .probe import Probe
+from .topics import DEFAULT_NAMESPACE, TOPICS
+
+TYPES = {name: type_name for name, (_, type_name) in TOPICS.items()}
 
 
 class ParameterError(ValueError):
@@ -51,6 +55,24 @@ class GraphNode(Node):
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.done = False
         self.exit_code = 0
+        self.probe = Probe(name)  # off unless PM5DOF_PROBE is set (benchmarks/loop_cost.py)
+
+    def decode(self, name: str, data: bytes) -> dict:
+        """A message of the topic table's entry ``name`` from its CDR bytes (timed as ``decode NAME``)."""
+        started = self.probe.start()
+        message = codec.decode(TYPES[name], data)
+        self.probe.stop("decode", name, message.get("sample", -1), started)
+        return message
+
+    def send(self, publisher, name: str, fields: dict, sample: int | None = None) -> None:
+        """Encode ``fields`` as the topic table's entry ``name`` and publish them (timed as ``encode NAME`` and
+        ``publish NAME``, for ``sample``: by default the message's own)."""
+        sample = fields["sample"] if sample is None else sample
+        started = self.probe.start()
+        data = codec.encode(TYPES[name], fields)
+        started = self.probe.stop("encode", name, sample, started)
+        publisher.publish(data)
+        self.probe.stop("publish", name, sample, started)
 
     def validate_parameters(self, parameters):
         return check_choices(self.declared, parameters)

@@ -133,6 +133,8 @@ def run_nodes(builds, args=None) -> int:
         for node in nodes:
             if hasattr(node, "close"):
                 node.close()
+            if hasattr(node, "probe"):
+                node.probe.save()
         usage = resource.getrusage(resource.RUSAGE_SELF)
         names = ", ".join(node.get_name() for node in nodes) or "node"
         print(f"{names}: exit {code}, cpu {usage.ru_utime + usage.ru_stime:.2f} s", flush=True)

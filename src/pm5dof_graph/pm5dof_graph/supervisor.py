@@ -63,6 +63,12 @@ def scheduling_text(pid: int = 0) -> str:
 RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
 TEARDOWN_GRACE = 15.0  # seconds a node that has said it is done ('NAME: exit 0, cpu ...') may take to exit
 STARTED_LINE = "plant: sample 0"  # the plant's line when the run starts (a start that hangs is told by its absence)
+
+
+def started_line() -> str:
+    """The plant's start line, with the wall clock (epoch seconds) at sample 0: the supervisor measures the start-up
+    with it, whenever it reads the log."""
+    return f"{STARTED_LINE} at wall clock {time.time():.6f}"
 START_GRACE = 10.0  # seconds past the nodes' start_timeout before the supervisor ends a run that has not started
 CAUSE_GRACE = 5.0  # seconds to wait for the plant's exit after the recorder's (which it causes)
 LOG_PROGRESS_PERIOD = 5.0  # wall seconds between progress lines when stderr is not a terminal
@@ -95,7 +101,8 @@ class Supervisor:
         environment = {**self.environment, RT_PRIORITY_VARIABLE: str(priority)} if priority else self.environment
         log = self.out / "logs" / f"{name}.log"
         self.logs[name] = log
-        self.began = self.began or time.monotonic()
+        if self.began is None:
+            self.began, self.began_wall = time.monotonic(), time.time()
         with open(log, "w") as handle:
             handle.write("$ " + " ".join(command) + "\n")
             handle.flush()
@@ -185,6 +192,14 @@ class Supervisor:
                            for name in silent if name in self.logs or "graph" in self.logs)
         return (f"the run did not start within {waited:.0f} s (start_timeout {self.start_timeout:g} s): "
                 f"not ready: {', '.join(silent)}; their last log lines: {detail}")
+
+    def startup_seconds(self) -> float | None:
+        """Seconds from the start of the first node's process to the plant's sample 0; None if it never came."""
+        for text in (self.read_log(name) for name in ("plant", "graph") if name in self.logs):
+            match = re.search(re.escape(STARTED_LINE) + r" at wall clock ([\d.]+)", text)
+            if match and self.began is not None:
+                return float(match.group(1)) - self.began_wall
+        return None
 
     def error_line(self, name: str) -> str:
         """The last ``error: ...`` line a node printed (its own one-line account of a failure), or ''."""

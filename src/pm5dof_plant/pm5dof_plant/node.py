@@ -17,10 +17,10 @@ import time
 
 import numpy as np
 
-from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph import handshake, spin, status, topics
 from pm5dof_graph.node import START_TIMEOUT, GraphNode, mode_param
 from pm5dof_graph.params import STRINGS, Param
-from pm5dof_graph.supervisor import STARTED_LINE, scheduling_text
+from pm5dof_graph.supervisor import scheduling_text, started_line
 
 from .disturbance import CuttingDisturbance
 from .model import Mechanism
@@ -106,24 +106,24 @@ class PlantNode(GraphNode):
         """/pm5dof/leg_state of the current sample: the critical path, published first."""
         k = self.plant.k
         lengths, rates, _, _ = self.current
-        self.pub["leg_state"].publish(codec.encode(TYPES["leg_state"], dict(
-            header=(k * self.period_ns, "base"), sample=k, length=lengths, velocity=rates)))
+        self.send(self.pub["leg_state"], "leg_state", dict(
+            header=(k * self.period_ns, "base"), sample=k, length=lengths, velocity=rates))
         self.waiting_since = time.monotonic()
 
     def publish_state(self) -> None:
         """/clock and /pm5dof/truth of the current sample."""
         k = self.plant.k
         stamp = k * self.period_ns
-        self.pub["clock"].publish(codec.encode(TYPES["clock"], dict(clock=stamp)))
-        self.pub["truth"].publish(codec.encode(TYPES["truth"], dict(
+        self.send(self.pub["clock"], "clock", dict(clock=stamp), sample=k)
+        self.send(self.pub["truth"], "truth", dict(
             header=(stamp, "base"), sample=k, q=self.plant.q, qd=self.plant.qd, gamma=self.current[2],
-            source="truth", valid=True, iterations=0)))
+            source="truth", valid=True, iterations=0))
 
     def publish_diagnostics(self) -> None:
-        self.pub["diagnostics"].publish(codec.encode(TYPES["diagnostics"], dict(
+        self.send(self.pub["diagnostics"], "diagnostics", dict(
             header=(self.plant.k * self.period_ns, "base"), sample=self.plant.k, mode=self.mode, samples=self.plant.k,
             late_commands=self.counts["late"], missing_commands=self.counts["missing"],
-            rejected_commands=self.guard.rejected, status=self.status, reason=self.reason)))
+            rejected_commands=self.guard.rejected, status=self.status, reason=self.reason))
 
     # ------------------------------------------------------------------ one step
     def accept(self, force: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -137,17 +137,19 @@ class PlantNode(GraphNode):
     def advance(self, force: np.ndarray, rejected: bool) -> None:
         """Integrate sample k with ``force`` held, publish sample k+1's measurement and k's plant input."""
         k = self.plant.k
+        started = self.probe.start()
         noise = self.disturbance.sample(k)
         friction = self.current[3]
         self.plant.step(force, noise)
         self.current = self.plant.measure()
         problem = self.guard.state_problem(self.current[0])
+        self.probe.stop("compute", "physics", k, started)
         last = self.plant.k >= self.samples
         if not last and not problem:
             self.publish_measurement()
-        self.pub["plant_input"].publish(codec.encode(TYPES["plant_input"], dict(
+        self.send(self.pub["plant_input"], "plant_input", dict(
             header=(k * self.period_ns, "base"), sample=k, force=force, friction=friction,
-            disturbance=noise, command_rejected=rejected)))
+            disturbance=noise, command_rejected=rejected))
         if problem:
             self.finish(status.STOPPED, problem, 3)
             return
@@ -178,7 +180,7 @@ class PlantNode(GraphNode):
     def on_command(self, data: bytes) -> None:
         if not self.started or self.done:
             return
-        message = codec.decode(TYPES["command"], data)
+        message = self.decode("command", data)
         k = message["sample"]
         if self.mode == "lockstep":
             if k == self.plant.k:  # else a duplicate or stale command
@@ -193,7 +195,7 @@ class PlantNode(GraphNode):
 
     def start(self) -> None:
         print(f"plant: {self.mode}, scheduling {scheduling_text()}", flush=True)
-        print(STARTED_LINE, flush=True)  # the supervisor reads it: the run has started
+        print(started_line(), flush=True)  # the supervisor reads it: the run has started
         self.started = True
         self.status = status.RUNNING
         self.publish_diagnostics()

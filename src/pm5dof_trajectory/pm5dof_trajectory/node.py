@@ -3,13 +3,14 @@
 It publishes the references of samples 0 .. lead-1 at start and, each time the plant reports its progress
 (/pm5dof/diagnostics, every 100 samples), tops them up to sample k + lead, so the controller never waits for
 one and the trajectory costs the loop no message per sample; exactly one message per sample of the run.
-The signal is checked against the workspace, the stroke, the conditioning and the force limit first.
+The signal is checked against the workspace, the stroke, the conditioning and the force limit first (unless the
+launcher's pre-flight has: ``preflight_checked``).
 """
 from __future__ import annotations
 
 import sys
 
-from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph import handshake, spin, status, topics
 from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParameterError
 from pm5dof_graph.params import Param
 from pm5dof_plant.model import Mechanism, WorkspaceError
@@ -23,6 +24,10 @@ PARAMETERS = SHARED + SIGNAL + (
     Param("duration", default=10.0, minimum=0.001, maximum=3600.0, description="simulated seconds"),
     Param("lead", kind=int, default=2000, minimum=200, maximum=5000,
           description="samples published ahead of the plant"),
+    Param("preflight_checked", kind=bool, default=False,
+          description="the launcher has checked this signal over the whole run before starting the nodes "
+                      "(scripts/run.sh sets it): the node does not check it again, so its start does not grow "
+                      "with the duration"),
     WITH_RECORDER,
     START_TIMEOUT,
 )
@@ -38,10 +43,12 @@ class TrajectoryNode(GraphNode):
         self.sample_period = integrator.sample_period
         self.samples = int(round(p["duration"] / integrator.sample_period))
         mechanism = Mechanism(*mechanism_from_values(p))
-        try:
-            check_trajectory(self.signal, mechanism, p["duration"], integrator.sample_period, integrator.force_limit)
-        except WorkspaceError as exc:
-            raise ParameterError(f"trajectory refused: {exc}") from exc
+        if not p["preflight_checked"]:
+            try:
+                check_trajectory(self.signal, mechanism, p["duration"], integrator.sample_period,
+                                 integrator.force_limit)
+            except WorkspaceError as exc:
+                raise ParameterError(f"trajectory refused: {exc}") from exc
         self.lead = p["lead"]
         self.publisher = self.create_publisher(topics.message_class(REFERENCE), topics.topic_name("reference"),
                                                topics.stream_qos())
@@ -55,12 +62,12 @@ class TrajectoryNode(GraphNode):
         while self.published < min(end, self.samples):
             k = self.published
             q, qd, qdd = self.signal.evaluate(k * self.sample_period)  # t_k exactly as the plant computes it
-            self.publisher.publish(codec.encode(REFERENCE, dict(header=(k * self.period_ns, "base"), sample=k,
-                                                               q=q, qd=qd, qdd=qdd)))
+            self.send(self.publisher, "reference", dict(header=(k * self.period_ns, "base"), sample=k, q=q, qd=qd,
+                                                        qdd=qdd))
             self.published += 1
 
     def on_diagnostics(self, data: bytes) -> None:
-        report = codec.decode(DIAGNOSTICS, data)
+        report = self.decode("diagnostics", data)
         if status.ended(report["status"]):
             self.done = True
         elif self.published:
