@@ -12,6 +12,7 @@ whose command missed its 1 ms deadline, and the start-up (the nodes' start to sa
 """
 import argparse
 import json
+import os
 import re
 import statistics
 import subprocess
@@ -21,14 +22,18 @@ import time
 from pathlib import Path
 
 PLAIN = "plain loop (no messaging)"
+FIFO = "separate processes, loop at SCHED_FIFO 50"
+LOOP = ("pm5dof_plant/plant", "pm5dof_fk/fk", "pm5dof_control/controller")
 
-# (layout, mode, controller, extra arguments; None: the plain loop). The loop's processes run at SCHED_FIFO 50 (the
-# launcher's default) but in the row that says otherwise. Realtime rows use joint PD: computed torque with Kp = 20000
-# does not survive the commands that miss their deadline (stopped at an end stop: docs/results.md, "Loop rate").
+# (layout, mode, controller, extra arguments; None: the plain loop). The launcher runs a realtime loop at
+# SCHED_FIFO 50, a lockstep one at normal priority; the FIFO row measures that lever in lockstep (not the
+# launcher's way: a lockstep loop at SCHED_FIFO runs flat out and starves the machine's other processes).
+# Realtime rows use joint PD: computed torque with Kp = 20000 does not survive the commands that miss their
+# deadline (stopped at an end stop: docs/results.md, "Loop rate").
 CONFIGS = [("separate processes", "lockstep", "computed_torque", []),
            ("composed (one process)", "lockstep", "computed_torque", ["--composed"]),
            (PLAIN, "lockstep", "computed_torque", None),
-           ("separate processes, --rt-priority 0", "lockstep", "computed_torque", ["--rt-priority", "0"]),
+           (FIFO, "lockstep", "computed_torque", [FIFO]),
            ("separate processes", "lockstep", "pd", []),
            ("separate processes", "realtime", "pd", []),
            ("composed (one process)", "realtime", "pd", ["--composed"])]
@@ -47,9 +52,15 @@ def plain_run(controller: str, args) -> dict:
 def one_run(out: Path, mode: str, controller: str, extra: list, args) -> dict:
     if extra is None:
         return plain_run(controller, args)
+    fifo = FIFO in extra
+    extra = [argument for argument in extra if argument != FIFO]
     command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), "--mode", mode,
                "--duration", str(args.duration), "--controller", controller, "--case", str(args.case), *extra]
-    process = subprocess.run(command, capture_output=True, text=True)
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if fifo:
+        loop_at_fifo(process, out)
+    _, errors = process.communicate()
+    process.stderr = errors
     log = (out / "logs" / ("graph.log" if "--composed" in extra else "plant.log")).read_text()
     match = re.search(r"plant: (\S+).* after (\d+) samples, wall [\d.]+ s, real-time factor ([\d.]+); late (\d+), "
                       r"missing (\d+), refused (\d+)", log)
@@ -63,6 +74,18 @@ def one_run(out: Path, mode: str, controller: str, extra: list, args) -> dict:
     startup = json.loads(summary.read_text()).get("startup_seconds") if summary.exists() else None
     return {"status": match.group(1), "samples": samples, "rtf": float(match.group(3)),
             "missing": int(match.group(5)) / max(samples, 1), "exit": process.returncode, "startup": startup}
+
+
+def loop_at_fifo(process: subprocess.Popen, out: Path) -> None:
+    """Put the run's plant, fk and controller at SCHED_FIFO 50 once its sample 0 is out (as realtime mode does)."""
+    log = out / "logs" / "plant.log"
+    while process.poll() is None and "plant: sample 0" not in (log.read_text() if log.exists() else ""):
+        time.sleep(0.01)
+    children = subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split()
+    for pid in map(int, children):
+        command = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
+        if any(name in command for name in LOOP):
+            os.sched_setscheduler(pid, os.SCHED_FIFO, os.sched_param(50))  # its main thread, as enter_realtime
 
 
 def spread(values, fmt):

@@ -167,8 +167,31 @@ def main(argv=None) -> int:
           f"real-time factor {plain:.2f} with the probes off, {probed:.2f} on\n")
     print("\n".join(part_table(nodes, samples, args.skip, args.composed)) + "\n")
     print("\n".join(hop_table(nodes, args.skip)) + "\n")
-    print("\n".join(critical_path(nodes, args.skip, args.controller == "computed_torque")))
+    print("\n".join(critical_path(nodes, args.skip, args.controller == "computed_torque")) + "\n")
+    print("\n".join(cpu_bound(nodes, samples, plain_loop_cpu(args), args.composed)))
     return 0
+
+
+def plain_loop_cpu(args) -> float:
+    """CPU microseconds per sample of the plain closed loop (pm5dof_control.simulation), in a fresh interpreter."""
+    code = ("import time; from pm5dof_control.simulation import simulate_scenario; t = time.process_time(); "
+            f"simulate_scenario('case{args.case}', {args.controller!r}, {args.duration}); "
+            "print(time.process_time() - t)")
+    seconds = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+    return seconds * 1e6 / int(round(args.duration * 1000))
+
+
+def cpu_bound(nodes: dict, samples: int, plain: float, composed: bool) -> list[str]:
+    """What the CPU alone allows: the graph's CPU per sample spread over every core is a floor under its period."""
+    import os
+
+    cores = os.cpu_count() or 1
+    processes = [list(nodes.values())[-1]] if composed else nodes.values()
+    graph = sum(int(parts["loop_cpu_ns"]) for parts in processes) / 1e3 / samples
+    floor = graph / cores
+    return [f"CPU per sample: the graph {graph:.0f} us, the plain loop {plain:.0f} us (the same computation without "
+            f"messaging); spread over all {cores} cores the graph's period cannot fall below "
+            f"{floor:.0f} us: at most {1e3 / floor:.2f}x real time, {plain / floor:.2f} of the plain loop's rate"]
 
 
 if __name__ == "__main__":

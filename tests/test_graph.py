@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import signal
 import subprocess
 from pathlib import Path
@@ -330,6 +331,11 @@ def test_ctrl_c_stops_every_node_and_finalises_the_bag(tmp_path):
     assert 1000 < len(run["/pm5dof/truth"]) < 60000
     samples = np.sort(run["/pm5dof/truth"].fields["sample"])
     assert np.array_equal(samples, np.arange(len(samples)))  # nothing lost up to the stop
+    # ... and nothing lost at it: the recorder, behind the loop (which runs at SCHED_FIFO), writes what has reached
+    # it before it closes the bag, up to the plant's last sample, which its interrupted report names
+    reason = run["/pm5dof/diagnostics"].fields["reason"][-1]
+    last = int(re.fullmatch(r"at sample (\d+)", reason).group(1))
+    assert len(samples) == last + 1 and len(run["/pm5dof/leg_state"]) == last + 1, (reason, len(samples))
     assert (tmp_path / "run" / "summary.json").exists(), output
     result = json.loads((tmp_path / "run" / "summary.json").read_text())  # summarised up to the stop
     assert result["ended"]["exit_code"] == 130 and result["ended"]["status"] == "interrupted"

@@ -382,8 +382,8 @@ def test_the_realtime_plant_counts_late_and_missing_commands_exactly():
 def test_a_realtime_run_puts_its_loop_at_sched_fifo_and_says_so(tmp_path):
     """The loop's three processes run at SCHED_FIFO 50 once the run has started (read from the kernel at its first
     sample; their imports and start-up wait at normal priority), the recorder and the trajectory at normal
-    priority; the plant says how it is scheduled, run.json and the bag record it. A lockstep run's loop is at
-    SCHED_FIFO 50 too; ``--rt-priority 0`` keeps either mode at normal scheduling."""
+    priority; the plant says how it is scheduled, run.json and the bag record it. ``--rt-priority 0`` and lockstep
+    runs stay at normal scheduling."""
     patient = tmp_path / "patient.yaml"  # a loaded machine misses deadlines; this test is about the scheduling
     patient.write_text("/**/plant:\n  ros__parameters: {max_missed_share: 1.0, max_lag: 30.0}\n")
     process = start(tmp_path / "rt", "--mode", "realtime", "--controller", "pd", "--duration", "3",
@@ -408,17 +408,14 @@ def test_a_realtime_run_puts_its_loop_at_sched_fifo_and_says_so(tmp_path):
     from pm5dof_bag.reader import read_run
 
     assert read_run(tmp_path / "rt" / "bag").custom_data["scheduling"] == info["scheduling"]
-    normal = ("normal", "normal (nice 0)")
-    for arguments, mode, (recorded, said) in (
-            (["--mode", "realtime", "--rt-priority", "0", "--params-file", str(patient)], "realtime", normal),
-            (["--rt-priority", "0"], "lockstep", normal),
-            ([], "lockstep", ("SCHED_FIFO 50 (plant, fk, controller)", "SCHED_FIFO 50"))):
-        out = tmp_path / f"{mode}{len(arguments)}"
+    for arguments, expected in ((["--mode", "realtime", "--rt-priority", "0", "--params-file", str(patient)],
+                                 "realtime"), ([], "lockstep")):
+        out = tmp_path / expected
         code = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out),
                                "--controller", "pd", "--duration", "0.2", *arguments], capture_output=True,
                               text=True, timeout=120, env={**os.environ, "ROS_DOMAIN_ID": free_domain()}).returncode
-        assert code == 0 and json.loads((out / "run.json").read_text())["scheduling"] == recorded
-        assert f"plant: {mode}, scheduling {said}\n" in (out / "logs" / "plant.log").read_text()
+        assert code == 0 and json.loads((out / "run.json").read_text())["scheduling"] == "normal"
+        assert f"plant: {expected}, scheduling normal (nice 0)\n" in (out / "logs" / "plant.log").read_text()
     refused = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--rt-priority", "150"],
                              capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2 and "--rt-priority must be in [0, 99]" in refused.stderr

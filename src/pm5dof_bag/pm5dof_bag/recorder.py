@@ -21,6 +21,9 @@ from .writer import BagWriter, qos_yaml
 
 # In realtime mode the FK and the controller answer only the newest sample: fewer messages, by design.
 ANSWERS = ("estimate", "command")
+# After Ctrl-C: the bag is finalised once nothing has come for DRAIN_QUIET s, or DRAIN_LIMIT s on (within the
+# supervisor's 10 s grace before it kills a node)
+DRAIN_QUIET, DRAIN_LIMIT = 0.3, 8.0
 PARAMETERS = (
     Param("output", kind=str, default="", description="folder of the bag to write (must not exist or be empty)"),
     Param("run_info", kind=str, default="{}", description="JSON object stored in the bag metadata (custom_data)"),
@@ -64,6 +67,7 @@ class RecorderNode(GraphNode):
         self.realtime = False
         self.finish_deadline = None
         self.status, self.reason = status.STARTING, ""
+        self.draining, self.last_write = None, time.monotonic()  # after an interrupt: until when it may still write
 
     def writer_for(self, name, topic):
         def write(data: bytes) -> None:
@@ -76,6 +80,7 @@ class RecorderNode(GraphNode):
             except OSError as exc:  # a full disk, a folder gone, a read-only file system
                 self.write_failed(exc, stamp)
                 return
+            self.last_write = time.monotonic()
             self.probe.stop("write", name, -1, started)
             if name == "diagnostics":
                 message = codec.decode(topics.type_name("diagnostics"), data)
@@ -139,9 +144,21 @@ class RecorderNode(GraphNode):
         self.exit_code = 0 if complete else 3
 
     def on_interrupt(self) -> None:
+        """Ctrl-C: go on writing what has reached this node (it may lag the loop, which runs at a higher priority)
+        until nothing more comes (``settled``), then finalise the bag marked incomplete."""
         if not status.ended(self.status):  # stopped before the plant's end reached it (or before its first report)
             self.status = status.INTERRUPTED
-        self.finalise(complete=False, note="recorder interrupted")
+        self.draining = time.monotonic() + DRAIN_LIMIT
+
+    def settled(self) -> bool:
+        """After an interrupt: True once the bag is closed; it is closed when no message has come for DRAIN_QUIET
+        seconds (the others have stopped and everything queued for this node is written) or after DRAIN_LIMIT."""
+        if self.bag.closed or self.draining is None:
+            return True
+        now = time.monotonic()
+        if now - self.last_write >= DRAIN_QUIET or now >= self.draining:
+            self.finalise(complete=False, note="recorder interrupted")
+        return self.bag.closed
 
     def close(self) -> None:
         if not self.bag.closed:

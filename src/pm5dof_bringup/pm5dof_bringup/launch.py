@@ -102,9 +102,9 @@ def parse_args(argv):
                         help=f"seconds the nodes wait for each other at start before the run is ended naming the "
                              f"one missing (default {START_TIMEOUT.default:g})")
     parser.add_argument("--rt-priority", type=int, default=REALTIME_PRIORITY, metavar="N",
-                        help=f"the loop's processes (plant, fk, controller; composed: the graph) at SCHED_FIFO "
-                             f"priority N from sample 0 on where the system allows it, in both modes (default "
-                             f"{REALTIME_PRIORITY}, as ros2_control's update loop; 0: normal scheduling)")
+                        help=f"realtime mode: the loop's processes (plant, fk, controller; composed: the graph) at "
+                             f"SCHED_FIFO priority N where the system allows it (default {REALTIME_PRIORITY}, as "
+                             f"ros2_control's update loop; 0: normal scheduling)")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(argv)
     problem = check_namespace(args.namespace)
@@ -259,7 +259,9 @@ def main(argv=None) -> int:
     (out / "logs").mkdir(parents=True, exist_ok=True)
     files[-1] = write_params(out / "params.yaml", run_choices(args))
     priority, scheduling = None, "normal"
-    if args.rt_priority:  # both modes: in lockstep it keeps the recorder and the trajectory off the loop's cores
+    # realtime only: a lockstep loop at SCHED_FIFO runs flat out and starves every other process of the machine
+    # (the recorder, scripts/pm5dof-param: docs/results.md, "Loop rate")
+    if args.mode == "realtime" and args.rt_priority:
         refused = realtime_scheduling(args.rt_priority)
         if refused:
             scheduling = f"normal (SCHED_FIFO refused here: {refused})"

@@ -52,7 +52,8 @@ def run_nodes(builds, args=None) -> int:
     The executor dispatches events in its own C++ loop (``spin_until_future_complete``); a 100 Hz timer calls
     each node's ``poll()`` (start-up gates, timeouts), notices when every node is ``done`` or a SIGINT/SIGTERM
     came, and ends the spin. A node may have ``poll()``, ``exit_code``, ``linger`` (seconds to keep serving
-    after done), ``on_interrupt()`` (a signal before done) and ``close()``.
+    after done), ``on_interrupt()`` (a signal before done), ``settled()`` (False while it still has work after
+    the signal: the spin goes on until every node is settled; the node bounds its own time) and ``close()``.
 
     Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up), 130 interrupted; with
     several nodes the first non-zero one.
@@ -121,7 +122,8 @@ def run_nodes(builds, args=None) -> int:
                 codes.append(node.exit_code)
         code = next((c for c in codes if c), 0)
         linger_end = time.monotonic() + max(getattr(node, "linger", 0.0) for node in nodes)
-        spin_until(lambda: time.monotonic() >= linger_end)
+        spin_until(lambda: time.monotonic() >= linger_end and all(node.settled() for node in nodes
+                                                                   if hasattr(node, "settled")))
         wait_for_acknowledgements(nodes)
     except (ParameterError, ConfigError) as exc:
         print(f"error: {exc}", file=sys.stderr, flush=True)

@@ -132,9 +132,7 @@ def _graph(study: Study, point: Point, folder: Path, params: Path, composed: boo
         shutil.rmtree(run)
     command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--scenario", point.case,
                "--duration", repr(study.duration), "--params-file", str(params), "--out", str(run),
-               # normal scheduling: the points of several workers share the cores, and their loops at SCHED_FIFO would
-               # starve each other's recorders (the numbers are the same: a lockstep run does not depend on timing)
-               "--rt-priority", "0", *(["--composed"] if composed else [])]
+               *(["--composed"] if composed else [])]
     # a domain of its own for every run, even where the user's shell sets ROS_DOMAIN_ID (which the launcher
     # would take as it is: the workers' runs at the same time would hear each other)
     environment = {key: value for key, value in os.environ.items() if key != "ROS_DOMAIN_ID"}
