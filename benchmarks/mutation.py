@@ -54,7 +54,11 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
                        "test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation",
                        "test_compiled_caches_are_keyed_by_their_generators_source",
                        "test_a_fresh_estimator_reports_an_exact_answer_and_holds_the_home_pose",
-                       "test_the_fk_settings_reach_the_estimator_and_their_ranges_hold"))),
+                       "test_the_fk_settings_reach_the_estimator_and_their_ranges_hold",
+                       "test_every_estimator_reports_a_failed_first_solve_the_same_way",
+                       "test_the_velocity_is_the_inverse_jacobian_times_the_leg_rates",
+                       "test_the_networks_region_is_its_training_range_widened_by_a_nanometre",
+                       "test_a_first_sample_outside_the_region_is_answered_by_the_fallback_from_its_own_start"))),
 }
 KILLED = ("ok_killed", "bad_timeout")
 # mutmut ends a mutant's tests after baseline x multiplier + base seconds and counts it killed (a mutant that
@@ -69,14 +73,15 @@ SKIPPED = "string,fstring"
 STALL_SECONDS, MAX_RESTARTS = 600, 3
 
 
-def run_module(name: str) -> dict:
+def run_module(name: str, resume: bool = False) -> dict:
     path, tests = MODULES[name]
     # mutmut writes each mutant into the file itself: a run killed mid-mutant leaves that mutant there, and the
     # next run's baseline fails on it (0 mutants). Start only from the committed file.
     if subprocess.run(["git", "diff", "--quiet", "--", path], cwd=ROOT).returncode != 0:
         raise RuntimeError(f"{path} differs from the commit (a mutant left by a killed run?): git checkout {path}")
     cache = ROOT / ".mutmut-cache"
-    cache.unlink(missing_ok=True)
+    if not resume:
+        cache.unlink(missing_ok=True)
     started = time.monotonic()
     # "|| exit 1": mutmut counts only exit code 1 as failing tests, so a mutant that is not valid Python (pytest
     # exits 2: collection error) would count as a survivor
@@ -145,10 +150,13 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--modules", nargs="+", choices=sorted(MODULES), default=list(MODULES))
     parser.add_argument("--out", type=Path)
+    parser.add_argument("--resume", action="store_true",
+                        help="keep mutmut's cache of the last run (one module, the same commit of it): its killed "
+                             "mutants stay killed, the others run against the tests as they are now")
     args = parser.parse_args(argv)
     results = json.loads(args.out.read_text()) if args.out and args.out.exists() else {}
     for name in args.modules:
-        results[name] = run_module(name)
+        results[name] = run_module(name, args.resume)
         r = results[name]
         print(f"{name:<12} {r['mutants']:>4} mutants, {r['killed']:>4} killed ({r['timeouts']} by a timeout), "
               f"{len(r['survivors']):>3} survived: kill rate {r['kill_rate']:.1%} ({r['minutes']:.1f} min)",

@@ -909,3 +909,55 @@ def test_the_fk_settings_reach_the_estimator_and_their_ranges_hold(tmp_path):
     bounds = [(0.0, 1.0)] * 5
     assert inside_box(np.zeros(5), bounds) and inside_box(np.ones(5), bounds)  # the bounds are inside
     assert not inside_box(np.full(5, 1.0 + 1e-12), bounds)
+
+
+def test_every_estimator_reports_a_failed_first_solve_the_same_way(mechanism):
+    """NaN legs on a fresh estimator of each method: the home pose held, qd and gamma NaN (five of qd), invalid,
+    and the iterations reported as that method's most allowed (Newton's 50, the hybrid's 10; the network does
+    none, and its fallback's failure reports the network's 0)."""
+    from pm5dof_fk.estimators import HOME_POSE
+
+    for method, iterations in (("newton", 50), ("dnn", 0), ("hybrid", 10)):
+        estimator = make_estimator(method, mechanism)
+        q, qd, gamma, error = estimator.estimate(np.full(5, np.nan), np.zeros(5))
+        assert error and np.array_equal(q, HOME_POSE), method
+        assert qd.shape == (5,) and np.isnan(qd).all() and np.isnan(gamma), method
+        assert (estimator.valid, estimator.iterations) == (False, iterations), method
+
+
+def test_the_velocity_is_the_inverse_jacobian_times_the_leg_rates(mechanism):
+    """``velocity(q, Ldot)`` is the qd^ that ``estimate`` reports, and W(q) qd^ gives Ldot back."""
+    pose, rates = np.array([0.05, -0.02, -0.66, 0.04, 0.03]), np.array([0.01, -0.02, 0.005, 0.0, 0.015])
+    estimator = make_estimator("newton", mechanism)
+    q, qd, _, error = estimator.estimate(mechanism.leg_lengths(pose), rates)
+    assert error is None and np.allclose(q, pose, atol=1e-8)
+    assert np.array_equal(estimator.velocity(q, rates), qd)
+    assert np.allclose(mechanism.jacobian(q) @ qd, rates, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="tolerance must be > 0"):
+        make_estimator("newton", mechanism, tolerance=0.0)
+
+
+def test_the_networks_region_is_its_training_range_widened_by_a_nanometre(mechanism):
+    """The legs are trusted up to 1e-9 m outside the range the network was trained on, on either side, and not
+    1.5e-9 m outside it (``margin``)."""
+    dnn = make_estimator("dnn", mechanism)
+    norm = dnn.network.norm
+    low = np.asarray(norm.input_offset) - np.asarray(norm.input_scale)
+    high = np.asarray(norm.input_offset) + np.asarray(norm.input_scale)
+    middle = (mechanism.limits.lower + mechanism.limits.upper) / 2
+    centre = np.asarray(norm.input_offset, dtype=float)
+    for leg in range(5):
+        for edge, direction in ((low, -1.0), (high, 1.0)):
+            lengths = centre.copy()
+            lengths[leg] = edge[leg] + direction * 0.5e-9
+            assert dnn.inside(lengths, middle), (leg, direction)
+            lengths[leg] = edge[leg] + direction * 1.5e-9
+            assert not dnn.inside(lengths, middle), (leg, direction)
+
+
+def test_a_first_sample_outside_the_region_is_answered_by_the_fallback_from_its_own_start(mechanism):
+    """No earlier answer to warm-start from: the fallback starts from its initial guess and finds the pose."""
+    pose = np.array([0.2, 0.02, -0.65, 0.05, -0.03])  # x beyond the region's 0.15 m
+    dnn = make_estimator("dnn", mechanism)
+    q = dnn.solve(mechanism.leg_lengths(pose))
+    assert dnn.source == "newton" and dnn.fallbacks == 1 and np.max(np.abs(q - pose)) < 1e-8
