@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -419,3 +420,23 @@ def test_a_realtime_run_puts_its_loop_at_sched_fifo_and_says_so(tmp_path):
     refused = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--rt-priority", "150"],
                              capture_output=True, text=True, timeout=60)
     assert refused.returncode == 2 and "--rt-priority must be in [0, 99]" in refused.stderr
+
+
+@pytest.mark.skipif(shutil.which("capsh") is None, reason="needs capsh (libcap) to drop CAP_SYS_NICE")
+def test_realtime_scheduling_the_system_refuses_is_said_and_the_run_goes_on_at_normal_priority(tmp_path):
+    """Without CAP_SYS_NICE and with no rtprio limit (as a user's account would be; the tests run as root),
+    SCHED_FIFO is refused: the launcher warns naming the cause, the run goes on at normal priority, and
+    run.json and the plant's line say so."""
+    patient = tmp_path / "patient.yaml"
+    patient.write_text("/**/plant:\n  ros__parameters: {max_missed_share: 1.0, max_lag: 30.0}\n")
+    out = tmp_path / "run"
+    command = (f"ulimit -r 0; exec {sys.executable} -m pm5dof_bringup.launch --quiet --out {out} --mode realtime "
+               f"--controller pd --duration 0.3 --params-file {patient}")
+    process = subprocess.run(["capsh", "--drop=cap_sys_nice", "--", "-c", command], capture_output=True, text=True,
+                             timeout=120, env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
+    assert process.returncode == 0, process.stderr
+    assert ("warning: realtime scheduling refused here: Operation not permitted (needs root or CAP_SYS_NICE, or "
+            "an rtprio limit: ulimit -r); the loop runs at normal priority") in process.stderr
+    assert json.loads((out / "run.json").read_text())["scheduling"].startswith(
+        "normal (SCHED_FIFO refused here: Operation not permitted")
+    assert "plant: realtime, scheduling normal (nice 0)\n" in (out / "logs" / "plant.log").read_text()
