@@ -58,7 +58,9 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
                        "test_every_estimator_reports_a_failed_first_solve_the_same_way",
                        "test_the_velocity_is_the_inverse_jacobian_times_the_leg_rates",
                        "test_the_networks_region_is_its_training_range_widened_by_a_nanometre",
-                       "test_a_first_sample_outside_the_region_is_answered_by_the_fallback_from_its_own_start"))),
+                       "test_a_first_sample_outside_the_region_is_answered_by_the_fallback_from_its_own_start",
+                       "test_the_fallback_starts_from_the_networks_last_answer",
+                       "test_the_networks_region_of_poses_is_the_configured_one_widened_by_a_nanometre"))),
 }
 KILLED = ("ok_killed", "bad_timeout")
 # mutmut ends a mutant's tests after baseline x multiplier + base seconds and counts it killed (a mutant that

@@ -961,3 +961,38 @@ def test_a_first_sample_outside_the_region_is_answered_by_the_fallback_from_its_
     dnn = make_estimator("dnn", mechanism)
     q = dnn.solve(mechanism.leg_lengths(pose))
     assert dnn.source == "newton" and dnn.fallbacks == 1 and np.max(np.abs(q - pose)) < 1e-8
+
+
+def test_the_fallback_starts_from_the_networks_last_answer(mechanism):
+    """A network answer inside the region takes no iteration; the next sample, outside it, is Newton's from that
+    answer (as many iterations as a Newton started there, one fewer than one started from the home pose); a
+    batch inside the region is valid as a bool."""
+    from pm5dof_fk.estimators import NewtonEstimator
+
+    inside, outside = np.array([0.14, 0.02, -0.65, 0.05, -0.03]), np.array([0.17, 0.02, -0.65, 0.05, -0.03])
+    dnn = make_estimator("dnn", mechanism)
+    answer = dnn.solve(mechanism.leg_lengths(inside))
+    assert (dnn.source, dnn.iterations, dnn.valid) == ("dnn", 0, True)
+    dnn.solve(mechanism.leg_lengths(outside))
+    warm = NewtonEstimator(mechanism, tolerance=1e-5, initial_guess=answer)
+    warm.solve(mechanism.leg_lengths(outside))
+    cold = NewtonEstimator(mechanism, tolerance=1e-5)
+    cold.solve(mechanism.leg_lengths(outside))
+    assert dnn.source == "newton" and dnn.iterations == warm.iterations < cold.iterations
+    batch = dnn.solve_batch(np.array([mechanism.leg_lengths(inside)] * 3))
+    assert batch.shape == (3, 5) and dnn.valid is True
+
+
+def test_the_networks_region_of_poses_is_the_configured_one_widened_by_a_nanometre(mechanism):
+    """An answer up to 1e-9 outside the configured limits (limits.*) on either side is inside the region, and
+    1.5e-9 outside is not."""
+    dnn = make_estimator("dnn", mechanism)
+    lengths = np.asarray(dnn.network.norm.input_offset, dtype=float)  # the middle of the trained legs
+    lower, upper = mechanism.limits.lower, mechanism.limits.upper
+    for coordinate in range(5):
+        for edge, direction in ((lower, -1.0), (upper, 1.0)):
+            q = (lower + upper) / 2
+            q[coordinate] = edge[coordinate] + direction * 0.5e-9
+            assert dnn.inside(lengths, q), (coordinate, direction)
+            q[coordinate] = edge[coordinate] + direction * 1.5e-9
+            assert not dnn.inside(lengths, q), (coordinate, direction)
