@@ -11,7 +11,7 @@ C library (25 s); its tests against reference values, MuJoCo and the numeric mod
 mutated (SKIPPED below says why). Prints each
 module's mutants, killed (timeouts count as killed: the mutant hangs the tests) and survivors, and the kill rate;
 with --out, writes them and each survivor's diff. A mutmut that makes no progress for ten minutes is killed and
-started again (it resumes from its cache), at most three times.
+started again (it resumes from its cache), as is one that ends with mutants untested, at most three times.
 """
 from __future__ import annotations
 
@@ -94,20 +94,21 @@ def run_module(name: str, resume: bool = False) -> dict:
     restarts = 0
     while True:
         stalled, output = run_watched(command, cache)
-        if not stalled:
+        rows = mutant_statuses(cache)
+        if not rows:  # mutmut stops before any mutant when the tests fail on the unmutated code
+            raise RuntimeError(f"mutmut ran no mutant of {path}:\n{output[-3000:]}")
+        untested = sum(status == "untested" for _, status in rows)
+        if not stalled and not untested:
             break
-        # mutmut has been seen to hang between two mutants (no test running, for over ten minutes). Its cache
+        # mutmut 2.5.1 has been seen to hang between two mutants (no test running, for over ten minutes) and to end
+        # with mutants untested: the race between its worker and its results loop of boxed/mutmut#183. Its cache
         # keeps every result so far: put the module back and start it again, and it goes on with the untested.
         restarts += 1
         subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
-        print(f"{name}: mutmut made no progress for {STALL_SECONDS} s; restarted it ({restarts})", flush=True)
+        why = f"made no progress for {STALL_SECONDS} s" if stalled else f"ended with {untested} mutants untested"
+        print(f"{name}: mutmut {why}; restarted it ({restarts})", flush=True)
         if restarts > MAX_RESTARTS:
-            raise RuntimeError(f"mutmut stalled {restarts} times on {path}; its cache is {cache}")
-    rows = mutant_statuses(cache)
-    if not rows:  # mutmut stops before any mutant when the tests fail on the unmutated code
-        raise RuntimeError(f"mutmut ran no mutant of {path}:\n{output[-3000:]}")
-    if any(status == "untested" for _, status in rows):
-        raise RuntimeError(f"mutmut ended with untested mutants of {path}:\n{output[-3000:]}")
+            raise RuntimeError(f"mutmut stopped short {restarts} times on {path}; its cache is {cache}")
     survivors = [mutant for mutant, status in rows if status not in KILLED]
     diffs = {str(mutant): subprocess.run(["mutmut", "show", str(mutant)], cwd=ROOT, capture_output=True,
                                          text=True).stdout for mutant in survivors}
