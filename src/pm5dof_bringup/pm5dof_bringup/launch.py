@@ -318,8 +318,8 @@ def main(argv=None) -> int:
     result = summarise(out, code, message.splitlines()[0] if message else "", startup)
     if result is None:
         return code or 1
-    started = f"; sample 0 came {startup:.2f} s after the nodes' start" if startup is not None else ""
-    print(f"wall time {wall:.1f} s (with start-up){started}; logs in {out / 'logs'}")
+    started = f"sample 0 after {startup:.2f} s" if startup is not None else "with start-up"
+    print(f"wall time {wall:.1f} s, {started}; logs in {out / 'logs'}")
     return code if code != 0 else (0 if not result["partial"] else 1)
 
 

@@ -255,6 +255,7 @@ class PlantNode(GraphNode):
     def on_interrupt(self) -> None:
         self.status, self.reason = status.INTERRUPTED, f"at sample {self.plant.k}"
         self.publish_diagnostics()
+        self.done = True  # no sample after the one the report names (commands still come while the graph lingers)
 
 
 def main(args=None) -> int:
