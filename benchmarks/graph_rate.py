@@ -39,12 +39,19 @@ CONFIGS = [("separate processes", "lockstep", "computed_torque", []),
            ("composed (one process)", "realtime", "pd", ["--composed"])]
 
 
+def plain_loop_seconds(case: int, controller: str, duration: float) -> tuple[float, float]:
+    """(wall, CPU) seconds of the plain closed loop in a fresh interpreter (as a node's process would be), timed
+    around the simulation (benchmarks/loop_cost.py uses the CPU)."""
+    code = ("import time; from pm5dof_control.simulation import simulate_scenario; "
+            "t, c = time.perf_counter(), time.process_time(); "
+            f"simulate_scenario('case{case}', {controller!r}, {duration}); "
+            "print(time.perf_counter() - t, time.process_time() - c)")
+    wall, cpu = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    return float(wall), float(cpu)
+
+
 def plain_run(controller: str, args) -> dict:
-    """The plain closed loop in a fresh interpreter (as a node's process would be), timed around the simulation."""
-    code = ("import time, sys; from pm5dof_control.simulation import simulate_scenario; t = time.perf_counter(); "
-            f"simulate_scenario('case{args.case}', {controller!r}, {args.duration}); "
-            "print(time.perf_counter() - t)")
-    wall = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+    wall, _ = plain_loop_seconds(args.case, controller, args.duration)
     return {"status": "finished", "samples": int(round(args.duration * 1000)), "rtf": args.duration / wall,
             "missing": 0.0, "exit": 0, "startup": None}
 

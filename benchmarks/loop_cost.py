@@ -17,6 +17,7 @@ Samples before --skip are left out (the start). Medians over the run's samples; 
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import statistics
 import subprocess
@@ -25,22 +26,20 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from graph_rate import plain_loop_seconds  # benchmarks/, this script's folder
 
 from pm5dof_graph import probe
 from pm5dof_graph.topics import SUBSCRIBED_BY
 
 SAMPLE, START, WALL, CPU = range(4)
 # The loop's hops: (writer, topic, reader)
+# (the recorder's writes carry no sample number: its hops are not measured)
 HOPS = [("plant", "leg_state", "fk"), ("plant", "leg_state", "controller"), ("fk", "estimate", "controller"),
-        ("controller", "command", "plant"), ("plant", "leg_state", "recorder")]
+        ("controller", "command", "plant")]
 
 
 def run(out: Path, args, probed: bool) -> float:
-    environment = None
-    if probed:
-        import os
-
-        environment = {**os.environ, probe.ENVIRONMENT: str(out / "probe")}
+    environment = {**os.environ, probe.ENVIRONMENT: str(out / "probe")} if probed else None
     command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out / "run"), "--mode",
                "lockstep", "--duration", str(args.duration), "--controller", args.controller, "--case",
                str(args.case), *(["--composed"] if args.composed else [])]
@@ -61,35 +60,37 @@ def median_us(values) -> float:
     return statistics.median(values) / 1e3 if len(values) else float("nan")
 
 
+def composed_process(nodes: dict) -> dict:
+    """Composed, every node's file holds the one process's CPU, counted from that node's first mark on: the
+    earliest, the largest, is the loop's."""
+    return max(nodes.values(), key=lambda parts: int(parts["loop_cpu_ns"]))
+
+
 def part_table(nodes: dict, samples: int, skip: int, composed: bool) -> list[str]:
     lines = ["| node | part | calls per sample | wall (us) | CPU (us) | CPU per sample (us) |",
              "|---|---|---:|---:|---:|---:|"]
+    marked = {}  # node -> CPU microseconds per sample in its marked parts
     for node, parts in nodes.items():
-        marked = 0.0
+        marked[node] = 0.0
         for part in sorted(k for k in parts if not k.endswith("_cpu_ns")):
             rows = parts[part]
             steady = rows[(rows[:, SAMPLE] >= skip) | (rows[:, SAMPLE] < 0)]
             if not len(steady):
                 continue
             per_sample = rows[:, CPU].sum() / 1e3 / samples
-            marked += per_sample
+            marked[node] += per_sample
             subscribers = ""
             if part.startswith("publish "):
                 readers = len(SUBSCRIBED_BY.get(part.split()[1], ())) + 1  # + the recorder
                 subscribers = f" ({readers} reader{'s' if readers > 1 else ''})"
             lines.append(f"| {node} | {part}{subscribers} | {len(rows) / samples:.2f} | "
                          f"{median_us(steady[:, WALL]):.1f} | {median_us(steady[:, CPU]):.1f} | {per_sample:.1f} |")
-        if composed and node != list(nodes)[-1]:
-            continue
-        owner = "graph (every node)" if composed else node
+    processes = {"graph (every node)": (composed_process(nodes), sum(marked.values()))} if composed else \
+        {node: (parts, marked[node]) for node, parts in nodes.items()}
+    for owner, (parts, covered) in processes.items():
         process = int(parts["loop_cpu_ns"]) / 1e3 / samples
         lines.append(f"| {owner} | **process CPU from sample 0 on** | | | | **{process:.0f}** |")
-        if not composed:
-            lines.append(f"| {owner} | what no part covers: executor, take, DDS | | | | {process - marked:.0f} |")
-    if composed:
-        every = sum(sum(rows[:, CPU].sum() for key, rows in parts.items() if not key.endswith("_cpu_ns"))
-                    for parts in nodes.values()) / 1e3 / samples
-        lines.append(f"| graph (every node) | what no part covers: executor, take, DDS | | | | {process - every:.0f} |")
+        lines.append(f"| {owner} | what no part covers: executor, take, DDS | | | | {process - covered:.0f} |")
     return lines
 
 
@@ -99,8 +100,6 @@ def hop_table(nodes: dict, skip: int) -> list[str]:
         if writer not in nodes or reader not in nodes:
             continue
         published = nodes[writer].get(f"publish {topic}")
-        if reader == "recorder":
-            continue  # the recorder's writes carry no sample number
         received = nodes[reader].get(f"decode {topic}")
         if published is None or received is None:
             continue
@@ -174,10 +173,7 @@ def main(argv=None) -> int:
 
 def plain_loop_cpu(args) -> float:
     """CPU microseconds per sample of the plain closed loop (pm5dof_control.simulation), in a fresh interpreter."""
-    code = ("import time; from pm5dof_control.simulation import simulate_scenario; t = time.process_time(); "
-            f"simulate_scenario('case{args.case}', {args.controller!r}, {args.duration}); "
-            "print(time.process_time() - t)")
-    seconds = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
+    _, seconds = plain_loop_seconds(args.case, args.controller, args.duration)
     return seconds * 1e6 / int(round(args.duration * 1000))
 
 
@@ -186,7 +182,7 @@ def cpu_bound(nodes: dict, samples: int, plain: float, composed: bool) -> list[s
     import os
 
     cores = os.cpu_count() or 1
-    processes = [list(nodes.values())[-1]] if composed else nodes.values()
+    processes = [composed_process(nodes)] if composed else nodes.values()
     graph = sum(int(parts["loop_cpu_ns"]) for parts in processes) / 1e3 / samples
     floor = graph / cores
     return [f"CPU per sample: the graph {graph:.0f} us, the plain loop {plain:.0f} us (the same computation without "

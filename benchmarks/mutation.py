@@ -115,7 +115,7 @@ def run_module(name: str, resume: bool = False) -> dict:
     killed = sum(status in KILLED for _, status in rows)
     timeouts = sum(status == "bad_timeout" for _, status in rows)
     return {"file": path, "tests": tests, "mutants": len(rows), "killed": killed, "timeouts": timeouts,
-            "kill_rate": killed / len(rows) if rows else None, "survivors": diffs,
+            "kill_rate": killed / len(rows), "survivors": diffs,
             "minutes": (time.monotonic() - started) / 60, "restarts": restarts}
 
 
@@ -132,21 +132,20 @@ def mutant_statuses(cache: Path) -> list:
 def run_watched(command: list, cache: Path) -> tuple:
     """Runs mutmut, watching its cache: returns (True, output) when no mutant's status changed for STALL_SECONDS
     (the process group is then killed), else (False, output) when it ended."""
-    log = tempfile.TemporaryFile(mode="w+")
-    process = subprocess.Popen(command, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    last, changed = None, time.monotonic()
-    while process.poll() is None:
-        time.sleep(10)
-        state = mutant_statuses(cache)
-        if state != last:
-            last, changed = state, time.monotonic()
-        elif time.monotonic() - changed > STALL_SECONDS:
-            os.killpg(process.pid, signal.SIGKILL)
-            process.wait()
-            log.seek(0)
-            return True, log.read()
-    log.seek(0)
-    return False, log.read()
+    with tempfile.TemporaryFile(mode="w+") as log:
+        process = subprocess.Popen(command, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+        last, changed, stalled = None, time.monotonic(), False
+        while process.poll() is None:
+            time.sleep(10)
+            state = mutant_statuses(cache)
+            if state != last:
+                last, changed = state, time.monotonic()
+            elif time.monotonic() - changed > STALL_SECONDS:
+                os.killpg(process.pid, signal.SIGKILL)
+                process.wait()
+                stalled = True
+        log.seek(0)
+        return stalled, log.read()
 
 
 def main(argv=None) -> int:

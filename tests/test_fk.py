@@ -877,17 +877,14 @@ def test_compiled_caches_are_keyed_by_their_generators_source(tmp_path):
 
 # ----------------------------------------------------------------------------- the edges (mutation testing found)
 def test_a_fresh_estimator_reports_an_exact_answer_and_holds_the_home_pose(mechanism):
-    """Before any solve: zero iterations, valid, its own method as the source; a first solve that fails (NaN
-    legs) holds the home pose [0, 0, -0.65, 0, 0], marked invalid."""
+    """Before any solve: zero iterations, valid, its own method as the source; the home pose it holds is
+    [0, 0, -0.65, 0, 0] (a first solve that fails: test_every_estimator_reports_a_failed_first_solve_the_same_way)."""
     from pm5dof_fk.estimators import HOME_POSE
 
     assert np.array_equal(HOME_POSE, [0.0, 0.0, -0.65, 0.0, 0.0])
     for method in ("newton", "dnn", "hybrid"):
         estimator = make_estimator(method, mechanism)
         assert (estimator.iterations, estimator.valid, estimator.source) == (0, True, method)
-    newton = make_estimator("newton", mechanism)
-    q, qd, gamma, error = newton.estimate(np.full(5, np.nan), np.zeros(5))
-    assert error and np.array_equal(q, HOME_POSE) and not newton.valid and np.isnan(gamma)
 
 
 def test_the_fk_settings_reach_the_estimator_and_their_ranges_hold(tmp_path):

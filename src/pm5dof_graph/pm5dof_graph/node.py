@@ -17,9 +17,7 @@ from rclpy.parameter import Parameter
 from . import codec
 from .params import REQUIRED, Param
 from .probe import Probe
-from .topics import DEFAULT_NAMESPACE, TOPICS
-
-TYPES = {name: type_name for name, (_, type_name) in TOPICS.items()}
+from .topics import DEFAULT_NAMESPACE, type_name
 
 
 class ParameterError(ValueError):
@@ -60,7 +58,7 @@ class GraphNode(Node):
     def decode(self, name: str, data: bytes) -> dict:
         """A message of the topic table's entry ``name`` from its CDR bytes (timed as ``decode NAME``)."""
         started = self.probe.start()
-        message = codec.decode(TYPES[name], data)
+        message = codec.decode(type_name(name), data)
         self.probe.stop("decode", name, message.get("sample", -1), started)
         return message
 
@@ -69,7 +67,7 @@ class GraphNode(Node):
         ``publish NAME``, for ``sample``: by default the message's own)."""
         sample = fields["sample"] if sample is None else sample
         started = self.probe.start()
-        data = codec.encode(TYPES[name], fields)
+        data = codec.encode(type_name(name), fields)
         started = self.probe.stop("encode", name, sample, started)
         publisher.publish(data)
         self.probe.stop("publish", name, sample, started)

@@ -5,8 +5,7 @@ Off unless the environment variable ``PM5DOF_PROBE`` names a folder. On, a node 
 its start (``CLOCK_MONOTONIC``, one clock for every process of a machine, so a hop's latency is the reader's
 start of ``decode X`` minus the writer's start of ``publish X``), and its wall and thread-CPU durations. At the
 end it writes them to ``FOLDER/<node>.npz`` with the process's CPU time, in all and from its first mark on (the
-loop's, without the start-up). Off, a mark costs two calls that
-return at once.
+loop's, without the start-up). Off, a mark costs two calls that return at once.
 """
 from __future__ import annotations
 
@@ -27,10 +26,6 @@ class Probe:
         self.folder = Path(folder) if folder else None
         self.parts: dict[str, list] = {}
         self.first_cpu_ns = None
-
-    @property
-    def on(self) -> bool:
-        return self.folder is not None
 
     def start(self):
         """A part's start, to hand to ``stop``; None when the probe is off."""
@@ -69,7 +64,7 @@ def process_cpu_ns() -> int:
 
 def load(folder: Path) -> dict[str, dict]:
     """Each node's parts as written by ``Probe.save``: {node: {part: array (n, 4) of sample, start_ns, wall_ns,
-    cpu_ns}, and "process_cpu_ns"}."""
+    cpu_ns}, "process_cpu_ns" and "loop_cpu_ns"}."""
     nodes = {}
     for path in sorted(Path(folder).glob("*.npz")):
         with np.load(path) as data:

@@ -63,15 +63,17 @@ def scheduling_text(pid: int = 0) -> str:
 RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
 TEARDOWN_GRACE = 15.0  # seconds a node that has said it is done ('NAME: exit 0, cpu ...') may take to exit
 STARTED_LINE = "plant: sample 0"  # the plant's line when the run starts (a start that hangs is told by its absence)
+START_GRACE = 10.0  # seconds past the nodes' start_timeout before the supervisor ends a run that has not started
+CAUSE_GRACE = 5.0  # seconds to wait for the plant's exit after the recorder's (which it causes)
+LOG_PROGRESS_PERIOD = 5.0  # wall seconds between progress lines when stderr is not a terminal
 
 
 def started_line() -> str:
     """The plant's start line, with the wall clock (epoch seconds) at sample 0: the supervisor measures the start-up
     with it, whenever it reads the log."""
     return f"{STARTED_LINE} at wall clock {time.time():.6f}"
-START_GRACE = 10.0  # seconds past the nodes' start_timeout before the supervisor ends a run that has not started
-CAUSE_GRACE = 5.0  # seconds to wait for the plant's exit after the recorder's (which it causes)
-LOG_PROGRESS_PERIOD = 5.0  # wall seconds between progress lines when stderr is not a terminal
+
+
 EXIT_LINE = re.compile(r"^\S.*: exit (-?\d+), cpu \d")  # spin.run_nodes' last line, before rclpy's teardown
 
 
