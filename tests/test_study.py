@@ -268,7 +268,8 @@ def wait_for(condition, timeout: float = 120.0):
 
 
 def test_an_interrupted_study_started_again_runs_only_the_missing_points(tmp_path):
-    spec = write(tmp_path, "study: {duration: 1.0}\ngrid: {controller: [pd], seed: {from: 1, count: 8}}\n")
+    # 30 points: with 8, a fast machine finished them all before the interrupt took effect (exit 0)
+    spec = write(tmp_path, "study: {duration: 1.0}\ngrid: {controller: [pd], seed: {from: 1, count: 30}}\n")
     out = tmp_path / "out"
     process = subprocess.Popen([sys.executable, "-m", "pm5dof_study.cli", str(spec), "--out", str(out),
                                 "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -277,13 +278,13 @@ def test_an_interrupted_study_started_again_runs_only_the_missing_points(tmp_pat
     _, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
     first = done_points(out)
-    assert 2 <= len(first) < 8 and "interrupted: run the same command again" in err
+    assert 2 <= len(first) < 30 and "interrupted: run the same command again" in err
     result = study_command(spec, "--out", out, "--workers", "2")
     assert result.returncode == 0, result.stderr
-    assert f"{len(first)} done before, {8 - len(first)} to run" in result.stderr
+    assert f"{len(first)} done before, {30 - len(first)} to run" in result.stderr
     after = done_points(out)
-    assert len(after) == 8 and all(after[pid] == stamp for pid, stamp in first.items())  # not run again
-    assert [row["status"] for row in read_csv(out)] == ["done"] * 8
+    assert len(after) == 30 and all(after[pid] == stamp for pid, stamp in first.items())  # not run again
+    assert [row["status"] for row in read_csv(out)] == ["done"] * 30
 
 
 def test_a_killed_worker_loses_no_point(tmp_path):
