@@ -6,20 +6,22 @@ Runs scripts/run.sh's launcher several times per configuration, interleaved in o
 (``pm5dof_control.simulation``: the same computation in one process with no messaging, the limit for this code).
     python benchmarks/graph_rate.py [--duration 10] [--repeat 3] [--case 2]
 Prints a markdown table of medians (min-max): the real-time factor (simulated time over wall time from sample 0
-to the end, 1.00 = 1000 samples/s; the plain loop's includes its set-up), in realtime mode the share of samples
+to the end as the bag's receive times give it, the launcher's summary.json; 1.00 = 1000 samples/s; the plain
+loop's includes its set-up), in realtime mode the share of samples
 whose command missed its 1 ms deadline, and the start-up (the nodes' start to sample 0, the launcher's
 ``startup_seconds``); then the ratios of issue 21 (five processes over composed, and over the plain loop).
 """
 import argparse
 import json
 import os
-import re
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from pm5dof_graph import lines
 
 PLAIN = "plain loop (no messaging)"
 FIFO = "separate processes, loop at SCHED_FIFO 50"
@@ -68,25 +70,23 @@ def one_run(out: Path, mode: str, controller: str, extra: list, args) -> dict:
         loop_at_fifo(process, out)
     _, errors = process.communicate()
     process.stderr = errors
-    log = (out / "logs" / ("graph.log" if "--composed" in extra else "plant.log")).read_text()
-    match = re.search(r"plant: (\S+).* after (\d+) samples, wall [\d.]+ s, real-time factor ([\d.]+); late (\d+), "
-                      r"missing (\d+), refused (\d+)", log)
-    if not match:
-        print(f"warning: run {out.name} ended without a plant summary (exit {process.returncode}):\n"
+    summary = out / "summary.json"  # the run's outcome as the launcher wrote it (never a node's log)
+    if not summary.exists():
+        print(f"warning: run {out.name} ended without a summary (exit {process.returncode}):\n"
               f"{process.stderr[-800:]}", file=sys.stderr)
         return {"status": "failed", "samples": 0, "rtf": 0.0, "missing": 1.0, "exit": process.returncode,
                 "startup": None}
-    samples = int(match.group(2))
-    summary = out / "summary.json"
-    startup = json.loads(summary.read_text()).get("startup_seconds") if summary.exists() else None
-    return {"status": match.group(1), "samples": samples, "rtf": float(match.group(3)),
-            "missing": int(match.group(5)) / max(samples, 1), "exit": process.returncode, "startup": startup}
+    result = json.loads(summary.read_text())
+    samples = result["samples"]
+    return {"status": result["ended"]["status"], "samples": samples, "rtf": result["real_time_factor"],
+            "missing": result["diagnostics"].get("missing_commands", 0) / max(samples, 1),
+            "exit": process.returncode, "startup": result.get("startup_seconds")}
 
 
 def loop_at_fifo(process: subprocess.Popen, out: Path) -> None:
     """Put the run's plant, fk and controller at SCHED_FIFO 50 once its sample 0 is out (as realtime mode does)."""
     log = out / "logs" / "plant.log"
-    while process.poll() is None and "plant: sample 0" not in (log.read_text() if log.exists() else ""):
+    while process.poll() is None and lines.started_at(log.read_text() if log.exists() else "") is None:
         time.sleep(0.01)
     children = subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split()
     for pid in map(int, children):

@@ -17,8 +17,8 @@ Samples before --skip are left out (the start). Medians over the run's samples; 
 from __future__ import annotations
 
 import argparse
+import json
 import os
-import re
 import statistics
 import subprocess
 import sys
@@ -29,7 +29,7 @@ import numpy as np
 from graph_rate import plain_loop_seconds  # benchmarks/, this script's folder
 
 from pm5dof_graph import probe
-from pm5dof_graph.topics import SUBSCRIBED_BY
+from pm5dof_graph.nodes import SUBSCRIBED_BY
 
 SAMPLE, START, WALL, CPU = range(4)
 # The loop's hops: (writer, topic, reader)
@@ -44,11 +44,10 @@ def run(out: Path, args, probed: bool) -> float:
                "lockstep", "--duration", str(args.duration), "--controller", args.controller, "--case",
                str(args.case), *(["--composed"] if args.composed else [])]
     done = subprocess.run(command, capture_output=True, text=True, env=environment)
-    log = (out / "run" / "logs" / ("graph.log" if args.composed else "plant.log")).read_text()
-    match = re.search(r"real-time factor ([\d.]+); late", log)
-    if done.returncode != 0 or not match:
+    summary = out / "run" / "summary.json"  # the launcher's account of the run (never a node's log)
+    if done.returncode != 0 or not summary.exists():
         raise SystemExit(f"the run failed (exit {done.returncode}):\n{done.stderr[-2000:]}")
-    return float(match.group(1))
+    return float(json.loads(summary.read_text())["real_time_factor"])
 
 
 def by_sample(rows: np.ndarray, column: int, skip: int) -> dict[int, int]:

@@ -32,19 +32,22 @@ ROOT = Path.cwd()
 FAST = ("bash -c \"find build src -name __pycache__ -type d -prune -exec rm -rf {} + ; "
         "python -m pytest -x -q -p no:cacheprovider -m 'not ros' ")
 MODULES = {  # name: (file, the tests that cover it, fastest first)
-    "friction": ("src/pm5dof_plant/pm5dof_plant/friction.py", "tests/test_plant.py tests/test_control.py"),
-    "disturbance": ("src/pm5dof_plant/pm5dof_plant/disturbance.py", "tests/test_plant.py tests/test_control.py"),
-    "signals": ("src/pm5dof_trajectory/pm5dof_trajectory/signals.py", "tests/test_control.py tests/test_config.py"),
-    "validation": ("src/pm5dof_trajectory/pm5dof_trajectory/validation.py", "tests/test_control.py"),
-    "plant": ("src/pm5dof_plant/pm5dof_plant/plant.py", "tests/test_plant.py tests/test_control.py"),
-    "laws": ("src/pm5dof_control/pm5dof_control/laws.py", "tests/test_control.py"),
-    "metrics": ("src/pm5dof_bag/pm5dof_bag/metrics.py", "tests/test_analysis.py"),
+    "friction": ("src/pm5dof_plant/pm5dof_plant/friction.py",
+                 "tests/plant/test_plant.py tests/control/test_control.py"),
+    "disturbance": ("src/pm5dof_plant/pm5dof_plant/disturbance.py",
+                    "tests/plant/test_plant.py tests/control/test_control.py"),
+    "signals": ("src/pm5dof_trajectory/pm5dof_trajectory/signals.py",
+                "tests/control/test_control.py tests/graph/test_config.py"),
+    "validation": ("src/pm5dof_trajectory/pm5dof_trajectory/validation.py", "tests/control/test_control.py"),
+    "plant": ("src/pm5dof_plant/pm5dof_plant/plant.py", "tests/plant/test_plant.py tests/control/test_control.py"),
+    "laws": ("src/pm5dof_control/pm5dof_control/laws.py", "tests/control/test_control.py"),
+    "metrics": ("src/pm5dof_bag/pm5dof_bag/metrics.py", "tests/bag/test_analysis.py"),
     "model": ("src/pm5dof_plant/pm5dof_plant/model.py",
-              "tests/test_model.py tests/test_plant.py tests/test_control.py"),
+              "tests/plant/test_model.py tests/plant/test_plant.py tests/control/test_control.py"),
     # the closed loop with each estimator, then the FK tests that use the estimators (the rest of test_fk.py trains
     # networks and never runs estimators.py: 80 s a mutant for nothing)
     "estimators": ("src/pm5dof_fk/pm5dof_fk/estimators.py",
-                   "tests/test_control.py " + " ".join(f"tests/test_fk.py::{test}" for test in (
+                   "tests/control/test_control.py " + " ".join(f"tests/fk/test_fk.py::{test}" for test in (
                        "test_estimators_agree_with_the_inverse_kinematics_round_trip",
                        "test_a_failed_solve_holds_the_last_estimate_marked_invalid",
                        "test_the_dnn_falls_back_to_newton_outside_its_region_and_back",

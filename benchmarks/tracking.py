@@ -2,7 +2,7 @@
 """Tracking errors of the three controllers, section 5.3 trajectory, both cases (the paper's Figs. 11-12).
 
 Computed with the plain closed loop (pm5dof_control.simulation), which the node graph reproduces bit for bit
-in lockstep (tests/test_graph.py::test_graph_equals_the_plain_python_loop).
+in lockstep (tests/system/test_graph.py::test_graph_equals_the_plain_python_loop).
     python benchmarks/tracking.py [--duration 10] [--omega 6.283185307179586] [--fk newton dnn]
 
 Computed torque (eq. 33) closes the loop through the forward-kinematics estimate: one row per ``--fk`` method

@@ -86,14 +86,19 @@ else
   info "install/ up to date"
 fi
 
-# ---- 4. the compiled model (generated C, cached under ~/.cache/pm5dof; about 15 s the first time)
+# ---- 4. the compiled model and FK network (generated C, cached under ~/.cache/pm5dof; about 20 s the first time)
 set +u  # the colcon setup scripts read unset variables
 # shellcheck disable=SC1091
 source install/setup.bash
 set -u
+# and the shipped FK network's (both ways of evaluating it, for config/'s mechanism): built here, not in a test
+BUILD='import sys; from pm5dof_plant.compiled import main; code = main([])
+from pm5dof_fk import make_estimator
+for mirror in (True, False): make_estimator("dnn", mirror=mirror)
+print("pm5dof FK network library: built"); sys.exit(code)'
 if [[ "$QUIET" == 1 ]]; then
-  python -c "import sys; from pm5dof_plant.compiled import main; sys.exit(main([]))" >/dev/null
+  python -c "$BUILD" >/dev/null
 else
-  python -c "import sys; from pm5dof_plant.compiled import main; sys.exit(main([]))" >&2
+  python -c "$BUILD" >&2
 fi
 info "ready: source .venv/bin/activate && source install/setup.bash"

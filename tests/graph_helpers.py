@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from pm5dof_graph import lines
 from pm5dof_graph.domains import reserve_domain
 
 _HELD = []  # the lock files of the domains this test process reserved, held until it exits
@@ -61,7 +62,7 @@ def progress_lines(out: Path, process: subprocess.Popen, at_least: int, timeout:
     log = out / "logs" / log
     deadline = time.monotonic() + timeout
     while True:
-        count = log.read_text().count("\nprogress ") if log.exists() else 0
+        count = lines.progress_count(log.read_text()) if log.exists() else 0
         if count >= at_least:
             return count
         assert process.poll() is None, f"the run ended before {at_least} progress lines"
@@ -75,3 +76,19 @@ def child(process: subprocess.Popen, name: str) -> int:
         if f"lib/{name}" in open(f"/proc/{pid}/cmdline").read().replace("\0", " "):
             return int(pid)
     raise AssertionError(f"no {name} process under the launcher")
+
+
+def node_command(package: str, executable: str, *parameters: str, scenario: str = "case1", files=()) -> list[str]:
+    """A node's command line as the launcher builds it: the params files of a run of ``scenario`` (then
+    ``files``), then each ``name:=value`` of ``parameters``."""
+    from ament_index_python.packages import get_package_prefix
+
+    from pm5dof_plant.scenario import run_files
+
+    path = Path(get_package_prefix(package)) / "lib" / package / executable
+    command = [str(path), "--ros-args"]
+    for file in run_files(scenario, files):
+        command += ["--params-file", str(file)]
+    for parameter in parameters:
+        command += ["-p", parameter]
+    return command

@@ -1,5 +1,5 @@
 """Write tests/data/closed_loop.json: the plain closed loop's tracking errors over 0.5 s for each controller in
-each case (computed torque with both FK estimators), the numbers tests/test_control.py pins.
+each case (computed torque with both FK estimators), the numbers tests/control/test_control.py pins.
 
     python tests/data/pin_closed_loop.py        # in the shell of the README; rerun only for a deliberate change
 

@@ -13,10 +13,10 @@ import sys
 import time
 
 from pm5dof_graph import codec, handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, GraphNode, ParameterError
-from pm5dof_graph.params import Param
+from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_graph.topics import PER_SAMPLE
 
+from .recorder_parameters import PARAMETERS
 from .writer import BagWriter, qos_yaml
 
 # In realtime mode the FK and the controller answer only the newest sample: fewer messages, by design.
@@ -24,13 +24,6 @@ ANSWERS = ("estimate", "command")
 # After Ctrl-C: the bag is finalised once nothing has come for DRAIN_QUIET s, or DRAIN_LIMIT s on (within the
 # supervisor's 10 s grace before it kills a node)
 DRAIN_QUIET, DRAIN_LIMIT = 0.3, 8.0
-PARAMETERS = (
-    Param("output", kind=str, default="", description="folder of the bag to write (must not exist or be empty)"),
-    Param("run_info", kind=str, default="{}", description="JSON object stored in the bag metadata (custom_data)"),
-    Param("finish_timeout", default=10.0, minimum=0.0, maximum=600.0,
-          description="seconds to wait for the last messages after the plant's end"),
-    START_TIMEOUT,
-)
 
 
 class RecorderNode(GraphNode):
@@ -60,8 +53,7 @@ class RecorderNode(GraphNode):
             self.create_subscription(topics.message_class(type_name), relative, self.writer_for(name, topic), qos,
                                      raw=True)
         self.bag.write_metadata(complete=False)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), timeout=p["start_timeout"],
-                                        publishers={topics.topic_name(name): 1 for name in PER_SAMPLE})
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), timeout=p["start_timeout"])
         self.finish_timeout = p["finish_timeout"]
         self.expected = None
         self.realtime = False

@@ -1,4 +1,4 @@
-"""The whole graph in one process: the five nodes as separate Node objects on one executor.
+"""The whole graph in one process: the nodes of the graph's table as separate Node objects on one executor.
 
 The same nodes, topics and messages as the default (one process per node), for speed: no process hops on
 the lockstep loop. Parameters go per node: ``--ros-args -p plant:duration:=5 -p controller:controller:=pd``.
@@ -7,16 +7,11 @@ from __future__ import annotations
 
 import sys
 
-from pm5dof_bag.recorder import RecorderNode
-from pm5dof_control.node import ControllerNode
-from pm5dof_fk.node import FkNode
-from pm5dof_graph import spin
-from pm5dof_plant.node import PlantNode
-from pm5dof_trajectory.node import TrajectoryNode
+from pm5dof_graph import nodes, spin
 
 
 def main(args=None) -> int:
-    return spin.run_nodes([RecorderNode, PlantNode, FkNode, ControllerNode, TrajectoryNode], args)
+    return spin.run_nodes([nodes.node_class(name) for name in nodes.NAMES], args)
 
 
 if __name__ == "__main__":

@@ -34,10 +34,10 @@ import yaml
 from pm5dof_control.laws import CONTROLLERS, ControlSettings, parse_switches
 from pm5dof_fk.estimators import METHODS
 from pm5dof_fk.model_file import ModelFileError
+from pm5dof_graph import nodes
 from pm5dof_graph.domains import reserve_domain
-from pm5dof_graph.node import START_TIMEOUT
-from pm5dof_graph.params import ConfigError, check_files, config_dir
-from pm5dof_graph.supervisor import REALTIME_PRIORITY, Supervisor, executable, realtime_scheduling
+from pm5dof_graph.params import START_TIMEOUT, ConfigError, check_files, config_dir
+from pm5dof_graph.scheduling import REALTIME_PRIORITY, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
 from pm5dof_plant import Mechanism, WorkspaceError
 from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
@@ -45,27 +45,7 @@ from pm5dof_plant.scenario import run_files
 from pm5dof_trajectory import check_trajectory
 from pm5dof_trajectory.signals import signal_from_values
 
-NODES = (  # (name, package, executable); the recorder first so it is subscribed before anything flows
-    ("recorder", "pm5dof_bag", "recorder"),
-    ("plant", "pm5dof_plant", "plant"),
-    ("fk", "pm5dof_fk", "fk"),
-    ("controller", "pm5dof_control", "controller"),
-    ("trajectory", "pm5dof_trajectory", "trajectory"),
-)
-
-
-LOOP = ("plant", "fk", "controller")  # the realtime loop's processes: plant -> fk -> controller -> plant
-
-
-def parameter_tables() -> dict:
-    """Each node's declared parameters (``PARAMETERS`` of its module), for checking the files before start."""
-    from pm5dof_bag.recorder import PARAMETERS as recorder
-    from pm5dof_control.node import PARAMETERS as controller
-    from pm5dof_fk.node import PARAMETERS as fk
-    from pm5dof_plant.node import PARAMETERS as plant
-    from pm5dof_trajectory.node import PARAMETERS as trajectory
-
-    return {"recorder": recorder, "plant": plant, "fk": fk, "controller": controller, "trajectory": trajectory}
+from .supervisor import COMPOSED, Supervisor, executable
 
 
 def parse_args(argv):
@@ -173,7 +153,7 @@ def write_params(path: Path, sections: dict) -> Path:
 def preflight(args, files) -> dict:
     """Check every params file and the trajectory before any process starts; return each node's effective
     parameters. Raises ConfigError, WorkspaceError or ModelFileError with the reason."""
-    effective = check_files(files, parameter_tables(), args.namespace)
+    effective = check_files(files, nodes.parameter_tables(), args.namespace)
     trajectory = effective["trajectory"]
     signal = signal_from_values(trajectory)
     integrator = IntegratorParameters.from_values(trajectory)
@@ -300,11 +280,12 @@ def main(argv=None) -> int:
     wall, startup = time.monotonic(), None
     try:
         if args.composed:
-            supervisor.start("graph", executable("pm5dof_bringup", "composed") + ros, priority=priority)
+            supervisor.start(COMPOSED, executable("pm5dof_bringup", "composed") + ros, priority=priority)
         else:
-            for name, package, exe in NODES:
-                supervisor.start(name, executable(package, exe) + ros, background=name in ("recorder", "trajectory"),
-                                 priority=priority if name in LOOP else None)
+            for row in nodes.GRAPH:
+                supervisor.start(row.name, executable(row.package, row.executable) + ros,
+                                 background=row.role == nodes.BACKGROUND,
+                                 priority=priority if row.role == nodes.LOOP else None)
         code, message = supervisor.watch()
         startup = supervisor.startup_seconds()
     finally:

@@ -24,7 +24,8 @@ from pathlib import Path
 
 import yaml
 
-from pm5dof_graph.topics import DEFAULT_NAMESPACE, GRAPH_NODES
+from pm5dof_graph.nodes import NAMES as GRAPH_NODES
+from pm5dof_graph.topics import DEFAULT_NAMESPACE
 
 
 class ParamError(RuntimeError):

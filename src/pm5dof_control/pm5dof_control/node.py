@@ -12,20 +12,16 @@ import sys
 from rclpy.parameter import Parameter
 
 from pm5dof_graph import handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, mode_param
+from pm5dof_graph.node import GraphNode
 from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import SHARED, FrictionParameters, mechanism_from_values
-from pm5dof_plant.scenario import SCENARIO, Scenario
+from pm5dof_plant.parameters import FrictionParameters, mechanism_from_values
+from pm5dof_plant.scenario import Scenario
 
-from .laws import CONTROL, CONTROLLERS, ControlSettings, LawSchedule, Sample, make_law
+from .laws import CONTROLLERS, ControlSettings, LawSchedule, Sample, make_law
+from .node_parameters import PARAMETERS
 
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 TYPE = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
-PARAMETERS = SHARED + SCENARIO + CONTROL + (
-    mode_param("lockstep: answer every sample in order; realtime: only the newest"),
-    WITH_RECORDER,
-    START_TIMEOUT,
-)
 
 
 class ControllerNode(GraphNode):
@@ -48,10 +44,8 @@ class ControllerNode(GraphNode):
                                      qos, raw=True)
         self.create_subscription(topics.message_class(TYPE["diagnostics"]), TOPIC["diagnostics"],
                                  self.on_diagnostics, topics.latched_qos(), raw=True)
-        self.gate = handshake.StartGate(
-            self, handshake.Readiness(self), timeout=p["start_timeout"],
-            publishers={TOPIC["reference"]: 1, TOPIC["leg_state"]: 1, TOPIC["estimate"]: 1},
-            subscribers={TOPIC["command"]: 1 + int(p["with_recorder"])})
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p["with_recorder"]),
+                                        timeout=p["start_timeout"])
         self.next_sample = 0
         self.realtime = p["mode"] == "realtime"
         self.pruned = 0

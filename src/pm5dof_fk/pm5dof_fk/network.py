@@ -88,15 +88,13 @@ def within(lengths, q, bounds):
             & np.all(q >= pose_low, axis=-1) & np.all(q <= pose_high, axis=-1))
 
 
-def network_cache_key(key: str, sources=None) -> str:
+def network_cache_key(key: str, sources) -> str:
     """The compiled network's cache key: ``key`` (the weights, the bounds, the mirror flag) and the generator's
-    source (this module and symmetry.py, which write its expression, and pm5dof_plant.compiled, which writes the
-    C), so an edited generator never loads an old library. ``sources``: files to hash instead (a test's copy)."""
-    from pm5dof_plant import compiled
+    ``sources`` (the modules that write its expression and the code generator: ``generator_sources``), so an
+    edited generator never loads an old library."""
+    from pm5dof_plant import codegen
 
-    from . import symmetry
-
-    return compiled.generated_code_key(sources or (__file__, symmetry.__file__, compiled.__file__), key)[:24]
+    return codegen.generated_code_key(sources, key)[:24]
 
 
 class NumpyNetwork:
@@ -124,6 +122,17 @@ class NumpyNetwork:
                 x = np.tanh(x)
         return self._out_offset + x * self._out_scale
 
+
+    @classmethod
+    def generator_sources(cls) -> tuple[str, ...]:
+        """The source files that write this network's generated C: each module of its class hierarchy that
+        defines ``expression`` (``symmetry`` for the mirror-averaged network), and the code generator."""
+        import sys
+
+        from pm5dof_plant import codegen
+
+        modules = [sys.modules[klass.__module__].__file__ for klass in cls.__mro__ if "expression" in vars(klass)]
+        return (*modules, codegen.__file__)
 
     def expression(self, lengths):
         """The network as a CasADi expression of the symbolic leg lengths (5,)."""
@@ -160,7 +169,7 @@ class NumpyNetwork:
         is found."""
         import ctypes
 
-        from pm5dof_plant import compiled
+        from pm5dof_plant import codegen
 
         def in_numpy(lengths):
             q = self(lengths)
@@ -168,9 +177,10 @@ class NumpyNetwork:
 
         function = self.casadi_function(bounds)
         try:
-            target = compiled.cache_dir() / f"pm5dof_fk_network_{network_cache_key(key, sources)}.so"
-            path = compiled.compile_functions(lambda: [function], target)
-            runner = compiled.CompiledFunction(ctypes.CDLL(str(path)), function)
+            name = network_cache_key(key, sources or self.generator_sources())
+            target = codegen.cache_dir() / f"pm5dof_fk_network_{name}.so"
+            path = codegen.compile_functions(lambda: [function], target)
+            runner = codegen.CompiledFunction(ctypes.CDLL(str(path)), function)
         except (RuntimeError, OSError):
             return in_numpy
         buffer, output, inside = runner.inputs[0], runner.outputs[0], runner.outputs[1]

@@ -11,19 +11,15 @@ import sys
 import time
 
 from pm5dof_graph import handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParameterError, mode_param
+from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import SHARED, mechanism_from_values
-from pm5dof_plant.scenario import SCENARIO, Scenario
+from pm5dof_plant.parameters import mechanism_from_values
+from pm5dof_plant.scenario import Scenario
 
-from .estimators import FK, estimator_options, make_estimator
+from .estimators import estimator_options, make_estimator
 from .model_file import ModelFileError
+from .node_parameters import PARAMETERS
 
-PARAMETERS = SHARED + SCENARIO + FK + (
-    mode_param("lockstep: answer every sample; realtime: only the newest"),
-    WITH_RECORDER,
-    START_TIMEOUT,
-)
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 LEG_STATE, ESTIMATE, DIAGNOSTICS = (topics.type_name(name) for name in ("leg_state", "estimate", "diagnostics"))
 
@@ -44,9 +40,8 @@ class FkNode(GraphNode):
         self.publisher = self.create_publisher(topics.message_class(ESTIMATE), TOPIC["estimate"], topics.stream_qos())
         self.create_subscription(topics.message_class(LEG_STATE), TOPIC["leg_state"], self.on_leg_state,
                                  topics.stream_qos() if p["mode"] == "lockstep" else topics.newest_qos(), raw=True)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), timeout=p["start_timeout"],
-                                        publishers={TOPIC["leg_state"]: 1},
-                                        subscribers={TOPIC["estimate"]: 1 + int(p["with_recorder"])})
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p["with_recorder"]),
+                                        timeout=p["start_timeout"])
         self.published = 0   # samples answered so far
         self.warned = False
         self.end = None      # (samples of the run, deadline) once the plant has finished

@@ -6,7 +6,7 @@ encapsulation ``00 01 00 00``, each primitive aligned to its size from the start
 padding bytes are zero (rclpy leaves them uninitialised), so equal messages give equal bytes, and the payload is
 padded to a multiple of 4 bytes, as Fast DDS pads it when it sends a message between processes (delivered
 within a process it is not): so a message is recorded with the same bytes whichever way it travelled.
-``tests/test_wire.py`` checks both directions against ``rclpy.serialization``.
+``tests/graph/test_wire.py`` checks both directions against ``rclpy.serialization``.
 
 A message's layout is a tuple of (field, kind), read from the generated message class
 (``get_fields_and_field_types()``: no hand copy of a ``.msg``) or, for a bag, from its ``ros2msg`` schema text

@@ -1,7 +1,8 @@
 """The start handshake: no node's first sample goes to subscribers that are not matched yet.
 
 Each node publishes its name on ``ready`` (latched, in the graph's namespace) once the topics it needs are
-matched; the plant starts sample 0 only when every node it waits for has said so.
+matched (the counts come from the graph's table: ``nodes.gate``); the plant starts sample 0 only when every node
+it waits for has said so.
 """
 from __future__ import annotations
 
@@ -9,8 +10,9 @@ import time
 
 from rclpy.node import Node
 
-from .supervisor import enter_realtime
-from .topics import PUBLISHED_BY, READY, SUBSCRIBED_BY, latched_qos, message_class
+from . import lines, nodes
+from .scheduling import enter_realtime
+from .topics import READY, latched_qos, message_class, topic_name
 
 
 class Readiness:
@@ -30,32 +32,34 @@ class Readiness:
 
 def graph_shortfall(node: Node, publishers: dict[str, int] | None = None,
                     subscribers: dict[str, int] | None = None) -> list[str]:
-    """The topics (relative names, resolved in the node's namespace) that have fewer publishers / subscribers
-    than required; empty when all are there."""
-    def count(topic, kind):
-        resolved = node.resolve_topic_name(topic)
+    """The topics (table names of ``topics.TOPICS``) that have fewer publishers / subscribers than required,
+    each named as resolved in the node's namespace with the nodes that should be there; empty when all are."""
+    def count(name, kind):
+        resolved = node.resolve_topic_name(topic_name(name))
         return node.count_publishers(resolved) if kind == "publishers" else node.count_subscribers(resolved)
 
-    def behind(topic, kind):  # the nodes that should be there, by the graph's tables
-        name = topic.rsplit("/", 1)[-1]
+    def behind(name, kind):  # the nodes that should be there, by the graph's table
         if kind == "publishers":
-            nodes = (PUBLISHED_BY[name],) if name in PUBLISHED_BY else ()
+            expected = (nodes.PUBLISHED_BY[name],)
         else:
-            nodes = (*SUBSCRIBED_BY[name], "recorder") if name in SUBSCRIBED_BY else ()
-        return f": the {' or '.join(nodes)} node" if nodes else ""
+            expected = (*nodes.SUBSCRIBED_BY[name], nodes.RECORDER)
+        return f": the {' or '.join(expected)} node"
 
-    return [f"{node.resolve_topic_name(t)} ({kind} {count(t, kind)}/{n}{behind(t, kind)})"
+    return [f"{node.resolve_topic_name(topic_name(t))} ({kind} {count(t, kind)}/{n}{behind(t, kind)})"
             for kind, required in (("publishers", publishers), ("subscribers", subscribers))
             for t, n in (required or {}).items() if count(t, kind) < n]
 
 
 class StartGate:
-    """Poll until the graph has what a node needs; then announce readiness once. Times out with a clear message."""
+    """Poll until the graph has what a node needs; then announce readiness once. Times out with a clear message.
 
-    def __init__(self, node: Node, readiness: Readiness, publishers=None, subscribers=None, nodes=(),
-                 timeout: float = 30.0):
+    ``present``: the nodes of the graph that run beside this one (the node table's gate counts for them,
+    ``nodes.gate``); ``nodes``: those whose readiness it waits for too (the node that starts the run)."""
+
+    def __init__(self, node: Node, readiness: Readiness, present=nodes.NAMES, wait_for=(), timeout: float = 30.0):
         self.node, self.readiness = node, readiness
-        self.publishers, self.subscribers, self.nodes = publishers or {}, subscribers or {}, tuple(nodes)
+        self.publishers, self.subscribers = nodes.gate(node.get_name(), present)
+        self.nodes = tuple(wait_for)
         self.deadline = time.monotonic() + timeout
         self.timeout = timeout
         self.open = False
@@ -68,11 +72,16 @@ class StartGate:
         short += [f"node '{n}' to report ready" for n in self.nodes if n not in self.readiness.ready_nodes]
         if not short:
             self.open = True
-            enter_realtime()  # the realtime loop's processes: SCHED_FIFO from here on (pm5dof_graph.supervisor)
+            enter_realtime()  # the realtime loop's processes: SCHED_FIFO from here on (pm5dof_graph.scheduling)
             self.readiness.announce()
-            print(f"{self.node.get_name()}: ready", flush=True)  # the supervisor reads it (a start that hangs)
+            print(lines.ready(self.node.get_name()), flush=True)  # the supervisor reads it (a start that hangs)
             return True
         if time.monotonic() > self.deadline:
             raise TimeoutError(f"{self.node.get_name()}: after {self.timeout:g} s still waiting for "
                                + ", ".join(short))
         return False
+
+
+def present(with_recorder: bool) -> tuple[str, ...]:
+    """The graph's nodes a node of it runs beside: all of them, without the recorder if ``with_recorder`` is off."""
+    return tuple(name for name in nodes.NAMES if with_recorder or name != nodes.RECORDER)

@@ -15,24 +15,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from . import codec
-from .params import REQUIRED, Param
+from .params import REQUIRED
 from .probe import Probe
 from .topics import DEFAULT_NAMESPACE, type_name
 
 
 class ParameterError(ValueError):
     """A node parameter has a wrong value; the message names it and what is allowed."""
-
-
-# Parameters that several nodes share, declared once here.
-START_TIMEOUT = Param("start_timeout", default=30.0, minimum=0.1, maximum=600.0,
-                      description="seconds to wait for the graph at start")
-WITH_RECORDER = Param("with_recorder", kind=bool, default=True,
-                      description="wait for the recorder to subscribe before reporting ready")
-
-
-def mode_param(description: str) -> Param:
-    return Param("mode", kind=str, default="lockstep", choices=("lockstep", "realtime"), description=description)
 
 
 class GraphNode(Node):

@@ -196,6 +196,20 @@ def group(prefix: str, **params: Param) -> tuple[Param, ...]:
                  for key, param in params.items())
 
 
+# ----------------------------------------------------------------------------- shared by several nodes
+# Declared once here, with the one default of each (the launcher's options and the plain loop take theirs too)
+DURATION = Param("duration", default=10.0, minimum=0.001, maximum=3600.0, description="simulated seconds")
+START_TIMEOUT = Param("start_timeout", default=30.0, minimum=0.1, maximum=600.0,
+                      description="seconds to wait for the graph at start")
+WITH_RECORDER = Param("with_recorder", kind=bool, default=True,
+                      description="wait for the recorder to subscribe before reporting ready")
+MODES = ("lockstep", "realtime")
+
+
+def mode_param(description: str) -> Param:
+    return Param("mode", kind=str, default="lockstep", choices=MODES, description=description)
+
+
 # ----------------------------------------------------------------------------- files
 def config_dir() -> Path:
     """The folder of the config files.

@@ -2,7 +2,7 @@
 
 ``run_node(Build)`` runs one node per process (the default layout); ``run_nodes([...])`` runs several on one
 executor (``--composed``). Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up),
-130 interrupted. The last line a process prints is ``NAME: exit CODE, cpu SECONDS s`` (the supervisor reads it).
+130 interrupted. The last line a process prints is its exit line (``pm5dof_graph.lines``: the supervisor reads it).
 """
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import time
 
 import rclpy
 
+from . import lines
 from .node import ParameterError
 
 
@@ -126,10 +127,10 @@ def run_nodes(builds, args=None) -> int:
                                                                    if hasattr(node, "settled")))
         wait_for_acknowledgements(nodes)
     except (ParameterError, ConfigError) as exc:
-        print(f"error: {exc}", file=sys.stderr, flush=True)
+        print(lines.error(str(exc)), file=sys.stderr, flush=True)
         code = 2
     except TimeoutError as exc:
-        print(f"error: {exc}", file=sys.stderr, flush=True)
+        print(lines.error(str(exc)), file=sys.stderr, flush=True)
         code = 3
     finally:
         for node in nodes:
@@ -139,7 +140,7 @@ def run_nodes(builds, args=None) -> int:
                 node.probe.save()
         usage = resource.getrusage(resource.RUSAGE_SELF)
         names = ", ".join(node.get_name() for node in nodes) or "node"
-        print(f"{names}: exit {code}, cpu {usage.ru_utime + usage.ru_stime:.2f} s", flush=True)
+        print(lines.exit_line(names, code, usage.ru_utime + usage.ru_stime), flush=True)
         for node in nodes:
             node.destroy_node()
         executor.shutdown()

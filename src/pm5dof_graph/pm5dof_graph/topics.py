@@ -27,14 +27,6 @@ RECORDED = tuple(TOPICS)  # the recorder writes every topic of the graph
 PER_SAMPLE = ("reference", "leg_state", "estimate", "truth", "command", "plant_input", "clock")  # one per sample
 
 
-GRAPH_NODES = ("recorder", "plant", "fk", "controller", "trajectory")  # the graph's nodes, as they are named
-# who publishes each topic and who subscribes (besides the recorder), named in a start that waits for them
-PUBLISHED_BY = {"reference": "trajectory", "leg_state": "plant", "estimate": "fk", "truth": "plant",
-                "command": "controller", "plant_input": "plant", "diagnostics": "plant", "clock": "plant"}
-SUBSCRIBED_BY = {"reference": ("controller",), "leg_state": ("fk", "controller"), "estimate": ("controller",),
-                 "command": ("plant",), "diagnostics": ("trajectory", "controller", "fk"), "truth": (),
-                 "plant_input": (), "clock": ()}
-
 
 def topic_name(name: str) -> str:
     """The topic of a table entry as a node declares it (relative, or absolute for ``/clock``)."""

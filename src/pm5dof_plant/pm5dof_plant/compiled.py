@@ -1,11 +1,9 @@
 """The model's CasADi functions as compiled C, called through ctypes.
 
-``build_functions()`` (symbolic.py) is turned into C by CasADi's code generator and compiled once into
-a shared library kept in a cache folder (``$PM5DOF_CACHE_DIR``, else ``$XDG_CACHE_HOME/pm5dof``, else
-``~/.cache/pm5dof``), named by a hash of the generator's source, the CasADi version and the compiler
-flags, so an edit of the model rebuilds it and nothing else does. Several processes starting at once
-share one build (a file lock). Calls go straight to the generated C entry points with preallocated
-buffers: a few microseconds each.
+``build_functions()`` (symbolic.py) is turned into C and compiled once into a cached shared library
+(``codegen``: named by a hash of the generator's source, the CasADi version and the compiler flags, so an edit
+of the model rebuilds it and nothing else does). Calls go straight to the generated C entry points with
+preallocated buffers: a few microseconds each.
 
 Without a C compiler the same functions run in CasADi's own virtual machine (slower, same numbers);
 ``backend()`` says which one is in use and the reason.
@@ -15,64 +13,23 @@ Without a C compiler the same functions run in CasADi's own virtual machine (slo
 from __future__ import annotations
 
 import ctypes
-import fcntl
-import hashlib
 import logging
 import os
-import shlex
-import shutil
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
-import casadi as ca
-import numpy as np
-
-from . import parameters, symbolic
+from . import codegen, parameters, symbolic
+from .codegen import CompiledFunction, VirtualMachineFunction, cache_dir, compile_functions, generated_code_key
 
 _log = logging.getLogger("pm5dof_plant.compiled")
-_CFLAGS = ("-O1", "-shared", "-fPIC")
 _BACKEND_REASON = ""
 
 
-def cache_dir() -> Path:
-    env = os.environ.get("PM5DOF_CACHE_DIR")
-    if env:
-        return Path(env)
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    return (Path(xdg) if xdg else Path.home() / ".cache") / "pm5dof"
-
-
-def _compiler() -> list[str] | None:
-    cc = os.environ.get("CC")
-    if cc:
-        return shlex.split(cc)
-    for name in ("cc", "gcc", "clang"):
-        found = shutil.which(name)
-        if found:
-            return [found]
-    return None
-
-
-def generated_code_key(sources, *inputs: str) -> str:
-    """The cache key of generated code: its generator's source files, its ``inputs`` (what else it is built
-    from), the CasADi version and the compiler flags (the model library's and the network's caches)."""
-    digest = hashlib.sha256()
-    for text in inputs:
-        digest.update(text.encode())
-    for path in sources:
-        digest.update(Path(path).read_bytes())
-    digest.update(ca.__version__.encode())
-    digest.update(" ".join(_CFLAGS).encode())
-    return digest.hexdigest()
-
-
 def source_hash(sources=None) -> str:
-    """The cache key of the model library: the generator's source (the symbolic model, the parameters it reads
-    and this module, which writes the C). ``sources``: the files to hash instead of the generator's own (a
-    test's edited copy)."""
-    return generated_code_key(sources or (symbolic.__file__, parameters.__file__, __file__))[:16]
+    """The cache key of the model library: the generator's source (the symbolic model, the parameters it reads,
+    this module and the code generator, which writes the C). ``sources``: the files to hash instead of the
+    generator's own (a test's edited copy)."""
+    return generated_code_key(sources or (symbolic.__file__, parameters.__file__, __file__, codegen.__file__))[:16]
 
 
 def library_path() -> Path:
@@ -82,93 +39,6 @@ def library_path() -> Path:
 def build_library(force: bool = False) -> Path:
     """Generate and compile the model library if it is not in the cache; return its path."""
     return compile_functions(symbolic.build_functions, library_path(), force)
-
-
-def compile_functions(make_functions, target: Path, force: bool = False) -> Path:
-    """Generate C for ``make_functions()`` (CasADi functions) and compile it into ``target`` (cached)."""
-    if target.exists() and not force:
-        return target
-    compiler = _compiler()
-    if compiler is None:
-        raise RuntimeError("no C compiler found (cc, gcc, clang or $CC)")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    with open(target.with_suffix(".lock"), "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if target.exists() and not force:
-            return target
-        with tempfile.TemporaryDirectory(dir=target.parent) as work:
-            source = Path(work) / "pm5dof_model.c"
-            generator = ca.CodeGenerator(source.name, {"with_header": False})
-            for function in make_functions():
-                generator.add(function)
-            generator.generate(work + os.sep)
-            output = Path(work) / target.name
-            command = [*compiler, *_CFLAGS, str(source), "-o", str(output), "-lm"]
-            _log.info("compiling %s: %s", target.name, " ".join(command))
-            result = subprocess.run(command, capture_output=True, text=True)
-            if result.returncode != 0:
-                raise RuntimeError(f"compiling {target.name} failed: {' '.join(command)}\n{result.stderr[-2000:]}")
-            os.replace(output, target)
-    return target
-
-
-class CompiledFunction:
-    """One generated C function with preallocated input, output and work buffers.
-
-    ``__call__`` copies the inputs in, runs the C code and returns new arrays shaped like the
-    CasADi outputs (matrices are column-major in CasADi, returned as normal numpy matrices).
-    """
-
-    def __init__(self, library: ctypes.CDLL, function: ca.Function):
-        self.name = function.name()
-        entry = getattr(library, self.name)
-        entry.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
-        entry.restype = ctypes.c_int
-        sizes = [ctypes.c_longlong() for _ in range(4)]
-        getattr(library, self.name + "_work")(*[ctypes.byref(s) for s in sizes])
-        self.inputs = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
-        self.outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
-        self._shapes = [function.size_out(i) for i in range(function.n_out())]
-        for i in range(function.n_in()):
-            if not function.sparsity_in(i).is_dense():
-                raise ValueError(f"{self.name}: input {i} is not dense")
-        for i in range(function.n_out()):
-            if not function.sparsity_out(i).is_dense():
-                raise ValueError(f"{self.name}: output {i} is not dense")
-        self._arg = (ctypes.c_void_p * max(sizes[0].value, len(self.inputs)))(*[a.ctypes.data for a in self.inputs])
-        self._res = (ctypes.c_void_p * max(sizes[1].value, len(self.outputs)))(*[a.ctypes.data for a in self.outputs])
-        self._iw = (ctypes.c_longlong * max(sizes[2].value, 1))()
-        self._w = (ctypes.c_double * max(sizes[3].value, 1))()
-        self._entry = entry
-        self._args = (self._arg, self._res, self._iw, self._w, 0)
-
-    def run(self) -> None:
-        """Evaluate on what is in ``self.inputs``; the results are left in ``self.outputs``."""
-        if self._entry(*self._args) != 0:
-            raise RuntimeError(f"{self.name}: the generated code reported an error")
-
-    def __call__(self, *args):
-        for buffer, value in zip(self.inputs, args, strict=True):
-            buffer[:] = np.ravel(value, order="F")
-        self.run()
-        return [out.reshape(shape, order="F").copy() if shape[1] > 1 else out.copy()
-                for out, shape in zip(self.outputs, self._shapes, strict=True)]
-
-
-class VirtualMachineFunction:
-    """The same interface as CompiledFunction, evaluated by CasADi itself (no compiler needed)."""
-
-    def __init__(self, function: ca.Function):
-        self.name = function.name()
-        self._function = function
-        self._shapes = [function.size_out(i) for i in range(function.n_out())]
-
-    def __call__(self, *args):
-        results = self._function(*[np.asarray(a, dtype=float) for a in args])
-        if not isinstance(results, (list, tuple)):
-            results = [results]
-        return [np.array(r, dtype=float) if shape[1] > 1 else np.array(r, dtype=float).ravel()
-                for r, shape in zip(results, self._shapes, strict=True)]
 
 
 _SHARED: dict | None = None  # the immutable part, built once per process: the CasADi functions and the library

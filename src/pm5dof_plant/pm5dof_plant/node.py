@@ -17,41 +17,17 @@ import time
 
 import numpy as np
 
-from pm5dof_graph import handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, GraphNode, mode_param
-from pm5dof_graph.params import STRINGS, Param
-from pm5dof_graph.supervisor import scheduling_text, started_line
+from pm5dof_graph import handshake, lines, spin, status, topics
+from pm5dof_graph.node import GraphNode
+from pm5dof_graph.scheduling import scheduling_text
 
 from .disturbance import CuttingDisturbance
 from .model import Mechanism
-from .parameters import (
-    PLANT_ONLY,
-    SHARED,
-    DisturbanceParameters,
-    FrictionParameters,
-    IntegratorParameters,
-    mechanism_from_values,
-)
+from .node_parameters import PARAMETERS
+from .parameters import DisturbanceParameters, FrictionParameters, IntegratorParameters, mechanism_from_values
 from .plant import Guard, Plant
-from .scenario import SCENARIO, Scenario
+from .scenario import Scenario
 
-PARAMETERS = SHARED + PLANT_ONLY + SCENARIO + (
-    mode_param("lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz"),
-    Param("duration", default=10.0, minimum=0.001, maximum=3600.0, description="simulated seconds"),
-    Param("command_timeout", default=5.0, minimum=0.01, maximum=600.0,
-          description="lockstep: seconds to wait for a command before giving up"),
-    START_TIMEOUT,
-    Param("wait_for", kind=STRINGS, default=["fk", "controller", "trajectory", "recorder"],
-          description="nodes whose readiness the plant waits for before sample 0"),
-    Param("progress_period", default=1.0, minimum=0.0, description="simulated seconds between progress lines"),
-    Param("max_missed_share", default=0.05, minimum=0.0, maximum=1.0,
-          description="realtime: stop the run when more than this share of the deadlines so far were missed "
-                      "(judged from deadline_window samples on)"),
-    Param("deadline_window", kind=int, default=1000, minimum=1,
-          description="realtime: samples before the missed share is judged"),
-    Param("max_lag", default=0.1, minimum=0.001, maximum=60.0,
-          description="realtime: stop the run when the plant falls this many seconds behind the wall clock"),
-)
 TYPES = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 
@@ -84,15 +60,8 @@ class PlantNode(GraphNode):
         self.create_subscription(topics.message_class(TYPES["command"]), TOPIC["command"],
                                  self.on_command, topics.stream_qos(), raw=True)
         self.readiness = handshake.Readiness(self)
-        waits = set(p["wait_for"])
-        topic = TOPIC
-        recorder = int("recorder" in waits)
-        self.gate = handshake.StartGate(
-            self, self.readiness, nodes=p["wait_for"], timeout=p["start_timeout"],
-            publishers={topic["command"]: int("controller" in waits)},
-            subscribers={topic["leg_state"]: int("fk" in waits) + int("controller" in waits) + recorder,
-                         topic["truth"]: recorder, topic["plant_input"]: recorder,
-                         topic["clock"]: recorder})
+        self.gate = handshake.StartGate(self, self.readiness, present=p["wait_for"], wait_for=p["wait_for"],
+                                        timeout=p["start_timeout"])
         self.linger = 0.5  # seconds to keep serving after the end, so the latched diagnostics get out
         self.started = False
         self.waiting_since = 0.0
@@ -159,8 +128,8 @@ class PlantNode(GraphNode):
         self.publish_state()
         if self.progress_every and self.plant.k % self.progress_every == 0:
             wall = time.monotonic() - self.wall_start
-            print(f"progress t={self.plant.time:.3f} s of {self.samples * self.period_ns / 1e9:g} s, real-time factor "
-                  f"{self.plant.time / wall:.2f}", flush=True)
+            print(lines.progress(self.plant.time, self.samples * self.period_ns / 1e9, self.plant.time / wall),
+                  flush=True)
         if self.plant.k % 100 == 0:
             self.publish_diagnostics()  # progress for the trajectory node and the recorder, 10 Hz of sim time
 
@@ -173,7 +142,7 @@ class PlantNode(GraphNode):
               f"real-time factor {self.plant.time / max(wall, 1e-9):.2f}; late {self.counts['late']}, "
               f"missing {self.counts['missing']}, refused {self.guard.rejected}", flush=True)
         if code:
-            print(f"error: {status.describe(state, reason)}", file=sys.stderr, flush=True)
+            print(lines.error(status.describe(state, reason)), file=sys.stderr, flush=True)
         self.done = True
 
     # ------------------------------------------------------------------ callbacks
@@ -195,7 +164,7 @@ class PlantNode(GraphNode):
 
     def start(self) -> None:
         print(f"plant: {self.mode}, scheduling {scheduling_text()}", flush=True)
-        print(started_line(), flush=True)  # the supervisor reads it: the run has started
+        print(lines.started(self.get_name()), flush=True)  # the supervisor reads it: the run has started
         self.started = True
         self.status = status.RUNNING
         self.publish_diagnostics()

@@ -209,7 +209,7 @@ def _axis_values(axis: str, raw, where: str) -> list:
 
 # ----------------------------------------------------------------------------- mismatches
 def _parameter_tables() -> dict:
-    from pm5dof_bringup.launch import parameter_tables
+    from pm5dof_graph.nodes import parameter_tables
 
     return parameter_tables()
 

@@ -11,28 +11,15 @@ from __future__ import annotations
 import sys
 
 from pm5dof_graph import handshake, spin, status, topics
-from pm5dof_graph.node import START_TIMEOUT, WITH_RECORDER, GraphNode, ParameterError
-from pm5dof_graph.params import Param
+from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_plant.model import Mechanism, WorkspaceError
-from pm5dof_plant.parameters import SHARED, IntegratorParameters, mechanism_from_values
+from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
 
-from .signals import SIGNAL, signal_from_values
+from .node_parameters import PARAMETERS
+from .signals import signal_from_values
 from .validation import check_trajectory
 
 REFERENCE, DIAGNOSTICS = topics.type_name("reference"), topics.type_name("diagnostics")
-PARAMETERS = SHARED + SIGNAL + (
-    Param("duration", default=10.0, minimum=0.001, maximum=3600.0, description="simulated seconds"),
-    Param("lead", kind=int, default=2000, minimum=200, maximum=5000,
-          description="samples published ahead of the plant"),
-    Param("preflight_checked", kind=bool, default=False,
-          description="the launcher has checked this signal over the whole run before starting the nodes "
-                      "(scripts/run.sh sets it): the node does not check it again, so its start does not grow "
-                      "with the duration"),
-    WITH_RECORDER,
-    START_TIMEOUT,
-)
-
-
 class TrajectoryNode(GraphNode):
     def __init__(self):
         super().__init__("trajectory", PARAMETERS)
@@ -54,8 +41,8 @@ class TrajectoryNode(GraphNode):
                                                topics.stream_qos())
         self.create_subscription(topics.message_class(DIAGNOSTICS), topics.topic_name("diagnostics"),
                                  self.on_diagnostics, topics.latched_qos(), raw=True)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), timeout=p["start_timeout"],
-                                        subscribers={topics.topic_name("reference"): 1 + int(p["with_recorder"])})
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p["with_recorder"]),
+                                        timeout=p["start_timeout"])
         self.published = 0
 
     def publish_until(self, end: int) -> None:

@@ -417,6 +417,7 @@ def test_numpy_inference_equals_the_torch_network(tiny):
     assert info["recipe"]["hidden"] == [12, 12]
 
 
+@pytest.mark.slow
 def test_estimators_agree_with_the_inverse_kinematics_round_trip(tiny, mechanism):
     _, path, _ = tiny
     poses = make_dataset(mechanism, 200, seed=99).poses
@@ -488,6 +489,7 @@ def test_the_dnn_falls_back_to_newton_outside_its_region_and_back(mechanism):
     assert np.max(np.abs(far - poses[100])) > 1e-6  # the network's own guess, not Newton's exact answer
 
 
+@pytest.mark.slow
 def test_out_of_region_inputs_are_flagged(tiny, mechanism):
     _, path, _ = tiny
     dnn = make_estimator("dnn", mechanism, model_path=path, fallback=False)
@@ -501,6 +503,7 @@ def test_out_of_region_inputs_are_flagged(tiny, mechanism):
     assert dnn.valid_batch.tolist() == [True, False] and not dnn.valid
 
 
+@pytest.mark.slow
 def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism, monkeypatch):
     """solve() takes the flag from the generated C (network and check in one call); it must say what the numpy
     check says, pose by pose, on poses drawn with a margin (about a third outside), and flag NaN legs."""
@@ -554,6 +557,7 @@ def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism, monkeypat
         hybrid.solve(np.full(5, np.nan))
 
 
+@pytest.mark.slow
 def test_the_mirror_averaged_network_has_the_mechanisms_symmetry(tiny, mechanism, tmp_path):
     """The mechanism: L(S q) = P L(q) (legs 2/3 and 4/5 swap when x and beta change sign). The default dnn
     averages the network on L and on P L: its answer is (N(L) + S N(P L)) / 2, exactly mirror-equivariant, in C
@@ -834,7 +838,7 @@ def test_table3_holds_the_figures_the_shared_model_page_quotes():
 
     from pm5dof_fk.table3 import OUTPUTS, TABLE3, TABLE3_MAX, TABLE3_MSE
 
-    text = (Path(__file__).resolve().parent / "data" / "paper_figures.md").read_text()
+    text = (Path(__file__).resolve().parents[1] / "data" / "paper_figures.md").read_text()
     line = re.search(r"Table 3, DNN max abs error[^\n]*\n[^\n]*", text).group(0)
     quoted = {name: float(value) for name, value in re.findall(r"(x|y|z|alpha|beta|\|\|L\|\|) ([0-9.]+e-[0-9]+)", line)}
     assert {("L" if name == "||L||" else name): value for name, value in quoted.items()} == {
@@ -851,21 +855,23 @@ def test_compiled_caches_are_keyed_by_their_generators_source(tmp_path):
     so a stale library is never loaded (issue 25: a wrong leg permutation planted in the generator kept loading
     the old .so); and the shipped network's C path equals its numpy path."""
     from pm5dof_fk import network, symmetry
-    from pm5dof_plant import compiled, symbolic
+    from pm5dof_plant import codegen, compiled, symbolic
 
     def edited(module) -> Path:
         copy = tmp_path / Path(module.__file__).name
         copy.write_text(Path(module.__file__).read_text() + "\n# an edit\n")
         return copy
 
-    model_sources = [symbolic.__file__, compiled.parameters.__file__, compiled.__file__]
+    model_sources = [symbolic.__file__, compiled.parameters.__file__, compiled.__file__, codegen.__file__]
     assert compiled.source_hash() == compiled.source_hash(model_sources)
     assert compiled.source_hash([edited(symbolic), *model_sources[1:]]) != compiled.source_hash()
-    network_sources = [network.__file__, symmetry.__file__, compiled.__file__]
+    assert compiled.source_hash([*model_sources[:3], edited(codegen)]) != compiled.source_hash()
+    network_sources = [symmetry.__file__, network.__file__, codegen.__file__]
+    assert list(symmetry.MirrorAveraged.generator_sources()) == network_sources
+    assert list(network.NumpyNetwork.generator_sources()) == network_sources[1:]
     key = network.network_cache_key("weights+bounds", network_sources)
-    assert network.network_cache_key("weights+bounds") == key
-    assert network.network_cache_key("weights+bounds", [edited(network), *network_sources[1:]]) != key
-    assert network.network_cache_key("weights+bounds", [network.__file__, edited(symmetry), compiled.__file__]) != key
+    assert network.network_cache_key("weights+bounds", [symmetry.__file__, edited(network), codegen.__file__]) != key
+    assert network.network_cache_key("weights+bounds", [edited(symmetry), *network_sources[1:]]) != key
     assert network.network_cache_key("other weights", network_sources) != key
     dnn = make_estimator("dnn", Mechanism())
     rng = np.random.default_rng(3)

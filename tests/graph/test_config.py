@@ -10,7 +10,7 @@ from pm5dof_plant import ConfigError, Mechanism, load_mechanism, load_plant
 from pm5dof_plant.scenario import load_scenario, load_scenarios
 from pm5dof_trajectory import load_signal, load_signals
 
-MECHANISM = (Path(__file__).resolve().parents[1] / "config" / "mechanism.yaml").read_text()
+MECHANISM = (Path(__file__).resolve().parents[2] / "config" / "mechanism.yaml").read_text()
 
 
 def write(tmp_path, text, name="mechanism.yaml"):
@@ -20,7 +20,7 @@ def write(tmp_path, text, name="mechanism.yaml"):
 
 
 def test_shipped_config_is_table_1():
-    assert config_dir() == Path(__file__).resolve().parents[1] / "config"
+    assert config_dir() == Path(__file__).resolve().parents[2] / "config"
     parameters, limits = load_mechanism()
     assert (parameters.l_total, parameters.H, parameters.R1, parameters.R2) == (1.5, 0.3, 0.6, 0.065)
     masses = (parameters.e1, parameters.e2, parameters.m1, parameters.m2, parameters.m3)

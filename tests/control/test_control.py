@@ -216,7 +216,7 @@ def test_the_closed_loop_gives_its_pinned_numbers():
     import json
     from pathlib import Path
 
-    data = Path(__file__).with_name("data")
+    data = Path(__file__).resolve().parents[1] / "data"
     stored = json.loads((data / "closed_loop.json").read_text())
     spec = importlib.util.spec_from_file_location("pin_closed_loop", data / "pin_closed_loop.py")
     pin = importlib.util.module_from_spec(spec)

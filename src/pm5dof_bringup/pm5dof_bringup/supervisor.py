@@ -1,20 +1,22 @@
 """The supervisor of a run: start the graph's processes, watch them, stop them, say what happened.
 
 ``scripts/run.sh`` (``pm5dof_bringup.launch``) builds the command lines; this starts each node as a process of
-its own session with its log in ``<out>/logs/<node>.log``, watches the exit codes and the exit lines the nodes
-print (``pm5dof_graph.spin``), stops every node when one fails or on SIGINT / SIGTERM, and reports progress.
+its own session with its log in ``<out>/logs/<node>.log``, watches the exit codes and the lines the nodes print
+for it (``pm5dof_graph.lines``: ready, started, progress, error, exit), stops every node when one fails or on
+SIGINT / SIGTERM, and reports progress. Which node is which comes from the graph's table (``pm5dof_graph.nodes``);
+the rules of this application (which failure names the cause) are ``cause_order`` and ``watch`` below.
 """
 from __future__ import annotations
 
 import os
-import re
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from .topics import GRAPH_NODES
+from pm5dof_graph import lines, nodes
+from pm5dof_graph.scheduling import RT_PRIORITY_VARIABLE
 
 
 def background_priority() -> None:
@@ -25,56 +27,22 @@ def background_priority() -> None:
     os.nice(10)
 
 
-REALTIME_PRIORITY = 50  # SCHED_FIFO priority of the realtime loop's processes (ros2_control's update thread: 50)
-
-
-def realtime_scheduling(priority: int) -> str | None:
-    """None if this system lets a process take SCHED_FIFO at ``priority`` (tried on the calling process, which
-    then goes back to normal scheduling), else why not."""
-    try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-    except (PermissionError, OSError) as exc:
-        return f"{exc.strerror or exc} (needs root or CAP_SYS_NICE, or an rtprio limit: ulimit -r)"
-    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-    return None
-
-
-RT_PRIORITY_VARIABLE = "PM5DOF_RT_PRIORITY"  # set by the supervisor for the realtime loop's processes
-
-
-def enter_realtime() -> None:
-    """SCHED_FIFO at the priority the supervisor gave this process (``RT_PRIORITY_VARIABLE``), if any: called by
-    a node when its start gate opens, so that its imports and its start-up wait at normal priority and do not
-    starve the graph's other processes while they start (checked beforehand by ``realtime_scheduling``)."""
-    priority = int(os.environ.get(RT_PRIORITY_VARIABLE, "0") or 0)
-    if priority and os.sched_getscheduler(0) != os.SCHED_FIFO:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
-
-
-def scheduling_text(pid: int = 0) -> str:
-    """How a process is scheduled, as the nodes say it at start: 'SCHED_FIFO 50' or 'normal (nice 0)'."""
-    policy = os.sched_getscheduler(pid)
-    if policy in (os.SCHED_FIFO, os.SCHED_RR):
-        name = "SCHED_FIFO" if policy == os.SCHED_FIFO else "SCHED_RR"
-        return f"{name} {os.sched_getparam(pid).sched_priority}"
-    return f"normal (nice {os.getpriority(os.PRIO_PROCESS, pid)})"
-
-
 RECORDER_GRACE = 60.0  # seconds the recorder may take to close the bag after every other node has ended
 TEARDOWN_GRACE = 15.0  # seconds a node that has said it is done ('NAME: exit 0, cpu ...') may take to exit
-STARTED_LINE = "plant: sample 0"  # the plant's line when the run starts (a start that hangs is told by its absence)
 START_GRACE = 10.0  # seconds past the nodes' start_timeout before the supervisor ends a run that has not started
 CAUSE_GRACE = 5.0  # seconds to wait for the plant's exit after the recorder's (which it causes)
 LOG_PROGRESS_PERIOD = 5.0  # wall seconds between progress lines when stderr is not a terminal
 
 
-def started_line() -> str:
-    """The plant's start line, with the wall clock (epoch seconds) at sample 0: the supervisor measures the start-up
-    with it, whenever it reads the log."""
-    return f"{STARTED_LINE} at wall clock {time.time():.6f}"
+COMPOSED = "graph"  # the process of the composed layout (pm5dof_bringup.composed), all nodes in one
 
 
-EXIT_LINE = re.compile(r"^\S.*: exit (-?\d+), cpu \d")  # spin.run_nodes' last line, before rclpy's teardown
+def cause_order() -> list[str]:
+    """Which failed node names the cause when several failed: the loop's nodes first (when the plant stops, the
+    others fail as a consequence), the background nodes after them, the recorder last (its incomplete bag is
+    always a consequence), the composed process after all."""
+    background = [name for name in nodes.NAMES if name not in nodes.LOOP_NODES and name != nodes.RECORDER]
+    return [*nodes.LOOP_NODES, *background, nodes.RECORDER, COMPOSED]
 
 
 def executable(package: str, name: str) -> list[str]:
@@ -136,11 +104,10 @@ class Supervisor:
             with open(self.logs[name], "rb") as handle:
                 handle.seek(0, os.SEEK_END)
                 handle.seek(max(0, handle.tell() - 512))
-                lines = handle.read().decode(errors="replace").splitlines()
+                last = handle.read().decode(errors="replace").splitlines()
         except OSError:
             return None
-        match = EXIT_LINE.match(lines[-1]) if lines else None
-        return int(match.group(1)) if match else None
+        return lines.printed_exit(last[-1]) if last else None
 
     def exit_codes(self) -> dict[str, int | None]:
         """Each node's exit code, None while it runs. A node that printed its exit line but has not exited
@@ -182,14 +149,14 @@ class Supervisor:
         if self.start_timeout is None or self.began is None:
             return None
         logs = {name: self.read_log(name) for name in self.logs}
-        if any(f"\n{STARTED_LINE}" in text for text in logs.values()):
+        if any(lines.started_at(text) is not None for text in logs.values()):
             self.start_timeout = None  # started: no more checks
             return None
         waited = time.monotonic() - self.began
         if waited < self.start_timeout + START_GRACE:
             return None
-        silent = [name for name in GRAPH_NODES
-                  if not any(f"\n{name}: ready" in text for text in logs.values())] or list(self.logs)
+        silent = [name for name in nodes.NAMES
+                  if not any(lines.said_ready(name, text) for text in logs.values())] or list(self.logs)
         detail = "; ".join(f"{name}: {self.tail(name if name in self.logs else 'graph', 3)!r}"
                            for name in silent if name in self.logs or "graph" in self.logs)
         return (f"the run did not start within {waited:.0f} s (start_timeout {self.start_timeout:g} s): "
@@ -197,24 +164,19 @@ class Supervisor:
 
     def startup_seconds(self) -> float | None:
         """Seconds from the start of the first node's process to the plant's sample 0; None if it never came."""
-        for text in (self.read_log(name) for name in ("plant", "graph") if name in self.logs):
-            match = re.search(re.escape(STARTED_LINE) + r" at wall clock ([\d.]+)", text)
-            if match and self.began is not None:
-                return float(match.group(1)) - self.began_wall
+        for text in (self.read_log(name) for name in (nodes.STARTER, COMPOSED) if name in self.logs):
+            wall = lines.started_at(text)
+            if wall is not None and self.began is not None:
+                return wall - self.began_wall
         return None
 
     def error_line(self, name: str) -> str:
         """The last ``error: ...`` line a node printed (its own one-line account of a failure), or ''."""
-        for line in reversed(self.tail(name, 20, width=1000).splitlines()):
-            if line.startswith("error: "):
-                return line[len("error: "):]
-        return ""
+        return lines.last_error(self.tail(name, 20, width=1000))
 
     def progress(self) -> str:
-        for line in reversed(self.tail("plant" if "plant" in self.logs else "graph", 5).splitlines()):
-            if line.startswith("progress "):
-                return line[len("progress "):]
-        return "starting"
+        return lines.last_progress(self.tail(nodes.STARTER if nodes.STARTER in self.logs else COMPOSED, 5)) \
+            or "starting"
 
     def watch(self) -> tuple[int, str]:
         """Wait for the run; return (exit code, message)."""
@@ -225,6 +187,7 @@ class Supervisor:
 
         previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
         shown, printed_at = "", time.monotonic()
+        recorder = nodes.RECORDER
         terminal = sys.stderr.isatty()
         others_ended = None  # when every node but the recorder had exited
         recorder_failed = None  # when the recorder exited with an incomplete bag
@@ -236,8 +199,8 @@ class Supervisor:
                 codes = self.exit_codes()
                 # the loop's nodes first: when the plant stops, the recorder's failure is only a consequence
                 failed = sorted((name for name, code in codes.items() if code not in (None, 0)),
-                                key=lambda n: ("plant", "fk", "controller", "trajectory", "recorder", "graph").index(n))
-                if failed == ["recorder"] and codes["recorder"] == 3 and codes.get("plant", 0) is None:
+                                key=cause_order().index)
+                if failed == [recorder] and codes[recorder] == 3 and codes.get(nodes.STARTER, 0) is None:
                     # the recorder closes an incomplete bag when the plant stops the run: the plant's exit, a
                     # moment later, says why; name the plant, not its consequence
                     recorder_failed = recorder_failed or time.monotonic()
@@ -258,12 +221,12 @@ class Supervisor:
                 if hung:
                     self.stop_all()
                     return 1, hung
-                if codes.get("recorder") == 0 and all(code is not None for name, code in codes.items()
-                                                      if name not in ("recorder", "trajectory")):
+                if codes.get(recorder) == 0 and all(code is not None for name, code in codes.items()
+                                                    if name in nodes.LOOP_NODES):
                     self.stop_all()  # the bag is closed and the loop is over; stragglers are told to stop
                     return 0, "finished"
-                if "recorder" in codes and codes["recorder"] is None and \
-                        all(code is not None for name, code in codes.items() if name != "recorder"):
+                if recorder in codes and codes[recorder] is None and \
+                        all(code is not None for name, code in codes.items() if name != recorder):
                     others_ended = others_ended or time.monotonic()
                     if time.monotonic() - others_ended > RECORDER_GRACE:
                         self.stop_all()

@@ -77,6 +77,7 @@ def test_metrics_equal_the_known_values(bag):
     assert result["diagnostics"]["status"] == "finished"
 
 
+@pytest.mark.slow
 def test_cli_json_round_trips_and_plots_are_written(bag, tmp_path, capsys):
     code = analyze.main([str(bag), str(bag), "--compare", "--json", str(tmp_path / "m.json"),
                          "--csv", str(tmp_path / "csv"), "--plots", str(tmp_path / "plots")])

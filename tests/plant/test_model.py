@@ -9,7 +9,7 @@ import pytest
 from pm5dof_plant import ForwardKinematicsError, Mechanism, WorkspaceError, compiled, symbolic
 from pm5dof_plant.numeric_model import NumericModel
 
-VECTORS = Path(__file__).resolve().parent / "data" / "model_vectors.json"  # origin: tests/data/README.md
+VECTORS = Path(__file__).resolve().parents[1] / "data" / "model_vectors.json"  # origin: tests/data/README.md
 
 
 def reference_cases():

@@ -16,7 +16,7 @@ from pm5dof_bag.reader import read_run
 from pm5dof_control.simulation import simulate_scenario
 
 pytestmark = pytest.mark.ros
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DURATION = 1.0
 SAMPLES = 1000
 PER_SAMPLE = ("/pm5dof/reference", "/pm5dof/leg_state", "/pm5dof/estimate", "/pm5dof/truth", "/pm5dof/command",

@@ -23,7 +23,7 @@ from pm5dof_plant import Mechanism
 from pm5dof_study.point import error_metrics
 from pm5dof_study.spec import SpecError, load_study, point_files
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SMALL = """
 study: {duration: 0.2, settle: 0.1}
 grid:
@@ -95,6 +95,7 @@ def test_a_spec_that_cannot_run_is_refused_naming_the_key(text, message):
     assert message in str(error.value)
 
 
+@pytest.mark.slow
 def test_the_command_refuses_a_bad_spec_before_any_run_and_writes_nothing(tmp_path):
     spec = write(tmp_path, "grid: {seed: [1]}\nmismatches: {heavy: {plant: {mechanism.m3: {scale: 0.0}}}}\n"
                            "points: [{mismatch: heavy}]\n")
@@ -208,6 +209,7 @@ def read_csv(out: Path) -> list[dict]:
     return studies.read_points(out / "points.csv")
 
 
+@pytest.mark.slow
 def test_a_study_runs_on_a_local_cluster_and_its_points_are_the_plain_loops_runs(tmp_path):
     spec = write(tmp_path, SMALL)
     result = subprocess.run([str(ROOT / "scripts" / "pm5dof-study"), spec, "--out", tmp_path / "out", "--workers",
@@ -233,6 +235,7 @@ def test_a_study_runs_on_a_local_cluster_and_its_points_are_the_plain_loops_runs
     assert f"| pd | 3/3 | 0 | {summary['groups'][0]['rms']['mean']:.3e} ± " in printed.stdout
 
 
+@pytest.mark.slow
 def test_a_failed_point_is_reported_and_the_others_run(tmp_path):
     """A plant 400 times heavier (a 6 t tool) falls onto its end stop under either law: those points fail with
     the plant's reason, the rest of the study runs."""
@@ -267,6 +270,7 @@ def wait_for(condition, timeout: float = 120.0):
     raise AssertionError("timed out")
 
 
+@pytest.mark.slow
 def test_an_interrupted_study_started_again_runs_only_the_missing_points(tmp_path):
     # 30 points: with 8, a fast machine finished them all before the interrupt took effect (exit 0)
     spec = write(tmp_path, "study: {duration: 1.0}\ngrid: {controller: [pd], seed: {from: 1, count: 30}}\n")
@@ -287,6 +291,7 @@ def test_an_interrupted_study_started_again_runs_only_the_missing_points(tmp_pat
     assert [row["status"] for row in read_csv(out)] == ["done"] * 30
 
 
+@pytest.mark.slow
 def test_a_killed_worker_loses_no_point(tmp_path):
     """SIGKILL to the worker process that ran the first point: its nanny starts another and the scheduler gives
     the dead worker's point to a live one; every point ends done."""
@@ -353,6 +358,7 @@ def messages(bag: Path) -> dict[str, dict[int, bytes]]:
     return by_topic
 
 
+@pytest.mark.slow
 def test_a_study_runs_on_an_existing_scheduler_and_its_workers(tmp_path):
     """--scheduler: a scheduler and a worker started apart (as dask-jobqueue starts them on a cluster) run the
     points, the study waiting for the worker to join; the output is the LocalCluster's, number for number. No

@@ -16,15 +16,16 @@ import yaml
 from graph_helpers import finish, free_domain, launch, progress_lines, start
 from pm5dof_bag.reader import read_run
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 # ----------------------------------------------------------------------------- imports
+@pytest.mark.slow
 def test_the_bag_and_graph_packages_and_the_fk_node_import_neither_casadi_nor_torch():
     code = ("import sys\n"
             "import pm5dof_bag, pm5dof_bag.reader, pm5dof_bag.metrics, pm5dof_bag.analyze, pm5dof_bag.recover\n"
             "import pm5dof_graph, pm5dof_graph.topics, pm5dof_graph.codec, pm5dof_graph.params, pm5dof_graph.status\n"
-            "import pm5dof_graph.domains, pm5dof_graph.supervisor\n"
+            "import pm5dof_graph.domains, pm5dof_graph.nodes, pm5dof_graph.lines, pm5dof_graph.scheduling\n"
             "light = sorted(m for m in ('casadi', 'torch', 'rclpy') if m in sys.modules)\n"
             "import pm5dof_fk.node\n"
             "print(light, 'torch' in sys.modules)")
@@ -128,6 +129,7 @@ def test_a_params_file_reaches_the_plant_the_controller_the_trajectory_and_the_p
     ({"/**": {"mechanism": {"m3": -15.0}}}, r"changes.yaml: node '\w+': mechanism.m3: must be > 0, got -15.0"),
     ({"/**/planet": {"duration": 1.0}}, r"changes.yaml: section '/\*\*/planet' matches no node"),
 ])
+@pytest.mark.slow
 def test_a_bad_params_file_is_refused_before_any_node_starts_naming_file_node_and_key(tmp_path, sections, message):
     import re
 
@@ -138,6 +140,7 @@ def test_a_bad_params_file_is_refused_before_any_node_starts_naming_file_node_an
     assert not (tmp_path / "run").exists()  # nothing started, nothing written
 
 
+@pytest.mark.slow
 def test_a_params_file_with_a_yaml_syntax_error_is_named_with_its_line(tmp_path):
     broken = tmp_path / "broken.yaml"
     broken.write_text("/**:\n  ros__parameters:\n    friction: [\n")

@@ -15,10 +15,11 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from graph_helpers import child, finish, free_domain, launch, progress_lines, start
+from graph_helpers import child, finish, free_domain, launch, node_command, progress_lines, start
 from pm5dof_bag import analyze
 from pm5dof_bag.reader import BagError, read_run
 from pm5dof_fk.model_file import DEFAULT_MODEL, ModelFileError, load_model
+from pm5dof_graph import lines
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +52,7 @@ def damaged_copy(bag: Path, content: bytes, folder: Path, metadata: str | None =
     return folder
 
 
+@pytest.mark.ros
 def test_a_bag_cut_at_any_offset_reads_in_part_or_is_refused_in_one_line(small_bag, tmp_path):
     bag, data, chunks = small_bag
     size = len(data)
@@ -80,6 +82,7 @@ def test_a_bag_cut_at_any_offset_reads_in_part_or_is_refused_in_one_line(small_b
     assert len(refused) < len(offsets) / 2, f"{len(refused)} of {len(offsets)} cuts gave nothing to read"
 
 
+@pytest.mark.ros
 def test_a_corrupted_chunk_keeps_the_chunks_before_it(small_bag, tmp_path):
     bag, data, chunks = small_bag
     start, length = chunks[-1]  # the first chunks hold the references, which run 2 s ahead
@@ -91,6 +94,7 @@ def test_a_corrupted_chunk_keeps_the_chunks_before_it(small_bag, tmp_path):
     assert 0 < len(read_run(folder).by_name("leg_state")) < 300
 
 
+@pytest.mark.ros
 def test_metadata_that_lies_about_its_counts_is_said(small_bag, tmp_path):
     bag, data, _ = small_bag
     text = (bag / "metadata.yaml").read_text().replace("message_count: 300\n", "message_count: 400\n")
@@ -142,6 +146,7 @@ def ended(out: Path) -> tuple[dict, dict]:
     return run.custom_data, json.loads((out / "summary.json").read_text())
 
 
+@pytest.mark.ros
 def test_an_end_stop_marks_the_bag_incomplete_and_still_summarises(tmp_path):
     weak = tmp_path / "weak.yaml"  # no gains to speak of, shorter screws: the platform sinks until a leg hits its stop
     weak.write_text("/**:\n  ros__parameters:\n    mechanism: {l_total: 1.2}\n"
@@ -158,6 +163,7 @@ def test_an_end_stop_marks_the_bag_incomplete_and_still_summarises(tmp_path):
     assert "tracking error" in process.stdout
 
 
+@pytest.mark.ros
 def test_a_command_timeout_marks_the_bag_incomplete_and_still_summarises(tmp_path):
     quick = tmp_path / "quick.yaml"
     quick.write_text("/**/plant:\n  ros__parameters:\n    command_timeout: 1.0\n")
@@ -207,6 +213,7 @@ def small_disk(folder: Path, size: str):
         subprocess.run(["umount", "-l", str(folder)], capture_output=True)
 
 
+@pytest.mark.slow
 def test_a_run_that_cannot_fit_its_disk_is_refused_before_start(tmp_path):
     with small_disk(tmp_path / "tiny", "600k") as disk:
         process = launch(disk / "run", "--controller", "pd", "--duration", "4", timeout=120)
@@ -216,6 +223,7 @@ def test_a_run_that_cannot_fit_its_disk_is_refused_before_start(tmp_path):
         assert not (disk / "run").exists()
 
 
+@pytest.mark.ros
 def test_the_size_estimate_covers_a_real_run(small_bag):
     """The estimate the refusal rests on is above what a real run writes, and not wildly so."""
     from pm5dof_bringup.launch import bytes_needed
@@ -225,6 +233,7 @@ def test_the_size_estimate_covers_a_real_run(small_bag):
     assert written < bytes_needed(0.3, 0.001) < 4 * written
 
 
+@pytest.mark.ros
 def test_a_disk_that_fills_mid_run_stops_it_in_one_line_and_keeps_the_bag(tmp_path):
     with small_disk(tmp_path / "small", "3m") as disk:
         out = disk / "run"
@@ -269,6 +278,7 @@ def alive(pid: int) -> bool:
         return False
 
 
+@pytest.mark.ros
 def test_a_node_that_never_says_ready_ends_the_run_in_bounded_time_naming_it(tmp_path):
     out = tmp_path / "run"
     began = time.monotonic()
@@ -294,15 +304,16 @@ def test_a_node_that_never_says_ready_ends_the_run_in_bounded_time_naming_it(tmp
     failure = [line for line in output.splitlines() if line.startswith("error: ")][0]
     assert "still waiting for" in failure and ("node 'fk' to report ready" in failure or "the fk node" in failure)
     assert took < 5 + 10 + 30, f"the failed start took {took:.0f} s"  # timeout, stop grace, start-up
-    assert "fk: ready" not in (out / "logs" / "fk.log").read_text()
+    assert not lines.said_ready("fk", (out / "logs" / "fk.log").read_text())
     assert not [pid for pid in [*pids, fk] if alive(pid)], "a process of the run was left behind"
 
 
+@pytest.mark.ros
 def test_sigterm_to_the_run_script_leaves_no_process_behind(tmp_path):
     import subprocess
 
     out = tmp_path / "run"
-    script = Path(__file__).resolve().parents[1] / "scripts" / "run.sh"
+    script = Path(__file__).resolve().parents[2] / "scripts" / "run.sh"
     process = subprocess.Popen([str(script), "--controller", "pd", "--duration", "60", "--quiet", "--out", str(out)],
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
@@ -320,6 +331,7 @@ def test_sigterm_to_the_run_script_leaves_no_process_behind(tmp_path):
     assert read_run(out / "bag").custom_data["status"] == "interrupted"
 
 
+@pytest.mark.slow
 def test_a_missing_network_file_is_refused_before_start(tmp_path):
     missing = tmp_path / "fk.yaml"
     missing.write_text(f"/**/fk:\n  ros__parameters:\n    model: {tmp_path / 'nowhere.json'}\n")
@@ -339,6 +351,7 @@ def message(type_name: str, k: int, **values) -> bytes:
     return codec.encode(type_name, {**fields, **values})
 
 
+@pytest.mark.ros
 def test_messages_the_recorder_never_received_mark_the_bag_and_the_summary(tmp_path):
     """The test process plays the graph to a real recorder: 50 samples on every per-sample topic but three
     estimates never sent, then the plant's final report. The bag is marked incomplete with the missing count,
@@ -347,7 +360,6 @@ def test_messages_the_recorder_never_received_mark_the_bag_and_the_summary(tmp_p
 
     import rclpy
     from rclpy.experimental import EventsExecutor
-    from test_robustness import node_command
 
     from pm5dof_graph import status, topics
 
@@ -395,6 +407,7 @@ def test_messages_the_recorder_never_received_mark_the_bag_and_the_summary(tmp_p
 
 
 # ----------------------------------------------------------------------------- a realtime run that does not hold
+@pytest.mark.ros
 def test_a_realtime_run_that_misses_its_deadlines_stops_with_the_reason_and_is_summarised(tmp_path):
     strict = tmp_path / "strict.yaml"  # every missed deadline counts from sample 200 on; the wall clock is not judged
     strict.write_text("/**/plant:\n  ros__parameters:\n    max_missed_share: 0.0\n    deadline_window: 200\n"
@@ -411,6 +424,7 @@ def test_a_realtime_run_that_misses_its_deadlines_stops_with_the_reason_and_is_s
     assert "run ended: stopped: realtime: " in process.stdout
 
 
+@pytest.mark.ros
 def test_a_realtime_plant_that_falls_behind_the_wall_clock_stops(tmp_path):
     lenient = tmp_path / "lenient.yaml"  # misses allowed: only the wall clock is judged
     lenient.write_text("/**/plant:\n  ros__parameters:\n    max_missed_share: 1.0\n    max_lag: 0.2\n")
@@ -419,8 +433,8 @@ def test_a_realtime_plant_that_falls_behind_the_wall_clock_stops(tmp_path):
                     str(lenient), domain=free_domain())
     try:
         deadline = time.monotonic() + 90
-        while "plant: sample 0" not in ((out / "logs" / "plant.log").read_text()
-                                        if (out / "logs" / "plant.log").exists() else ""):
+        while lines.started_at((out / "logs" / "plant.log").read_text()
+                               if (out / "logs" / "plant.log").exists() else "") is None:
             assert time.monotonic() < deadline and process.poll() is None, "the run did not start"
             time.sleep(0.05)
         plant = child(process, "pm5dof_plant/plant")
@@ -437,6 +451,7 @@ def test_a_realtime_plant_that_falls_behind_the_wall_clock_stops(tmp_path):
     assert "(max_lag = 0.2 s)" in custom["reason"] and result["ended"]["status"] == "stopped"
 
 
+@pytest.mark.slow
 def test_an_output_folder_that_is_not_empty_is_refused_not_mixed_into(tmp_path):
     out = tmp_path / "run"
     out.mkdir()

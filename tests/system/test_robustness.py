@@ -13,29 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from graph_helpers import child, finish, free_domain, progress_lines, start
+from graph_helpers import child, finish, free_domain, node_command, progress_lines, start
 from pm5dof_bag.reader import read_run
 from pm5dof_graph import codec, status, topics
 from pm5dof_plant import Mechanism
 
 pytestmark = pytest.mark.ros
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def node_command(package: str, executable: str, *parameters: str, scenario: str = "case1", files=()) -> list[str]:
-    """A node's command line as the launcher builds it: the params files of a run of ``scenario`` (then
-    ``files``), then each ``name:=value`` of ``parameters``."""
-    from ament_index_python.packages import get_package_prefix
-
-    from pm5dof_plant.scenario import run_files
-
-    path = Path(get_package_prefix(package)) / "lib" / package / executable
-    command = [str(path), "--ros-args"]
-    for file in run_files(scenario, files):
-        command += ["--params-file", str(file)]
-    for parameter in parameters:
-        command += ["-p", parameter]
-    return command
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def run_node(package, executable, *parameters, timeout=60, files=()):
@@ -214,7 +198,7 @@ def test_a_node_hung_in_its_teardown_after_its_exit_line_is_killed_and_counted_w
     in Fast DDS's destroy_participant, and the launcher waited for it forever. A node that has printed its exit
     line gets TEARDOWN_GRACE to exit, then is killed and counted with the code it printed; a node still at work
     (no exit line) is left alone; a printed failure stays a failure."""
-    from pm5dof_graph import supervisor as supervision
+    from pm5dof_bringup import supervisor as supervision
 
     monkeypatch.setattr(supervision, "TEARDOWN_GRACE", 0.5)
 

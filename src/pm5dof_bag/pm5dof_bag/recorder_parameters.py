@@ -1,0 +1,12 @@
+"""The recorder node's parameters (pm5dof_bag.recorder), declared without rclpy (``pm5dof_graph.nodes``)."""
+from __future__ import annotations
+
+from pm5dof_graph.params import START_TIMEOUT, Param
+
+PARAMETERS = (
+    Param("output", kind=str, default="", description="folder of the bag to write (must not exist or be empty)"),
+    Param("run_info", kind=str, default="{}", description="JSON object stored in the bag metadata (custom_data)"),
+    Param("finish_timeout", default=10.0, minimum=0.0, maximum=600.0,
+          description="seconds to wait for the last messages after the plant's end"),
+    START_TIMEOUT,
+)

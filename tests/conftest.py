@@ -1,0 +1,69 @@
+"""The suite's tiers, enforced.
+
+Every test is in exactly one tier, by its markers:
+- ``unit`` (no marker needed): in this process only; ``scripts/test.sh --fast`` runs these;
+- ``slow``: starts another process (a command line, a Dask cluster) or takes long in this one;
+- ``ros``: starts real ROS 2 processes over DDS (the node graph), or opens an rclpy context here.
+
+A test that starts a process (``subprocess``, ``multiprocessing``, ``os.fork``) or an rclpy context without the
+marker of its tier fails, naming what it started and the marker to add: the fast tier stays fast and honest.
+"""
+from __future__ import annotations
+
+import multiprocessing.process
+import os
+import subprocess
+
+import pytest
+
+PROCESS_MARKERS = ("slow", "ros")
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if not any(item.get_closest_marker(name) for name in PROCESS_MARKERS):
+            item.add_marker(pytest.mark.unit)
+
+
+class TierError(AssertionError):
+    pass
+
+
+@pytest.fixture(autouse=True)
+def _tier_guard(request, monkeypatch):
+    """Fail a unit test that starts a process or an rclpy context (see the module's docstring)."""
+    if any(request.node.get_closest_marker(name) for name in PROCESS_MARKERS):
+        yield
+        return
+
+    def refuse(what: str, marker: str = "slow"):
+        raise TierError(f"{request.node.nodeid} {what} but is not marked: add @pytest.mark.{marker} "
+                        f"(tests/conftest.py: unit tests start no process)")
+
+    original_popen_init = subprocess.Popen.__init__
+    original_start = multiprocessing.process.BaseProcess.start
+
+    def popen_init(self, args, *rest, **options):
+        refuse(f"starts a process ({args if isinstance(args, str) else ' '.join(map(str, args))[:120]})")
+        return original_popen_init(self, args, *rest, **options)
+
+    def process_start(self):
+        refuse(f"starts a multiprocessing process ({self.name})")
+        return original_start(self)
+
+    def fork():
+        refuse("forks")
+
+    monkeypatch.setattr(subprocess.Popen, "__init__", popen_init)
+    monkeypatch.setattr(multiprocessing.process.BaseProcess, "start", process_start)
+    monkeypatch.setattr(os, "fork", fork)
+    try:
+        import rclpy
+    except ImportError:  # a tree without ROS: nothing to guard
+        rclpy = None
+    if rclpy is not None:
+        def init(*args, **kwargs):
+            refuse("opens an rclpy context (DDS participants)", "ros")
+
+        monkeypatch.setattr(rclpy, "init", init)
+    yield
