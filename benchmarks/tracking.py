@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from pm5dof_bag.metrics import position_norm, position_rms
 from pm5dof_control.simulation import simulate_scenario
 
 
@@ -33,11 +34,11 @@ def main():
         for controller, method in runs:
             result = simulate_scenario(case, controller, args.duration, omega=args.omega, fk_method=method or "newton")
             error = result.position_error
-            norm = np.linalg.norm(error[:, :3], axis=1)
-            settled = norm[result.time >= 1.0]
-            print(f"| {case} | {controller} | {method or '-'} | {math.sqrt(np.mean(norm ** 2)) * 1e3:.4f} | "
+            norm = position_norm(error)
+            settled = result.time >= 1.0
+            print(f"| {case} | {controller} | {method or '-'} | {position_rms(error) * 1e3:.4f} | "
                   f"{norm.max() * 1e3:.4f} | {np.abs(error[:, 3:]).max() * 1e3:.4f} | "
-                  f"{math.sqrt(np.mean(settled ** 2)) * 1e3:.4f} |", flush=True)
+                  f"{position_rms(error[settled]) * 1e3:.4f} |", flush=True)
 
 
 if __name__ == "__main__":

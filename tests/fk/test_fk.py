@@ -443,20 +443,22 @@ def test_a_failed_solve_holds_the_last_estimate_marked_invalid(method, fallback,
     estimator = make_estimator(method, mechanism, fallback=fallback)
     pose = np.array([0.02, -0.03, -0.64, 0.05, -0.04])
     lengths, rates = mechanism.leg_lengths(pose), np.array([0.01, -0.02, 0.0, 0.03, 0.01])
-    q, qd, gamma, error = estimator.estimate(lengths, rates)
-    assert error is None and estimator.valid
+    answer = estimator.estimate(lengths, rates)
+    q, qd, gamma, error = answer.q, answer.qd, answer.gamma, answer.error
+    assert error is None and estimator.valid and answer.valid and answer.source == estimator.source
     assert np.max(np.abs(q - pose)) < (1e-4 if method == "dnn" else 1e-8)
     assert np.allclose(mechanism.jacobian(q) @ qd, rates, rtol=0, atol=1e-12)
     assert gamma == pytest.approx(mechanism.estimate_outputs(q, rates)[0], rel=1e-12)
-    held, qd, gamma, error = estimator.estimate(lengths - 0.3, rates)
-    assert not estimator.valid
+    answer = estimator.estimate(lengths - 0.3, rates)
+    held, qd, gamma, error = answer.q, answer.qd, answer.gamma, answer.error
+    assert not estimator.valid and not answer.valid
     if not fallback:
         assert error is None and np.all(np.isfinite(held)) and estimator.source == "dnn"
     else:
         assert "did not converge" in error and np.array_equal(held, q)
         assert np.all(np.isnan(qd)) and np.isnan(gamma)
-    again, _, _, error = estimator.estimate(lengths, rates)
-    assert error is None and estimator.valid and np.max(np.abs(again - pose)) < 1e-4
+    again = estimator.estimate(lengths, rates)
+    assert again.error is None and again.valid and np.max(np.abs(again.q - pose)) < 1e-4
 
 
 def test_the_dnn_falls_back_to_newton_outside_its_region_and_back(mechanism):
@@ -922,9 +924,10 @@ def test_every_estimator_reports_a_failed_first_solve_the_same_way(mechanism):
 
     for method, iterations in (("newton", 50), ("dnn", 0), ("hybrid", 10)):
         estimator = make_estimator(method, mechanism)
-        q, qd, gamma, error = estimator.estimate(np.full(5, np.nan), np.zeros(5))
-        assert error and np.array_equal(q, HOME_POSE), method
-        assert qd.shape == (5,) and np.isnan(qd).all() and np.isnan(gamma), method
+        answer = estimator.estimate(np.full(5, np.nan), np.zeros(5))
+        assert answer.error and np.array_equal(answer.q, HOME_POSE), method
+        assert answer.qd.shape == (5,) and np.isnan(answer.qd).all() and np.isnan(answer.gamma), method
+        assert (answer.valid, answer.iterations) == (False, iterations), method
         assert (estimator.valid, estimator.iterations) == (False, iterations), method
 
 
@@ -932,8 +935,9 @@ def test_the_velocity_is_the_inverse_jacobian_times_the_leg_rates(mechanism):
     """``velocity(q, Ldot)`` is the qd^ that ``estimate`` reports, and W(q) qd^ gives Ldot back."""
     pose, rates = np.array([0.05, -0.02, -0.66, 0.04, 0.03]), np.array([0.01, -0.02, 0.005, 0.0, 0.015])
     estimator = make_estimator("newton", mechanism)
-    q, qd, _, error = estimator.estimate(mechanism.leg_lengths(pose), rates)
-    assert error is None and np.allclose(q, pose, atol=1e-8)
+    answer = estimator.estimate(mechanism.leg_lengths(pose), rates)
+    q, qd = answer.q, answer.qd
+    assert answer.error is None and np.allclose(q, pose, atol=1e-8)
     assert np.array_equal(estimator.velocity(q, rates), qd)
     assert np.allclose(mechanism.jacobian(q) @ qd, rates, rtol=0, atol=1e-12)
     with pytest.raises(ValueError, match="tolerance must be > 0"):

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 import yaml
 
-from pm5dof_bag import studies
 from pm5dof_control.simulation import simulate_scenario
 from pm5dof_plant import Mechanism
+from pm5dof_study import results as studies
 from pm5dof_study.point import error_metrics
 from pm5dof_study.spec import SpecError, load_study, point_files
 
@@ -229,7 +229,7 @@ def test_a_study_runs_on_a_local_cluster_and_its_points_are_the_plain_loops_runs
     pd_rms = [r["metrics"]["rms"] for r in rows if r["controller"] == "pd"]
     assert summary["groups"][0]["rms"]["mean"] == pytest.approx(np.mean(pd_rms), rel=1e-12)
     assert (tmp_path / "out" / "error_distributions.png").stat().st_size > 10_000
-    printed = subprocess.run([sys.executable, "-m", "pm5dof_bag.analyze", "--study", tmp_path / "out"],
+    printed = subprocess.run([ROOT / "scripts" / "pm5dof-analyze", "--study", tmp_path / "out"],  # as a user
                              capture_output=True, text=True, timeout=60)
     assert printed.returncode == 0 and "study spec: 6 points, 6 done, 0 failed" in printed.stdout
     assert f"| pd | 3/3 | 0 | {summary['groups'][0]['rms']['mean']:.3e} ± " in printed.stdout

@@ -34,6 +34,78 @@ def test_the_bag_and_graph_packages_and_the_fk_node_import_neither_casadi_nor_to
     assert result.stdout.split("\n")[0] == "[] False"  # not even rclpy for the bag and the pure graph modules
 
 
+# The layers of the house: each package and the first-party packages its modules may import (at module level or
+# inside a function). A package not listed below another is never imported by it: the libraries never reach up
+# to the apps (bringup, study), and node-side code never to the supervisor.
+LAYERS = {
+    "pm5dof_graph": set(),
+    "pm5dof_plant": {"pm5dof_graph"},
+    "pm5dof_fk": {"pm5dof_graph", "pm5dof_plant"},
+    "pm5dof_trajectory": {"pm5dof_graph", "pm5dof_plant"},
+    "pm5dof_control": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory"},
+    "pm5dof_bag": {"pm5dof_graph"},
+    "pm5dof_mujoco": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control"},
+    "pm5dof_fk_training": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk"},
+    "pm5dof_study": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control",
+                     "pm5dof_bag"},
+    "pm5dof_bringup": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control",
+                       "pm5dof_bag", "pm5dof_mujoco"},
+}
+
+
+def first_party_imports() -> dict[str, set[str]]:
+    """Each module of src/ (dotted name) and the first-party modules it imports anywhere in its text."""
+    import ast
+
+    modules = {}
+    for path in sorted((ROOT / "src").glob("pm5dof_*/pm5dof_*/**/*.py")):
+        relative = path.relative_to(ROOT / "src").parts[1:]
+        name = ".".join(relative)[:-3].removesuffix(".__init__")
+        modules[name] = path
+    imports = {}
+    for name, path in modules.items():
+        package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+        found = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            targets = []
+            if isinstance(node, ast.Import):
+                targets = [alias.name for alias in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    base = ".".join(package.split(".")[: len(package.split(".")) - node.level + 1]
+                                    + ([node.module] if node.module else []))
+                targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base
+                           for alias in node.names]
+            found |= {target for target in targets if target.split(".")[0] in LAYERS}
+        imports[name] = {target if target in modules else target.rsplit(".", 1)[0] for target in found} - {name}
+    return imports
+
+
+def test_the_packages_import_only_the_layers_below_them_and_no_module_imports_itself_back():
+    """The house's rules, read from the code's own imports: every package imports only those LAYERS allows, and
+    no chain of imports between modules leads back to where it started (no import cycle, lazy imports too)."""
+    imports = first_party_imports()
+    assert len(imports) > 60  # the reading found the house
+    reaching = sorted(f"{module} imports {target}" for module, targets in imports.items() for target in targets
+                      if target.split(".")[0] != module.split(".")[0]
+                      and target.split(".")[0] not in LAYERS[module.split(".")[0]])
+    assert not reaching, reaching
+    state: dict[str, int] = {}
+
+    def visit(module, path):  # depth first: a module met again on the current path closes a cycle
+        state[module] = 1
+        for target in sorted(imports.get(module, ())):
+            assert state.get(target) != 1, "import cycle: " + " -> ".join([*path, module, target])
+            if target not in state:
+                visit(target, [*path, module])
+        state[module] = 2
+
+    for module in sorted(imports):
+        if module not in state:
+            visit(module, [])
+
+
 # ----------------------------------------------------------------------------- model workspaces
 def test_two_plants_in_one_process_give_what_each_gives_alone():
     """pinocchio's model/data split: each Plant and Mechanism has buffers of its own, so two stepped in turn give

@@ -131,25 +131,14 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="pm5dof-analyze", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="*", type=Path)
-    parser.add_argument("--study", type=Path, metavar="DIR",
-                        help="print the table of a study's output folder (scripts/pm5dof-study) instead")
     parser.add_argument("--compare", action="store_true", help="one table with the runs side by side")
     parser.add_argument("--json", type=Path, help="write the metrics of every run to this file")
     parser.add_argument("--csv", type=Path, help="write each run's time series into this folder")
     parser.add_argument("--plots", type=Path, help="write PNG figures into this folder")
     args = parser.parse_args(argv)
-    if args.study is not None:
-        from .studies import study_text
-
-        try:
-            print(study_text(args.study))
-        except (OSError, ValueError, KeyError) as exc:
-            print(f"error: {args.study}: not a study's output folder with points.csv and summary.json ({exc})",
-                  file=sys.stderr)
-            return 2
-        return 0
     if not args.runs:
-        parser.error("give one or more runs (their folders or bags), or --study DIR")
+        parser.error("give one or more runs (their folders or bags); a study's table: scripts/pm5dof-analyze "
+                     "--study DIR (pm5dof_study.results)")
     results, runs, labels = [], [], []
     for path in args.runs:
         try:

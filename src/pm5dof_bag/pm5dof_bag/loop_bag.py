@@ -12,15 +12,12 @@ import json
 import os
 import time
 
-import numpy as np
-
-from pm5dof_graph import codec, status, topics
+from pm5dof_graph import codec, messages, status, topics
 
 from .writer import BagWriter, qos_yaml
 
 DEPTH = {"diagnostics": 100}  # the recorder's QoS depths (pm5dof_graph.topics.qos_profiles), without rclpy
 STREAM_DEPTH = 10000
-DIAGNOSTICS_EVERY = 100  # samples, as the plant node reports
 
 
 class LoopRecorder:
@@ -47,35 +44,27 @@ class LoopRecorder:
 
     def sample(self, k: int, period_ns: int, reference, lengths, rates, truth, estimate, command: dict,
                applied: dict) -> None:
-        """The messages of sample k. ``reference``: (q, qd, qdd); ``truth``: (q, qd, gamma); ``estimate``: None
-        or (q, qd, gamma, source, valid, iterations); ``command``: force and law; ``applied``: force, friction,
-        disturbance and whether the command was refused."""
+        """The messages of sample k, as the graph's nodes build them (``pm5dof_graph.messages``). ``reference``:
+        (q, qd, qdd); ``truth``: (q, qd, gamma); ``estimate``: None or a ``pm5dof_fk.estimators.Estimate``;
+        ``command``: force and law; ``applied``: force, friction, disturbance and whether the command was
+        refused."""
         stamp = k * period_ns
-        header = (stamp, "base")
-        q_d, qd_d, qdd_d = reference
-        self.write("reference", stamp, dict(header=header, sample=k, q=q_d, qd=qd_d, qdd=qdd_d))
-        self.write("leg_state", stamp, dict(header=header, sample=k, length=lengths, velocity=rates))
-        self.write("clock", stamp, dict(clock=stamp))
-        q, qd, gamma = truth
-        self.write("truth", stamp, dict(header=header, sample=k, q=q, qd=qd, gamma=gamma, source="truth",
-                                        valid=True, iterations=0))
+        self.write("reference", stamp, messages.reference(k, period_ns, *reference))
+        self.write("leg_state", stamp, messages.leg_state(k, period_ns, lengths, rates))
+        self.write("clock", stamp, messages.clock(k, period_ns))
+        self.write("truth", stamp, messages.truth(k, period_ns, *truth))
         if estimate is not None:
-            q_hat, qd_hat, gamma_hat, source, valid, iterations = estimate
-            self.write("estimate", stamp, dict(header=header, sample=k, q=q_hat, qd=qd_hat, gamma=gamma_hat,
-                                               source=source, valid=bool(valid), iterations=int(iterations)))
-        self.write("command", stamp, dict(header=header, sample=k, force=np.asarray(command["force"], dtype=float),
-                                          controller=command["controller"]))
+            self.write("estimate", stamp, messages.estimate(k, period_ns, estimate))
+        self.write("command", stamp, messages.command(k, period_ns, command["force"], command["controller"]))
         self.rejected += bool(applied["rejected"])
-        self.write("plant_input", stamp, dict(header=header, sample=k, force=applied["force"],
-                                              friction=applied["friction"], disturbance=applied["disturbance"],
-                                              command_rejected=bool(applied["rejected"])))
-        if k % DIAGNOSTICS_EVERY == 0:
+        self.write("plant_input", stamp, messages.plant_input(k, period_ns, applied["force"], applied["friction"],
+                                                              applied["disturbance"], applied["rejected"]))
+        if k % messages.DIAGNOSTICS_EVERY == 0:
             self.diagnostics(k, period_ns, status.RUNNING, "")
 
     def diagnostics(self, samples: int, period_ns: int, state: int, reason: str) -> None:
-        self.write("diagnostics", samples * period_ns, dict(
-            header=(samples * period_ns, "base"), sample=samples, mode="lockstep", samples=samples, late_commands=0,
-            missing_commands=0, rejected_commands=self.rejected, status=state, reason=reason))
+        self.write("diagnostics", samples * period_ns, messages.diagnostics(samples, period_ns, "lockstep", 0, 0,
+                                                                            self.rejected, state, reason))
 
     def close(self, samples: int, period_ns: int, reason: str = "") -> None:
         """The plant's last report (finished, or stopped with ``reason``), then the bag closed."""

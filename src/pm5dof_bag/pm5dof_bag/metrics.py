@@ -22,13 +22,27 @@ def aligned(run: Run, first: str, first_field: str, second: str, second_field: s
     return common, a[index_a], b[index_b]
 
 
+def position_norm(error: np.ndarray) -> np.ndarray:
+    """|(ex, ey, ez)| of each row of an (n, 5) task-space error: the paper's position error."""
+    return np.linalg.norm(error[:, :3], axis=1)
+
+
+def rms(values: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(values ** 2)))
+
+
+def position_rms(error: np.ndarray) -> float:
+    """The RMS of the position norm of an (n, 5) error: the one figure every table of the workbench quotes (the
+    run summary, the studies, the benchmarks)."""
+    return rms(position_norm(error))
+
+
 def error_stats(error: np.ndarray) -> dict:
     """RMS and max |e| per coordinate, and of the position norm |(ex, ey, ez)|."""
-    position_norm = np.linalg.norm(error[:, :3], axis=1)
-    stats = {name: {"rms": float(np.sqrt(np.mean(error[:, i] ** 2))), "max": float(np.max(np.abs(error[:, i])))}
+    norm = position_norm(error)
+    stats = {name: {"rms": rms(error[:, i]), "max": float(np.max(np.abs(error[:, i])))}
              for i, name in enumerate(COORDINATES)}
-    stats["position"] = {"rms": float(np.sqrt(np.mean(position_norm ** 2))), "max": float(np.max(position_norm)),
-                         "mean": float(np.mean(position_norm))}
+    stats["position"] = {"rms": rms(norm), "max": float(np.max(norm)), "mean": float(np.mean(norm))}
     return stats
 
 

@@ -10,3 +10,11 @@ PARAMETERS = (
           description="seconds to wait for the last messages after the plant's end"),
     START_TIMEOUT,
 )
+RECORD_ITSELF = ("output", "run_info")  # the recorder's parameters that hold the record itself
+
+
+def recorded_parameters(effective: dict) -> dict:
+    """Each node's effective parameters as a run records them (run.json, the bag): without the recorder's own
+    output and run_info, which hold the record itself."""
+    return {node: {key: value for key, value in values.items() if key not in RECORD_ITSELF}
+            for node, values in effective.items()}

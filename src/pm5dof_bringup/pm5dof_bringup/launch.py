@@ -31,6 +31,7 @@ from pathlib import Path
 
 import yaml
 
+from pm5dof_bag.recorder_parameters import recorded_parameters
 from pm5dof_control.laws import CONTROLLERS, ControlSettings, parse_switches
 from pm5dof_fk.estimators import METHODS
 from pm5dof_fk.model_file import ModelFileError
@@ -114,13 +115,6 @@ def parse_args(argv):
     args.arguments = [a for i, a in enumerate(argv)
                       if a not in skip and not a.startswith("--out=") and not (i and argv[i - 1] == "--out")]
     return args
-
-
-def recorded_parameters(effective: dict) -> dict:
-    """Each node's effective parameters as a run records them (run.json, the bag): without the recorder's own
-    output and run_info, which hold the record itself."""
-    return {node: {key: value for key, value in values.items() if key not in ("output", "run_info")}
-            for node, values in effective.items()}
 
 
 def run_choices(args) -> dict:

@@ -11,7 +11,7 @@ import sys
 
 from rclpy.parameter import Parameter
 
-from pm5dof_graph import handshake, spin, status, topics
+from pm5dof_graph import handshake, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import FrictionParameters, mechanism_from_values
@@ -35,6 +35,7 @@ class ControllerNode(GraphNode):
         self.laws = {name: make_law(name, self.mechanism, control.kp, control.kv, compensated) for name in CONTROLLERS}
         self.law = self.laws[control.controller]
         self.schedule = LawSchedule(control.switches, p["integrator.sample_period"])
+        self.period_ns = int(round(p["integrator.sample_period"] * 1e9))
         self.references, self.legs, self.estimates = {}, {}, {}
         self.publisher = self.create_publisher(topics.message_class(TYPE["command"]), TOPIC["command"],
                                                topics.stream_qos())
@@ -93,8 +94,7 @@ class ControllerNode(GraphNode):
             started = self.probe.start()
             force = self.law.compute(sample)
             self.probe.stop("compute", "law", k, started)
-            self.send(self.publisher, "command", dict(header=legs["header"], sample=k, force=force,
-                                                      controller=self.law.name))
+            self.send(self.publisher, "command", messages.command(k, self.period_ns, force, self.law.name))
             k += 1
             self.next_sample = k
         if self.realtime and self.next_sample - self.pruned > 100:

@@ -72,10 +72,9 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
         law = by_name[due] if due is not None else law
         estimate = None
         if estimator is not None:  # as the FK node: a failed solve holds the last estimate, marked invalid
-            sample.q_hat, sample.qd_hat, gamma_hat, _ = estimator.estimate(lengths, rates)
-            arrays["estimate"][i] = sample.q_hat
-            estimate = (sample.q_hat, sample.qd_hat, gamma_hat, estimator.source, estimator.valid,
-                        estimator.iterations)
+            estimate = estimator.estimate(lengths, rates)
+            sample.q_hat, sample.qd_hat = estimate.q, estimate.qd
+            arrays["estimate"][i] = estimate.q
         command = law.compute(sample)
         force, rejected = guard.accept(command)
         noise = disturbance.sample(plant.k) if disturbance is not None else np.zeros(5)

@@ -1,8 +1,9 @@
 """Forward-kinematics estimators with one interface: ``make_estimator(method, mechanism, ...)``.
 
-Each estimator has ``solve(L) -> q`` (shape (5,)) and ``solve_batch(L) -> q`` (shape (n, 5)); after
-``solve`` the attributes ``iterations`` and ``valid`` describe the last answer. ``velocity(q, Ldot)``
-gives ``qd = W(q)^-1 Ldot``.
+Each estimator has ``estimate(L, Ldot) -> Estimate`` (one measured sample, as the FK node and the plain loop
+use it: the pose, its rate and how it was found, in one value), ``solve(L) -> q`` (shape (5,)) and
+``solve_batch(L) -> q`` (shape (n, 5)) for the research tools (after ``solve`` the attributes ``iterations``,
+``valid`` and ``source`` describe the last answer). ``velocity(q, Ldot)`` gives ``qd = W(q)^-1 Ldot``.
 
 * ``newton``: Newton's method on L(q) = L, warm-started from the previous solution (section 5.1), stopping
   when the step is below ``tolerance`` (1e-5 m as in the paper by default).
@@ -18,6 +19,7 @@ gives ``qd = W(q)^-1 Ldot``.
 from __future__ import annotations
 
 import hashlib
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -54,6 +56,24 @@ def estimator_options(settings: dict, initial_guess=None) -> dict:
 HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
 
 
+@dataclass(frozen=True)
+class Estimate:
+    """One sample's forward kinematics, as the FK node publishes it on ``estimate``.
+
+    q, qd: the pose and its rate qd = W(q)^-1 Ldot; gamma: the dependent angle at q; source: the method that
+    answered (the dnn's fallback says ``newton``); valid: the answer lies in the trusted region; iterations: the
+    solver's (0 for the network); error: None, or why no solution was found (then q is the last answer held,
+    qd and gamma NaN, valid False)."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    gamma: float
+    source: str
+    valid: bool
+    iterations: int
+    error: str | None = None
+
+
 def box(lower, upper) -> list[tuple[float, float]]:
     """Bounds as (low, high) pairs for ``inside_box``."""
     return list(zip(np.asarray(lower, dtype=float).tolist(), np.asarray(upper, dtype=float).tolist(), strict=True))
@@ -88,8 +108,8 @@ class Estimator:
         """qd = W(q)^-1 Ldot."""
         return self.mechanism.estimate_outputs(q, length_rates)[1]
 
-    def estimate(self, lengths, length_rates) -> tuple[np.ndarray, np.ndarray, float, str | None]:
-        """One measured sample, as the FK node publishes it: ``(q, qd, gamma, error)``.
+    def estimate(self, lengths, length_rates) -> Estimate:
+        """One measured sample, as the FK node publishes it.
 
         ``error`` is None, or the message of the ForwardKinematicsError that ``solve`` raised (no solution near
         the start: legs the mechanism cannot reach, or NaN): then ``q`` is the last answer held, ``qd`` and
@@ -100,9 +120,10 @@ class Estimator:
             gamma, qd = self.mechanism.estimate_outputs(q, length_rates)
         except ForwardKinematicsError as exc:
             self.valid, self.iterations = False, self.max_iterations
-            return self.last.copy(), np.full(5, np.nan), float("nan"), str(exc)
+            return Estimate(self.last.copy(), np.full(5, np.nan), float("nan"), self.source, False,
+                            int(self.max_iterations), str(exc))
         self.last = np.array(q, dtype=float)
-        return q, qd, gamma, None
+        return Estimate(q, qd, gamma, self.source, bool(self.valid), int(self.iterations))
 
 
 class NewtonEstimator(Estimator):
@@ -121,8 +142,11 @@ class NewtonEstimator(Estimator):
         self.last = self.guess.copy()
         self._pose_bounds = box(mechanism.limits.lower, mechanism.limits.upper)
 
-    def solve(self, lengths) -> np.ndarray:
+    def solve(self, lengths, start=None) -> np.ndarray:
+        """Newton's method from ``start`` (default: the previous answer, or ``initial_guess`` at first)."""
         lengths = np.asarray(lengths, dtype=float)
+        if start is not None:
+            self.guess = np.array(start, dtype=float)
         try:
             q, self.iterations = self.mechanism.forward_kinematics(lengths, self.guess, self.tolerance,
                                                                    self.max_iterations)
@@ -180,9 +204,7 @@ class DnnEstimator(Estimator):
         q, self.valid = self.evaluate(lengths)
         self.iterations, self.source = 0, self.method
         if not self.valid and self.fallback is not None:
-            if self.previous is not None:
-                self.fallback.guess = self.previous
-            q = self.fallback.solve(lengths)
+            q = self.fallback.solve(lengths, start=self.previous)  # warm-started from the network's last answer
             fallback = self.fallback
             self.valid, self.iterations, self.source = fallback.valid, fallback.iterations, fallback.method
             self.fallbacks += 1

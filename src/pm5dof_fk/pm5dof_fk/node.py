@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 import time
 
-from pm5dof_graph import handshake, spin, status, topics
+from pm5dof_graph import handshake, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import mechanism_from_values
@@ -37,6 +37,7 @@ class FkNode(GraphNode):
         except ValueError as exc:  # a mechanism without the mirror symmetry
             raise ParameterError(f"fk: {exc}") from exc
         self.method = p["method"]
+        self.period_ns = int(round(p["integrator.sample_period"] * 1e9))
         self.publisher = self.create_publisher(topics.message_class(ESTIMATE), TOPIC["estimate"], topics.stream_qos())
         self.create_subscription(topics.message_class(LEG_STATE), TOPIC["leg_state"], self.on_leg_state,
                                  topics.stream_qos() if p["mode"] == "lockstep" else topics.newest_qos(), raw=True)
@@ -51,17 +52,14 @@ class FkNode(GraphNode):
     def on_leg_state(self, data: bytes) -> None:
         message = self.decode("leg_state", data)
         started = self.probe.start()
-        q, qd, gamma, error = self.estimator.estimate(message["length"], message["velocity"])
+        answer = self.estimator.estimate(message["length"], message["velocity"])
         self.probe.stop("compute", "estimate", message["sample"], started)
-        if error and not self.warned:
+        if answer.error and not self.warned:
             # no solution near the last one (the plant left the workspace): the last estimate goes out marked
             # invalid rather than the node dying; the plant's own checks stop such a run
-            self.get_logger().error(f"sample {message['sample']}: {error}")
+            self.get_logger().error(f"sample {message['sample']}: {answer.error}")
             self.warned = True
-        self.send(self.publisher, "estimate", dict(
-            header=message["header"], sample=message["sample"], q=q, qd=qd, gamma=gamma,
-            source=self.estimator.source, valid=bool(self.estimator.valid),
-            iterations=int(self.estimator.iterations)))
+        self.send(self.publisher, "estimate", messages.estimate(message["sample"], self.period_ns, answer))
         self.published = message["sample"] + 1
 
     def close(self) -> None:

@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from pm5dof_graph import handshake, lines, spin, status, topics
+from pm5dof_graph import handshake, lines, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode
 from pm5dof_graph.scheduling import scheduling_text
 
@@ -75,24 +75,20 @@ class PlantNode(GraphNode):
         """/pm5dof/leg_state of the current sample: the critical path, published first."""
         k = self.plant.k
         lengths, rates, _, _ = self.current
-        self.send(self.pub["leg_state"], "leg_state", dict(
-            header=(k * self.period_ns, "base"), sample=k, length=lengths, velocity=rates))
+        self.send(self.pub["leg_state"], "leg_state", messages.leg_state(k, self.period_ns, lengths, rates))
         self.waiting_since = time.monotonic()
 
     def publish_state(self) -> None:
         """/clock and /pm5dof/truth of the current sample."""
         k = self.plant.k
-        stamp = k * self.period_ns
-        self.send(self.pub["clock"], "clock", dict(clock=stamp), sample=k)
-        self.send(self.pub["truth"], "truth", dict(
-            header=(stamp, "base"), sample=k, q=self.plant.q, qd=self.plant.qd, gamma=self.current[2],
-            source="truth", valid=True, iterations=0))
+        self.send(self.pub["clock"], "clock", messages.clock(k, self.period_ns), sample=k)
+        self.send(self.pub["truth"], "truth", messages.truth(k, self.period_ns, self.plant.q, self.plant.qd,
+                                                             self.current[2]))
 
     def publish_diagnostics(self) -> None:
-        self.send(self.pub["diagnostics"], "diagnostics", dict(
-            header=(self.plant.k * self.period_ns, "base"), sample=self.plant.k, mode=self.mode, samples=self.plant.k,
-            late_commands=self.counts["late"], missing_commands=self.counts["missing"],
-            rejected_commands=self.guard.rejected, status=self.status, reason=self.reason))
+        self.send(self.pub["diagnostics"], "diagnostics", messages.diagnostics(
+            self.plant.k, self.period_ns, self.mode, self.counts["late"], self.counts["missing"], self.guard.rejected,
+            self.status, self.reason))
 
     # ------------------------------------------------------------------ one step
     def accept(self, force: np.ndarray) -> tuple[np.ndarray, bool]:
@@ -116,9 +112,8 @@ class PlantNode(GraphNode):
         last = self.plant.k >= self.samples
         if not last and not problem:
             self.publish_measurement()
-        self.send(self.pub["plant_input"], "plant_input", dict(
-            header=(k * self.period_ns, "base"), sample=k, force=force, friction=friction,
-            disturbance=noise, command_rejected=rejected))
+        applied = messages.plant_input(k, self.period_ns, force, friction, noise, rejected)
+        self.send(self.pub["plant_input"], "plant_input", applied)
         if problem:
             self.finish(status.STOPPED, problem, 3)
             return
@@ -130,7 +125,7 @@ class PlantNode(GraphNode):
             wall = time.monotonic() - self.wall_start
             print(lines.progress(self.plant.time, self.samples * self.period_ns / 1e9, self.plant.time / wall),
                   flush=True)
-        if self.plant.k % 100 == 0:
+        if self.plant.k % messages.DIAGNOSTICS_EVERY == 0:
             self.publish_diagnostics()  # progress for the trajectory node and the recorder, 10 Hz of sim time
 
     def finish(self, state: int, reason: str, code: int) -> None:

@@ -1,4 +1,5 @@
-"""An independent, plain-numpy evaluation of the model by finite differences.
+"""A test oracle, not part of the simulator: an independent, plain-numpy evaluation of the model by finite
+differences. Nothing of the workbench's runtime imports it (tests/system/test_structure.py checks that).
 
 It shares nothing with the CasADi model but the parameters: the energies are the paper's formulas
 (eqs. 16-23, with the model.md errata) written out directly, and every derivative is a central finite

@@ -18,6 +18,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from pm5dof_bag.metrics import position_norm, position_rms, rms
+from pm5dof_graph.topics import COORDINATES
+
 from .spec import Point, Study, point_files
 
 METRICS = "metrics.json"
@@ -31,25 +34,18 @@ class PointError(RuntimeError):
 def error_metrics(time_s: np.ndarray, error: np.ndarray, settle: float) -> dict:
     """The tracking error of one run (truth - reference, (n, 5)): the position norm's RMS, max and mean over the
     whole run, its mean and max from ``settle`` on (past the start-up transient, as Fig. 14 is read), and each
-    coordinate's RMS and max."""
-    from pm5dof_graph.topics import COORDINATES
-
-    norm = np.linalg.norm(error[:, :3], axis=1)
+    coordinate's RMS and max (``pm5dof_bag.metrics``, as a run's summary computes them)."""
+    norm = position_norm(error)
     after = time_s >= settle - 1e-12
     settled = norm[after]
-    metrics = {"rms": float(np.sqrt(np.mean(norm ** 2))), "max": float(np.max(norm)), "mean": float(np.mean(norm)),
+    metrics = {"rms": rms(norm), "max": float(np.max(norm)), "mean": float(np.mean(norm)),
                "settled_mean": float(np.mean(settled)), "settled_max": float(np.max(settled)),
                "samples": int(len(norm))}
     for i, name in enumerate(COORDINATES):
-        metrics[f"{name}_rms"] = float(np.sqrt(np.mean(error[:, i] ** 2)))
+        metrics[f"{name}_rms"] = rms(error[:, i])
         metrics[f"{name}_max"] = float(np.max(np.abs(error[:, i])))
         metrics[f"{name}_settled_mean"] = float(np.mean(error[after, i]))
     return metrics
-
-
-def position_rms(error: np.ndarray) -> float:
-    """RMS of the position norm of an (n, 5) error."""
-    return float(np.sqrt(np.mean(np.linalg.norm(error[:, :3], axis=1) ** 2)))
 
 
 def write_atomically(path: Path, text: str) -> None:
@@ -105,7 +101,7 @@ def _plain(study: Study, point: Point, params: Path, bag: Path | None = None, us
 
         if bag.exists():  # a point interrupted mid-run: its partial bag goes
             shutil.rmtree(bag)
-        from pm5dof_bringup.launch import recorded_parameters
+        from pm5dof_bag.recorder_parameters import recorded_parameters
         from pm5dof_plant.scenario import run_files
 
         files = [*run_files(point.case), params]

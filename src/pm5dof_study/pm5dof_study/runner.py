@@ -17,8 +17,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pm5dof_bag import studies
-
+from . import results
 from .point import ERROR, METRICS, PointError, run_point
 from .spec import Study
 
@@ -176,10 +175,10 @@ def rows(study: Study, out: Path) -> list[dict]:
 def write_results(study: Study, out: Path) -> dict:
     """``points.csv``, ``summary.json`` and the figures of the points done so far."""
     table = rows(study, out)
-    studies.write_points(table, out / "points.csv")
-    summary = studies.summarise(table)
+    results.write_points(table, out / "points.csv")
+    summary = results.summarise(table)
     summary.update(name=study.name, layout=study.layout, duration=study.duration, settle=study.settle,
-                   not_run=sum(row["status"] == "not run" for row in table), orderings=studies.orderings(table))
+                   not_run=sum(row["status"] == "not run" for row in table), orderings=results.orderings(table))
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
-    studies.plot_study(table, out)
+    results.plot_study(table, out)
     return summary

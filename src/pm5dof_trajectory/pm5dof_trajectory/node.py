@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from pm5dof_graph import handshake, spin, status, topics
+from pm5dof_graph import handshake, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_plant.model import Mechanism, WorkspaceError
 from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
@@ -49,8 +49,7 @@ class TrajectoryNode(GraphNode):
         while self.published < min(end, self.samples):
             k = self.published
             q, qd, qdd = self.signal.evaluate(k * self.sample_period)  # t_k exactly as the plant computes it
-            self.send(self.publisher, "reference", dict(header=(k * self.period_ns, "base"), sample=k, q=q, qd=qd,
-                                                        qdd=qdd))
+            self.send(self.publisher, "reference", messages.reference(k, self.period_ns, q, qd, qdd))
             self.published += 1
 
     def on_diagnostics(self, data: bytes) -> None:

@@ -1,5 +1,6 @@
 """The results of a study over many runs (``scripts/pm5dof-study``): its table of points, the statistics over seeds,
-the table ``pm5dof-analyze --study DIR`` prints, and its figures. Pure functions of the rows of ``points.csv``.
+the table ``scripts/pm5dof-analyze --study DIR`` prints (``main``), and its figures. Pure functions of the rows
+of ``points.csv``.
 
 A row is one point: its axes (controller, case, omega, seed, kp, kv, mismatch, fk: the values its run used), its
 status (``done`` or ``failed``), its metrics (``rms``, ``max``, ``settled_mean``, ... of the position error norm,
@@ -14,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-AXES = ("controller", "case", "omega", "seed", "kp", "kv", "mismatch", "fk")
+from .spec import POINT_AXES as AXES  # the axes of a point, as the spec names them
+
 NUMERIC_AXES = {"omega": float, "seed": int, "kp": float, "kv": float}
 SUMMARISED = ("rms", "max", "settled_mean")  # the metrics whose spread over seeds the summary gives
 CONFIDENCE = 0.95
@@ -255,3 +257,25 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
         figure.savefig(written[-1], dpi=110)
         plt.close(figure)
     return written
+
+
+def main(argv=None) -> int:
+    """``scripts/pm5dof-analyze --study DIR`` (or ``python -m pm5dof_study.results --study DIR``): the table of a
+    study's output folder."""
+    import argparse
+    import sys
+
+    parser = argparse.ArgumentParser(prog="pm5dof-analyze --study", description=main.__doc__)
+    parser.add_argument("--study", type=Path, metavar="DIR", required=True, help="a study's output folder")
+    args = parser.parse_args(argv)
+    try:
+        print(study_text(args.study))
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"error: {args.study}: not a study's output folder with points.csv and summary.json ({exc})",
+              file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
