@@ -129,7 +129,7 @@ def main():
     args = parser.parse_args()
     if args.sets < 1 or args.samples < 1:
         parser.error(f"--sets and --samples must be positive, got {args.sets} and {args.samples}")
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     rows = (("dnn", "dnn", {}), ("one pass", "dnn", {"mirror": False}), ("hybrid", "hybrid", {}))
     estimators = {label: make_estimator(method, mechanism, model_path=args.model, **options)
                   for label, method, options in rows[:2 if args.sets > 1 or args.against_training else 3]}

@@ -29,7 +29,7 @@ def main():
     args = parser.parse_args()
     if args.repeats < 1 or not args.duration > 0:
         parser.error("--repeats must be >= 1 and --duration > 0")
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     times = np.arange(int(round(args.duration * 1000))) * 1e-3
     print(f"Fig. 8 motion, {args.duration:g} s at 1 kHz; microseconds per single-sample solve() call (the median "
           f"over {args.repeats} passes of each pass's mean)\n")

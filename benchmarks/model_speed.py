@@ -30,7 +30,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     numeric = NumericModel(mechanism.parameters)
     friction, _, integrator = load_plant()
     q = np.array([0.05, -0.04, -0.62, 0.1, -0.08])

@@ -13,7 +13,7 @@ from pm5dof_trajectory import check_trajectory, load_signal
 
 @pytest.fixture(scope="module")
 def mechanism():
-    return Mechanism()
+    return Mechanism.from_config()
 
 
 def test_laws_reduce_to_their_model_terms(mechanism):

@@ -15,7 +15,7 @@ from pm5dof_plant import Mechanism
 
 @pytest.fixture(scope="module")
 def mechanism():
-    return Mechanism()
+    return Mechanism.from_config()
 
 
 @pytest.fixture(scope="module")
@@ -875,10 +875,11 @@ def test_compiled_caches_are_keyed_by_their_generators_source(tmp_path):
     assert network.network_cache_key("weights+bounds", [symmetry.__file__, edited(network), codegen.__file__]) != key
     assert network.network_cache_key("weights+bounds", [edited(symmetry), *network_sources[1:]]) != key
     assert network.network_cache_key("other weights", network_sources) != key
-    dnn = make_estimator("dnn", Mechanism())
+    dnn = make_estimator("dnn", Mechanism.from_config())
     rng = np.random.default_rng(3)
-    poses = Mechanism().limits.lower + rng.random((200, 5)) * (Mechanism().limits.upper - Mechanism().limits.lower)
-    legs = np.array([Mechanism().leg_lengths(q) for q in poses])
+    limits = Mechanism.from_config().limits
+    poses = limits.lower + rng.random((200, 5)) * (limits.upper - limits.lower)
+    legs = np.array([Mechanism.from_config().leg_lengths(q) for q in poses])
     c_path = np.array([dnn.evaluate(sample)[0] for sample in legs])
     assert np.max(np.abs(c_path - dnn.network(legs))) < 1e-12
 

@@ -41,30 +41,30 @@ def test_shipped_config_is_table_1():
 
 def test_from_yaml_reads_another_file(tmp_path):
     path = write(tmp_path, MECHANISM.replace("m3: 15.0", "m3: 30.0"))
-    heavy = Mechanism.from_yaml(path)
+    heavy = Mechanism.from_config(path)
     assert heavy.parameters.m3 == 30.0
-    light = Mechanism()
+    light = Mechanism.from_config()
     q = [0.0, 0.0, -0.65, 0.0, 0.0]
     assert heavy.gravity(q)[2] > light.gravity(q)[2] + 9.8 * 15.0 * 0.999
 
 
 @pytest.mark.parametrize("edit, message", [
     (lambda t: t.replace("      m1: 34.443        # sleeve mass (kg)\n", ""),
-     "mechanism.yaml: missing 'mechanism.m1' \\(kg\\)"),
-    (lambda t: t.replace("m2: 5.756", "m2: -5.756"), "mechanism.yaml: mechanism.m2: must be > 0, got -5.756"),
+     "no params file gives 'mechanism.m1' \\(kg\\)"),
+    (lambda t: t.replace("m2: 5.756", "m2: -5.756"), "mechanism.yaml: node 'plant': mechanism.m2: must be > 0, got -5.756"),
     (lambda t: t.replace("m3: 15.0", "m3: 15.0\n      m4: 2.0"), "unknown parameter 'mechanism.m4'"),
     (lambda t: t.replace("R1: 0.6", "R1: big"), "mechanism.R1: expected a number, got 'big'"),
     (lambda t: t.replace("x: [-0.15, 0.15]", "x: [0.15, -0.15]"), r"limits.x: expected \[low, high\] with low < high"),
     (lambda t: t.replace("H: 0.3", "H: .nan"), "mechanism.H: must be finite"),
-    (lambda t: t.replace("/**:", "pm5dof:"), "missing 'mechanism.l_total'"),  # a section of a node named pm5dof
-    (lambda t: t.replace("    limits:", "    limitz:"), "missing 'limits.x'"),
+    (lambda t: t.replace("/**:", "pm5dof:"), "section 'pm5dof' matches no node"),  # of a node named pm5dof
+    (lambda t: t.replace("    limits:", "    limitz:"), "unknown parameter 'limitz.x'"),
     (lambda t: t.replace("m1: 34.443", "m1: 34"), "mechanism.m1: expected a floating-point number, got the integer 34"),
     (lambda t: t + "\n  : [", "not valid YAML"),
 ])
 def test_bad_mechanism_config_names_file_and_key(tmp_path, edit, message):
     path = write(tmp_path, edit(MECHANISM))
     with pytest.raises(ConfigError, match=message) as error:
-        Mechanism.from_yaml(path)
+        Mechanism.from_config(path)
     assert str(path) in str(error.value)
 
 
@@ -84,5 +84,6 @@ def test_bad_control_config(tmp_path):
     text = (Path(config_dir()) / "control.yaml").read_text()
     path = write(tmp_path, text.replace("controller: computed_torque", "controller: lqr"), "control.yaml")
     with pytest.raises(ConfigError,
-                       match="control.yaml: controller: 'lqr' is not one of pd, feedforward, computed_torque"):
+                       match="control.yaml: node 'controller': controller: 'lqr' is not one of pd, feedforward, "
+                             "computed_torque"):
         load_control([*default_files()[:2], path])

@@ -11,7 +11,7 @@ from pm5dof_plant import Mechanism
 
 @pytest.fixture(scope="module")
 def mechanism():
-    return Mechanism()
+    return Mechanism.from_config()
 
 
 @pytest.fixture(scope="module")

@@ -29,7 +29,7 @@ def close(actual, expected, rtol):
 
 @pytest.fixture(scope="module")
 def mechanism():
-    return Mechanism()
+    return Mechanism.from_config()
 
 
 def test_reference_vectors(mechanism):
@@ -224,17 +224,21 @@ def test_compiled_and_casadi_backends_agree(mechanism):
 
 
 # ----------------------------------------------------------------------------- the edges (mutation testing found)
-def test_a_mechanism_given_one_part_takes_the_other_from_the_config(mechanism, tmp_path):
+def test_a_mechanism_is_built_from_explicit_parameters_and_read_from_files_by_the_loader(mechanism, tmp_path):
+    """``Mechanism(parameters, limits)`` reads no file (both parts are needed); ``Mechanism.from_config(file)``
+    reads them through the one loader."""
     heavier = dataclasses.replace(mechanism.parameters, m3=20.0)
-    narrower = dataclasses.replace(mechanism.limits, leg_length_min=0.45)
-    only_parameters, only_limits = Mechanism(heavier, None), Mechanism(None, narrower)
-    assert only_parameters.parameters.m3 == 20.0 and only_parameters.limits == mechanism.limits
-    assert only_limits.limits.leg_length_min == 0.45 and only_limits.parameters == mechanism.parameters
+    with pytest.raises(TypeError):
+        Mechanism(heavier)
+    explicit = Mechanism(heavier, mechanism.limits)
+    assert explicit.parameters.m3 == 20.0 and explicit.limits == mechanism.limits
+    home = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
+    assert explicit.mass_matrix(home)[2, 2] > mechanism.mass_matrix(home)[2, 2]  # the heavier tool, in the model
     from pm5dof_graph.params import config_dir
 
     text = (config_dir() / "mechanism.yaml").read_text().replace("m3: 15.0", "m3: 16.5")
     (tmp_path / "mechanism.yaml").write_text(text)
-    from_file = Mechanism.from_yaml(tmp_path / "mechanism.yaml")
+    from_file = Mechanism.from_config(tmp_path / "mechanism.yaml")
     assert from_file.parameters.m3 == 16.5 and from_file.limits == mechanism.limits
 
 

@@ -25,7 +25,7 @@ def total_energy(mechanism, plant):
 def test_energy_conserved_without_forces(config, g):
     """F = Ff = N = 0 for 1 s (with gravity the platform falls freely): |dE| <= 1e-6 J."""
     _, _, integrator = config
-    base = Mechanism()
+    base = Mechanism.from_config()
     mechanism = Mechanism(dataclasses.replace(base.parameters, g=g), base.limits)
     plant = Plant(mechanism, integrator, None, Q0, QD0)
     start = total_energy(mechanism, plant)
@@ -40,7 +40,7 @@ def test_energy_conserved_without_forces(config, g):
 def test_constant_leg_forces_do_work_friction_dissipates(config):
     """Constant F has potential -F.L: T + V - F.L is conserved without friction and decreases with it."""
     friction, _, integrator = config
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     force = mechanism.holding_forces(Q0) * 1.02
     for with_friction in (False, True):
         plant = Plant(mechanism, integrator, friction if with_friction else None, Q0, QD0)
@@ -71,7 +71,7 @@ def test_integrator_accuracy_against_a_16_times_finer_step(config, case):
 def test_force_and_disturbance_are_held_over_the_sample(config):
     """One sample with F and N held equals the same sample driven through forward_dynamics by hand (RK4)."""
     friction, _, integrator = config
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     force, noise = np.array([-60.0, -50, -48, -30, -35]), np.array([200.0, -100, 50, 0, 0])
     plant = Plant(mechanism, integrator, friction, Q0, QD0, substeps=1)
     plant.step(force, noise)
@@ -156,7 +156,7 @@ def test_the_plants_measurement_and_both_step_paths(config):
     the generated-C step and the CasADi fallback (no compiler) integrate alike; a state of the wrong shape is
     refused whichever of q0 and qd0 it is."""
     friction, _, integrator = config
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     fast = Plant(mechanism, integrator, friction, Q0, QD0)
     lengths, rates, gamma, limb = fast.measure()
     expected_lengths, expected_rates = mechanism.leg_state(Q0, QD0)

@@ -139,7 +139,7 @@ points: [{{case: validation_positioning, controller: computed_torque, fk: newton
 mismatches: {{m: {{{side}: {{mechanism.m3: {{scale: {scale}}}}}}}}}
 """, "validation_positioning")
     result = simulate_scenario("validation_positioning", duration=3.0, params_files=[params])
-    nominal = Mechanism()
+    nominal = Mechanism.from_config()
     changed = Mechanism(dataclasses.replace(nominal.parameters, m3=nominal.parameters.m3 * scale), nominal.limits)
     plant, model = (changed, nominal) if side == "plant" else (nominal, changed)
     q = result.truth[-1]

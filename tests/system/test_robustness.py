@@ -141,7 +141,7 @@ def drive_plant(answer, *parameters, duration=0.05):
 
 
 def test_non_finite_or_absurd_commands_are_refused_and_a_safe_one_held():
-    holding = Mechanism().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
+    holding = Mechanism.from_config().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
     bad = {5: np.full(5, np.nan), 6: np.array([0, 0, np.inf, 0, 0]), 9: np.full(5, 1e7)}
     code, out, err, fake = drive_plant(lambda k, _: bad.get(k, holding), duration=0.02)
     assert code == 0, out + err
@@ -165,7 +165,7 @@ def test_a_leg_at_its_end_stop_stops_the_run_with_the_reason():
 
 
 def test_a_silent_controller_times_out_naming_the_topic():
-    holding = Mechanism().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
+    holding = Mechanism.from_config().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
     code, out, err, fake = drive_plant(lambda k, _: holding if k < 10 else None, "command_timeout:=1.0", duration=1.0)
     assert code == 3
     assert "timeout: no /pm5dof/command for sample 10 (t = 0.010 s) within command_timeout = 1 s" in err
@@ -339,7 +339,7 @@ def test_the_realtime_plant_counts_late_and_missing_commands_exactly():
     deadline, and applies a late command at the next tick when nothing newer came. A late sample is answered when
     the next sample's state arrives, which the plant publishes only once the late sample's tick has passed: late by
     construction, not by a sleep that a loaded machine can stretch past the next tick as well."""
-    holding = Mechanism().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
+    holding = Mechanism.from_config().holding_forces([0.0, 0.1, -0.55, 0.0, 0.0])
     late, skipped = {10, 30}, {11, 20, 31}
     samples = 40
 
@@ -403,7 +403,7 @@ def test_a_realtime_run_puts_its_loop_at_sched_fifo_and_says_so(tmp_path):
         assert f"plant: {expected}, scheduling normal (nice 0)\n" in (out / "logs" / "plant.log").read_text()
     refused = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--rt-priority", "150"],
                              capture_output=True, text=True, timeout=60)
-    assert refused.returncode == 2 and "--rt-priority must be in [0, 99]" in refused.stderr
+    assert refused.returncode == 2 and "argument --rt-priority: must be <= 99, got 150" in refused.stderr
 
 
 @pytest.mark.skipif(shutil.which("capsh") is None, reason="needs capsh (libcap) to drop CAP_SYS_NICE")

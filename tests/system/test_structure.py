@@ -113,7 +113,7 @@ def test_two_plants_in_one_process_give_what_each_gives_alone():
     from pm5dof_plant import Mechanism, Plant, load_plant
 
     friction, _, integrator = load_plant()
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     starts = ([0.0, 0.1, -0.55, 0.0, 0.0], [0.05, -0.04, -0.7, 0.1, -0.08])
     force = mechanism.holding_forces(starts[0]) + 40.0
 
@@ -125,8 +125,8 @@ def test_two_plants_in_one_process_give_what_each_gives_alone():
                 trace[id(plant)].append(np.concatenate([plant.q, plant.qd, plant.measure()[0]]))
         return [np.array(trace[id(p)]) for p in plants]
 
-    alone = [run([Plant(Mechanism(), integrator, friction, q0)])[0] for q0 in starts]
-    together = run([Plant(Mechanism(), integrator, friction, q0) for q0 in starts])
+    alone = [run([Plant(Mechanism.from_config(), integrator, friction, q0)])[0] for q0 in starts]
+    together = run([Plant(Mechanism.from_config(), integrator, friction, q0) for q0 in starts])
     assert not np.array_equal(alone[0], alone[1])
     for a, b in zip(alone, together, strict=True):
         assert np.array_equal(a, b)

@@ -28,6 +28,7 @@ from pm5dof_bag.metrics import aligned, summary
 from pm5dof_bag.plots import plot_runs
 from pm5dof_bag.reader import BagError, read_run
 from pm5dof_bringup.launch import git_commit
+from pm5dof_graph.params import DURATION
 
 CONTROLLERS = ("pd", "feedforward", "computed_torque")
 SWEEP_MULTIPLES = (1.0, 1.5, 2.0, 2.5)  # omega / (2 pi); why: the sweep's README
@@ -127,7 +128,7 @@ def validation(args) -> str:
             "|---|---|---|---|---:|"]
     from pm5dof_plant import Mechanism
 
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     for run_, label, result in zip(runs, labels, results, strict=True):
         legs, command = run_.by_name("leg_state"), run_.by_name("command")
         last_legs = legs.fields["length"][np.argmax(legs.fields["sample"])]
@@ -162,7 +163,7 @@ def control(args) -> str:
     metrics = {}
     for case in ("case1", "case2"):
         runs = [run(folder / "runs" / f"{case}_{c}", args, "--scenario", case, "--controller", c,
-                    "--duration", str(args.duration or 10.0)) for c in CONTROLLERS]
+                    "--duration", str(args.duration or DURATION.default)) for c in CONTROLLERS]
         results = [summary(r) for r in runs]
         plot_runs(runs, list(CONTROLLERS), folder / case)
         parts.append(f"\n## {case}\n\n" + compare_table(results, list(CONTROLLERS)) + "\n")

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import math
 import os
 import shutil
 import subprocess
@@ -32,21 +31,42 @@ from pathlib import Path
 import yaml
 
 from pm5dof_bag.recorder_parameters import recorded_parameters
+from pm5dof_control.choices import RunChoices
 from pm5dof_control.laws import CONTROLLERS, ControlSettings, parse_switches
 from pm5dof_fk.estimators import METHODS
 from pm5dof_fk.model_file import ModelFileError
 from pm5dof_graph import nodes
 from pm5dof_graph.domains import reserve_domain
-from pm5dof_graph.params import START_TIMEOUT, ConfigError, check_files, config_dir
-from pm5dof_graph.scheduling import REALTIME_PRIORITY, realtime_scheduling
+from pm5dof_graph.params import DURATION, MODES, START_TIMEOUT, ConfigError, Param, config_dir, load_config
+from pm5dof_graph.scheduling import RT_PRIORITY, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
 from pm5dof_plant import Mechanism, WorkspaceError
-from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
-from pm5dof_plant.scenario import run_files
+from pm5dof_plant.parameters import PLANT_ONLY, IntegratorParameters, mechanism_from_values
+from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
-from pm5dof_trajectory.signals import signal_from_values
+from pm5dof_trajectory.signals import SIGNAL, signal_from_values
 
 from .supervisor import COMPOSED, Supervisor, executable
+
+OMEGA = next(param for param in SIGNAL if param.name == "signal.omega")
+SEED = next(param for param in PLANT_ONLY if param.name == "disturbance.seed")
+
+
+def option(param: Param, convert=float):
+    """An argparse ``type``: the option's text converted and checked by the rules of the parameter it sets (one
+    rule per value: the params files, rclpy and the command line say the same)."""
+    def parse(text: str):
+        try:
+            value = convert(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {'an integer' if convert is int else 'a number'}, got "
+                                             f"{text!r}") from None
+        try:
+            return param.check(value)
+        except ConfigError as exc:
+            raise argparse.ArgumentTypeError(str(exc).removeprefix(f"{param.name}: ")) from None
+
+    return parse
 
 
 def parse_args(argv):
@@ -57,20 +77,21 @@ def parse_args(argv):
     parser.add_argument("--switch", action="append", default=[], metavar="TIME:LAW", dest="switches",
                         help="switch to LAW at TIME s of simulated time, on exactly that sample in lockstep "
                              "(repeatable: --switch 2:pd --switch 6:computed_torque)")
-    parser.add_argument("--case", type=int, choices=(1, 2), default=2,
+    parser.add_argument("--case", type=int, choices=(1, 2), default=int(DEFAULT_SCENARIO.removeprefix("case")),
                         help="1: friction; 2: friction and the cutting disturbance (section 5.3)")
     parser.add_argument("--scenario", help="a scenario of config/scenarios/ instead of --case")
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds (default 10)")
-    parser.add_argument("--omega", type=float, help="signal frequency in rad/s (default: the signal's, 2 pi for "
-                                                    "section 5.3)")
-    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    parser.add_argument("--duration", type=option(DURATION), default=DURATION.default,
+                        help=f"simulated seconds (default {DURATION.default:g}, at most {DURATION.maximum:g})")
+    parser.add_argument("--omega", type=option(OMEGA), help="signal frequency in rad/s (default: the signal's, 2 pi "
+                                                             "for section 5.3)")
+    parser.add_argument("--mode", choices=MODES, default="lockstep")
     parser.add_argument("--fk", choices=METHODS,
                         help="forward-kinematics estimator (default: config/fk.yaml's, dnn: the paper's network, "
                              "Newton answering the samples it flags); newton and hybrid are the exact baselines")
     parser.add_argument("--fk-one-pass", action="store_true",
                         help="dnn, hybrid: evaluate the network once, as the paper does (default: averaged over the "
                              "mechanism's mirror symmetry)")
-    parser.add_argument("--seed", type=int, help="disturbance seed (default: config/plant.yaml's)")
+    parser.add_argument("--seed", type=option(SEED, int), help="disturbance seed (default: config/plant.yaml's)")
     parser.add_argument("--params-file", type=Path, action="append", default=[], dest="params_files",
                         metavar="FILE", help="a ROS 2 params file applied after config/'s (repeatable, later wins)")
     parser.add_argument("--out", type=Path, help="output folder (default runs/<time>_<controller>_<scenario>)")
@@ -79,28 +100,18 @@ def parse_args(argv):
     parser.add_argument("--namespace", default=DEFAULT_NAMESPACE,
                         help="the graph's ROS namespace (default /pm5dof): a second graph in another namespace runs "
                              "beside it in the same ROS domain without cross-talk")
-    parser.add_argument("--start-timeout", type=float, default=START_TIMEOUT.default, metavar="S",
+    parser.add_argument("--start-timeout", type=option(START_TIMEOUT), default=START_TIMEOUT.default, metavar="S",
                         help=f"seconds the nodes wait for each other at start before the run is ended naming the "
                              f"one missing (default {START_TIMEOUT.default:g})")
-    parser.add_argument("--rt-priority", type=int, default=REALTIME_PRIORITY, metavar="N",
+    parser.add_argument("--rt-priority", type=option(RT_PRIORITY, int), default=RT_PRIORITY.default, metavar="N",
                         help=f"realtime mode: the loop's processes (plant, fk, controller; composed: the graph) at "
-                             f"SCHED_FIFO priority N where the system allows it (default {REALTIME_PRIORITY}, as "
+                             f"SCHED_FIFO priority N where the system allows it (default {RT_PRIORITY.default}, as "
                              f"ros2_control's update loop; 0: normal scheduling)")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(argv)
     problem = check_namespace(args.namespace)
     if problem:
         parser.error(problem)
-    if not (0 < args.duration <= 3600) or not math.isfinite(args.duration):
-        parser.error(f"--duration must be in (0, 3600] s, got {args.duration}")
-    if args.omega is not None and (not (args.omega >= 0) or not math.isfinite(args.omega)):
-        parser.error(f"--omega must be a finite number >= 0, got {args.omega}")
-    if not (START_TIMEOUT.minimum <= args.start_timeout <= START_TIMEOUT.maximum):
-        parser.error(f"--start-timeout must be in [{START_TIMEOUT.minimum:g}, {START_TIMEOUT.maximum:g}] s")
-    if not 0 <= args.rt_priority <= 99:
-        parser.error(f"--rt-priority must be in [0, 99] (0: normal scheduling), got {args.rt_priority}")
-    if args.seed is not None and args.seed < 0:
-        parser.error(f"--seed must be >= 0, got {args.seed}")
     try:
         switches = parse_switches(",".join(args.switches))
     except ValueError as exc:
@@ -119,35 +130,22 @@ def parse_args(argv):
 
 def run_choices(args) -> dict:
     """The options of this run as a params file's sections (the last file every node gets)."""
-    choices = {"/**": {"mode": args.mode, "duration": float(args.duration),
-                       "start_timeout": float(args.start_timeout)},
-               "/**/fk": {}, "/**/controller": {}, "/**/plant": {},
-               # preflight() checks the signal over the whole run before any node starts (or the run is refused)
-               "/**/trajectory": {"preflight_checked": True}}
-    if args.fk:
-        choices["/**/fk"]["method"] = args.fk
-    if args.fk_one_pass:
-        choices["/**/fk"]["mirror"] = False
-    if args.controller:
-        choices["/**/controller"]["controller"] = args.controller
-    if args.switches:
-        choices["/**/controller"]["switches"] = ",".join(args.switches)
-    if args.seed is not None:
-        choices["/**/plant"]["disturbance"] = {"seed": args.seed}
-    if args.omega is not None:
-        choices["/**/trajectory"]["signal"] = {"omega": float(args.omega)}
-    return {section: {"ros__parameters": values} for section, values in choices.items() if values}
+    return RunChoices(controller=args.controller, switches=tuple(args.switches) or None, fk=args.fk,
+                      mirror=False if args.fk_one_pass else None, seed=args.seed, omega=args.omega, mode=args.mode,
+                      duration=args.duration, start_timeout=args.start_timeout,
+                      # preflight() checks the signal over the whole run before any node starts (or it is refused)
+                      preflight_checked=True).sections()
 
 
 def write_params(path: Path, sections: dict) -> Path:
-    path.write_text("# written by scripts/run.sh for this run\n" + yaml.safe_dump(sections, sort_keys=False))
+    path.write_text("# written by scripts/run.sh for this run\n" + yaml.safe_dump(dict(sections), sort_keys=False))
     return path
 
 
 def preflight(args, files) -> dict:
     """Check every params file and the trajectory before any process starts; return each node's effective
     parameters. Raises ConfigError, WorkspaceError or ModelFileError with the reason."""
-    effective = check_files(files, nodes.parameter_tables(), args.namespace)
+    effective = load_config(files, args.namespace)
     trajectory = effective["trajectory"]
     signal = signal_from_values(trajectory)
     integrator = IntegratorParameters.from_values(trajectory)

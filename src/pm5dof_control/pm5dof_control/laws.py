@@ -183,3 +183,17 @@ def make_law(name: str, mechanism: Mechanism, kp: float, kv: float, friction: Fr
     if name not in _LAWS:
         raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
     return _LAWS[name](mechanism, kp, kv, friction)
+
+
+def laws_from_values(values: dict, mechanism: Mechanism | None = None) -> dict[str, ControlLaw]:
+    """Every law, built from the controller node's values: its model of the mechanism (``mechanism`` replaces
+    it), its gains and, when the scenario has friction and the node compensates it, its friction model. The
+    controller node and the plain loop both assemble their laws here."""
+    from pm5dof_plant.parameters import mechanism_from_values
+    from pm5dof_plant.scenario import Scenario
+
+    control, scenario = ControlSettings.from_values(values), Scenario.from_values(values)
+    model = mechanism or Mechanism(*mechanism_from_values(values))
+    friction = FrictionParameters.from_values(values)
+    compensated = friction if (scenario.friction and control.friction_compensation) else None
+    return {name: make_law(name, model, control.kp, control.kv, compensated) for name in CONTROLLERS}

@@ -13,11 +13,8 @@ from rclpy.parameter import Parameter
 
 from pm5dof_graph import handshake, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode
-from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import FrictionParameters, mechanism_from_values
-from pm5dof_plant.scenario import Scenario
 
-from .laws import CONTROLLERS, ControlSettings, LawSchedule, Sample, make_law
+from .laws import ControlSettings, LawSchedule, Sample, laws_from_values
 from .node_parameters import PARAMETERS
 
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
@@ -28,11 +25,8 @@ class ControllerNode(GraphNode):
     def __init__(self):
         super().__init__("controller", PARAMETERS)
         p = self.params
-        control, scenario = ControlSettings.from_values(p), Scenario.from_values(p)
-        friction = FrictionParameters.from_values(p)
-        self.mechanism = Mechanism(*mechanism_from_values(p))
-        compensated = friction if (scenario.friction and control.friction_compensation) else None
-        self.laws = {name: make_law(name, self.mechanism, control.kp, control.kv, compensated) for name in CONTROLLERS}
+        control = ControlSettings.from_values(p)
+        self.laws = laws_from_values(p)
         self.law = self.laws[control.controller]
         self.schedule = LawSchedule(control.switches, p["integrator.sample_period"])
         self.period_ns = int(round(p["integrator.sample_period"] * 1e9))

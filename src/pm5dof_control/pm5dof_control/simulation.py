@@ -13,17 +13,17 @@ from typing import Sequence
 
 import numpy as np
 
-from pm5dof_fk import make_estimator
-from pm5dof_fk.estimators import estimator_options, load_fk_settings
-from pm5dof_graph.params import load_values
-from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, load_mechanism, load_plant
-from pm5dof_plant.parameters import FRICTION, LIMITS, MECHANISM, FrictionParameters, mechanism_from_values
+from pm5dof_fk.estimators import estimator_from_values
+from pm5dof_graph.params import DURATION, load_config
+from pm5dof_plant import CuttingDisturbance, Mechanism, Plant
+from pm5dof_plant.assembly import SimulatedPlant
 from pm5dof_plant.plant import Guard, PlantStopped
-from pm5dof_plant.scenario import SCENARIO, Scenario, run_files
+from pm5dof_plant.scenario import run_files
 from pm5dof_trajectory import SinusoidalSignal
-from pm5dof_trajectory.signals import SIGNAL, signal_from_values
+from pm5dof_trajectory.signals import signal_from_values
 
-from .laws import ControlLaw, LawSchedule, Sample, load_control, make_law
+from .choices import RunChoices
+from .laws import ControlLaw, ControlSettings, LawSchedule, Sample, laws_from_values
 
 
 @dataclass
@@ -101,45 +101,33 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
     return SimulationResult(time=times, **arrays, rejected=guard.rejected)
 
 
-def simulate_scenario(scenario_name: str, controller: str | None = None, duration: float = 10.0,
+def simulate_scenario(scenario_name: str, controller: str | None = None, duration: float = DURATION.default,
                       omega: float | None = None, fk_method: str | None = None, seed: int | None = None,
                       substeps: int | None = None, mechanism: Mechanism | None = None,
                       params_files: Sequence[str | os.PathLike] = (),
                       switches: Sequence[tuple[float, str]] | None = None, recorder=None) -> SimulationResult:
     """A scenario of config/scenarios/ under one controller: the same params files a run of the graph reads
-    (``pm5dof_plant.scenario.run_files``, then ``params_files``), each node's part as that node sees it; the
-    arguments replace what the files say, as scripts/run.sh's options do.
+    (``pm5dof_plant.scenario.run_files``, then ``params_files``), then the arguments as scripts/run.sh's options
+    are (``choices.RunChoices``), all through the one loader (``pm5dof_graph.params.load_config``); each part is
+    assembled from its own node's values by the factory that node uses (``SimulatedPlant``, ``laws_from_values``,
+    ``estimator_from_values``, ``signal_from_values``).
 
-    The plant, the controller and the estimator each take the mechanism (and the controller its friction model)
-    as their own node sees them, so a params file for one node alone (``/**/controller``: a model mismatch) acts
-    on that part only, as in the graph. ``mechanism`` replaces all three."""
-    files = run_files(scenario_name, params_files)
-    scenario = Scenario.from_values(load_values(SCENARIO, files))
-    plant_mechanism = mechanism or Mechanism(*load_mechanism(files))
-    model = mechanism or Mechanism(*mechanism_from_values(load_values(MECHANISM + LIMITS, files, node="controller")))
-    fk_mechanism = mechanism or Mechanism(*mechanism_from_values(load_values(MECHANISM + LIMITS, files, node="fk")))
-    friction, disturbance_parameters, integrator = load_plant(files)
-    modelled_friction = FrictionParameters.from_values(load_values(FRICTION, files, node="controller"))
-    control = load_control(files)
-    fk = load_fk_settings(files)
-    signal = signal_from_values(load_values(SIGNAL, files, node="trajectory"))
-    if omega is not None:
-        signal = signal.with_omega(omega)
-    plant = Plant(plant_mechanism, integrator, friction if scenario.friction else None, scenario.initial_pose,
-                  substeps=substeps)
-    compensated = modelled_friction if (scenario.friction and control.friction_compensation) else None
-    law = make_law(controller or control.controller, model, control.kp, control.kv, compensated)
-    switches = control.switches if switches is None else tuple(switches)
-    switched = [(time, make_law(name, model, control.kp, control.kv, compensated)) for time, name in switches]
-    disturbance = None
-    if scenario.disturbance:
-        disturbance = CuttingDisturbance(disturbance_parameters.amplitude,
-                                         disturbance_parameters.seed if seed is None else seed)
+    So a params file for one node alone (``/**/controller``: a model mismatch) acts on that part only, as in the
+    graph. ``mechanism`` replaces all three parts' mechanism; ``substeps`` the plant's RK4 steps per sample."""
+    choices = RunChoices(controller=controller, fk=fk_method, seed=seed, omega=omega, duration=duration,
+                         switches=None if switches is None else tuple(f"{time!r}:{law}" for time, law in switches))
+    config = load_config([*run_files(scenario_name, params_files), choices.sections()])
+    machine = SimulatedPlant.from_values(config["plant"], mechanism, substeps)
+    laws = laws_from_values(config["controller"], mechanism)
+    control = ControlSettings.from_values(config["controller"])
+    law = laws[control.controller]
+    switched = [(time, laws[name]) for time, name in control.switches]
+    signal = signal_from_values(config["trajectory"])
+    disturbance = machine.disturbance if machine.scenario.disturbance else None
     estimator = None
     # the FK node estimates every sample whatever the law: a recorded loop does too, so its bag has the graph's
     # estimate messages (the laws that use none compute the same either way)
     if recorder is not None or law.needs_estimate or any(other.needs_estimate for _, other in switched):
-        settings = {**fk, "method": fk_method or fk["method"]}
-        estimator = make_estimator(settings["method"], fk_mechanism,
-                                   **estimator_options(settings, initial_guess=scenario.initial_pose))
-    return simulate(plant, signal, law, duration, disturbance, estimator, switched, integrator.force_limit, recorder)
+        estimator = estimator_from_values(config["fk"], mechanism)
+    return simulate(machine.plant, signal, law, config["plant"]["duration"], disturbance, estimator, switched,
+                    machine.integrator.force_limit, recorder)

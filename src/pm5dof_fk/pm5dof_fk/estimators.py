@@ -46,6 +46,18 @@ def load_fk_settings(files=None) -> dict:
     return load_values(FK, files, node="fk")
 
 
+def estimator_from_values(values: dict, mechanism: Mechanism | None = None) -> "Estimator":
+    """The estimator of the FK node's values (``method`` and its settings, the mechanism it inverts, which
+    ``mechanism`` replaces, the scenario's initial pose as Newton's first start): the FK node and the plain loop
+    both build theirs here."""
+    from pm5dof_plant.parameters import mechanism_from_values
+    from pm5dof_plant.scenario import Scenario
+
+    mechanism = mechanism or Mechanism(*mechanism_from_values(values))
+    options = estimator_options(values, initial_guess=Scenario.from_values(values).initial_pose)
+    return make_estimator(values["method"], mechanism, **options)
+
+
 def estimator_options(settings: dict, initial_guess=None) -> dict:
     """``make_estimator``'s options for the node's settings (each method takes its own)."""
     newton = {"tolerance": settings["tolerance"], "initial_guess": initial_guess}
@@ -249,7 +261,7 @@ def make_estimator(method: str, mechanism: Mechanism | None = None, **options) -
 
     Options: ``tolerance`` and ``initial_guess`` (newton, and the dnn's fallback), ``model_path`` and ``mirror``
     (dnn, hybrid), ``fallback`` (dnn: Newton answers the samples the network flags; default True)."""
-    mechanism = mechanism or Mechanism()
+    mechanism = mechanism or Mechanism.from_config()
     if method == "newton":
         options.pop("fallback", None)
         return NewtonEstimator(mechanism, **options)

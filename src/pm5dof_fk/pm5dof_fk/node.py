@@ -12,11 +12,8 @@ import time
 
 from pm5dof_graph import handshake, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
-from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import mechanism_from_values
-from pm5dof_plant.scenario import Scenario
 
-from .estimators import estimator_options, make_estimator
+from .estimators import estimator_from_values
 from .model_file import ModelFileError
 from .node_parameters import PARAMETERS
 
@@ -28,10 +25,8 @@ class FkNode(GraphNode):
     def __init__(self):
         super().__init__("fk", PARAMETERS)
         p = self.params
-        self.mechanism = Mechanism(*mechanism_from_values(p))
-        options = estimator_options(p, initial_guess=Scenario.from_values(p).initial_pose)
         try:
-            self.estimator = make_estimator(p["method"], self.mechanism, **options)
+            self.estimator = estimator_from_values(p)
         except ModelFileError as exc:
             raise ParameterError(f"fk: method '{p['method']}' needs a model: {exc}") from exc
         except ValueError as exc:  # a mechanism without the mirror symmetry

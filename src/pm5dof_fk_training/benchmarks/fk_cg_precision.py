@@ -23,7 +23,7 @@ def main():
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
     warnings.filterwarnings("ignore", category=UserWarning)
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     trainer = Trainer.from_model_file(args.model, mechanism, args.threads)[0]
     start_state, start_loss = copy.deepcopy(trainer.state()), trainer.loss()
     print(f"phase 3 from {args.model or 'the shipped model'} (training loss {start_loss:.4e}), "

@@ -40,7 +40,7 @@ def main():
     args = parser.parse_args()
     if args.fresh < 1000 or args.top < 1:
         parser.error("--fresh must be >= 1000 and --top >= 1")
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     network, _ = load_model(args.model, mechanism)
     fresh = make_dataset(mechanism, args.fresh, args.seed)
     errors = network(fresh.lengths) - fresh.poses

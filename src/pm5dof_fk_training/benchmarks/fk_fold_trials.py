@@ -82,7 +82,7 @@ def main():
         parser.error("oversample starts from the plain fit and needs 0 < --extra <= --candidates")
     if args.out and args.arm == "feature":
         parser.error("--out writes a model file of the paper's five inputs; the feature arm's network has six")
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     feature = fold_feature(mechanism) if args.arm == "feature" else None
 
     class FeatureTrainer(Trainer):

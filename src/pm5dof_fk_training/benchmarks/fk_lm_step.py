@@ -47,7 +47,7 @@ def main():
 
     from pm5dof_fk_training.linearisation import Linearisation, layer_shapes
 
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     trainer = Trainer.from_model_file(args.model, mechanism, args.threads)[0]
     theta = parameters_to_vector(trainer.net.parameters()).detach().clone()
     linear = Linearisation(theta, layer_shapes(trainer.net), trainer.x, trainer.y)

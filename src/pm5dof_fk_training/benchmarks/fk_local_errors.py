@@ -34,7 +34,7 @@ def main():
     args = parser.parse_args()
     if args.neighbours < 2 or args.fresh < args.top or args.top < 1:
         parser.error("--neighbours must be >= 2 and --fresh >= --top >= 1")
-    trainer, _, _ = Trainer.from_model_file(args.model, Mechanism(), args.threads)
+    trainer, _, _ = Trainer.from_model_file(args.model, Mechanism.from_config(), args.threads)
     torch = trainer.torch
     with torch.no_grad():
         errors = (trainer.net(trainer.x) - trainer.y).numpy()

@@ -26,7 +26,7 @@ def main():
     parser.add_argument("--repeat", type=int, default=20)
     parser.add_argument("--threads", type=int, default=2)
     args = parser.parse_args()
-    mechanism = Mechanism()
+    mechanism = Mechanism.from_config()
     trainer = Trainer(mechanism, threads=args.threads)
     trainer.initialise_from(load_model(None, mechanism)[0])
     net, x, y = trainer.net, trainer.x, trainer.y

@@ -575,7 +575,7 @@ def main(argv=None) -> int:
     if args.tail_threshold < 0 or args.tail_power <= 0:
         parser.error(f"--tail-threshold must be >= 0 (0: plain least squares) and --tail-power > 0, got "
                      f"{args.tail_threshold} and {args.tail_power}")
-    trainer = Trainer(Mechanism(), args.samples, args.seed, args.hidden, args.threads, args.margin)
+    trainer = Trainer(Mechanism.from_config(), args.samples, args.seed, args.hidden, args.threads, args.margin)
     checkpoint = args.out.with_suffix(".checkpoint")
     if args.resume:
         if not checkpoint.exists():

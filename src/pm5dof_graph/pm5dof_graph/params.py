@@ -15,9 +15,10 @@ The keys are the parameters' names as the nodes declare them (nested as ROS nest
 A parameter is a :class:`Param`: its name, type, range or allowed names, description and default (or none: then
 a file must give it). The same declaration gives the node its rclpy ``ParameterDescriptor`` (rclpy then enforces
 the type, the range and read-only) and checks a file before any node starts (``check_files``), so one rule says
-what a value may be. ``resolve(files, node)`` merges the files as ROS does (later files win; within a file a
-node's own section wins over ``/**``) into the values one node sees; the libraries load through it too
-(``load_values``), so a run's plant, controller, trajectory and pre-flight check read the same values.
+what a value may be. ``load_config(files)`` is the one loader: it merges the files as ROS does (later files win;
+within a file a node's own section wins over ``/**``), checks every key and returns every node's values; the
+launcher, the plain loop, the studies and the libraries (``load_values``) all read through it, so a run's
+plant, controller, trajectory and pre-flight check read the same values.
 """
 from __future__ import annotations
 
@@ -248,11 +249,25 @@ def default_files() -> list[Path]:
     return [config_path(name) for name in DEFAULT_FILES]
 
 
-def read_params_file(path: str | os.PathLike) -> dict[str, dict[str, Any]]:
+class Sections(dict):
+    """Params-file sections held in memory (``{"/**/plant": {"ros__parameters": {...}}}``), named ``name`` in
+    messages: a run's own options (``choices_sections``) go through the loader as a file does."""
+
+    def __init__(self, sections: Mapping, name: str = "the run's options"):
+        super().__init__(sections)
+        self.name = name
+
+    def __str__(self) -> str:
+        return self.name
+
+
+def read_params_file(path: str | os.PathLike | Sections) -> dict[str, dict[str, Any]]:
     """A params file as ``{section: {dotted name: value}}`` (section ``/**``, ``/**/plant`` or ``/ns/plant``).
 
     Parsed once while the file is unchanged (a run's check, its pre-flight and the libraries' loaders read the
-    same files many times); each call gets dictionaries of its own."""
+    same files many times); each call gets dictionaries of its own. ``Sections`` are read as a file's text."""
+    if isinstance(path, Sections):
+        return _sections(dict(path), str(path))
     path = Path(path)
     try:
         stat = path.stat()
@@ -276,6 +291,10 @@ def _parsed(name: str, _mtime_ns: int, _size: int) -> dict[str, dict[str, Any]]:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         raise ConfigError(f"{path}: not valid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
+    return _sections(document, str(path))
+
+
+def _sections(document, path: str) -> dict[str, dict[str, Any]]:
     if not isinstance(document, dict) or not document:
         raise ConfigError(f"{path}: expected a ROS 2 params file: '/**:' or '<node>:' entries holding "
                           "'ros__parameters:'")
@@ -328,17 +347,29 @@ def _view(merged: dict, node: str, namespace: str) -> dict[str, tuple[Any, str]]
     return values
 
 
-def resolve(files: Iterable[str | os.PathLike], node: str, namespace: str = "/pm5dof") -> dict[str, Any]:
-    """The values ``node`` sees from ``files``, as rclpy hands them to it (``merge``). Not checked."""
-    return {name: value for name, (value, _) in _view(merge(files), node, namespace).items()}
+def load_config(files: Sequence[str | os.PathLike | Sections], namespace: str = "/pm5dof",
+                tables: Mapping[str, Sequence[Param]] | None = None,
+                require: Mapping[str, Iterable[str]] | None = None) -> dict[str, dict[str, Any]]:
+    """The one loader of the configuration: every node's checked values from ``files`` (params files, or
+    ``Sections``), as rclpy hands them to each node (later files win; a node's own section over ``/**``).
+
+    Every key of every file is checked against the parameters the graph's nodes declare (``tables``: node ->
+    Params; by default the node table's, ``pm5dof_graph.nodes.parameter_tables``): an unknown key, a value of
+    the wrong type or out of range, a section that matches no node raises ConfigError naming the file, the node
+    and the key. A required parameter (no default) that no file gives is an error too; with ``require`` (node
+    -> names) only those names must be there, and the others without a value are left out (a library that
+    needs the mechanism alone reads ``config/mechanism.yaml`` without a scenario)."""
+    if tables is None:
+        from .nodes import parameter_tables
+
+        tables = parameter_tables()
+    return check_files(files, tables, namespace, require)
 
 
-def check_files(files: Sequence[str | os.PathLike], tables: Mapping[str, Sequence[Param]],
-                namespace: str = "/pm5dof") -> dict[str, dict[str, Any]]:
-    """Check every key of every file against the parameters the nodes declare (``tables``: node -> Params) and
-    return each node's effective values (its Params' defaults overridden by the files, as ``resolve`` merges
-    them). An unknown key, a value of the wrong type or out of range, a section that matches no node, or a
-    required parameter that no file gives raises ConfigError naming the file, the node and the key."""
+def check_files(files: Sequence[str | os.PathLike | Sections], tables: Mapping[str, Sequence[Param]],
+                namespace: str = "/pm5dof", require: Mapping[str, Iterable[str]] | None = None
+                ) -> dict[str, dict[str, Any]]:
+    """``load_config`` against the given ``tables`` (see there)."""
     by_node = {node: {param.name: param for param in params} for node, params in tables.items()}
     anywhere = {name for params in by_node.values() for name in params}
     for path in files:
@@ -364,6 +395,8 @@ def check_files(files: Sequence[str | os.PathLike], tables: Mapping[str, Sequenc
             if name in view:
                 value, path = view[name]
                 values[name] = param.check(value, f"{path}: node '{node}'")
+            elif param.default is REQUIRED and require is not None and name not in set(require.get(node, ())):
+                continue
             elif param.default is REQUIRED:
                 raise ConfigError(f"node '{node}': no params file gives '{name}'"
                                   + (f" ({param.description})" if param.description else "")
@@ -374,29 +407,14 @@ def check_files(files: Sequence[str | os.PathLike], tables: Mapping[str, Sequenc
     return effective
 
 
-def load_values(params: Sequence[Param], files: Sequence[str | os.PathLike] | None = None, node: str = "plant",
-                namespace: str = "/pm5dof") -> dict[str, Any]:
-    """The checked values of ``params`` as ``node`` sees them in ``files`` (default: ``default_files()``): the
-    libraries' loader, the same merge (``resolve``) and the same checks (``Param.check``) the nodes' values go
-    through. A key under one of the params' prefixes (``mechanism.``) that none of them names is refused: a typo
-    must not pass silently."""
+def load_values(params: Sequence[Param], files: Sequence[str | os.PathLike | Sections] | None = None,
+                node: str = "plant", namespace: str = "/pm5dof") -> dict[str, Any]:
+    """The values of ``params`` as ``node`` sees them in ``files`` (default: ``default_files()``), through the one
+    loader (``load_config``: every key of every file checked against every node's declarations); only
+    ``params`` need a value. The libraries' loaders (``load_mechanism``, ``load_control``, ...) are this."""
     files = list(files) if files is not None else default_files()
-    where = ", ".join(map(str, files))
-    view = _view(merge(files), node, namespace)
-    names = {param.name for param in params}
-    prefixes = {param.name.rsplit(".", 1)[0] + "." for param in params if "." in param.name}
-    for name, (_, path) in view.items():
-        if name not in names and any(name.startswith(prefix) for prefix in prefixes):
-            hint = did_you_mean(name, names)
-            raise ConfigError(f"{path}: unknown parameter '{name}'{hint}")
-    result = {}
-    for param in params:
-        if param.name in view:
-            value, path = view[param.name]
-            result[param.name] = param.check(value, path)
-        elif param.default is not REQUIRED:
-            result[param.name] = param.default
-        else:
-            meaning = f" ({param.description})" if param.description else ""
-            raise ConfigError(f"{where}: missing '{param.name}'{meaning}")
-    return result
+    values = load_config(files, namespace, require={node: [param.name for param in params]})[node]
+    undeclared = [param.name for param in params if param.name not in values]
+    if undeclared:
+        raise ValueError(f"node '{node}' does not declare {', '.join(undeclared)}")  # a caller's bug
+    return {param.name: values[param.name] for param in params}

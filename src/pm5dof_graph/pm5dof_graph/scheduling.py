@@ -7,7 +7,11 @@ from __future__ import annotations
 
 import os
 
+from .params import Param
+
 REALTIME_PRIORITY = 50  # SCHED_FIFO priority of the realtime loop's processes (ros2_control's update thread: 50)
+RT_PRIORITY = Param("rt_priority", kind=int, default=REALTIME_PRIORITY, minimum=0, maximum=99,
+                    description="SCHED_FIFO priority of the realtime loop's processes (0: normal scheduling)")
 RT_PRIORITY_VARIABLE = "PM5DOF_RT_PRIORITY"  # set by the supervisor for the realtime loop's processes
 
 

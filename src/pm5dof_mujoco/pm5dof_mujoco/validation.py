@@ -157,7 +157,7 @@ def compare_holding(mechanism: Mechanism, settings: EngineSettings) -> dict:
 
 def validate(mechanism: Mechanism | None = None, short: bool = False, settings: EngineSettings | None = None):
     """Everything the report shows: {"holding": ..., "runs": {name: metrics}}, and the traces for the plots."""
-    mechanism = mechanism or Mechanism()
+    mechanism = mechanism or Mechanism.from_config()
     settings = settings or EngineSettings()
     report = {"settings": settings.__dict__ | {"solref": list(settings.solref), "solimp": list(settings.solimp)},
               "holding": compare_holding(mechanism, settings), "runs": {}}

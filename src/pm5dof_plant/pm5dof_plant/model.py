@@ -1,12 +1,11 @@
 """The SPR-4SPU mechanism: kinematics and Lagrangian dynamics (paper eqs. 1-31, docs/model.md).
 
-``Mechanism()`` reads Table 1 from ``config/mechanism.yaml``; ``Mechanism.from_yaml(path)`` another
-file. Arrays are numpy, shape (5,) or (5, 5), SI units, ``q = [x, y, z, alpha, beta]``.
+``Mechanism(parameters, limits)`` is built from explicit parameters; ``Mechanism.from_config()`` reads them
+from the params files of ``config/`` (``mechanism.yaml``), ``Mechanism.from_config(files)`` from others.
+Arrays are numpy, shape (5,) or (5, 5), SI units, ``q = [x, y, z, alpha, beta]``.
 The expressions are in :mod:`pm5dof_plant.symbolic`; they run as compiled C (:mod:`.compiled`).
 """
 from __future__ import annotations
-
-import os
 
 import casadi as ca
 import numpy as np
@@ -37,20 +36,19 @@ def _vector(value, name: str) -> np.ndarray:
 class Mechanism:
     """Kinematics, dynamics and range checks of the mechanism with one parameter set."""
 
-    def __init__(self, parameters: MechanismParameters | None = None, limits: Limits | None = None):
-        if parameters is None or limits is None:
-            default_parameters, default_limits = load_mechanism()
-            parameters = parameters or default_parameters
-            limits = limits or default_limits
+    def __init__(self, parameters: MechanismParameters, limits: Limits):
+        """The mechanism of ``parameters`` (Table 1) and ``limits`` (the accepted region); ``from_config`` reads
+        them from params files."""
         self.parameters = parameters
         self.limits = limits
         self._p = parameters.vector()
         self._f = compiled.functions()
 
     @classmethod
-    def from_yaml(cls, path: str | os.PathLike) -> "Mechanism":
-        parameters, limits = load_mechanism(path)
-        return cls(parameters, limits)
+    def from_config(cls, files=None) -> "Mechanism":
+        """The mechanism as params files give it (default: config/'s, ``mechanism.yaml``), read through the one
+        loader (``pm5dof_graph.params.load_config``)."""
+        return cls(*load_mechanism(files))
 
     # ----------------------------------------------------------------- kinematics (eqs. 1-14)
     def _kinematics(self, q):

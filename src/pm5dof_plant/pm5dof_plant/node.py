@@ -21,12 +21,8 @@ from pm5dof_graph import handshake, lines, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode
 from pm5dof_graph.scheduling import scheduling_text
 
-from .disturbance import CuttingDisturbance
-from .model import Mechanism
+from .assembly import SimulatedPlant
 from .node_parameters import PARAMETERS
-from .parameters import DisturbanceParameters, FrictionParameters, IntegratorParameters, mechanism_from_values
-from .plant import Guard, Plant
-from .scenario import Scenario
 
 TYPES = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
@@ -36,16 +32,10 @@ class PlantNode(GraphNode):
     def __init__(self):
         super().__init__("plant", PARAMETERS)
         p = self.params
-        parameters, limits = mechanism_from_values(p)
-        friction, disturbance = FrictionParameters.from_values(p), DisturbanceParameters.from_values(p)
-        integrator = IntegratorParameters.from_values(p)
-        self.scenario = Scenario.from_values(p)
-        self.mechanism = Mechanism(parameters, limits)
-        self.plant = Plant(self.mechanism, integrator, friction if self.scenario.friction else None,
-                           self.scenario.initial_pose)
-        self.disturbance = CuttingDisturbance(disturbance.amplitude if self.scenario.disturbance else np.zeros(5),
-                                              disturbance.seed)
-        self.guard = Guard(self.plant, integrator.force_limit)  # the refused commands and the end stops
+        machine = SimulatedPlant.from_values(p)
+        integrator = machine.integrator
+        self.scenario, self.mechanism, self.plant = machine.scenario, machine.mechanism, machine.plant
+        self.disturbance, self.guard = machine.disturbance, machine.guard  # the guard: refused commands, end stops
         self.mode = p["mode"]
         self.samples = int(round(p["duration"] / integrator.sample_period))
         self.period_ns = int(round(integrator.sample_period * 1e9))

@@ -44,10 +44,12 @@ from typing import Any
 
 import yaml
 
-from pm5dof_graph.params import ConfigError, Param, did_you_mean, resolve
+from pm5dof_graph.params import DURATION, ConfigError, Param, did_you_mean, load_config
+from pm5dof_plant.scenario import DEFAULT_SCENARIO
 
 AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "fk")
 STUDY_KEYS = {"name", "description", "duration", "settle", "layout"}
+STUDY_DURATION = 5.0  # s a point runs unless the spec says (shorter than a run's default: a study has many)
 TOP_KEYS = {"study", "defaults", "grid", "points", "mismatches"}
 LAYOUTS = ("plain", "graph")
 MISMATCH_NODES = ("plant", "controller", "fk")
@@ -63,7 +65,7 @@ class Point:
     """One run of a study: the choices that differ from the configuration's defaults (None: config/'s)."""
 
     controller: str | None = None
-    case: str = "case2"
+    case: str = DEFAULT_SCENARIO
     omega: float | None = None
     seed: int | None = None
     kp: float | None = None
@@ -262,7 +264,7 @@ def mismatch_sections(changes: dict[str, dict[str, Any]], files, where: str) -> 
     sections = {}
     for node, node_changes in changes.items():
         declared = {param.name: param for param in tables[node]}
-        seen = resolve(files, node)
+        seen = load_config(files)[node]  # checked, with the defaults
         values = {}
         for parameter, change in node_changes.items():
             key = f"{where}.{node}.{parameter}"
@@ -328,9 +330,8 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
     if not isinstance(settings, dict):
         raise SpecError("study: expected a mapping")
     _unknown(settings, STUDY_KEYS, "study.")
-    duration = _number(settings.get("duration", 5.0), "study.duration")
-    if not 0 < duration <= 3600:
-        raise SpecError(f"study.duration: must be in (0, 3600] s, got {duration:g}")
+    duration = _checked(DURATION, _number(settings.get("duration", STUDY_DURATION), "study.duration"),
+                        "study.duration")
     settle = _number(settings.get("settle", min(1.0, duration / 2)), "study.settle")
     if not 0 <= settle < duration:
         raise SpecError(f"study.settle: must be in [0, duration) = [0, {duration:g}) s, got {settle:g}")
@@ -395,20 +396,12 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
 def point_sections(study: Study, point: Point, files) -> dict:
     """The params-file sections of a point's choices: what scripts/run.sh's options would write, and the
     mismatch's nodes."""
-    choices: dict[str, dict] = {"/**/controller": {}, "/**/plant": {}, "/**/trajectory": {}, "/**/fk": {}}
-    if point.controller is not None:
-        choices["/**/controller"]["controller"] = point.controller
-    if point.kp is not None:
-        choices["/**/controller"]["kp"] = point.kp
-    if point.kv is not None:
-        choices["/**/controller"]["kv"] = point.kv
-    if point.seed is not None:
-        choices["/**/plant"]["disturbance"] = {"seed": point.seed}
-    if point.omega is not None:
-        choices["/**/trajectory"]["signal"] = {"omega": point.omega}
-    if point.fk is not None:
-        choices["/**/fk"]["method"] = point.fk
-    sections = {section: {"ros__parameters": values} for section, values in choices.items() if values}
+    from pm5dof_control.choices import RunChoices
+
+    choices = RunChoices(controller=point.controller, kp=point.kp, kv=point.kv, seed=point.seed, omega=point.omega,
+                         fk=point.fk)
+    sections = {section: {"ros__parameters": dict(body["ros__parameters"])}
+                for section, body in choices.sections().items()}
     mismatch = mismatch_sections(study.mismatches[point.mismatch], files, f"mismatches.{point.mismatch}")
     for section, values in mismatch.items():
         merged = sections.setdefault(section, {"ros__parameters": {}})["ros__parameters"]

@@ -66,7 +66,7 @@ def load_signal(name: str, omega: float | None = None, files: Sequence[str | os.
     """The signal of ``config/signals/<name>.yaml`` (then ``files``, later wins); ``omega`` replaces its own."""
     from pm5dof_plant.scenario import signal_file
 
-    signal = signal_from_values(load_values(SIGNAL, [signal_file(name), *files]))
+    signal = signal_from_values(load_values(SIGNAL, [signal_file(name), *files], node="trajectory"))
     return signal.with_omega(omega) if omega is not None else signal
 
 

@@ -1,0 +1,42 @@
+"""The simulated machine of a run, assembled in one place from its node's values (``pm5dof_graph.params``):
+the plant node and the plain loop (``pm5dof_control.simulation``) both build it here, so they simulate the same
+machine from the same parameters."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .disturbance import CuttingDisturbance
+from .model import Mechanism
+from .parameters import DisturbanceParameters, FrictionParameters, IntegratorParameters, mechanism_from_values
+from .plant import Guard, Plant
+from .scenario import Scenario
+
+
+@dataclass
+class SimulatedPlant:
+    """The plant (state, integrator), its cutting disturbance (eq. 35; amplitude zero when the scenario has none),
+    the guard of its commands and end stops, and what they were made from."""
+
+    mechanism: Mechanism
+    integrator: IntegratorParameters
+    scenario: Scenario
+    plant: Plant
+    disturbance: CuttingDisturbance
+    guard: Guard
+
+    @classmethod
+    def from_values(cls, values: dict, mechanism: Mechanism | None = None,
+                    substeps: int | None = None) -> "SimulatedPlant":
+        """From the plant node's values; ``mechanism`` replaces the one they describe, ``substeps`` the RK4
+        steps per sample (a benchmark's)."""
+        mechanism = mechanism or Mechanism(*mechanism_from_values(values))
+        friction, disturbance = FrictionParameters.from_values(values), DisturbanceParameters.from_values(values)
+        integrator = IntegratorParameters.from_values(values)
+        scenario = Scenario.from_values(values)
+        plant = Plant(mechanism, integrator, friction if scenario.friction else None, scenario.initial_pose,
+                      substeps=substeps)
+        generator = CuttingDisturbance(disturbance.amplitude if scenario.disturbance else np.zeros(5),
+                                       disturbance.seed)
+        return cls(mechanism, integrator, scenario, plant, generator, Guard(plant, integrator.force_limit))
