@@ -347,6 +347,18 @@ def _view(merged: dict, node: str, namespace: str) -> dict[str, tuple[Any, str]]
     return values
 
 
+def value_of(files: Sequence[str | os.PathLike | Sections], param: Param, node: str,
+             namespace: str = "/pm5dof"):
+    """One parameter's value as ``node`` sees it in ``files``, checked by its own rule, or its default (None if it
+    has none): for a value needed before the list of files is complete (the scenario's signal names the last
+    file); the complete list goes through ``load_config``."""
+    view = _view(merge(files), node, namespace)
+    if param.name not in view:
+        return None if param.default is REQUIRED else param.default
+    value, path = view[param.name]
+    return param.check(value, f"{path}: node '{node}'")
+
+
 def load_config(files: Sequence[str | os.PathLike | Sections], namespace: str = "/pm5dof",
                 tables: Mapping[str, Sequence[Param]] | None = None,
                 require: Mapping[str, Iterable[str]] | None = None) -> dict[str, dict[str, Any]]:

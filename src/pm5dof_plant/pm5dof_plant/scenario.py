@@ -22,8 +22,8 @@ from pm5dof_graph.params import (
     config_dir,
     default_files,
     group,
-    load_config,
     load_values,
+    value_of,
 )
 
 DEFAULT_SCENARIO = "case2"  # section 5.3 with friction and the cutting disturbance: a run's and a study's default
@@ -74,7 +74,7 @@ def run_files(name: str, extra: Sequence[str | os.PathLike] = ()) -> list[Path]:
     """The params files of a run of scenario ``name``, in the order they apply (see the module's docstring). The
     signal is the one the scenario names after ``extra`` is applied (a user's file may name another)."""
     first = [*default_files(), scenario_file(name)]
-    signal = load_config([*first, *extra], require={"plant": ["scenario.signal"]})["plant"].get("scenario.signal")
+    signal = value_of([*first, *extra], next(p for p in SCENARIO if p.name == "scenario.signal"), "plant")
     if not isinstance(signal, str):
         raise ConfigError(f"{scenario_file(name)}: scenario.signal must name a signal of config/signals/")
     return [*first, signal_file(signal), *map(Path, extra)]
