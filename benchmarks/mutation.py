@@ -41,6 +41,7 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
     "validation": ("src/pm5dof_trajectory/pm5dof_trajectory/validation.py", "tests/control/test_control.py"),
     "plant": ("src/pm5dof_plant/pm5dof_plant/plant.py", "tests/plant/test_plant.py tests/control/test_control.py"),
     "laws": ("src/pm5dof_control/pm5dof_control/laws.py", "tests/control/test_control.py"),
+    "paper_laws": ("src/pm5dof_control/pm5dof_control/paper_laws.py", "tests/control/test_control.py"),
     "metrics": ("src/pm5dof_bag/pm5dof_bag/metrics.py", "tests/bag/test_analysis.py"),
     "model": ("src/pm5dof_plant/pm5dof_plant/model.py",
               "tests/plant/test_model.py tests/plant/test_plant.py tests/control/test_control.py"),

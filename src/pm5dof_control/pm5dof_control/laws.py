@@ -1,13 +1,15 @@
-"""The three control laws of the paper (eqs. 32-34), as plain functions of one sample.
+"""The control laws: what a law sees (``Sample``), what it is (``ControlLaw``), which laws there are (``LAWS``),
+the controller's parameters and switch schedules. The paper's three laws (eqs. 32-34) are in ``paper_laws``.
 
-All run at the plant's sample rate with the force held over the sample. ``Ff`` is the friction model of
-docs/model.md evaluated at the measured leg velocities (when friction compensation is on).
+All run at the plant's sample rate with the force held over the sample.
 """
 from __future__ import annotations
 
+import importlib
 import math
 import os
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Sequence
 
 import numpy as np
@@ -17,7 +19,14 @@ from pm5dof_plant.friction import limb_friction
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import FrictionParameters
 
-CONTROLLERS = ("pd", "feedforward", "computed_torque")
+# The laws the controller knows: a row each, its name and its class as module:Class (the paper's three in
+# paper_laws.py). A new law is a row here and the file of its class.
+LAWS = {
+    "pd": "pm5dof_control.paper_laws:JointPD",                         # eq. 32
+    "feedforward": "pm5dof_control.paper_laws:DynamicFeedforward",     # eq. 34
+    "computed_torque": "pm5dof_control.paper_laws:ComputedTorque",     # eq. 33
+}
+CONTROLLERS = tuple(LAWS)
 
 
 def parse_switches(text: str) -> tuple[tuple[float, str], ...]:
@@ -140,49 +149,20 @@ class ControlLaw:
         raise NotImplementedError
 
 
-class JointPD(ControlLaw):
-    """Eq. 32: F = Kp (L_d - L) + Kv (Ldot_d - Ldot), L_d and Ldot_d by inverse kinematics of q_d."""
-
-    name = "pd"
-
-    def compute(self, sample: Sample) -> np.ndarray:
-        desired_lengths, desired_rates = self.mechanism.leg_state(sample.q_d, sample.qd_d)
-        return self.kp * (desired_lengths - sample.lengths) + self.kv * (desired_rates - sample.length_rates)
-
-
-class DynamicFeedforward(ControlLaw):
-    """Eq. 34: F = W~^-T (M~ qdd_d + C~ qd_d + G~) + Kp (L_d - L) + Kv (Ldot_d - Ldot) + Ff, model at q_d."""
-
-    name = "feedforward"
-
-    def compute(self, sample: Sample) -> np.ndarray:
-        desired_lengths, desired_rates = self.mechanism.leg_state(sample.q_d, sample.qd_d)
-        feedforward = self.mechanism.inverse_dynamics(sample.q_d, sample.qd_d, sample.qdd_d)
-        return (feedforward + self.kp * (desired_lengths - sample.lengths)
-                + self.kv * (desired_rates - sample.length_rates) + self.friction_compensation(sample.length_rates))
-
-
-class ComputedTorque(ControlLaw):
-    """Eq. 33: F = W^-T (M^ (qdd_d + Kp e + Kv edot) + C^ qd^ + G^) + Ff, e = q_d - q^, model at the estimate."""
-
-    name = "computed_torque"
-    needs_estimate = True
-
-    def compute(self, sample: Sample) -> np.ndarray:
-        if sample.q_hat is None or sample.qd_hat is None:
-            raise ValueError("computed torque needs the forward-kinematics estimate (q_hat, qd_hat)")
-        acceleration = sample.qdd_d + self.kp * (sample.q_d - sample.q_hat) + self.kv * (sample.qd_d - sample.qd_hat)
-        return (self.mechanism.inverse_dynamics(sample.q_hat, sample.qd_hat, acceleration)
-                + self.friction_compensation(sample.length_rates))
-
-
-_LAWS = {law.name: law for law in (JointPD, DynamicFeedforward, ComputedTorque)}
+@lru_cache(maxsize=None)
+def law_class(name: str) -> type[ControlLaw]:
+    """The class of the law named ``name`` in ``LAWS`` (imported when first asked for)."""
+    if name not in LAWS:
+        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    module, _, attribute = LAWS[name].partition(":")
+    law = getattr(importlib.import_module(module), attribute)
+    if law.name != name:
+        raise ValueError(f"LAWS names {LAWS[name]} {name!r}, but its class says {law.name!r}")
+    return law
 
 
 def make_law(name: str, mechanism: Mechanism, kp: float, kv: float, friction: FrictionParameters | None) -> ControlLaw:
-    if name not in _LAWS:
-        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
-    return _LAWS[name](mechanism, kp, kv, friction)
+    return law_class(name)(mechanism, kp, kv, friction)
 
 
 def laws_from_values(values: dict, mechanism: Mechanism | None = None) -> dict[str, ControlLaw]:
