@@ -14,20 +14,24 @@ log() { printf '[setup] %s\n' "$*" >&2; }
 QUIET="${PM5DOF_SETUP_QUIET:-0}"
 info() { [[ "$QUIET" == 1 ]] || log "$@"; }
 
-# ---- 1. Python 3.11 (the ROS 2 Jazzy wheels are built for CPython 3.11)
+# ---- 1. Python 3.11 (the ROS 2 Jazzy wheels are built for CPython 3.11); looked for only when the venv is made
+VENV="$ROOT/.venv"
+REQ_HASH="$(cat requirements.txt constraints.txt | sha256sum | cut -c1-16)"
+VENV_READY=0
+[[ $FORCE == 0 && -x "$VENV/bin/python" && "$(cat "$VENV/.pm5dof-requirements" 2>/dev/null)" == "$REQ_HASH" ]] && VENV_READY=1
 PYTHON="${PM5DOF_PYTHON:-}"
-if [[ -z "$PYTHON" ]]; then
+if [[ -z "$PYTHON" && $VENV_READY == 0 ]]; then
   for candidate in python3.11 python3; do
     if command -v "$candidate" >/dev/null 2>&1 && \
        "$candidate" -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else 1)' 2>/dev/null; then
       PYTHON="$(command -v "$candidate")"; break
     fi
   done
-fi
-if [[ -z "$PYTHON" ]]; then
-  log "error: CPython 3.11 is needed (the ROS 2 Jazzy wheels are cp311); found: $(python3 --version 2>&1 || echo none)."
-  log "Install python3.11 (e.g. apt-get install python3.11 python3.11-venv) or set PM5DOF_PYTHON to one."
-  exit 1
+  if [[ -z "$PYTHON" ]]; then
+    log "error: CPython 3.11 is needed (the ROS 2 Jazzy wheels are cp311); found: $(python3 --version 2>&1 || echo none)."
+    log "Install python3.11 (e.g. apt-get install python3.11 python3.11-venv) or set PM5DOF_PYTHON to one."
+    exit 1
+  fi
 fi
 for tool in cmake make; do
   command -v "$tool" >/dev/null 2>&1 || { log "error: '$tool' is needed to build pm5dof_msgs (apt-get install cmake build-essential)"; exit 1; }
@@ -36,20 +40,20 @@ command -v cc >/dev/null 2>&1 || command -v gcc >/dev/null 2>&1 || \
   { log "error: a C compiler is needed (apt-get install build-essential)"; exit 1; }
 
 # ---- 2. the virtual environment with the pinned packages
-VENV="$ROOT/.venv"
-REQ_HASH="$(cat requirements.txt constraints.txt | sha256sum | cut -c1-16)"
-if [[ $FORCE == 1 || ! -x "$VENV/bin/python" || "$(cat "$VENV/.pm5dof-requirements" 2>/dev/null)" != "$REQ_HASH" ]]; then
+if [[ $VENV_READY == 0 ]]; then
   if [[ ! -x "$VENV/bin/python" ]]; then
     log "creating $VENV with $PYTHON"
     "$PYTHON" -m venv "$VENV"
   fi
   log "installing the pinned packages (requirements.txt, constraints.txt); the first time fills .venv/ with about 6 GB"
-  # pip's own lines, each new package counted against the pinned set ("[setup] pip 12/208: numpy==2.2.6"),
-  # the download sizes shown; pip's output in full goes to .venv/pip.log
+  # pip's own lines, each package it collects counted ("[setup] pip 12: numpy==2.2.6"; constraints.txt pins
+  # TOTAL, and pip may collect a few more, as build dependencies), the download sizes shown; pip's output in full
+  # goes to .venv/pip.log
   TOTAL="$(grep -c '==' constraints.txt)"
+  log "pip: $TOTAL packages pinned in constraints.txt (pip counts each one it collects, build needs included)"
   "$VENV/bin/python" -m pip install --disable-pip-version-check --progress-bar off \
-      -r requirements.txt -c constraints.txt 2>&1 | tee "$VENV/pip.log" | awk -v total="$TOTAL" '
-    /^Collecting / { n++; printf "[setup] pip %d/%d: %s\n", n, total, $2; fflush(); next }
+      -r requirements.txt -c constraints.txt 2>&1 | tee "$VENV/pip.log" | awk '
+    /^Collecting / { n++; printf "[setup] pip %d: %s\n", n, $2; fflush(); next }
     /^ *Downloading / { printf "[setup]     downloading %s %s%s\n", $2, $3, $4; fflush(); next }
     /^Installing collected packages/ { print "[setup] pip: unpacking into .venv/ (a few minutes for torch)"; fflush(); next }
     /^Successfully installed/ { print "[setup] pip: installed"; fflush(); next }
@@ -91,14 +95,29 @@ set +u  # the colcon setup scripts read unset variables
 # shellcheck disable=SC1091
 source install/setup.bash
 set -u
-# and the shipped FK network's (both ways of evaluating it, for config/'s mechanism): built here, not in a test
-BUILD='import sys; from pm5dof_plant.compiled import main; code = main([])
+# and the shipped FK network's (both ways of evaluating it, for config/'s mechanism): built here, not in a test.
+# Skipped when neither src/ nor the packages changed and the libraries it built last are still in the cache.
+LIBRARIES_STAMP=install/.pm5dof-libraries
+built="$(head -1 "$LIBRARIES_STAMP" 2>/dev/null || true)"
+missing=0
+while read -r library; do [[ -f "$library" ]] || missing=1; done < <(tail -n +2 "$LIBRARIES_STAMP" 2>/dev/null || true)
+if [[ $FORCE == 1 || "$built" != "$SRC_HASH" || $missing == 1 || ! -s "$LIBRARIES_STAMP" ]]; then
+  BUILD='import sys
+from pm5dof_plant import codegen
+from pm5dof_plant.compiled import main
+code = main([])
 from pm5dof_fk import make_estimator
 for mirror in (True, False): make_estimator("dnn", mirror=mirror)
-print("pm5dof FK network library: built"); sys.exit(code)'
-if [[ "$QUIET" == 1 ]]; then
-  python -c "$BUILD" >/dev/null
+print("pm5dof FK network library: built")
+libraries = sorted(str(path) for path in codegen.cache_dir().glob("pm5dof_*.so"))
+open(sys.argv[1], "w").write(sys.argv[2] + "\n" + "".join(f"{path}\n" for path in libraries))
+sys.exit(code)'
+  if [[ "$QUIET" == 1 ]]; then
+    python -c "$BUILD" "$LIBRARIES_STAMP" "$SRC_HASH" >/dev/null
+  else
+    python -c "$BUILD" "$LIBRARIES_STAMP" "$SRC_HASH" >&2
+  fi
 else
-  python -c "$BUILD" >&2
+  info "compiled model and network up to date"
 fi
 info "ready: source .venv/bin/activate && source install/setup.bash"

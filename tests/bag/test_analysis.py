@@ -83,12 +83,15 @@ def test_cli_json_round_trips_and_plots_are_written(bag, tmp_path, capsys):
                          "--csv", str(tmp_path / "csv"), "--plots", str(tmp_path / "plots")])
     assert code == 0
     printed = capsys.readouterr().out
-    assert "| position RMS (m) |" in printed and "pd/test" in printed
+    assert "| position RMS (m) |" in printed and "| law(s) | pd | pd |" in printed and "| scenario | test | test |" \
+        in printed
     stored = json.loads((tmp_path / "m.json").read_text())
     expected = json.loads(json.dumps(summary(read_run(bag))))
     assert {k: v for k, v in stored["runs"][0].items() if k != "label"} == expected
-    rows = (tmp_path / "csv" / "pd_test.csv").read_text().splitlines()
-    assert len(rows) == N + 1 and rows[0].startswith("sample,t,")
+    assert [run["label"] for run in stored["runs"]] == ["known0 #1", "known0 #2"]  # the same run given twice
+    for name in ("known0_1.csv", "known0_2.csv"):
+        rows = (tmp_path / "csv" / name).read_text().splitlines()
+        assert len(rows) == N + 1 and rows[0].startswith("sample,t,")
     for name in ("tracking", "tracking_error", "forces", "disturbance", "fk_error", "loop_timing"):
         png = (tmp_path / "plots" / f"{name}.png").read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
@@ -189,7 +192,7 @@ def test_the_csv_time_column_is_the_samples_stamp(tmp_path):
     """The time series' t is each sample's stamp, whatever the sample period (it was k * 1 ms)."""
     bag = make_bag(tmp_path / "bag", period=2_000_000)  # 2 ms samples
     assert analyze.main([str(bag), "--csv", str(tmp_path / "csv")]) == 0
-    rows = (tmp_path / "csv" / "pd_test.csv").read_text().splitlines()
+    rows = (tmp_path / "csv" / f"{tmp_path.name}.csv").read_text().splitlines()  # the run's folder names it
     header, row = rows[0].split(","), rows[11].split(",")
     assert header[:2] == ["sample", "t"] and row[0] == "10" and float(row[1]) == pytest.approx(0.020, abs=1e-15)
 
@@ -249,3 +252,38 @@ def test_the_summary_text_and_the_metrics_edges():
     del result["diagnostics"]
     result["estimate_sources"] = {"newton": 4}
     assert "fk estimates by method: newton 4\n" in format_summary(result) + "\n"  # no network: nothing flagged
+
+
+def test_two_runs_of_one_law_and_case_are_told_apart_by_their_folders_and_no_output_is_overwritten(tmp_path, capsys):
+    """Issue 35: two runs of the same law and case (A: 2000 samples, B: 1000) were both labelled pd/test and the
+    second's CSV replaced the first's. Each is labelled by its folder (the name given with --out), writes a file
+    of its own, a label's shell characters stay out of file names, and outputs that exist are refused (nothing
+    written) unless --overwrite."""
+    global N
+    first = make_bag(tmp_path / "A" / "bag")
+    saved, N = N, 1000
+    try:
+        second = make_bag(tmp_path / "B" / "bag")
+        odd = make_bag(tmp_path / "pd>ff case 2" / "bag")
+    finally:
+        N = saved
+    csv_folder = tmp_path / "csv"
+    arguments = [str(first.parent), str(second), "--compare", "--csv", str(csv_folder), "--json",
+                 str(tmp_path / "m.json")]
+    assert analyze.main(arguments) == 0
+    printed = capsys.readouterr().out
+    assert "| metric | A | B |" in printed
+    assert [run["label"] for run in json.loads((tmp_path / "m.json").read_text())["runs"]] == ["A", "B"]
+    assert len((csv_folder / "A.csv").read_text().splitlines()) == 2000 + 1
+    assert len((csv_folder / "B.csv").read_text().splitlines()) == 1000 + 1
+    before = {path.name: path.read_bytes() for path in csv_folder.iterdir()}
+    assert analyze.main([str(second), str(first), "--csv", str(csv_folder)]) == 2  # would overwrite A.csv, B.csv
+    error = capsys.readouterr().err
+    assert f"{csv_folder / 'B.csv'} exists (and 1 more outputs); nothing was written" in error
+    assert "--overwrite" in error
+    assert {path.name: path.read_bytes() for path in csv_folder.iterdir()} == before
+    assert analyze.main([str(second), "--csv", str(csv_folder), "--overwrite"]) == 0
+    assert analyze.main([str(odd / "bag_0.mcap"), str(tmp_path / "A"), "--csv", str(tmp_path / "other")]) == 0
+    assert sorted(path.name for path in (tmp_path / "other").iterdir()) == ["A.csv", "pd_ff_case_2.csv"]
+    same_name = make_bag(tmp_path / "elsewhere" / "A" / "bag")
+    assert analyze.run_labels([first.parent, same_name.parent]) == [f"{tmp_path.name}/A", "elsewhere/A"]

@@ -71,9 +71,14 @@ def test_preconditioned_cg_solves_the_system():
 
 
 def test_the_linearisation_agrees_with_torch_autodiff(tiny):
-    """J v, J^T u and the outputs of the hand-written passes equal torch.func's forward- and reverse-mode ones."""
+    """J v, J^T u and the outputs of the hand-written passes equal torch's autodiff: reverse mode (torch.func.vjp),
+    and J v by reverse mode twice (torch.autograd.functional.jvp; torch.func.jvp's forward mode scripts its
+    decompositions with the deprecated torch.jit.script, a warning in every run)."""
     import torch
-    from torch.func import jvp, vjp
+    from torch.func import vjp
+
+    def jvp(function, primals, tangents):
+        return torch.autograd.functional.jvp(function, primals, tangents, create_graph=True)
     from torch.nn.utils import parameters_to_vector
 
     from pm5dof_fk_training.linearisation import Linearisation, functional_model, layer_shapes, outputs
@@ -104,9 +109,9 @@ def test_the_linearisation_agrees_with_torch_autodiff(tiny):
     assert torch.allclose(weighted.residual_at(moved), root * (model(moved) - y.reshape(-1)), rtol=0, atol=1e-14)
     assert torch.allclose(weighted.jvp(v), root * jvp(model, (theta,), (v,))[1], rtol=1e-12, atol=1e-12)
     assert torch.allclose(weighted.vjp(u), vjp_fn(root * u)[0], rtol=1e-12, atol=1e-12)
-    # the residuals' second derivative along v (geodesic acceleration), against forward mode over forward mode
+    # the residuals' second derivative along v (geodesic acceleration), against the directional derivative twice
     step = 1e-3 * v
-    exact = jvp(lambda t: jvp(model, (t,), (step,))[1], (theta,), (step,))[1]
+    exact = jvp(lambda t: jvp(model, (t,), (step,))[1], (theta,), (step,))[1].detach()
     for linearised, root_weights in ((linear, 1.0), (weighted, root)):
         estimate = linearised.second_directional_derivative(theta, step)
         assert float((estimate - root_weights * exact).norm() / (root_weights * exact).norm()) < 0.02

@@ -51,7 +51,8 @@ def test_from_yaml_reads_another_file(tmp_path):
 @pytest.mark.parametrize("edit, message", [
     (lambda t: t.replace("      m1: 34.443        # sleeve mass (kg)\n", ""),
      "no params file gives 'mechanism.m1' \\(kg\\)"),
-    (lambda t: t.replace("m2: 5.756", "m2: -5.756"), "mechanism.yaml: node 'plant': mechanism.m2: must be > 0, got -5.756"),
+    (lambda t: t.replace("m2: 5.756", "m2: -5.756"),
+     "mechanism.yaml: node 'plant': mechanism.m2: must be > 0, got -5.756"),
     (lambda t: t.replace("m3: 15.0", "m3: 15.0\n      m4: 2.0"), "unknown parameter 'mechanism.m4'"),
     (lambda t: t.replace("R1: 0.6", "R1: big"), "mechanism.R1: expected a number, got 'big'"),
     (lambda t: t.replace("x: [-0.15, 0.15]", "x: [0.15, -0.15]"), r"limits.x: expected \[low, high\] with low < high"),

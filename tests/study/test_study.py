@@ -182,10 +182,15 @@ def test_the_summary_gives_each_groups_mean_deviation_and_t_interval_over_seeds(
     assert pd["rms"]["mean"] == pytest.approx(7 / 3)
     assert pd["rms"]["std"] == pytest.approx(np.std([1, 2, 4], ddof=1))
     half = 4.302652729911275 * np.std([1, 2, 4], ddof=1) / math.sqrt(3)  # t(0.975, 2 degrees of freedom)
-    assert pd["rms"]["ci95"] == pytest.approx([7 / 3 - half, 7 / 3 + half])
+    # an error norm is never negative: a t interval reaching below 0 (three seeds this spread) is clipped at 0,
+    # and the table says why (issue 35: '[-1.461e+00, ...]' read wrong)
+    assert 7 / 3 - half < 0 and pd["rms"]["clipped"]
+    assert pd["rms"]["ci95"] == pytest.approx([0.0, 7 / 3 + half])
     assert ct["max"]["mean"] == pytest.approx(0.4) and ct["settled_mean"]["n"] == 2
     table = studies.format_table(summary)
-    assert "| pd | 3/4 | 1 | 2.333e+00 ± 1.5e+00 [" in table
+    assert f"| pd | 3/4 | 1 | 2.333e+00 ± 1.5e+00 [0 (clipped: n = 3, too few seeds), {7 / 3 + half:.3e}] |" in table
+    narrow = studies.spread([1.0, 1.1, 1.2])  # an interval above 0 is Student's t, not clipped
+    assert not narrow["clipped"] and narrow["ci95"][0] == pytest.approx(1.1 - 4.302652729911275 * 0.1 / math.sqrt(3))
     (ranked,) = studies.orderings(rows)  # seeds 0 and 1 have both controllers, seed 2 only pd
     assert ranked["seeds"] == 2 and ranked["rankings"] == {"computed_torque < pd": 2}
     rows[4]["metrics"]["rms"] = 5.0  # computed torque's seed 1 worse than pd's (2.0)
@@ -393,3 +398,16 @@ def test_a_study_runs_on_an_existing_scheduler_and_its_workers(tmp_path):
                 process.wait(timeout=20)
             except subprocess.TimeoutExpired:
                 process.kill()
+
+
+def test_a_study_without_settle_says_where_its_settled_errors_start():
+    """Issue 35: a spec without settle used min(1 s, duration / 2) silently; the study's output and
+    pm5dof-analyze --study say it (from summary.json's settle and settle_given)."""
+    quiet = load_study(text="study: {duration: 1.0}\ngrid: {controller: [pd]}\n")
+    assert quiet.settle == 0.5 and not quiet.settle_given
+    assert studies.settle_text(quiet.settle, quiet.duration, quiet.settle_given) == (
+        "settled errors (settled_mean, settled_max) from t = 0.5 s on (the spec gives no settle: min(1 s, "
+        "duration / 2) of 1 s)")
+    given = load_study(text="study: {duration: 4.0, settle: 1.5}\ngrid: {controller: [pd]}\n")
+    assert given.settle_given and studies.settle_text(given.settle, 4.0, True) == (
+        "settled errors (settled_mean, settled_max) from t = 1.5 s on")

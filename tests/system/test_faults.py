@@ -408,12 +408,17 @@ def test_messages_the_recorder_never_received_mark_the_bag_and_the_summary(tmp_p
 
 # ----------------------------------------------------------------------------- a realtime run that does not hold
 @pytest.mark.ros
-def test_a_realtime_run_that_misses_its_deadlines_stops_with_the_reason_and_is_summarised(tmp_path):
+@pytest.mark.parametrize("layout", ["five processes", "composed"])
+def test_a_realtime_run_that_misses_its_deadlines_stops_with_the_reason_and_is_summarised(tmp_path, layout):
+    """The reason says what to try: lockstep, or --composed for a run in five processes (not for a composed one,
+    which is that already)."""
     strict = tmp_path / "strict.yaml"  # every missed deadline counts from sample 200 on; the wall clock is not judged
     strict.write_text("/**/plant:\n  ros__parameters:\n    max_missed_share: 0.0\n    deadline_window: 200\n"
                       "    max_lag: 60.0\n")
     out = tmp_path / "run"
-    process = launch(out, "--controller", "pd", "--mode", "realtime", "--duration", "5", "--params-file", str(strict))
+    composed = ["--composed"] if layout == "composed" else []
+    process = launch(out, "--controller", "pd", "--mode", "realtime", "--duration", "5", "--params-file", str(strict),
+                     *composed)
     assert process.returncode == 1, process.stdout + process.stderr
     custom, result = ended(out)
     assert custom["complete"] == "false" and custom["status"] == "stopped"
@@ -422,6 +427,22 @@ def test_a_realtime_run_that_misses_its_deadlines_stops_with_the_reason_and_is_s
     assert result["ended"]["reason"] == custom["reason"] and result["samples"] < 5000
     assert result["diagnostics"]["missing_commands"] > 0
     assert "run ended: stopped: realtime: " in process.stdout
+    assert custom["reason"].endswith("run lockstep" if composed else "run lockstep, or --composed")
+
+
+def test_a_run_whose_node_failed_after_every_sample_says_so_in_one_line_agreeing_with_its_exit_code(tmp_path):
+    """Issue 35: a plant killed after its last sample ended 'run ended: finished (exit 1)' beside 'node 'plant'
+    failed (exit -9)'. The one line says both: every sample ran and was recorded, then the node failed."""
+    from pm5dof_bringup.launch import ended_line
+
+    result = {"samples": 1000, "ended": {"status": "finished", "reason": "", "exit_code": 1}}
+    message = "node 'plant' failed (exit -9); stopped the others. Last lines of logs/plant.log:"
+    line = ended_line("finished", result, message, 1, tmp_path / "bag")
+    assert line == (f"run ended: every sample ran and was recorded (1000), then node 'plant' failed (exit -9) "
+                    f"(exit 1); the bag is complete: {tmp_path / 'bag'}")
+    stopped = {"samples": 412, "ended": {"status": "stopped", "reason": "end stop at t = 0.412 s", "exit_code": 3}}
+    assert ended_line("stopped", stopped, "node 'plant' failed (exit 3)", 1, tmp_path / "bag").startswith(
+        "run ended: stopped: end stop at t = 0.412 s (exit 1); the summary covers the 412 samples recorded")
 
 
 @pytest.mark.ros

@@ -247,6 +247,19 @@ def test_live_switch_with_pm5dof_param(tmp_path):
         accepted = param_command("set", "controller", "controller", "feedforward", *run)
         assert (accepted.returncode, accepted.stdout) == (0, "Set parameter successful\n"), accepted
         assert param_command("get", "controller", "controller", *run).stdout == "String value is: feedforward\n"
+        # the run's daemon answered all seven (pm5dof_bringup.param_daemon); without it, the same answer
+        served = (out / "logs" / "param_daemon.log").read_text()
+        assert served.count("\npm5dof-param daemon: ") == 7 and "set controller controller lqr" in served
+        assert "get controller gain --run" in served and served.count("-> exit 1") == 3, served
+        (out / "param.sock").rename(out / "hidden.sock")
+        direct = param_command("get", "controller", "controller", *run)
+        (out / "hidden.sock").rename(out / "param.sock")
+        assert (direct.returncode, direct.stdout) == (0, "String value is: feedforward\n"), direct
+        assert (out / "logs" / "param_daemon.log").read_text() == served  # not through the daemon
+        # a closed pipe ends the command quietly, as any Unix tool (it ended in a BrokenPipeError traceback)
+        piped = subprocess.run(["bash", "-c", f"{ROOT / 'scripts' / 'pm5dof-param'} list --run {out} | head -1"],
+                               capture_output=True, text=True, timeout=120)
+        assert (piped.returncode, piped.stdout, piped.stderr) == (0, "/pm5dof/recorder:\n", ""), piped
         # the switch landed before the plant's next progress line; two lines on, the new law has run for over 1 s
         seen = progress_lines(out, process, 0)
         progress_lines(out, process, seen + 2)
@@ -258,6 +271,7 @@ def test_live_switch_with_pm5dof_param(tmp_path):
             process.kill()
     ended = param_command("get", "controller", "controller", *run)
     assert ended.returncode == 1 and f"run {out} is not running" in ended.stderr, ended
+    assert not (out / "param.sock").exists()  # the daemon ended with the run
     command = read_run(out / "bag")["/pm5dof/command"]
     order = np.argsort(command.fields["sample"])
     laws = command.fields["controller"][order]

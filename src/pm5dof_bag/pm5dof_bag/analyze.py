@@ -13,6 +13,7 @@ import argparse
 import csv
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -21,6 +22,7 @@ import numpy as np
 from pm5dof_graph.topics import COORDINATES
 
 from .metrics import format_summary, summary
+from .plots import PLOT_NAMES
 from .reader import BagError, read_run
 
 
@@ -28,12 +30,47 @@ def resolve(path: Path) -> Path:
     return path / "bag" if (path / "bag").is_dir() and not (path / "metadata.yaml").exists() else path
 
 
-def label(result: dict, run) -> str:
-    custom = run.custom_data
-    laws = [law for _, law in result.get("controller_switches", [])]  # every law the run used, in order
-    if laws or custom.get("controller"):
-        return f"{'>'.join(laws) or custom.get('controller')}/{custom.get('scenario', '?')}"
-    return Path(result["path"]).parent.name or result["path"]
+def run_folder(path: Path) -> Path:
+    """The folder the user named a run by (``--out``), also when given its bag folder or its .mcap file (a bare
+    .mcap file: its path without the suffix)."""
+    path = Path(path).resolve()
+    if path.suffix == ".mcap":
+        path = path.parent if (path.parent / "metadata.yaml").exists() else path.with_suffix("")
+    if (path / "metadata.yaml").exists() and path.name == "bag" and path.parent.name:
+        path = path.parent  # the bag of a run folder: the run's name
+    return path
+
+
+def run_labels(paths) -> list[str]:
+    """Each run's label, what tells the runs apart: its folder's name as the user gave it; where two share a name,
+    the parent folders are added until they differ, and a run given twice is numbered (#1, #2)."""
+    folders = [run_folder(path) for path in paths]
+    labels = []
+    for index, folder in enumerate(folders):
+        for depth in range(len(folder.parts)):
+            label = "/".join(folder.parts[-depth - 1:])
+            others = {"/".join(other.parts[-depth - 1:]) for j, other in enumerate(folders)
+                      if j != index and other != folder}
+            if label not in others:
+                break
+        labels.append(label)
+    seen: dict[str, int] = {}
+    numbered = []
+    for label in labels:
+        seen[label] = seen.get(label, 0) + 1
+        numbered.append(f"{label} #{seen[label]}" if labels.count(label) > 1 else label)
+    return numbered
+
+
+def file_name(label: str) -> str:
+    """A label as a file name without shell characters: letters, digits, '.', '-' and '_'."""
+    return re.sub(r"[^A-Za-z0-9._-]+", "_", label).strip("_.") or "run"
+
+
+def laws_text(result: dict, run) -> str:
+    """The laws a run used, in order (``pd, feedforward``), else the one its metadata names."""
+    laws = list(dict.fromkeys(law for _, law in result.get("controller_switches", [])))
+    return ", ".join(laws) or run.custom_data.get("controller", "?")
 
 
 def extended_text(result: dict) -> str:
@@ -84,7 +121,7 @@ def _rms_of(coordinate: str):
     return lambda result: result["tracking"][coordinate]["rms"]
 
 
-def compare_table(results: list[dict], labels: list[str]) -> str:
+def compare_table(results: list[dict], labels: list[str], runs=None) -> str:
     rows = [("position RMS (m)", lambda r: r["tracking"]["position"]["rms"]),
             ("position max (m)", lambda r: r["tracking"]["position"]["max"]),
             ("position mean (m)", lambda r: r["tracking"]["position"]["mean"])]
@@ -95,6 +132,9 @@ def compare_table(results: list[dict], labels: list[str]) -> str:
               lambda r: float(np.mean(r["forces"]["roughness"])) if "forces" in r else math.nan),
              ("real-time factor", lambda r: r["real_time_factor"])]
     out = ["| metric | " + " | ".join(labels) + " |", "|---|" + "---:|" * len(labels)]
+    if runs is not None:  # what each run was: its laws and scenario
+        out.append("| law(s) | " + " | ".join(laws_text(r, run) for r, run in zip(results, runs, strict=True)) + " |")
+        out.append("| scenario | " + " | ".join(run.custom_data.get("scenario", "?") for run in runs) + " |")
     for name, get in rows:
         out.append(f"| {name} | " + " | ".join(f"{get(r):.4g}" for r in results) + " |")
     return "\n".join(out)
@@ -135,11 +175,26 @@ def main(argv=None) -> int:
     parser.add_argument("--json", type=Path, help="write the metrics of every run to this file")
     parser.add_argument("--csv", type=Path, help="write each run's time series into this folder")
     parser.add_argument("--plots", type=Path, help="write PNG figures into this folder")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace outputs that exist already (without it such a run is refused, nothing written)")
     args = parser.parse_args(argv)
     if not args.runs:
         parser.error("give one or more runs (their folders or bags); a study's table: scripts/pm5dof-analyze "
                      "--study DIR (pm5dof_study.results)")
-    results, runs, labels = [], [], []
+    results, runs = [], []
+    labels = run_labels(args.runs)
+    csv_names = [f"{file_name(name)}.csv" for name in labels]
+    for index, name in enumerate(csv_names):  # two labels that read alike as file names still get two files
+        if csv_names.count(name) > 1:
+            csv_names[index] = f"{name[:-4]}-{csv_names[:index + 1].count(name)}.csv"
+    existing = [path for path in [*(([args.csv / name for name in csv_names]) if args.csv else []),
+                                  *([args.json] if args.json else []),
+                                  *([args.plots / name for name in PLOT_NAMES] if args.plots else [])]
+                if path.exists()]
+    if existing and not args.overwrite:
+        print(f"error: {existing[0]} exists{f' (and {len(existing) - 1} more outputs)' if len(existing) > 1 else ''}"
+              f"; nothing was written: choose another folder, or replace them with --overwrite", file=sys.stderr)
+        return 2
     for path in args.runs:
         try:
             run = read_run(resolve(path))
@@ -150,18 +205,17 @@ def main(argv=None) -> int:
             return 2
         runs.append(run)
         results.append(result)
-        labels.append(label(result, run))
     if args.compare and len(results) > 1:
-        print(compare_table(results, labels))
+        print(compare_table(results, labels, runs))
     else:
-        for result, run in zip(results, runs, strict=True):
-            print(extended_text(result) + "\n" + parameters_text(run) + "\n")
+        for name, result, run in zip(labels, results, runs, strict=True):
+            print(f"run: {name}\n" + extended_text(result) + "\n" + parameters_text(run) + "\n")
     if args.json:
         labelled = [dict(r, label=name) for r, name in zip(results, labels, strict=True)]
         args.json.write_text(json.dumps({"runs": labelled}, indent=2) + "\n")
     if args.csv:
-        for run, name in zip(runs, labels, strict=True):
-            write_csv(run, args.csv, name.replace("/", "_"))
+        for run, name in zip(runs, csv_names, strict=True):
+            write_csv(run, args.csv, name[:-4])
     if args.plots:
         from .plots import plot_runs
 

@@ -27,6 +27,10 @@ def steady_range(t: np.ndarray, force: np.ndarray) -> tuple[float, float]:
     return low - margin, high + margin
 
 
+PLOT_NAMES = ("tracking.png", "tracking_error.png", "forces.png", "disturbance.png", "fk_error.png",
+              "loop_timing.png")  # what plot_runs may write
+
+
 def plot_runs(runs, labels, folder: Path) -> list[Path]:
     import matplotlib
 

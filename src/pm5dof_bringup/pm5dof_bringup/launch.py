@@ -206,6 +206,31 @@ def git_commit() -> str:
         return "unknown"
 
 
+def start_param_daemon(out: Path, environment: dict) -> subprocess.Popen | None:
+    """The run's parameter daemon (``pm5dof_bringup.param_daemon``): it keeps rclpy started and the graph
+    discovered, so ``scripts/pm5dof-param`` answers in a fraction of a second. It sleeps between requests and runs
+    at normal priority, so that a request is served at once even while a lockstep loop keeps the machine busy. A
+    run goes on without it (the command then does the work itself)."""
+    try:
+        with open(out / "logs" / "param_daemon.log", "w") as log:
+            return subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.param_daemon", str(out)], stdout=log,
+                                    stderr=subprocess.STDOUT, env=environment, start_new_session=True)
+    except OSError as exc:
+        print(f"warning: no parameter daemon ({exc}); scripts/pm5dof-param will be slower", file=sys.stderr)
+        return None
+
+
+def stop_param_daemon(daemon: subprocess.Popen | None) -> None:
+    if daemon is None or daemon.poll() is not None:
+        return
+    daemon.terminate()
+    try:
+        daemon.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        daemon.kill()
+        daemon.wait()
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     args = parse_args(argv)
@@ -269,7 +294,7 @@ def main(argv=None) -> int:
     ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
     for path in [*files, recorder]:
         ros += ["--params-file", str(path)]
-    wall, startup = time.monotonic(), None
+    wall, startup, daemon = time.monotonic(), None, None
     try:
         if args.composed:
             supervisor.start(COMPOSED, executable("pm5dof_bringup", "composed") + ros, priority=priority)
@@ -278,10 +303,12 @@ def main(argv=None) -> int:
                 supervisor.start(row.name, executable(row.package, row.executable) + ros,
                                  background=row.role == nodes.BACKGROUND,
                                  priority=priority if row.role == nodes.LOOP else None)
+        daemon = start_param_daemon(out, environment)
         code, message = supervisor.watch()
         startup = supervisor.startup_seconds()
     finally:
         supervisor.stop_all()
+        stop_param_daemon(daemon)
         if lock is not None:
             lock.close()
         scratch.cleanup()
@@ -294,6 +321,18 @@ def main(argv=None) -> int:
     started = f"sample 0 after {startup:.2f} s" if startup is not None else "with start-up"
     print(f"wall time {wall:.1f} s, {started}; logs in {out / 'logs'}")
     return code if code != 0 else (0 if not result["partial"] else 1)
+
+
+def ended_line(state: str, result: dict, message: str, code: int, bag: Path) -> str:
+    """How a run that exits non-zero ended, in one line that agrees with its exit code: the plant's status and
+    reason from the bag, and, when the plant had finished every sample, what failed after it."""
+    reason = result["ended"]["reason"]
+    if state == "finished":  # every sample ran and was recorded; something failed after (a node killed, hung)
+        failure = message.split("; stopped the others")[0] if message else "a node failed"
+        return (f"run ended: every sample ran and was recorded ({result['samples']}), then {failure} (exit {code}); "
+                f"the bag is complete: {bag}")
+    return (f"run ended: {state}{': ' + reason if reason else ''} (exit {code}); the summary covers the "
+            f"{result['samples']} samples recorded; the bag: {bag}")
 
 
 def summarise(out: Path, code: int, message: str, startup: float | None = None) -> dict | None:
@@ -333,8 +372,7 @@ def summarise(out: Path, code: int, message: str, startup: float | None = None) 
               file=sys.stderr)
     print(format_summary(result))
     if code != 0:
-        print(f"run ended: {state}{': ' + result['ended']['reason'] if result['ended']['reason'] else ''} "
-              f"(exit {code}); the summary covers the {result['samples']} samples recorded; the bag: {bag}")
+        print(ended_line(state, result, message, code, bag))
     return result
 
 

@@ -18,7 +18,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
+import socket
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -212,6 +215,35 @@ class GraphParameters:
         return self.call(node, "set_parameters", request).results[0]
 
 
+# ----------------------------------------------------------------------------- the run's daemon
+SOCKET_NAME = "param.sock"
+
+
+def socket_path(folder: Path) -> Path:
+    return Path(folder) / SOCKET_NAME
+
+
+def ask(folder: Path, argv: list[str], timeout: float) -> dict | None:
+    """The daemon's answer to ``argv`` (``{"stdout", "stderr", "code"}``), or None when no daemon answers there."""
+    path = socket_path(folder)
+    if not path.exists():
+        return None
+    try:
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as connection:
+            connection.settimeout(timeout + 5.0)
+            connection.connect(str(path))
+            connection.sendall(json.dumps({"argv": argv}).encode() + b"\n")
+            data = b""
+            while not data.endswith(b"\n"):
+                chunk = connection.recv(65536)
+                if not chunk:
+                    break
+                data += chunk
+        return json.loads(data) if data else None
+    except (OSError, ValueError):  # gone, refused, a stale socket file, a cut answer: do it directly
+        return None
+
+
 # ----------------------------------------------------------------------------- the command
 def run_command(args, graph: GraphParameters) -> int:
     from rcl_interfaces.msg import ParameterType
@@ -279,7 +311,10 @@ def parse_args(argv):
 
 
 def main(argv=None) -> int:
-    args = parse_args(sys.argv[1:] if argv is None else argv)
+    argv = sys.argv[1:] if argv is None else argv
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # a closed pipe (| head) ends it quietly, as any Unix tool
+    args = parse_args(argv)
     graph = None
     try:
         if args.run is not None:
@@ -287,6 +322,14 @@ def main(argv=None) -> int:
         address = run_address(args.run or newest_run(Path("runs")))
         if launcher_alive(address["pid"]) is False:
             raise ParamError(not_running(address))
+        # the run's daemon (pm5dof_bringup.param_daemon) has rclpy started and the graph discovered: it answers
+        # in milliseconds; without one (a run of an earlier version, a daemon gone) the command does it itself
+        answer = ask(address["folder"], argv, args.timeout)
+        if answer is not None:
+            sys.stdout.write(answer["stdout"])
+            sys.stdout.flush()
+            sys.stderr.write(answer["stderr"])
+            return int(answer["code"])
         graph = GraphParameters(address, args.timeout)
         return run_command(args, graph)
     except ParamError as exc:

@@ -55,6 +55,7 @@ def run_nodes(builds, args=None) -> int:
     came, and ends the spin. A node may have ``poll()``, ``exit_code``, ``linger`` (seconds to keep serving
     after done), ``on_interrupt()`` (a signal before done), ``settled()`` (False while it still has work after
     the signal: the spin goes on until every node is settled; the node bounds its own time) and ``close()``.
+    Each node is told how many others share its process (``companions``).
 
     Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up), 130 interrupted; with
     several nodes the first non-zero one.
@@ -112,6 +113,8 @@ def run_nodes(builds, args=None) -> int:
         for build in builds:
             nodes.append(build())
             executor.add_node(nodes[-1])
+        for node in nodes:
+            node.companions = len(nodes) - 1  # the other nodes of this process (the composed layout's)
         spin_until(all_done)
         codes = []
         for node in nodes:

@@ -169,9 +169,11 @@ class PlantNode(GraphNode):
                     f"(max_lag = {self.max_lag:g} s); this machine does not run the loop at 1 kHz: run lockstep")
         ran, missed = self.plant.k, self.counts["missing"]
         if ran >= self.deadline_window and missed > self.max_missed_share * ran:
+            # --composed (the loop in one process) is faster; a plant that shares its process is composed already
+            advice = "run lockstep" if getattr(self, "companions", 0) else "run lockstep, or --composed"
             return (f"realtime: {missed} of {ran} deadlines missed ({missed / ran:.1%}, more than max_missed_share "
                     f"= {self.max_missed_share:.1%}) at t = {self.plant.time:.3f} s; the loop is too slow for "
-                    f"realtime here: run lockstep, or --composed")
+                    f"realtime here: {advice}")
         return None
 
     def on_tick(self) -> None:

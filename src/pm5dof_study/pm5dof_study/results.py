@@ -75,7 +75,11 @@ def spread(values) -> dict:
         return {"n": n, "mean": mean, "std": None, "ci95": None}
     std = float(np.std(values, ddof=1))
     half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1) * std / math.sqrt(n))
-    return {"n": n, "mean": mean, "std": std, "ci95": [mean - half, mean + half]}
+    low = mean - half
+    # the metrics are error norms, never negative: a t interval reaching below 0 (few seeds, a wide spread) is
+    # clipped at 0 and says so, rather than claiming a negative error is plausible
+    clipped = bool(low < 0 <= np.min(values))
+    return {"n": n, "mean": mean, "std": std, "ci95": [0.0 if clipped else low, mean + half], "clipped": clipped}
 
 
 def group_key(row: dict, varying: list[str]) -> tuple:
@@ -140,8 +144,10 @@ def format_table(summary: dict) -> str:
         cells += [f"{group['done']}/{group['points']}", str(group["failed"])]
         for metric in SUMMARISED:
             s = group[metric]
+            low = f"0 (clipped: n = {s['n']}, too few seeds)" if s and s.get("clipped") else \
+                f"{s['ci95'][0]:.3e}" if s and s["ci95"] else ""
             cells.append("-" if s is None else f"{s['mean']:.3e}" if s["n"] < 2 else
-                         f"{s['mean']:.3e} ± {s['std']:.1e} [{s['ci95'][0]:.3e}, {s['ci95'][1]:.3e}]")
+                         f"{s['mean']:.3e} ± {s['std']:.1e} [{low}, {s['ci95'][1]:.3e}]")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -152,13 +158,22 @@ def _axis_text(axis: str, value) -> str:
     return f"{value:g}" if isinstance(value, float) else str(value)
 
 
+def settle_text(settle, duration, given: bool = True) -> str:
+    """Where the settled errors start, and why there when the spec did not say."""
+    if settle is None:
+        return "settled errors: from an unrecorded time (a study of an earlier version)"
+    why = "" if given else f" (the spec gives no settle: min(1 s, duration / 2) of {duration:g} s)"
+    return f"settled errors (settled_mean, settled_max) from t = {settle:g} s on{why}"
+
+
 def study_text(folder: Path) -> str:
     """What ``pm5dof-analyze --study DIR`` prints: the study's points, failures and its table."""
     summary = json.loads((folder / "summary.json").read_text())
     failed = [row for row in read_points(folder / "points.csv") if row["status"] != "done"]
     lines = [f"study {summary.get('name', folder.name)}: {summary['points']} points, {summary['done']} done, "
              f"{summary['failed']} failed "
-             f"({summary.get('layout', '?')} layout, {summary.get('duration', '?')} s each)"]
+             f"({summary.get('layout', '?')} layout, {summary.get('duration', '?')} s each)",
+             settle_text(summary.get("settle"), summary.get("duration"), summary.get("settle_given", True))]
     fixed = summary["groups"][0]["fixed"] if summary["groups"] else {}
     if fixed:
         lines.append("fixed: " + ", ".join(f"{axis} {_axis_text(axis, value)}" for axis, value in fixed.items()))

@@ -110,7 +110,8 @@ def run_study(study: Study, out: Path, workers: int | None = None, scheduler: st
     started = time.monotonic()
     if not quiet:
         print(f"study {study.name}: {len(ids)} points ({study.layout} layout, {study.duration:g} s each); "
-              + (f"{outcome.skipped} done before, " if outcome.skipped else "") + f"{len(todo)} to run; output {out}",
+              + (f"{outcome.skipped} done before, " if outcome.skipped else "") + f"{len(todo)} to run; output {out}"
+              + "\n" + results.settle_text(study.settle, study.duration, study.settle_given),
               file=sys.stderr, flush=True)
     if todo:
         client, cluster = make_client(workers, scheduler)
@@ -178,6 +179,7 @@ def write_results(study: Study, out: Path) -> dict:
     results.write_points(table, out / "points.csv")
     summary = results.summarise(table)
     summary.update(name=study.name, layout=study.layout, duration=study.duration, settle=study.settle,
+                   settle_given=study.settle_given,
                    not_run=sum(row["status"] == "not run" for row in table), orderings=results.orderings(table))
     (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
     results.plot_study(table, out)

@@ -90,6 +90,7 @@ class Study:
     points: list[Point]
     mismatches: dict[str, dict[str, dict[str, Any]]]  # name -> node -> parameter -> change
     description: str = ""
+    settle_given: bool = True  # False: the spec gives no settle, so settle is min(1 s, duration / 2)
     varying: tuple[str, ...] = field(default=())       # the axes that take more than one value
     used: dict[str, dict] = field(default_factory=dict)  # point id -> the axes' values its run uses (load_study)
 
@@ -387,7 +388,8 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
     varying = tuple(axis for axis in POINT_AXES if len({getattr(point, axis) for point in points}) > 1)
     name = settings.get("name") or (source.stem if source else "study")
     study = Study(name=str(name), path=source, duration=duration, settle=settle, layout=layout, points=points,
-                  mismatches=mismatches, description=str(settings.get("description", "")), varying=varying)
+                  mismatches=mismatches, description=str(settings.get("description", "")), varying=varying,
+                  settle_given="settle" in settings)
     for point in points:  # every mismatch's values in every scenario it meets, before any run
         study.used[study.point_id(point)] = point_files(study, point)[1]
     return study

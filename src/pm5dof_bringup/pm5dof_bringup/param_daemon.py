@@ -1,0 +1,92 @@
+"""The parameter daemon of a run: one rclpy node kept alive beside the graph, so that ``scripts/pm5dof-param``
+answers a running graph in a fraction of a second.
+
+``ros2 param`` keeps the ros2 daemon for the same reason: a call's cost is rclpy's start-up, DDS discovery of
+the graph and the wait for the node's parameter service, and a daemon pays them once per run instead of once per
+call. The launcher starts this beside the nodes (``python -m pm5dof_bringup.param_daemon RUN_FOLDER``, log in
+``logs/param_daemon.log``) and stops it with them. It listens on ``<run>/param.sock``, a UNIX socket in the run's
+folder, for one request per connection (a JSON line: the command's arguments) and answers with what the command
+prints and its exit code; ``pm5dof-param`` uses it when the socket answers and does the work itself otherwise.
+"""
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import signal
+import socket
+import sys
+from pathlib import Path
+
+from .param import GraphParameters, ParamError, parse_args, run_address, run_command, socket_path
+
+
+def answer(request: bytes, graph) -> dict:
+    """What the command prints for the request's arguments, and its exit code."""
+
+    out, err = io.StringIO(), io.StringIO()
+    try:
+        args = parse_args(json.loads(request)["argv"])
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = run_command(args, graph)
+            except ParamError as exc:
+                print(str(exc), file=sys.stderr)
+                code = 1
+    except SystemExit as exc:  # argparse refused the arguments (the client checks them first)
+        code = exc.code if isinstance(exc.code, int) else 2
+    except (ValueError, KeyError) as exc:
+        err.write(f"pm5dof-param daemon: a bad request ({exc})\n")
+        code = 2
+    return {"stdout": out.getvalue(), "stderr": err.getvalue(), "code": code}
+
+
+def serve(folder: Path, timeout: float = 30.0) -> int:
+    address = run_address(folder)
+    graph = GraphParameters(address, timeout)  # discovery starts now, in rclpy's threads, while we wait
+    path = socket_path(folder)
+    path.unlink(missing_ok=True)
+    stop = {"flag": False}
+
+    def on_signal(_number, _frame):
+        stop["flag"] = True
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    try:
+        server.bind(str(path))
+        os.chmod(path, 0o600)
+        server.listen(8)
+        server.settimeout(0.2)
+        print(f"pm5dof-param daemon: listening on {path} (ROS domain {address['domain']})", flush=True)
+        while not stop["flag"]:
+            try:
+                connection, _ = server.accept()
+            except TimeoutError:
+                continue
+            with connection:
+                connection.settimeout(timeout + 5.0)
+                try:
+                    request = b""
+                    while not request.endswith(b"\n"):
+                        chunk = connection.recv(65536)
+                        if not chunk:
+                            break
+                        request += chunk
+                    reply = answer(request, graph)
+                    connection.sendall(json.dumps(reply).encode() + b"\n")
+                    print(f"pm5dof-param daemon: {' '.join(json.loads(request)['argv'])} -> exit {reply['code']}",
+                          flush=True)
+                except (OSError, ValueError, KeyError) as exc:  # a client that went away: the next one is served
+                    print(f"pm5dof-param daemon: a client went away ({exc})", flush=True)
+    finally:
+        server.close()
+        path.unlink(missing_ok=True)
+        graph.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(serve(Path(sys.argv[1])))
