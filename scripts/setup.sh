@@ -120,4 +120,8 @@ sys.exit(code)'
 else
   info "compiled model and network up to date"
 fi
+# ---- 5. the environment of the two lines above, for the commands that must start fast (scripts/pm5dof-param,
+# which answers a running graph: its set-up has run)
+declare -px VIRTUAL_ENV PATH PYTHONPATH AMENT_PREFIX_PATH CMAKE_PREFIX_PATH COLCON_PREFIX_PATH LD_LIBRARY_PATH \
+  2>/dev/null > install/.pm5dof-env || true
 info "ready: source .venv/bin/activate && source install/setup.bash"

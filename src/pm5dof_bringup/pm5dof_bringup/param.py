@@ -25,10 +25,15 @@ import threading
 import time
 from pathlib import Path
 
-import yaml
-
-from pm5dof_graph.nodes import NAMES as GRAPH_NODES
 from pm5dof_graph.topics import DEFAULT_NAMESPACE
+
+
+def graph_nodes() -> tuple[str, ...]:
+    """The graph's nodes (the node table, imported only by the calls that need it: through the run's daemon the
+    command imports little)."""
+    from pm5dof_graph.nodes import NAMES
+
+    return NAMES
 
 
 class ParamError(RuntimeError):
@@ -86,6 +91,8 @@ def not_running(address: dict) -> str:
 # ----------------------------------------------------------------------------- values
 def parse_value(text: str):
     """A value as ``ros2 param set`` reads it: YAML (true, 2, 2.0, [1.0, 2.0]), else the text as a string."""
+    import yaml
+
     try:
         value = yaml.safe_load(text)
     except yaml.YAMLError:
@@ -163,9 +170,9 @@ class GraphParameters:
         """``/NS/node`` for ``node`` or ``/NS/node``; ParamError for a node the graph does not have."""
         namespace = self.address["namespace"].rstrip("/")
         full = node if node.startswith("/") else f"{namespace}/{node}"
-        if full not in {f"{namespace}/{name}" for name in GRAPH_NODES}:
+        if full not in {f"{namespace}/{name}" for name in graph_nodes()}:
             raise ParamError(f"Node not found: {full}; the run's nodes are "
-                             f"{', '.join(f'{namespace}/{name}' for name in GRAPH_NODES)}")
+                             f"{', '.join(f'{namespace}/{name}' for name in graph_nodes())}")
         return full
 
     def call(self, node: str, service: str, request):
@@ -250,7 +257,7 @@ def run_command(args, graph: GraphParameters) -> int:
 
     if args.verb == "list":
         listed, problem = 0, None
-        for node in [args.node] if args.node else GRAPH_NODES:
+        for node in [args.node] if args.node else graph_nodes():
             try:
                 names = graph.names(node)
             except ParamError as exc:
