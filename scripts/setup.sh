@@ -121,7 +121,14 @@ else
   info "compiled model and network up to date"
 fi
 # ---- 5. the environment of the two lines above, for the commands that must start fast (scripts/pm5dof-param,
-# which answers a running graph: its set-up has run)
-declare -px VIRTUAL_ENV PATH PYTHONPATH AMENT_PREFIX_PATH CMAKE_PREFIX_PATH COLCON_PREFIX_PATH LD_LIBRARY_PATH \
-  2>/dev/null > install/.pm5dof-env || true
+# which answers a running graph: its set-up has run), with the library path the ROS wheels' bootstrapper gives
+# Python (ros_wheels_bootstrapper: it re-executes the interpreter once with it unless told it is set)
+ENV_FILE=install/.pm5dof-env
+if [[ ! -f "$ENV_FILE" || install/.pm5dof-src -nt "$ENV_FILE" || "$LIBRARIES_STAMP" -nt "$ENV_FILE" \
+      || "$VENV/.pm5dof-requirements" -nt "$ENV_FILE" ]]; then
+  BOOTSTRAPPED="$(python -c 'import os; print(os.environ.get("LD_LIBRARY_PATH", ""))')"
+  { declare -px VIRTUAL_ENV PATH PYTHONPATH AMENT_PREFIX_PATH CMAKE_PREFIX_PATH COLCON_PREFIX_PATH 2>/dev/null || true
+    printf 'declare -x LD_LIBRARY_PATH=%q\ndeclare -x _ROS_WHEELS_BOOTSTRAP_COMPLETE=1\n' "$BOOTSTRAPPED"
+  } > "$ENV_FILE"
+fi
 info "ready: source .venv/bin/activate && source install/setup.bash"

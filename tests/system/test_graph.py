@@ -6,6 +6,7 @@ import math
 import re
 import signal
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -230,6 +231,10 @@ def test_live_switch_with_pm5dof_param(tmp_path):
     process = start(out, "--controller", "pd", "--duration", "60", domain=free_domain())
     try:
         progress_lines(out, process, 1)  # the run is going: the switch cannot land before sample 0
+        deadline = time.monotonic() + 60
+        while not (out / "param.sock").exists():  # the run's parameter daemon, started at sample 0
+            assert time.monotonic() < deadline and process.poll() is None, "no parameter daemon"
+            time.sleep(0.1)
         run = ("--run", str(out))
         listed = param_command("list", "controller", *run)
         assert listed.returncode == 0 and listed.stdout.startswith("/pm5dof/controller:\n"), listed
@@ -254,7 +259,7 @@ def test_live_switch_with_pm5dof_param(tmp_path):
         (out / "param.sock").rename(out / "hidden.sock")
         direct = param_command("get", "controller", "controller", *run)
         (out / "hidden.sock").rename(out / "param.sock")
-        assert (direct.returncode, direct.stdout) == (0, "String value is: feedforward\n"), direct
+        assert (direct.returncode, direct.stdout) == (0, "String value is: feedforward\n"), direct.stderr
         assert (out / "logs" / "param_daemon.log").read_text() == served  # not through the daemon
         # a closed pipe ends the command quietly, as any Unix tool (it ended in a BrokenPipeError traceback)
         piped = subprocess.run(["bash", "-c", f"{ROOT / 'scripts' / 'pm5dof-param'} list --run {out} | head -1"],

@@ -81,11 +81,18 @@ def test_every_readme_command_runs_as_written(ran):
 
 
 def test_readme_output_is_what_a_run_prints(ran):
-    """The quick start's sample output has the lines a run prints, in that order."""
+    """The quick start's sample output has the lines a run prints, in that order, the set-up's and the pre-flight
+    check's included (issue 35: the README left them out)."""
     folder, blocks, outputs = ran
-    shown = [block for language, block in blocks if not language and block.startswith("pm5dof run:")][0]
-    printed = " ".join((outputs[0].stdout + outputs[0].stderr).split())  # spacing aside
+    shown = [block for language, block in blocks if not language and "\npm5dof run:" in "\n" + block][0]
+    assert shown.startswith("[setup] ") and "\npre-flight: " in shown
+    printed = " ".join((outputs[0].stdout + outputs[0].stderr).split())  # spacing aside (stderr before stdout)
+    position = 0
     for line in shown.splitlines():
         head = " ".join((line.split(":")[0] if ":" in line else " ".join(line.split()[:2])).split())
+        if line.startswith("t="):  # a progress line every 5 s of wall time: how many, and where, is the machine's
+            continue
         if head and head != "...":
-            assert head in printed, f"the README shows {line!r}; a run prints nothing like it"
+            found = printed.find(head, position if line.startswith(("[setup]", "pre-flight", "pm5dof run")) else 0)
+            assert found >= 0, f"the README shows {line!r}; a run prints nothing like it"
+            position = found

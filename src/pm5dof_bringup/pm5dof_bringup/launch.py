@@ -294,7 +294,7 @@ def main(argv=None) -> int:
     ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
     for path in [*files, recorder]:
         ros += ["--params-file", str(path)]
-    wall, startup, daemon = time.monotonic(), None, None
+    wall, startup, daemon = time.monotonic(), None, []
     try:
         if args.composed:
             supervisor.start(COMPOSED, executable("pm5dof_bringup", "composed") + ros, priority=priority)
@@ -303,12 +303,13 @@ def main(argv=None) -> int:
                 supervisor.start(row.name, executable(row.package, row.executable) + ros,
                                  background=row.role == nodes.BACKGROUND,
                                  priority=priority if row.role == nodes.LOOP else None)
-        daemon = start_param_daemon(out, environment)
-        code, message = supervisor.watch()
+        daemon = []  # started once sample 0 has come: the nodes' start-up does not share the CPU with it
+        code, message = supervisor.watch(on_started=lambda: daemon.append(start_param_daemon(out, environment)))
         startup = supervisor.startup_seconds()
     finally:
         supervisor.stop_all()
-        stop_param_daemon(daemon)
+        for process in daemon:
+            stop_param_daemon(process)
         if lock is not None:
             lock.close()
         scratch.cleanup()

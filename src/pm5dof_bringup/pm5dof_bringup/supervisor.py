@@ -178,8 +178,14 @@ class Supervisor:
         return lines.last_progress(self.tail(nodes.STARTER if nodes.STARTER in self.logs else COMPOSED, 5)) \
             or "starting"
 
-    def watch(self) -> tuple[int, str]:
-        """Wait for the run; return (exit code, message)."""
+    def has_started(self) -> bool:
+        """Whether the run's sample 0 has come (the starting node's, or the composed process's, start line)."""
+        return any(lines.started_at(self.read_log(name)) is not None
+                   for name in (nodes.STARTER, COMPOSED) if name in self.logs)
+
+    def watch(self, on_started=None) -> tuple[int, str]:
+        """Wait for the run; return (exit code, message). ``on_started()`` is called once, when sample 0 has come
+        (what the run's start-up should not compete with starts then: the parameter daemon)."""
         interrupted = {"flag": False}
 
         def on_signal(number, _frame):
@@ -221,6 +227,9 @@ class Supervisor:
                 if hung:
                     self.stop_all()
                     return 1, hung
+                if on_started is not None and self.has_started():
+                    on_started()
+                    on_started = None
                 if codes.get(recorder) == 0 and all(code is not None for name, code in codes.items()
                                                     if name in nodes.LOOP_NODES):
                     self.stop_all()  # the bag is closed and the loop is over; stragglers are told to stop
