@@ -528,16 +528,23 @@ def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism, monkeypat
     dnn.solve(np.full(5, np.nan))
     assert not dnn.valid
     # without a compiler: the numpy fallback, the same answers and flags
-    from pm5dof_plant import compiled
+    from pm5dof_plant import codegen
 
     def no_compiler(*args, **kwargs):
         raise RuntimeError("no C compiler found")
 
-    monkeypatch.setattr(compiled, "compile_functions", no_compiler)
+    monkeypatch.setattr(codegen, "compile_functions", no_compiler)
     bounds = (dnn._input_low, dnn._input_high, dnn._lower, dnn._upper)
     fallback = dnn.network.checked("no-such-key", bounds)
     results = [fallback(sample) for sample in lengths]
-    assert [inside for _, inside in results] == flags
+    # numpy and the generated C round differently in the last bit: a pose within 1e-12 of a bound may be judged
+    # either way (seen once in a full suite); every other sample must be judged alike
+    q = np.array([q for q, _ in results])
+    margins = np.min(np.hstack([q - bounds[2], bounds[3] - q, lengths - bounds[0], bounds[1] - lengths]), axis=1)
+    borderline = np.abs(margins) < 1e-12
+    assert borderline.sum() <= 2
+    assert [inside for (_, inside), edge in zip(results, borderline, strict=True) if not edge] == \
+        [flag for flag, edge in zip(flags, borderline, strict=True) if not edge]
     assert np.max(np.abs(np.array([q for q, _ in results]) - np.array(answers))) < 1e-12
     assert fallback(np.full(5, np.nan))[1] is False
     # the hybrid: valid when the start is (the same generated check) and Newton's answer lies in the region too

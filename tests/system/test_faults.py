@@ -320,7 +320,7 @@ def test_sigterm_to_the_run_script_leaves_no_process_behind(tmp_path):
     try:
         progress_lines(out, process, 1)
         pids = run_processes(process.pid)
-        assert len(pids) == 5, pids
+        assert len(pids) == 6, pids  # the five nodes and the run's parameter daemon
         process.send_signal(signal.SIGTERM)
         output, _ = finish(process, 90)
     finally:

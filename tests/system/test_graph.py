@@ -337,7 +337,9 @@ def test_ctrl_c_stops_every_node_and_finalises_the_bag(tmp_path):
     progress_lines(tmp_path / "run", process, 1, timeout=90)
     children = __import__("subprocess").run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True)
     pids = [int(pid) for pid in children.stdout.split()]
-    assert len(pids) == 5, children.stdout
+    commands = [open(f"/proc/{pid}/cmdline").read().replace("\0", " ") for pid in pids]
+    assert len(pids) == 6, commands  # the five nodes and the run's parameter daemon (started at sample 0)
+    assert sum("pm5dof_bringup.param_daemon" in command for command in commands) == 1, commands
     process.send_signal(signal.SIGINT)
     output, _ = finish(process, 60)
     assert process.returncode == 130, output
