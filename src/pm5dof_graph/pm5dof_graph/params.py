@@ -14,7 +14,7 @@ Every parameter lives in a params file of ``config/`` in the form ROS 2 reads (`
 The keys are the parameters' names as the nodes declare them (nested as ROS nests them: ``friction.coulomb``).
 A parameter is a :class:`Param`: its name, type, range or allowed names, description and default (or none: then
 a file must give it). The same declaration gives the node its rclpy ``ParameterDescriptor`` (rclpy then enforces
-the type, the range and read-only) and checks a file before any node starts (``check_files``), so one rule says
+the type, the range and read-only) and checks a file before any node starts (``load_config``), so one rule says
 what a value may be. ``load_config(files)`` is the one loader: it merges the files as ROS does (later files win;
 within a file a node's own section wins over ``/**``), checks every key and returns every node's values; the
 launcher, the plain loop, the studies and the libraries (``load_values``) all read through it, so a run's

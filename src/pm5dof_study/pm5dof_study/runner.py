@@ -157,7 +157,7 @@ def run_study(study: Study, out: Path, workers: int | None = None, scheduler: st
 
 
 def rows(study: Study, out: Path) -> list[dict]:
-    """A row per point of the study (``pm5dof_bag.studies``): done, failed or not run."""
+    """A row per point of the study (``results``): done, failed or not run."""
     result = []
     for point in study.points:
         pid = study.point_id(point)

@@ -422,10 +422,9 @@ def _merge(target: dict, extra: dict) -> None:
 def point_files(study: Study, point: Point) -> tuple[dict, dict, dict]:
     """The point's params-file sections, checked against the nodes' declared parameters as a run's files are;
     the axes' values its run will use (``None`` of a point resolved to config/'s value); and each node's
-    effective parameters (``check_files``)."""
+    effective parameters (``load_config``)."""
     import tempfile
 
-    from pm5dof_graph.params import check_files
     from pm5dof_plant.scenario import run_files
 
     files = run_files(point.case)
@@ -434,7 +433,7 @@ def point_files(study: Study, point: Point) -> tuple[dict, dict, dict]:
         extra = Path(folder) / "point.yaml"
         extra.write_text(yaml.safe_dump(sections, sort_keys=False))
         try:
-            effective = check_files([*files, extra], _parameter_tables())
+            effective = load_config([*files, extra])
         except ConfigError as exc:
             raise SpecError(f"point {point.as_dict()}: {str(exc).replace(str(extra), 'its params')}") from None
     control = effective["controller"]
