@@ -554,8 +554,16 @@ def test_the_generated_region_check_agrees_with_numpy(tiny, mechanism, monkeypat
         refined.append(hybrid.solve(sample))
         hybrid_flags.append(hybrid.valid)
     expected_hybrid = expected & dnn.inside(lengths, np.array(refined))
-    assert 0 < np.sum(expected & ~expected_hybrid) and 0.2 < np.mean(expected_hybrid)  # the answer's check matters
+    assert 0.2 < np.mean(expected_hybrid)
     assert hybrid_flags == expected_hybrid.tolist()
+    # the answer's own check matters: a trusted start inside the region whose Newton answer lies outside it is
+    # flagged (made so here, not left to how far the time-budgeted tiny network happened to train)
+    beyond = np.array([mechanism.limits.upper[0] + 0.002, 0.0, -0.65, 0.0, 0.0])
+    start = beyond.copy()
+    start[0] = mechanism.limits.upper[0] - 0.001
+    hybrid.evaluate = lambda legs: (start.copy(), True)
+    answer = hybrid.solve(mechanism.leg_lengths(beyond))
+    assert np.max(np.abs(answer - beyond)) < 1e-9 and not hybrid.valid
     newton = make_estimator("newton", mechanism)  # its flag: the answer in the region, no margin
     newton_answers, newton_flags = [], []
     for sample in lengths:
