@@ -37,7 +37,7 @@ from pm5dof_fk.estimators import METHODS
 from pm5dof_fk.model_file import ModelFileError
 from pm5dof_graph import nodes
 from pm5dof_graph.domains import reserve_domain
-from pm5dof_graph.params import DURATION, MODES, START_TIMEOUT, ConfigError, Param, config_dir, load_config
+from pm5dof_graph.params import DURATION, MODES, START_TIMEOUT, ConfigError, Param, config_dir, load_config, named
 from pm5dof_graph.scheduling import RT_PRIORITY, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
 from pm5dof_plant import Mechanism, WorkspaceError
@@ -46,10 +46,9 @@ from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
 from pm5dof_trajectory.signals import SIGNAL, signal_from_values
 
-from .supervisor import COMPOSED, Supervisor, executable
+from .supervisor import COMPOSED, Supervisor, executable, terminate
 
-OMEGA = next(param for param in SIGNAL if param.name == "signal.omega")
-SEED = next(param for param in PLANT_ONLY if param.name == "disturbance.seed")
+OMEGA, SEED = named(SIGNAL, "signal.omega"), named(PLANT_ONLY, "disturbance.seed")
 
 
 def option(param: Param, convert=float):
@@ -221,14 +220,8 @@ def start_param_daemon(out: Path, environment: dict) -> subprocess.Popen | None:
 
 
 def stop_param_daemon(daemon: subprocess.Popen | None) -> None:
-    if daemon is None or daemon.poll() is not None:
-        return
-    daemon.terminate()
-    try:
-        daemon.wait(timeout=5)
-    except subprocess.TimeoutExpired:
-        daemon.kill()
-        daemon.wait()
+    if daemon is not None and daemon.poll() is None:
+        terminate(daemon, 5.0)
 
 
 def main(argv=None) -> int:

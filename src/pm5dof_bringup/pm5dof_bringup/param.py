@@ -230,6 +230,18 @@ def socket_path(folder: Path) -> Path:
     return Path(folder) / SOCKET_NAME
 
 
+def read_line(connection: socket.socket) -> bytes:
+    """Bytes from ``connection`` up to and with a newline, or what came before it closed (the daemon's protocol:
+    one JSON line each way)."""
+    data = b""
+    while not data.endswith(b"\n"):
+        chunk = connection.recv(65536)
+        if not chunk:
+            break
+        data += chunk
+    return data
+
+
 def ask(folder: Path, argv: list[str], timeout: float) -> dict | None:
     """The daemon's answer to ``argv`` (``{"stdout", "stderr", "code"}``), or None when no daemon answers there."""
     path = socket_path(folder)
@@ -240,12 +252,7 @@ def ask(folder: Path, argv: list[str], timeout: float) -> dict | None:
             connection.settimeout(timeout + 5.0)
             connection.connect(str(path))
             connection.sendall(json.dumps({"argv": argv}).encode() + b"\n")
-            data = b""
-            while not data.endswith(b"\n"):
-                chunk = connection.recv(65536)
-                if not chunk:
-                    break
-                data += chunk
+            data = read_line(connection)
         return json.loads(data) if data else None
     except (OSError, ValueError):  # gone, refused, a stale socket file, a cut answer: do it directly
         return None

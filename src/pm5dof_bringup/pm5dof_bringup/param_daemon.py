@@ -19,7 +19,7 @@ import socket
 import sys
 from pathlib import Path
 
-from .param import GraphParameters, ParamError, parse_args, run_address, run_command, socket_path
+from .param import GraphParameters, ParamError, parse_args, read_line, run_address, run_command, socket_path
 
 
 def answer(request: bytes, graph) -> dict:
@@ -69,12 +69,7 @@ def serve(folder: Path, timeout: float = 30.0) -> int:
             with connection:
                 connection.settimeout(timeout + 5.0)
                 try:
-                    request = b""
-                    while not request.endswith(b"\n"):
-                        chunk = connection.recv(65536)
-                        if not chunk:
-                            break
-                        request += chunk
+                    request = read_line(connection)
                     reply = answer(request, graph)
                     connection.sendall(json.dumps(reply).encode() + b"\n")
                     print(f"pm5dof-param daemon: {' '.join(json.loads(request)['argv'])} -> exit {reply['code']}",

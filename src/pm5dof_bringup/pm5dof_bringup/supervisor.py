@@ -45,6 +45,16 @@ def cause_order() -> list[str]:
     return [*nodes.LOOP_NODES, *background, nodes.RECORDER, COMPOSED]
 
 
+def terminate(process: subprocess.Popen, grace: float) -> None:
+    """SIGTERM, then SIGKILL if ``process`` has not exited ``grace`` seconds later."""
+    process.terminate()
+    try:
+        process.wait(timeout=grace)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+
+
 def executable(package: str, name: str) -> list[str]:
     from ament_index_python.packages import get_package_prefix
 
@@ -90,12 +100,7 @@ class Supervisor:
             try:
                 process.wait(timeout=max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
-                process.terminate()
-                try:
-                    process.wait(timeout=3)
-                except subprocess.TimeoutExpired:
-                    process.kill()
-                    process.wait()
+                terminate(process, 3.0)
 
     def printed_exit(self, name: str) -> int | None:
         """The exit code a node printed when it had finished its work (``run_nodes``' last line, written before
@@ -164,11 +169,8 @@ class Supervisor:
 
     def startup_seconds(self) -> float | None:
         """Seconds from the start of the first node's process to the plant's sample 0; None if it never came."""
-        for text in (self.read_log(name) for name in (nodes.STARTER, COMPOSED) if name in self.logs):
-            wall = lines.started_at(text)
-            if wall is not None and self.began is not None:
-                return wall - self.began_wall
-        return None
+        wall = self.started_wall()
+        return wall - self.began_wall if wall is not None and self.began is not None else None
 
     def error_line(self, name: str) -> str:
         """The last ``error: ...`` line a node printed (its own one-line account of a failure), or ''."""
@@ -178,10 +180,14 @@ class Supervisor:
         return lines.last_progress(self.tail(nodes.STARTER if nodes.STARTER in self.logs else COMPOSED, 5)) \
             or "starting"
 
-    def has_started(self) -> bool:
-        """Whether the run's sample 0 has come (the starting node's, or the composed process's, start line)."""
-        return any(lines.started_at(self.read_log(name)) is not None
-                   for name in (nodes.STARTER, COMPOSED) if name in self.logs)
+    def started_wall(self) -> float | None:
+        """The wall clock of the run's sample 0 (the starting node's, or the composed process's, start line), or
+        None before it."""
+        for name in (nodes.STARTER, COMPOSED):
+            wall = lines.started_at(self.read_log(name)) if name in self.logs else None
+            if wall is not None:
+                return wall
+        return None
 
     def watch(self, on_started=None) -> tuple[int, str]:
         """Wait for the run; return (exit code, message). ``on_started()`` is called once, when sample 0 has come
@@ -227,7 +233,7 @@ class Supervisor:
                 if hung:
                     self.stop_all()
                     return 1, hung
-                if on_started is not None and self.has_started():
+                if on_started is not None and self.started_wall() is not None:
                     on_started()
                     on_started = None
                 if codes.get(recorder) == 0 and all(code is not None for name, code in codes.items()

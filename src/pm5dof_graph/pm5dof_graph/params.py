@@ -191,6 +191,11 @@ class Param:
                 STRINGS: ParameterType.PARAMETER_STRING_ARRAY}[self.kind]
 
 
+def named(params: Iterable[Param], name: str) -> Param:
+    """The parameter called ``name`` among ``params`` (a group, a node's table)."""
+    return next(param for param in params if param.name == name)
+
+
 def group(prefix: str, **params: Param) -> tuple[Param, ...]:
     """Params named ``prefix.key`` from keyword declarations (the ``name`` given to each is the key)."""
     return tuple(Param(**{**param.__dict__, "name": f"{prefix}.{key}" if prefix else key})
@@ -251,7 +256,8 @@ def default_files() -> list[Path]:
 
 class Sections(dict):
     """Params-file sections held in memory (``{"/**/plant": {"ros__parameters": {...}}}``), named ``name`` in
-    messages: a run's own options (``choices_sections``) go through the loader as a file does."""
+    messages: a run's own options (``pm5dof_control.choices.RunChoices.sections``) go through the loader as a file
+    does."""
 
     def __init__(self, sections: Mapping, name: str = "the run's options"):
         super().__init__(sections)
@@ -402,12 +408,13 @@ def check_files(files: Sequence[str | os.PathLike | Sections], tables: Mapping[s
     effective = {}
     for node, params in by_node.items():
         view = _view(merged, node, namespace)
+        required = None if require is None else set(require.get(node, ()))
         values = {}
         for name, param in params.items():
             if name in view:
                 value, path = view[name]
                 values[name] = param.check(value, f"{path}: node '{node}'")
-            elif param.default is REQUIRED and require is not None and name not in set(require.get(node, ())):
+            elif param.default is REQUIRED and required is not None and name not in required:
                 continue
             elif param.default is REQUIRED:
                 raise ConfigError(f"node '{node}': no params file gives '{name}'"

@@ -23,6 +23,7 @@ from pm5dof_graph.params import (
     default_files,
     group,
     load_values,
+    named,
     value_of,
 )
 
@@ -74,7 +75,7 @@ def run_files(name: str, extra: Sequence[str | os.PathLike] = ()) -> list[Path]:
     """The params files of a run of scenario ``name``, in the order they apply (see the module's docstring). The
     signal is the one the scenario names after ``extra`` is applied (a user's file may name another)."""
     first = [*default_files(), scenario_file(name)]
-    signal = value_of([*first, *extra], next(p for p in SCENARIO if p.name == "scenario.signal"), "plant")
+    signal = value_of([*first, *extra], named(SCENARIO, "scenario.signal"), "plant")
     if not isinstance(signal, str):
         raise ConfigError(f"{scenario_file(name)}: scenario.signal must name a signal of config/signals/")
     return [*first, signal_file(signal), *map(Path, extra)]

@@ -208,6 +208,13 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
     cases = sorted({row["case"] for row in done})
     controllers = list(dict.fromkeys(row["controller"] for row in done))  # the spec's order
     written = []
+
+    def save(figure, name: str) -> None:
+        figure.tight_layout()
+        written.append(folder / name)
+        figure.savefig(written[-1], dpi=110)
+        plt.close(figure)
+
     label = {"settled_mean": "mean position error after settling (m)", "rms": "RMS position error (m)"}[metric]
 
     def groups(**fixed):
@@ -231,10 +238,7 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
             axis.set_xlabel("omega (rad/s)")
             axis.set_ylabel(label)
             axis.legend()
-        figure.tight_layout()
-        written.append(folder / "error_vs_omega.png")
-        figure.savefig(written[-1], dpi=110)
-        plt.close(figure)
+        save(figure, "error_vs_omega.png")
     if "seed" in varying:
         figure, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 4), squeeze=False)
         for axis, case in zip(axes[0], cases, strict=True):
@@ -243,10 +247,7 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
             axis.set_yscale("log")
             axis.set_title(f"{case}: RMS position error over seeds")
             axis.set_ylabel("RMS position error (m)")
-        figure.tight_layout()
-        written.append(folder / "error_distributions.png")
-        figure.savefig(written[-1], dpi=110)
-        plt.close(figure)
+        save(figure, "error_distributions.png")
     if "mismatch" in varying:
         mismatches = list(dict.fromkeys(row["mismatch"] for row in done))
         figure, axes = plt.subplots(1, len(cases), figsize=(7 * len(cases), 4), squeeze=False)
@@ -267,10 +268,7 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
             axis.set_title(f"{case}: model mismatch")
             axis.set_ylabel(label)
             axis.legend()
-        figure.tight_layout()
-        written.append(folder / "mismatch.png")
-        figure.savefig(written[-1], dpi=110)
-        plt.close(figure)
+        save(figure, "mismatch.png")
     return written
 
 

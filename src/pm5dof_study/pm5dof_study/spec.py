@@ -44,7 +44,7 @@ from typing import Any
 
 import yaml
 
-from pm5dof_graph.params import DURATION, ConfigError, Param, did_you_mean, load_config
+from pm5dof_graph.params import DURATION, ConfigError, Param, did_you_mean, load_config, named
 from pm5dof_plant.scenario import DEFAULT_SCENARIO
 
 AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "fk")
@@ -129,7 +129,7 @@ def _methods() -> tuple[str, ...]:
 def _gain(name: str) -> Param:
     from pm5dof_control.laws import CONTROL
 
-    return next(param for param in CONTROL if param.name == name)
+    return named(CONTROL, name)
 
 
 def _number(value, where: str) -> float:
