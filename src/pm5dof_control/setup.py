@@ -21,5 +21,11 @@ setup(
         "console_scripts": [
             "controller = pm5dof_control.node:main",
         ],
+        # the paper's laws, registered as a user's are (pm5dof_graph.plugins)
+        "pm5dof.laws": [
+            "pd = pm5dof_control.paper_laws:JointPD",                       # eq. 32
+            "feedforward = pm5dof_control.paper_laws:DynamicFeedforward",   # eq. 34
+            "computed_torque = pm5dof_control.paper_laws:ComputedTorque",   # eq. 33
+        ],
     },
 )

@@ -22,5 +22,11 @@ setup(
         "console_scripts": [
             "fk = pm5dof_fk.node:main",
         ],
+        # the paper's estimators, registered as a user's are (pm5dof_graph.plugins)
+        "pm5dof.estimators": [
+            "dnn = pm5dof_fk.estimators:DnnEstimator",          # section 5.1's network
+            "newton = pm5dof_fk.estimators:NewtonEstimator",    # the paper's baseline
+            "hybrid = pm5dof_fk.estimators:HybridEstimator",    # the network's answer refined by Newton
+        ],
     },
 )

@@ -13,7 +13,8 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("../../config/*.yaml")),
         ("share/" + package_name + "/config/scenarios", glob("../../config/scenarios/*.yaml")),
-        ("share/" + package_name + "/config/signals", glob("../../config/signals/*.yaml")),
+        ("share/" + package_name + "/config/signals", glob("../../config/signals/*.yaml")
+         + glob("../../config/signals/*.csv")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

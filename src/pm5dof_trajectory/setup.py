@@ -20,5 +20,10 @@ setup(
         "console_scripts": [
             "trajectory = pm5dof_trajectory.node:main",
         ],
+        # the signal kinds shipped, registered as a user's are (pm5dof_graph.plugins)
+        "pm5dof.signals": [
+            "sinusoid = pm5dof_trajectory.signals:SinusoidalSignal",   # the paper's leading signals
+            "tool_path = pm5dof_trajectory.tool_path:ToolPathSignal",  # a path from a file (CSV or YAML)
+        ],
     },
 )

@@ -40,7 +40,8 @@ def test_laws_reduce_to_their_model_terms(mechanism):
     assert np.allclose(computed_torque.compute(off), expected, atol=1e-9)
     with pytest.raises(ValueError, match="needs the forward-kinematics estimate"):
         computed_torque.compute(Sample(q_d, qd_d, qdd_d, lengths, rates))
-    with pytest.raises(ValueError, match="unknown controller 'lqr'; choose one of pd, feedforward, computed_torque"):
+    with pytest.raises(ValueError, match="unknown control law 'lqr'; the registered ones are: computed_torque, "
+                                         "feedforward, pd"):
         make_law("lqr", mechanism, 1, 1, None)
 
 
@@ -72,7 +73,8 @@ def test_newton_estimator_tracks_a_trajectory(mechanism):
     assert estimates.shape == (200, 5)
     assert np.max(np.abs(estimates - poses)) < 1e-9
     assert estimator.iterations <= 3 and estimator.valid
-    with pytest.raises(ValueError, match="unknown forward-kinematics method 'magic'"):
+    with pytest.raises(ValueError, match="unknown forward-kinematics estimator 'magic'; the registered ones are: "
+                                         "dnn, hybrid, newton"):
         make_estimator("magic", mechanism)
 
 
@@ -125,7 +127,8 @@ def test_switch_schedules_parse_and_land_on_their_samples():
     assert parse_switches("") == ()
     assert parse_switches("5:feedforward, 6.5:pd") == ((5.0, "feedforward"), (6.5, "pd"))
     for text, problem in (("5feedforward", "write TIME:LAW"), ("-1:pd", "write TIME:LAW"), ("nan:pd", "TIME:LAW"),
-                          ("5:lqr", "'lqr' is not one of"), ("5:pd,4:feedforward", "must increase")):
+                          ("5:lqr", "unknown control law 'lqr'; the registered ones are"),
+                          ("5:pd,4:feedforward", "must increase")):
         with pytest.raises(ValueError, match=problem):
             parse_switches(text)
     schedule = LawSchedule(((0.25, "computed_torque"), (0.6, "pd")), 0.001)
@@ -181,7 +184,8 @@ PAPER_SIGNALS = {  # the leading signals as the paper writes them: q(t) and its 
 def test_every_shipped_signal_is_the_papers_at_two_instants(name, t):
     from pm5dof_trajectory.signals import load_signals
 
-    assert set(load_signals()) == set(PAPER_SIGNALS), "a new signal of config/signals/ needs its pin here"
+    sinusoids = {name for name, signal in load_signals().items() if signal.kind == "sinusoid"}
+    assert sinusoids == set(PAPER_SIGNALS), "a new sinusoid of config/signals/ needs its pin here"
     q, qd, qdd = load_signal(name).evaluate(t)
     position, rate = PAPER_SIGNALS[name]
     assert np.allclose(q, position(t), rtol=0, atol=1e-15) and np.allclose(qd, rate(t), rtol=0, atol=1e-14)
@@ -194,7 +198,8 @@ def test_every_shipped_signal_is_the_papers_at_two_instants(name, t):
 def test_a_signal_is_frozen_and_its_speed_changes_only_as_allowed():
     import dataclasses
 
-    from pm5dof_trajectory.signals import SIGNAL
+    from pm5dof_graph.nodes import parameter_tables
+    from pm5dof_graph.params import named
 
     signal = load_signal("control")
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -204,7 +209,7 @@ def test_a_signal_is_frozen_and_its_speed_changes_only_as_allowed():
     for bad in (-1.0, math.nan, math.inf):
         with pytest.raises(ValueError, match=rf"^omega must be a finite number >= 0, got {bad}$"):
             signal.with_omega(bad)
-    omega = {param.name: param for param in SIGNAL}["signal.omega"]
+    omega = named(parameter_tables()["trajectory"], "signal.omega")
     assert omega.read_only and omega.descriptor().read_only  # a run's speed is fixed once it starts
 
 

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from pm5dof_fk import ModelFileError, load_model, make_estimator
 from pm5dof_fk.model_file import save_model
@@ -181,15 +182,12 @@ def test_smoothed_tail_weights_in_training_need_fresh_weights(tiny, mechanism):
             trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 1.0, max_steps=1, **options)
 
 
-def test_tail_weighted_training_lowers_the_largest_error_and_records_the_plain_loss(tiny, mechanism):
-    import copy
-
-    trainer = Trainer(mechanism, samples=3000, seed=5, hidden=(12, 12), threads=1)
-    trainer.load(copy.deepcopy(tiny[0].state()))  # a copy: the fixture's trainer stays as it was
+def test_tail_weighted_training_lowers_the_largest_error_and_records_the_plain_loss(warm, mechanism):
+    trainer = _from(warm, mechanism)  # bounded by steps, not seconds: the same steps on any machine, any load
     with trainer.torch.no_grad():
         largest = float((trainer.net(trainer.x) - trainer.y).abs().max())
-    trainer.full_batch_levenberg_marquardt(trainer.full_lm_seconds + 3.0, preconditioner_subset=600,
-                                           tail_threshold=2.0, tail_power=2.0)
+    trainer.full_batch_levenberg_marquardt(600.0, preconditioner_subset=600, tail_threshold=2.0, tail_power=2.0,
+                                           max_steps=8)
     entries = [entry for entry in trainer.history if entry["phase"] == "full_lm_tails"]
     assert len(entries) >= 3
     assert entries[-1]["loss"] == pytest.approx(trainer.loss(), rel=1e-9)  # the plain MSE, not the weighted sum
@@ -917,21 +915,32 @@ def test_a_fresh_estimator_reports_an_exact_answer_and_holds_the_home_pose(mecha
 
 
 def test_the_fk_settings_reach_the_estimator_and_their_ranges_hold(tmp_path):
-    from pm5dof_fk.estimators import estimator_options, inside_box, load_fk_settings
-    from pm5dof_graph.params import ConfigError, default_files
+    from pm5dof_fk.estimators import estimator_from_values, inside_box, load_fk_settings
+    from pm5dof_fk.model_file import ModelFileError
+    from pm5dof_graph.params import ConfigError, default_files, load_config
+    from pm5dof_plant.scenario import run_files
 
     def settings(**values):
         path = tmp_path / "fk.yaml"
         path.write_text(json.dumps({"/**/fk": {"ros__parameters": values}}))
         return load_fk_settings([*default_files(), path])
 
+    def built(**values):  # as the FK node builds it, from a run's files
+        path = tmp_path / "fk.yaml"
+        path.write_text(yaml.safe_dump({"/**/fk": {"ros__parameters": values}}))
+        return estimator_from_values(load_config([*run_files("case2"), path])["fk"])
+
     assert settings(tolerance=1.5e-15)["tolerance"] == 1.5e-15 and settings(tolerance=0.01)["tolerance"] == 0.01
     for wrong in (5e-16, 0.02):
         with pytest.raises(ConfigError, match="tolerance"):
             settings(tolerance=wrong)
-    options = estimator_options(settings(method="dnn", model="/models/other.npz"))
-    assert options["model_path"] == "/models/other.npz" and options["tolerance"] == settings()["tolerance"]
-    assert estimator_options(settings(method="hybrid", model=""))["model_path"] is None  # empty: the shipped one
+    dnn = built(method="dnn", tolerance=1e-7)
+    assert dnn.fallback.tolerance == 1e-7 and dnn.mirror and np.array_equal(dnn.fallback.guess, [0, 0.1, -0.55, 0, 0])
+    assert built(method="dnn", fallback=False).fallback is None
+    assert not built(method="hybrid", mirror=False).mirror
+    assert built(method="newton", tolerance=1e-9).tolerance == 1e-9
+    with pytest.raises(ModelFileError, match="other.npz"):
+        built(method="dnn", model="/models/other.npz")
     bounds = [(0.0, 1.0)] * 5
     assert inside_box(np.zeros(5), bounds) and inside_box(np.ones(5), bounds)  # the bounds are inside
     assert not inside_box(np.full(5, 1.0 + 1e-12), bounds)

@@ -85,6 +85,6 @@ def test_bad_control_config(tmp_path):
     text = (Path(config_dir()) / "control.yaml").read_text()
     path = write(tmp_path, text.replace("controller: computed_torque", "controller: lqr"), "control.yaml")
     with pytest.raises(ConfigError,
-                       match="control.yaml: node 'controller': controller: 'lqr' is not one of pd, feedforward, "
-                             "computed_torque"):
+                       match="control.yaml: node 'controller': controller: unknown control law 'lqr'; the "
+                             "registered ones are: computed_torque, feedforward, pd"):
         load_control([*default_files()[:2], path])

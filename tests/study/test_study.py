@@ -72,7 +72,8 @@ def test_a_grid_expands_to_every_combination_with_stable_distinct_ids():
     ("grid: {kp: [20000.0, -5.0]}", "grid.kp[1]: must be > 0, got -5.0"),
     ("grid: {seed: [1, -2]}", "grid.seed[1]: a seed is an integer >= 0, got -2"),
     ("grid: {case: [case3]}", "grid.case[0]: 'case3' is not a scenario of config/scenarios/"),
-    ("grid: {controller: [pid]}", "grid.controller[0]: 'pid' is not a controller"),
+    ("grid: {controller: [pid]}", "grid.controller[0]: unknown control law 'pid'; the registered ones are: "
+                                  "computed_torque, feedforward, pd; did you mean 'pd'?"),
     ("grid: {omega: [6.0], frequency: [1.0]}", "grid: give omega or frequency, not both"),
     ("grid: {seed: [1, 1]}", "grid.seed: a value is listed twice"),
     ("study: {duration: 1.0, settle: 2.0}\ngrid: {seed: [1]}", "study.settle: must be in [0, duration)"),

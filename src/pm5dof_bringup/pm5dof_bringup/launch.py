@@ -1,9 +1,13 @@
 """Start a run: the five nodes as separate processes over DDS, supervised until the end, then a summary.
 
-    scripts/run.sh [--controller pd|feedforward|computed_torque] [--switch TIME:LAW ...]
+    scripts/run.sh [--controller LAW] [--switch TIME:LAW ...]
                    [--case 1|2 | --scenario NAME] [--duration S] [--omega W] [--mode lockstep|realtime]
-                   [--fk dnn|newton|hybrid] [--fk-one-pass] [--seed N] [--params-file FILE ...]
+                   [--fk METHOD] [--fk-one-pass] [--seed N] [--params-file FILE ...]
                    [--namespace /NS] [--out DIR] [--composed] [--start-timeout S]
+    scripts/run.sh --list-laws
+
+LAW: a registered control law (the paper's pd, feedforward, computed_torque, or an installed plug-in's: see
+--list-laws) or package.module:Class; METHOD likewise a forward-kinematics estimator (dnn, newton, hybrid, ...).
 
 One configuration: the run's parameters are the params files of ``config/`` (``mechanism.yaml``, ``plant.yaml``,
 ``control.yaml``, ``fk.yaml``, the scenario's ``scenarios/<name>.yaml`` and its signal's ``signals/<name>.yaml``),
@@ -32,23 +36,33 @@ import yaml
 
 from pm5dof_bag.recorder_parameters import recorded_parameters
 from pm5dof_control.choices import RunChoices
-from pm5dof_control.laws import CONTROLLERS, ControlSettings, parse_switches
-from pm5dof_fk.estimators import METHODS
+from pm5dof_control.laws import ControlSettings, parse_switches
 from pm5dof_fk.model_file import ModelFileError
-from pm5dof_graph import nodes
+from pm5dof_graph import nodes, plugins
 from pm5dof_graph.domains import reserve_domain
-from pm5dof_graph.params import DURATION, MODES, START_TIMEOUT, ConfigError, Param, config_dir, load_config, named
+from pm5dof_graph.params import (
+    DURATION,
+    MODES,
+    START_TIMEOUT,
+    ConfigError,
+    Param,
+    config_dir,
+    load_config,
+    named,
+    value_of,
+)
 from pm5dof_graph.scheduling import RT_PRIORITY, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
 from pm5dof_plant import Mechanism, WorkspaceError
 from pm5dof_plant.parameters import PLANT_ONLY, IntegratorParameters, mechanism_from_values
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
-from pm5dof_trajectory.signals import SIGNAL, signal_from_values
+from pm5dof_trajectory.signals import SinusoidalSignal, signal_from_values
 
+from .catalogue import catalogue_text
 from .supervisor import COMPOSED, Supervisor, executable, terminate
 
-OMEGA, SEED = named(SIGNAL, "signal.omega"), named(PLANT_ONLY, "disturbance.seed")
+OMEGA, SEED = named(SinusoidalSignal.parameters, "omega"), named(PLANT_ONLY, "disturbance.seed")
 
 
 def option(param: Param, convert=float):
@@ -68,11 +82,26 @@ def option(param: Param, convert=float):
     return parse
 
 
+def plugin(kind: str):
+    """An argparse ``type``: a plug-in's name (or ``package.module:Class``), refused with the registered ones."""
+    def parse(text: str):
+        problem = plugins.problem(kind, text)
+        if problem:
+            raise argparse.ArgumentTypeError(problem)
+        return text
+
+    return parse
+
+
 def parse_args(argv):
     parser = argparse.ArgumentParser(prog="scripts/run.sh", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--controller", choices=CONTROLLERS, help="control law (default: config/control.yaml's, "
-                                                                   "computed_torque)")
+    parser.add_argument("--controller", type=plugin("law"), metavar="LAW",
+                        help="control law: a registered one (--list-laws) or package.module:Class (default: "
+                             "config/control.yaml's, computed_torque)")
+    parser.add_argument("--list-laws", action="store_true",
+                        help="list the control laws, estimators and signal kinds installed, with their parameters, "
+                             "and exit")
     parser.add_argument("--switch", action="append", default=[], metavar="TIME:LAW", dest="switches",
                         help="switch to LAW at TIME s of simulated time, on exactly that sample in lockstep "
                              "(repeatable: --switch 2:pd --switch 6:computed_torque)")
@@ -84,9 +113,10 @@ def parse_args(argv):
     parser.add_argument("--omega", type=option(OMEGA), help="signal frequency in rad/s (default: the signal's, 2 pi "
                                                              "for section 5.3)")
     parser.add_argument("--mode", choices=MODES, default="lockstep")
-    parser.add_argument("--fk", choices=METHODS,
+    parser.add_argument("--fk", type=plugin("estimator"), metavar="METHOD",
                         help="forward-kinematics estimator (default: config/fk.yaml's, dnn: the paper's network, "
-                             "Newton answering the samples it flags); newton and hybrid are the exact baselines")
+                             "Newton answering the samples it flags); newton and hybrid are the exact baselines; "
+                             "or a plug-in's (--list-laws)")
     parser.add_argument("--fk-one-pass", action="store_true",
                         help="dnn, hybrid: evaluate the network once, as the paper does (default: averaged over the "
                              "mechanism's mirror symmetry)")
@@ -136,6 +166,19 @@ def run_choices(args) -> dict:
                       preflight_checked=True).sections()
 
 
+def omega_refused(args) -> None:
+    """--omega with a signal that is not a sinusoid: a ConfigError saying what sets that signal's speed."""
+    from pm5dof_trajectory.signals import SIGNAL, signal_class
+
+    if args.omega is None:
+        return
+    files = run_files(args.scenario, args.params_files)
+    kind = value_of(files, named(SIGNAL, "signal.kind"), "trajectory")
+    if "omega" not in {param.name for param in signal_class(kind).parameters}:
+        raise ConfigError(f"--omega sets a sinusoid's frequency; the signal of scenario {args.scenario!r} is a "
+                          f"{kind} (its speed is its own parameters': scripts/run.sh --list-laws)")
+
+
 def write_params(path: Path, sections: dict) -> Path:
     path.write_text("# written by scripts/run.sh for this run\n" + yaml.safe_dump(dict(sections), sort_keys=False))
     return path
@@ -151,21 +194,41 @@ def preflight(args, files) -> dict:
     mechanism = Mechanism(*mechanism_from_values(trajectory))
     started = time.monotonic()
     check_trajectory(signal, mechanism, args.duration, integrator.sample_period, integrator.force_limit)
-    print(f"pre-flight: {int(round(args.duration / integrator.sample_period)) + 1} samples of signal "
-          f"'{signal.name}' checked in {time.monotonic() - started:.2f} s (force limit "
+    print(f"pre-flight: {int(round(args.duration / integrator.sample_period)) + 1} samples of {signal.title()} "
+          f"checked in {time.monotonic() - started:.2f} s (force limit "
           f"{integrator.force_limit:g} N, sample period {integrator.sample_period:g} s)", file=sys.stderr)
-    if effective["fk"]["method"] in ("dnn", "hybrid"):
-        from pm5dof_fk.model_file import load_model
-
-        load_model(effective["fk"]["model"] or None, mechanism)  # the network must be there and fit this mechanism
+    build_plugins(effective, mechanism)
     return effective
+
+
+def build_plugins(effective: dict, mechanism: Mechanism) -> None:
+    """Build the estimator and the laws the run names as their nodes will (a network must fit this mechanism, a
+    plug-in's parameters must suit it), so that a plug-in that cannot start fails here, before any process."""
+    from pm5dof_control.laws import laws_from_values
+    from pm5dof_fk.estimators import estimator_from_values
+
+    method = effective["fk"]["method"]
+    try:
+        estimator_from_values(effective["fk"], mechanism)
+    except (ConfigError, ModelFileError):
+        raise
+    except Exception as exc:  # a plug-in's own constructor
+        raise ConfigError(f"estimator {method!r} could not be built: {type(exc).__name__}: {exc}") from exc
+    laws = laws_from_values(effective["controller"])
+    for law in ControlSettings.from_values(effective["controller"]).laws:
+        try:
+            laws[law]
+        except ConfigError:
+            raise
+        except Exception as exc:
+            raise ConfigError(f"law {law!r} could not be built: {type(exc).__name__}: {exc}") from exc
 
 
 def default_out(control: ControlSettings, scenario: str, now: datetime.datetime | None = None) -> Path:
     """``runs/<time>_<laws>_<scenario>``, the laws every law the run is scheduled to use in order (``pd+feedforward``
     for ``--controller pd --switch 5:feedforward``; a live switch is in run.json's parameters and the summary)."""
     stamp = (now or datetime.datetime.now()).strftime("%Y%m%d-%H%M%S")
-    return Path("runs") / f"{stamp}_{'+'.join(dict.fromkeys(control.laws))}_{scenario}"
+    return Path("runs") / f"{stamp}_{'+'.join(dict.fromkeys(control.law_names))}_{scenario}"
 
 
 # A run's folder grows by about 650 bytes a sample (the bag's seven per-sample topics, zstd chunks): 649 B measured
@@ -227,8 +290,12 @@ def stop_param_daemon(daemon: subprocess.Popen | None) -> None:
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     args = parse_args(argv)
+    if args.list_laws:
+        print(catalogue_text())
+        return 0
     scratch = tempfile.TemporaryDirectory()
     try:
+        omega_refused(args)
         files = [*run_files(args.scenario, args.params_files),
                  write_params(Path(scratch.name) / "params.yaml", run_choices(args))]
         effective = preflight(args, files)
@@ -236,8 +303,9 @@ def main(argv=None) -> int:
         print(f"error: will not run: {exc}", file=sys.stderr)
         return 2
     control = ControlSettings.from_values(effective["controller"])
-    controller, fk = control.controller, effective["fk"]["method"]
-    omega = effective["trajectory"]["signal.omega"]
+    controller, fk = plugins.name_of("law", control.controller), plugins.name_of("estimator", effective["fk"]["method"])
+    signal = signal_from_values(effective["trajectory"])
+    omega = effective["trajectory"].get("signal.omega")
     out = args.out or default_out(control, args.scenario)
     if out.exists() and any(out.iterdir()):
         print(f"error: {out} exists and is not empty; choose another --out", file=sys.stderr)
@@ -266,7 +334,7 @@ def main(argv=None) -> int:
     run_info = {"scenario": args.scenario, "controller": controller,
                 "switches": ", ".join(f"{time:g} s: {law}" for time, law in control.switches) or "none",
                 "duration": str(args.duration),
-                "omega": str(omega), "mode": args.mode, "fk": fk,
+                "omega": "" if omega is None else str(omega), "signal": signal.title(), "mode": args.mode, "fk": fk,
                 "seed": str(effective["plant"]["disturbance.seed"]), "git_commit": git_commit(),
                 "gains": json.dumps({"kp": effective["controller"]["kp"], "kv": effective["controller"]["kv"]}),
                 "scheduling": scheduling,
@@ -278,8 +346,9 @@ def main(argv=None) -> int:
     recorder = write_params(out / "recorder.yaml", {"/**/recorder": {"ros__parameters": {
         "output": str((out / "bag").resolve()), "run_info": json.dumps(run_info)}}})
     supervisor = Supervisor(out, environment, args.quiet, args.start_timeout)
-    scheduled = "".join(f" -> {law} at {time:g} s" for time, law in control.switches)
-    print(f"pm5dof run: {controller}{scheduled}, {args.scenario}, {args.duration:g} s, omega {omega:.4g} rad/s, "
+    scheduled = "".join(f" -> {plugins.name_of('law', law)} at {time:g} s" for time, law in control.switches)
+    played = f"omega {omega:.4g} rad/s" if omega is not None else signal.title()
+    print(f"pm5dof run: {controller}{scheduled}, {args.scenario}, {args.duration:g} s, {played}, "
           f"{args.mode}{' at ' + scheduling if priority else ''}, fk {fk}{', composed' if args.composed else ''}; "
           f"ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {out}",

@@ -3,6 +3,10 @@
     scripts/pm5dof-param [--run RUN_FOLDER] list [NODE]
     scripts/pm5dof-param [--run RUN_FOLDER] get NODE NAME
     scripts/pm5dof-param [--run RUN_FOLDER] set NODE NAME VALUE
+    scripts/pm5dof-param laws
+
+``laws`` lists the control laws, estimators and signal kinds installed, with their parameters (as
+``scripts/run.sh --list-laws``): ``set controller controller NAME`` takes any of those laws.
 
 The run is addressed by its folder (``--run runs/<folder>``; default the newest folder of ``runs/`` with a
 ``run.json``), which holds its ROS domain and namespace: ``set controller controller feedforward`` switches the
@@ -321,6 +325,7 @@ def parse_args(argv):
     setting.add_argument("node")
     setting.add_argument("name")
     setting.add_argument("value")
+    verbs.add_parser("laws", help="the laws, estimators and signal kinds installed, with their parameters")
     return parser.parse_args(argv)
 
 
@@ -329,6 +334,11 @@ def main(argv=None) -> int:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # a closed pipe (| head) ends it quietly, as any Unix tool
     args = parse_args(argv)
+    if args.verb == "laws":
+        from .catalogue import catalogue_text
+
+        print(catalogue_text())
+        return 0
     graph = None
     try:
         if args.run is not None:

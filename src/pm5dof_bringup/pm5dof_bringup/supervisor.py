@@ -56,12 +56,14 @@ def terminate(process: subprocess.Popen, grace: float) -> None:
 
 
 def executable(package: str, name: str) -> list[str]:
+    """A node's console script (``lib/<package>/<name>``), run by this Python: a plug-in installed in the
+    environment the launcher runs in (a virtual environment layered on the project's) is seen by every node."""
     from ament_index_python.packages import get_package_prefix
 
     path = Path(get_package_prefix(package)) / "lib" / package / name
     if not path.exists():
         raise FileNotFoundError(f"{path} not found: run scripts/setup.sh (colcon build) first")
-    return [str(path)]
+    return [sys.executable, str(path)]
 
 
 class Supervisor:

@@ -1,32 +1,30 @@
-"""The control laws: what a law sees (``Sample``), what it is (``ControlLaw``), which laws there are (``LAWS``),
-the controller's parameters and switch schedules. The paper's three laws (eqs. 32-34) are in ``paper_laws``.
+"""The control laws: what a law sees (``Sample``), what it is given (``LawContext``), what it is (``ControlLaw``),
+where the laws come from (the plug-in group ``pm5dof.laws``), how a run switches between them (``LawSchedule``,
+``ActiveLaw``), the controller's parameters and switch schedules. The paper's three laws (eqs. 32-34) are in
+``paper_laws``, registered as plug-ins like any other (``src/pm5dof_control/setup.py``).
 
 All run at the plant's sample rate with the force held over the sample.
 """
 from __future__ import annotations
 
-import importlib
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Sequence
 
 import numpy as np
 
+from pm5dof_graph import plugins
 from pm5dof_graph.params import Param, load_values
 from pm5dof_plant.friction import limb_friction
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import FrictionParameters
 
-# The laws the controller knows: a row each, its name and its class as module:Class (the paper's three in
-# paper_laws.py). A new law is a row here and the file of its class.
-LAWS = {
-    "pd": "pm5dof_control.paper_laws:JointPD",                         # eq. 32
-    "feedforward": "pm5dof_control.paper_laws:DynamicFeedforward",     # eq. 34
-    "computed_torque": "pm5dof_control.paper_laws:ComputedTorque",     # eq. 33
-}
-CONTROLLERS = tuple(LAWS)
+
+def law_names() -> tuple[str, ...]:
+    """The laws installed in this environment (the entry-point group ``pm5dof.laws``), sorted."""
+    return plugins.names("law")
 
 
 def parse_switches(text: str) -> tuple[tuple[float, str], ...]:
@@ -44,8 +42,9 @@ def parse_switches(text: str) -> tuple[tuple[float, str], ...]:
             time = math.nan
         if not colon or not math.isfinite(time) or time < 0:
             raise ValueError(f"switch {entry!r}: write TIME:LAW with TIME in seconds >= 0, as 5:feedforward")
-        if law not in CONTROLLERS:
-            raise ValueError(f"switch {entry!r}: {law!r} is not one of {', '.join(CONTROLLERS)}")
+        problem = plugins.problem("law", law)
+        if problem:
+            raise ValueError(f"switch {entry!r}: {problem}")
         if switches and time <= switches[-1][0]:
             raise ValueError(f"switch {entry!r}: the switches' times must increase ({switches[-1][0]:g} s before it)")
         switches.append((time, law))
@@ -83,12 +82,15 @@ class LawSchedule:
 
 
 CONTROL = (  # the controller node's parameters (config/control.yaml)
-    Param("controller", kind=str, choices=CONTROLLERS, read_only=False,
-          description="control law (eqs. 32-34); settable at runtime"),
-    Param("kp", positive=True, description="position gain Kp: joint (N/m) for pd and feedforward, task (1/s^2) "
-                                           "for computed torque"),
-    Param("kv", minimum=0.0, description="velocity gain Kv: joint (N s/m), task (1/s)"),
-    Param("friction_compensation", kind=bool, description="add the friction model at the measured Ldot (eqs. 33-34)"),
+    Param("controller", kind=str, read_only=False, validate=lambda name: plugins.problem("law", name),
+          description="control law: a registered one (scripts/run.sh --list-laws; the paper's pd, feedforward, "
+                      "computed_torque: eqs. 32-34) or package.module:Class; settable at runtime"),
+    Param("kp", positive=True, description="the controller's position gain Kp, given to every law: joint (N/m) for "
+                                           "pd and feedforward, task (1/s^2) for computed torque"),
+    Param("kv", minimum=0.0, description="the controller's velocity gain Kv, given to every law: joint (N s/m), "
+                                         "task (1/s)"),
+    Param("friction_compensation", kind=bool, description="give the laws the friction model, to add at the measured "
+                                                          "Ldot (eqs. 33-34)"),
     Param("switches", kind=str, validate=_switches_problem,
           description="scheduled switches TIME:LAW,... in s of simulated time (scripts/run.sh --switch 5:feedforward)"
                       "; each lands on sample round(TIME / sample_period)"),
@@ -110,8 +112,13 @@ class ControlSettings:
 
     @property
     def laws(self) -> tuple[str, ...]:
-        """The laws the run uses in order: the start law, then each scheduled one."""
+        """The laws the run uses in order, as named: the start law, then each scheduled one."""
         return (self.controller, *(law for _, law in self.switches))
+
+    @property
+    def law_names(self) -> tuple[str, ...]:
+        """``laws`` by the names the laws go by (a ``package.module:Class`` by its class's ``name``)."""
+        return tuple(plugins.name_of("law", law) for law in self.laws)
 
 
 def load_control(files: Sequence[str | os.PathLike] | None = None) -> ControlSettings:
@@ -121,7 +128,8 @@ def load_control(files: Sequence[str | os.PathLike] | None = None) -> ControlSet
 
 @dataclass
 class Sample:
-    """What a controller sees at t_k: the reference, the measured legs and (for eq. 33) the FK estimate."""
+    """What a law sees at sample k (t = k T): the reference, the measured legs and, for a law that
+    ``needs_estimate``, the forward-kinematics estimate (None otherwise)."""
 
     q_d: np.ndarray
     qd_d: np.ndarray
@@ -130,50 +138,203 @@ class Sample:
     length_rates: np.ndarray
     q_hat: np.ndarray | None = None
     qd_hat: np.ndarray | None = None
+    t: float = 0.0
+    k: int = 0
+
+
+@dataclass(frozen=True)
+class LawContext:
+    """What the controller gives every law it builds: its model of the mechanism (the controller's params files:
+    a model mismatch acts here), its gains ``kp``, ``kv`` (config/control.yaml, --kp, --kv), the friction model
+    when the scenario has friction and the controller compensates it (else None) and the sample period."""
+
+    mechanism: Mechanism
+    kp: float
+    kv: float
+    friction: FrictionParameters | None = None
+    sample_period: float = 0.001
+
+
+class LawError(RuntimeError):
+    """A law failed while the run was going: the message names the law and the sample."""
 
 
 class ControlLaw:
+    """A control law: one command F (N on each of the five legs) per sample.
+
+    A law is a plug-in (the entry-point group ``pm5dof.laws``, or ``package.module:Class``); the class says:
+
+    - ``name``: the name it is registered under, in commands, logs and bags;
+    - ``needs_estimate``: whether it reads the FK estimate (``Sample.q_hat``, ``qd_hat``); the controller then
+      waits for it each sample;
+    - ``parameters``: its own ``Param``s, declared on the controller as ``laws.<name>.<param>`` (a params file's
+      ``laws: {smc: {lambda: 5.0}}``), each with a default (a law can be switched to at any time); their values
+      are ``self.params[<param>]``;
+    - ``compute(sample) -> F``; ``on_activate(sample)`` before the first sample it computes after a start or a
+      switch to it, ``on_deactivate()`` when the controller switches away: a law with state (an integrator, an
+      observer) resets it there, so a run with it is as reproducible as one without.
+    """
+
     name = ""
     needs_estimate = False
+    parameters: tuple[Param, ...] = ()
+    description = ""
 
-    def __init__(self, mechanism: Mechanism, kp: float, kv: float, friction: FrictionParameters | None):
-        self.mechanism = mechanism
-        self.kp = float(kp)
-        self.kv = float(kv)
-        self.friction = friction
+    def __init__(self, context: LawContext, params: Mapping | None = None):
+        self.context = context
+        self.mechanism = context.mechanism
+        self.kp, self.kv, self.friction = float(context.kp), float(context.kv), context.friction
+        self.params = plugins.own_values(type(self), params, f"law {self.name!r}")
 
     def friction_compensation(self, length_rates) -> np.ndarray:
         return np.zeros(5) if self.friction is None else limb_friction(length_rates, self.friction)
+
+    def on_activate(self, sample: Sample) -> None:
+        """Called before the first sample this law computes after a start or a switch to it."""
+
+    def on_deactivate(self) -> None:
+        """Called when the controller switches to another law."""
 
     def compute(self, sample: Sample) -> np.ndarray:
         raise NotImplementedError
 
 
-@lru_cache(maxsize=None)
 def law_class(name: str) -> type[ControlLaw]:
-    """The class of the law named ``name`` in ``LAWS`` (imported when first asked for)."""
-    if name not in LAWS:
-        raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
-    module, _, attribute = LAWS[name].partition(":")
-    law = getattr(importlib.import_module(module), attribute)
-    if law.name != name:
-        raise ValueError(f"LAWS names {LAWS[name]} {name!r}, but its class says {law.name!r}")
+    """The class of the law ``name``: registered, or ``package.module:Class`` (``pm5dof_graph.plugins``)."""
+    law = plugins.load("law", name)
+    if not (isinstance(law, type) and issubclass(law, ControlLaw)):
+        raise plugins.PluginError(f"law {name!r}: {law!r} is not a subclass of pm5dof_control.laws.ControlLaw")
     return law
 
 
-def make_law(name: str, mechanism: Mechanism, kp: float, kv: float, friction: FrictionParameters | None) -> ControlLaw:
-    return law_class(name)(mechanism, kp, kv, friction)
+def section(law: type[ControlLaw]) -> str:
+    """The prefix of a law's own parameters on the controller: ``laws.<name>.``."""
+    return f"laws.{law.name}."
 
 
-def laws_from_values(values: dict, mechanism: Mechanism | None = None) -> dict[str, ControlLaw]:
-    """Every law, built from the controller node's values: its model of the mechanism (``mechanism`` replaces
+def own_parameters(law: type[ControlLaw]) -> tuple[Param, ...]:
+    """A law's parameters as the controller declares them (``laws.<name>.<param>``); each needs a default."""
+    return plugins.declared_as(section(law), law.parameters, True, f"law {law.name!r}")
+
+
+def _named_laws(values: Mapping) -> list[str]:
+    named = [values.get("controller")]
+    switches = values.get("switches")
+    if isinstance(switches, str):
+        try:
+            named += [law for _, law in parse_switches(switches)]
+        except ValueError:
+            pass  # the switches' own check says what is wrong with them
+    return [name for name in named if isinstance(name, str) and name]
+
+
+def law_parameters(values: Mapping) -> tuple[Param, ...]:
+    """The parameters the controller declares for its laws, given its other values (``controller``,
+    ``switches``): those of every registered law, and of a ``package.module:Class`` the values name. A
+    registered law that fails to import is left out unless the values name it (then its error is raised)."""
+    named = _named_laws(values)
+    declared: list[Param] = []
+    for name in dict.fromkeys([*law_names(), *(n for n in named if plugins.is_reference(n))]):
+        try:
+            declared.extend(own_parameters(law_class(name)))
+        except plugins.PluginError:
+            if name in named:
+                raise
+    return tuple(declared)
+
+
+def make_law(name: str, mechanism: Mechanism, kp: float, kv: float, friction: FrictionParameters | None,
+             sample_period: float = 0.001, params: Mapping | None = None) -> ControlLaw:
+    """The law ``name`` built by hand (research tools, tests): the controller builds its own in ``Laws``."""
+    return law_class(name)(LawContext(mechanism, kp, kv, friction, sample_period), params)
+
+
+class Laws(Mapping):
+    """The laws a controller can run, built when first asked for (by name, or as ``package.module:Class``), each
+    from the controller's values: its context and its own parameters ``laws.<name>.*``."""
+
+    def __init__(self, context: LawContext, values: Mapping):
+        self.context, self.values = context, values
+        self.built: dict[str, ControlLaw] = {}
+
+    def __getitem__(self, name: str) -> ControlLaw:
+        key = plugins.name_of("law", name)
+        if key not in self.built:
+            law = law_class(name)
+            self.built[key] = law(self.context, plugins.strip(self.values, section(law)))
+        return self.built[key]
+
+    def __iter__(self):
+        return iter(law_names())
+
+    def __len__(self) -> int:
+        return len(law_names())
+
+
+def laws_from_values(values: dict, mechanism: Mechanism | None = None) -> Laws:
+    """The controller's laws, built from its node's values: its model of the mechanism (``mechanism`` replaces
     it), its gains and, when the scenario has friction and the node compensates it, its friction model. The
     controller node and the plain loop both assemble their laws here."""
-    from pm5dof_plant.parameters import mechanism_from_values
+    from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
     from pm5dof_plant.scenario import Scenario
 
     control, scenario = ControlSettings.from_values(values), Scenario.from_values(values)
     model = mechanism or Mechanism(*mechanism_from_values(values))
     friction = FrictionParameters.from_values(values)
     compensated = friction if (scenario.friction and control.friction_compensation) else None
-    return {name: make_law(name, model, control.kp, control.kv, compensated) for name in CONTROLLERS}
+    period = IntegratorParameters.from_values(values).sample_period
+    return Laws(LawContext(model, control.kp, control.kv, compensated, period), values)
+
+
+def command_problem(force) -> tuple[np.ndarray, str | None]:
+    """A law's output as the five forces to send: (force, None), or (five NaN, what was wrong) when it is not
+    five numbers: the plant's guard then refuses the command, counted, and holds the last one."""
+    try:
+        array = np.asarray(force, dtype=float)
+    except (TypeError, ValueError):
+        return np.full(5, np.nan), f"returned {type(force).__name__}, not five numbers"
+    if array.shape != (5,):
+        return np.full(5, np.nan), f"returned an array of shape {array.shape}, not (5,)"
+    if not np.all(np.isfinite(array)):
+        return array, "returned a force that is not finite"
+    return array, None
+
+
+class ActiveLaw:
+    """Which law computes each sample, and its activation: the one place the controller node and the plain loop
+    switch laws. ``select(name)`` chooses the law for the next sample computed (a live or scheduled switch);
+    ``compute(sample)`` calls the old law's ``on_deactivate`` and the new one's ``on_activate`` at the first
+    sample after a change (and at the first sample of the run), then its ``compute``; a law that raises becomes a
+    ``LawError`` naming it and the sample."""
+
+    def __init__(self, laws: Laws, start: str):
+        self.laws = laws
+        self.law = laws[start]
+        self.active: ControlLaw | None = None
+
+    def select(self, name: str) -> ControlLaw:
+        self.law = self.laws[name]
+        return self.law
+
+    @property
+    def name(self) -> str:
+        return self.law.name
+
+    @property
+    def needs_estimate(self) -> bool:
+        return self.law.needs_estimate
+
+    def compute(self, sample: Sample) -> tuple[np.ndarray, str | None]:
+        """(the five forces to send, None) or (five NaN, what the law returned wrong, as ``command_problem``)."""
+        law = self.law
+        try:
+            if law is not self.active:
+                if self.active is not None:
+                    self.active.on_deactivate()
+                law.on_activate(sample)
+                self.active = law
+            output = law.compute(sample)
+        except Exception as exc:
+            raise LawError(f"law {law.name!r} raised at sample {sample.k} (t = {sample.t:.3f} s): "
+                           f"{type(exc).__name__}: {exc}") from exc
+        return command_problem(output)

@@ -1,20 +1,25 @@
 """The controller node: reference + measured legs (+ FK estimate) of sample k -> /pm5dof/command for sample k.
 
-Parameter ``controller`` (pd, feedforward, computed_torque) can be set at start (``-p controller:=pd``), on a
-schedule (``switches``: ``"5:feedforward"`` switches at the sample of t = 5 s, exactly, so a run with switches is
-as reproducible as one without) and at runtime through the parameter service (scripts/pm5dof-param); the new law
-computes the next sample's command, an unknown name is refused with the valid ones and the running law stays.
+Parameter ``controller`` (any law of the plug-in group ``pm5dof.laws``: the paper's pd, feedforward,
+computed_torque, a user's, or ``package.module:Class``) can be set at start (``-p controller:=pd``), on a schedule
+(``switches``: ``"5:feedforward"`` switches at the sample of t = 5 s, exactly, so a run with switches is as
+reproducible as one without) and at runtime through the parameter service (scripts/pm5dof-param); the new law is
+activated at and computes the next sample's command (``laws.ActiveLaw``), an unknown name is refused with the
+registered ones and the running law stays. A law that raises stops the run naming it and the sample (its
+traceback in this node's log); one that returns no five finite numbers sends a command the plant refuses,
+counted, with a warning here.
 """
 from __future__ import annotations
 
 import sys
+import traceback
 
 from rclpy.parameter import Parameter
 
-from pm5dof_graph import handshake, messages, spin, status, topics
+from pm5dof_graph import handshake, lines, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode
 
-from .laws import ControlSettings, LawSchedule, Sample, laws_from_values
+from .laws import ActiveLaw, ControlSettings, LawError, LawSchedule, Sample, laws_from_values, own_parameters
 from .node_parameters import PARAMETERS
 
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
@@ -23,11 +28,13 @@ TYPE = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
 
 class ControllerNode(GraphNode):
     def __init__(self):
-        super().__init__("controller", PARAMETERS)
+        super().__init__("controller", PARAMETERS, plugins=True)
         p = self.params
         control = ControlSettings.from_values(p)
         self.laws = laws_from_values(p)
-        self.law = self.laws[control.controller]
+        self.law = ActiveLaw(self.laws, control.controller)
+        self.period = p["integrator.sample_period"]
+        self.warned = set()  # laws whose wrong output has been reported
         self.schedule = LawSchedule(control.switches, p["integrator.sample_period"])
         self.period_ns = int(round(p["integrator.sample_period"] * 1e9))
         self.references, self.legs, self.estimates = {}, {}, {}
@@ -45,12 +52,28 @@ class ControllerNode(GraphNode):
         self.realtime = p["mode"] == "realtime"
         self.pruned = 0
 
+    def validate_parameters(self, parameters):
+        """A law named as ``package.module:Class`` for the first time: its own parameters are declared before it
+        is built (the registered ones were at start)."""
+        result = super().validate_parameters(parameters)
+        for parameter in parameters:
+            if result.successful and parameter.name == "controller":
+                from pm5dof_graph.node import declare_parameters
+
+                from .laws import law_class
+
+                more = [param for param in own_parameters(law_class(parameter.value))
+                        if param.name not in self.declared]
+                self.declared.update({param.name: param for param in more})
+                self.params.update(declare_parameters(self, more))
+        return result
+
     def on_parameters_set(self, parameters) -> None:
         """A new law, validated by the on-set callback (GraphNode), acts from the next command computed."""
         for parameter in parameters:
             if parameter.name == "controller":
-                self.law = self.laws[parameter.value]
-                self.get_logger().info(f"controller switched to {parameter.value} from sample {self.next_sample}")
+                law = self.law.select(parameter.value)
+                self.get_logger().info(f"controller switched to {law.name} from sample {self.next_sample}")
 
     def apply_schedule(self, k: int) -> None:
         """A scheduled switch due at sample k sets the parameter, as a live switch does (the same log line)."""
@@ -82,12 +105,21 @@ class ControllerNode(GraphNode):
                 break
             reference, legs = self.references.pop(k), self.legs.pop(k)
             estimate = self.estimates.pop(k, None)
-            sample = Sample(reference["q"], reference["qd"], reference["qdd"], legs["length"], legs["velocity"])
-            if estimate is not None:
+            sample = Sample(reference["q"], reference["qd"], reference["qdd"], legs["length"], legs["velocity"],
+                            t=k * self.period, k=k)
+            if estimate is not None and self.law.needs_estimate:
                 sample.q_hat, sample.qd_hat = estimate["q"], estimate["qd"]
             started = self.probe.start()
-            force = self.law.compute(sample)
+            try:
+                force, problem = self.law.compute(sample)
+            except LawError as exc:
+                self.fail(exc)
+                return
             self.probe.stop("compute", "law", k, started)
+            if problem and self.law.name not in self.warned:
+                self.warned.add(self.law.name)
+                self.get_logger().warning(f"law {self.law.name!r} at sample {k}: {problem}; the plant refuses such a "
+                                          f"command (counted in its summary) and holds the last one")
             self.send(self.publisher, "command", messages.command(k, self.period_ns, force, self.law.name))
             k += 1
             self.next_sample = k
@@ -96,6 +128,13 @@ class ControllerNode(GraphNode):
                 self.references.pop(stale, None)
                 self.estimates.pop(stale, None)
             self.pruned = self.next_sample
+
+    def fail(self, exc: LawError) -> None:
+        """A law raised: its traceback to this node's log, the reason as the error line, the run ends (exit 3)."""
+        traceback.print_exception(exc.__cause__ or exc, file=sys.stderr)
+        print(lines.error(f"{exc} (its traceback: logs/controller.log)"), file=sys.stderr, flush=True)
+        self.exit_code, self.done = 3, True
+        self.legs.clear()
 
     def on_diagnostics(self, data: bytes) -> None:
         if status.ended(self.decode("diagnostics", data)["status"]):

@@ -19,11 +19,10 @@ from pm5dof_plant import CuttingDisturbance, Mechanism, Plant
 from pm5dof_plant.assembly import SimulatedPlant
 from pm5dof_plant.plant import Guard, PlantStopped
 from pm5dof_plant.scenario import run_files
-from pm5dof_trajectory import SinusoidalSignal
-from pm5dof_trajectory.signals import signal_from_values
+from pm5dof_trajectory.signals import Signal, signal_from_values
 
 from .choices import RunChoices
-from .laws import ControlLaw, ControlSettings, LawSchedule, Sample, laws_from_values
+from .laws import ActiveLaw, ControlLaw, ControlSettings, LawSchedule, Sample, laws_from_values
 
 
 @dataclass
@@ -42,20 +41,24 @@ class SimulationResult:
         return self.truth - self.reference
 
 
-def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: float,
+def simulate(plant: Plant, signal: Signal, law: ControlLaw, duration: float,
              disturbance: CuttingDisturbance | None = None, estimator=None,
              switches: Sequence[tuple[float, ControlLaw]] = (), force_limit: float = math.inf,
              recorder=None) -> SimulationResult:
     """Run ``duration`` seconds (``round(duration / T)`` samples) of the closed loop from the plant's state.
 
     ``switches``: (time, law) pairs, each law computing from sample round(time / T) on (``laws.LawSchedule``, as
-    the controller node). With an ``estimator`` every sample is estimated, as the FK node does, whichever law
+    the controller node), activated as there (``laws.ActiveLaw``: ``on_activate`` at the first sample and at each
+    switch, ``on_deactivate`` when switched away; a law that raises stops the loop with a ``LawError`` naming it
+    and the sample; one that returns no five finite numbers is refused by the guard, counted). With an
+    ``estimator`` every sample is estimated, as the FK node does, whichever law
     runs (so a Newton estimator's warm start is the graph's). The plant node's rules hold (``Guard``): a command
     above ``force_limit`` or not finite is refused and the last accepted one held; an end stop or a state that is
     not finite raises PlantStopped with the reason. A ``recorder`` (``pm5dof_bag.loop_bag.LoopRecorder``) gets
     every sample's messages, as the graph's nodes would publish them, and is closed at the end or the stop."""
     count = int(round(duration / plant.sample_period))
-    by_name = {switched.name: switched for _, switched in switches}
+    by_name = {law.name: law, **{switched.name: switched for _, switched in switches}}
+    active = ActiveLaw(by_name, law.name)
     schedule = LawSchedule([(time, switched.name) for time, switched in switches], plant.sample_period)
     mechanism = plant.mechanism
     arrays = {name: np.full((count, 5), np.nan) for name in
@@ -67,15 +70,23 @@ def simulate(plant: Plant, signal: SinusoidalSignal, law: ControlLaw, duration: 
     for i in range(count):
         t = plant.time
         q_d, qd_d, qdd_d = signal.evaluate(t)
-        sample = Sample(q_d, qd_d, qdd_d, lengths, rates)
+        sample = Sample(q_d, qd_d, qdd_d, lengths, rates, t=plant.k * plant.sample_period, k=plant.k)
         due = schedule.due(i)
-        law = by_name[due] if due is not None else law
+        if due is not None:
+            active.select(due)
         estimate = None
         if estimator is not None:  # as the FK node: a failed solve holds the last estimate, marked invalid
             estimate = estimator.estimate(lengths, rates)
-            sample.q_hat, sample.qd_hat = estimate.q, estimate.qd
             arrays["estimate"][i] = estimate.q
-        command = law.compute(sample)
+            if active.law.needs_estimate:  # as the controller: only a law that asks for it sees it
+                sample.q_hat, sample.qd_hat = estimate.q, estimate.qd
+        try:
+            command, _ = active.compute(sample)
+        except Exception:
+            if recorder is not None:
+                recorder.close(plant.k, period_ns, "a law raised")
+            raise
+        law = active.law
         force, rejected = guard.accept(command)
         noise = disturbance.sample(plant.k) if disturbance is not None else np.zeros(5)
         if recorder is not None:

@@ -1,4 +1,7 @@
-"""Forward-kinematics estimators with one interface: ``make_estimator(method, mechanism, ...)``.
+"""Forward-kinematics estimators with one interface: plug-ins of the entry-point group ``pm5dof.estimators``
+(``pm5dof_graph.plugins``; the three below are registered in ``src/pm5dof_fk/setup.py`` as a user's are), built
+by the FK node and the plain loop from the node's values (``estimator_from_values``: ``build(context, params)``)
+and by hand with ``make_estimator(method, mechanism, ...)``.
 
 Each estimator has ``estimate(L, Ldot) -> Estimate`` (one measured sample, as the FK node and the plain loop
 use it: the pose, its rate and how it was found, in one value), ``solve(L) -> q`` (shape (5,)) and
@@ -19,18 +22,27 @@ use it: the pose, its rate and how it was found, in one value), ``solve(L) -> q`
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
+from pm5dof_graph import plugins
 from pm5dof_graph.params import Param, load_values
 from pm5dof_plant.model import ForwardKinematicsError, Mechanism
 
 from .network import within
 
-METHODS = ("newton", "dnn", "hybrid")
+
+def method_names() -> tuple[str, ...]:
+    """The estimators installed in this environment (the entry-point group ``pm5dof.estimators``), sorted."""
+    return plugins.names("estimator")
+
+
 FK = (  # the FK node's parameters; their values: config/fk.yaml (method dnn since issue 22: the paper's loop)
-    Param("method", kind=str, choices=METHODS, description="forward-kinematics estimator"),
+    Param("method", kind=str, validate=lambda name: plugins.problem("estimator", name),
+          description="forward-kinematics estimator: a registered one (scripts/run.sh --list-laws; the paper's "
+                      "dnn, the baselines newton and hybrid) or package.module:Class"),
     Param("fallback", kind=bool, description="dnn: a sample the network flags as outside its region is solved by "
                                              "Newton's method instead (false: the flagged answer, marked invalid)"),
     Param("tolerance", minimum=1e-15, maximum=1e-2,
@@ -46,25 +58,61 @@ def load_fk_settings(files=None) -> dict:
     return load_values(FK, files, node="fk")
 
 
+@dataclass(frozen=True)
+class EstimatorContext:
+    """What the FK node gives the estimator it builds: the mechanism it inverts (the FK node's params files),
+    the node's shared settings (``tolerance``, ``fallback``, ``mirror``, ``model``: config/fk.yaml) and the
+    scenario's initial pose (where the machine starts: a first guess)."""
+
+    mechanism: Mechanism
+    settings: Mapping
+    initial_pose: np.ndarray
+
+
+def estimator_class(method: str) -> type["Estimator"]:
+    """The class of the estimator ``method``: registered, or ``package.module:Class``."""
+    cls = plugins.load("estimator", method)
+    if not (isinstance(cls, type) and issubclass(cls, Estimator)):
+        raise plugins.PluginError(f"estimator {method!r}: {cls!r} is not a subclass of pm5dof_fk.estimators.Estimator")
+    return cls
+
+
+def section(cls) -> str:
+    """The prefix of an estimator's own parameters on the FK node: ``estimators.<method>.``."""
+    return f"estimators.{cls.method}."
+
+
+def estimator_parameters(values: Mapping) -> tuple[Param, ...]:
+    """The parameters the FK node declares for its estimators, given its other values (``method``): those of
+    every registered estimator, and of a ``package.module:Class`` it names; a registered one that fails to
+    import is left out unless ``method`` names it."""
+    named = values.get("method") if isinstance(values.get("method"), str) else None
+    declared: list[Param] = []
+    for name in dict.fromkeys([*method_names(), *([named] if named and plugins.is_reference(named) else [])]):
+        try:
+            cls = estimator_class(name)
+            declared.extend(plugins.declared_as(section(cls), cls.parameters, True, f"estimator {name!r}"))
+        except plugins.PluginError:
+            if name == named:
+                raise
+    return tuple(declared)
+
+
 def estimator_from_values(values: dict, mechanism: Mechanism | None = None) -> "Estimator":
-    """The estimator of the FK node's values (``method`` and its settings, the mechanism it inverts, which
-    ``mechanism`` replaces, the scenario's initial pose as Newton's first start): the FK node and the plain loop
-    both build theirs here."""
+    """The estimator of the FK node's values (``method``, the shared settings, its own ``estimators.<method>.*``,
+    the mechanism it inverts, which ``mechanism`` replaces, the scenario's initial pose): the FK node and the
+    plain loop both build theirs here."""
     from pm5dof_plant.parameters import mechanism_from_values
     from pm5dof_plant.scenario import Scenario
 
     mechanism = mechanism or Mechanism(*mechanism_from_values(values))
-    options = estimator_options(values, initial_guess=Scenario.from_values(values).initial_pose)
-    return make_estimator(values["method"], mechanism, **options)
+    cls = estimator_class(values["method"])
+    settings = {name: values[name] for name in ("fallback", "tolerance", "mirror", "model")}
+    context = EstimatorContext(mechanism, settings, Scenario.from_values(values).initial_pose)
+    return cls.build(context, plugins.own_values(cls, plugins.strip(values, section(cls)),
+                                                 f"estimator {cls.method!r}"))
 
 
-def estimator_options(settings: dict, initial_guess=None) -> dict:
-    """``make_estimator``'s options for the node's settings (each method takes its own)."""
-    newton = {"tolerance": settings["tolerance"], "initial_guess": initial_guess}
-    model = settings["model"] or None
-    return {"newton": newton,
-            "dnn": {"model_path": model, "mirror": settings["mirror"], "fallback": settings["fallback"], **newton},
-            "hybrid": {"model_path": model, "mirror": settings["mirror"]}}[settings["method"]]
 HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
 
 
@@ -98,8 +146,25 @@ def inside_box(q, bounds) -> bool:
 
 
 class Estimator:
+    """A forward-kinematics estimator: the pose q (5,) of measured legs L (5,).
+
+    A plug-in (the entry-point group ``pm5dof.estimators``, or ``package.module:Class``) says its ``method`` (the
+    name it is registered under), its own ``parameters`` (``Param``s, each with a default, declared on the FK node
+    as ``estimators.<method>.<param>``) and implements ``solve(lengths) -> q``, setting ``valid`` (the answer is
+    trusted) and ``iterations``; ``build(context, params)`` makes one for the FK node, by default
+    ``cls(context, params)`` (an ``EstimatorContext``, its own values). ``estimate`` adds the rate and the
+    bookkeeping the FK node publishes.
+    """
+
     method = ""
+    parameters: tuple[Param, ...] = ()
+    description = ""
     max_iterations = 0  # what estimate() reports for a failed solve; the iterative estimators set their own
+
+    @classmethod
+    def build(cls, context: EstimatorContext, params: Mapping) -> "Estimator":
+        """The estimator the FK node runs, from its context and own parameter values."""
+        return cls(context, params)
 
     def __init__(self, mechanism: Mechanism):
         self.mechanism = mechanism
@@ -143,6 +208,10 @@ class NewtonEstimator(Estimator):
 
     method = "newton"
 
+    @classmethod
+    def build(cls, context: EstimatorContext, params: Mapping) -> "NewtonEstimator":
+        return cls(context.mechanism, tolerance=context.settings["tolerance"], initial_guess=context.initial_pose)
+
     def __init__(self, mechanism: Mechanism, tolerance: float = 1e-5, max_iterations: int = 50,
                  initial_guess=None):
         super().__init__(mechanism)
@@ -181,6 +250,13 @@ class DnnEstimator(Estimator):
     """The forward-kinematics network (section 5.1), evaluated with numpy."""
 
     method = "dnn"
+
+    @classmethod
+    def build(cls, context: EstimatorContext, params: Mapping) -> "DnnEstimator":
+        settings = context.settings
+        fallback = (NewtonEstimator(context.mechanism, tolerance=settings["tolerance"],
+                                    initial_guess=context.initial_pose) if settings["fallback"] else None)
+        return cls(context.mechanism, settings["model"] or None, mirror=settings["mirror"], fallback=fallback)
 
     def __init__(self, mechanism: Mechanism, model_path=None, margin: float = 1e-9, mirror: bool = True,
                  fallback: Estimator | None = None):
@@ -237,6 +313,10 @@ class HybridEstimator(DnnEstimator):
 
     method = "hybrid"
 
+    @classmethod
+    def build(cls, context: EstimatorContext, params: Mapping) -> "HybridEstimator":
+        return cls(context.mechanism, context.settings["model"] or None, mirror=context.settings["mirror"])
+
     def __init__(self, mechanism: Mechanism, model_path=None, tolerance: float = 1e-12, max_iterations: int = 10,
                  mirror: bool = True):
         super().__init__(mechanism, model_path, mirror=mirror, fallback=None)
@@ -257,23 +337,30 @@ class HybridEstimator(DnnEstimator):
 
 
 def make_estimator(method: str, mechanism: Mechanism | None = None, **options) -> Estimator:
-    """An estimator by name: one of ``METHODS``.
+    """An estimator by hand (research tools, benchmarks, tests), by name (``method_names()``) or
+    ``package.module:Class``; the FK node builds its own with ``estimator_from_values``.
 
-    Options: ``tolerance`` and ``initial_guess`` (newton, and the dnn's fallback), ``model_path`` and ``mirror``
-    (dnn, hybrid), ``fallback`` (dnn: Newton answers the samples the network flags; default True)."""
+    The paper's take keyword options: ``tolerance`` and ``initial_guess`` (newton, and the dnn's fallback),
+    ``model_path`` and ``mirror`` (dnn, hybrid), ``fallback`` (dnn: Newton answers the samples the network flags;
+    default True). Any other estimator is built as the FK node builds it, from the default settings of
+    config/fk.yaml, ``initial_guess`` as the initial pose and ``options`` as its own parameters."""
     mechanism = mechanism or Mechanism.from_config()
-    if method == "newton":
+    cls = estimator_class(method)
+    if cls is NewtonEstimator:
         options.pop("fallback", None)
         return NewtonEstimator(mechanism, **options)
-    if method == "dnn":
+    if cls is DnnEstimator:
         tolerance = options.pop("tolerance", 1e-5)
         initial_guess = options.pop("initial_guess", None)
         if options.pop("fallback", True):
             options["fallback"] = NewtonEstimator(mechanism, tolerance=tolerance, initial_guess=initial_guess)
         return DnnEstimator(mechanism, **options)
-    if method == "hybrid":
+    if cls is HybridEstimator:
         options.pop("initial_guess", None)
         options.pop("fallback", None)
         options.setdefault("tolerance", 1e-12)
         return HybridEstimator(mechanism, **options)
-    raise ValueError(f"unknown forward-kinematics method {method!r}; choose one of {', '.join(METHODS)}")
+    initial = options.pop("initial_guess", None)
+    context = EstimatorContext(mechanism, load_fk_settings(),
+                               np.array(HOME_POSE if initial is None else initial, dtype=float))
+    return cls.build(context, plugins.own_values(cls, options, f"estimator {cls.method!r}"))

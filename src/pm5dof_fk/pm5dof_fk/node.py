@@ -23,7 +23,7 @@ LEG_STATE, ESTIMATE, DIAGNOSTICS = (topics.type_name(name) for name in ("leg_sta
 
 class FkNode(GraphNode):
     def __init__(self):
-        super().__init__("fk", PARAMETERS)
+        super().__init__("fk", PARAMETERS, plugins=True)
         p = self.params
         try:
             self.estimator = estimator_from_values(p)

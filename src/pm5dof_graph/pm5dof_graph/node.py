@@ -32,11 +32,21 @@ class GraphNode(Node):
     line (``NAME: parameters {...}``); ``done`` and ``exit_code`` are what ``spin.run_nodes`` watches.
     """
 
-    def __init__(self, name: str, params):
+    def __init__(self, name: str, params, plugins: bool = False):
         super().__init__(name, namespace=DEFAULT_NAMESPACE, enable_rosout=False,
                          parameter_overrides=[Parameter("start_type_description_service", value=False)])
         self.declared = {param.name: param for param in params}
         self.params = declare_parameters(self, self.declared.values())
+        if plugins:  # then the parameters of the plug-ins its values choose (the node table's plugin_parameters)
+            from .nodes import plugin_parameters
+            from .params import ConfigError
+
+            try:
+                more = plugin_parameters(name, self.params)
+            except ConfigError as exc:
+                raise ParameterError(f"{name}: {exc}") from exc
+            self.declared.update({param.name: param for param in more})
+            self.params.update(declare_parameters(self, more))
         print(f"{name}: parameters {json.dumps(self.params, sort_keys=True)}", flush=True)
         self.add_on_set_parameters_callback(self.validate_parameters)
         self.add_post_set_parameters_callback(self.on_parameters_set)

@@ -31,7 +31,9 @@ class NodeRow:
     role: ``LOOP`` (plant -> fk -> controller -> plant: realtime priority, named first when several fail) or
     ``BACKGROUND`` (started at nice 10, off the loop's path);
     publishes, subscribes: entries of ``topics.TOPICS``;
-    starts_run: the node that waits for every other node's readiness and then starts sample 0 (the plant).
+    starts_run: the node that waits for every other node's readiness and then starts sample 0 (the plant);
+    plugin_parameters: ``module:function`` of the parameters its plug-ins add (``function(values) -> Params``,
+    given the node's other values: the laws, the estimator or the signal kind they name), or "".
     """
 
     name: str
@@ -43,6 +45,7 @@ class NodeRow:
     publishes: tuple[str, ...]
     subscribes: tuple[str, ...]
     starts_run: bool = False
+    plugin_parameters: str = ""
 
 
 GRAPH = (  # in start order: the recorder first, so that it is subscribed before anything flows
@@ -53,13 +56,16 @@ GRAPH = (  # in start order: the recorder first, so that it is subscribed before
             publishes=("leg_state", "truth", "plant_input", "diagnostics", "clock"), subscribes=("command",),
             starts_run=True),
     NodeRow("fk", "pm5dof_fk", "fk", "pm5dof_fk.node:FkNode", "pm5dof_fk.node_parameters:PARAMETERS", LOOP,
-            publishes=("estimate",), subscribes=("leg_state", "diagnostics")),
+            publishes=("estimate",), subscribes=("leg_state", "diagnostics"),
+            plugin_parameters="pm5dof_fk.estimators:estimator_parameters"),
     NodeRow("controller", "pm5dof_control", "controller", "pm5dof_control.node:ControllerNode",
             "pm5dof_control.node_parameters:PARAMETERS", LOOP,
-            publishes=("command",), subscribes=("reference", "leg_state", "estimate", "diagnostics")),
+            publishes=("command",), subscribes=("reference", "leg_state", "estimate", "diagnostics"),
+            plugin_parameters="pm5dof_control.laws:law_parameters"),
     NodeRow("trajectory", "pm5dof_trajectory", "trajectory", "pm5dof_trajectory.node:TrajectoryNode",
             "pm5dof_trajectory.node_parameters:PARAMETERS", BACKGROUND,
-            publishes=("reference",), subscribes=("diagnostics",)),
+            publishes=("reference",), subscribes=("diagnostics",),
+            plugin_parameters="pm5dof_trajectory.signals:signal_parameters"),
 )
 NAMES = tuple(row.name for row in GRAPH)
 ROWS = {row.name: row for row in GRAPH}
@@ -125,6 +131,21 @@ def parameters(name: str) -> tuple:
     return tuple(_attribute(ROWS[name].parameters))
 
 
-def parameter_tables() -> dict:
-    """Every node's declared parameters, by name: what the params files are checked against."""
-    return {name: parameters(name) for name in NAMES}
+def plugin_parameters(name: str, values) -> tuple:
+    """The parameters node ``name``'s plug-ins add, given its other ``values`` (none for a node without)."""
+    reference = ROWS[name].plugin_parameters
+    return tuple(_attribute(reference)(values)) if reference else ()
+
+
+def parameter_tables(given=None) -> dict:
+    """Every node's declared parameters, by name: what the params files are checked against. With ``given``
+    (``given(node, params) -> the values of params in the files read``), each node's plug-in parameters are those
+    its values choose; without, those of the defaults."""
+    tables = {}
+    for name in NAMES:
+        table = parameters(name)
+        if ROWS[name].plugin_parameters:
+            values = given(name, table) if given is not None else {param.name: param.default for param in table}
+            table = table + plugin_parameters(name, values)
+        tables[name] = table
+    return tables

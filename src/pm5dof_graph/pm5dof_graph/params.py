@@ -380,7 +380,22 @@ def load_config(files: Sequence[str | os.PathLike | Sections], namespace: str = 
     if tables is None:
         from .nodes import parameter_tables
 
-        tables = parameter_tables()
+        merged = merge(files)
+
+        def given(node: str, params: Sequence[Param]) -> dict[str, Any]:
+            """The node's values that choose its plug-ins; a wrong one is left to the checks below (which say
+            what is wrong in the files' order) and its default taken here."""
+            view, values = _view(merged, node, namespace), {}
+            for param in params:
+                values[param.name] = param.default
+                if param.name in view:
+                    try:
+                        values[param.name] = param.check(view[param.name][0])
+                    except ConfigError:
+                        pass
+            return values
+
+        tables = parameter_tables(given)
     return check_files(files, tables, namespace, require)
 
 

@@ -114,16 +114,14 @@ class Study:
 
 
 # ----------------------------------------------------------------------------- checks of single values
-def _controllers() -> tuple[str, ...]:
-    from pm5dof_control.laws import CONTROLLERS
+def _plugin(kind: str, value, where: str) -> str:
+    """A plug-in's name (registered, or package.module:Class), or SpecError with what the registry says."""
+    from pm5dof_graph import plugins
 
-    return CONTROLLERS
-
-
-def _methods() -> tuple[str, ...]:
-    from pm5dof_fk.estimators import METHODS
-
-    return METHODS
+    problem = plugins.problem(kind, value) if isinstance(value, str) else f"{value!r} is not a name"
+    if problem:
+        raise SpecError(f"{where}: {problem}")
+    return value
 
 
 def _gain(name: str) -> Param:
@@ -141,9 +139,7 @@ def _number(value, where: str) -> float:
 def check_value(axis: str, value, where: str):
     """``value`` of ``axis`` converted and checked, or SpecError naming ``where``."""
     if axis == "controller":
-        if value not in _controllers():
-            raise SpecError(f"{where}: {value!r} is not a controller; the controllers are {', '.join(_controllers())}")
-        return value
+        return _plugin("law", value, where)
     if axis == "case":
         from pm5dof_plant.scenario import scenario_names
 
@@ -152,9 +148,7 @@ def check_value(axis: str, value, where: str):
                             f"{', '.join(scenario_names())}")
         return value
     if axis == "fk":
-        if value not in _methods():
-            raise SpecError(f"{where}: {value!r} is not an estimator; the estimators are {', '.join(_methods())}")
-        return value
+        return _plugin("estimator", value, where)
     if axis in ("omega", "frequency"):
         number = _number(value, where)
         if number < 0:
@@ -438,6 +432,6 @@ def point_files(study: Study, point: Point) -> tuple[dict, dict, dict]:
             raise SpecError(f"point {point.as_dict()}: {str(exc).replace(str(extra), 'its params')}") from None
     control = effective["controller"]
     used = {"controller": control["controller"], "case": point.case,
-            "omega": effective["trajectory"]["signal.omega"], "seed": effective["plant"]["disturbance.seed"],
+            "omega": effective["trajectory"].get("signal.omega"), "seed": effective["plant"]["disturbance.seed"],
             "kp": control["kp"], "kv": control["kv"], "mismatch": point.mismatch, "fk": effective["fk"]["method"]}
     return sections, used, effective

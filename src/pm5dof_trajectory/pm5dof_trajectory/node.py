@@ -22,7 +22,7 @@ from .validation import check_trajectory
 REFERENCE, DIAGNOSTICS = topics.type_name("reference"), topics.type_name("diagnostics")
 class TrajectoryNode(GraphNode):
     def __init__(self):
-        super().__init__("trajectory", PARAMETERS)
+        super().__init__("trajectory", PARAMETERS, plugins=True)
         p = self.params
         self.signal = signal_from_values(p)
         integrator = IntegratorParameters.from_values(p)

@@ -3,10 +3,12 @@ from __future__ import annotations
 
 from pm5dof_graph.params import DURATION, START_TIMEOUT, WITH_RECORDER, Param
 from pm5dof_plant.parameters import SHARED
+from pm5dof_plant.scenario import SCENARIO
 
 from .signals import SIGNAL
 
-PARAMETERS = SHARED + SIGNAL + (
+# the signal kind's own parameters (signal.<param>) are added by the node table's plugin_parameters
+PARAMETERS = SHARED + SCENARIO + SIGNAL + (
     DURATION,
     Param("lead", kind=int, default=2000, minimum=200, maximum=5000,
           description="samples published ahead of the plant"),

@@ -1,28 +1,80 @@
-"""The paper's leading signals (sections 4, 5.1, 5.3): sinusoids per coordinate with exact derivatives.
+"""The reference signals: what a signal is (``Signal``), where the kinds come from (the plug-in group
+``pm5dof.signals``), and the paper's leading signals (sections 4, 5.1, 5.3): sinusoids per coordinate with exact
+derivatives (``SinusoidalSignal``, kind ``sinusoid``). A tool path from a file is the kind ``tool_path``
+(``tool_path.py``). Both are registered in ``src/pm5dof_trajectory/setup.py`` as a user's kind is.
 
-Each coordinate of ``q = [x, y, z, alpha, beta]`` follows ``offset + amplitude sin(omega t + phase)``;
-the four signals of the paper are the params files of ``config/signals/`` (parameters ``signal.*``).
+A run's signal is the trajectory node's ``signal.kind`` (default ``sinusoid``) with the kind's own parameters,
+``signal.<param>``: the four signals of the paper are the params files of ``config/signals/``.
 """
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
 
-from pm5dof_graph.params import FLOATS, Param, config_dir, group, load_values
+from pm5dof_graph import plugins
+from pm5dof_graph.params import FLOATS, Param, config_dir, load_values
 
-SIGNAL = group(
-    "signal", name=Param("", kind=str, description="the signal's name (its file's)"),
-    offset=Param("", kind=FLOATS, length=5, description="m, m, m, rad, rad"),
-    amplitude=Param("", kind=FLOATS, length=5, minimum=0.0, description="m, m, m, rad, rad"),
-    phase=Param("", kind=FLOATS, length=5, description="rad"),
-    omega=Param("", minimum=0.0, description="angular frequency (rad/s)", read_only=True))
+SIGNAL = (  # the trajectory node's signal parameters of every kind; a kind's own are signal.<param>
+    Param("signal.name", kind=str, description="the signal's name (its file's)"),
+    Param("signal.kind", kind=str, default="sinusoid", validate=lambda name: plugins.problem("signal", name),
+          description="the kind of signal: a registered one (scripts/run.sh --list-laws; sinusoid: the paper's, "
+                      "tool_path: a path from a file) or package.module:Class"),
+)
+PREFIX = "signal."
 
 
 @dataclass(frozen=True)
-class SinusoidalSignal:
+class SignalContext:
+    """What the trajectory node gives the signal it builds: its name and where the machine starts (the
+    scenario's initial pose, at rest; None when no scenario is read)."""
+
+    name: str
+    initial_pose: np.ndarray | None = None
+
+
+class Signal:
+    """A reference signal: the pose q_d(t) (m, m, m, rad, rad) and its first two derivatives.
+
+    A plug-in (the entry-point group ``pm5dof.signals``, or ``package.module:Class``) says its ``kind`` (the name
+    it is registered under), has a ``name`` (the signal's, ``signal.name``) and says its own ``parameters``
+    (``Param``s, declared on the trajectory node as ``signal.<param>``, required where they have no default).
+    ``build(context, params)`` makes one (by default ``cls(context, params)``); it implements
+    ``evaluate(t) -> (q_d, qd_d, qdd_d)``. ``evaluate_many`` (a batch, for the pre-flight check), ``title()`` and
+    ``locate(t)`` (the words an error names it by) have defaults.
+    """
+
+    kind = ""
+    parameters: tuple[Param, ...] = ()
+    description = ""
+    too_fast = "slow the signal down"  # what to do when the mechanism cannot follow it within the force limit
+
+    @classmethod
+    def build(cls, context: SignalContext, params: Mapping) -> "Signal":
+        return cls(context, params)
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def evaluate_many(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_d, qd_d, qdd_d) at each time, shape (n, 5)."""
+        rows = [self.evaluate(float(t)) for t in np.asarray(times, dtype=float)]
+        return tuple(np.array([row[i] for row in rows]).reshape(len(rows), 5) for i in range(3))
+
+    def title(self) -> str:
+        """How errors name it: ``signal 'NAME' (kind)``."""
+        return f"signal {self.name!r} ({self.kind})"
+
+    def locate(self, t: float) -> str:
+        """Where on the signal time ``t`` lies, for an error (a tool path's waypoints), or ""."""
+        return ""
+
+
+@dataclass(frozen=True)
+class SinusoidalSignal(Signal):
     """q_i(t) = offset_i + amplitude_i sin(omega t + phase_i)."""
 
     name: str
@@ -31,10 +83,30 @@ class SinusoidalSignal:
     phase: np.ndarray
     omega: float
 
+    kind = "sinusoid"
+    too_fast = "lower omega"
+    description = "the paper's leading signal: offset + amplitude sin(omega t + phase) per coordinate"
+    parameters = (
+        Param("offset", kind=FLOATS, length=5, description="m, m, m, rad, rad"),
+        Param("amplitude", kind=FLOATS, length=5, minimum=0.0, description="m, m, m, rad, rad"),
+        Param("phase", kind=FLOATS, length=5, description="rad"),
+        Param("omega", minimum=0.0, description="angular frequency (rad/s)"),
+    )
+
+    @classmethod
+    def build(cls, context: SignalContext, params: Mapping) -> "SinusoidalSignal":
+        def vector(name):
+            return np.array(params[name], dtype=float)
+
+        return cls(context.name, vector("offset"), vector("amplitude"), vector("phase"), float(params["omega"]))
+
     def with_omega(self, omega: float) -> "SinusoidalSignal":
         if not np.isfinite(omega) or omega < 0:
             raise ValueError(f"omega must be a finite number >= 0, got {omega}")
         return replace(self, omega=float(omega))
+
+    def title(self) -> str:
+        return f"signal {self.name!r} (omega = {self.omega:g} rad/s)"
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_d, qd_d, qdd_d) at time t."""
@@ -54,22 +126,49 @@ class SinusoidalSignal:
                 -self.amplitude * self.omega ** 2 * s)
 
 
-def signal_from_values(values: dict) -> SinusoidalSignal:
-    def vector(name):
-        return np.array(values[f"signal.{name}"], dtype=float)
+def signal_class(kind: str) -> type[Signal]:
+    """The class of the signal kind ``kind``: registered, or ``package.module:Class``."""
+    cls = plugins.load("signal", kind)
+    if not (isinstance(cls, type) and issubclass(cls, Signal)):
+        raise plugins.PluginError(f"signal kind {kind!r}: {cls!r} is not a subclass of "
+                                  f"pm5dof_trajectory.signals.Signal")
+    return cls
 
-    return SinusoidalSignal(values["signal.name"], vector("offset"), vector("amplitude"), vector("phase"),
-                            float(values["signal.omega"]))
+
+def signal_parameters(values: Mapping) -> tuple[Param, ...]:
+    """The parameters of the signal kind the trajectory node's ``signal.kind`` names (``signal.<param>``)."""
+    kind = values.get("signal.kind")
+    cls = signal_class(kind if isinstance(kind, str) else "sinusoid")
+    return plugins.declared_as(PREFIX, cls.parameters, False, f"signal kind {cls.kind!r}")
 
 
-def load_signal(name: str, omega: float | None = None, files: Sequence[str | os.PathLike] = ()) -> SinusoidalSignal:
-    """The signal of ``config/signals/<name>.yaml`` (then ``files``, later wins); ``omega`` replaces its own."""
+def signal_from_values(values: Mapping) -> Signal:
+    """The signal of the trajectory node's values (``signal.kind`` and the kind's ``signal.*``; the scenario's
+    initial pose where the values have it): the trajectory node, the launcher's pre-flight check and the plain
+    loop all build theirs here."""
+    cls = signal_class(values.get("signal.kind", "sinusoid"))
+    initial = values.get("scenario.initial_pose")
+    context = SignalContext(values["signal.name"], None if initial is None else np.array(initial, dtype=float))
+    own = {param.name: values[PREFIX + param.name] for param in cls.parameters if PREFIX + param.name in values}
+    return cls.build(context, plugins.own_values(cls, own, f"signal kind {cls.kind!r}"))
+
+
+def load_signal(name: str, omega: float | None = None, files: Sequence[str | os.PathLike] = ()) -> Signal:
+    """The signal of ``config/signals/<name>.yaml`` (then ``files``, later wins); ``omega`` replaces a sinusoid's
+    own. Read without a scenario: a tool path starts at its first waypoint."""
     from pm5dof_plant.scenario import signal_file
 
-    signal = signal_from_values(load_values(SIGNAL, [signal_file(name), *files], node="trajectory"))
-    return signal.with_omega(omega) if omega is not None else signal
+    files = [signal_file(name), *files]
+    kind = load_values(SIGNAL, files, node="trajectory")["signal.kind"]
+    params = SIGNAL + plugins.declared_as(PREFIX, signal_class(kind).parameters, False, f"signal kind {kind!r}")
+    signal = signal_from_values(load_values(params, files, node="trajectory"))
+    if omega is not None:
+        if not isinstance(signal, SinusoidalSignal):
+            raise ValueError(f"signal {name!r} is a {signal.kind}: omega applies to a sinusoid")
+        signal = signal.with_omega(omega)
+    return signal
 
 
-def load_signals() -> dict[str, SinusoidalSignal]:
+def load_signals() -> dict[str, Signal]:
     """Every signal of ``config/signals/``, by name."""
     return {path.stem: load_signal(path.stem) for path in sorted((config_dir() / "signals").glob("*.yaml"))}

@@ -5,10 +5,10 @@ import numpy as np
 
 from pm5dof_plant.model import COORDINATES, Mechanism, WorkspaceError
 
-from .signals import SinusoidalSignal
+from .signals import Signal
 
 
-def check_trajectory(signal: SinusoidalSignal, mechanism: Mechanism, duration: float, sample_period: float,
+def check_trajectory(signal: Signal, mechanism: Mechanism, duration: float, sample_period: float,
                      force_limit: float | None = None) -> None:
     """Raise WorkspaceError naming the first sample time and what fails there; return None if all is well.
 
@@ -23,8 +23,8 @@ def check_trajectory(signal: SinusoidalSignal, mechanism: Mechanism, duration: f
     if outside.any():
         k, i = np.argwhere(outside)[0]
         raise WorkspaceError(
-            f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) leaves the configured region at "
-            f"t = {times[k]:.3f} s: {COORDINATES[i]} = {poses[k, i]:.6g} outside [{lower[i]:.6g}, {upper[i]:.6g}] "
+            f"{signal.title()} leaves the configured region at t = {times[k]:.3f} s{signal.locate(times[k])}: "
+            f"{COORDINATES[i]} = {poses[k, i]:.6g} outside [{lower[i]:.6g}, {upper[i]:.6g}] "
             f"(config limits.{COORDINATES[i]})")
     # every sample in one batch (Mechanism.path_terms): the first failing sample of any check is reported,
     # with the per-sample check's own words
@@ -42,10 +42,9 @@ def check_trajectory(signal: SinusoidalSignal, mechanism: Mechanism, duration: f
     k = int(np.argmax(failing))
     if stroke[k] or conditioning[k]:
         problem = (mechanism.stroke_violation(lengths[k]) or mechanism.conditioning_violation(poses[k]))
-        raise WorkspaceError(f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) at t = {times[k]:.3f} s: "
-                             f"{problem}")
+        raise WorkspaceError(f"{signal.title()} at t = {times[k]:.3f} s{signal.locate(times[k])}: {problem}")
     leg = int(np.argmax(np.abs(forces[k])))
     raise WorkspaceError(
-        f"signal {signal.name!r} (omega = {signal.omega:g} rad/s) at t = {times[k]:.3f} s needs "
-        f"{forces[k, leg]:.4g} N on leg {leg + 1} just to follow it, beyond the force limit of "
-        f"{force_limit:g} N (config integrator.force_limit); lower omega")
+        f"{signal.title()} at t = {times[k]:.3f} s{signal.locate(times[k])} needs {forces[k, leg]:.4g} N on leg "
+        f"{leg + 1} just to follow it, beyond the force limit of {force_limit:g} N (config integrator.force_limit); "
+        f"{signal.too_fast}")
