@@ -23,11 +23,14 @@ def free_domain() -> str:
 
 
 def launch(out: Path, *arguments: str, domain: str | None = None, timeout: float = 240.0,
-           env: dict | None = None) -> subprocess.CompletedProcess:
-    """scripts/run.sh's launcher, as a subprocess; returns the finished process (output captured)."""
+           env: dict | None = None, python: str | os.PathLike | None = None,
+           cwd: str | os.PathLike | None = None) -> subprocess.CompletedProcess:
+    """scripts/run.sh's launcher, as a subprocess (by ``python``: this one unless given; from ``cwd``); returns the
+    finished process (output captured)."""
     environment = {**os.environ, "ROS_DOMAIN_ID": domain or free_domain(), **(env or {})}
-    command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
-    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=environment)
+    command = [str(python or sys.executable), "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=environment,
+                               cwd=cwd)
     output, errors = finish(process, timeout)
     return subprocess.CompletedProcess(command, process.returncode, output, errors)
 
@@ -49,9 +52,9 @@ def finish(process: subprocess.Popen, timeout: float, grace: float = 30.0):
         raise subprocess.TimeoutExpired(process.args, timeout, output=output, stderr=errors) from None
 
 
-def start(out: Path, *arguments: str, domain: str) -> subprocess.Popen:
+def start(out: Path, *arguments: str, domain: str, python: str | os.PathLike | None = None) -> subprocess.Popen:
     environment = {**os.environ, "ROS_DOMAIN_ID": domain}
-    command = [sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
+    command = [str(python or sys.executable), "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=environment)
 
 

@@ -208,7 +208,7 @@ def test_runs_with_the_same_switches_are_bit_identical_and_equal_the_plain_loop(
 
 @pytest.mark.parametrize("switch, message", [
     ("12:pd", "--switch at 12 s: after the run's end (10 s)"),
-    ("5:lqr", "'lqr' is not one of pd, feedforward, computed_torque"),
+    ("5:lqr", "unknown control law 'lqr'; the registered ones are: computed_torque, feedforward, pd"),
     ("five:pd", "write TIME:LAW with TIME in seconds >= 0"),
 ])
 def test_a_wrong_switch_is_refused_before_start(tmp_path, switch, message):
@@ -243,8 +243,8 @@ def test_live_switch_with_pm5dof_param(tmp_path):
         assert (got.returncode, got.stdout) == (0, "String value is: pd\n"), got
         refused = param_command("set", "controller", "controller", "lqr", *run)
         assert refused.returncode == 1, refused
-        assert "Set parameter failed: parameter 'controller' = 'lqr' is not one of pd, feedforward, " \
-               "computed_torque" in refused.stderr
+        assert "Set parameter failed: parameter 'controller' = 'lqr': unknown control law 'lqr'; the registered " \
+               "ones are: computed_torque, feedforward, pd" in refused.stderr
         read_only = param_command("set", "/pm5dof/controller", "kp", "1", *run)
         assert read_only.returncode == 1 and "read-only parameter: kp" in read_only.stderr, read_only
         missing = param_command("get", "controller", "gain", *run)

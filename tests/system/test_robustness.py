@@ -33,9 +33,11 @@ def run_node(package, executable, *parameters, timeout=60, files=()):
     ("pm5dof_plant", "plant", "mode:=fast", "parameter 'mode' = 'fast' is not one of lockstep, realtime"),
     ("pm5dof_plant", "plant", "duration:=-1.0", "parameter 'duration'"),
     ("pm5dof_plant", "plant", "duration:=abc", "parameter 'duration'"),
-    ("pm5dof_fk", "fk", "method:=magic", "parameter 'method' = 'magic' is not one of newton, dnn, hybrid"),
+    ("pm5dof_fk", "fk", "method:=magic", "parameter 'method' = 'magic': unknown forward-kinematics estimator "
+                                         "'magic'; the registered ones are: dnn, hybrid, newton"),
     ("pm5dof_control", "controller", "controller:=lqr",
-     "parameter 'controller' = 'lqr' is not one of pd, feedforward, computed_torque"),
+     "parameter 'controller' = 'lqr': unknown control law 'lqr'; the registered ones are: computed_torque, "
+     "feedforward, pd"),
     ("pm5dof_trajectory", "trajectory", "signal.omega:=1000.0", "trajectory refused: .* beyond the force limit"),
     ("pm5dof_plant", "plant", "disturbance.seed:=-3", "parameter 'disturbance.seed'"),
     ("pm5dof_plant", "plant", "friction.coulomb:=30", "parameter 'friction.coulomb'"),  # an integer for a double

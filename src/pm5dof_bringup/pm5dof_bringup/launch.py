@@ -110,6 +110,10 @@ def parse_args(argv):
     parser.add_argument("--scenario", help="a scenario of config/scenarios/ instead of --case")
     parser.add_argument("--duration", type=option(DURATION), default=DURATION.default,
                         help=f"simulated seconds (default {DURATION.default:g}, at most {DURATION.maximum:g})")
+    parser.add_argument("--signal", metavar="NAME|FILE",
+                        help="the signal to play instead of the scenario's: a name of config/signals/ (pocket) or a "
+                             "signal's params file of your own (my_path.yaml: signal.kind tool_path and its "
+                             "signal.path, a CSV or YAML tool path)")
     parser.add_argument("--omega", type=option(OMEGA), help="signal frequency in rad/s (default: the signal's, 2 pi "
                                                              "for section 5.3)")
     parser.add_argument("--mode", choices=MODES, default="lockstep")
@@ -151,6 +155,8 @@ def parse_args(argv):
                      f"choose a time below --duration")
     args.scenario = args.scenario or f"case{args.case}"
     args.params_files = [path.resolve() for path in args.params_files]
+    if args.signal is not None and args.signal.endswith((".yaml", ".yml")):
+        args.signal = str(Path(args.signal).expanduser().resolve())  # the nodes do not share the launcher's folder
     skip = {"--out", "--quiet"}  # where a run goes and how it talks, not what it computes
     args.arguments = [a for i, a in enumerate(argv)
                       if a not in skip and not a.startswith("--out=") and not (i and argv[i - 1] == "--out")]
@@ -159,24 +165,23 @@ def parse_args(argv):
 
 def run_choices(args) -> dict:
     """The options of this run as a params file's sections (the last file every node gets)."""
-    return RunChoices(controller=args.controller, switches=tuple(args.switches) or None, fk=args.fk,
+    return RunChoices(controller=args.controller, signal=args.signal, switches=tuple(args.switches) or None, fk=args.fk,
                       mirror=False if args.fk_one_pass else None, seed=args.seed, omega=args.omega, mode=args.mode,
                       duration=args.duration, start_timeout=args.start_timeout,
                       # preflight() checks the signal over the whole run before any node starts (or it is refused)
                       preflight_checked=True).sections()
 
 
-def omega_refused(args) -> None:
+def omega_refused(args, files) -> None:
     """--omega with a signal that is not a sinusoid: a ConfigError saying what sets that signal's speed."""
     from pm5dof_trajectory.signals import SIGNAL, signal_class
 
     if args.omega is None:
         return
-    files = run_files(args.scenario, args.params_files)
     kind = value_of(files, named(SIGNAL, "signal.kind"), "trajectory")
     if "omega" not in {param.name for param in signal_class(kind).parameters}:
-        raise ConfigError(f"--omega sets a sinusoid's frequency; the signal of scenario {args.scenario!r} is a "
-                          f"{kind} (its speed is its own parameters': scripts/run.sh --list-laws)")
+        raise ConfigError(f"--omega sets a sinusoid's frequency; this run's signal is a {kind} (its speed is set by "
+                          f"its own parameters: scripts/run.sh --list-laws)")
 
 
 def write_params(path: Path, sections: dict) -> Path:
@@ -194,8 +199,8 @@ def preflight(args, files) -> dict:
     mechanism = Mechanism(*mechanism_from_values(trajectory))
     started = time.monotonic()
     check_trajectory(signal, mechanism, args.duration, integrator.sample_period, integrator.force_limit)
-    print(f"pre-flight: {int(round(args.duration / integrator.sample_period)) + 1} samples of {signal.title()} "
-          f"checked in {time.monotonic() - started:.2f} s (force limit "
+    print(f"pre-flight: {int(round(args.duration / integrator.sample_period)) + 1} samples of signal "
+          f"'{signal.name}' checked in {time.monotonic() - started:.2f} s (force limit "
           f"{integrator.force_limit:g} N, sample period {integrator.sample_period:g} s)", file=sys.stderr)
     build_plugins(effective, mechanism)
     return effective
@@ -295,15 +300,16 @@ def main(argv=None) -> int:
         return 0
     scratch = tempfile.TemporaryDirectory()
     try:
-        omega_refused(args)
-        files = [*run_files(args.scenario, args.params_files),
-                 write_params(Path(scratch.name) / "params.yaml", run_choices(args))]
+        options = write_params(Path(scratch.name) / "params.yaml", run_choices(args))
+        files = run_files(args.scenario, [*args.params_files, options])  # the options last: they name the signal
+        omega_refused(args, files)
         effective = preflight(args, files)
     except (WorkspaceError, ConfigError, ModelFileError) as exc:
         print(f"error: will not run: {exc}", file=sys.stderr)
         return 2
     control = ControlSettings.from_values(effective["controller"])
-    controller, fk = plugins.name_of("law", control.controller), plugins.name_of("estimator", effective["fk"]["method"])
+    controller = plugins.name_of("law", control.controller)
+    fk = plugins.name_of("estimator", effective["fk"]["method"])
     signal = signal_from_values(effective["trajectory"])
     omega = effective["trajectory"].get("signal.omega")
     out = args.out or default_out(control, args.scenario)

@@ -14,6 +14,7 @@ from pm5dof_graph.params import Sections
 @dataclass(frozen=True)
 class RunChoices:
     controller: str | None = None          # controller: controller
+    signal: str | None = None              # every node: scenario.signal (a name of config/signals/ or a file)
     switches: tuple[str, ...] | None = None  # controller: switches, each "TIME:LAW" (() for none)
     kp: float | None = None                # controller: kp
     kv: float | None = None                # controller: kv
@@ -32,6 +33,8 @@ class RunChoices:
                  "start_timeout": None if self.start_timeout is None else float(self.start_timeout)}
         by_node: dict[str, dict] = {"/**": {key: value for key, value in every.items() if value is not None},
                                     "/**/fk": {}, "/**/controller": {}, "/**/plant": {}, "/**/trajectory": {}}
+        if self.signal is not None:
+            by_node["/**"]["scenario"] = {"signal": self.signal}
         if self.preflight_checked:
             by_node["/**/trajectory"]["preflight_checked"] = True
         if self.fk is not None:

@@ -14,6 +14,18 @@ from . import lines
 from .node import ParameterError
 
 
+def say(line: str) -> None:
+    """Print the process's last line; a log that cannot take it (its disk full, the recorder's reason) loses it
+    rather than the process's exit code: the rest of its output goes nowhere."""
+    import os
+    import sys
+
+    try:
+        print(line, flush=True)
+    except OSError:
+        sys.stdout = open(os.devnull, "w")  # kept open to the end: the interpreter flushes it at exit
+
+
 def make_executor():
     """rclpy's EventsExecutor (about 3x the single-threaded executor's rate here).
 
@@ -143,7 +155,7 @@ def run_nodes(builds, args=None) -> int:
                 node.probe.save()
         usage = resource.getrusage(resource.RUSAGE_SELF)
         names = ", ".join(node.get_name() for node in nodes) or "node"
-        print(lines.exit_line(names, code, usage.ru_utime + usage.ru_stime), flush=True)
+        say(lines.exit_line(names, code, usage.ru_utime + usage.ru_stime))
         for node in nodes:
             node.destroy_node()
         executor.shutdown()

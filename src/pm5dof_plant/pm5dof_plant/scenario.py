@@ -31,7 +31,8 @@ DEFAULT_SCENARIO = "case2"  # section 5.3 with friction and the cutting disturba
 
 SCENARIO = group(
     "scenario", name=Param("", kind=str, description="the scenario's name (its file's)"),
-    signal=Param("", kind=str, description="the leading signal it plays: config/signals/<signal>.yaml"),
+    signal=Param("", kind=str, description="the leading signal it plays: config/signals/<signal>.yaml, or a "
+                                           "signal's params file of your own, by its path (ending in .yaml)"),
     friction=Param("", kind=bool, description="limb friction acts (and the laws compensate it)"),
     disturbance=Param("", kind=bool, description="the cutting disturbance of eq. 35 acts"),
     initial_pose=Param("", kind=FLOATS, length=5, description="where the plant starts, at rest (m, m, m, rad, rad)"))
@@ -64,6 +65,13 @@ def scenario_file(name: str) -> Path:
 
 
 def signal_file(name: str) -> Path:
+    """The params file of signal ``name``: ``config/signals/<name>.yaml``, or a params file of a user's own given
+    by its path (``my_path.yaml``, relative to the current directory)."""
+    if name.endswith((".yaml", ".yml")):
+        path = Path(name).expanduser().resolve()
+        if not path.is_file():
+            raise ConfigError(f"signal {name!r}: no such params file ({path})")
+        return path
     path = config_dir() / "signals" / f"{name}.yaml"
     if not path.is_file():
         names = sorted(p.stem for p in (config_dir() / "signals").glob("*.yaml"))

@@ -3,7 +3,10 @@
 The file (``signal.path``: CSV or YAML) holds either timed poses (columns ``t, x, y, z, alpha, beta``: s, m, m, m,
 rad, rad) or waypoints without times (``x, y, z, alpha, beta``), timed here at the feed: each stretch takes
 ``max(distance / signal.feed, turn / signal.angular_feed)``. A stretch of waypoints longer than
-``signal.spacing`` is divided evenly first, so that a straight line of the file stays a straight line.
+``signal.spacing`` is divided evenly first, so that a straight line of the file stays a straight line (at the
+default 2 mm the speed mid-way along a side of the example pocket is the feed to 0.01 %; at a sharp corner the
+spline rounds it within a few millimetres and the speed swings by up to 20 % there: a constant feed cannot turn a
+corner without an acceleration, and the pre-flight check says whether the legs can give it).
 
 The path starts where the machine is: the scenario's initial pose is its first point at t = 0, at rest, and the
 file's first pose is reached from it without a jump (at the feed; for timed poses, at the first row's time, which
@@ -132,7 +135,7 @@ class ToolPathSignal(Signal):
               description="waypoints without times: the tool's speed along the path (m/s)"),
         Param("angular_feed", default=0.5, positive=True, maximum=20.0,
               description="waypoints without times: the fastest turn of alpha or beta (rad/s)"),
-        Param("spacing", default=0.005, minimum=0.0, maximum=1.0,
+        Param("spacing", default=0.002, minimum=0.0, maximum=1.0,
               description="waypoints without times: a stretch longer than this is divided evenly, so that it "
                           "stays straight (m; 0: not divided)"),
     )
@@ -206,18 +209,20 @@ class ToolPathSignal(Signal):
 
     # ------------------------------------------------------------------ the signal
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q_d, qd_d, qdd_d) at time t; the last pose held after the end."""
+        """(q_d, qd_d, qdd_d) at time t: at rest on the first point until t = 0, the last pose held after the end."""
         if t >= self.end:
             return self.poses[-1].copy(), np.zeros(5), np.zeros(5)
-        t = max(t, 0.0)
+        if t <= 0.0:
+            return self.poses[0].copy(), np.zeros(5), np.zeros(5)
         return self.spline(t), self.rate(t), self.acceleration(t)
 
     def evaluate_many(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        times = np.clip(np.asarray(times, dtype=float), 0.0, None)
-        held = times >= self.end
-        inside = np.where(held, self.end, times)
+        times = np.asarray(times, dtype=float)
+        held, resting = times >= self.end, times <= 0.0
+        inside = np.clip(times, 0.0, self.end)
         q, qd, qdd = self.spline(inside), self.rate(inside), self.acceleration(inside)
         q[held], qd[held], qdd[held] = self.poses[-1], 0.0, 0.0
+        q[resting], qd[resting], qdd[resting] = self.poses[0], 0.0, 0.0
         return q, qd, qdd
 
     @property
@@ -232,9 +237,11 @@ class ToolPathSignal(Signal):
         """``, on the way to waypoint N (line L)``: the file's row the path is heading for at time ``t``."""
         if t >= self.end:
             return f", holding the last waypoint ({self._row_words(self.owners[-1])})"
-        index = int(np.searchsorted(self.times, t, side="right"))
-        owner = self.owners[min(index, len(self.owners) - 1)]
-        return f", on the way to {self._row_words(owner)}" if owner else ", on the approach from the initial pose"
+        index = min(int(np.searchsorted(self.times, t, side="right")), len(self.owners) - 1)
+        owner, previous = self.owners[index], self.owners[max(index - 1, 0)]
+        if previous == 0 and owner != 0:
+            return f", on the approach from the initial pose to {self._row_words(owner)}"
+        return f", on the way to {self._row_words(owner)}"
 
     def _row_words(self, number: int) -> str:
         if number == 0:
