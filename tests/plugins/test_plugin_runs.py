@@ -243,3 +243,52 @@ def test_a_plug_in_that_cannot_start_is_refused_before_any_process(user_python, 
     unknown = launch(tmp_path / "run", "--fk", "fixed_newtn", python=user_python, timeout=120)
     assert unknown.returncode == 2 and "did you mean 'fixed_newton'?" in unknown.stderr, unknown.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_a_users_signal_plays_in_a_run_as_its_class_computes_it(user_python, tmp_path):
+    """--signal with a signal's params file of the user's own (the example's circle): the trajectory node
+    publishes exactly what the class computes at each sample's time, and the run follows it."""
+    signal = tmp_path / "ring.yaml"
+    signal.write_text(yaml.safe_dump({"/**": {"ros__parameters": {"signal": {
+        "name": "ring", "kind": "circle", "radius": 0.02, "feed": 0.04, "ramp": 0.3}}}}))
+    out = tmp_path / "ring"
+    process = launch(out, "--signal", str(signal), "--duration", "1", python=user_python)
+    assert process.returncode == 0, process.stderr
+    run = read_run(out / "bag")
+    reference = by_sample(run, "/pm5dof/reference", "q")
+    expected = np.array(json.loads(in_user_python(user_python, """
+        import json
+        import numpy as np
+        from pm5dof_plant.scenario import load_scenario
+        from pm5dof_trajectory.signals import SignalContext, signal_class
+        circle = signal_class("circle").build(SignalContext("ring", load_scenario("case2").initial_pose),
+                                              {"radius": 0.02, "feed": 0.04, "ramp": 0.3})
+        print(json.dumps([circle.evaluate(k * 0.001)[0].tolist() for k in range(1000)]))
+        """)))
+    assert np.array_equal(reference, expected)
+    assert json.loads((out / "run.json").read_text())["signal"] == "circle 'ring' (radius 0.02 m at 0.04 m/s)"
+    assert np.max(np.abs(by_sample(run, "/pm5dof/truth", "q") - reference)[:, :3]) < 1e-3
+
+
+def test_a_law_that_returns_a_wrong_shape_in_a_run_is_refused_by_the_plant_and_counted(tmp_path):
+    (tmp_path / "sloppy.py").write_text(textwrap.dedent("""
+        import numpy as np
+        from pm5dof_control.paper_laws import JointPD
+
+        class Sloppy(JointPD):
+            name = "sloppy"
+
+            def compute(self, sample):
+                if 100 <= sample.k < 105:
+                    return np.zeros(3)
+                return super().compute(sample)
+        """))
+    out = tmp_path / "run"
+    process = launch(out, "--controller", "sloppy:Sloppy", "--duration", "0.5", cwd=tmp_path)
+    assert process.returncode == 0, process.stderr
+    assert "late 0, missing 0, refused 5" in process.stdout
+    log = (out / "logs" / "controller.log").read_text()
+    assert "law 'sloppy' at sample 100: returned an array of shape (3,), not (5,); the plant refuses" in log
+    assert log.count("returned an array of shape") == 1  # said once, counted in the summary
+    force = by_sample(read_run(out / "bag"), "/pm5dof/plant_input", "force")
+    assert all(np.array_equal(force[k], force[99]) for k in range(100, 105))  # the last accepted command held
