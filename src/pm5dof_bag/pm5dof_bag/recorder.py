@@ -9,8 +9,10 @@ bag's metadata (``custom_data``).
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
+from pathlib import Path
 
 from pm5dof_graph import codec, handshake, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
@@ -24,6 +26,19 @@ ANSWERS = ("estimate", "command")
 # After Ctrl-C: the bag is finalised once nothing has come for DRAIN_QUIET s, or DRAIN_LIMIT s on (within the
 # supervisor's 10 s grace before it kills a node)
 DRAIN_QUIET, DRAIN_LIMIT = 0.3, 8.0
+# Room kept on the bag's disk for the recorder's last words: a disk that fills takes the bag's next chunk and the
+# logs with it, and this file, given back at the first write error, lets the recorder say what happened in full,
+# close the bag and exit with its code (without it the error line itself could not be written, under load)
+RESERVE = ".space-reserve"
+RESERVE_BYTES = 256 * 1024
+
+
+def say(line: str) -> None:
+    """A line for this node's log (stderr) that a full disk may refuse: then it is lost, not the exit code."""
+    try:
+        print(line, file=sys.stderr, flush=True)
+    except OSError:
+        pass
 
 
 class RecorderNode(GraphNode):
@@ -53,6 +68,12 @@ class RecorderNode(GraphNode):
             self.create_subscription(topics.message_class(type_name), relative, self.writer_for(name, topic), qos,
                                      raw=True)
         self.bag.write_metadata(complete=False)
+        self.reserve = Path(p["output"]) / RESERVE
+        try:
+            with open(self.reserve, "wb") as handle:
+                handle.write(b"\0" * RESERVE_BYTES)
+        except OSError:
+            self.release_reserve()  # a disk that cannot spare it: the pre-flight's estimate said it fits
         self.gate = handshake.StartGate(self, handshake.Readiness(self), timeout=p["start_timeout"])
         self.finish_timeout = p["finish_timeout"]
         self.expected = None
@@ -114,22 +135,34 @@ class RecorderNode(GraphNode):
         what failed, where and what can be read, and exit 4 (the supervisor stops the run and shows that line)."""
         import traceback
 
-        traceback.print_exc(file=sys.stdout)  # the log keeps the detail; the terminal gets the line below
+        self.release_reserve()  # room for what follows
+        try:
+            traceback.print_exc(file=sys.stdout)  # the log keeps the detail; the terminal gets the line below
+            sys.stdout.flush()
+        except OSError:
+            pass
         bag = self.bag.folder
         try:
             self.bag.close(complete=False)  # marks it closed even when it fails
         except OSError:
             pass  # the same disk: the file stays as it is, readable up to its last complete chunk
-        print(f"error: recorder: cannot write the bag ({exc.strerror or exc}) at t = {stamp_ns / 1e9:.3f} s; the part "
-              f"written is readable: {bag} (pm5dof-analyze reads it; a clean copy: python -m pm5dof_bag.recover "
-              f"{bag} <new folder>)", file=sys.stderr, flush=True)
+        say(f"error: recorder: cannot write the bag ({exc.strerror or exc}) at t = {stamp_ns / 1e9:.3f} s; the part "
+            f"written is readable: {bag} (pm5dof-analyze reads it; a clean copy: python -m pm5dof_bag.recover "
+            f"{bag} <new folder>)")
         self.done = True
         self.exit_code = 4
+
+    def release_reserve(self) -> None:
+        try:
+            os.unlink(self.reserve)
+        except OSError:
+            pass
 
     def finalise(self, complete: bool, note: str = "") -> None:
         self.bag.custom_data["status"] = status.name(self.status)
         self.bag.custom_data["reason"] = "; ".join(part for part in (self.reason, note) if part)
         self.bag.close(complete=complete)
+        self.release_reserve()
         print(f"recorder: wrote {self.bag.folder} ({sum(self.counts().values())} per-sample messages, "
               f"{'complete' if complete else 'INCOMPLETE'})", flush=True)
         self.done = True
@@ -155,6 +188,7 @@ class RecorderNode(GraphNode):
     def close(self) -> None:
         if not self.bag.closed:
             self.finalise(complete=False)
+        self.release_reserve()
 
 
 def main(args=None) -> int:
