@@ -18,3 +18,16 @@
       seed: 1
     integrator:
       substeps: 4               # classical RK4 steps per sample (4: 1e-9 m against 1/16 of the step, docs/model.md)
+    # What the legs' sensors report and how the drives act (pm5dof_plant/hardware.py). Ideal here, as the paper:
+    # exact lengths and rates, each force at once; config/scenarios/machine.yaml has a real machine's values.
+    sensors:
+      resolution: 0.0           # encoder count: reported lengths are whole counts of it (m; 0: exact)
+      noise: 0.0                # standard deviation of white noise on the lengths (m)
+      rate: exact               # exact | sensor (a velocity sensor, rate_noise) | difference (of the reported lengths)
+      rate_noise: 0.0           # rate: sensor: standard deviation of the rates' noise (m/s)
+      rate_filter: 0.0          # rate: difference: first-order low-pass cut-off (Hz; 0: none)
+      delay: 0                  # whole samples between a measurement and its report
+      seed: 11                  # the sensor noise's own seed
+    actuators:
+      delay: 0                  # whole samples between a command and the sample it acts in (computation delay)
+      bandwidth: 0.0            # the drives' force bandwidth, a first-order lag (Hz; 0: the force acts at once)

@@ -135,6 +135,9 @@ def compare_table(results: list[dict], labels: list[str], runs=None) -> str:
     if runs is not None:  # what each run was: its laws and scenario
         out.append("| law(s) | " + " | ".join(laws_text(r, run) for r, run in zip(results, runs, strict=True)) + " |")
         out.append("| scenario | " + " | ".join(run.custom_data.get("scenario", "?") for run in runs) + " |")
+        for part in ("sensors", "actuators"):  # the machine's legs, where the bags say (pm5dof_plant.hardware)
+            if any(part in run.custom_data for run in runs):
+                out.append(f"| {part} | " + " | ".join(run.custom_data.get(part, "?") for run in runs) + " |")
     for name, get in rows:
         out.append(f"| {name} | " + " | ".join(f"{get(r):.4g}" for r in results) + " |")
     return "\n".join(out)

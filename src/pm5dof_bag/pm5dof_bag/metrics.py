@@ -129,6 +129,9 @@ def summary(run: Run) -> dict:
     result["latency_ms"] = latencies(run)
     if run.has("diagnostics"):
         result["diagnostics"] = final_diagnostics(run)
+    machine = {part: run.custom_data[part] for part in ("sensors", "actuators") if part in run.custom_data}
+    if machine:  # the legs' sensor and drive models the run had (pm5dof_plant.hardware; not in earlier bags)
+        result["machine"] = machine
     return result
 
 
@@ -169,6 +172,8 @@ def format_summary(result: dict) -> str:
         state = f"{d['status']}: {d['reason']}" if d.get("reason") else d["status"]
         lines.append(f"plant: {state} ({d['mode']}); late {d['late_commands']}, missing {d['missing_commands']}, "
                      f"refused {d['rejected_commands']}")
+    if result.get("machine"):
+        lines.append("; ".join(f"{part}: {text}" for part, text in result["machine"].items()))
     if result.get("estimate_sources"):
         sources = result["estimate_sources"]
         counts = ", ".join(f"{name} {count}" for name, count in sorted(sources.items()))

@@ -53,7 +53,7 @@ from pm5dof_graph.params import (
 )
 from pm5dof_graph.scheduling import RT_PRIORITY, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
-from pm5dof_plant import Mechanism, WorkspaceError
+from pm5dof_plant import Mechanism, WorkspaceError, hardware
 from pm5dof_plant.parameters import PLANT_ONLY, IntegratorParameters, mechanism_from_values
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
@@ -340,7 +340,8 @@ def main(argv=None) -> int:
     run_info = {"scenario": args.scenario, "controller": controller,
                 "switches": ", ".join(f"{time:g} s: {law}" for time, law in control.switches) or "none",
                 "duration": str(args.duration),
-                "omega": "" if omega is None else str(omega), "signal": signal.title(), "mode": args.mode, "fk": fk,
+                "omega": "" if omega is None else str(omega), "signal": signal.title(),
+                **hardware.describe(effective["plant"]), "mode": args.mode, "fk": fk,
                 "seed": str(effective["plant"]["disturbance.seed"]), "git_commit": git_commit(),
                 "gains": json.dumps({"kp": effective["controller"]["kp"], "kv": effective["controller"]["kv"]}),
                 "scheduling": scheduling,
@@ -359,6 +360,10 @@ def main(argv=None) -> int:
           f"ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {out}",
           file=sys.stderr)
+    machine = hardware.describe(effective["plant"])
+    if not (hardware.SensorParameters.from_values(effective["plant"]).ideal
+            and hardware.ActuatorParameters.from_values(effective["plant"]).ideal):
+        print(f"machine: sensors {machine['sensors']}; actuators {machine['actuators']}", file=sys.stderr)
     ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
     for path in [*files, recorder]:
         ros += ["--params-file", str(path)]

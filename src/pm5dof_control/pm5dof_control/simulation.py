@@ -17,6 +17,7 @@ from pm5dof_fk.estimators import estimator_from_values
 from pm5dof_graph.params import DURATION, load_config
 from pm5dof_plant import CuttingDisturbance, Mechanism, Plant
 from pm5dof_plant.assembly import SimulatedPlant
+from pm5dof_plant.hardware import LegDrives, LegSensors
 from pm5dof_plant.plant import Guard, PlantStopped
 from pm5dof_plant.scenario import run_files
 from pm5dof_trajectory.signals import Signal, signal_from_values
@@ -44,7 +45,7 @@ class SimulationResult:
 def simulate(plant: Plant, signal: Signal, law: ControlLaw, duration: float,
              disturbance: CuttingDisturbance | None = None, estimator=None,
              switches: Sequence[tuple[float, ControlLaw]] = (), force_limit: float = math.inf,
-             recorder=None) -> SimulationResult:
+             recorder=None, sensors: LegSensors | None = None, drives: LegDrives | None = None) -> SimulationResult:
     """Run ``duration`` seconds (``round(duration / T)`` samples) of the closed loop from the plant's state.
 
     ``switches``: (time, law) pairs, each law computing from sample round(time / T) on (``laws.LawSchedule``, as
@@ -55,7 +56,9 @@ def simulate(plant: Plant, signal: Signal, law: ControlLaw, duration: float,
     runs (so a Newton estimator's warm start is the graph's). The plant node's rules hold (``Guard``): a command
     above ``force_limit`` or not finite is refused and the last accepted one held; an end stop or a state that is
     not finite raises PlantStopped with the reason. A ``recorder`` (``pm5dof_bag.loop_bag.LoopRecorder``) gets
-    every sample's messages, as the graph's nodes would publish them, and is closed at the end or the stop."""
+    every sample's messages, as the graph's nodes would publish them, and is closed at the end or the stop.
+    ``sensors`` and ``drives`` (``pm5dof_plant.hardware``, as the plant node has them; None: ideal) give what the
+    estimator and the law see of the legs and the force that acts; the guard's end stops act on the true legs."""
     count = int(round(duration / plant.sample_period))
     by_name = {law.name: law, **{switched.name: switched for _, switched in switches}}
     active = ActiveLaw(by_name, law.name)
@@ -67,6 +70,8 @@ def simulate(plant: Plant, signal: Signal, law: ControlLaw, duration: float,
     guard = Guard(plant, force_limit)
     period_ns = int(round(plant.sample_period * 1e9))
     lengths, rates = mechanism.leg_state(plant.q, plant.qd)
+    if sensors is not None:  # once per sample, in order, as the plant node measures
+        lengths, rates = sensors.measure(lengths, rates)
     for i in range(count):
         t = plant.time
         q_d, qd_d, qdd_d = signal.evaluate(t)
@@ -88,6 +93,8 @@ def simulate(plant: Plant, signal: Signal, law: ControlLaw, duration: float,
             raise
         law = active.law
         force, rejected = guard.accept(command)
+        if drives is not None:  # once per sample, in order: what acts over the sample
+            force = drives.apply(force)
         noise = disturbance.sample(plant.k) if disturbance is not None else np.zeros(5)
         if recorder is not None:
             _, _, gamma, friction = plant.measure()
@@ -107,6 +114,8 @@ def simulate(plant: Plant, signal: Signal, law: ControlLaw, duration: float,
             if recorder is not None:
                 recorder.close(plant.k, period_ns, problem)
             raise PlantStopped(problem)
+        if sensors is not None and i + 1 < count:
+            lengths, rates = sensors.measure(lengths, rates)
     if recorder is not None:
         recorder.close(plant.k, period_ns)
     return SimulationResult(time=times, **arrays, rejected=guard.rejected)
@@ -141,4 +150,4 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
     if recorder is not None or law.needs_estimate or any(other.needs_estimate for _, other in switched):
         estimator = estimator_from_values(config["fk"], mechanism)
     return simulate(machine.plant, signal, law, config["plant"]["duration"], disturbance, estimator, switched,
-                    machine.integrator.force_limit, recorder)
+                    machine.integrator.force_limit, recorder, machine.sensors, machine.drives)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .disturbance import CuttingDisturbance
+from .hardware import ActuatorParameters, LegDrives, LegSensors, SensorParameters
 from .model import Mechanism
 from .parameters import DisturbanceParameters, FrictionParameters, IntegratorParameters, mechanism_from_values
 from .plant import Guard, Plant
@@ -17,7 +18,8 @@ from .scenario import Scenario
 @dataclass
 class SimulatedPlant:
     """The plant (state, integrator), its cutting disturbance (eq. 35; amplitude zero when the scenario has none),
-    the guard of its commands and end stops, and what they were made from."""
+    the guard of its commands and end stops, its legs' sensors and drives (``hardware``: ideal unless the
+    ``sensors.*`` and ``actuators.*`` parameters say otherwise), and what they were made from."""
 
     mechanism: Mechanism
     integrator: IntegratorParameters
@@ -25,6 +27,8 @@ class SimulatedPlant:
     plant: Plant
     disturbance: CuttingDisturbance
     guard: Guard
+    sensors: LegSensors
+    drives: LegDrives
 
     @classmethod
     def from_values(cls, values: dict, mechanism: Mechanism | None = None,
@@ -39,4 +43,8 @@ class SimulatedPlant:
                       substeps=substeps)
         generator = CuttingDisturbance(disturbance.amplitude if scenario.disturbance else np.zeros(5),
                                        disturbance.seed)
-        return cls(mechanism, integrator, scenario, plant, generator, Guard(plant, integrator.force_limit))
+        sensors = LegSensors(SensorParameters.from_values(values), integrator.sample_period)
+        drives = LegDrives(ActuatorParameters.from_values(values), integrator.sample_period,
+                           mechanism.holding_forces(scenario.initial_pose))
+        return cls(mechanism, integrator, scenario, plant, generator, Guard(plant, integrator.force_limit), sensors,
+                   drives)

@@ -1,8 +1,9 @@
 """The plant node: the simulated mechanism and the clock of the graph.
 
-Per sample k (t_k = k T): publish /pm5dof/leg_state (measured), /clock and /pm5dof/truth; take the command
-F_k stamped t_k from /pm5dof/command; publish /pm5dof/plant_input (F_k, friction at t_k, N_k) and integrate to
-t_k+1 with F_k and N_k held (pm5dof_plant.plant.Plant).
+Per sample k (t_k = k T): publish /pm5dof/leg_state (what the legs' sensors report: ``hardware.LegSensors``),
+/clock and /pm5dof/truth (exact); take the command F_k stamped t_k from /pm5dof/command; publish
+/pm5dof/plant_input (the force that acts over the sample after the drives, ``hardware.LegDrives``; friction at
+t_k, N_k) and integrate to t_k+1 with it and N_k held (pm5dof_plant.plant.Plant).
 
 mode ``lockstep``: waits for the command of sample k (sim time, as fast as the graph goes; no sample skipped).
 mode ``realtime``: steps on the wall clock at 1/T with the newest command received. A sample whose own
@@ -36,6 +37,7 @@ class PlantNode(GraphNode):
         integrator = machine.integrator
         self.scenario, self.mechanism, self.plant = machine.scenario, machine.mechanism, machine.plant
         self.disturbance, self.guard = machine.disturbance, machine.guard  # the guard: refused commands, end stops
+        self.sensors, self.drives = machine.sensors, machine.drives
         self.mode = p["mode"]
         self.samples = int(round(p["duration"] / integrator.sample_period))
         self.period_ns = int(round(integrator.sample_period * 1e9))
@@ -64,7 +66,7 @@ class PlantNode(GraphNode):
     def publish_measurement(self) -> None:
         """/pm5dof/leg_state of the current sample: the critical path, published first."""
         k = self.plant.k
-        lengths, rates, _, _ = self.current
+        lengths, rates = self.sensors.measure(self.current[0], self.current[1])  # once per sample, in order
         self.send(self.pub["leg_state"], "leg_state", messages.leg_state(k, self.period_ns, lengths, rates))
         self.waiting_since = time.monotonic()
 
@@ -95,6 +97,7 @@ class PlantNode(GraphNode):
         started = self.probe.start()
         noise = self.disturbance.sample(k)
         friction = self.current[3]
+        force = self.drives.apply(force)  # once per sample, in order: what acts over the sample
         self.plant.step(force, noise)
         self.current = self.plant.measure()
         problem = self.guard.state_problem(self.current[0])

@@ -5,10 +5,11 @@ from __future__ import annotations
 from pm5dof_graph.nodes import NAMES, STARTER
 from pm5dof_graph.params import DURATION, START_TIMEOUT, STRINGS, Param, mode_param
 
+from .hardware import HARDWARE
 from .parameters import PLANT_ONLY, SHARED
 from .scenario import SCENARIO
 
-PARAMETERS = SHARED + PLANT_ONLY + SCENARIO + (
+PARAMETERS = SHARED + PLANT_ONLY + HARDWARE + SCENARIO + (
     mode_param("lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz"),
     DURATION,
     Param("command_timeout", default=5.0, minimum=0.01, maximum=600.0,

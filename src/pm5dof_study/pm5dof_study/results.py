@@ -2,9 +2,9 @@
 the table ``scripts/pm5dof-analyze --study DIR`` prints (``main``), and its figures. Pure functions of the rows
 of ``points.csv``.
 
-A row is one point: its axes (controller, case, omega, seed, kp, kv, mismatch, fk: the values its run used), its
-status (``done`` or ``failed``), its metrics (``rms``, ``max``, ``settled_mean``, ... of the position error norm,
-``pm5dof_study.point.error_metrics``) and, when it failed, its error.
+A row is one point: its axes (controller, case, omega, seed, kp, kv, mismatch, fk, hardware: the values its run
+used), its status (``done`` or ``failed``), its metrics (``rms``, ``max``, ``settled_mean``, ... of the position
+error norm, ``pm5dof_study.point.error_metrics``) and, when it failed, its error.
 """
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ def read_points(path: Path) -> list[dict]:
         for record in csv.DictReader(handle):
             row = {"id": record.pop("id"), "status": record.pop("status"), "error": record.pop("error")}
             for axis in AXES:
-                value = record.pop(axis)
+                value = record.pop(axis, "ideal" if axis == "hardware" else "")  # a study before that axis
                 row[axis] = NUMERIC_AXES[axis](float(value)) if axis in NUMERIC_AXES and value != "" else value
             row["metrics"] = {key: float(value) if _is_number(value) else value
                               for key, value in record.items() if value != ""}

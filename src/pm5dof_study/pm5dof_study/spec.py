@@ -14,6 +14,7 @@
       kp: [20000.0]               # the controller's gains (config/control.yaml's meaning)
       kv: [400.0]
       mismatch: [none, heavy_tool]
+      hardware: [ideal, machine]  # the legs' sensors and drives (pm5dof_plant.hardware), by name
       fk: [dnn]                   # the forward-kinematics estimator
     points:                       # and/or single points, each a mapping of the same axes
       - {controller: pd, case: case1}
@@ -22,11 +23,15 @@
       heavy_tool: {plant: {mechanism.m3: {scale: 1.2}}}       # the real tool 20 % heavier than modelled
       com_shift: {plant: {mechanism.e3: {add: 0.0667}}}       # its CoM 2 cm higher (e3 is a fraction of H)
       friction_unmodelled: {controller: {friction_compensation: false}}
+    hardware:                     # what each hardware name of the grid means: the plant's sensors.* and actuators.*
+      machine: {sensors.resolution: 1.0e-6, sensors.delay: 1, actuators.bandwidth: 200.0}
 
 A mismatch gives a node (``plant``: the real machine differs from the model; ``controller``: the controller's
 model differs from the machine; ``fk``) parameter values as ``{scale: x}``, ``{add: x}`` of the value that node
 has, or a value. It becomes a params file for that node alone (``/**/<node>``), which the graph's nodes and the
-plain loop (``pm5dof_control.simulation``) read alike. ``none`` is always defined: no change.
+plain loop (``pm5dof_control.simulation``) read alike. ``none`` is always defined: no change. A hardware name
+is the same for the plant's ``sensors.*`` and ``actuators.*`` alone (values, ``{scale: x}`` or ``{add: x}``);
+``ideal`` (the paper's exact sensors and drives) is always defined.
 
 Every key, value and range is checked by ``load_study`` before anything runs; a problem raises SpecError naming
 the spec's key (``grid.seed``, ``mismatches.heavy_tool.plant.mechanism.m3``).
@@ -47,13 +52,15 @@ import yaml
 from pm5dof_graph.params import DURATION, ConfigError, Param, did_you_mean, load_config, named
 from pm5dof_plant.scenario import DEFAULT_SCENARIO
 
-AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "fk")
+AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "hardware", "fk")
 STUDY_KEYS = {"name", "description", "duration", "settle", "layout"}
 STUDY_DURATION = 5.0  # s a point runs unless the spec says (shorter than a run's default: a study has many)
-TOP_KEYS = {"study", "defaults", "grid", "points", "mismatches"}
+TOP_KEYS = {"study", "defaults", "grid", "points", "mismatches", "hardware"}
 LAYOUTS = ("plain", "graph")
 MISMATCH_NODES = ("plant", "controller", "fk")
 NO_MISMATCH = "none"
+IDEAL = "ideal"  # the hardware of the paper: exact sensors, ideal drives
+HARDWARE_PREFIXES = ("sensors.", "actuators.")
 
 
 class SpecError(ValueError):
@@ -72,12 +79,13 @@ class Point:
     kv: float | None = None
     mismatch: str = NO_MISMATCH
     fk: str | None = None
+    hardware: str = IDEAL
 
     def as_dict(self) -> dict[str, Any]:
         return {axis: getattr(self, axis) for axis in POINT_AXES}
 
 
-POINT_AXES = ("controller", "case", "omega", "seed", "kp", "kv", "mismatch", "fk")
+POINT_AXES = ("controller", "case", "omega", "seed", "kp", "kv", "mismatch", "fk", "hardware")
 
 
 @dataclass
@@ -90,6 +98,7 @@ class Study:
     points: list[Point]
     mismatches: dict[str, dict[str, dict[str, Any]]]  # name -> node -> parameter -> change
     description: str = ""
+    hardware: dict[str, dict[str, dict[str, Any]]] = field(default_factory=lambda: {IDEAL: {}})  # as mismatches
     settle_given: bool = True  # False: the spec gives no settle, so settle is min(1 s, duration / 2)
     varying: tuple[str, ...] = field(default=())       # the axes that take more than one value
     used: dict[str, dict] = field(default_factory=dict)  # point id -> the axes' values its run uses (load_study)
@@ -109,8 +118,15 @@ class Study:
         return "_".join([*words, digest]).replace("/", "-")
 
     def definition(self, point: Point) -> dict[str, Any]:
-        """What a point's run depends on: its choices, the mismatch's meaning, the duration."""
-        return {**point.as_dict(), "mismatch_changes": self.mismatches[point.mismatch], "duration": self.duration}
+        """What a point's run depends on: its choices, the mismatch's and the hardware's meaning, the duration (the
+        ideal hardware left out: a point's id is what it was before the axis existed)."""
+        definition = {**point.as_dict(), "mismatch_changes": self.mismatches[point.mismatch],
+                      "duration": self.duration}
+        if point.hardware == IDEAL:
+            definition.pop("hardware")
+        else:
+            definition["hardware_changes"] = self.hardware[point.hardware]
+        return definition
 
 
 # ----------------------------------------------------------------------------- checks of single values
@@ -160,6 +176,10 @@ def check_value(axis: str, value, where: str):
         return value
     if axis in ("kp", "kv"):
         return _checked(_gain(axis), _number(value, where), where)
+    if axis == "hardware":
+        if not isinstance(value, str):
+            raise SpecError(f"{where}: a hardware is named by a string, got {value!r}")
+        return value
     if axis == "mismatch":
         if not isinstance(value, str):
             raise SpecError(f"{where}: a mismatch is named by a string, got {value!r}")
@@ -252,6 +272,30 @@ def check_mismatches(raw, where: str = "mismatches") -> dict[str, dict[str, dict
     return mismatches
 
 
+def check_hardware(raw, where: str = "hardware") -> dict[str, dict[str, dict[str, Any]]]:
+    """The spec's hardware: each name's changes of the plant's ``sensors.*`` and ``actuators.*``, checked as a
+    mismatch's are (``{IDEAL: {}}`` always there)."""
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise SpecError(f"{where}: expected a mapping of names to the plant's sensors.* and actuators.* values")
+    hardware: dict[str, dict[str, dict[str, Any]]] = {IDEAL: {}}
+    for name, changes in raw.items():
+        here = f"{where}.{name}"
+        if name == IDEAL:
+            if changes:
+                raise SpecError(f"{here}: 'ideal' is the paper's sensors and drives and cannot change anything")
+            continue
+        if not isinstance(changes, dict) or not changes:
+            raise SpecError(f"{here}: expected a mapping of sensors.* and actuators.* parameters to values")
+        outside = [key for key in changes if not str(key).startswith(HARDWARE_PREFIXES)]
+        if outside:
+            raise SpecError(f"{here}.{outside[0]}: a hardware changes the plant's sensors.* and actuators.* only "
+                            f"(a model mismatch goes under mismatches)")
+        hardware[name] = check_mismatches({name: {"plant": changes}}, where)[name]
+    return hardware
+
+
 def mismatch_sections(changes: dict[str, dict[str, Any]], files, where: str) -> dict:
     """The params-file sections of a mismatch: for each node, its parameters' new values, computed from the
     values that node has in ``files`` and checked by the parameters' own rules (SpecError naming ``where``)."""
@@ -334,6 +378,7 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
     if layout not in LAYOUTS:
         raise SpecError(f"study.layout: {layout!r} is not one of {', '.join(LAYOUTS)}")
     mismatches = check_mismatches(raw.get("mismatches"))
+    hardware = check_hardware(raw.get("hardware"))
 
     defaults = {axis: check_value(axis, value, f"defaults.{axis}")
                 for axis, value in _axes_mapping(raw.get("defaults"), "defaults").items()}
@@ -375,6 +420,9 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
             where = f"{origin}.mismatch"
             raise SpecError(f"{where}: {point.mismatch!r} is not defined under mismatches "
                             f"(defined: {', '.join(mismatches)})")
+        if point.hardware not in hardware:
+            raise SpecError(f"{origin}.hardware: {point.hardware!r} is not defined under hardware "
+                            f"(defined: {', '.join(hardware)})")
     keys = [json.dumps(point.as_dict(), sort_keys=True) for point in points]
     if len(set(keys)) != len(keys):
         twice = next(key for key in keys if keys.count(key) > 1)
@@ -383,7 +431,7 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
     name = settings.get("name") or (source.stem if source else "study")
     study = Study(name=str(name), path=source, duration=duration, settle=settle, layout=layout, points=points,
                   mismatches=mismatches, description=str(settings.get("description", "")), varying=varying,
-                  settle_given="settle" in settings)
+                  settle_given="settle" in settings, hardware=hardware)
     for point in points:  # every mismatch's values in every scenario it meets, before any run
         study.used[study.point_id(point)] = point_files(study, point)[1]
     return study
@@ -399,7 +447,8 @@ def point_sections(study: Study, point: Point, files) -> dict:
     sections = {section: {"ros__parameters": dict(body["ros__parameters"])}
                 for section, body in choices.sections().items()}
     mismatch = mismatch_sections(study.mismatches[point.mismatch], files, f"mismatches.{point.mismatch}")
-    for section, values in mismatch.items():
+    machine = mismatch_sections(study.hardware[point.hardware], files, f"hardware.{point.hardware}")
+    for section, values in [*mismatch.items(), *machine.items()]:
         merged = sections.setdefault(section, {"ros__parameters": {}})["ros__parameters"]
         _merge(merged, values["ros__parameters"])
     return sections
@@ -433,5 +482,6 @@ def point_files(study: Study, point: Point) -> tuple[dict, dict, dict]:
     control = effective["controller"]
     used = {"controller": control["controller"], "case": point.case,
             "omega": effective["trajectory"].get("signal.omega"), "seed": effective["plant"]["disturbance.seed"],
-            "kp": control["kp"], "kv": control["kv"], "mismatch": point.mismatch, "fk": effective["fk"]["method"]}
+            "kp": control["kp"], "kv": control["kv"], "mismatch": point.mismatch, "fk": effective["fk"]["method"],
+            "hardware": point.hardware}
     return sections, used, effective
