@@ -174,6 +174,7 @@ def test_the_summary_gives_each_groups_mean_deviation_and_t_interval_over_seeds(
         for seed, value in enumerate(rms):
             rows.append({"id": f"{controller}{seed}", "status": "done", "controller": controller, "case": "case2",
                          "omega": 6.0, "seed": seed, "kp": 1.0, "kv": 1.0, "mismatch": "none", "fk": "dnn",
+                         "hardware": "ideal",
                          "metrics": {"rms": value, "max": 2 * value, "settled_mean": value / 2}})
     rows.append({**rows[0], "id": "failed", "seed": 9, "status": "failed", "metrics": {}, "error": "end stop"})
     summary = studies.summarise(rows)
