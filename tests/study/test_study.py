@@ -89,6 +89,16 @@ def test_a_grid_expands_to_every_combination_with_stable_distinct_ids():
      "mismatches.light.plant.mechanism.m3: must be > 0"),
     ("grid: {mismatch: [odd]}\nmismatches: {odd: {controller: {friction_compensation: {scale: 2.0}}}}",
      "mismatches.odd.controller.friction_compensation: scale and add are for numbers"),
+    ("grid: {hardware: [coarse]}", "grid.hardware: 'coarse' is not defined under hardware (defined: ideal)"),
+    ("grid: {hardware: [coarse]}\nhardware: {coarse: {sensors.resolutoin: 1.0e-5}}",
+     "hardware.coarse.sensors.resolutoin: the plant node has no parameter 'sensors.resolutoin'; did you mean "
+     "'sensors.resolution'?"),
+    ("grid: {hardware: [heavy]}\nhardware: {heavy: {mechanism.m3: 18.0}}",
+     "hardware.heavy.mechanism.m3: a hardware changes the plant's sensors.* and actuators.* only"),
+    ("grid: {hardware: [ideal]}\nhardware: {ideal: {sensors.delay: 1}}",
+     "hardware.ideal: 'ideal' is the paper's sensors and drives and cannot change anything"),
+    ("grid: {hardware: [slow]}\nhardware: {slow: {actuators.bandwidth: -5.0}}",
+     "hardware.slow.actuators.bandwidth: must be >= 0.0, got -5.0"),
 ])
 def test_a_spec_that_cannot_run_is_refused_naming_the_key(text, message):
     with pytest.raises(SpecError) as error:
@@ -167,6 +177,33 @@ def test_a_controller_that_thinks_the_tool_heavier_lifts_it_above_the_reference(
 
 
 # ----------------------------------------------------------------------------- statistics
+def test_a_hardware_axis_reaches_the_plant_alone_and_leaves_the_ideal_points_ids_as_they_were(tmp_path):
+    """A hardware name gives the plant its sensors.* and actuators.* (the other nodes unchanged); an ideal point
+    has the id it had before the axis existed (its run is the same, so a study resumes it); the point's run is
+    the plain loop's with those values."""
+    from pm5dof_study.point import run_point
+
+    text = ("study: {duration: 0.3, settle: 0.1}\ngrid: {controller: [computed_torque], seed: [2], "
+            "hardware: [ideal, late]}\nhardware: {late: {sensors.delay: 2, actuators.bandwidth: {add: 100.0}}}\n")
+    study = load_study(text=text)
+    ideal, late = study.points
+    assert (ideal.hardware, late.hardware) == ("ideal", "late") and study.varying == ("hardware",)
+    sections, used, effective = point_files(study, late)
+    assert sections["/**/plant"]["ros__parameters"] == {"disturbance": {"seed": 2},
+                                                      "sensors": {"delay": 2}, "actuators": {"bandwidth": 100.0}}
+    assert effective["plant"]["sensors.delay"] == 2 and used["hardware"] == "late"
+    assert "sensors.delay" not in effective["controller"]
+    before = load_study(text=text.replace(", hardware: [ideal, late]", "").replace(
+        "hardware: {late: {sensors.delay: 2, actuators.bandwidth: {add: 100.0}}}\n", ""))
+    assert study.point_id(ideal).split("_")[-1] == before.point_id(before.points[0]).split("_")[-1]
+    metrics = run_point(study, late, tmp_path / "late")
+    params = tmp_path / "late.yaml"
+    params.write_text(yaml.safe_dump({"/**/plant": {"ros__parameters": {"sensors": {"delay": 2},
+                                                                        "actuators": {"bandwidth": 100.0}}}}))
+    alone = simulate_scenario("case2", "computed_torque", duration=0.3, seed=2, params_files=[params])
+    assert metrics["rms"] == error_metrics(alone.time, alone.position_error, 0.1)["rms"]
+
+
 def test_the_summary_gives_each_groups_mean_deviation_and_t_interval_over_seeds():
     rows = []
     values = {"pd": [1.0, 2.0, 4.0], "computed_torque": [0.1, 0.3]}

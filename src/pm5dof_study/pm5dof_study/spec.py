@@ -292,7 +292,10 @@ def check_hardware(raw, where: str = "hardware") -> dict[str, dict[str, dict[str
         if outside:
             raise SpecError(f"{here}.{outside[0]}: a hardware changes the plant's sensors.* and actuators.* only "
                             f"(a model mismatch goes under mismatches)")
-        hardware[name] = check_mismatches({name: {"plant": changes}}, where)[name]
+        try:
+            hardware[name] = check_mismatches({name: {"plant": changes}}, where)[name]
+        except SpecError as exc:  # said with the spec's own keys (no node: a hardware is the plant's)
+            raise SpecError(str(exc).replace(f"{here}.plant.", f"{here}.")) from None
     return hardware
 
 
@@ -392,7 +395,7 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
     if not any(grid for _, grid in grids) and not listed:
         raise SpecError("grid: the study has no points: give grid axes or a list of points")
     points: list[Point] = []
-    sources: list[str] = []  # where each point came from, for the messages
+    sources: list[tuple[str, set]] = []  # where each point came from and the axes given there, for the messages
     for where, grid in grids:
         if not grid:
             if many:
@@ -404,7 +407,7 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
                 if axis not in names and not ({axis, *names} >= {"omega", "frequency"})}
         for combination in itertools.product(*(axes[name] for name in names)):
             points.append(_point_from({**base, **dict(zip(names, combination, strict=True))}, where))
-            sources.append(where if "mismatch" in grid else "defaults")
+            sources.append((where, set(grid)))
     for i, entry in enumerate(listed or []):
         where = f"points[{i}]"
         entry = _axes_mapping(entry, where) if isinstance(entry, dict) else None
@@ -414,14 +417,15 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
         base = {axis: value for axis, value in defaults.items()
                 if axis not in checked and not ({axis, *checked} >= {"omega", "frequency"})}
         points.append(_point_from({**base, **checked}, where))
-        sources.append(where)
-    for point, origin in zip(points, sources, strict=True):
+        sources.append((where, set(checked)))
+    for point, (origin, given) in zip(points, sources, strict=True):
         if point.mismatch not in mismatches:
-            where = f"{origin}.mismatch"
+            where = f"{origin if 'mismatch' in given else 'defaults'}.mismatch"
             raise SpecError(f"{where}: {point.mismatch!r} is not defined under mismatches "
                             f"(defined: {', '.join(mismatches)})")
         if point.hardware not in hardware:
-            raise SpecError(f"{origin}.hardware: {point.hardware!r} is not defined under hardware "
+            where = f"{origin if 'hardware' in given else 'defaults'}.hardware"
+            raise SpecError(f"{where}: {point.hardware!r} is not defined under hardware "
                             f"(defined: {', '.join(hardware)})")
     keys = [json.dumps(point.as_dict(), sort_keys=True) for point in points]
     if len(set(keys)) != len(keys):
@@ -447,7 +451,10 @@ def point_sections(study: Study, point: Point, files) -> dict:
     sections = {section: {"ros__parameters": dict(body["ros__parameters"])}
                 for section, body in choices.sections().items()}
     mismatch = mismatch_sections(study.mismatches[point.mismatch], files, f"mismatches.{point.mismatch}")
-    machine = mismatch_sections(study.hardware[point.hardware], files, f"hardware.{point.hardware}")
+    try:
+        machine = mismatch_sections(study.hardware[point.hardware], files, f"hardware.{point.hardware}")
+    except SpecError as exc:
+        raise SpecError(str(exc).replace(f"hardware.{point.hardware}.plant.", f"hardware.{point.hardware}.")) from None
     for section, values in [*mismatch.items(), *machine.items()]:
         merged = sections.setdefault(section, {"ros__parameters": {}})["ros__parameters"]
         _merge(merged, values["ros__parameters"])
