@@ -185,6 +185,7 @@ def study_text(folder: Path) -> str:
         where = ", ".join(f"{axis} {_axis_text(axis, group[axis])}" for axis in group
                           if axis not in ("metric", "seeds", "rankings"))
         counts = "; ".join(f"{ranking} in {count} of {group['seeds']}" for ranking, count in group["rankings"].items())
+        counts = counts or "no seed where every controller's point ran (see the failed points)"
         lines.append(f"  {where or 'all'}: {counts}")
     for row in failed:
         lines.append(f"failed {row['id']}: {row['error']}")
@@ -194,7 +195,8 @@ def study_text(folder: Path) -> str:
 # ----------------------------------------------------------------------------- figures
 def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> list[Path]:
     """The figures that the study's axes allow: error against omega with 95 % bands (omega varies), the error's
-    distribution per controller (seeds vary), and the sensitivity to mismatch (mismatch varies)."""
+    distribution per controller (seeds vary), and the sensitivity to mismatch and to the sensors and drives (the
+    mismatch, the hardware varies)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -248,14 +250,17 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
             axis.set_title(f"{case}: RMS position error over seeds")
             axis.set_ylabel("RMS position error (m)")
         save(figure, "error_distributions.png")
-    if "mismatch" in varying:
-        mismatches = list(dict.fromkeys(row["mismatch"] for row in done))
-        figure, axes = plt.subplots(1, len(cases), figsize=(7 * len(cases), 4), squeeze=False)
+    for named, title in (("mismatch", "model mismatch"), ("hardware", "sensors and drives")):
+        if named not in varying:
+            continue
+        mismatches = list(dict.fromkeys(row[named] for row in rows))  # a name whose points all failed: no bar
+        figure, axes = plt.subplots(1, len(cases), figsize=(max(7, 0.9 * len(mismatches)) * len(cases), 4),
+                                    squeeze=False)
         width = 0.8 / len(controllers)
         for axis, case in zip(axes[0], cases, strict=True):
             for j, controller in enumerate(controllers):
                 stats = [spread([row["metrics"][metric] for row in groups(case=case, controller=controller,
-                                                                            mismatch=m)] or [math.nan])
+                                                                            **{named: m})] or [math.nan])
                          for m in mismatches]
                 means = np.array([s["mean"] for s in stats])
                 errors = np.array([[s["mean"] - s["ci95"][0], s["ci95"][1] - s["mean"]] if s["ci95"] else [0, 0]
@@ -263,12 +268,12 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
                 axis.bar(np.arange(len(mismatches)) + j * width, means, width,
                          yerr=np.nan_to_num(errors), label=controller)
             axis.set_xticks(np.arange(len(mismatches)) + width * (len(controllers) - 1) / 2, mismatches,
-                            rotation=20)
+                            rotation=30, ha="right")
             axis.set_yscale("log")
-            axis.set_title(f"{case}: model mismatch")
+            axis.set_title(f"{case}: {title}")
             axis.set_ylabel(label)
             axis.legend()
-        save(figure, "mismatch.png")
+        save(figure, f"{named}.png")
     return written
 
 
