@@ -24,14 +24,18 @@ from pm5dof_graph import lines
 
 @pytest.fixture(scope="module")
 def small_bag(tmp_path_factory):
-    """A real recorded bag of 0.3 s (several 64 KiB chunks), its MCAP bytes and its chunks' offsets."""
+    """A real recorded bag of 0.3 s (several 64 KiB chunks), its MCAP bytes and the offsets of its chunks that hold
+    leg_state messages (which chunks do depends on when each topic's messages reached the recorder: under load the
+    last chunk may hold only the last estimates and commands)."""
     out = tmp_path_factory.mktemp("small") / "run"
     process = launch(out, "--controller", "pd", "--duration", "0.3")
     assert process.returncode == 0, process.stderr
     mcap = out / "bag" / "bag_0.mcap"
     with open(mcap, "rb") as stream:
         summary = make_reader(stream).get_summary()
-    chunks = sorted((index.chunk_start_offset, index.chunk_length) for index in summary.chunk_indexes)
+    legs = next(channel.id for channel in summary.channels.values() if channel.topic.endswith("/leg_state"))
+    chunks = sorted((index.chunk_start_offset, index.chunk_length) for index in summary.chunk_indexes
+                    if legs in index.message_index_offsets)
     assert len(chunks) >= 3, chunks
     return out / "bag", mcap.read_bytes(), chunks
 
@@ -57,7 +61,7 @@ def test_a_bag_cut_at_any_offset_reads_in_part_or_is_refused_in_one_line(small_b
     bag, data, chunks = small_bag
     size = len(data)
     first_chunk, (last_start, last_length) = chunks[0][0], chunks[-1]
-    summary_start = last_start + last_length
+    summary_start = last_start + last_length  # the end of the last chunk with leg_state in it
     offsets = sorted({0, 4, 8, 9, 12, 20, first_chunk - 1, first_chunk, first_chunk + 1, first_chunk + 40,
                       *(start + length // 2 for start, length in chunks),
                       *(start + length + d for start, length in chunks for d in (-1, 0, 1)),
@@ -77,7 +81,7 @@ def test_a_bag_cut_at_any_offset_reads_in_part_or_is_refused_in_one_line(small_b
         held = len(read_run(folder).by_name("leg_state"))
         assert held >= held_before, f"a cut at {offset} read fewer messages than a shorter one"
         held_before = held
-        # a cut inside the data loses the samples from its chunk on; one inside the summary loses none of them
+        # a cut inside the data loses the samples from its chunk on; one after the last of them loses none
         assert (held == 300) == (offset >= summary_start), (offset, held)
     assert len(refused) < len(offsets) / 2, f"{len(refused)} of {len(offsets)} cuts gave nothing to read"
 
@@ -85,7 +89,7 @@ def test_a_bag_cut_at_any_offset_reads_in_part_or_is_refused_in_one_line(small_b
 @pytest.mark.ros
 def test_a_corrupted_chunk_keeps_the_chunks_before_it(small_bag, tmp_path):
     bag, data, chunks = small_bag
-    start, length = chunks[-1]  # the first chunks hold the references, which run 2 s ahead
+    start, length = chunks[-1]  # the last chunk with leg_state (the first ones hold the references, 2 s ahead)
     damaged = bytearray(data)
     damaged[start + length // 2] ^= 0xFF
     folder = damaged_copy(bag, bytes(damaged), tmp_path / "flipped")
