@@ -76,7 +76,11 @@ def progress_lines(out: Path, process: subprocess.Popen, at_least: int, timeout:
 def child(process: subprocess.Popen, name: str) -> int:
     """The pid of the launcher's node process whose executable path holds ``lib/<name>``."""
     for pid in subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split():
-        if f"lib/{name}" in open(f"/proc/{pid}/cmdline").read().replace("\0", " "):
+        try:
+            command = open(f"/proc/{pid}/cmdline").read()
+        except OSError:  # a short-lived child (the launcher's git calls) gone since pgrep listed it
+            continue
+        if f"lib/{name}" in command.replace("\0", " "):
             return int(pid)
     raise AssertionError(f"no {name} process under the launcher")
 

@@ -28,7 +28,9 @@ def small_bag(tmp_path_factory):
     leg_state messages (which chunks do depends on when each topic's messages reached the recorder: under load the
     last chunk may hold only the last estimates and commands)."""
     out = tmp_path_factory.mktemp("small") / "run"
-    process = launch(out, "--controller", "pd", "--duration", "0.3")
+    small_chunks = out.parent / "chunks.yaml"  # 64 KiB chunks: a 0.3 s bag of several (the default is 768 KiB)
+    small_chunks.write_text("/**/recorder:\n  ros__parameters:\n    chunk_size: 65536\n")
+    process = launch(out, "--controller", "pd", "--duration", "0.3", "--params-file", str(small_chunks))
     assert process.returncode == 0, process.stderr
     mcap = out / "bag" / "bag_0.mcap"
     with open(mcap, "rb") as stream:
@@ -243,7 +245,7 @@ def test_a_disk_that_fills_mid_run_stops_it_in_one_line_and_keeps_the_bag(tmp_pa
         out = disk / "run"
         process = start(out, "--controller", "pd", "--duration", "3", domain=free_domain())
         try:
-            progress_lines(out, process, 1)
+            progress_lines(out, process, 2)  # a 768 KiB chunk or two written before the disk fills
             with open(disk / "filler", "wb", buffering=0) as filler:  # fill the disk, racing the recorder
                 with contextlib.suppress(OSError):
                     while True:

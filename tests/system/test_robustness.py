@@ -232,7 +232,7 @@ def test_a_node_hung_in_its_teardown_after_its_exit_line_is_killed_and_counted_w
 def test_a_recorder_killed_with_sigkill_leaves_a_recoverable_bag(tmp_path):
     process = start(tmp_path / "run", "--duration", "60", domain=free_domain())
     wait_for_progress(tmp_path, process)
-    time.sleep(1.0)
+    time.sleep(3.0)  # a few 768 KiB chunks written (about 1.2 s of the run each)
     os.kill(child(process, "pm5dof_bag/recorder"), signal.SIGKILL)
     output, _ = finish(process, 90)
     assert process.returncode != 0 and "node 'recorder' failed (exit -9)" in output

@@ -53,7 +53,7 @@ class RecorderNode(GraphNode):
                 raise ValueError("not an object")
         except ValueError as exc:
             raise ParameterError(f"recorder: parameter 'run_info' must be a JSON object: {exc}") from exc
-        self.bag = BagWriter(p["output"])
+        self.bag = BagWriter(p["output"], chunk_size=p["chunk_size"])
         self.bag.custom_data.update({key: value if isinstance(value, str) else json.dumps(value)
                                      for key, value in run_info.items()})
         self.bag.custom_data.setdefault("namespace", self.get_namespace())

@@ -29,10 +29,16 @@ def qos_yaml(reliability: str, durability: str, depth: int) -> list[dict]:
              "liveliness_lease_duration": INFINITE, "avoid_ros_namespace_conventions": False}]
 
 
+# The MCAP writers' own default (the C++ McapWriterOptions::chunkSize, which rosbag2's mcap storage and Foxglove's
+# SDK use): 768 KiB. The writer keeps an index entry per chunk until it writes the summary at the end, so the
+# chunk size sets how the recorder's memory grows with a run's length (64 KiB chunks: about 1 MB a minute at
+# 1 kHz, docs/robustness.md); a recorder killed mid-run leaves its bag readable to the last complete chunk.
+CHUNK_SIZE = 768 * 1024
+
 class BagWriter:
     """A rosbag2-layout MCAP bag being written. ``add_topic`` then ``write``; ``close`` finalises."""
 
-    def __init__(self, folder: str | os.PathLike, chunk_size: int = 64 * 1024):
+    def __init__(self, folder: str | os.PathLike, chunk_size: int = CHUNK_SIZE):
         self.folder = Path(folder)
         if self.folder.exists() and any(self.folder.iterdir()):
             raise FileExistsError(f"{self.folder} exists and is not empty: choose a new output folder")

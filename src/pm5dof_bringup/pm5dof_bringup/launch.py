@@ -236,8 +236,8 @@ def default_out(control: ControlSettings, scenario: str, now: datetime.datetime 
     return Path("runs") / f"{stamp}_{'+'.join(dict.fromkeys(control.law_names))}_{scenario}"
 
 
-# A run's folder grows by about 650 bytes a sample (the bag's seven per-sample topics, zstd chunks): 649 B measured
-# between a 1 s and a 4 s default run (bag_0.mcap 642,846 and 2,590,046 B); the estimate adds a margin and what
+# A run's folder grows by about 600 bytes a sample (the bag's seven per-sample topics, zstd chunks of 768 KiB): 605 B
+# measured between a 1 s and a 4 s default run (bag_0.mcap 620,177 and 2,435,136 B); the estimate adds a margin and what
 # does not grow with the duration (the references 2 s ahead, schemas, summary, metadata, logs, summary.json).
 BYTES_PER_SAMPLE = 700
 FIXED_BYTES = 500_000

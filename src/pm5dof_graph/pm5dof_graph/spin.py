@@ -26,6 +26,36 @@ def say(line: str) -> None:
         sys.stdout = open(os.devnull, "w")  # kept open to the end: the interpreter flushes it at exit
 
 
+class MemoryTrace:
+    """``PM5DOF_TRACEMALLOC=N`` (frames): what the Python heap gained between a process's start of spinning and
+    its end, by the line that allocated it, the 15 largest, into its log (issue 35's memory growth; the run is
+    slower with it)."""
+
+    def __init__(self, frames: int):
+        import tracemalloc
+
+        self.tracemalloc = tracemalloc
+        tracemalloc.start(frames)
+
+    def begin(self) -> None:
+        self.first = self.tracemalloc.take_snapshot()
+
+    def report(self) -> None:
+        last = self.tracemalloc.take_snapshot()
+        growth = last.compare_to(self.first, "lineno")
+        total = sum(stat.size_diff for stat in growth)
+        say(f"tracemalloc: the Python heap grew {total / 1e6:.3f} MB while spinning; the largest by line:")
+        for stat in growth[:15]:
+            say(f"tracemalloc:   {stat.size_diff / 1e3:+10.1f} kB {stat.count_diff:+8d} blocks  {stat.traceback[0]}")
+
+
+def memory_trace() -> MemoryTrace | None:
+    import os
+
+    frames = os.environ.get("PM5DOF_TRACEMALLOC")
+    return MemoryTrace(int(frames)) if frames else None
+
+
 def make_executor():
     """rclpy's EventsExecutor (about 3x the single-threaded executor's rate here).
 
@@ -121,13 +151,18 @@ def run_nodes(builds, args=None) -> int:
                 node.poll()
         return all(node.done for node in nodes)
 
+    traced = memory_trace()
     try:
         for build in builds:
             nodes.append(build())
             executor.add_node(nodes[-1])
         for node in nodes:
             node.companions = len(nodes) - 1  # the other nodes of this process (the composed layout's)
+        if traced is not None:
+            traced.begin()
         spin_until(all_done)
+        if traced is not None:
+            traced.report()
         codes = []
         for node in nodes:
             if state["signal"] is not None and not node.done:
