@@ -4,6 +4,7 @@ equal to the plain loop bit for bit; a law that raises mid-run stops the run nam
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import sysconfig
@@ -292,3 +293,42 @@ def test_a_law_that_returns_a_wrong_shape_in_a_run_is_refused_by_the_plant_and_c
     assert log.count("returned an array of shape") == 1  # said once, counted in the summary
     force = by_sample(read_run(out / "bag"), "/pm5dof/plant_input", "force")
     assert all(np.array_equal(force[k], force[99]) for k in range(100, 105))  # the last accepted command held
+
+
+def test_a_live_switch_to_a_class_named_by_its_module_declares_its_parameters_then(tmp_path):
+    """A law not installed and not named at start (``module:Class``, from the run's folder) switched to live: it is
+    imported by the controller, its own parameters are declared then (readable through pm5dof-param) and it
+    computes from the next sample."""
+    (tmp_path / "gainlaw.py").write_text(textwrap.dedent("""
+        from pm5dof_control.paper_laws import JointPD
+        from pm5dof_graph.params import Param
+
+        class Gain(JointPD):
+            name = "gainpd"
+            parameters = (Param("gain", default=1.5, positive=True, description="a factor on PD"),)
+
+            def compute(self, sample):
+                return self.params["gain"] * super().compute(sample)
+        """))
+    out = tmp_path / "live"
+    process = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out),
+                                "--controller", "pd", "--duration", "10"], stdout=subprocess.PIPE,
+                               stderr=subprocess.STDOUT, text=True, cwd=tmp_path,  # every node runs from there
+                               env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
+    try:
+        progress_lines(out, process, 1)
+        param = ROOT / "scripts" / "pm5dof-param"
+        switched = subprocess.run([str(param), "--run", str(out), "set", "controller", "controller", "gainlaw:Gain"],
+                                  capture_output=True, text=True, timeout=120)
+        assert switched.returncode == 0 and "Set parameter successful" in switched.stdout, switched.stderr
+        gain = subprocess.run([str(param), "--run", str(out), "get", "controller", "laws.gainpd.gain"],
+                              capture_output=True, text=True, timeout=120)
+        assert gain.returncode == 0 and "Double value is: 1.5" in gain.stdout, gain.stderr
+        output, _ = process.communicate(timeout=240)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0, output
+    laws = by_sample(read_run(out / "bag"), "/pm5dof/command", "controller")
+    first = int(np.argmax(laws == "gainpd"))
+    assert 0 < first and set(laws[:first]) == {"pd"} and set(laws[first:]) == {"gainpd"}
