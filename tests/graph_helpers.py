@@ -10,6 +10,7 @@ from pathlib import Path
 from pm5dof_graph import lines
 from pm5dof_graph.domains import reserve_domain
 
+ROOT = Path(__file__).resolve().parents[1]
 _HELD = []  # the lock files of the domains this test process reserved, held until it exits
 
 
@@ -52,10 +53,18 @@ def finish(process: subprocess.Popen, timeout: float, grace: float = 30.0):
         raise subprocess.TimeoutExpired(process.args, timeout, output=output, stderr=errors) from None
 
 
-def start(out: Path, *arguments: str, domain: str, python: str | os.PathLike | None = None) -> subprocess.Popen:
+def start(out: Path, *arguments: str, domain: str, python: str | os.PathLike | None = None,
+          cwd: str | os.PathLike | None = None) -> subprocess.Popen:
     environment = {**os.environ, "ROS_DOMAIN_ID": domain}
     command = [str(python or sys.executable), "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out), *arguments]
-    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=environment)
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=environment,
+                            cwd=cwd)
+
+
+def param_command(*arguments: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
+    """scripts/pm5dof-param as a user types it."""
+    return subprocess.run([str(ROOT / "scripts" / "pm5dof-param"), *arguments], capture_output=True, text=True,
+                          timeout=timeout)
 
 
 def progress_lines(out: Path, process: subprocess.Popen, at_least: int, timeout: float = 120.0,

@@ -4,7 +4,6 @@ equal to the plain loop bit for bit; a law that raises mid-run stops the run nam
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import sysconfig
@@ -15,7 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
-from graph_helpers import free_domain, launch, progress_lines, start
+from graph_helpers import free_domain, launch, param_command, progress_lines, start
 from pm5dof_bag.reader import read_run
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -65,6 +64,14 @@ def ordered(run, topic):
 def by_sample(run, topic, field):
     data = run[topic]
     return np.asarray(data.fields[field])[np.argsort(data.fields["sample"], kind="stable")]
+
+
+def switched_at(run, before: str, after: str) -> int:
+    """The sample from which a run's commands say ``after``, every one before it ``before`` (asserted)."""
+    laws = by_sample(run, "/pm5dof/command", "controller")
+    first = int(np.argmax(laws == after))
+    assert 0 < first and set(laws[:first]) == {before} and set(laws[first:]) == {after}, (first, set(laws))
+    return first
 
 
 @pytest.fixture(scope="module")
@@ -153,21 +160,17 @@ def test_a_live_switch_to_a_users_law_acts_from_the_next_sample(user_python, tmp
     process = start(out, "--controller", "pd", "--duration", "10", domain=free_domain(), python=user_python)
     try:
         progress_lines(out, process, 1)
-        param = ROOT / "scripts" / "pm5dof-param"
-        wrong = subprocess.run([str(param), "--run", str(out), "set", "controller", "controller", "pd_gravty"],
-                               capture_output=True, text=True, timeout=120)
+        wrong = param_command("--run", str(out), "set", "controller", "controller", "pd_gravty")
         assert wrong.returncode == 1 and "did you mean 'pd_gravity'?" in wrong.stderr, wrong.stderr
-        switched = subprocess.run([str(param), "--run", str(out), "set", "controller", "controller", "pd_gravity"],
-                                  capture_output=True, text=True, timeout=120)
+        switched = param_command("--run", str(out), "set", "controller", "controller", "pd_gravity")
         assert switched.returncode == 0 and "Set parameter successful" in switched.stdout, switched.stderr
         output, _ = process.communicate(timeout=240)
     finally:
         if process.poll() is None:
             process.kill()
     assert process.returncode == 0, output
-    laws = by_sample(read_run(out / "bag"), "/pm5dof/command", "controller")
-    first = int(np.argmax(laws == "pd_gravity"))
-    assert 0 < first < 10000 and set(laws[:first]) == {"pd"} and set(laws[first:]) == {"pd_gravity"}
+    first = switched_at(read_run(out / "bag"), "pd", "pd_gravity")
+    assert first < 10000
     assert f"controller switched to pd_gravity from sample {first}" in (out / "logs" / "controller.log").read_text()
 
 
@@ -311,24 +314,17 @@ def test_a_live_switch_to_a_class_named_by_its_module_declares_its_parameters_th
                 return self.params["gain"] * super().compute(sample)
         """))
     out = tmp_path / "live"
-    process = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out),
-                                "--controller", "pd", "--duration", "10"], stdout=subprocess.PIPE,
-                               stderr=subprocess.STDOUT, text=True, cwd=tmp_path,  # every node runs from there
-                               env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
+    process = start(out, "--controller", "pd", "--duration", "10", domain=free_domain(),
+                    cwd=tmp_path)  # every node runs from there
     try:
         progress_lines(out, process, 1)
-        param = ROOT / "scripts" / "pm5dof-param"
-        switched = subprocess.run([str(param), "--run", str(out), "set", "controller", "controller", "gainlaw:Gain"],
-                                  capture_output=True, text=True, timeout=120)
+        switched = param_command("--run", str(out), "set", "controller", "controller", "gainlaw:Gain")
         assert switched.returncode == 0 and "Set parameter successful" in switched.stdout, switched.stderr
-        gain = subprocess.run([str(param), "--run", str(out), "get", "controller", "laws.gainpd.gain"],
-                              capture_output=True, text=True, timeout=120)
+        gain = param_command("--run", str(out), "get", "controller", "laws.gainpd.gain")
         assert gain.returncode == 0 and "Double value is: 1.5" in gain.stdout, gain.stderr
         output, _ = process.communicate(timeout=240)
     finally:
         if process.poll() is None:
             process.kill()
     assert process.returncode == 0, output
-    laws = by_sample(read_run(out / "bag"), "/pm5dof/command", "controller")
-    first = int(np.argmax(laws == "gainpd"))
-    assert 0 < first and set(laws[:first]) == {"pd"} and set(laws[first:]) == {"gainpd"}
+    switched_at(read_run(out / "bag"), "pd", "gainpd")

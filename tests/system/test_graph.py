@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from graph_helpers import finish, free_domain, launch, progress_lines, start
+from graph_helpers import finish, free_domain, launch, param_command, progress_lines, start
 from pm5dof_bag.reader import read_run
 from pm5dof_control.simulation import simulate_scenario
 
@@ -215,12 +215,6 @@ def test_a_wrong_switch_is_refused_before_start(tmp_path, switch, message):
     process = launch(tmp_path / "run", "--switch", switch, "--duration", "10", timeout=60)
     assert process.returncode == 2 and message in process.stderr, process.stderr
     assert not (tmp_path / "run").exists()
-
-
-def param_command(*arguments: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
-    """scripts/pm5dof-param as a user types it."""
-    return subprocess.run([str(ROOT / "scripts" / "pm5dof-param"), *arguments], capture_output=True, text=True,
-                          timeout=timeout)
 
 
 def test_live_switch_with_pm5dof_param(tmp_path):

@@ -33,13 +33,6 @@ RESERVE = ".space-reserve"
 RESERVE_BYTES = 256 * 1024
 
 
-def say(line: str) -> None:
-    """A line for this node's log (stderr) that a full disk may refuse: then it is lost, not the exit code."""
-    try:
-        print(line, file=sys.stderr, flush=True)
-    except OSError:
-        pass
-
 
 class RecorderNode(GraphNode):
     def __init__(self):
@@ -146,9 +139,9 @@ class RecorderNode(GraphNode):
             self.bag.close(complete=False)  # marks it closed even when it fails
         except OSError:
             pass  # the same disk: the file stays as it is, readable up to its last complete chunk
-        say(f"error: recorder: cannot write the bag ({exc.strerror or exc}) at t = {stamp_ns / 1e9:.3f} s; the part "
-            f"written is readable: {bag} (pm5dof-analyze reads it; a clean copy: python -m pm5dof_bag.recover "
-            f"{bag} <new folder>)")
+        spin.say(f"error: recorder: cannot write the bag ({exc.strerror or exc}) at t = {stamp_ns / 1e9:.3f} s; the "
+                 f"part written is readable: {bag} (pm5dof-analyze reads it; a clean copy: python -m "
+                 f"pm5dof_bag.recover {bag} <new folder>)", stderr=True)
         self.done = True
         self.exit_code = 4
 
@@ -188,7 +181,7 @@ class RecorderNode(GraphNode):
     def close(self) -> None:
         if not self.bag.closed:
             self.finalise(complete=False)
-        self.release_reserve()
+        self.release_reserve()  # also when a finalise failed on a full disk
 
 
 def main(args=None) -> int:

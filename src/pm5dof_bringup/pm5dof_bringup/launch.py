@@ -57,7 +57,7 @@ from pm5dof_plant import Mechanism, WorkspaceError, hardware
 from pm5dof_plant.parameters import PLANT_ONLY, IntegratorParameters, mechanism_from_values
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
-from pm5dof_trajectory.signals import SinusoidalSignal, signal_from_values
+from pm5dof_trajectory.signals import Signal, SinusoidalSignal, signal_from_values
 
 from .catalogue import catalogue_text
 from .supervisor import COMPOSED, Supervisor, executable, terminate
@@ -189,9 +189,9 @@ def write_params(path: Path, sections: dict) -> Path:
     return path
 
 
-def preflight(args, files) -> dict:
+def preflight(args, files) -> tuple[dict, Signal]:
     """Check every params file and the trajectory before any process starts; return each node's effective
-    parameters. Raises ConfigError, WorkspaceError or ModelFileError with the reason."""
+    parameters and the run's signal. Raises ConfigError, WorkspaceError or ModelFileError with the reason."""
     effective = load_config(files, args.namespace)
     trajectory = effective["trajectory"]
     signal = signal_from_values(trajectory)
@@ -203,7 +203,7 @@ def preflight(args, files) -> dict:
           f"'{signal.name}' checked in {time.monotonic() - started:.2f} s (force limit "
           f"{integrator.force_limit:g} N, sample period {integrator.sample_period:g} s)", file=sys.stderr)
     build_plugins(effective, mechanism)
-    return effective
+    return effective, signal
 
 
 def build_plugins(effective: dict, mechanism: Mechanism) -> None:
@@ -303,14 +303,13 @@ def main(argv=None) -> int:
         options = write_params(Path(scratch.name) / "params.yaml", run_choices(args))
         files = run_files(args.scenario, [*args.params_files, options])  # the options last: they name the signal
         omega_refused(args, files)
-        effective = preflight(args, files)
+        effective, signal = preflight(args, files)
     except (WorkspaceError, ConfigError, ModelFileError) as exc:
         print(f"error: will not run: {exc}", file=sys.stderr)
         return 2
     control = ControlSettings.from_values(effective["controller"])
     controller = plugins.name_of("law", control.controller)
     fk = plugins.name_of("estimator", effective["fk"]["method"])
-    signal = signal_from_values(effective["trajectory"])
     omega = effective["trajectory"].get("signal.omega")
     out = args.out or default_out(control, args.scenario)
     if out.exists() and any(out.iterdir()):
@@ -337,11 +336,12 @@ def main(argv=None) -> int:
     domain, lock = reserve_domain()
     environment = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
     shown = recorded_parameters(effective)
+    machine = hardware.describe(effective["plant"])  # the legs' sensors and drives, in words
     run_info = {"scenario": args.scenario, "controller": controller,
                 "switches": ", ".join(f"{time:g} s: {law}" for time, law in control.switches) or "none",
                 "duration": str(args.duration),
                 "omega": "" if omega is None else str(omega), "signal": signal.title(),
-                **hardware.describe(effective["plant"]), "mode": args.mode, "fk": fk,
+                **machine, "mode": args.mode, "fk": fk,
                 "seed": str(effective["plant"]["disturbance.seed"]), "git_commit": git_commit(),
                 "gains": json.dumps({"kp": effective["controller"]["kp"], "kv": effective["controller"]["kv"]}),
                 "scheduling": scheduling,
@@ -360,7 +360,6 @@ def main(argv=None) -> int:
           f"ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {out}",
           file=sys.stderr)
-    machine = hardware.describe(effective["plant"])
     if not (hardware.SensorParameters.from_values(effective["plant"]).ideal
             and hardware.ActuatorParameters.from_values(effective["plant"]).ideal):
         print(f"machine: sensors {machine['sensors']}; actuators {machine['actuators']}", file=sys.stderr)

@@ -217,7 +217,7 @@ def own_parameters(law: type[ControlLaw]) -> tuple[Param, ...]:
     return plugins.declared_as(section(law), law.parameters, True, f"law {law.name!r}")
 
 
-def _named_laws(values: Mapping) -> list[str]:
+def _named_laws(values: Mapping) -> list:
     named = [values.get("controller")]
     switches = values.get("switches")
     if isinstance(switches, str):
@@ -225,22 +225,14 @@ def _named_laws(values: Mapping) -> list[str]:
             named += [law for _, law in parse_switches(switches)]
         except ValueError:
             pass  # the switches' own check says what is wrong with them
-    return [name for name in named if isinstance(name, str) and name]
+    return named
 
 
 def law_parameters(values: Mapping) -> tuple[Param, ...]:
     """The parameters the controller declares for its laws, given its other values (``controller``,
     ``switches``): those of every registered law, and of a ``package.module:Class`` the values name. A
     registered law that fails to import is left out unless the values name it (then its error is raised)."""
-    named = _named_laws(values)
-    declared: list[Param] = []
-    for name in dict.fromkeys([*law_names(), *(n for n in named if plugins.is_reference(n))]):
-        try:
-            declared.extend(own_parameters(law_class(name)))
-        except plugins.PluginError:
-            if name in named:
-                raise
-    return tuple(declared)
+    return plugins.node_parameters("law", _named_laws(values), lambda name: own_parameters(law_class(name)))
 
 
 def make_law(name: str, mechanism: Mechanism, kp: float, kv: float, friction: FrictionParameters | None,

@@ -86,16 +86,11 @@ def estimator_parameters(values: Mapping) -> tuple[Param, ...]:
     """The parameters the FK node declares for its estimators, given its other values (``method``): those of
     every registered estimator, and of a ``package.module:Class`` it names; a registered one that fails to
     import is left out unless ``method`` names it."""
-    named = values.get("method") if isinstance(values.get("method"), str) else None
-    declared: list[Param] = []
-    for name in dict.fromkeys([*method_names(), *([named] if named and plugins.is_reference(named) else [])]):
-        try:
-            cls = estimator_class(name)
-            declared.extend(plugins.declared_as(section(cls), cls.parameters, True, f"estimator {name!r}"))
-        except plugins.PluginError:
-            if name == named:
-                raise
-    return tuple(declared)
+    def declare(name: str) -> tuple[Param, ...]:
+        cls = estimator_class(name)
+        return plugins.declared_as(section(cls), cls.parameters, True, f"estimator {name!r}")
+
+    return plugins.node_parameters("estimator", [values.get("method")], declare)
 
 
 def estimator_from_values(values: dict, mechanism: Mechanism | None = None) -> "Estimator":

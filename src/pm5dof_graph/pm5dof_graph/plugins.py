@@ -186,6 +186,21 @@ def declared_as(prefix: str, params, need_default: bool, what: str) -> tuple:
     return tuple(declared)
 
 
+def node_parameters(kind: str, named, declare) -> tuple:
+    """The parameters a node declares for its plug-ins of ``kind``: ``declare(name)`` of every registered one
+    and of each ``package.module:Class`` among ``named`` (the names the node's values give). A registered one
+    that fails to load is left out unless it is named (then its PluginError is raised)."""
+    named = [name for name in named if isinstance(name, str) and name]
+    declared: list = []
+    for name in dict.fromkeys([*names(kind), *(name for name in named if is_reference(name))]):
+        try:
+            declared.extend(declare(name))
+        except PluginError:
+            if name in named:
+                raise
+    return tuple(declared)
+
+
 def strip(values, prefix: str) -> dict:
     """The entries of a node's ``values`` under ``prefix``, named without it (a plug-in's own values)."""
     return {key[len(prefix):]: value for key, value in values.items() if key.startswith(prefix)}

@@ -14,16 +14,17 @@ from . import lines
 from .node import ParameterError
 
 
-def say(line: str) -> None:
-    """Print the process's last line; a log that cannot take it (its disk full, the recorder's reason) loses it
-    rather than the process's exit code: the rest of its output goes nowhere."""
+def say(line: str, stderr: bool = False) -> None:
+    """Print a line for the supervisor (stdout, or stderr); a log that cannot take it (its disk full, the
+    recorder's reason) loses it rather than the process's exit code: the rest of that stream goes nowhere."""
     import os
     import sys
 
+    name = "stderr" if stderr else "stdout"
     try:
-        print(line, flush=True)
+        print(line, file=getattr(sys, name), flush=True)
     except OSError:
-        sys.stdout = open(os.devnull, "w")  # kept open to the end: the interpreter flushes it at exit
+        setattr(sys, name, open(os.devnull, "w"))  # kept open to the end: the interpreter flushes it at exit
 
 
 class MemoryTrace:

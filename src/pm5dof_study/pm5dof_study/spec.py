@@ -231,9 +231,10 @@ def _parameter_tables() -> dict:
     return parameter_tables()
 
 
-def check_mismatches(raw, where: str = "mismatches") -> dict[str, dict[str, dict[str, Any]]]:
+def check_mismatches(raw, where: str = "mismatches", node_in_keys: bool = True) -> dict[str, dict[str, dict[str, Any]]]:
     """The spec's mismatches, their nodes and parameter names checked (the values are checked per scenario,
-    ``mismatch_sections``)."""
+    ``mismatch_sections``); ``node_in_keys=False``: the messages name a parameter without its node (a
+    hardware's, which are the plant's)."""
     if raw is None:
         raw = {}
     if not isinstance(raw, dict):
@@ -255,7 +256,7 @@ def check_mismatches(raw, where: str = "mismatches") -> dict[str, dict[str, dict
                 raise SpecError(f"{here}.{node}: expected a mapping of parameters to changes")
             declared = {param.name: param for param in tables[node]}
             for parameter, change in changes.items():
-                key = f"{here}.{node}.{parameter}"
+                key = f"{here}.{node}.{parameter}" if node_in_keys else f"{here}.{parameter}"
                 if parameter not in declared:
                     hint = did_you_mean(parameter, declared)
                     raise SpecError(f"{key}: the {node} node has no parameter '{parameter}'{hint}")
@@ -292,16 +293,14 @@ def check_hardware(raw, where: str = "hardware") -> dict[str, dict[str, dict[str
         if outside:
             raise SpecError(f"{here}.{outside[0]}: a hardware changes the plant's sensors.* and actuators.* only "
                             f"(a model mismatch goes under mismatches)")
-        try:
-            hardware[name] = check_mismatches({name: {"plant": changes}}, where)[name]
-        except SpecError as exc:  # said with the spec's own keys (no node: a hardware is the plant's)
-            raise SpecError(str(exc).replace(f"{here}.plant.", f"{here}.")) from None
+        hardware[name] = check_mismatches({name: {"plant": changes}}, where, node_in_keys=False)[name]
     return hardware
 
 
-def mismatch_sections(changes: dict[str, dict[str, Any]], files, where: str) -> dict:
+def mismatch_sections(changes: dict[str, dict[str, Any]], files, where: str, node_in_keys: bool = True) -> dict:
     """The params-file sections of a mismatch: for each node, its parameters' new values, computed from the
-    values that node has in ``files`` and checked by the parameters' own rules (SpecError naming ``where``)."""
+    values that node has in ``files`` and checked by the parameters' own rules (SpecError naming ``where``, and
+    the node unless ``node_in_keys`` is False)."""
     tables = _parameter_tables()
     sections = {}
     for node, node_changes in changes.items():
@@ -309,7 +308,7 @@ def mismatch_sections(changes: dict[str, dict[str, Any]], files, where: str) -> 
         seen = load_config(files)[node]  # checked, with the defaults
         values = {}
         for parameter, change in node_changes.items():
-            key = f"{where}.{node}.{parameter}"
+            key = f"{where}.{node}.{parameter}" if node_in_keys else f"{where}.{parameter}"
             if isinstance(change, dict):
                 (operation, amount), = change.items()
                 if parameter not in seen:
@@ -451,10 +450,8 @@ def point_sections(study: Study, point: Point, files) -> dict:
     sections = {section: {"ros__parameters": dict(body["ros__parameters"])}
                 for section, body in choices.sections().items()}
     mismatch = mismatch_sections(study.mismatches[point.mismatch], files, f"mismatches.{point.mismatch}")
-    try:
-        machine = mismatch_sections(study.hardware[point.hardware], files, f"hardware.{point.hardware}")
-    except SpecError as exc:
-        raise SpecError(str(exc).replace(f"hardware.{point.hardware}.plant.", f"hardware.{point.hardware}.")) from None
+    machine = mismatch_sections(study.hardware[point.hardware], files, f"hardware.{point.hardware}",
+                                node_in_keys=False)
     for section, values in [*mismatch.items(), *machine.items()]:
         merged = sections.setdefault(section, {"ros__parameters": {}})["ros__parameters"]
         _merge(merged, values["ros__parameters"])
