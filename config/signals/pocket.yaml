@@ -9,4 +9,4 @@
       feed: 0.05           # m/s along the path
       angular_feed: 0.5    # rad/s, the fastest turn of alpha or beta
       spacing: 0.002       # m: longer stretches are divided evenly, so that they stay straight (the feed within
-                           # 0.01 % mid-side; tests/plugins/test_plugins.py)
+                           # 0.1 % mid-side: tests/plugins/test_plugins.py)

@@ -4,9 +4,10 @@ The file (``signal.path``: CSV or YAML) holds either timed poses (columns ``t, x
 rad, rad) or waypoints without times (``x, y, z, alpha, beta``), timed here at the feed: each stretch takes
 ``max(distance / signal.feed, turn / signal.angular_feed)``. A stretch of waypoints longer than
 ``signal.spacing`` is divided evenly first, so that a straight line of the file stays a straight line (at the
-default 2 mm the speed mid-way along a side of the example pocket is the feed to 0.01 %; at a sharp corner the
-spline rounds it within a few millimetres and the speed swings by up to 20 % there: a constant feed cannot turn a
-corner without an acceleration, and the pre-flight check says whether the legs can give it).
+default 2 mm the speed mid-way along a side of the example pocket is the feed to within 0.1 %, as
+``tests/plugins/test_plugins.py`` checks; at a sharp corner the spline rounds it within a few millimetres and the
+speed swings there: a constant feed cannot turn a corner without an acceleration, and the pre-flight check says
+whether the legs can give it).
 
 The path starts where the machine is: the scenario's initial pose is its first point at t = 0, at rest, and the
 file's first pose is reached from it without a jump (at the feed; for timed poses, at the first row's time, which
