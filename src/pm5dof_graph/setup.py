@@ -13,6 +13,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("../../config/*.yaml")),
         ("share/" + package_name + "/config/scenarios", glob("../../config/scenarios/*.yaml")),
+        ("share/" + package_name + "/config/foxglove", glob("../../config/foxglove/*.json")),
         ("share/" + package_name + "/config/signals", glob("../../config/signals/*.yaml")
          + glob("../../config/signals/*.csv")),
     ],

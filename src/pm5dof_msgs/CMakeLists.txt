@@ -34,6 +34,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LegForce.msg"
   "msg/PlantInput.msg"
   "msg/PlantDiagnostics.msg"
+  "msg/TrackingError.msg"
   DEPENDENCIES std_msgs
 )
 

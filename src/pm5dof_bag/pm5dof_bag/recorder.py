@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph import codec, display, handshake, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_graph.topics import PER_SAMPLE
 
@@ -67,6 +67,8 @@ class RecorderNode(GraphNode):
                 handle.write(b"\0" * RESERVE_BYTES)
         except OSError:
             self.release_reserve()  # a disk that cannot spare it: the pre-flight's estimate said it fits
+        self.frame_step = display.frame_step(p["display_rate"], p["integrator.sample_period"])
+        self.scene_seen = False  # a scene node has published to this run: its frames are waited for too
         self.gate = handshake.StartGate(self, handshake.Readiness(self), timeout=p["start_timeout"])
         self.finish_timeout = p["finish_timeout"]
         self.expected = None
@@ -76,11 +78,13 @@ class RecorderNode(GraphNode):
         self.draining, self.last_write = None, time.monotonic()  # after an interrupt: until when it may still write
 
     def writer_for(self, name, topic):
+        offset = codec.stamp_offset(topics.type_name(name))
+
         def write(data: bytes) -> None:
             if self.bag.closed:  # finalised, or stopped by a write error: what still arrives is not recorded
                 return
             started = self.probe.start()
-            stamp = codec.stamp_of(data)
+            stamp = codec.stamp_of(data, offset)
             try:
                 self.bag.write(topic, data, time.time_ns(), stamp)
             except OSError as exc:  # a full disk, a folder gone, a read-only file system
@@ -100,21 +104,31 @@ class RecorderNode(GraphNode):
     def counts(self) -> dict[str, int]:
         return {name: self.bag.topics[self.recorded[name]]["count"] for name in PER_SAMPLE}
 
+    def expected_counts(self) -> dict[str, int]:
+        """What each waited-for topic must hold at the end: a message per sample, and the scene's frames when a
+        scene node runs (it has published, or is matched)."""
+        counts = {name: self.expected for name in PER_SAMPLE}
+        if self.scene_seen or self.count_publishers(self.recorded["scene"]) > 0:
+            self.scene_seen = True
+            counts["scene"] = counts["tracking_error"] = display.frame_count(self.expected, self.frame_step)
+        return counts
+
     def poll(self) -> None:
         self.gate.poll()
         if self.expected is None or self.done:
             return
-        counts = self.counts()
+        expected = self.expected_counts()
+        counts = {name: self.bag.topics[self.recorded[name]]["count"] for name in expected}
         if self.realtime:
             # the answers come in for a moment after the plant's end; then what is there is the record
             counts = {name: count for name, count in counts.items() if name not in ANSWERS}
             if time.monotonic() < self.finish_deadline - self.finish_timeout + 1.0:
                 return
-        complete = all(count >= self.expected for count in counts.values())
+        complete = all(count >= expected[name] for name, count in counts.items())
         if complete or time.monotonic() > self.finish_deadline:
             # nothing lost silently: what the plant says it ran against what arrived, per topic, into the bag
-            short = {self.recorded[name]: self.expected - count for name, count in counts.items()
-                     if count < self.expected}
+            short = {self.recorded[name]: expected[name] - count for name, count in counts.items()
+                     if count < expected[name]}
             note = ""
             if short:
                 note = (f"missing messages of the {self.expected} samples the plant ran: "

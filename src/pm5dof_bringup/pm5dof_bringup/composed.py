@@ -1,4 +1,5 @@
-"""The whole graph in one process: the nodes of the graph's table as separate Node objects on one executor.
+"""The whole graph in one process: the nodes of the graph's table (those of every run: an optional one, the live
+view's bridge, runs in its own process) as separate Node objects on one executor.
 
 The same nodes, topics and messages as the default (one process per node), for speed: no process hops on
 the lockstep loop. Parameters go per node: ``--ros-args -p plant:duration:=5 -p controller:controller:=pd``.
@@ -11,7 +12,7 @@ from pm5dof_graph import nodes, spin
 
 
 def main(args=None) -> int:
-    return spin.run_nodes([nodes.node_class(name) for name in nodes.NAMES], args)
+    return spin.run_nodes([nodes.node_class(name) for name in nodes.ALWAYS], args)
 
 
 if __name__ == "__main__":

@@ -58,11 +58,13 @@ from pm5dof_plant.parameters import PLANT_ONLY, IntegratorParameters, mechanism_
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
 from pm5dof_trajectory.signals import Signal, SinusoidalSignal, signal_from_values
+from pm5dof_view.bridge_parameters import PARAMETERS as BRIDGE_PARAMETERS
 
 from .catalogue import catalogue_text
 from .supervisor import COMPOSED, Supervisor, executable, terminate
 
 OMEGA, SEED = named(SinusoidalSignal.parameters, "omega"), named(PLANT_ONLY, "disturbance.seed")
+VIEW_PORT = named(BRIDGE_PARAMETERS, "port")
 
 
 def option(param: Param, convert=float):
@@ -140,8 +142,19 @@ def parse_args(argv):
                         help=f"realtime mode: the loop's processes (plant, fk, controller; composed: the graph) at "
                              f"SCHED_FIFO priority N where the system allows it (default {RT_PRIORITY.default}, as "
                              f"ros2_control's update loop; 0: normal scheduling)")
+    parser.add_argument("--view", action="store_true",
+                        help="watch the run live in Foxglove: a bridge node serves the graph's topics and the "
+                             "controller's parameters over the Foxglove WebSocket protocol (layout: "
+                             "config/foxglove/pm5dof.json)")
+    parser.add_argument("--view-host", default=None, metavar="ADDRESS",
+                        help="--view: the address to serve on (default config/view.yaml's, 127.0.0.1: this machine "
+                             "only; 0.0.0.0: every interface)")
+    parser.add_argument("--view-port", type=option(VIEW_PORT, int), default=None, metavar="PORT",
+                        help="--view: the port (default config/view.yaml's, 8765)")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(argv)
+    if (args.view_host is not None or args.view_port is not None) and not args.view:
+        parser.error("--view-host and --view-port go with --view")
     problem = check_namespace(args.namespace)
     if problem:
         parser.error(problem)
@@ -169,7 +182,7 @@ def run_choices(args) -> dict:
                       mirror=False if args.fk_one_pass else None, seed=args.seed, omega=args.omega, mode=args.mode,
                       duration=args.duration, start_timeout=args.start_timeout,
                       # preflight() checks the signal over the whole run before any node starts (or it is refused)
-                      preflight_checked=True).sections()
+                      preflight_checked=True).sections(extra=view_sections(args))
 
 
 def omega_refused(args, files) -> None:
@@ -182,6 +195,26 @@ def omega_refused(args, files) -> None:
     if "omega" not in {param.name for param in signal_class(kind).parameters}:
         raise ConfigError(f"--omega sets a sinusoid's frequency; this run's signal is a {kind} (its speed is set by "
                           f"its own parameters: scripts/run.sh --list-laws)")
+
+
+def view_sections(args) -> dict:
+    """The bridge's section of the run's params (its address), for --view."""
+    chosen = {key: value for key, value in (("host", args.view_host), ("port", args.view_port)) if value is not None}
+    return {"/**/bridge": {"ros__parameters": chosen}} if chosen else {}
+
+
+def port_problem(host: str, port: int) -> str | None:
+    """None if ``host:port`` can be served on here, else why not (a port in use, an address not this machine's)."""
+    import socket
+
+    try:
+        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            probe.bind((host, port))
+    except OSError as exc:
+        return (f"--view: cannot serve on {host}:{port} ({exc.strerror or exc}); choose another --view-port"
+                f"{'' if host in ('127.0.0.1', '0.0.0.0', 'localhost') else ' or --view-host'}")
+    return None
 
 
 def write_params(path: Path, sections: dict) -> Path:
@@ -319,6 +352,13 @@ def main(argv=None) -> int:
     if problem:
         print(f"error: will not run: {problem}", file=sys.stderr)
         return 2
+    view = None
+    if args.view:
+        view = effective["bridge"]["host"], effective["bridge"]["port"]
+        problem = port_problem(*view)
+        if problem:
+            print(f"error: will not run: {problem}", file=sys.stderr)
+            return 2
     (out / "logs").mkdir(parents=True, exist_ok=True)
     files[-1] = write_params(out / "params.yaml", run_choices(args))
     priority, scheduling = None, "normal"
@@ -363,18 +403,23 @@ def main(argv=None) -> int:
     if not (hardware.SensorParameters.from_values(effective["plant"]).ideal
             and hardware.ActuatorParameters.from_values(effective["plant"]).ideal):
         print(f"machine: sensors {machine['sensors']}; actuators {machine['actuators']}", file=sys.stderr)
+    if view is not None:
+        print(f"view: open ws://{view[0]}:{view[1]} in Foxglove (Open connection, Foxglove WebSocket), layout "
+              f"config/foxglove/pm5dof.json", file=sys.stderr)
     ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
     for path in [*files, recorder]:
         ros += ["--params-file", str(path)]
     wall, startup, daemon = time.monotonic(), None, []
     try:
+        chosen = {"view": args.view}  # the launcher's options that start an optional node
         if args.composed:
             supervisor.start(COMPOSED, executable("pm5dof_bringup", "composed") + ros, priority=priority)
-        else:
-            for row in nodes.GRAPH:
-                supervisor.start(row.name, executable(row.package, row.executable) + ros,
-                                 background=row.role == nodes.BACKGROUND,
-                                 priority=priority if row.role == nodes.LOOP else None)
+        for row in nodes.GRAPH:
+            if (args.composed and not row.optional) or (row.optional and not chosen[row.optional]):
+                continue
+            supervisor.start(row.name, executable(row.package, row.executable) + ros,
+                             background=row.role == nodes.BACKGROUND,
+                             priority=priority if row.role == nodes.LOOP else None)
         daemon = []  # started once sample 0 has come: the nodes' start-up does not share the CPU with it
         code, message = supervisor.watch(on_started=lambda: daemon.append(start_param_daemon(out, environment)))
         startup = supervisor.startup_seconds()

@@ -162,7 +162,7 @@ class Supervisor:
         waited = time.monotonic() - self.began
         if waited < self.start_timeout + START_GRACE:
             return None
-        silent = [name for name in nodes.NAMES
+        silent = [name for name in nodes.ALWAYS if name in self.logs or COMPOSED in self.logs
                   if not any(lines.said_ready(name, text) for text in logs.values())] or list(self.logs)
         detail = "; ".join(f"{name}: {self.tail(name if name in self.logs else 'graph', 3)!r}"
                            for name in silent if name in self.logs or "graph" in self.logs)

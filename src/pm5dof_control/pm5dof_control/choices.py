@@ -27,8 +27,9 @@ class RunChoices:
     start_timeout: float | None = None     # every node: start_timeout
     preflight_checked: bool = False        # trajectory: the launcher has checked the signal over the whole run
 
-    def sections(self) -> Sections:
-        """The params-file sections of these choices (``{"/**/controller": {"ros__parameters": {...}}}``)."""
+    def sections(self, extra=None) -> Sections:
+        """The params-file sections of these choices (``{"/**/controller": {"ros__parameters": {...}}}``), with
+        ``extra`` sections of the launcher's own (the live view's address)."""
         every = {"mode": self.mode, "duration": None if self.duration is None else float(self.duration),
                  "start_timeout": None if self.start_timeout is None else float(self.start_timeout)}
         by_node: dict[str, dict] = {"/**": {key: value for key, value in every.items() if value is not None},
@@ -53,4 +54,5 @@ class RunChoices:
             by_node["/**/plant"]["disturbance"] = {"seed": int(self.seed)}
         if self.omega is not None:
             by_node["/**/trajectory"]["signal"] = {"omega": float(self.omega)}
-        return Sections({section: {"ros__parameters": values} for section, values in by_node.items() if values})
+        sections = {section: {"ros__parameters": values} for section, values in by_node.items() if values}
+        return Sections({**sections, **(extra or {})})

@@ -186,9 +186,22 @@ def decode_with(layout_: tuple, data: bytes, type_name: str = "message") -> dict
     return values
 
 
-def stamp_of(data: bytes) -> int:
-    """The header stamp (ns) of any pm5dof message, or the time of a Clock, read straight from the bytes."""
-    seconds, nanoseconds = struct.unpack_from("<iI", data, 4)
+STAMP_OFFSETS = {  # where a type's stamp is in its bytes, if not first (after the encapsulation)
+    "visualization_msgs/msg/MarkerArray": 8,  # the first marker's header, after the sequence's length
+}
+
+
+def stamp_offset(type_name: str) -> int:
+    """The byte offset of the stamp of a message of ``type_name`` (``stamp_of``)."""
+    return STAMP_OFFSETS.get(type_name, 4)
+
+
+def stamp_of(data: bytes, offset: int = 4) -> int:
+    """The header stamp (ns) of any pm5dof message, or the time of a Clock, read straight from the bytes (at
+    ``offset``: ``stamp_offset`` of its type; 0 for a message too short to hold one, an empty MarkerArray)."""
+    if len(data) < offset + 8:
+        return 0
+    seconds, nanoseconds = struct.unpack_from("<iI", data, offset)
     return seconds * 1_000_000_000 + nanoseconds
 
 

@@ -56,7 +56,7 @@ class StartGate:
     ``present``: the nodes of the graph that run beside this one (the node table's gate counts for them,
     ``nodes.gate``); ``nodes``: those whose readiness it waits for too (the node that starts the run)."""
 
-    def __init__(self, node: Node, readiness: Readiness, present=nodes.NAMES, wait_for=(), timeout: float = 30.0):
+    def __init__(self, node: Node, readiness: Readiness, present=nodes.ALWAYS, wait_for=(), timeout: float = 30.0):
         self.node, self.readiness = node, readiness
         self.publishers, self.subscribers = nodes.gate(node.get_name(), present)
         self.nodes = tuple(wait_for)
@@ -83,5 +83,6 @@ class StartGate:
 
 
 def present(with_recorder: bool) -> tuple[str, ...]:
-    """The graph's nodes a node of it runs beside: all of them, without the recorder if ``with_recorder`` is off."""
-    return tuple(name for name in nodes.NAMES if with_recorder or name != nodes.RECORDER)
+    """The graph's nodes a node of it runs beside: those of every run, without the recorder if ``with_recorder`` is
+    off (an optional node is nobody's gate)."""
+    return tuple(name for name in nodes.ALWAYS if with_recorder or name != nodes.RECORDER)

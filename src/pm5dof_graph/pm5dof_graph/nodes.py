@@ -33,7 +33,10 @@ class NodeRow:
     publishes, subscribes: entries of ``topics.TOPICS``;
     starts_run: the node that waits for every other node's readiness and then starts sample 0 (the plant);
     plugin_parameters: ``module:function`` of the parameters its plug-ins add (``function(values) -> Params``,
-    given the node's other values: the laws, the estimator or the signal kind they name), or "".
+    given the node's other values: the laws, the estimator or the signal kind they name), or "";
+    optional: the launcher's option that starts it (``view``: ``scripts/run.sh --view``), or "" for a node of every
+    run. An optional node is nobody's gate: the run neither waits for it nor counts it as a reader, it runs in its
+    own process (also ``--composed``) and joins the graph whenever it comes.
     """
 
     name: str
@@ -46,6 +49,7 @@ class NodeRow:
     subscribes: tuple[str, ...]
     starts_run: bool = False
     plugin_parameters: str = ""
+    optional: str = ""
 
 
 GRAPH = (  # in start order: the recorder first, so that it is subscribed before anything flows
@@ -66,16 +70,24 @@ GRAPH = (  # in start order: the recorder first, so that it is subscribed before
             "pm5dof_trajectory.node_parameters:PARAMETERS", BACKGROUND,
             publishes=("reference",), subscribes=("diagnostics",),
             plugin_parameters="pm5dof_trajectory.signals:signal_parameters"),
+    NodeRow("scene", "pm5dof_view", "scene", "pm5dof_view.node:SceneNode", "pm5dof_view.node_parameters:PARAMETERS",
+            BACKGROUND, publishes=("scene", "tracking_error"),
+            subscribes=("reference", "truth", "estimate", "command", "diagnostics")),
+    NodeRow("bridge", "pm5dof_view", "bridge", "pm5dof_view.bridge_node:BridgeNode",
+            "pm5dof_view.bridge_parameters:PARAMETERS", BACKGROUND, publishes=(), subscribes=RECORDED, optional="view"),
 )
 NAMES = tuple(row.name for row in GRAPH)
 ROWS = {row.name: row for row in GRAPH}
+ALWAYS = tuple(row.name for row in GRAPH if not row.optional)  # the nodes of every run
 LOOP_NODES = tuple(row.name for row in GRAPH if row.role == LOOP)
-RECORDER = next(row.name for row in GRAPH if set(row.subscribes) == set(RECORDED))  # the node that keeps the record
+RECORDER = next(row.name for row in GRAPH  # the node that keeps the record
+                if not row.optional and set(row.subscribes) == set(RECORDED))
 STARTER = next(row.name for row in GRAPH if row.starts_run)  # the node whose sample 0 starts the run
 
 PUBLISHED_BY = {topic: row.name for row in GRAPH for topic in row.publishes}
-SUBSCRIBED_BY = {topic: tuple(row.name for row in GRAPH if topic in row.subscribes and row.name != RECORDER)
-                 for topic in TOPICS}  # besides the recorder
+SUBSCRIBED_BY = {topic: tuple(row.name for row in GRAPH if topic in row.subscribes and row.name != RECORDER
+                              and not row.optional)
+                 for topic in TOPICS}  # besides the recorder and the optional nodes
 
 
 def _check_table() -> None:
@@ -86,6 +98,8 @@ def _check_table() -> None:
             raise ValueError(f"node table: {row.name} names unknown topics {unknown}")
         if row.role not in (LOOP, BACKGROUND):
             raise ValueError(f"node table: {row.name}: role must be {LOOP!r} or {BACKGROUND!r}")
+        if row.optional and (row.role == LOOP or row.starts_run or row.publishes):
+            raise ValueError(f"node table: {row.name}: an optional node is off the loop and publishes nothing")
     publishers = [topic for row in GRAPH for topic in row.publishes]
     twice = sorted({topic for topic in publishers if publishers.count(topic) > 1})
     if twice or set(publishers) != set(TOPICS):
@@ -105,7 +119,7 @@ def gate(name: str, present) -> tuple[dict[str, int], dict[str, int]]:
     """What node ``name`` waits for before it says ready, when the nodes ``present`` run beside it: (publishers,
     subscribers), each a topic's table name -> how many must be matched. Every stream it reads needs its
     publisher (if present); every stream it publishes needs each present node that reads it."""
-    row, present = ROWS[name], set(present) | {name}
+    row, present = ROWS[name], (set(present) | {name}) - {other.name for other in GRAPH if other.optional}
     publishers = {topic: 1 for topic in streams(row.subscribes) if PUBLISHED_BY[topic] in present}
     subscribers = {}
     for topic in streams(row.publishes):

@@ -247,7 +247,8 @@ def config_path(name: str) -> Path:
     return config_dir() / name
 
 
-DEFAULT_FILES = ("mechanism.yaml", "plant.yaml", "control.yaml", "fk.yaml")  # the defaults every run starts from
+# the defaults every run starts from
+DEFAULT_FILES = ("mechanism.yaml", "plant.yaml", "control.yaml", "fk.yaml", "view.yaml")
 
 
 def default_files() -> list[Path]:

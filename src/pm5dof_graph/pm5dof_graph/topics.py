@@ -21,6 +21,8 @@ TOPICS = {
     "plant_input": ("plant_input", "pm5dof_msgs/msg/PlantInput"),
     "diagnostics": ("diagnostics", "pm5dof_msgs/msg/PlantDiagnostics"),
     "clock": ("/clock", "rosgraph_msgs/msg/Clock"),
+    "scene": ("scene", "visualization_msgs/msg/MarkerArray"),  # the machine in 3D, at the display rate
+    "tracking_error": ("tracking_error", "pm5dof_msgs/msg/TrackingError"),  # at the display rate
 }
 READY = ("ready", "std_msgs/msg/String")  # the start handshake (pm5dof_graph.handshake)
 RECORDED = tuple(TOPICS)  # the recorder writes every topic of the graph

@@ -70,6 +70,15 @@ class Mechanism:
         """W = dL/dq (eqs. 13-14): Ldot = W qd."""
         return self._kinematics(q)[3]
 
+    def attachment_points(self, q) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Where each leg i joins the base and the platform at pose q: (B (5, 3), P (5, 3), p' (3,), R (3, 3)),
+        from the same expressions as ``leg_lengths`` (eqs. A1, A2, 6: L_i = |P_i - B_i|), in the base frame;
+        p' is the platform's top, H above o' on its axis (where P4 and P5 sit); R as eq. 1. Leg 1 is the SPR limb
+        (its revolute joint's plane holds B1, eq. 4), legs 2-5 the SPU legs."""
+        base, platform, top, rotation = self._f["attachment_points"](_vector(q, "q"), self._p)
+        return (np.array(base).reshape(5, 3), np.array(platform).reshape(5, 3), np.array(top).reshape(3),
+                np.array(rotation).reshape(3, 3))
+
     def leg_state(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
         """(L, Ldot) of a task-space state."""
         lengths, rates = self._f["leg_state"](_vector(q, "q"), _vector(qd, "qd"), self._p)

@@ -2,7 +2,7 @@
 the params files against them before any node starts (``pm5dof_graph.nodes``)."""
 from __future__ import annotations
 
-from pm5dof_graph.nodes import NAMES, STARTER
+from pm5dof_graph.nodes import ALWAYS, STARTER
 from pm5dof_graph.params import DURATION, START_TIMEOUT, STRINGS, Param, mode_param
 
 from .hardware import HARDWARE
@@ -15,7 +15,7 @@ PARAMETERS = SHARED + PLANT_ONLY + HARDWARE + SCENARIO + (
     Param("command_timeout", default=5.0, minimum=0.01, maximum=600.0,
           description="lockstep: seconds to wait for a command before giving up"),
     START_TIMEOUT,
-    Param("wait_for", kind=STRINGS, default=[name for name in NAMES if name != STARTER],
+    Param("wait_for", kind=STRINGS, default=[name for name in ALWAYS if name != STARTER],
           description="nodes whose readiness the plant waits for before sample 0"),
     Param("progress_period", default=1.0, minimum=0.0, description="simulated seconds between progress lines"),
     Param("max_missed_share", default=0.05, minimum=0.0, maximum=1.0,

@@ -100,7 +100,7 @@ class Expressions:
 
         # (mu, position expression) pairs of the kinetic energy; see the class docstring
         terms = []
-        legs, potential = [], 0
+        legs, potential, bases, tips = [], 0, [], []
         for b, p_local in zip(base_points(par["R1"]), platform_points(par["R2"], par["H"]), strict=True):
             tip = position + R @ p_local                # eq. 6: P_i = R P_i' + T
             leg = tip - b                               # eq. 8: l_i u_i = P_i - B_i
@@ -113,6 +113,8 @@ class Expressions:
             screw_com_z = b[2] + (length - par["e2"]) * unit[2]       # eq. 21, C_i2
             potential += par["g"] * (par["m1"] * sleeve_com_z + par["m2"] * screw_com_z)  # eq. 22 (erratum)
             legs.append(length)
+            bases.append(b)
+            tips.append(tip)
         com = position + par["e3"] * (R @ ca.vertcat(0, 0, par["H"]))  # eq. 21, C_3
         terms.append((par["m3"], com))
         potential += par["g"] * par["m3"] * com[2]
@@ -133,6 +135,9 @@ class Expressions:
         coriolis += body_rate.T @ (inertia @ ca.jtimes(omega_body, q, qd) + ca.cross(omega_body, inertia @ omega_body))
 
         self.leg_lengths = ca.vertcat(*legs)
+        self.base_points = ca.horzcat(*bases).T                               # B_i, rows (eq. A1)
+        self.platform_points = ca.horzcat(*tips).T                            # P_i = R P_i' + T, rows (eq. 6)
+        self.platform_top = position + R @ ca.vertcat(0, 0, par["H"])       # p', H above o' on the platform axis
         self.jacobian = ca.jacobian(self.leg_lengths, q)                      # W = dL/dq, eqs. 13-14
         self.mass_matrix = mass_matrix                                        # d2T/dqd2, Algorithm A1
         self.coriolis = coriolis                                              # C(q, qd) qd
@@ -215,6 +220,8 @@ def build_functions() -> list[ca.Function]:
                     ["q", "qd", "p", "fp"], ["leg_lengths", "leg_rates", "gamma", "friction"]),
         ca.Function("pm5dof_kinematics", [q, p], [e.gamma, e.rotation, e.leg_lengths, e.jacobian],
                     ["q", "p"], ["gamma", "rotation", "leg_lengths", "jacobian"]),
+        ca.Function("pm5dof_attachment_points", [q, p], [e.base_points, e.platform_points, e.platform_top, e.rotation],
+                    ["q", "p"], ["base_points", "platform_points", "platform_top", "rotation"]),
         ca.Function("pm5dof_leg_state", [q, qd, p], [e.leg_lengths, length_rate],
                     ["q", "qd", "p"], ["leg_lengths", "leg_rates"]),
         ca.Function("pm5dof_dynamics_terms", [q, qd, p], [e.jacobian, e.mass_matrix, e.coriolis, e.gravity],

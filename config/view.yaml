@@ -1,0 +1,16 @@
+# The machine in 3D and the live view (issue 33): the scene node (pm5dof_view.node), which every run has and
+# records, and the Foxglove bridge (pm5dof_view.bridge_node) that scripts/run.sh --view starts.
+/**:
+  ros__parameters:
+    display_rate: 30.0        # scene frames a second of simulated time (Hz); the recorder waits for them too
+/**/scene:
+  ros__parameters:
+    ahead: 1.0                # seconds of the reference drawn ahead of the tool point o'
+    trail: 3.0                # seconds of the path travelled drawn behind it
+    path_points: 60           # points of the path ahead
+/**/bridge:
+  ros__parameters:
+    host: 127.0.0.1           # the WebSocket server's address (scripts/run.sh --view-host)
+    port: 8765                # and port (--view-port; 0: any free one, printed)
+    stream_rate: 50.0         # Hz: each 1 kHz topic is sent to the browser at most this often (its newest)
+    message_backlog: 1024     # messages queued per client; a client that lags loses the oldest, never the run

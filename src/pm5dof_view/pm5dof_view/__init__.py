@@ -1,0 +1,1 @@
+"""The machine in 3D and the live view: the scene (pure), its node, the Foxglove bridge."""

@@ -1,0 +1,216 @@
+"""The bridge node (``scripts/run.sh --view``): the graph's topics over the Foxglove WebSocket protocol, served by
+Foxglove's own SDK (``foxglove-sdk``; the ROS anchor, foxglove_bridge, is C++ and not on PyPI).
+
+Each topic of the table is a channel with its ``ros2msg`` schema and its CDR bytes as the bag has them. The
+per-sample topics are read through best-effort subscriptions that keep only the newest message, taken at
+``stream_rate`` (so a browser gets at most that many a second of each, and the 1 kHz loop pays no callback here);
+the scene, the tracking error and diagnostics go whole. Nothing here is reliable towards the loop and nothing
+waits for a client: a client that lags loses its oldest queued messages (``message_backlog``), never the run's.
+
+The controller's parameters are the protocol's parameters, named ``/<namespace>/controller.<name>``: set from
+Foxglove's parameters panel, a value goes to the controller's ``set_parameters`` service exactly as
+``scripts/pm5dof-param set`` sends it, and a refused one is refused with the node's reason (a status message).
+"""
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+from rclpy.node import Node
+from rclpy.parameter import Parameter as RosParameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from pm5dof_bag.schemas import schema_text
+from pm5dof_graph import codec, spin, status, topics
+from pm5dof_graph.node import GraphNode, ParameterError
+from pm5dof_graph.topics import DEFAULT_NAMESPACE, PER_SAMPLE
+
+from .bridge_parameters import PARAMETERS
+
+SERVED_NODE = "controller"  # whose parameters the view shows and sets
+SERVICE_TIMEOUT = 3.0  # s a parameter call to the controller may take
+
+
+def parameter_name(namespace: str, node: str, name: str) -> str:
+    """The protocol's name of a node's parameter, as foxglove_bridge names it: ``/pm5dof/controller.kp``."""
+    return f"{namespace.rstrip('/')}/{node}.{name}"
+
+
+def split_parameter_name(namespace: str, full: str) -> tuple[str, str] | None:
+    """(node, parameter) of a protocol name, or None if it is not one of this graph's."""
+    prefix = namespace.rstrip("/") + "/"
+    if not full.startswith(prefix) or "." not in full[len(prefix):]:
+        return None
+    node, _, name = full[len(prefix):].partition(".")
+    return node, name
+
+
+class BridgeNode(GraphNode):
+    def __init__(self):
+        import foxglove
+        from foxglove.websocket import Capability
+
+        super().__init__("bridge", PARAMETERS)
+        p = self.params
+        self.namespace = self.get_namespace()
+        self.tap = Node("bridge_tap", namespace=DEFAULT_NAMESPACE, enable_rosout=False,
+                        start_parameter_services=False,
+                        parameter_overrides=[RosParameter("start_type_description_service", value=False)])
+        newest = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                            durability=DurabilityPolicy.VOLATILE)
+        whole = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
+                           durability=DurabilityPolicy.VOLATILE)
+        self.channels, self.taps = {}, {}
+        for name, (relative, type_name) in topics.TOPICS.items():
+            topic = self.resolve_topic_name(relative)
+            schema = foxglove.Schema(name=type_name, encoding="ros2msg", data=schema_text(type_name).encode())
+            self.channels[name] = foxglove.Channel(topic, message_encoding="cdr", schema=schema)
+            qos = topics.latched_qos() if name == "diagnostics" else newest if name in PER_SAMPLE else whole
+            self.taps[name] = self.tap.create_subscription(topics.message_class(type_name), relative,
+                                                           lambda _data: None, qos, raw=True)
+        self.offsets = {name: codec.stamp_offset(type_name) for name, (_, type_name) in topics.TOPICS.items()}
+        self.clients = {}
+        from rcl_interfaces import srv
+
+        for service, kind in (("get_parameters", srv.GetParameters), ("set_parameters", srv.SetParameters),
+                              ("list_parameters", srv.ListParameters)):
+            self.clients[service] = self.create_client(kind, f"{self.namespace.rstrip('/')}/{SERVED_NODE}/{service}")
+        try:
+            self.server = foxglove.start_server(
+                name=f"pm5dof {self.namespace}", host=p["host"], port=p["port"],
+                capabilities=[Capability.Parameters], server_listener=Listener(self),
+                supported_encodings=["cdr"], message_backlog_size=p["message_backlog"])
+        except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types for a port in use
+            raise ParameterError(f"bridge: cannot serve on {p['host']}:{p['port']} ({exc}); choose another "
+                                 f"--view-port") from exc
+        print(f"bridge: serving ws://{p['host']}:{self.server.port} (Foxglove: Open connection, Foxglove "
+              f"WebSocket)", flush=True)
+        self.create_timer(1.0 / p["stream_rate"], self.forward)
+        self.sent = {name: 0 for name in topics.TOPICS}
+        self.ended_at = None
+        self.linger_seconds = p["linger"]
+
+    # ------------------------------------------------------------------ topics
+    def forward(self) -> None:
+        for name, subscription in self.taps.items():
+            while True:
+                with subscription.handle:
+                    got = subscription.handle.take_message(subscription.msg_type, True)
+                if got is None:
+                    break
+                data = got[0]
+                self.channels[name].log(data, log_time=codec.stamp_of(data, self.offsets[name]))
+                self.sent[name] += 1
+                if name == "diagnostics" and status.ended(codec.decode(topics.type_name(name), data)["status"]):
+                    self.ended_at = self.ended_at or time.monotonic()
+
+    def poll(self) -> None:
+        if self.ended_at is not None and time.monotonic() - self.ended_at >= self.linger_seconds:
+            self.done = True
+
+    def close(self) -> None:
+        self.server.stop()
+        print(f"bridge: sent {dict(self.sent)}", flush=True)
+        self.tap.destroy_node()
+
+    # ------------------------------------------------------------------ parameters (called on the SDK's threads)
+    def call(self, service: str, request):
+        """The controller's answer to ``request`` (the executor, spinning on the main thread, completes it), or
+        None after SERVICE_TIMEOUT."""
+        client = self.clients[service]
+        if not client.service_is_ready():
+            return None
+        done = threading.Event()
+        future = client.call_async(request)
+        future.add_done_callback(lambda _future: done.set())
+        done.wait(SERVICE_TIMEOUT)
+        return future.result() if future.done() else None
+
+    def current(self, names=None) -> dict:
+        """The controller's parameters (all, or ``names``) -> rcl_interfaces ParameterValue."""
+        from rcl_interfaces.srv import GetParameters, ListParameters
+
+        if not names:
+            listed = self.call("list_parameters", ListParameters.Request())
+            names = sorted(listed.result.names) if listed is not None else []
+        answer = self.call("get_parameters", GetParameters.Request(names=list(names)))
+        if answer is None:
+            return {}
+        return {name: value for name, value in zip(names, answer.values, strict=False) if value.type != 0}
+
+    def set(self, name: str, native) -> str | None:
+        """Set the controller's ``name`` to ``native``: None when it was set, else the node's reason."""
+        from rcl_interfaces.msg import Parameter
+        from rcl_interfaces.srv import SetParameters
+
+        declared = self.current([name]).get(name)
+        if declared is None:
+            return f"{SERVED_NODE} has no parameter {name!r}"
+        kind = RosParameter.Type(declared.type)
+        if kind is RosParameter.Type.DOUBLE and isinstance(native, int) and not isinstance(native, bool):
+            native = float(native)
+        try:
+            value = RosParameter(name, kind, native).get_parameter_value()
+        except (TypeError, ValueError):
+            return f"{name} takes a value of type {kind.name.lower()}, not {native!r}"
+        answer = self.call("set_parameters", SetParameters.Request(parameters=[Parameter(name=name, value=value)]))
+        if answer is None:
+            return f"{SERVED_NODE} did not answer within {SERVICE_TIMEOUT:g} s"
+        result = answer.results[0]
+        return None if result.successful else (result.reason or "refused")
+
+
+def _native(value):
+    from rclpy.parameter import parameter_value_to_python
+
+    native = parameter_value_to_python(value)
+    return list(native) if isinstance(native, (tuple,)) or type(native).__name__ == "array" else native
+
+
+class Listener:
+    """The SDK's server listener: the protocol's getParameters and setParameters on the controller."""
+
+    def __init__(self, node: BridgeNode):
+        self.node = node
+
+    def _parameters(self, names=None):
+        from foxglove import Parameter
+
+        wanted = None
+        if names:
+            wanted = [split[1] for split in (split_parameter_name(self.node.namespace, n) for n in names)
+                      if split is not None and split[0] == SERVED_NODE]
+            if not wanted:
+                return []
+        return [Parameter(parameter_name(self.node.namespace, SERVED_NODE, name), value=_native(value))
+                for name, value in self.node.current(wanted).items()]
+
+    def on_get_parameters(self, client, param_names, request_id=None):
+        return self._parameters(param_names)
+
+    def on_set_parameters(self, client, parameters, request_id=None):
+        from foxglove.websocket import StatusLevel
+
+        names = []
+        for parameter in parameters:
+            split = split_parameter_name(self.node.namespace, parameter.name)
+            if split is None or split[0] != SERVED_NODE:
+                self.node.server.publish_status(f"{parameter.name}: only {SERVED_NODE}'s parameters are served "
+                                                f"({parameter_name(self.node.namespace, SERVED_NODE, 'NAME')})",
+                                                StatusLevel.Error)
+                continue
+            refused = self.node.set(split[1], parameter.get_value())
+            if refused:
+                self.node.server.publish_status(f"{SERVED_NODE} refused {split[1]} = {parameter.get_value()!r}: "
+                                                f"{refused}", StatusLevel.Error)
+            names.append(parameter.name)
+        return self._parameters(names) if names else []
+
+
+def main(args=None) -> int:
+    return spin.run_node(BridgeNode, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
