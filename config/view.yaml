@@ -1,10 +1,8 @@
 # The machine in 3D and the live view (issue 33): the scene node (pm5dof_view.node), which every run has and
 # records, and the Foxglove bridge (pm5dof_view.bridge_node) that scripts/run.sh --view starts.
-/**:
-  ros__parameters:
-    display_rate: 30.0        # scene frames a second of simulated time (Hz); the recorder waits for them too
 /**/scene:
   ros__parameters:
+    display_rate: 30.0        # frames a second of wall time (Hz): at each, the newest truth sample is drawn
     ahead: 1.0                # seconds of the reference drawn ahead of the tool point o'
     trail: 3.0                # seconds of the path travelled drawn behind it
     path_points: 60           # points of the path ahead

@@ -11,6 +11,7 @@ without its summary (a recorder killed mid-run) is read up to its last complete 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,7 +33,7 @@ class TopicData:
     type_name: str
     stamps: np.ndarray                 # header stamps (ns, sim time)
     receive_times: np.ndarray          # recorder log times (ns, wall clock)
-    fields: dict[str, np.ndarray]      # field -> array stacked over messages
+    fields: Mapping[str, np.ndarray]   # field -> array stacked over messages (LazyFields: decoded when asked)
     raw: list[bytes] = field(default_factory=list, repr=False)
 
     def __len__(self) -> int:
@@ -120,6 +121,29 @@ def decoder_for(schema) -> _Decoder:
     return _Decoder(schema)
 
 
+class LazyFields(Mapping):
+    """The fields of a topic decoded by mcap_ros2 (a nested type: the scene's MarkerArray), decoded when first
+    asked for: reading a bag for its metrics does not pay for its 3D scene."""
+
+    def __init__(self, decode, raw: list, names: list):
+        self._decode, self._raw, self._names, self._fields = decode, raw, names, None
+
+    def _decoded(self) -> dict:
+        if self._fields is None:
+            messages = [self._decode(data) for data in self._raw]
+            self._fields = {name: _object_array([m[name] for m in messages]) for name in self._names}
+        return self._fields
+
+    def __getitem__(self, name):
+        return self._decoded()[name]
+
+    def __iter__(self):
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+
 def _object_array(values: list) -> np.ndarray:
     array = np.empty(len(values), dtype=object)
     array[:] = values
@@ -176,7 +200,10 @@ def read_run(path, keep_raw: bool = False) -> Run:
                 entry = collected[channel.topic]
                 if entry is None:
                     continue
-                entry["messages"].append(entry["decode"](message.data))
+                if entry["decode"].fast:
+                    entry["messages"].append(entry["decode"](message.data))
+                else:
+                    entry["messages"].append(bytes(message.data))  # decoded when asked for (LazyFields)
                 entry["stamps"].append(message.publish_time)
                 entry["receive"].append(message.log_time)
                 if keep_raw:
@@ -190,6 +217,12 @@ def read_run(path, keep_raw: bool = False) -> Run:
         raise BagError(f"{mcap_path}: nothing readable: {problems[0]}")
     topics = {}
     for topic, entry in collected.items():
+        if not entry["decode"].fast:
+            topics[topic] = TopicData(topic, entry["type"], np.array(entry["stamps"], dtype=np.int64),
+                                      np.array(entry["receive"], dtype=np.int64),
+                                      LazyFields(entry["decode"], entry["messages"], entry["decode"].fields),
+                                      entry["raw"])
+            continue
         try:
             fields = {}
             for name in entry["decode"].fields:

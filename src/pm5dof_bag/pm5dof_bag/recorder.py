@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from pm5dof_graph import codec, display, handshake, spin, status, topics
+from pm5dof_graph import codec, handshake, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_graph.topics import PER_SAMPLE
 
@@ -67,9 +67,10 @@ class RecorderNode(GraphNode):
                 handle.write(b"\0" * RESERVE_BYTES)
         except OSError:
             self.release_reserve()  # a disk that cannot spare it: the pre-flight's estimate said it fits
-        self.frame_step = display.frame_step(p["display_rate"], p["integrator.sample_period"])
-        self.scene_seen = False  # a scene node has published to this run: its frames are waited for too
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), timeout=p["start_timeout"])
+        self.period_ns = int(round(p["integrator.sample_period"] * 1e9))
+        self.scene_stamp = None  # the newest scene frame's stamp: the scene node's last frame is waited for too
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
+                                        timeout=p["start_timeout"])
         self.finish_timeout = p["finish_timeout"]
         self.expected = None
         self.realtime = False
@@ -92,6 +93,8 @@ class RecorderNode(GraphNode):
                 return
             self.last_write = time.monotonic()
             self.probe.stop("write", name, -1, started)
+            if name == "scene":
+                self.scene_stamp = stamp if self.scene_stamp is None else max(self.scene_stamp, stamp)
             if name == "diagnostics":
                 message = codec.decode(topics.type_name("diagnostics"), data)
                 self.status, self.reason = message["status"], message["reason"]
@@ -104,31 +107,28 @@ class RecorderNode(GraphNode):
     def counts(self) -> dict[str, int]:
         return {name: self.bag.topics[self.recorded[name]]["count"] for name in PER_SAMPLE}
 
-    def expected_counts(self) -> dict[str, int]:
-        """What each waited-for topic must hold at the end: a message per sample, and the scene's frames when a
-        scene node runs (it has published, or is matched)."""
-        counts = {name: self.expected for name in PER_SAMPLE}
-        if self.scene_seen or self.count_publishers(self.recorded["scene"]) > 0:
-            self.scene_seen = True
-            counts["scene"] = counts["tracking_error"] = display.frame_count(self.expected, self.frame_step)
-        return counts
+    def scene_drawn(self) -> bool:
+        """True once the scene node's frame of the last sample is in, or when no scene node runs (the scene is
+        drawn at a display rate, not per sample: its last frame is the one waited for)."""
+        last = (self.expected - 1) * self.period_ns
+        return (self.scene_stamp is not None and self.scene_stamp >= last) or \
+            self.count_publishers(self.recorded["scene"]) == 0
 
     def poll(self) -> None:
         self.gate.poll()
         if self.expected is None or self.done:
             return
-        expected = self.expected_counts()
-        counts = {name: self.bag.topics[self.recorded[name]]["count"] for name in expected}
+        counts = self.counts()
         if self.realtime:
             # the answers come in for a moment after the plant's end; then what is there is the record
             counts = {name: count for name, count in counts.items() if name not in ANSWERS}
             if time.monotonic() < self.finish_deadline - self.finish_timeout + 1.0:
                 return
-        complete = all(count >= expected[name] for name, count in counts.items())
+        complete = all(count >= self.expected for count in counts.values()) and self.scene_drawn()
         if complete or time.monotonic() > self.finish_deadline:
             # nothing lost silently: what the plant says it ran against what arrived, per topic, into the bag
-            short = {self.recorded[name]: expected[name] - count for name, count in counts.items()
-                     if count < expected[name]}
+            short = {self.recorded[name]: self.expected - count for name, count in counts.items()
+                     if count < self.expected}
             note = ""
             if short:
                 note = (f"missing messages of the {self.expected} samples the plant ran: "

@@ -1,8 +1,7 @@
 """The recorder node's parameters (pm5dof_bag.recorder), declared without rclpy (``pm5dof_graph.nodes``)."""
 from __future__ import annotations
 
-from pm5dof_graph.display import DISPLAY_RATE
-from pm5dof_graph.params import START_TIMEOUT, Param
+from pm5dof_graph.params import START_TIMEOUT, WITH_SCENE, Param
 from pm5dof_plant.parameters import INTEGRATOR
 
 from .writer import CHUNK_SIZE
@@ -15,8 +14,8 @@ PARAMETERS = (
     Param("chunk_size", kind=int, default=CHUNK_SIZE, minimum=4096, maximum=64 * 1024 * 1024,
           description="bytes of messages in each MCAP chunk: larger chunks index with less memory over a long "
                       "run; a recorder killed mid-run leaves its bag readable up to its last complete chunk"),
-    DISPLAY_RATE,  # with the sample period: how many scene frames the run has (the recorder waits for them)
-    *INTEGRATOR,
+    *INTEGRATOR,  # the sample period: the stamp of the last sample, whose scene frame the recorder waits for
+    WITH_SCENE,
     START_TIMEOUT,
 )
 RECORD_ITSELF = ("output", "run_info")  # the recorder's parameters that hold the record itself

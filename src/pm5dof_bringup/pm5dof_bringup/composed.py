@@ -12,7 +12,10 @@ from pm5dof_graph import nodes, spin
 
 
 def main(args=None) -> int:
-    return spin.run_nodes([nodes.node_class(name) for name in nodes.ALWAYS], args)
+    """``composed [--without NAME ...] --ros-args ...``: the graph's nodes of every run, but those named."""
+    argv = list(sys.argv if args is None else args)
+    without = {argv[i + 1] for i, word in enumerate(argv[:-1]) if word == "--without"}
+    return spin.run_nodes([nodes.node_class(name) for name in nodes.ALWAYS if name not in without], argv)
 
 
 if __name__ == "__main__":

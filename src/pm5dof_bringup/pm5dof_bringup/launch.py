@@ -151,6 +151,9 @@ def parse_args(argv):
                              "only; 0.0.0.0: every interface)")
     parser.add_argument("--view-port", type=option(VIEW_PORT, int), default=None, metavar="PORT",
                         help="--view: the port (default config/view.yaml's, 8765)")
+    parser.add_argument("--no-scene", action="store_true",
+                        help="no scene node: the bag holds no 3D scene (pm5dof-analyze --scene draws one afterwards); "
+                             "the loop does not share the machine with it")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(argv)
     if (args.view_host is not None or args.view_port is not None) and not args.view:
@@ -182,7 +185,7 @@ def run_choices(args) -> dict:
                       mirror=False if args.fk_one_pass else None, seed=args.seed, omega=args.omega, mode=args.mode,
                       duration=args.duration, start_timeout=args.start_timeout,
                       # preflight() checks the signal over the whole run before any node starts (or it is refused)
-                      preflight_checked=True).sections(extra=view_sections(args))
+                      preflight_checked=True).sections(extra=launcher_sections(args))
 
 
 def omega_refused(args, files) -> None:
@@ -197,10 +200,18 @@ def omega_refused(args, files) -> None:
                           f"its own parameters: scripts/run.sh --list-laws)")
 
 
-def view_sections(args) -> dict:
-    """The bridge's section of the run's params (its address), for --view."""
+def launcher_sections(args) -> dict:
+    """The sections of the run's params that only the launcher's options write: the bridge's address (--view),
+    a run without the scene node (--no-scene)."""
+    sections = {}
     chosen = {key: value for key, value in (("host", args.view_host), ("port", args.view_port)) if value is not None}
-    return {"/**/bridge": {"ros__parameters": chosen}} if chosen else {}
+    if chosen:
+        sections["/**/bridge"] = {"ros__parameters": chosen}
+    if args.no_scene:
+        sections["/**"] = {"ros__parameters": {"with_scene": False}}
+        sections[f"/**/{nodes.STARTER}"] = {"ros__parameters": {
+            "wait_for": [name for name in nodes.ALWAYS if name not in (nodes.STARTER, nodes.SCENE)]}}
+    return sections
 
 
 def port_problem(host: str, port: int) -> str | None:
@@ -412,10 +423,13 @@ def main(argv=None) -> int:
     wall, startup, daemon = time.monotonic(), None, []
     try:
         chosen = {"view": args.view}  # the launcher's options that start an optional node
+        left_out = {nodes.SCENE} if args.no_scene else set()
         if args.composed:
-            supervisor.start(COMPOSED, executable("pm5dof_bringup", "composed") + ros, priority=priority)
+            without = [word for name in sorted(left_out) for word in ("--without", name)]
+            supervisor.start(COMPOSED, executable("pm5dof_bringup", "composed") + without + ros, priority=priority)
         for row in nodes.GRAPH:
-            if (args.composed and not row.optional) or (row.optional and not chosen[row.optional]):
+            if (args.composed and not row.optional) or (row.optional and not chosen[row.optional]) or \
+                    row.name in left_out:
                 continue
             supervisor.start(row.name, executable(row.package, row.executable) + ros,
                              background=row.role == nodes.BACKGROUND,

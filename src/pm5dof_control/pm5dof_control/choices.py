@@ -54,5 +54,6 @@ class RunChoices:
             by_node["/**/plant"]["disturbance"] = {"seed": int(self.seed)}
         if self.omega is not None:
             by_node["/**/trajectory"]["signal"] = {"omega": float(self.omega)}
-        sections = {section: {"ros__parameters": values} for section, values in by_node.items() if values}
-        return Sections({**sections, **(extra or {})})
+        for section, entries in (extra or {}).items():
+            by_node.setdefault(section, {}).update(entries["ros__parameters"])
+        return Sections({section: {"ros__parameters": values} for section, values in by_node.items() if values})

@@ -46,7 +46,7 @@ class ControllerNode(GraphNode):
                                      qos, raw=True)
         self.create_subscription(topics.message_class(TYPE["diagnostics"]), TOPIC["diagnostics"],
                                  self.on_diagnostics, topics.latched_qos(), raw=True)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p["with_recorder"]),
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
                                         timeout=p["start_timeout"])
         self.next_sample = 0
         self.realtime = p["mode"] == "realtime"

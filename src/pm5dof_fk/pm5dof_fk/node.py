@@ -36,7 +36,7 @@ class FkNode(GraphNode):
         self.publisher = self.create_publisher(topics.message_class(ESTIMATE), TOPIC["estimate"], topics.stream_qos())
         self.create_subscription(topics.message_class(LEG_STATE), TOPIC["leg_state"], self.on_leg_state,
                                  topics.stream_qos() if p["mode"] == "lockstep" else topics.newest_qos(), raw=True)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p["with_recorder"]),
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
                                         timeout=p["start_timeout"])
         self.published = 0   # samples answered so far
         self.warned = False

@@ -72,7 +72,7 @@ GRAPH = (  # in start order: the recorder first, so that it is subscribed before
             plugin_parameters="pm5dof_trajectory.signals:signal_parameters"),
     NodeRow("scene", "pm5dof_view", "scene", "pm5dof_view.node:SceneNode", "pm5dof_view.node_parameters:PARAMETERS",
             BACKGROUND, publishes=("scene", "tracking_error"),
-            subscribes=("reference", "truth", "estimate", "command", "diagnostics")),
+            subscribes=("truth", "estimate", "command", "diagnostics")),
     NodeRow("bridge", "pm5dof_view", "bridge", "pm5dof_view.bridge_node:BridgeNode",
             "pm5dof_view.bridge_parameters:PARAMETERS", BACKGROUND, publishes=(), subscribes=RECORDED, optional="view"),
 )
@@ -83,6 +83,7 @@ LOOP_NODES = tuple(row.name for row in GRAPH if row.role == LOOP)
 RECORDER = next(row.name for row in GRAPH  # the node that keeps the record
                 if not row.optional and set(row.subscribes) == set(RECORDED))
 STARTER = next(row.name for row in GRAPH if row.starts_run)  # the node whose sample 0 starts the run
+SCENE = "scene"  # the node that draws the machine (scripts/run.sh --no-scene leaves it out)
 
 PUBLISHED_BY = {topic: row.name for row in GRAPH for topic in row.publishes}
 SUBSCRIBED_BY = {topic: tuple(row.name for row in GRAPH if topic in row.subscribes and row.name != RECORDER

@@ -209,6 +209,8 @@ START_TIMEOUT = Param("start_timeout", default=30.0, minimum=0.1, maximum=600.0,
                       description="seconds to wait for the graph at start")
 WITH_RECORDER = Param("with_recorder", kind=bool, default=True,
                       description="wait for the recorder to subscribe before reporting ready")
+WITH_SCENE = Param("with_scene", kind=bool, default=True,
+                   description="the run has the scene node (scripts/run.sh --no-scene: it has not)")
 MODES = ("lockstep", "realtime")
 
 

@@ -41,7 +41,7 @@ class TrajectoryNode(GraphNode):
                                                topics.stream_qos())
         self.create_subscription(topics.message_class(DIAGNOSTICS), topics.topic_name("diagnostics"),
                                  self.on_diagnostics, topics.latched_qos(), raw=True)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p["with_recorder"]),
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
                                         timeout=p["start_timeout"])
         self.published = 0
 

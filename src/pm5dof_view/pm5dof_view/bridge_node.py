@@ -17,6 +17,8 @@ import sys
 import threading
 import time
 
+import foxglove
+from foxglove.websocket import Capability, ServerListener, StatusLevel
 from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -48,9 +50,6 @@ def split_parameter_name(namespace: str, full: str) -> tuple[str, str] | None:
 
 class BridgeNode(GraphNode):
     def __init__(self):
-        import foxglove
-        from foxglove.websocket import Capability
-
         super().__init__("bridge", PARAMETERS)
         p = self.params
         self.namespace = self.get_namespace()
@@ -70,12 +69,13 @@ class BridgeNode(GraphNode):
             self.taps[name] = self.tap.create_subscription(topics.message_class(type_name), relative,
                                                            lambda _data: None, qos, raw=True)
         self.offsets = {name: codec.stamp_offset(type_name) for name, (_, type_name) in topics.TOPICS.items()}
-        self.clients = {}
+        self.parameter_clients = {}
         from rcl_interfaces import srv
 
         for service, kind in (("get_parameters", srv.GetParameters), ("set_parameters", srv.SetParameters),
                               ("list_parameters", srv.ListParameters)):
-            self.clients[service] = self.create_client(kind, f"{self.namespace.rstrip('/')}/{SERVED_NODE}/{service}")
+            self.parameter_clients[service] = self.create_client(
+                kind, f"{self.namespace.rstrip('/')}/{SERVED_NODE}/{service}")
         try:
             self.server = foxglove.start_server(
                 name=f"pm5dof {self.namespace}", host=p["host"], port=p["port"],
@@ -118,7 +118,7 @@ class BridgeNode(GraphNode):
     def call(self, service: str, request):
         """The controller's answer to ``request`` (the executor, spinning on the main thread, completes it), or
         None after SERVICE_TIMEOUT."""
-        client = self.clients[service]
+        client = self.parameter_clients[service]
         if not client.service_is_ready():
             return None
         done = threading.Event()
@@ -168,30 +168,27 @@ def _native(value):
     return list(native) if isinstance(native, (tuple,)) or type(native).__name__ == "array" else native
 
 
-class Listener:
-    """The SDK's server listener: the protocol's getParameters and setParameters on the controller."""
+class Listener(ServerListener):
+    """The SDK's server listener: the protocol's getParameters and setParameters on the controller (the rest
+    as the SDK's defaults: nothing)."""
 
     def __init__(self, node: BridgeNode):
         self.node = node
 
     def _parameters(self, names=None):
-        from foxglove import Parameter
-
         wanted = None
         if names:
             wanted = [split[1] for split in (split_parameter_name(self.node.namespace, n) for n in names)
                       if split is not None and split[0] == SERVED_NODE]
             if not wanted:
                 return []
-        return [Parameter(parameter_name(self.node.namespace, SERVED_NODE, name), value=_native(value))
+        return [foxglove.Parameter(parameter_name(self.node.namespace, SERVED_NODE, name), value=_native(value))
                 for name, value in self.node.current(wanted).items()]
 
     def on_get_parameters(self, client, param_names, request_id=None):
         return self._parameters(param_names)
 
     def on_set_parameters(self, client, parameters, request_id=None):
-        from foxglove.websocket import StatusLevel
-
         names = []
         for parameter in parameters:
             split = split_parameter_name(self.node.namespace, parameter.name)

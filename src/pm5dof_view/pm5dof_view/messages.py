@@ -1,6 +1,8 @@
-"""The scene's markers as ``visualization_msgs/MarkerArray`` (rclpy's message classes and serializer: a nested
-type, which ``pm5dof_graph.codec`` does not write) and a frame's tracking error (``pm5dof_msgs/TrackingError``)."""
+"""The scene's markers as ``visualization_msgs/MarkerArray`` CDR (a nested type, which ``pm5dof_graph.codec``'s
+layouts do not cover) and a frame's tracking error (``pm5dof_msgs/TrackingError``, by the codec)."""
 from __future__ import annotations
+
+import struct
 
 from pm5dof_graph import codec
 from pm5dof_graph.messages import FRAME  # the frame of every message of the graph
@@ -10,36 +12,70 @@ from .frames import Frame
 TRACKING_ERROR = "pm5dof_msgs/msg/TrackingError"
 
 
-def marker_array(markers, stamp_ns: int, frame_id: str = FRAME):
-    """A MarkerArray message of ``markers`` (``scene.Marker``), each stamped ``stamp_ns`` in ``frame_id``."""
-    from geometry_msgs.msg import Point
-    from std_msgs.msg import ColorRGBA
-    from visualization_msgs.msg import Marker, MarkerArray
+_TIME = struct.Struct("<iI")
+_MARKER_FIXED = struct.Struct("<iii")  # id, type, action
+_POSE_SCALE = struct.Struct("<10d")  # position, orientation (x, y, z, w), scale
+_COLOUR = struct.Struct("<4f")
+_LIFETIME_LOCKED = struct.Struct("<iIB")  # lifetime (sec, nanosec), frame_locked
+
+
+def marker_array_bytes(markers, stamp_ns: int, frame_id: str = FRAME) -> bytes:
+    """The CDR bytes of a ``visualization_msgs/MarkerArray`` of ``markers`` (``scene.Marker``), each stamped
+    ``stamp_ns`` in ``frame_id``, action ADD, no lifetime: the bytes rclpy's serializer writes for that message
+    (padding zeroed, padded to 4 as Fast DDS sends it; ``tests/view/test_scene.py`` checks them against it),
+    written field by field as ``pm5dof_graph.codec`` writes the flat types: a frame costs the scene node tens of
+    microseconds instead of the milliseconds of building rclpy's message objects."""
+    out = bytearray(codec.ENCAPSULATION)
+
+    def align(size: int) -> None:
+        out.extend(b"\x00" * ((-(len(out) - 4)) % size))
+
+    def u32(value: int) -> None:
+        align(4)
+        out.extend(struct.pack("<I", value))
+
+    def string(text: str) -> None:
+        raw = text.encode("utf-8") + b"\x00"
+        u32(len(raw))
+        out.extend(raw)
 
     seconds, nanoseconds = divmod(int(stamp_ns), 1_000_000_000)
-    array = MarkerArray()
-    for spec in markers:
-        marker = Marker()
-        marker.header.stamp.sec, marker.header.stamp.nanosec = seconds, nanoseconds
-        marker.header.frame_id = frame_id
-        marker.ns, marker.id, marker.type, marker.action = spec.ns, spec.id, spec.type, Marker.ADD
-        marker.pose.position.x, marker.pose.position.y, marker.pose.position.z = spec.position
-        (marker.pose.orientation.x, marker.pose.orientation.y, marker.pose.orientation.z,
-         marker.pose.orientation.w) = spec.orientation
-        marker.scale.x, marker.scale.y, marker.scale.z = (float(v) for v in spec.scale)
-        marker.color = ColorRGBA(r=spec.color[0], g=spec.color[1], b=spec.color[2], a=spec.color[3])
-        marker.points = [Point(x=p[0], y=p[1], z=p[2]) for p in spec.points]
-        marker.text = spec.text
-        marker.frame_locked = False
-        array.markers.append(marker)
-    return array
+    u32(len(markers))
+    for marker in markers:
+        align(4)
+        out.extend(_TIME.pack(seconds, nanoseconds))
+        string(frame_id)
+        string(marker.ns)
+        align(4)
+        out.extend(_MARKER_FIXED.pack(marker.id, marker.type, 0))
+        align(8)
+        out.extend(_POSE_SCALE.pack(*marker.position, *marker.orientation, *marker.scale))
+        out.extend(_COLOUR.pack(*marker.color))
+        out.extend(_LIFETIME_LOCKED.pack(0, 0, 0))
+        u32(len(marker.points))
+        if marker.points:
+            align(8)
+            out.extend(struct.pack(f"<{3 * len(marker.points)}d", *(v for point in marker.points for v in point)))
+        u32(0)  # colors
+        string("")  # texture_resource
+        align(4)
+        out.extend(_TIME.pack(0, 0))  # texture: header, format, data
+        string("")
+        string("")
+        u32(0)
+        u32(0)  # uv_coordinates
+        string(marker.text)
+        string("")  # mesh_resource
+        string("")  # mesh_file: filename, data
+        u32(0)
+        out.append(0)  # mesh_use_embedded_materials
+    out.extend(b"\x00" * ((-len(out)) % 4))
+    return bytes(out)
 
 
 def scene_bytes(frame: Frame) -> bytes:
     """The CDR bytes of a frame's MarkerArray."""
-    from rclpy.serialization import serialize_message
-
-    return serialize_message(marker_array(frame.markers, frame.stamp_ns))
+    return marker_array_bytes(frame.markers, frame.stamp_ns)
 
 
 def tracking_error_bytes(frame: Frame) -> bytes:

@@ -1,10 +1,15 @@
 """The scene node: the machine in 3D on /pm5dof/scene (visualization_msgs/MarkerArray) and the tracking error on
 /pm5dof/tracking_error, at the display rate, recorded in every bag.
 
-Off the loop's critical path: it reads reference, truth, estimate and command through subscriptions it takes
-from itself at 50 Hz (a node no executor spins, so a 1 kHz message costs it no callback), makes the frames of
-``pm5dof_view.frames`` and publishes them. The loop never waits for it; the recorder waits for its frames at the
-end as it waits for every sample.
+Off the loop's critical path and nearly free to it: truth, the estimate and the command reach it through
+best-effort subscriptions that keep only the newest message, on a node no executor spins, taken ``display_rate``
+times a second of wall time (DDS keeps the newest sample without waking Python: ``../shared/docs/rclpy-rates.md``
+measured 8x less CPU than a callback per message). Each take of a new truth sample makes a frame
+(``pm5dof_view.frames``) with the newest estimate and command. The path ahead and the tracking error come from the
+trajectory node's own signal: at start the node asks the trajectory node for its ``signal.*`` and ``scenario.*``
+values (its parameter service) and builds the same signal (``signal_from_values``), whatever params files or
+plug-in chose it. When the plant reports the end, a last frame is made at the last sample; the recorder waits for
+it.
 """
 from __future__ import annotations
 
@@ -12,38 +17,40 @@ import sys
 import time
 
 from rclpy.node import Node
-from rclpy.parameter import Parameter
+from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from pm5dof_graph import codec, display, handshake, spin, status, topics
-from pm5dof_graph.node import GraphNode
+from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_graph.topics import DEFAULT_NAMESPACE
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
+from pm5dof_trajectory.signals import signal_from_values
 
 from .frames import Frames
 from .messages import scene_bytes, tracking_error_bytes
 from .node_parameters import PARAMETERS
 
-TAKEN = ("reference", "truth", "estimate", "command")
-TAKE_PERIOD = 0.02  # s of wall time between takes
-END_GRACE = 2.0  # s after the plant's end that the last frames may wait for their estimate and command
+TAKEN = ("truth", "estimate", "command")
+SIGNAL_PREFIXES = ("signal", "scenario")  # the trajectory node's values its signal is built from
+END_GRACE = 2.0  # s after the plant's end that its last truth may take to arrive
 
 
 class SceneNode(GraphNode):
     def __init__(self):
         super().__init__("scene", PARAMETERS)
         p = self.params
-        period = IntegratorParameters.from_values(p).sample_period
-        rate = p["display_rate"]
-        self.frames = Frames(Mechanism(*mechanism_from_values(p)), display.frame_step(rate, period),
-                             int(round(p["ahead"] / period)), p["path_points"], int(round(p["trail"] * rate)) + 1)
+        self.period = IntegratorParameters.from_values(p).sample_period
+        self.mechanism = Mechanism(*mechanism_from_values(p))
+        self.frames = None  # once the trajectory node's signal is known
         # the subscriptions it takes from itself live on a node of their own, which no executor spins
         self.tap = Node("scene_tap", namespace=DEFAULT_NAMESPACE, enable_rosout=False,
                         start_parameter_services=False,
                         parameter_overrides=[Parameter("start_type_description_service", value=False)])
+        newest = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
+                            durability=DurabilityPolicy.VOLATILE)
         self.taps = {name: self.tap.create_subscription(topics.message_class(topics.type_name(name)),
-                                                        topics.topic_name(name), lambda _data: None,
-                                                        topics.stream_qos(), raw=True)
+                                                        topics.topic_name(name), lambda _data: None, newest, raw=True)
                      for name in TAKEN}
         self.layouts = {name: codec.layout(topics.type_name(name)) for name in TAKEN}
         self.scene = self.create_publisher(topics.message_class(topics.type_name("scene")),
@@ -52,68 +59,99 @@ class SceneNode(GraphNode):
                                             topics.topic_name("tracking_error"), topics.stream_qos())
         self.create_subscription(topics.message_class(topics.type_name("diagnostics")),
                                  topics.topic_name("diagnostics"), self.on_diagnostics, topics.latched_qos(), raw=True)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p["with_recorder"]),
-                                        timeout=p["start_timeout"])
-        self.create_timer(TAKE_PERIOD, self.take)
-        self.ended, self.end_deadline, self.expected = False, None, None
-        self.published = 0
+        from rcl_interfaces.srv import GetParameters, ListParameters
 
-    def take_all(self) -> int:
-        """Take every message waiting on the tapped topics into the frames; how many were taken."""
-        taken = 0
-        for name in TAKEN:
-            subscription = self.taps[name]
-            type_name = topics.type_name(name)
-            while True:
+        trajectory = f"{self.get_namespace().rstrip('/')}/trajectory"
+        self.list_client = self.create_client(ListParameters, f"{trajectory}/list_parameters")
+        self.get_client = self.create_client(GetParameters, f"{trajectory}/get_parameters")
+        self.asked = None  # the pending service call
+        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
+                                        timeout=p["start_timeout"])
+        self.create_timer(1.0 / p["display_rate"], self.take)
+        self.newest = {name: None for name in TAKEN}
+        self.drawn = -1  # the sample of the last frame
+        self.published = 0
+        self.last_sample, self.end_deadline = None, None  # once the plant has reported its end
+
+    # ------------------------------------------------------------------ start: the trajectory node's signal
+    def ask_for_signal(self) -> None:
+        from rcl_interfaces.srv import GetParameters, ListParameters
+
+        if self.asked is None:
+            if self.list_client.service_is_ready():
+                self.asked = ("list", self.list_client.call_async(ListParameters.Request(prefixes=SIGNAL_PREFIXES)),
+                              None)
+            return
+        kind, future, names = self.asked
+        if not future.done():
+            return
+        if kind == "list":
+            names = list(future.result().result.names)
+            self.asked = ("get", self.get_client.call_async(GetParameters.Request(names=names)), names)
+            return
+        values = {name: _native(value) for name, value in zip(names, future.result().values, strict=True)}
+        try:
+            signal = signal_from_values(values)
+        except (ValueError, KeyError) as exc:
+            raise ParameterError(f"scene: cannot build the trajectory node's signal ({exc})") from exc
+        p = self.params
+        self.frames = Frames(self.mechanism, signal, self.period, p["ahead"], p["path_points"],
+                             int(round(p["trail"] * p["display_rate"])) + 1, p["duration"])
+
+    def poll(self) -> None:
+        if self.frames is None:
+            self.ask_for_signal()
+            return
+        self.gate.poll()
+        if self.last_sample is not None:
+            # the plant has ended: its last truth may still be on its way; draw it, then stop
+            self.take_newest()
+            self.draw()
+            if self.drawn >= self.last_sample or time.monotonic() > self.end_deadline:
+                self.done = True
+
+    # ------------------------------------------------------------------ frames
+    def take_newest(self) -> None:
+        for name, subscription in self.taps.items():
+            while True:  # the history keeps one; take until empty
                 with subscription.handle:
                     got = subscription.handle.take_message(subscription.msg_type, True)
                 if got is None:
                     break
-                taken += 1
-                fields = codec.decode(type_name, got[0], self.layouts[name])
-                if name == "reference":
-                    self.frames.reference(fields["sample"], fields["q"])
-                elif name == "truth":
-                    self.frames.truth(fields["sample"], fields["header"][0], fields["q"])
-                elif name == "estimate":
-                    self.frames.estimate(fields["sample"], fields["q"], fields["valid"])
-                else:
-                    self.frames.command(fields["sample"], fields["controller"])
-        return taken
+                self.newest[name] = codec.decode(topics.type_name(name), got[0], self.layouts[name])
 
     def take(self) -> None:
-        if not self.gate.open:
+        if self.frames is None or not self.gate.open or self.done or self.last_sample is not None:
             return
-        self.take_all()
-        self.publish(self.frames.ready())
+        self.take_newest()
+        self.draw()
 
-    def publish(self, frames) -> None:
-        for frame in frames:
-            self.scene.publish(scene_bytes(frame))
-            if frame.error is not None:
-                self.errors.publish(tracking_error_bytes(frame))
-            self.published += 1
+    def draw(self) -> None:
+        truth = self.newest["truth"]
+        if truth is None or truth["sample"] <= self.drawn:
+            return
+        estimate, command = self.newest["estimate"], self.newest["command"]
+        frame = self.frames.make(truth["sample"], truth["header"][0], truth["q"],
+                                 None if estimate is None else estimate["q"],
+                                 True if estimate is None else estimate["valid"],
+                                 "" if command is None else command["controller"])
+        self.scene.publish(scene_bytes(frame))
+        self.errors.publish(tracking_error_bytes(frame))
+        self.drawn = frame.sample
+        self.published += 1
 
     def on_diagnostics(self, data: bytes) -> None:
         report = self.decode("diagnostics", data)
-        if status.ended(report["status"]) and not self.ended:
-            self.ended, self.end_deadline = True, time.monotonic() + END_GRACE
-            self.expected = display.frame_count(report["samples"], self.frames.step)
-
-    def poll(self) -> None:
-        self.gate.poll()
-        if self.ended and not self.done:
-            # the plant has ended: the messages of its last samples may still be on their way; once every frame's
-            # truth, estimate and command are in (or after END_GRACE), every pending frame goes out
-            self.take_all()
-            self.publish(self.frames.ready())
-            arrived = self.published + len(self.frames.pending) >= self.expected
-            if (arrived and not self.frames.pending) or time.monotonic() > self.end_deadline:
-                self.publish(self.frames.ready(final=True))
-                self.done = True
+        if status.ended(report["status"]) and self.last_sample is None:
+            self.last_sample, self.end_deadline = report["samples"] - 1, time.monotonic() + END_GRACE
 
     def close(self) -> None:
         self.tap.destroy_node()
+
+
+def _native(value):
+    native = parameter_value_to_python(value)
+    return list(native) if not isinstance(native, (str, bytes, bool, int, float)) else native
 
 
 def main(args=None) -> int:

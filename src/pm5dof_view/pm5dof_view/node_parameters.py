@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from pm5dof_graph.display import DISPLAY_RATE
-from pm5dof_graph.params import DURATION, START_TIMEOUT, WITH_RECORDER, Param
+from pm5dof_graph.params import DURATION, START_TIMEOUT, WITH_RECORDER, WITH_SCENE, Param
 from pm5dof_plant.parameters import SHARED
 
 PARAMETERS = SHARED + (
@@ -15,5 +15,6 @@ PARAMETERS = SHARED + (
     Param("path_points", kind=int, default=60, minimum=2, maximum=1000,
           description="points of the path drawn ahead"),
     WITH_RECORDER,
+    WITH_SCENE,
     START_TIMEOUT,
 )

@@ -2,9 +2,11 @@
 to draw a bag again at another display rate.
 
 Writes a new bag (rosbag2 layout, MCAP) holding every message of the run's bag as it was recorded, plus ``scene``
-and ``tracking_error`` made from its reference, truth, estimate and command by ``pm5dof_view.frames``, the scene
-node's own code: at the same display rate a rebuilt frame is the recorded one. Its mechanism is the one the run
-recorded (its parameters in the bag).
+and ``tracking_error`` made by ``pm5dof_view.frames``, the scene node's own code, from the bag's truth, estimate
+and command of each drawn sample and the run's signal and mechanism (built again from the parameters the bag
+records). Live, the scene node draws the newest sample at each tick of wall time; rebuilt, a frame is drawn every
+1/display_rate s of simulated time (and at the last sample): a frame of the same sample holds the same markers,
+but for the path travelled (the frames' own).
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from pm5dof_bag.writer import BagWriter, qos_yaml
 from pm5dof_graph import display, nodes, topics
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
+from pm5dof_trajectory.signals import signal_from_values
 
 from .frames import Frames
 from .messages import scene_bytes, tracking_error_bytes
@@ -32,52 +35,50 @@ def _defaults() -> dict:
 
 
 def rebuild(bag_path, out, display_rate: float | None = None) -> dict:
-    """Write ``out`` (a new bag folder): the bag at ``bag_path`` with its scene drawn anew; what was written."""
+    """Write ``out`` (a new bag folder): the bag at ``bag_path`` with its scene drawn anew, a frame every
+    ``display_rate``-th of a second of simulated time (default: the run's scene's rate, else 30 Hz); what was
+    written."""
     run = read_run(bag_path, keep_raw=True)
     recorded = run.custom_data.get("parameters") or {}
-    plant = recorded.get("plant") if isinstance(recorded, dict) else None
-    if not plant:
-        raise BagError(f"{bag_path}: the bag holds no plant parameters (run_info 'parameters'): its mechanism is "
-                       f"unknown, so its scene cannot be drawn")
+    plant, trajectory = (recorded.get(node) if isinstance(recorded, dict) else None for node in ("plant", "trajectory"))
+    if not plant or not trajectory:
+        raise BagError(f"{bag_path}: the bag holds no plant or trajectory parameters (its metadata's 'parameters'): "
+                       f"its mechanism or its signal is unknown, so its scene cannot be drawn")
     scene_values = {**_defaults(), **(recorded.get("scene") or {})}
     rate = display_rate or scene_values["display_rate"]
     period = IntegratorParameters.from_values(plant).sample_period
-    for name in ("reference", "truth", "estimate", "command"):
+    for name in ("truth", "estimate", "command"):
         if not run.has(name):
-            raise BagError(f"{bag_path}: no {run.topic(name)} messages: the scene needs reference, truth, estimate "
-                           f"and command")
-    frames = Frames(Mechanism(*mechanism_from_values(plant)), display.frame_step(rate, period),
-                    int(round(scene_values["ahead"] / period)), scene_values["path_points"],
-                    int(round(scene_values["trail"] * rate)) + 1)
-    reference, truth = run.by_name("reference"), run.by_name("truth")
-    estimate, command = run.by_name("estimate"), run.by_name("command")
-    by_sample = {name: {int(k): i for i, k in enumerate(data.fields["sample"])}
-                 for name, data in (("reference", reference), ("estimate", estimate), ("command", command))}
+            raise BagError(f"{bag_path}: no {run.topic(name)} messages: the scene needs truth, estimate and command")
+    try:
+        signal = signal_from_values(trajectory)
+    except (ValueError, KeyError) as exc:
+        raise BagError(f"{bag_path}: its signal cannot be built again ({exc})") from exc
+    frames = Frames(Mechanism(*mechanism_from_values(plant)), signal, period, scene_values["ahead"],
+                    scene_values["path_points"], int(round(scene_values["trail"] * rate)) + 1,
+                    float(trajectory.get("duration", 0.0)) or None)
+    truth, estimate, command = run.by_name("truth"), run.by_name("estimate"), run.by_name("command")
+    estimates = {int(k): i for i, k in enumerate(estimate.fields["sample"])}
+    commands = {int(k): i for i, k in enumerate(command.fields["sample"])}
+    step = display.frame_step(rate, period)
     drawn = {name: [] for name in DRAWN}  # (log time, stamp, bytes)
-    fed = 0
+    last = len(truth) - 1
     for row, k in enumerate(truth.fields["sample"]):
         k = int(k)
-        while fed <= k + frames.ahead_samples:  # the references the trajectory node had published by then
-            if fed in by_sample["reference"]:
-                frames.reference(fed, reference.fields["q"][by_sample["reference"][fed]])
-            fed += 1
-        frames.truth(k, int(truth.stamps[row]), truth.fields["q"][row])
-        if k in by_sample["estimate"]:
-            i = by_sample["estimate"][k]
-            frames.estimate(k, estimate.fields["q"][i], bool(estimate.fields["valid"][i]))
-        if k in by_sample["command"]:
-            frames.command(k, str(command.fields["controller"][by_sample["command"][k]]))
-        for frame in frames.ready():
-            _keep(drawn, frame, int(truth.receive_times[row]))
-    for frame in frames.ready(final=True):
-        _keep(drawn, frame, int(truth.receive_times[-1]))
+        if k % step and row != last:  # every step-th sample, and the last, as the scene node ends
+            continue
+        i, j = estimates.get(k), commands.get(k)
+        frame = frames.make(k, int(truth.stamps[row]), truth.fields["q"][row],
+                            None if i is None else estimate.fields["q"][i],
+                            True if i is None else bool(estimate.fields["valid"][i]),
+                            "" if j is None else str(command.fields["controller"][j]))
+        _keep(drawn, frame, int(truth.receive_times[row]))
     return _write(run, Path(out), drawn)
 
 
 def _keep(drawn: dict, frame, log_time: int) -> None:
     drawn["scene"].append((log_time, frame.stamp_ns, scene_bytes(frame)))
-    if frame.error is not None:
-        drawn["tracking_error"].append((log_time, frame.stamp_ns, tracking_error_bytes(frame)))
+    drawn["tracking_error"].append((log_time, frame.stamp_ns, tracking_error_bytes(frame)))
 
 
 def _write(run, out: Path, drawn: dict) -> dict:
