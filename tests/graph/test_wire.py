@@ -6,7 +6,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from pm5dof_graph import codec
 from pm5dof_graph.topics import READY, TOPICS, message_class
 
-TYPES = sorted({type_name for _, type_name in TOPICS.values()} | {READY[1]})
+TYPES = sorted({type_name for _, type_name in TOPICS.values()
+                if type_name not in codec.STAMP_OFFSETS} | {READY[1]})  # the scene's MarkerArray: tests/view
 
 
 def sample_values(type_name, rng, frame_id="base"):

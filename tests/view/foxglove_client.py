@@ -16,11 +16,12 @@ MESSAGE_DATA = 0x01
 
 class FoxgloveClient:
     def __init__(self, url: str, timeout: float = 30.0):
-        self.socket = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout, max_size=None)
+        self.socket = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout, max_size=None, legacy=True)
         self.server_info, self.channels, self.statuses = None, {}, []
         self.subscriptions = {}  # subscription id -> channel
         self.parameter_answers = {}
         self.messages = []  # (topic, timestamp, payload)
+        self.newest = {}  # topic -> the newest timestamp received
 
     def close(self) -> None:
         self.socket.close()
@@ -36,6 +37,7 @@ class FoxgloveClient:
                 subscription, timestamp = struct.unpack_from("<IQ", message, 1)
                 channel = self.subscriptions[subscription]
                 self.messages.append((channel["topic"], timestamp, message[13:]))
+                self.newest[channel["topic"]] = max(timestamp, self.newest.get(channel["topic"], 0))
             return True
         text = json.loads(message)
         op = text.get("op")
@@ -60,7 +62,9 @@ class FoxgloveClient:
             value = condition()
             if value:
                 return value
-            self.receive(timeout=0.2)
+            if self.receive(timeout=0.2):
+                while self.receive(timeout=0):  # all that is waiting, then the condition again
+                    pass
         raise AssertionError(f"not within {timeout:g} s: {condition}")
 
     def send(self, message: dict) -> None:

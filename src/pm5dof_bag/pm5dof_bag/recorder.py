@@ -67,8 +67,7 @@ class RecorderNode(GraphNode):
                 handle.write(b"\0" * RESERVE_BYTES)
         except OSError:
             self.release_reserve()  # a disk that cannot spare it: the pre-flight's estimate said it fits
-        self.period_ns = int(round(p["integrator.sample_period"] * 1e9))
-        self.scene_stamp = None  # the newest scene frame's stamp: the scene node's last frame is waited for too
+        self.scene_stamp = self.truth_stamp = None  # the newest of each: the scene's last frame is waited for too
         self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
                                         timeout=p["start_timeout"])
         self.finish_timeout = p["finish_timeout"]
@@ -95,6 +94,8 @@ class RecorderNode(GraphNode):
             self.probe.stop("write", name, -1, started)
             if name == "scene":
                 self.scene_stamp = stamp if self.scene_stamp is None else max(self.scene_stamp, stamp)
+            elif name == "truth":
+                self.truth_stamp = stamp if self.truth_stamp is None else max(self.truth_stamp, stamp)
             if name == "diagnostics":
                 message = codec.decode(topics.type_name("diagnostics"), data)
                 self.status, self.reason = message["status"], message["reason"]
@@ -108,11 +109,10 @@ class RecorderNode(GraphNode):
         return {name: self.bag.topics[self.recorded[name]]["count"] for name in PER_SAMPLE}
 
     def scene_drawn(self) -> bool:
-        """True once the scene node's frame of the last sample is in, or when no scene node runs (the scene is
-        drawn at a display rate, not per sample: its last frame is the one waited for)."""
-        last = (self.expected - 1) * self.period_ns
-        return (self.scene_stamp is not None and self.scene_stamp >= last) or \
-            self.count_publishers(self.recorded["scene"]) == 0
+        """True once the scene node's frame of the last truth sample is in, or when no scene node runs (the scene
+        is drawn at a display rate, not per sample: its last frame, of the last sample, is the one waited for)."""
+        drawn = self.scene_stamp is not None and self.truth_stamp is not None and self.scene_stamp >= self.truth_stamp
+        return drawn or self.count_publishers(self.recorded["scene"]) == 0
 
     def poll(self) -> None:
         self.gate.poll()

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 from pm5dof_graph.params import START_TIMEOUT, WITH_SCENE, Param
-from pm5dof_plant.parameters import INTEGRATOR
 
 from .writer import CHUNK_SIZE
 
@@ -14,7 +13,6 @@ PARAMETERS = (
     Param("chunk_size", kind=int, default=CHUNK_SIZE, minimum=4096, maximum=64 * 1024 * 1024,
           description="bytes of messages in each MCAP chunk: larger chunks index with less memory over a long "
                       "run; a recorder killed mid-run leaves its bag readable up to its last complete chunk"),
-    *INTEGRATOR,  # the sample period: the stamp of the last sample, whose scene frame the recorder waits for
     WITH_SCENE,
     START_TIMEOUT,
 )

@@ -36,7 +36,12 @@ def graph_shortfall(node: Node, publishers: dict[str, int] | None = None,
     each named as resolved in the node's namespace with the nodes that should be there; empty when all are."""
     def count(name, kind):
         resolved = node.resolve_topic_name(topic_name(name))
-        return node.count_publishers(resolved) if kind == "publishers" else node.count_subscribers(resolved)
+        if kind == "publishers":
+            return node.count_publishers(resolved)
+        # an optional node (the live view's bridge) reads whatever it likes and is nobody's gate: its readers are
+        # not counted, or a run with it would start before a reader it waits for has matched
+        return sum(1 for info in node.get_subscriptions_info_by_topic(resolved)
+                   if not nodes.is_optional_endpoint(info.node_name))
 
     def behind(name, kind):  # the nodes that should be there, by the graph's table
         if kind == "publishers":

@@ -84,6 +84,13 @@ RECORDER = next(row.name for row in GRAPH  # the node that keeps the record
                 if not row.optional and set(row.subscribes) == set(RECORDED))
 STARTER = next(row.name for row in GRAPH if row.starts_run)  # the node whose sample 0 starts the run
 SCENE = "scene"  # the node that draws the machine (scripts/run.sh --no-scene leaves it out)
+OPTIONAL = tuple(row.name for row in GRAPH if row.optional)
+
+
+def is_optional_endpoint(node_name: str) -> bool:
+    """Whether an endpoint of ROS node ``node_name`` is an optional node's: the node itself or one of its own
+    (``<name>_tap``, the node whose subscriptions it takes from)."""
+    return any(node_name == name or node_name.startswith(name + "_") for name in OPTIONAL)
 
 PUBLISHED_BY = {topic: row.name for row in GRAPH for topic in row.publishes}
 SUBSCRIBED_BY = {topic: tuple(row.name for row in GRAPH if topic in row.subscribes and row.name != RECORDER
