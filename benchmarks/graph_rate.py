@@ -33,6 +33,7 @@ LOOP = ("pm5dof_plant/plant", "pm5dof_fk/fk", "pm5dof_control/controller")
 # Realtime rows use joint PD: computed torque with Kp = 20000 does not survive the commands that miss their
 # deadline (stopped at an end stop: docs/results.md, "Loop rate").
 CONFIGS = [("separate processes", "lockstep", "computed_torque", []),
+           ("separate processes, no scene node", "lockstep", "computed_torque", ["--no-scene"]),
            ("composed (one process)", "lockstep", "computed_torque", ["--composed"]),
            (PLAIN, "lockstep", "computed_torque", None),
            (FIFO, "lockstep", "computed_torque", [FIFO]),
@@ -126,12 +127,14 @@ def main():
         completed = sum(r["status"] == "finished" for r in runs)
         print(f"| {layout} | {mode} | {controller} | {spread(rtf, '{:.2f}')} | {statistics.median(rtf) * 1000:.0f} | "
               f"{missed} | {startup} | {completed}/{len(runs)} |")
-    rate = {CONFIGS[index][0]: statistics.median(r["rtf"] for r in results[index]) for index in (0, 1, 2)}
+    rate = {CONFIGS[index][0]: statistics.median(r["rtf"] for r in results[index]) for index in (0, 1, 2, 3)}
     five, composed, plain = rate["separate processes"], rate["composed (one process)"], rate[PLAIN]
     print("\n| computed torque, lockstep | ratio | target (issue 21) |\n|---|---:|---:|")
     print(f"| five processes / composed | {five / composed:.2f} | >= 0.7 |")
     print(f"| five processes / plain loop | {five / plain:.2f} | >= 0.5 |")
     print(f"| composed / plain loop | {composed / plain:.2f} | - |")
+    print(f"| five processes with the scene node / without (issue 33) | "
+          f"{five / rate['separate processes, no scene node']:.2f} | - |")
     startups = [r["startup"] for runs in results.values() for r in runs if r["startup"] is not None]
     if startups:
         print(f"| start-up, every run: the nodes' start to sample 0 | max {max(startups):.2f} s | <= 2 s |")

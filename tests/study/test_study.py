@@ -378,7 +378,10 @@ mismatches:
             assert g["metrics"][metric] == p["metrics"][metric], (g["id"], metric)
         graph_bag = messages(tmp_path / "graph" / "points" / g["id"] / "run" / "bag")
         plain_bag = messages(tmp_path / "plain" / "points" / p["id"] / "bag")
-        assert sorted(graph_bag) == sorted(plain_bag) and len(graph_bag) == 8  # every topic of the graph
+        drawn = {"/pm5dof/scene", "/pm5dof/tracking_error"}  # the scene node's, at a display rate of wall time
+        assert drawn <= set(graph_bag) and all(graph_bag[topic] for topic in drawn)
+        graph_bag = {topic: by_stamp for topic, by_stamp in graph_bag.items() if topic not in drawn}
+        assert sorted(graph_bag) == sorted(plain_bag) and len(graph_bag) == 8  # every topic of the loop
         for topic, by_stamp in graph_bag.items():  # the same messages, byte for byte, diagnostics too
             assert by_stamp == plain_bag[topic], topic
         assert len(graph_bag["/pm5dof/command"]) == 300

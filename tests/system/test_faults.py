@@ -19,7 +19,7 @@ from graph_helpers import child, finish, free_domain, launch, node_command, prog
 from pm5dof_bag import analyze
 from pm5dof_bag.reader import BagError, read_run
 from pm5dof_fk.model_file import DEFAULT_MODEL, ModelFileError, load_model
-from pm5dof_graph import lines
+from pm5dof_graph import lines, nodes
 
 
 @pytest.fixture(scope="module")
@@ -326,7 +326,7 @@ def test_sigterm_to_the_run_script_leaves_no_process_behind(tmp_path):
     try:
         progress_lines(out, process, 1)
         pids = run_processes(process.pid)
-        assert len(pids) == 6, pids  # the five nodes and the run's parameter daemon
+        assert len(pids) == len(nodes.ALWAYS) + 1, pids  # every node of a run and its parameter daemon
         process.send_signal(signal.SIGTERM)
         output, _ = finish(process, 90)
     finally:

@@ -15,6 +15,7 @@ import pytest
 from graph_helpers import finish, free_domain, launch, param_command, progress_lines, start
 from pm5dof_bag.reader import read_run
 from pm5dof_control.simulation import simulate_scenario
+from pm5dof_graph.nodes import ALWAYS
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -72,7 +73,7 @@ def test_the_probes_time_every_sample_once_and_each_hop_after_its_publish(runs):
     nodes = probe.load(out.parent / "probe")
     _, unprobed = runs["computed_torque"]  # off unless PM5DOF_PROBE is set: nothing written
     assert not (Path(unprobed.args[unprobed.args.index("--out") + 1]).parent / "probe").exists()
-    assert set(nodes) == {"plant", "fk", "controller", "trajectory", "recorder"}
+    assert set(nodes) == {"plant", "fk", "controller", "trajectory", "recorder", "scene"}
     every = np.arange(SAMPLES)
     for node, part in (("plant", "decode command"), ("plant", "compute physics"), ("plant", "publish leg_state"),
                        ("plant", "publish truth"), ("plant", "publish plant_input"), ("fk", "decode leg_state"),
@@ -332,7 +333,7 @@ def test_ctrl_c_stops_every_node_and_finalises_the_bag(tmp_path):
     children = __import__("subprocess").run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True)
     pids = [int(pid) for pid in children.stdout.split()]
     commands = [open(f"/proc/{pid}/cmdline").read().replace("\0", " ") for pid in pids]
-    assert len(pids) == 6, commands  # the five nodes and the run's parameter daemon (started at sample 0)
+    assert len(pids) == len(ALWAYS) + 1, commands  # every node and the run's parameter daemon (from sample 0)
     assert sum("pm5dof_bringup.param_daemon" in command for command in commands) == 1, commands
     process.send_signal(signal.SIGINT)
     output, _ = finish(process, 60)

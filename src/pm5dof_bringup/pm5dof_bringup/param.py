@@ -202,6 +202,18 @@ class GraphParameters:
             raise ParamError(f"{name}: no answer within {self.timeout:g} s")
         return future.result()
 
+    def has_node(self, node: str, wait: float = 0.5) -> bool:
+        """Whether ``node`` is in the ROS graph (within ``wait`` seconds of discovery): a node a run may not have
+        (the live view's bridge; the scene with --no-scene) is listed only when it is there."""
+        namespace = self.address["namespace"].rstrip("/") or "/"
+        deadline = time.monotonic() + wait
+        while True:
+            if (node, namespace) in self.node.get_node_names_and_namespaces():
+                return True
+            if time.monotonic() >= deadline:
+                return False
+            self.executor.spin_once(timeout_sec=0.05)
+
     def names(self, node: str) -> list[str]:
         from rcl_interfaces.srv import ListParameters
 
@@ -268,7 +280,11 @@ def run_command(args, graph: GraphParameters) -> int:
 
     if args.verb == "list":
         listed, problem = 0, None
+        from pm5dof_graph.nodes import OPTIONAL, SCENE
+
         for node in [args.node] if args.node else graph_nodes():
+            if not args.node and node in (*OPTIONAL, SCENE) and not graph.has_node(node):
+                continue  # not in this run
             try:
                 names = graph.names(node)
             except ParamError as exc:
