@@ -2,9 +2,10 @@
 """What the 3D scene and the live view cost the lockstep loop (issue 33).
 
 Runs scripts/run.sh's launcher (separate processes, lockstep, computed torque, case 2), interleaved in one
-session, in five configurations:
-    --no-scene | default (the scene node) | --view, no client | --view, a client reading every topic |
-    --view, a client that subscribes to every topic and never reads
+session, in six configurations:
+    --no-scene | default (the scene node) | --view, no client | --view, a client reading the topics of the
+    shipped layout | --view, a client reading every topic | --view, a client that subscribes to every topic and
+    never reads
     python benchmarks/view_cost.py [--duration 10] [--repeat 3]
 Prints a markdown table of medians (min-max) of the real-time factor (the launcher's summary.json), each
 configuration's ratio to --no-scene's in the same session, the CPU seconds of the scene and bridge processes
@@ -27,8 +28,16 @@ sys.path.insert(0, str(ROOT / "tests"))
 from view.foxglove_client import SUBPROTOCOL, FoxgloveClient  # noqa: E402 - the tests' own client of the protocol
 
 CONFIGS = [("no scene (--no-scene)", ["--no-scene"], None), ("scene (default)", [], None),
-           ("scene + --view, no client", ["--view"], None), ("scene + --view, a client reading", ["--view"], "read"),
-           ("scene + --view, a client stalled", ["--view"], "stall")]
+           ("scene + --view, no client", ["--view"], None),
+           ("scene + --view, a client reading the layout's topics", ["--view"], "layout"),
+           ("scene + --view, a client reading every topic", ["--view"], "read"),
+           ("scene + --view, a client stalled on every topic", ["--view"], "stall")]
+
+
+def layout_topics() -> set:
+    """The topics config/foxglove/pm5dof.json's panels read (what Foxglove with the shipped layout subscribes to)."""
+    text = (ROOT / "config" / "foxglove" / "pm5dof.json").read_text()
+    return {word.split(".")[0] for word in re.findall(r'"(/pm5dof/[^"]+)"', text)}
 
 
 def free_port() -> int:
@@ -46,7 +55,8 @@ def client_thread(port: int, kind: str, log: Path, stop: threading.Event, receiv
     if kind == "stall":
         from websockets.sync.client import connect
 
-        socket_ = connect(url, subprotocols=[SUBPROTOCOL], max_size=None, legacy=True)
+        socket_ = connect(url, subprotocols=[SUBPROTOCOL], max_size=None, legacy=True, ping_interval=None,
+                          max_queue=1)  # one message queued, then the socket is not read: the TCP window fills
         while True:
             message = json.loads(socket_.recv(timeout=30))
             if message.get("op") == "advertise":
@@ -57,7 +67,7 @@ def client_thread(port: int, kind: str, log: Path, stop: threading.Event, receiv
         return
     client = FoxgloveClient(url)
     client.until(lambda: len(client.channels) >= 10, timeout=30)
-    client.subscribe(client.channels)
+    client.subscribe(sorted(layout_topics()) if kind == "layout" else client.channels)
     while not stop.is_set():
         try:
             client.receive(timeout=0.2)

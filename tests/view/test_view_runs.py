@@ -92,7 +92,8 @@ def test_a_live_client_gets_the_bags_bytes_switches_the_law_and_a_stalled_client
         from websockets.exceptions import ConnectionClosed
         from websockets.sync.client import connect
 
-        stalled = connect(url, subprotocols=[SUBPROTOCOL], max_size=None, legacy=True)  # reads the advertisement only
+        stalled = connect(url, subprotocols=[SUBPROTOCOL], max_size=None, legacy=True, ping_interval=None,
+                          max_queue=1)  # reads the advertisement; then, one message queued, not the socket
         advertised = json.loads(stalled.recv(timeout=10))
         while advertised.get("op") != "advertise":
             advertised = json.loads(stalled.recv(timeout=10))

@@ -1,10 +1,11 @@
 """The bridge node (``scripts/run.sh --view``): the graph's topics over the Foxglove WebSocket protocol, served by
 Foxglove's own SDK (``foxglove-sdk``; the ROS anchor, foxglove_bridge, is C++ and not on PyPI).
 
-Each topic of the table is a channel with its ``ros2msg`` schema and its CDR bytes as the bag has them. The
-per-sample topics are read through best-effort subscriptions that keep only the newest message, taken at
-``stream_rate`` (so a browser gets at most that many a second of each, and the 1 kHz loop pays no callback here);
-the scene, the tracking error and diagnostics go whole. Nothing here is reliable towards the loop and nothing
+Each topic of the table is a channel with its ``ros2msg`` schema and its CDR bytes as the bag has them. A topic
+is read from the graph only while a client subscribes to it (as foxglove_bridge does). The per-sample topics are
+read through best-effort subscriptions that keep only the newest message, taken at ``stream_rate`` (so a browser
+gets at most that many a second of each, and the 1 kHz loop pays no callback here); the scene, the tracking error
+and diagnostics go whole. Nothing here is reliable towards the loop and nothing
 waits for a client: a client that lags loses its oldest queued messages (``message_backlog``), never the run's.
 
 The controller's parameters are the protocol's parameters, named ``/<namespace>/controller.<name>``: set from
@@ -60,14 +61,15 @@ class BridgeNode(GraphNode):
                             durability=DurabilityPolicy.VOLATILE)
         whole = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
                            durability=DurabilityPolicy.VOLATILE)
-        self.channels, self.taps = {}, {}
+        self.qos = {name: topics.latched_qos() if name == "diagnostics" else newest if name in PER_SAMPLE else whole
+                    for name in topics.TOPICS}
+        self.channels, self.taps, self.by_topic, self.subscribed = {}, {}, {}, {}
+        self.lock = threading.Lock()  # the taps: made on the SDK's threads, taken on the executor's
         for name, (relative, type_name) in topics.TOPICS.items():
             topic = self.resolve_topic_name(relative)
             schema = foxglove.Schema(name=type_name, encoding="ros2msg", data=schema_text(type_name).encode())
             self.channels[name] = foxglove.Channel(topic, message_encoding="cdr", schema=schema)
-            qos = topics.latched_qos() if name == "diagnostics" else newest if name in PER_SAMPLE else whole
-            self.taps[name] = self.tap.create_subscription(topics.message_class(type_name), relative,
-                                                           lambda _data: None, qos, raw=True)
+            self.by_topic[topic] = name
         self.offsets = {name: codec.stamp_offset(type_name) for name, (_, type_name) in topics.TOPICS.items()}
         self.parameter_clients = {}
         from rcl_interfaces import srv
@@ -87,23 +89,51 @@ class BridgeNode(GraphNode):
         print(f"bridge: serving ws://{p['host']}:{self.server.port} (Foxglove: Open connection, Foxglove "
               f"WebSocket)", flush=True)
         self.create_timer(1.0 / p["stream_rate"], self.forward)
+        self.create_subscription(topics.message_class(topics.type_name("diagnostics")),
+                                 topics.topic_name("diagnostics"), self.on_diagnostics, topics.latched_qos(), raw=True)
         self.sent = {name: 0 for name in topics.TOPICS}
         self.ended_at = None
         self.linger_seconds = p["linger"]
 
     # ------------------------------------------------------------------ topics
+    def tap_on(self, topic: str) -> None:
+        """A client subscribed to ``topic``: read it from the graph (once, whoever else reads it), as
+        foxglove_bridge subscribes to a ROS topic only while a client does: a topic nobody watches costs the
+        machine nothing (DDS delivers every sample of a topic to each process that reads it)."""
+        name = self.by_topic.get(topic)
+        if name is None:
+            return
+        with self.lock:
+            self.subscribed[name] = self.subscribed.get(name, 0) + 1
+            if name not in self.taps:
+                relative, type_name = topics.TOPICS[name]
+                self.taps[name] = self.tap.create_subscription(topics.message_class(type_name), relative,
+                                                               lambda _data: None, self.qos[name], raw=True)
+
+    def tap_off(self, topic: str) -> None:
+        name = self.by_topic.get(topic)
+        with self.lock:
+            if name is None or name not in self.taps:
+                return
+            self.subscribed[name] -= 1
+            if self.subscribed[name] <= 0:
+                self.tap.destroy_subscription(self.taps.pop(name))
+
     def forward(self) -> None:
-        for name, subscription in self.taps.items():
-            while True:
-                with subscription.handle:
-                    got = subscription.handle.take_message(subscription.msg_type, True)
-                if got is None:
-                    break
-                data = got[0]
-                self.channels[name].log(data, log_time=codec.stamp_of(data, self.offsets[name]))
-                self.sent[name] += 1
-                if name == "diagnostics" and status.ended(codec.decode(topics.type_name(name), data)["status"]):
-                    self.ended_at = self.ended_at or time.monotonic()
+        with self.lock:  # a tap is not destroyed while it is being taken from
+            for name, subscription in self.taps.items():
+                while True:
+                    with subscription.handle:
+                        got = subscription.handle.take_message(subscription.msg_type, True)
+                    if got is None:
+                        break
+                    data = got[0]
+                    self.channels[name].log(data, log_time=codec.stamp_of(data, self.offsets[name]))
+                    self.sent[name] += 1
+
+    def on_diagnostics(self, data: bytes) -> None:
+        if self.ended_at is None and status.ended(self.decode("diagnostics", data)["status"]):
+            self.ended_at = time.monotonic()  # the run is over: serve ``linger`` seconds more, then stop
 
     def poll(self) -> None:
         if self.ended_at is not None and time.monotonic() - self.ended_at >= self.linger_seconds:
@@ -169,11 +199,17 @@ def _native(value):
 
 
 class Listener(ServerListener):
-    """The SDK's server listener: the protocol's getParameters and setParameters on the controller (the rest
-    as the SDK's defaults: nothing)."""
+    """The SDK's server listener: a client's subscriptions (the topics the bridge reads), the protocol's
+    getParameters and setParameters on the controller (the rest as the SDK's defaults: nothing)."""
 
     def __init__(self, node: BridgeNode):
         self.node = node
+
+    def on_subscribe(self, client, channel) -> None:
+        self.node.tap_on(channel.topic)
+
+    def on_unsubscribe(self, client, channel) -> None:
+        self.node.tap_off(channel.topic)
 
     def _parameters(self, names=None):
         wanted = None
