@@ -162,6 +162,7 @@ class GraphParameters:
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.clients = {}
+        self.waited = False  # discovery has had its wait (has_node)
 
     def close(self) -> None:
         import rclpy
@@ -203,10 +204,12 @@ class GraphParameters:
         return future.result()
 
     def has_node(self, node: str, wait: float = 0.5) -> bool:
-        """Whether ``node`` is in the ROS graph (within ``wait`` seconds of discovery): a node a run may not have
-        (the live view's bridge; the scene with --no-scene) is listed only when it is there."""
+        """Whether ``node`` is in the ROS graph: a node a run may not have (the live view's bridge; the scene with
+        --no-scene) is listed only when it is there. Discovery gets ``wait`` seconds once per call of the command
+        (a daemon's graph is discovered long before)."""
         namespace = self.address["namespace"].rstrip("/") or "/"
-        deadline = time.monotonic() + wait
+        deadline = time.monotonic() + (0.0 if self.waited else wait)
+        self.waited = True
         while True:
             if (node, namespace) in self.node.get_node_names_and_namespaces():
                 return True

@@ -6,7 +6,6 @@ executor (``--composed``). Exit codes: 0 done, 2 bad parameter or config, 3 the 
 """
 from __future__ import annotations
 
-import os
 import time
 
 import rclpy
@@ -139,12 +138,8 @@ def run_nodes(builds, args=None) -> int:
                 future.set_result(False)
 
         timer = nodes[0].create_timer(0.01, tick)
-        once = os.environ.get("PM5DOF_SPIN") == "once"  # an experiment (issue 35): our own loop of spin_once
         while not future.done() and rclpy.ok():
-            if once:
-                executor.spin_once(timeout_sec=0.1)
-            else:
-                executor.spin_until_future_complete(future, timeout_sec=1.0)
+            executor.spin_until_future_complete(future, timeout_sec=1.0)
         nodes[0].destroy_timer(timer)
         if state["error"] is not None:
             raise state["error"]
