@@ -14,6 +14,7 @@ Foxglove's parameters panel, a value goes to the controller's ``set_parameters``
 """
 from __future__ import annotations
 
+import queue
 import sys
 import threading
 import time
@@ -64,7 +65,9 @@ class BridgeNode(GraphNode):
         self.qos = {name: topics.latched_qos() if name == "diagnostics" else newest if name in PER_SAMPLE else whole
                     for name in topics.TOPICS}
         self.channels, self.taps, self.by_topic, self.subscribed = {}, {}, {}, {}
-        self.lock = threading.Lock()  # the taps: made on the SDK's threads, taken on the executor's
+        # a client's subscriptions arrive on the SDK's threads; the taps are made, taken from and destroyed on the
+        # executor's alone (``forward``), so no lock is held across a call into the SDK
+        self.requests: queue.SimpleQueue = queue.SimpleQueue()
         for name, (relative, type_name) in topics.TOPICS.items():
             topic = self.resolve_topic_name(relative)
             schema = foxglove.Schema(name=type_name, encoding="ros2msg", data=schema_text(type_name).encode())
@@ -97,39 +100,40 @@ class BridgeNode(GraphNode):
 
     # ------------------------------------------------------------------ topics
     def tap_on(self, topic: str) -> None:
-        """A client subscribed to ``topic``: read it from the graph (once, whoever else reads it), as
-        foxglove_bridge subscribes to a ROS topic only while a client does: a topic nobody watches costs the
-        machine nothing (DDS delivers every sample of a topic to each process that reads it)."""
-        name = self.by_topic.get(topic)
-        if name is None:
-            return
-        with self.lock:
-            self.subscribed[name] = self.subscribed.get(name, 0) + 1
-            if name not in self.taps:
+        """A client subscribed to ``topic`` (an SDK thread): read it from the graph from the next ``forward``."""
+        if topic in self.by_topic:
+            self.requests.put((self.by_topic[topic], +1))
+
+    def tap_off(self, topic: str) -> None:
+        if topic in self.by_topic:
+            self.requests.put((self.by_topic[topic], -1))
+
+    def retap(self) -> None:
+        """The clients' subscriptions so far: a topic is read from the graph while one client or more subscribes
+        to it (once, however many), as foxglove_bridge subscribes to a ROS topic only while a client does: a topic
+        nobody watches costs the machine nothing (DDS delivers every sample of a topic to each process that
+        reads it)."""
+        while not self.requests.empty():
+            name, change = self.requests.get()
+            self.subscribed[name] = self.subscribed.get(name, 0) + change
+            if self.subscribed[name] > 0 and name not in self.taps:
                 relative, type_name = topics.TOPICS[name]
                 self.taps[name] = self.tap.create_subscription(topics.message_class(type_name), relative,
                                                                lambda _data: None, self.qos[name], raw=True)
-
-    def tap_off(self, topic: str) -> None:
-        name = self.by_topic.get(topic)
-        with self.lock:
-            if name is None or name not in self.taps:
-                return
-            self.subscribed[name] -= 1
-            if self.subscribed[name] <= 0:
+            elif self.subscribed[name] <= 0 and name in self.taps:
                 self.tap.destroy_subscription(self.taps.pop(name))
 
     def forward(self) -> None:
-        with self.lock:  # a tap is not destroyed while it is being taken from
-            for name, subscription in self.taps.items():
-                while True:
-                    with subscription.handle:
-                        got = subscription.handle.take_message(subscription.msg_type, True)
-                    if got is None:
-                        break
-                    data = got[0]
-                    self.channels[name].log(data, log_time=codec.stamp_of(data, self.offsets[name]))
-                    self.sent[name] += 1
+        self.retap()
+        for name, subscription in self.taps.items():
+            while True:
+                with subscription.handle:
+                    got = subscription.handle.take_message(subscription.msg_type, True)
+                if got is None:
+                    break
+                data = got[0]
+                self.channels[name].log(data, log_time=codec.stamp_of(data, self.offsets[name]))
+                self.sent[name] += 1
 
     def on_diagnostics(self, data: bytes) -> None:
         if self.ended_at is None and status.ended(self.decode("diagnostics", data)["status"]):
