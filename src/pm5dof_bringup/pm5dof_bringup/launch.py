@@ -131,7 +131,8 @@ def parse_args(argv):
                         metavar="FILE", help="a ROS 2 params file applied after config/'s (repeatable, later wins)")
     parser.add_argument("--out", type=Path, help="output folder (default runs/<time>_<controller>_<scenario>)")
     parser.add_argument("--composed", action="store_true",
-                        help="all five nodes in one process (faster; the default is one process per node)")
+                        help="the graph's nodes in one process (faster; the default is one process per node; the live "
+                             "view's bridge runs in its own)")
     parser.add_argument("--namespace", default=DEFAULT_NAMESPACE,
                         help="the graph's ROS namespace (default /pm5dof): a second graph in another namespace runs "
                              "beside it in the same ROS domain without cross-talk")
