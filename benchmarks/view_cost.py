@@ -25,7 +25,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
-from view.foxglove_client import SUBPROTOCOL, FoxgloveClient  # noqa: E402 - the tests' own client of the protocol
+from view.foxglove_client import FoxgloveClient, stalled_client  # noqa: E402 - the tests' own client of the protocol
 
 CONFIGS = [("no scene (--no-scene)", ["--no-scene"], None), ("scene (default)", [], None),
            ("scene + --view, no client", ["--view"], None),
@@ -53,16 +53,7 @@ def client_thread(port: int, kind: str, log: Path, stop: threading.Event, receiv
         return
     url = f"ws://127.0.0.1:{port}"
     if kind == "stall":
-        from websockets.sync.client import connect
-
-        socket_ = connect(url, subprotocols=[SUBPROTOCOL], max_size=None, legacy=True, ping_interval=None,
-                          max_queue=1)  # one message queued, then the socket is not read: the TCP window fills
-        while True:
-            message = json.loads(socket_.recv(timeout=30))
-            if message.get("op") == "advertise":
-                break
-        socket_.send(json.dumps({"op": "subscribe", "subscriptions": [
-            {"id": i + 1, "channelId": c["id"]} for i, c in enumerate(message["channels"])]}))
+        stalled_client(url)
         stop.wait()
         return
     client = FoxgloveClient(url)

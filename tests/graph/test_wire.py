@@ -7,7 +7,7 @@ from pm5dof_graph import codec
 from pm5dof_graph.topics import READY, TOPICS, message_class
 
 TYPES = sorted({type_name for _, type_name in TOPICS.values()
-                if type_name not in codec.STAMP_OFFSETS} | {READY[1]})  # the scene's MarkerArray: tests/view
+                if codec.has_layout(type_name)} | {READY[1]})  # not the scene's MarkerArray: tests/view
 
 
 def sample_values(type_name, rng, frame_id="base"):

@@ -14,6 +14,20 @@ SUBPROTOCOL = "foxglove.sdk.v1"  # the spec's current name (it was foxglove.webs
 MESSAGE_DATA = 0x01
 
 
+def stalled_client(url: str, timeout: float = 30.0):
+    """A client that subscribes to every advertised channel and then never reads: no keepalive, and once one
+    message is queued its socket is not read, so the server's sends fill the TCP window. Returns the connection
+    (close it to end)."""
+    socket = connect(url, subprotocols=[SUBPROTOCOL], max_size=None, legacy=True, ping_interval=None, max_queue=1)
+    while True:
+        message = json.loads(socket.recv(timeout=timeout))
+        if message.get("op") == "advertise":
+            break
+    socket.send(json.dumps({"op": "subscribe", "subscriptions": [
+        {"id": i + 1, "channelId": channel["id"]} for i, channel in enumerate(message["channels"])]}))
+    return socket
+
+
 class FoxgloveClient:
     def __init__(self, url: str, timeout: float = 30.0):
         self.socket = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout, max_size=None, legacy=True)

@@ -1,7 +1,6 @@
 """The live view and the scene in real runs: a client of the Foxglove WebSocket protocol (the test's own,
 ``foxglove_client``) against ``scripts/run.sh --view``; the scene in the bag against the model; an older bag's scene
 rebuilt by ``pm5dof-analyze --scene``."""
-import json
 import socket
 import subprocess
 import sys
@@ -9,7 +8,7 @@ import time
 
 import numpy as np
 import pytest
-from view.foxglove_client import SUBPROTOCOL, FoxgloveClient
+from view.foxglove_client import FoxgloveClient, stalled_client
 
 from graph_helpers import ROOT, finish, free_domain, launch, start
 from pm5dof_bag.reader import read_run
@@ -90,15 +89,8 @@ def test_a_live_client_gets_the_bags_bytes_switches_the_law_and_a_stalled_client
         client = FoxgloveClient(url)
         client.until(lambda: len(client.channels) == len(TOPICS))
         from websockets.exceptions import ConnectionClosed
-        from websockets.sync.client import connect
 
-        stalled = connect(url, subprotocols=[SUBPROTOCOL], max_size=None, legacy=True, ping_interval=None,
-                          max_queue=1)  # reads the advertisement; then, one message queued, not the socket
-        advertised = json.loads(stalled.recv(timeout=10))
-        while advertised.get("op") != "advertise":
-            advertised = json.loads(stalled.recv(timeout=10))
-        stalled.send(json.dumps({"op": "subscribe", "subscriptions": [
-            {"id": i + 1, "channelId": c["id"]} for i, c in enumerate(advertised["channels"])]}))
+        stalled = stalled_client(url)  # subscribed to every topic, never reading
         assert {topic: c["schemaName"] for topic, c in client.channels.items()} == {
             resolve(name): type_name for name, (_, type_name) in TOPICS.items()}
         assert {c["encoding"] for c in client.channels.values()} == {"cdr"}
@@ -125,6 +117,7 @@ def test_a_live_client_gets_the_bags_bytes_switches_the_law_and_a_stalled_client
             except ConnectionClosed:  # the bridge stops serving after the run's end
                 break
         output, _ = finish(process, timeout=60)
+        stalled.close()  # it never read a message of the run
     finally:
         if process.poll() is None:
             process.terminate()
@@ -145,8 +138,8 @@ def test_a_live_client_gets_the_bags_bytes_switches_the_law_and_a_stalled_client
         assert timestamp == stamp  # the bridge logs each message at its own stamp
         assert raw[topic][stamp] == payload, (topic, stamp)
         got[topic] = got.get(topic, 0) + 1
-        if client.channels[topic]["schemaName"] in codec.STAMP_OFFSETS:
-            continue
+        if not codec.has_layout(client.channels[topic]["schemaName"]):
+            continue  # the scene: checked against the model below
         ours = codec.decode(client.channels[topic]["schemaName"], payload)
         recorded = run[topic]
         row = by_stamp(recorded)[stamp]

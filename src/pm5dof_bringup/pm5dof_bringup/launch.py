@@ -211,7 +211,7 @@ def launcher_sections(args) -> dict:
     if args.no_scene:
         sections["/**"] = {"ros__parameters": {"with_scene": False}}
         sections[f"/**/{nodes.STARTER}"] = {"ros__parameters": {
-            "wait_for": [name for name in nodes.ALWAYS if name not in (nodes.STARTER, nodes.SCENE)]}}
+            "wait_for": [name for name in nodes.present({"with_scene": False}) if name != nodes.STARTER]}}
     return sections
 
 
@@ -424,13 +424,13 @@ def main(argv=None) -> int:
     wall, startup, daemon = time.monotonic(), None, []
     try:
         chosen = {"view": args.view}  # the launcher's options that start an optional node
-        left_out = {nodes.SCENE} if args.no_scene else set()
+        running = nodes.present({"with_scene": not args.no_scene})
         if args.composed:
-            without = [word for name in sorted(left_out) for word in ("--without", name)]
+            without = [word for name in nodes.ALWAYS if name not in running for word in ("--without", name)]
             supervisor.start(COMPOSED, executable("pm5dof_bringup", "composed") + without + ros, priority=priority)
         for row in nodes.GRAPH:
-            if (args.composed and not row.optional) or (row.optional and not chosen[row.optional]) or \
-                    row.name in left_out:
+            own_process = chosen[row.optional] if row.optional else row.name in running and not args.composed
+            if not own_process:
                 continue
             supervisor.start(row.name, executable(row.package, row.executable) + ros,
                              background=row.role == nodes.BACKGROUND,

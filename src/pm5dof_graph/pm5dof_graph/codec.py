@@ -71,6 +71,15 @@ def layout(type_name: str) -> tuple[tuple[str, str], ...]:
         raise UnsupportedType(f"{type_name}: {exc}") from None
 
 
+def has_layout(type_name: str) -> bool:
+    """Whether the codec lays out ``type_name`` (its generated class has only the kinds above)."""
+    try:
+        layout(type_name)
+    except UnsupportedType:
+        return False
+    return True
+
+
 def schema_fields(schema: str) -> list[tuple[str, str]]:
     """(field, type) of the top-level type of a ``ros2msg`` schema text (a bag's own schema), in order; comments,
     blank lines and constants (``TYPE NAME=VALUE``) are skipped."""

@@ -87,10 +87,4 @@ class StartGate:
         return False
 
 
-def present(values) -> tuple[str, ...]:
-    """The graph's nodes a node of it runs beside, by its parameter ``values``: those of every run, without the
-    recorder if ``with_recorder`` is off, without the scene if ``with_scene`` is (an optional node is nobody's
-    gate)."""
-    left_out = {name for name, key in ((nodes.RECORDER, "with_recorder"), (nodes.SCENE, "with_scene"))
-                if not values.get(key, True)}
-    return tuple(name for name in nodes.ALWAYS if name not in left_out)
+present = nodes.present  # the graph's nodes a node of it runs beside, by its parameter values

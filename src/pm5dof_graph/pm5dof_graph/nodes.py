@@ -98,6 +98,13 @@ SUBSCRIBED_BY = {topic: tuple(row.name for row in GRAPH if topic in row.subscrib
                  for topic in TOPICS}  # besides the recorder and the optional nodes
 
 
+def present(values) -> tuple[str, ...]:
+    """The nodes of a run, by a node's parameter ``values``: those of every run, without the recorder if
+    ``with_recorder`` is off, without the scene if ``with_scene`` is (an optional node is nobody's gate)."""
+    left_out = {name for name, key in ((RECORDER, "with_recorder"), (SCENE, "with_scene")) if not values.get(key, True)}
+    return tuple(name for name in ALWAYS if name not in left_out)
+
+
 def _check_table() -> None:
     """The table is consistent: every topic has one publisher, every name is a topic of ``topics.TOPICS``."""
     for row in GRAPH:
@@ -127,7 +134,7 @@ def gate(name: str, present) -> tuple[dict[str, int], dict[str, int]]:
     """What node ``name`` waits for before it says ready, when the nodes ``present`` run beside it: (publishers,
     subscribers), each a topic's table name -> how many must be matched. Every stream it reads needs its
     publisher (if present); every stream it publishes needs each present node that reads it."""
-    row, present = ROWS[name], (set(present) | {name}) - {other.name for other in GRAPH if other.optional}
+    row, present = ROWS[name], (set(present) | {name}) - set(OPTIONAL)
     publishers = {topic: 1 for topic in streams(row.subscribes) if PUBLISHED_BY[topic] in present}
     subscribers = {}
     for topic in streams(row.publishes):

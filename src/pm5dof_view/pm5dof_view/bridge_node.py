@@ -21,14 +21,13 @@ import time
 
 import foxglove
 from foxglove.websocket import Capability, ServerListener, StatusLevel
-from rclpy.node import Node
 from rclpy.parameter import Parameter as RosParameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from pm5dof_bag.schemas import schema_text
 from pm5dof_graph import codec, spin, status, topics
-from pm5dof_graph.node import GraphNode, ParameterError
-from pm5dof_graph.topics import DEFAULT_NAMESPACE, PER_SAMPLE
+from pm5dof_graph.node import GraphNode, ParameterError, native_value
+from pm5dof_graph.tap import Tap, best_effort
+from pm5dof_graph.topics import PER_SAMPLE
 
 from .bridge_parameters import PARAMETERS
 
@@ -55,16 +54,11 @@ class BridgeNode(GraphNode):
         super().__init__("bridge", PARAMETERS)
         p = self.params
         self.namespace = self.get_namespace()
-        self.tap = Node("bridge_tap", namespace=DEFAULT_NAMESPACE, enable_rosout=False,
-                        start_parameter_services=False,
-                        parameter_overrides=[RosParameter("start_type_description_service", value=False)])
-        newest = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
-                            durability=DurabilityPolicy.VOLATILE)
-        whole = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
-                           durability=DurabilityPolicy.VOLATILE)
-        self.qos = {name: topics.latched_qos() if name == "diagnostics" else newest if name in PER_SAMPLE else whole
+        self.tap = Tap("bridge")
+        self.qos = {name: topics.latched_qos() if name == "diagnostics" else best_effort(1 if name in PER_SAMPLE
+                                                                                         else 100)
                     for name in topics.TOPICS}
-        self.channels, self.taps, self.by_topic, self.subscribed = {}, {}, {}, {}
+        self.channels, self.by_topic, self.subscribed = {}, {}, {}
         # a client's subscriptions arrive on the SDK's threads; the taps are made, taken from and destroyed on the
         # executor's alone (``forward``), so no lock is held across a call into the SDK
         self.requests: queue.SimpleQueue = queue.SimpleQueue()
@@ -116,22 +110,15 @@ class BridgeNode(GraphNode):
         while not self.requests.empty():
             name, change = self.requests.get()
             self.subscribed[name] = self.subscribed.get(name, 0) + change
-            if self.subscribed[name] > 0 and name not in self.taps:
-                relative, type_name = topics.TOPICS[name]
-                self.taps[name] = self.tap.create_subscription(topics.message_class(type_name), relative,
-                                                               lambda _data: None, self.qos[name], raw=True)
-            elif self.subscribed[name] <= 0 and name in self.taps:
-                self.tap.destroy_subscription(self.taps.pop(name))
+            if self.subscribed[name] > 0 and name not in self.tap.subscriptions:
+                self.tap.subscribe(name, self.qos[name])
+            elif self.subscribed[name] <= 0 and name in self.tap.subscriptions:
+                self.tap.unsubscribe(name)
 
     def forward(self) -> None:
         self.retap()
-        for name, subscription in self.taps.items():
-            while True:
-                with subscription.handle:
-                    got = subscription.handle.take_message(subscription.msg_type, True)
-                if got is None:
-                    break
-                data = got[0]
+        for name in self.tap.subscriptions:
+            for data in self.tap.take(name):
                 self.channels[name].log(data, log_time=codec.stamp_of(data, self.offsets[name]))
                 self.sent[name] += 1
 
@@ -146,7 +133,7 @@ class BridgeNode(GraphNode):
     def close(self) -> None:
         self.server.stop()
         print(f"bridge: sent {dict(self.sent)}", flush=True)
-        self.tap.destroy_node()
+        self.tap.close()
 
     # ------------------------------------------------------------------ parameters (called on the SDK's threads)
     def call(self, service: str, request):
@@ -195,13 +182,6 @@ class BridgeNode(GraphNode):
         return None if result.successful else (result.reason or "refused")
 
 
-def _native(value):
-    from rclpy.parameter import parameter_value_to_python
-
-    native = parameter_value_to_python(value)
-    return list(native) if isinstance(native, (tuple,)) or type(native).__name__ == "array" else native
-
-
 class Listener(ServerListener):
     """The SDK's server listener: a client's subscriptions (the topics the bridge reads), the protocol's
     getParameters and setParameters on the controller (the rest as the SDK's defaults: nothing)."""
@@ -222,7 +202,7 @@ class Listener(ServerListener):
                       if split is not None and split[0] == SERVED_NODE]
             if not wanted:
                 return []
-        return [foxglove.Parameter(parameter_name(self.node.namespace, SERVED_NODE, name), value=_native(value))
+        return [foxglove.Parameter(parameter_name(self.node.namespace, SERVED_NODE, name), value=native_value(value))
                 for name, value in self.node.current(wanted).items()]
 
     def on_get_parameters(self, client, param_names, request_id=None):

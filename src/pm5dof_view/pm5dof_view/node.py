@@ -16,13 +16,9 @@ from __future__ import annotations
 import sys
 import time
 
-from rclpy.node import Node
-from rclpy.parameter import Parameter, parameter_value_to_python
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
 from pm5dof_graph import codec, handshake, spin, status, topics
-from pm5dof_graph.node import GraphNode, ParameterError
-from pm5dof_graph.topics import DEFAULT_NAMESPACE
+from pm5dof_graph.node import GraphNode, ParameterError, native_value
+from pm5dof_graph.tap import Tap, best_effort
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
 from pm5dof_trajectory.signals import signal_from_values
@@ -43,15 +39,9 @@ class SceneNode(GraphNode):
         self.period = IntegratorParameters.from_values(p).sample_period
         self.mechanism = Mechanism(*mechanism_from_values(p))
         self.frames = None  # once the trajectory node's signal is known
-        # the subscriptions it takes from itself live on a node of their own, which no executor spins
-        self.tap = Node("scene_tap", namespace=DEFAULT_NAMESPACE, enable_rosout=False,
-                        start_parameter_services=False,
-                        parameter_overrides=[Parameter("start_type_description_service", value=False)])
-        newest = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
-                            durability=DurabilityPolicy.VOLATILE)
-        self.taps = {name: self.tap.create_subscription(topics.message_class(topics.type_name(name)),
-                                                        topics.topic_name(name), lambda _data: None, newest, raw=True)
-                     for name in TAKEN}
+        self.tap = Tap("scene")  # the subscriptions it takes from itself, newest only
+        for name in TAKEN:
+            self.tap.subscribe(name, best_effort(1))
         self.layouts = {name: codec.layout(topics.type_name(name)) for name in TAKEN}
         self.scene = self.create_publisher(topics.message_class(topics.type_name("scene")),
                                            topics.topic_name("scene"), topics.stream_qos())
@@ -89,7 +79,7 @@ class SceneNode(GraphNode):
             names = list(future.result().result.names)
             self.asked = ("get", self.get_client.call_async(GetParameters.Request(names=names)), names)
             return
-        values = {name: _native(value) for name, value in zip(names, future.result().values, strict=True)}
+        values = {name: native_value(value) for name, value in zip(names, future.result().values, strict=True)}
         try:
             signal = signal_from_values(values)
         except (ValueError, KeyError) as exc:
@@ -112,13 +102,9 @@ class SceneNode(GraphNode):
 
     # ------------------------------------------------------------------ frames
     def take_newest(self) -> None:
-        for name, subscription in self.taps.items():
-            while True:  # the history keeps one; take until empty
-                with subscription.handle:
-                    got = subscription.handle.take_message(subscription.msg_type, True)
-                if got is None:
-                    break
-                self.newest[name] = codec.decode(topics.type_name(name), got[0], self.layouts[name])
+        for name in TAKEN:
+            for data in self.tap.take(name):  # the history keeps one
+                self.newest[name] = codec.decode(topics.type_name(name), data, self.layouts[name])
 
     def take(self) -> None:
         if self.frames is None or not self.gate.open or self.done or self.last_sample is not None:
@@ -146,12 +132,7 @@ class SceneNode(GraphNode):
             self.last_sample, self.end_deadline = report["samples"] - 1, time.monotonic() + END_GRACE
 
     def close(self) -> None:
-        self.tap.destroy_node()
-
-
-def _native(value):
-    native = parameter_value_to_python(value)
-    return list(native) if not isinstance(native, (str, bytes, bool, int, float)) else native
+        self.tap.close()
 
 
 def main(args=None) -> int:

@@ -1,9 +1,12 @@
 """The scene node's parameters (pm5dof_view.node), declared without rclpy (``pm5dof_graph.nodes``)."""
 from __future__ import annotations
 
-from pm5dof_graph.display import DISPLAY_RATE
 from pm5dof_graph.params import DURATION, START_TIMEOUT, WITH_RECORDER, WITH_SCENE, Param
 from pm5dof_plant.parameters import SHARED
+
+DISPLAY_RATE = Param("display_rate", default=30.0, minimum=1.0, maximum=200.0,
+                     description="frames of the scene a second (Hz): live, of wall time (each draws the newest "
+                                 "truth sample); rebuilt from a bag, of simulated time")
 
 PARAMETERS = SHARED + (
     DURATION,

@@ -19,13 +19,14 @@ import numpy as np
 
 from pm5dof_bag.reader import BagError, read_run
 from pm5dof_bag.writer import BagWriter, qos_yaml
-from pm5dof_graph import display, nodes, topics
+from pm5dof_graph import nodes, topics
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
 from pm5dof_trajectory.signals import signal_from_values
 
 from .frames import Frames
 from .messages import scene_bytes, tracking_error_bytes
+from .node_parameters import DISPLAY_RATE
 
 DRAWN = ("scene", "tracking_error")
 
@@ -60,7 +61,7 @@ def rebuild(bag_path, out, display_rate: float | None = None) -> dict:
     truth, estimate, command = run.by_name("truth"), run.by_name("estimate"), run.by_name("command")
     estimates = {int(k): i for i, k in enumerate(estimate.fields["sample"])}
     commands = {int(k): i for i, k in enumerate(command.fields["sample"])}
-    step = display.frame_step(rate, period)
+    step = max(1, int(round(1.0 / (rate * period))))  # samples from one frame to the next
     drawn = {name: [] for name in DRAWN}  # (log time, stamp, bytes)
     last = len(truth) - 1
     for row, k in enumerate(truth.fields["sample"]):
@@ -121,7 +122,7 @@ def main(argv=None) -> int:
         print(f"error: {out} exists and is not empty; nothing was written: choose another --out", file=sys.stderr)
         return 2
     try:
-        rate = None if args.display_rate is None else display.DISPLAY_RATE.check(args.display_rate, "--display-rate")
+        rate = None if args.display_rate is None else DISPLAY_RATE.check(args.display_rate, "--display-rate")
         written = rebuild(resolve(args.scene), out, rate)
     except (BagError, ConfigError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -100,8 +100,7 @@ class Scene:
 
     def _base(self) -> list[Marker]:
         base, _, _, _ = self.mechanism.attachment_points(np.array([0.0, 0.0, -0.65, 0.0, 0.0]))  # B_i: any pose
-        radius = float(np.max(np.linalg.norm(base, axis=1)))  # R1
-        plate = cylinder("base", 0, (0, 0, 0.0), (0, 0, 0.02), 2.3 * radius, COLOURS["base"])
+        plate = cylinder("base", 0, (0, 0, 0.0), (0, 0, 0.02), 2.3 * self.mechanism.parameters.R1, COLOURS["base"])
         joints = Marker("base_joints", 0, SPHERE_LIST, scale=(JOINT_DIAMETER,) * 3, color=COLOURS["joint"],
                         points=_points(base))
         return [plate, joints]
@@ -112,8 +111,7 @@ class Scene:
         origin = np.asarray(q, dtype=float)[:3]
         markers = [cylinder(ns_legs, i + 1, base[i], platform[i], LEG_DIAMETER,
                             COLOURS["spr"] if i == 0 else COLOURS["spu"]) for i in range(5)]
-        radius = float(np.max(np.linalg.norm(platform[:3] - origin, axis=1)))  # R2: P1..P3 lie on o's circle
-        markers.append(cylinder(ns_platform, 0, origin, top, 2 * radius, COLOURS["platform"]))
+        markers.append(cylinder(ns_platform, 0, origin, top, 2 * self.mechanism.parameters.R2, COLOURS["platform"]))
         markers.append(Marker("platform_joints", 0, SPHERE_LIST, scale=(0.6 * JOINT_DIAMETER,) * 3,
                               color=COLOURS["joint"], points=_points(platform)))
         markers.append(cylinder("tool", 0, origin - rotation[:, 2] * TOOL_LENGTH, origin, TOOL_DIAMETER,
@@ -127,8 +125,7 @@ class Scene:
         legs = Marker("estimate", 1, LINE_LIST, scale=(0.012, 0, 0), color=colour,
                       points=_points(np.stack([base, platform], axis=1)))
         origin = np.asarray(q, dtype=float)[:3]
-        radius = float(np.max(np.linalg.norm(platform[:3] - origin, axis=1)))
-        return [legs, cylinder("estimate", 0, origin, top, 2 * radius + 0.01, colour)]
+        return [legs, cylinder("estimate", 0, origin, top, 2 * self.mechanism.parameters.R2 + 0.01, colour)]
 
     def frame(self, t: float, truth_q, estimate_q=None, estimate_valid: bool = True, law: str = "",
               ahead=()) -> list[Marker]:
