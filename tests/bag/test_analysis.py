@@ -17,10 +17,10 @@ N = 2000
 PERIOD = 1_000_000
 
 
-def make_bag(folder, rtf=0.5, period=None):
+def make_bag(folder, rtf=0.5, period=None, chunk_size=None):
     """Reference 0; truth with x error 1 mm, y error 2 mm sin(2 pi t), z error 0; estimate = truth + 1e-6 on
     alpha; forces F_i = 10 i t (a ramp: |dF/dt| = 10 i N/s); received at 1/rtf of real time."""
-    writer = BagWriter(folder)
+    writer = BagWriter(folder) if chunk_size is None else BagWriter(folder, chunk_size=chunk_size)
     for name in RECORDED:
         writer.add_topic(resolve(name), TOPICS[name][1], qos_yaml("reliable", "volatile", 10))
     writer.custom_data.update({"controller": "pd", "scenario": "test"})

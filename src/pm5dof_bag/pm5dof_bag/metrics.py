@@ -37,12 +37,20 @@ def position_rms(error: np.ndarray) -> float:
     return rms(position_norm(error))
 
 
+def coordinate_stats(values: np.ndarray) -> dict:
+    """RMS and max |e| of one coordinate's error over a run."""
+    return {"rms": rms(values), "max": float(np.max(np.abs(values)))}
+
+
+def norm_stats(norm: np.ndarray) -> dict:
+    """RMS, max and mean of the position norm over a run."""
+    return {"rms": rms(norm), "max": float(np.max(norm)), "mean": float(np.mean(norm))}
+
+
 def error_stats(error: np.ndarray) -> dict:
     """RMS and max |e| per coordinate, and of the position norm |(ex, ey, ez)|."""
-    norm = position_norm(error)
-    stats = {name: {"rms": rms(error[:, i]), "max": float(np.max(np.abs(error[:, i])))}
-             for i, name in enumerate(COORDINATES)}
-    stats["position"] = {"rms": rms(norm), "max": float(np.max(norm)), "mean": float(np.mean(norm))}
+    stats = {name: coordinate_stats(error[:, i]) for i, name in enumerate(COORDINATES)}
+    stats["position"] = norm_stats(position_norm(error))
     return stats
 
 
@@ -99,20 +107,25 @@ def latencies(run: Run) -> dict:
 
     legs, estimates, commands, inputs = (receive(n) for n in ("leg_state", "estimate", "command", "plant_input"))
     result = {}
-    hops = [("leg_state->estimate", legs, estimates), ("estimate->command", estimates, commands),
-            ("command->plant_input", commands, inputs)]
-    for name, first, second in hops:
+    for (name, _, _), first, second in zip(HOPS, (legs, estimates, commands), (estimates, commands, inputs),
+                                           strict=True):
         if first and second:
             values = np.array([second[k] - first[k] for k in first if k in second]) / 1e6
             if len(values):
-                result[name] = {"median": float(np.median(values)), "p99": float(np.percentile(values, 99)),
-                                "max": float(np.max(values))}
+                result[name] = latency_stats(values)
     if legs and len(legs) > 1:
         samples = sorted(legs)
-        cycle = np.diff([legs[k] for k in samples]) / 1e6
-        result["cycle"] = {"median": float(np.median(cycle)), "p99": float(np.percentile(cycle, 99)),
-                           "max": float(np.max(cycle))}
+        result["cycle"] = latency_stats(np.diff([legs[k] for k in samples]) / 1e6)
     return result
+
+
+HOPS = (("leg_state->estimate", "leg_state", "estimate"), ("estimate->command", "estimate", "command"),
+        ("command->plant_input", "command", "plant_input"))  # (name, from, to) of each hop ``latencies`` times
+
+
+def latency_stats(values: np.ndarray) -> dict:
+    """Median, 99th percentile and max of one hop's latencies (ms)."""
+    return {"median": float(np.median(values)), "p99": float(np.percentile(values, 99)), "max": float(np.max(values))}
 
 
 def summary(run: Run) -> dict:
@@ -149,7 +162,11 @@ def controller_switches(run: Run) -> list[list]:
 def final_diagnostics(run: Run) -> dict:
     """The plant's last report: status (its name), reason, mode and the realtime and refusal counts. A bag of
     an earlier version (status a free string, no reason) reads the same way."""
-    fields = run.by_name("diagnostics").fields
+    return diagnostics_of(run.by_name("diagnostics").fields)
+
+
+def diagnostics_of(fields) -> dict:
+    """``final_diagnostics`` of the diagnostics topic's columns (their last row is the report)."""
     last = {key: (values[-1].item() if hasattr(values[-1], "item") else values[-1]) for key, values in fields.items()}
     state = last["status"]
     reason = last.get("reason", "")

@@ -17,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from mcap.reader import NonSeekingReader
 
 from pm5dof_graph import codec
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, resolve
+
+from .columns import MAGIC, Damage, McapColumns
 
 
 class BagError(ValueError):
@@ -156,7 +157,7 @@ def damage(exc: Exception) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def count_problems(info: dict, topics: dict) -> list[str]:
+def count_problems(info: dict, counts: dict) -> list[str]:
     """Where metadata.yaml's message counts disagree with the file: fewer held than listed (a file cut after its
     metadata was written, or metadata that lies), or more held than a bag marked complete lists."""
     complete = str((info.get("custom_data") or {}).get("complete")) == "true"
@@ -166,7 +167,7 @@ def count_problems(info: dict, topics: dict) -> list[str]:
             topic, listed = entry["topic_metadata"]["name"], int(entry["message_count"])
         except (KeyError, TypeError, ValueError):
             continue
-        held = len(topics[topic]) if topic in topics else 0
+        held = counts.get(topic, 0)
         if held < listed or (complete and held > listed):
             differ.append(f"{topic} {held} of {listed}")
     if not differ:
@@ -175,67 +176,22 @@ def count_problems(info: dict, topics: dict) -> list[str]:
             f"{', '.join(differ)})"]
 
 
-def read_run(path, keep_raw: bool = False) -> Run:
+def open_bag(path) -> tuple[Path, dict, dict]:
+    """(the .mcap file, metadata.yaml's bag information, its custom data) of a bag folder or an .mcap file; BagError
+    for a path that is neither, or a file that is not MCAP."""
     path = Path(path)
     mcap_path, metadata = _mcap_file(path)
-    info = metadata.get("rosbag2_bagfile_information", {}) if isinstance(metadata, dict) else {}
-    custom = dict(info.get("custom_data") or {})
-    problems = []
-    collected: dict[str, dict] = {}
     with open(mcap_path, "rb") as stream:
-        if stream.read(8) != b"\x89MCAP0\r\n":
+        if stream.read(8) != MAGIC:
             raise BagError(f"{mcap_path}: not an MCAP file (bad magic bytes)")
-        stream.seek(0)
-        reader = NonSeekingReader(stream, validate_crcs=True)
-        try:
-            for schema, channel, message in reader.iter_messages(log_time_order=False):
-                if channel.topic not in collected:
-                    if channel.message_encoding != "cdr" or schema is None or schema.encoding != "ros2msg":
-                        problems.append(f"{channel.topic}: skipped, not CDR with a ros2msg schema "
-                                        f"({channel.message_encoding}, {schema.encoding if schema else 'no schema'})")
-                        collected[channel.topic] = None
-                        continue
-                    collected[channel.topic] = {"type": schema.name, "decode": decoder_for(schema), "messages": [],
-                                                "stamps": [], "receive": [], "raw": []}
-                entry = collected[channel.topic]
-                if entry is None:
-                    continue
-                if entry["decode"].fast:
-                    entry["messages"].append(entry["decode"](message.data))
-                else:
-                    entry["messages"].append(bytes(message.data))  # decoded when asked for (LazyFields)
-                entry["stamps"].append(message.publish_time)
-                entry["receive"].append(message.log_time)
-                if keep_raw:
-                    entry["raw"].append(bytes(message.data))
-        except Exception as exc:  # noqa: BLE001 - any failure to parse the byte stream is damage: keep what came before
-            read = sum(len(entry["messages"]) for entry in collected.values() if entry)
-            problems.append(f"{mcap_path.name} ends early or is damaged near byte {stream.tell()} of "
-                            f"{mcap_path.stat().st_size} ({damage(exc)}); read the {read} messages before it")
-    collected = {topic: entry for topic, entry in collected.items() if entry is not None}
-    if not collected and problems:
-        raise BagError(f"{mcap_path}: nothing readable: {problems[0]}")
-    topics = {}
-    for topic, entry in collected.items():
-        if not entry["decode"].fast:
-            topics[topic] = TopicData(topic, entry["type"], np.array(entry["stamps"], dtype=np.int64),
-                                      np.array(entry["receive"], dtype=np.int64),
-                                      LazyFields(entry["decode"], entry["messages"], entry["decode"].fields),
-                                      entry["raw"])
-            continue
-        try:
-            fields = {}
-            for name in entry["decode"].fields:
-                values = [m[name] for m in entry["messages"]]
-                if name == "header" and entry["decode"].fast:
-                    values = [v[0] for v in values]
-                fields[name] = np.array(values) if entry["decode"].fast else _object_array(values)
-        except ValueError as exc:  # messages of one topic that do not stack: its schema or data are damaged
-            problems.append(f"{topic}: skipped, its messages do not fit its schema ({exc})")
-            continue
-        topics[topic] = TopicData(topic, entry["type"], np.array(entry["stamps"], dtype=np.int64),
-                                  np.array(entry["receive"], dtype=np.int64), fields, entry["raw"])
-    problems += count_problems(info, topics)
+    info = metadata.get("rosbag2_bagfile_information", {}) if isinstance(metadata, dict) else {}
+    return mcap_path, metadata, info
+
+
+def end_problems(info: dict, custom: dict, metadata: dict, counts: dict) -> list[str]:
+    """What a bag's metadata says of it after its messages are read: message counts that disagree with what was
+    read (``counts``: topic -> messages), messages the recorder missed, a bag marked incomplete, no metadata."""
+    problems = count_problems(info, counts)
     if custom.get("missing_messages"):
         try:
             missing = json.loads(custom["missing_messages"])
@@ -247,10 +203,61 @@ def read_run(path, keep_raw: bool = False) -> Run:
         problems.append("the bag's metadata marks it incomplete (status: " + custom.get("status", "unknown") + ")")
     if not metadata:
         problems.append("no metadata.yaml beside the MCAP file")
+    return problems
+
+
+def parsed_custom(info: dict) -> dict:
+    """metadata.yaml's custom data, its JSON values (``parameters``, ``run``) parsed."""
+    custom = dict(info.get("custom_data") or {})
     for key in ("parameters", "run"):
         if isinstance(custom.get(key), str):
             try:
                 custom[key] = json.loads(custom[key])
             except ValueError:
                 pass
-    return Run(path, topics, metadata, custom, partial=bool(problems), problems=problems)
+    return custom
+
+
+def misfit_problems(state) -> list[str]:
+    return [f"{topic}: {count} message(s) do not fit its schema and were left out"
+            for topic, count in state.misfits.items()]
+
+
+def read_run(path, keep_raw: bool = False, fields: dict | None = None) -> Run:
+    """The run in a bag folder or .mcap file, every topic as numpy columns (``fields``: topic name of the table ->
+    the fields to decode, the other topics left out; None: everything), read chunk by chunk
+    (``pm5dof_bag.columns``)."""
+    path = Path(path)
+    mcap_path, metadata, info = open_bag(path)
+    custom = dict(info.get("custom_data") or {})
+    namespace = custom.get("namespace") or DEFAULT_NAMESPACE
+    wanted = None if fields is None else {resolve(name, namespace): (None if names is None else set(names))
+                                          for name, names in fields.items()}
+    reader = McapColumns(mcap_path, wanted, raw=keep_raw)
+    parts: dict[str, list] = {}
+    try:
+        for block in reader.blocks():
+            parts.setdefault(block.topic, []).append(block)
+    except Damage as exc:
+        raise BagError(f"{mcap_path}: {exc}") from None
+    state = reader.state
+    problems = list(state.problems) + misfit_problems(state)
+    if not parts and problems:
+        raise BagError(f"{mcap_path}: nothing readable: {problems[0]}")
+    topics = {}
+    for topic in state.order:
+        if topic not in parts:
+            continue
+        blocks = parts.pop(topic)
+        stamps = np.concatenate([b.stamps for b in blocks])
+        receive = np.concatenate([b.receive_times for b in blocks])
+        raw = [data for b in blocks for data in (b.raw or [])]
+        if reader.is_raw(topic):
+            decode = decoder_for(reader.schema_of(topic))
+            columns = LazyFields(decode, raw, decode.fields)
+            raw = raw if keep_raw else []
+        else:
+            columns = {name: np.concatenate([b.fields[name] for b in blocks]) for name in blocks[0].fields}
+        topics[topic] = TopicData(topic, state.types[topic], stamps, receive, columns, raw)
+    problems += end_problems(info, custom, metadata, state.counts)
+    return Run(path, topics, metadata, parsed_custom(info), partial=bool(problems), problems=problems)

@@ -1,0 +1,615 @@
+"""An MCAP file read chunk by chunk, each topic's messages of a chunk decoded as numpy columns.
+
+The project's messages are fixed layouts (``pm5dof_graph.codec``): a header, numbers and fixed arrays of doubles,
+a few strings. So the messages of one topic in one chunk are decoded together: their offsets in the chunk come
+from the chunk's MessageIndex records (the MCAP writers write one per channel after each chunk), and each field
+is gathered from all of them at once with numpy, at offsets computed per message (a string's length moves what
+follows it). No Python object is made per message; memory is one chunk's worth whatever the run's length.
+
+A chunk whose index is missing or does not point at message records (a recorder killed between a chunk and its
+index, a writer that writes none) is walked record by record, as is every stretch of a chunk the index does not
+cover (the schema and channel records). A file without its summary (a recorder killed mid-run) is read up to its
+last complete chunk; what stopped the reading is said in ``problems``. A message that does not fit its schema
+(cut short, a string running past its end, a wrong encapsulation) is left out and counted there, not taken as the
+end of the file.
+
+Columns have the types the message-by-message reader gave (every integer kind as int64, floats as float64, a
+fixed array as an (n, N) float64 array, a string as numpy's unicode type, ``header`` as its stamp in ns), so
+``pm5dof_bag.reader`` built on this reads every existing bag exactly as before (``tests/bag/test_columns.py``).
+"""
+from __future__ import annotations
+
+import struct
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pm5dof_graph import codec
+
+MAGIC = b"\x89MCAP0\r\n"
+FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX = 0x02, 0x03, 0x04, 0x05, 0x06, 0x07  # record opcodes
+MESSAGE_DATA = 31  # a message record's data starts 31 bytes after its opcode (opcode, length, channel, sequence, times)
+LOOSE_BATCH = 4096  # messages outside chunks (an unchunked file) decoded together, this many at a time
+UNIFORM_PREFIX = 64  # a message's first bytes gathered first (a header and its sample: what most readers ask for)
+BATCH_BYTES = 8 << 20  # chunks decoded together (about ten of the recorder's): fewer, larger blocks
+_INTEGERS = {"u8", "i8", "u16", "i16", "u32", "i32", "u64", "i64"}
+
+
+class Damage(ValueError):
+    """The byte stream cannot be read on from here; the message says what was found."""
+
+
+@dataclass
+class Block:
+    """One topic's messages of one chunk, in file order."""
+    topic: str
+    type_name: str
+    stamps: np.ndarray          # publish times (ns; the message's own stamp)
+    receive_times: np.ndarray   # log times (ns; when the recorder received it)
+    fields: dict                # field -> column (only the fields asked for)
+    raw: list | None = None     # each message's CDR bytes, when asked for
+
+    def __len__(self) -> int:
+        return len(self.stamps)
+
+
+@dataclass
+class Channel:
+    topic: str
+    type_name: str
+    decoder: ColumnDecoder | str | None  # None: not CDR with a ros2msg schema (skipped); "raw": no column layout
+    encoding: str
+    schema_id: int
+
+
+@dataclass
+class ReadState:
+    """What a pass over the file found besides the messages."""
+    problems: list = field(default_factory=list)
+    counts: dict = field(default_factory=dict)      # topic -> messages read
+    order: list = field(default_factory=list)       # topics in the order their first message was read
+    types: dict = field(default_factory=dict)       # topic -> type name
+    skipped: set = field(default_factory=set)       # topics that are not CDR with a ros2msg schema
+    misfits: dict = field(default_factory=dict)     # topic -> messages left out for not fitting their schema
+
+    @property
+    def read(self) -> int:
+        return sum(self.counts.values())
+
+
+def gather(buf: np.ndarray, at: np.ndarray, width: int) -> np.ndarray:
+    """The ``width`` bytes at each offset ``at`` of ``buf``, a row each (a copy; rows of a window view, which numpy
+    copies row by row, several times faster than an index per byte)."""
+    if width > len(buf):
+        raise Damage(f"{width} bytes asked of a chunk of {len(buf)}")
+    return np.ndarray((len(buf) - width + 1, width), dtype=np.uint8, buffer=buf, strides=(1, 1))[at]
+
+
+def _u(buf: np.ndarray, at: np.ndarray, dtype: str) -> np.ndarray:
+    """The little-endian numbers of ``dtype`` at byte offsets ``at`` of ``buf`` (any alignment)."""
+    return gather(buf, at, np.dtype(dtype).itemsize).view(dtype).ravel()
+
+
+class ColumnDecoder:
+    """A ros2msg schema's messages, decoded as columns (``decode``); UnsupportedType for a type the codec does not
+    lay out (the scene's MarkerArray: such a topic is kept as raw bytes)."""
+
+    def __init__(self, type_name: str, schema_text: str):
+        self.type_name = type_name
+        self.layout = codec.layout_from_schema(schema_text)
+        self.fields = [name for name, _ in self.layout]
+
+    def decode(self, buf: np.ndarray, start: np.ndarray, length: np.ndarray, wanted) -> tuple[dict, np.ndarray]:
+        """(columns of the ``wanted`` fields (None: all), the mask of the messages that fit the layout) of the
+        messages whose CDR bytes are ``buf[start:start + length]``. Only the fitting messages' rows are returned.
+
+        Messages of one length whose every string has one length too (most blocks: a topic's messages are alike)
+        are gathered once as a matrix and sliced (``_uniform``); any others field by field (``_general``)."""
+        if not len(length):
+            return self._general(buf, start, length, wanted)
+        if length.min() == length.max():
+            size = int(length[0])
+            columns = self._uniform(buf, start, size, wanted) if 4 <= size <= len(buf) else None
+            if columns is not None:
+                return columns, np.ones(len(start), dtype=bool)
+            return self._general(buf, start, length, wanted)
+        sizes, inverse = np.unique(length, return_inverse=True)
+        parts, fits = [], np.zeros(len(start), dtype=bool)
+        for group in range(len(sizes)):
+            at = np.flatnonzero(inverse == group)
+            columns, group_fits = self.decode(buf, start[at], length[at], wanted)
+            fits[at[group_fits]] = True
+            parts.append((at[group_fits], columns))
+        order = np.argsort(np.concatenate([at for at, _ in parts]), kind="stable")
+        names = parts[0][1].keys()
+        merged = {name: np.concatenate([columns[name] for _, columns in parts])[order] for name in names}
+        return merged, fits
+
+    def _uniform(self, buf: np.ndarray, start: np.ndarray, size: int, wanted) -> dict | None:
+        """The columns of messages of one length ``size`` at ``start`` when each field sits at one offset in all
+        of them; None when not (a string whose length differs, a message that does not fit). Their bytes are
+        gathered as a matrix, a message a row, only as far as the last field asked for."""
+        count = len(start)
+        have = min(size, UNIFORM_PREFIX)
+        rows = gather(buf, start, have)
+        if not ((rows[:, 0] == 0) & (rows[:, 1] == 1)).all():
+            return None
+        offset = 0
+        columns = {}
+        remaining = None if wanted is None else set(wanted) & set(self.fields)
+
+        def take(width):
+            nonlocal offset, rows, have
+            end = 4 + offset + width
+            if end > size:
+                raise IndexError
+            if end > have:
+                have, rows = size, gather(buf, start, size)
+            piece = rows[:, end - width:end]
+            offset += width
+            return piece
+
+        def align(alignment):
+            nonlocal offset
+            offset += (-offset) % alignment
+
+        def string(want):
+            align(4)
+            lengths = take(4).view("<u4").ravel()
+            chars = int(lengths[0])
+            if (lengths != chars).any():
+                raise IndexError
+            text = take(chars)[:, :max(chars - 1, 0)]
+            if not want:
+                return None
+            if chars <= 1:
+                return np.full(count, "", dtype="<U1")
+            unique, inverse = np.unique(np.ascontiguousarray(text).view(f"V{chars - 1}").ravel(), return_inverse=True)
+            decoded = np.array([item.tobytes().decode("utf-8") for item in unique])
+            return decoded[inverse.ravel()]
+
+        try:
+            for name, kind in self.layout:
+                if remaining is not None and not remaining:
+                    break  # every field asked for is read
+                want = wanted is None or name in wanted
+                if remaining is not None:
+                    remaining.discard(name)
+                if kind in ("header", "time"):
+                    align(4)
+                    pairs = take(8)
+                    if want:
+                        seconds = pairs[:, :4].view("<i4").ravel().astype(np.int64)
+                        columns[name] = seconds * 1_000_000_000 + pairs[:, 4:].view("<u4").ravel().astype(np.int64)
+                    if kind == "header":
+                        string(False)
+                elif kind == "string":
+                    value = string(want)
+                    if want:
+                        columns[name] = value
+                elif kind.startswith("f64x"):
+                    width = int(kind[4:])
+                    align(8)
+                    piece = take(8 * width)
+                    if want:
+                        columns[name] = piece.view("<f8").reshape(count, width).copy()
+                else:
+                    code, width = codec._SCALARS[kind]
+                    align(width)
+                    piece = take(width)
+                    if want:
+                        values = piece.view("<" + code).ravel()
+                        columns[name] = (values.astype(np.int64) if kind in _INTEGERS else
+                                         values.astype(bool) if kind == "bool" else values.astype(np.float64))
+        except (IndexError, UnicodeDecodeError):
+            return None
+        return columns
+
+    def _general(self, buf: np.ndarray, start: np.ndarray, length: np.ndarray, wanted) -> tuple[dict, np.ndarray]:
+        """``decode`` field by field, each message at its own offsets."""
+        n, last = len(start), len(buf) - 1
+        fits = length >= 4
+        head = np.minimum(start, last)
+        fits &= (buf[head] == 0) & (buf[np.minimum(start + 1, last)] == 1)  # little-endian CDR
+        payload, size = start + 4, length - 4
+        offset = np.zeros(n, dtype=np.int64)
+        columns = {}
+
+        def at(position, width):
+            return np.minimum(payload + position, len(buf) - width)  # in range; fits says whether it was real
+
+        def need(count):
+            nonlocal fits
+            fits &= offset + count <= size
+
+        def align(alignment):
+            nonlocal offset
+            offset += (-offset) % alignment
+
+        def string_value(want: bool):
+            nonlocal offset, fits
+            align(4)
+            need(4)
+            chars = _u(buf, at(offset, 4), "<u4").astype(np.int64)
+            offset += 4
+            fits_chars = chars <= np.maximum(size - offset, 0)
+            fits &= fits_chars
+            chars = np.where(fits_chars, chars, 0)
+            need(chars)
+            value = self._strings(buf, payload + offset, chars, fits) if want else None
+            offset += chars
+            return value
+
+        for name, kind in self.layout:
+            want = wanted is None or name in wanted
+            if kind in ("header", "time"):
+                align(4)
+                need(8)
+                if want:
+                    pairs = gather(buf, at(offset, 8), 8).view([("s", "<i4"), ("ns", "<u4")]).ravel()
+                    columns[name] = pairs["s"].astype(np.int64) * 1_000_000_000 + pairs["ns"].astype(np.int64)
+                offset += 8
+                if kind == "header":
+                    string_value(False)  # the frame id
+            elif kind == "string":
+                value = string_value(want)
+                if want:
+                    columns[name] = value
+            elif kind.startswith("f64x"):
+                count = int(kind[4:])
+                align(8)
+                need(8 * count)
+                if want:
+                    columns[name] = gather(buf, at(offset, 8 * count), 8 * count).view("<f8").reshape(n, count)
+                offset += 8 * count
+            else:
+                code, width = codec._SCALARS[kind]
+                align(width)
+                need(width)
+                if want:
+                    values = _u(buf, at(offset, width), "<" + code)
+                    columns[name] = (values.astype(np.int64) if kind in _INTEGERS else
+                                     values.astype(bool) if kind == "bool" else values.astype(np.float64))
+                offset += width
+        if not fits.all():
+            columns = {name: values[fits] for name, values in columns.items()}
+        return columns, fits
+
+    @staticmethod
+    def _strings(buf: np.ndarray, at: np.ndarray, chars: np.ndarray, fits: np.ndarray) -> np.ndarray:
+        """The strings of ``chars`` bytes at ``at`` (their NUL the last), as numpy's unicode type of the longest
+        (what np.array of the decoded strings gives). A string that is not UTF-8 clears its row in ``fits``."""
+        text = np.maximum(chars - 1, 0)
+        values = np.full(len(at), "", dtype=object)
+        for width in np.unique(text[fits]).tolist():
+            rows = np.flatnonzero(fits & (text == width))
+            if not width:
+                continue
+            raw = gather(buf, at[rows], width)
+            unique, inverse = np.unique(raw.view(f"V{width}").ravel(), return_inverse=True)
+            decoded = np.empty(len(unique), dtype=object)
+            for i, item in enumerate(unique):
+                try:
+                    decoded[i] = item.tobytes().decode("utf-8")
+                except UnicodeDecodeError:
+                    decoded[i] = None
+            values[rows] = decoded[inverse.ravel()]
+        bad = np.equal(values, None)
+        if bad.any():
+            fits &= ~bad
+            values[bad] = ""
+        return values.astype(str) if len(values) else np.array([], dtype="<U1")
+
+
+def _string_at(data, position: int) -> tuple[str, int]:
+    (length,) = struct.unpack_from("<I", data, position)
+    end = position + 4 + length
+    if end > len(data):
+        raise Damage("a string runs past its record")
+    return bytes(data[position + 4:end]).decode("utf-8", errors="replace"), end
+
+
+def parse_schema(body) -> tuple[int, str, str, bytes]:
+    (schema_id,) = struct.unpack_from("<H", body, 0)
+    name, position = _string_at(body, 2)
+    encoding, position = _string_at(body, position)
+    (length,) = struct.unpack_from("<I", body, position)
+    return schema_id, name, encoding, bytes(body[position + 4:position + 4 + length])
+
+
+def parse_channel(body) -> tuple[int, int, str, str]:
+    channel_id, schema_id = struct.unpack_from("<HH", body, 0)
+    topic, position = _string_at(body, 4)
+    encoding, _ = _string_at(body, position)
+    return channel_id, schema_id, topic, encoding
+
+
+def decompress(body) -> bytes:
+    """A chunk record's records, decompressed and checked against the chunk's CRC."""
+    _, _, uncompressed_size, crc = struct.unpack_from("<QQQI", body, 0)
+    compression, position = _string_at(body, 28)
+    (length,) = struct.unpack_from("<Q", body, position)
+    records = body[position + 8:position + 8 + length]
+    if len(records) != length:
+        raise Damage("a chunk's records run past the chunk")
+    if compression == "":
+        data = bytes(records)
+    elif compression == "zstd":
+        import zstandard
+
+        try:
+            data = zstandard.ZstdDecompressor().decompress(records, max_output_size=uncompressed_size)
+        except zstandard.ZstdError as exc:
+            raise Damage(f"a chunk does not decompress ({exc})") from None
+    elif compression == "lz4":
+        import lz4.frame
+
+        try:
+            data = lz4.frame.decompress(records)
+        except RuntimeError as exc:
+            raise Damage(f"a chunk does not decompress ({exc})") from None
+    else:
+        raise Damage(f"a chunk compressed with {compression!r}, which this reader does not know")
+    if len(data) != uncompressed_size:
+        raise Damage(f"a chunk decompresses to {len(data)} bytes, not the {uncompressed_size} it declares")
+    if crc and zlib.crc32(data) != crc:
+        raise Damage("a chunk's CRC does not match its records")
+    return data
+
+
+class McapColumns:
+    """One pass over an MCAP file (``blocks``): every chunk's messages, topic by topic, as columns.
+
+    ``wanted``: topic -> the fields to decode (None: every field); a topic not in it is not decoded (None: every
+    topic, every field). ``raw``: also each message's bytes (for a copy of the bag). ``state`` holds what was
+    found besides: damage, the topics skipped, the messages read per topic."""
+
+    def __init__(self, path, wanted: dict | None = None, raw: bool = False):
+        self.path = path
+        self.wanted, self.raw = wanted, raw
+        self.state = ReadState()
+        self._schemas: dict[int, tuple[str, str, bytes]] = {}
+        self._channels: dict[int, Channel] = {}
+
+    # -- records ------------------------------------------------------------------------------------------------
+    def _register(self, opcode: int, body) -> None:
+        if opcode == SCHEMA:
+            schema_id, name, encoding, data = parse_schema(body)
+            self._schemas[schema_id] = (name, encoding, data)
+        elif opcode == CHANNEL:
+            channel_id, schema_id, topic, encoding = parse_channel(body)
+            if channel_id in self._channels:
+                return
+            name, schema_encoding, data = self._schemas.get(schema_id, ("", "", b""))
+            decoder = None
+            if encoding == "cdr" and schema_encoding == "ros2msg":
+                try:
+                    decoder = ColumnDecoder(name, data.decode("utf-8", errors="replace"))
+                except codec.UnsupportedType:
+                    decoder = "raw"
+            self._channels[channel_id] = Channel(topic, name, decoder,
+                                                 f"{encoding}, {schema_encoding or 'no schema'}", schema_id)
+
+    def blocks(self) -> Iterator[Block]:
+        """Each topic's messages, a block per batch of chunks (``BATCH_BYTES`` of records decoded together), in
+        file order; reading stops at damage (said in ``state.problems``) after what came before it."""
+        with open(self.path, "rb") as stream:
+            size = stream.seek(0, 2)
+            stream.seek(0)
+            if stream.read(8) != MAGIC:
+                raise Damage("not an MCAP file (bad magic bytes)")
+            batch: list = []  # (records, their MessageIndex bodies) decompressed, not yet decoded
+            chunk, indexes, loose, damage = None, [], [], None
+            try:
+                while True:
+                    start = stream.tell()
+                    head = stream.read(9)
+                    if len(head) < 9:
+                        raise Damage("the file ends without its footer" if not head else "a record is cut short")
+                    opcode, length = struct.unpack("<BQ", head)
+                    if length > size - start - 9:
+                        raise Damage(f"a record of {length} bytes runs past the end of the file")
+                    body = stream.read(length)
+                    if opcode == MESSAGE_INDEX and chunk is not None:
+                        indexes.append(body)
+                        continue
+                    if chunk is not None:
+                        batch.append((decompress(chunk), indexes))
+                        chunk, indexes = None, []
+                        if sum(len(records) for records, _ in batch) >= BATCH_BYTES:
+                            yield from self._batch(batch)
+                            batch = []
+                    if opcode == MESSAGE:
+                        loose.append(head + body)
+                        if len(loose) >= LOOSE_BATCH:
+                            batch.append((b"".join(loose), []))
+                            loose = []
+                        continue
+                    if loose:
+                        batch.append((b"".join(loose), []))
+                        loose = []
+                    if opcode == CHUNK:
+                        chunk = body
+                    elif opcode in (SCHEMA, CHANNEL):
+                        self._register(opcode, body)
+                    elif opcode == FOOTER:
+                        if stream.read(8) != MAGIC:
+                            raise Damage("the footer is not followed by the closing magic bytes")
+                        break
+            except (Damage, struct.error, ValueError) as exc:
+                damage = (stream.tell(), exc)
+                if chunk is not None:  # a whole chunk before the damage is read (its index may be cut)
+                    try:
+                        batch.append((decompress(chunk), indexes))
+                    except (Damage, struct.error, ValueError):
+                        pass
+                if loose:
+                    batch.append((b"".join(loose), []))
+            try:
+                yield from self._batch(batch)
+            except (Damage, struct.error, ValueError) as exc:
+                damage = damage or (stream.tell(), exc)
+            if damage:
+                position, exc = damage
+                self.state.problems.append(
+                    f"{getattr(self.path, 'name', self.path)} ends early or is damaged near byte {position} of "
+                    f"{size} ({type(exc).__name__}: {exc}); read the {self.state.read} messages before it")
+
+    def _batch(self, batch: list) -> Iterator[Block]:
+        """The blocks of a batch of chunks; where one of them is damaged, those before it alone, chunk by chunk,
+        and the damage raised."""
+        if not batch:
+            return
+        try:
+            blocks = list(self._chunk_records(b"".join(r for r, _ in batch), self._based(batch)))
+        except (Damage, struct.error, ValueError):
+            if len(batch) == 1:
+                raise
+            for records, indexes in batch:
+                yield from self._batch([(records, indexes)])
+            return
+        yield from blocks
+
+    @staticmethod
+    def _based(batch: list) -> list:
+        """Each MessageIndex body of a batch with the offset of its chunk's records in the batch."""
+        based, base = [], 0
+        for records, indexes in batch:
+            based += [(base, body) for body in indexes]
+            base += len(records)
+        return based
+
+    def _chunk_records(self, data: bytes, indexes: list) -> Iterator[Block]:
+        buf = np.frombuffer(data, dtype=np.uint8)
+        offsets, channel_ids, ends = self._indexed(buf, indexes)
+        walked = self._walk_gaps(data, offsets, ends)
+        if len(walked):
+            walked = np.array(walked, dtype=np.int64)
+            offsets = np.concatenate([offsets, walked[:, 0]])
+            channel_ids = np.concatenate([channel_ids, walked[:, 1]])
+            order = np.argsort(offsets, kind="stable")
+            offsets, channel_ids = offsets[order], channel_ids[order]
+        if not len(offsets):
+            return
+        present, first = np.unique(channel_ids, return_index=True)
+        for channel_id in present[np.argsort(first)]:  # in the order of their first message
+            rows = offsets[channel_ids == channel_id] if len(present) > 1 else offsets
+            block = self._block(int(channel_id), buf, data, rows)
+            if block is not None:
+                yield block
+
+    def _indexed(self, buf: np.ndarray, indexes: list) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(offsets, channel ids, ends) of the message records the chunk's MessageIndex records name, in file
+        order, checked: each points at a message record of its channel that ends inside the chunk, none
+        overlapping (else none: the chunk is walked)."""
+        none = (np.zeros(0, np.int64),) * 3
+        parts, channels = [], []
+        for base, body in indexes:
+            if len(body) < 6:
+                return none
+            channel_id, length = struct.unpack_from("<HI", body, 0)
+            if length % 16 or 6 + length > len(body):
+                return none
+            parts.append(np.frombuffer(body, dtype="<u8", count=length // 8, offset=6)[1::2].astype(np.int64) + base)
+            channels.append(np.full(len(parts[-1]), channel_id, dtype=np.int64))
+        if not parts:
+            return none
+        offsets, channel_ids = np.concatenate(parts), np.concatenate(channels)
+        if not len(offsets):
+            return none
+        order = np.argsort(offsets, kind="stable")
+        offsets, channel_ids = offsets[order], channel_ids[order]
+        if offsets[0] < 0 or offsets[-1] + MESSAGE_DATA > len(buf):
+            return none
+        head = gather(buf, offsets, 11)
+        ends = offsets + 9 + head[:, 1:9].view("<u8").ravel().astype(np.int64)
+        if ((head[:, 0] != MESSAGE).any() or (head[:, 9:11].view("<u2").ravel() != channel_ids).any()
+                or ends[-1] > len(buf) or (offsets[1:] < ends[:-1]).any() or (ends - offsets < MESSAGE_DATA).any()):
+            return none
+        return offsets, channel_ids, ends
+
+    def _walk_gaps(self, data: bytes, offsets: np.ndarray, ends: np.ndarray) -> list:
+        """Every stretch of the chunk between the indexed messages, walked record by record: schemas and channels
+        registered, the (offset, channel) of message records found there returned (all of them, for a chunk
+        without an index)."""
+        if len(offsets):
+            starts, stops = np.concatenate([[0], ends]), np.concatenate([offsets, [len(data)]])
+        else:
+            starts, stops = np.array([0]), np.array([len(data)])
+        found = []
+        for gap in np.flatnonzero(stops > starts):
+            position, stop = int(starts[gap]), int(stops[gap])
+            while position < stop:
+                if position + 9 > stop:
+                    raise Damage("a chunk ends inside a record")
+                opcode, length = struct.unpack_from("<BQ", data, position)
+                end = position + 9 + length
+                if end > stop:
+                    raise Damage("a record runs past its chunk")
+                if opcode == MESSAGE:
+                    if length < MESSAGE_DATA - 9:
+                        raise Damage("a message record too short for its header")
+                    found.append((position, struct.unpack_from("<H", data, position + 9)[0]))
+                elif opcode in (SCHEMA, CHANNEL):
+                    self._register(opcode, memoryview(data)[position + 9:end])
+                position = end
+        return found
+
+    def _block(self, channel_id: int, buf: np.ndarray, data: bytes, rows: np.ndarray) -> Block | None:
+        channel = self._channels.get(channel_id)
+        state = self.state
+        if channel is None:
+            raise Damage(f"a message on channel {channel_id}, which no channel record defines")
+        topic = channel.topic
+        if channel.decoder is None:
+            if topic not in state.skipped:
+                state.skipped.add(topic)
+                state.problems.append(f"{topic}: skipped, not CDR with a ros2msg schema ({channel.encoding})")
+            return None
+        wanted = None if self.wanted is None else self.wanted.get(topic, False)
+        if wanted is False:  # not decoded, but counted (the metadata's message counts are checked against it)
+            self._count(channel, len(rows))
+            return None
+        head = gather(buf, rows, MESSAGE_DATA)
+        lengths = head[:, 1:9].view("<u8").ravel().astype(np.int64) - (MESSAGE_DATA - 9)
+        receive = head[:, 15:23].view("<u8").ravel().astype(np.int64)
+        stamps = head[:, 23:31].view("<u8").ravel().astype(np.int64)
+        start = rows + MESSAGE_DATA
+        if channel.decoder == "raw":
+            fields, fits = {}, np.ones(len(rows), dtype=bool)
+        else:
+            fields, fits = channel.decoder.decode(buf, start, lengths, wanted)
+        raw = None
+        if self.raw or channel.decoder == "raw":
+            raw = [data[s:s + n] for s, n in zip(start[fits].tolist(), lengths[fits].tolist(), strict=True)]
+        if not fits.all():
+            state.misfits[topic] = state.misfits.get(topic, 0) + int((~fits).sum())
+            stamps, receive = stamps[fits], receive[fits]
+        if not len(stamps):
+            return None
+        self._count(channel, len(stamps))
+        return Block(topic, channel.type_name, stamps, receive, fields, raw)
+
+    def _count(self, channel: Channel, messages: int) -> None:
+        state = self.state
+        if channel.topic not in state.counts:
+            state.order.append(channel.topic)
+            state.counts[channel.topic] = 0
+            state.types[channel.topic] = channel.type_name
+        state.counts[channel.topic] += messages
+
+    def schema_of(self, topic: str):
+        """The schema record of ``topic`` (``name``, ``encoding``, ``data``, ``id``; for mcap_ros2's decoder)."""
+        from types import SimpleNamespace
+
+        for channel in self._channels.values():
+            if channel.topic == topic:
+                name, encoding, data = self._schemas[channel.schema_id]
+                return SimpleNamespace(id=channel.schema_id, name=name, encoding=encoding, data=data)
+        raise KeyError(topic)
+
+    def is_raw(self, topic: str) -> bool:
+        """Whether ``topic``'s type has no column layout (its messages come as raw bytes only)."""
+        return any(c.topic == topic and c.decoder == "raw" for c in self._channels.values())

@@ -1,0 +1,250 @@
+"""The column reader and the streaming summary against the message-by-message reader they replace (kept here as
+``message_reader``): the same columns, dtypes and problems, and the same summary to the last bit, on a recorded
+plain-loop bag, on bags cut into many small chunks, on bags without a message index, out of order, cut short or
+damaged; numpy's own reductions against the carried sums the streaming summary relies on."""
+import json
+import math
+import struct
+
+import numpy as np
+import pytest
+from mcap.writer import IndexType, Writer
+from message_reader import read_run as message_read_run
+from test_analysis import N, make_bag
+
+from pm5dof_bag import columns, streaming
+from pm5dof_bag.columns import MAGIC, McapColumns
+from pm5dof_bag.metrics import summary
+from pm5dof_bag.reader import BagError, read_run
+from pm5dof_bag.writer import BagWriter, qos_yaml
+from pm5dof_graph import codec
+from pm5dof_graph.topics import TOPICS, resolve
+
+
+def same(a, b) -> bool:
+    """Equal to the last bit, NaN equal to NaN, numpy arrays compared whole with their dtypes."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        a, b = np.asarray(a), np.asarray(b)
+        if a.dtype != b.dtype or a.shape != b.shape:
+            return False
+        if a.dtype.kind == "f":
+            return bool(np.array_equal(a.view(np.int64) if a.dtype == np.float64 else a,
+                                       b.view(np.int64) if b.dtype == np.float64 else b))
+        return bool(np.array_equal(a, b))
+    if isinstance(a, float) and isinstance(b, float):
+        return (math.isnan(a) and math.isnan(b)) or struct.pack("<d", a) == struct.pack("<d", b)
+    return type(a) is type(b) and a == b
+
+
+def assert_same_run(path):
+    new, old = read_run(path, keep_raw=True), message_read_run(path, keep_raw=True)
+    assert new.problems == old.problems and new.partial == old.partial
+    assert list(new.topics) == list(old.topics)
+    for topic, data in old.topics.items():
+        mine = new.topics[topic]
+        assert mine.type_name == data.type_name
+        assert same(mine.stamps, data.stamps) and same(mine.receive_times, data.receive_times), topic
+        assert list(mine.fields) == list(data.fields), topic
+        for name in data.fields:
+            assert same(mine.fields[name], data.fields[name]), (topic, name)
+        assert [bytes(r) for r in mine.raw] == [bytes(r) for r in data.raw], topic
+    assert new.custom_data == old.custom_data
+    return new, old
+
+
+def assert_same_summary(path):
+    expected = summary(message_read_run(path))
+    assert same(streaming.summarise(path), expected)
+    assert same(summary(read_run(path)), expected)
+    return expected
+
+
+@pytest.fixture(scope="module")
+def loop_bag(tmp_path_factory):
+    """A real run: the plain closed loop of case 2 under computed torque, 1.5 s, recorded as the graph records it."""
+    from pm5dof_bag.loop_bag import LoopRecorder
+    from pm5dof_control.simulation import simulate_scenario
+
+    folder = tmp_path_factory.mktemp("loop") / "bag"
+    simulate_scenario("case2", duration=1.5, recorder=LoopRecorder(folder, {"scenario": "case2"}))
+    return folder
+
+
+@pytest.fixture(scope="module")
+def small_chunks(tmp_path_factory):
+    """The known bag of test_analysis written in 4 KiB chunks."""
+    return make_bag(tmp_path_factory.mktemp("small") / "bag", chunk_size=4096)
+
+
+@pytest.fixture(params=[1, 64 << 10, 8 << 20], ids=["chunk", "64KiB", "8MiB"])
+def batch(request, monkeypatch):
+    """Chunks decoded one at a time (every join spans blocks), a few together, all together."""
+    monkeypatch.setattr(columns, "BATCH_BYTES", request.param)
+    return request.param
+
+
+def test_a_recorded_run_reads_as_before_and_summarises_to_the_last_bit(loop_bag):
+    new, _ = assert_same_run(loop_bag)
+    assert len(new.by_name("truth")) == 1500 and not new.partial
+    result = assert_same_summary(loop_bag)
+    assert result["samples"] == 1500 and result["controllers"] == ["computed_torque"]
+
+
+def test_small_chunks_and_the_known_bag(small_chunks, batch):
+    assert_same_run(small_chunks)
+    result = assert_same_summary(small_chunks)
+    assert result["forces"]["roughness"] == pytest.approx([10, 20, 30, 40, 50], rel=1e-9)
+
+
+def test_chunked_reading_leaves_no_row_out(small_chunks, batch):
+    """Every message of every topic, each once, in file order: the blocks' rows against the index's counts."""
+    mcap = next(small_chunks.glob("*.mcap"))
+    reader = McapColumns(mcap)
+    blocks = list(reader.blocks())
+    assert len(blocks) > (50 if batch == 1 else 0)  # a block per topic and chunk, one chunk at a time
+    truth = np.concatenate([b.fields["sample"] for b in blocks if b.topic == resolve("truth")])
+    assert np.array_equal(truth, np.arange(N))
+    assert reader.state.counts[resolve("command")] == N and not reader.state.problems
+
+
+def unindexed_bag(folder, chunk_size=2048, shuffle=False):
+    """The known bag's messages rewritten by mcap's own writer with no message index (so every chunk is walked
+    record by record), optionally with truth's samples out of order."""
+    run = message_read_run(make_bag(folder / "source"), keep_raw=True)
+    folder = folder / "bag"
+    folder.mkdir()
+    with open(folder / "bag_0.mcap", "wb") as stream:
+        writer = Writer(stream, chunk_size=chunk_size, index_types=IndexType.NONE)
+        writer.start(profile="ros2", library="test")
+        from pm5dof_bag.schemas import schema_text
+
+        messages = []
+        for topic, data in run.topics.items():
+            schema = writer.register_schema(data.type_name, "ros2msg", schema_text(data.type_name).encode())
+            channel = writer.register_channel(topic, "cdr", schema)
+            order = np.arange(len(data))
+            if shuffle and topic == resolve("truth"):
+                order[10], order[11] = order[11], order[10]
+            messages += [(int(data.receive_times[i]), channel, int(data.stamps[i]), data.raw[i]) for i in order]
+        for log_time, channel, stamp, raw in messages:
+            writer.add_message(channel, log_time, raw, stamp)
+        writer.finish()
+    return folder
+
+
+def test_a_bag_without_a_message_index_reads_the_same(tmp_path):
+    folder = unindexed_bag(tmp_path)
+    assert_same_run(folder)
+    assert_same_summary(folder)
+
+
+def test_a_topic_out_of_order_is_summarised_in_memory_with_the_same_figures(tmp_path, monkeypatch):
+    folder = unindexed_bag(tmp_path, shuffle=True)
+    calls = []
+    original = streaming.metrics.summary
+    monkeypatch.setattr(streaming.metrics, "summary", lambda run: calls.append(1) or original(run))
+    assert_same_summary(folder)
+    assert calls  # the fallback ran
+
+
+def test_a_bag_cut_anywhere_reads_what_came_before(small_chunks, tmp_path, batch):
+    data = next(small_chunks.glob("*.mcap")).read_bytes()
+    for fraction in (0.13, 0.5, 0.77, 0.999):
+        cut = tmp_path / f"cut{fraction}"
+        cut.mkdir()
+        (cut / "cut_0.mcap").write_bytes(data[:int(len(data) * fraction)])
+        new = read_run(cut)
+        old = message_read_run(cut)
+        assert new.partial and any("ends early" in p for p in new.problems)
+        for topic, held in old.topics.items():  # all the old reader read, and at most the chunk it stopped in more
+            assert same(new.topics[topic].fields["sample"][:len(held)], held.fields["sample"]) if "sample" in \
+                held.fields else True
+        assert same(streaming.summarise(cut), summary(new))
+
+
+def test_a_chunk_with_a_wrong_crc_ends_the_reading_there(small_chunks, tmp_path, batch):
+    data = bytearray(next(small_chunks.glob("*.mcap")).read_bytes())
+    position = data.find(b"zstd", len(data) // 2)  # a chunk's compression field, past the middle
+    struct.pack_into("<I", data, position - 8, 12345)  # its uncompressed CRC
+    folder = tmp_path / "crc"
+    folder.mkdir()
+    (folder / "crc_0.mcap").write_bytes(bytes(data))
+    run = read_run(folder)
+    assert run.partial and any("CRC" in p for p in run.problems)
+    assert 0 < len(run.by_name("truth")) < N
+    assert same(streaming.summarise(folder), summary(run))
+
+
+def test_a_message_that_does_not_fit_its_schema_is_left_out_and_said(tmp_path):
+    folder = tmp_path / "bag"
+    writer = BagWriter(folder)
+    topic = resolve("command")
+    writer.add_topic(topic, TOPICS["command"][1], qos_yaml("reliable", "volatile", 10))
+    for k in range(5):
+        raw = codec.encode(TOPICS["command"][1], dict(header=(k, "base"), sample=k, force=np.full(5, k * 1.0),
+                                                      controller="pd" if k != 3 else "computed_torque"))
+        writer.write(topic, raw[:30] if k == 2 else raw, k, k)
+    writer.close(complete=True)
+    run = read_run(folder)
+    assert list(run[topic].fields["sample"]) == [0, 1, 3, 4]
+    assert list(run[topic].fields["controller"]) == ["pd", "pd", "computed_torque", "pd"]
+    assert run[topic].fields["controller"].dtype == np.dtype("<U15")
+    assert any("1 message(s) do not fit its schema" in p for p in run.problems)
+
+
+def test_not_an_mcap_file_and_nothing_readable(tmp_path):
+    folder = tmp_path / "bag"
+    folder.mkdir()
+    (folder / "x.mcap").write_bytes(b"not mcap at all")
+    with pytest.raises(BagError, match="not an MCAP file"):
+        streaming.summarise(folder)
+    (folder / "x.mcap").write_bytes(MAGIC + b"\x01\xff\xff")
+    with pytest.raises(BagError, match="nothing readable"):
+        streaming.summarise(folder)
+
+
+@pytest.mark.parametrize("rows", [1, 2, 7, 8, 9, 127, 128, 129, 1000, 4099, 100_003])
+def test_row_sums_carried_across_blocks_are_numpys_reduction(rows):
+    """The forces' RMS and roughness are means over axis 0: numpy adds the rows one after another, so a sum
+    carried from block to block is numpy's to the bit, whatever the blocks."""
+    generator = np.random.default_rng(rows)
+    values = generator.standard_normal((rows, 5)) * 10.0 ** generator.integers(-6, 6, size=(rows, 5))
+    for cut in (1, 3, 64, 1000):
+        sums = streaming.RowSums()
+        for start in range(0, rows, cut):
+            sums.add(values[start:start + cut])
+        assert same(sums.mean(5), np.mean(values, axis=0)), cut
+
+
+@pytest.mark.parametrize("consecutive", [False, True], ids=["scattered", "runs"])
+def test_sample_join_is_intersect1d(consecutive):
+    generator = np.random.default_rng(7)
+    if consecutive:  # as a recording has them: every sample, one side starting later and ending sooner
+        first, second = np.arange(100, 4000), np.arange(0, 3900)
+    else:
+        first = np.sort(generator.choice(5000, 3000, replace=False))
+        second = np.sort(generator.choice(5000, 3500, replace=False))
+    got = []
+    join = streaming.SampleJoin(lambda samples, a, b: got.append((samples, a[0], b[0])))
+    a_at = b_at = 0
+    while a_at < len(first) or b_at < len(second):
+        step_a, step_b = generator.integers(0, 200, size=2)
+        join.add(0, first[a_at:a_at + step_a], first[a_at:a_at + step_a] * 10)
+        join.add(1, second[b_at:b_at + step_b], second[b_at:b_at + step_b] * 100)
+        a_at, b_at = a_at + step_a, b_at + step_b
+    join.finish()
+    samples = np.concatenate([g[0] for g in got])
+    expected = np.intersect1d(first, second)
+    assert np.array_equal(samples, expected)
+    assert np.array_equal(np.concatenate([g[1] for g in got]), expected * 10)
+    assert np.array_equal(np.concatenate([g[2] for g in got]), expected * 100)
+    with pytest.raises(streaming.Unordered):
+        join.add(0, np.array([1]), np.array([0]))
+
+
+def test_the_summary_json_is_the_same_text(loop_bag):
+    assert json.dumps(streaming.summarise(loop_bag)) == json.dumps(summary(message_read_run(loop_bag)))
