@@ -248,3 +248,41 @@ def test_sample_join_is_intersect1d(consecutive):
 
 def test_the_summary_json_is_the_same_text(loop_bag):
     assert json.dumps(streaming.summarise(loop_bag)) == json.dumps(summary(message_read_run(loop_bag)))
+
+
+def test_joined_errors_are_aligned_as_the_study_reads_them(loop_bag, small_chunks, batch, tmp_path):
+    """The study's recorded points read truth - reference and estimate - truth in one pass: the same numbers as
+    metrics.aligned over the whole run, in order, for a recorded run, for small chunks and for a bag out of order."""
+    from pm5dof_bag.metrics import aligned
+    from pm5dof_study.point import error_metrics, error_metrics_of
+
+    pairs = {"tracking": ("truth", "q", "reference", "q"), "estimation": ("estimate", "q", "truth", "q")}
+    for bag in (loop_bag, small_chunks, unindexed_bag(tmp_path, shuffle=True)):
+        run = message_read_run(bag)
+        with streaming.JoinedErrors(bag, pairs, optional=["estimation"]) as errors:
+            for key, (first, first_field, second, second_field) in pairs.items():
+                samples, a, b = aligned(run, first, first_field, second, second_field)
+                series = errors[key]
+                assert same(series.samples.load(), samples)
+                assert same(np.stack([c.load() for c in series.columns], axis=1), a - b)
+            tracking = errors["tracking"]
+            mine = error_metrics_of(tracking.samples.load() * 1e-3, tracking.norm.load(),
+                                    lambda i, tracking=tracking: tracking.columns[i].load(), 0.5)
+        samples, truth, reference = aligned(run, "truth", "q", "reference", "q")
+        assert same(mine, error_metrics(samples * 1e-3, truth - reference, 0.5))
+    only_truth = tmp_path / "only"
+    writer = BagWriter(only_truth)
+    writer.add_topic(resolve("truth"), TOPICS["truth"][1], qos_yaml("reliable", "volatile", 10))
+    writer.add_topic(resolve("reference"), TOPICS["reference"][1], qos_yaml("reliable", "volatile", 10))
+    for k in range(3):
+        writer.write(resolve("truth"), codec.encode(TOPICS["truth"][1], dict(
+            header=(k, "base"), sample=k, q=np.full(5, float(k)), qd=np.zeros(5), gamma=0.0, source="truth",
+            valid=True, iterations=0)), k, k)
+        writer.write(resolve("reference"), codec.encode(TOPICS["reference"][1], dict(
+            header=(k, "base"), sample=k, q=np.zeros(5), qd=np.zeros(5), qdd=np.zeros(5))), k, k)
+    writer.close(complete=True)
+    with streaming.JoinedErrors(only_truth, pairs, optional=["estimation"]) as errors:
+        assert errors["estimation"] is None and errors["tracking"].samples.length == 3
+    with pytest.raises(KeyError, match="no messages on /pm5dof/estimate"):
+        with streaming.JoinedErrors(only_truth, pairs):
+            pass

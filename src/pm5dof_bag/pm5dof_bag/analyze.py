@@ -21,9 +21,14 @@ import numpy as np
 
 from pm5dof_graph.topics import COORDINATES
 
-from .metrics import format_summary, summary
+from .metrics import format_summary
 from .plots import PLOT_NAMES
-from .reader import BagError, read_run
+from .reader import BagError, bag_info, read_run
+from .streaming import summarise
+
+# what the time series (--csv) and the figures (--plots) read of a run: its columns, not the whole bag
+SERIES_FIELDS = {"reference": ["sample", "q"], "truth": ["sample", "q"], "estimate": ["sample", "q"],
+                 "command": ["sample", "force"], "plant_input": ["sample", "disturbance"], "leg_state": ["sample"]}
 
 
 def resolve(path: Path) -> Path:
@@ -199,9 +204,9 @@ def main(argv=None) -> int:
               f"; nothing was written: choose another folder, or replace them with --overwrite", file=sys.stderr)
         return 2
     for path in args.runs:
-        try:
-            run = read_run(resolve(path))
-            result = summary(run)
+        try:  # the figures in one streaming pass; the bag's metadata alone beside them
+            result = summarise(resolve(path))
+            run = bag_info(resolve(path))
         except (BagError, KeyError, OSError) as exc:
             text = str(exc).strip("'\"")  # a KeyError's message comes quoted
             print(f"error: {text}" if str(path) in text else f"error: {path}: {text}", file=sys.stderr)
@@ -216,6 +221,8 @@ def main(argv=None) -> int:
     if args.json:
         labelled = [dict(r, label=name) for r, name in zip(results, labels, strict=True)]
         args.json.write_text(json.dumps({"runs": labelled}, indent=2) + "\n")
+    if args.csv or args.plots:  # these need the series themselves: read as columns, only those they draw
+        runs = [read_run(resolve(path), fields=SERIES_FIELDS) for path in args.runs]
     if args.csv:
         for run, name in zip(runs, csv_names, strict=True):
             write_csv(run, args.csv, name[:-4])

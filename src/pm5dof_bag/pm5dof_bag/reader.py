@@ -188,6 +188,14 @@ def open_bag(path) -> tuple[Path, dict, dict]:
     return mcap_path, metadata, info
 
 
+def bag_info(path) -> Run:
+    """A bag's metadata as a :class:`Run` without its messages (its ``custom_data``: the scenario, the laws, the
+    parameters the run had), read without the MCAP file's contents."""
+    path = Path(path)
+    _, metadata, info = open_bag(path)
+    return Run(path, {}, metadata, parsed_custom(info))
+
+
 def end_problems(info: dict, custom: dict, metadata: dict, counts: dict) -> list[str]:
     """What a bag's metadata says of it after its messages are read: message counts that disagree with what was
     read (``counts``: topic -> messages), messages the recorder missed, a bag marked incomplete, no metadata."""

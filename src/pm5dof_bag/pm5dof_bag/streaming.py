@@ -325,3 +325,85 @@ def summarise(path) -> dict:
             return consumers.finish(path, namespace, state.order, custom, bool(problems), problems)
         finally:
             consumers.close()
+
+
+class _Held:
+    """A series already in memory (a bag summarised in memory), read as a spilled one is."""
+
+    def __init__(self, values: np.ndarray):
+        self.values, self.length = values, len(values)
+
+    def load(self) -> np.ndarray:
+        return self.values
+
+    def close(self) -> None:
+        pass
+
+
+class JoinedErrors:
+    """``with JoinedErrors(path, {name: (first, field, second, field)}) as errors:`` one pass over a bag, each
+    pair's error (first - second, joined on the sample as ``metrics.aligned`` joins them) in ``errors[name]``:
+    an :class:`ErrorSeries` whose ``samples``, ``columns`` and ``norm`` load one at a time. A bag whose samples do
+    not rise is joined in memory (``metrics.aligned``). KeyError for a topic the bag lacks, as ``aligned``; a pair
+    named in ``optional`` whose topic the bag lacks is None instead."""
+
+    def __init__(self, path, pairs: dict, optional=()):
+        self.path, self.pairs, self.optional = Path(path), pairs, set(optional)
+        self._scratch = None
+        self.errors: dict = {}
+
+    def __enter__(self) -> dict:
+        mcap_path, _, info = open_bag(self.path)
+        namespace = (info.get("custom_data") or {}).get("namespace") or DEFAULT_NAMESPACE
+        fields: dict = {}
+        for first, first_field, second, second_field in self.pairs.values():
+            fields.setdefault(first, {"sample"}).add(first_field)
+            fields.setdefault(second, {"sample"}).add(second_field)
+        names = {resolve(name, namespace): name for name in fields}
+        self._scratch = tempfile.TemporaryDirectory(prefix="pm5dof-join-")
+        self.errors = {name: ErrorSeries(Path(self._scratch.name), name) for name in self.pairs}
+        reader = McapColumns(mcap_path, {topic: fields[name] for topic, name in names.items()})
+        try:
+            for block in reader.blocks():
+                name = names[block.topic]
+                for key, (first, first_field, second, second_field) in self.pairs.items():
+                    if name == first:
+                        self.errors[key].join.add(0, block.fields["sample"], block.fields[first_field])
+                    if name == second:
+                        self.errors[key].join.add(1, block.fields["sample"], block.fields[second_field])
+        except Unordered:
+            self._in_memory(read_run(self.path, fields={name: sorted(f) for name, f in fields.items()}))
+            return self.errors
+        except Damage as exc:
+            raise BagError(f"{mcap_path}: {exc}") from None
+        held = {names[topic] for topic in reader.state.counts if topic in names}
+        for key, (first, _, second, _) in self.pairs.items():
+            missing = [name for name in (first, second) if name not in held]
+            if missing and key in self.optional:
+                self.errors[key].close()
+                self.errors[key] = None
+            elif missing:
+                raise _no_messages(self.path, resolve(missing[0], namespace), reader.state.order)
+            else:
+                self.errors[key].join.finish()
+        return self.errors
+
+    def _in_memory(self, run) -> None:
+        for series in self.errors.values():
+            series.close()
+        for key, (first, first_field, second, second_field) in self.pairs.items():
+            if key in self.optional and not (run.has(first) and run.has(second)):
+                self.errors[key] = None
+                continue
+            samples, a, b = metrics.aligned(run, first, first_field, second, second_field)
+            error = a - b
+            series = self.errors[key]
+            series.samples, series.norm = _Held(samples), _Held(metrics.position_norm(error))
+            series.columns = [_Held(error[:, i]) for i in range(error.shape[1])]
+
+    def __exit__(self, *exc) -> None:
+        for series in self.errors.values():
+            if series is not None:
+                series.close()
+        if self._scratch is not None:
+            self._scratch.cleanup()

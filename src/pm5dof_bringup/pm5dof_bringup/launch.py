@@ -473,18 +473,17 @@ def summarise(out: Path, code: int, message: str, startup: float | None = None) 
     ended (``ended``: the plant's status and reason from the bag, the launcher's exit code and message) and its
     start-up (``startup_seconds``: the nodes' start to sample 0). None, with the reason printed, when the bag holds
     nothing to summarise."""
-    from pm5dof_bag.metrics import format_summary, summary
-    from pm5dof_bag.reader import BagError, read_run
+    from pm5dof_bag.metrics import format_summary
+    from pm5dof_bag.reader import BagError, bag_info
+    from pm5dof_bag.streaming import summarise
 
     bag = out / "bag"
     if not (bag / "metadata.yaml").exists():
         print(f"no summary: the run recorded nothing ({bag} was not written)", file=sys.stderr)
         return None
-    try:
-        run = read_run(bag)
-        if not len(run.by_name("truth")):
-            raise KeyError("no sample recorded")
-        result = summary(run)
+    try:  # one streaming pass: the summary of a long run costs no memory that grows with it
+        result = summarise(bag)
+        run = bag_info(bag)
     except (BagError, KeyError, OSError, ValueError) as exc:
         print(f"no summary: {str(exc).strip(chr(39))}; the bag so far: {bag}", file=sys.stderr)
         return None

@@ -35,16 +35,22 @@ def error_metrics(time_s: np.ndarray, error: np.ndarray, settle: float) -> dict:
     """The tracking error of one run (truth - reference, (n, 5)): the position norm's RMS, max and mean over the
     whole run, its mean and max from ``settle`` on (past the start-up transient, as Fig. 14 is read), and each
     coordinate's RMS and max (``pm5dof_bag.metrics``, as a run's summary computes them)."""
-    norm = position_norm(error)
+    return error_metrics_of(time_s, position_norm(error), lambda i: error[:, i], settle)
+
+
+def error_metrics_of(time_s: np.ndarray, norm: np.ndarray, coordinate, settle: float) -> dict:
+    """``error_metrics`` from the position norm and ``coordinate(i)``, the i-th coordinate's error, asked for one
+    at a time (a recorded run's, loaded from its spilled series: ``pm5dof_bag.streaming.JoinedErrors``)."""
     after = time_s >= settle - 1e-12
     settled = norm[after]
     metrics = {"rms": rms(norm), "max": float(np.max(norm)), "mean": float(np.mean(norm)),
                "settled_mean": float(np.mean(settled)), "settled_max": float(np.max(settled)),
                "samples": int(len(norm))}
     for i, name in enumerate(COORDINATES):
-        metrics[f"{name}_rms"] = rms(error[:, i])
-        metrics[f"{name}_max"] = float(np.max(np.abs(error[:, i])))
-        metrics[f"{name}_settled_mean"] = float(np.mean(error[after, i]))
+        values = coordinate(i)
+        metrics[f"{name}_rms"] = rms(values)
+        metrics[f"{name}_max"] = float(np.max(np.abs(values)))
+        metrics[f"{name}_settled_mean"] = float(np.mean(values[after]))
     return metrics
 
 
@@ -118,8 +124,8 @@ def _plain(study: Study, point: Point, params: Path, bag: Path | None = None, us
 
 def _graph(study: Study, point: Point, folder: Path, params: Path, composed: bool) -> dict:
     """The recorded node graph, through the launcher (which reserves a ROS domain of its own for the run)."""
-    from pm5dof_bag.metrics import aligned
-    from pm5dof_bag.reader import BagError, read_run
+    from pm5dof_bag.reader import BagError
+    from pm5dof_bag.streaming import JoinedErrors
 
     run = folder / "run"
     if run.exists():  # a point interrupted mid-run: its partial run goes
@@ -136,16 +142,17 @@ def _graph(study: Study, point: Point, folder: Path, params: Path, composed: boo
     if result.returncode != 0:
         lines = [line for line in (result.stdout + result.stderr).splitlines() if line.strip()]
         raise PointError(f"the run exited {result.returncode}: " + " | ".join(lines[-4:]) + f" (its folder: {run})")
-    try:
-        recorded = read_run(run / "bag")
-        samples, truth, reference = aligned(recorded, "truth", "q", "reference", "q")
-    except (BagError, KeyError) as exc:
-        raise PointError(f"its bag {run / 'bag'} is not readable: {exc}") from None
     info = json.loads((run / "run.json").read_text())
     period = info["parameters"]["plant"]["integrator.sample_period"]
-    metrics = error_metrics(samples * period, truth - reference, study.settle)
-    if recorded.has("estimate"):
-        _, estimate, truth_at = aligned(recorded, "estimate", "q", "truth", "q")
-        metrics["estimate_rms"] = position_rms(estimate - truth_at)
+    pairs = {"tracking": ("truth", "q", "reference", "q"), "estimation": ("estimate", "q", "truth", "q")}
+    try:  # one streaming pass over the bag: a point's memory does not grow with its duration
+        with JoinedErrors(run / "bag", pairs, optional=["estimation"]) as errors:
+            tracking = errors["tracking"]
+            metrics = error_metrics_of(tracking.samples.load() * period, tracking.norm.load(),
+                                       lambda i: tracking.columns[i].load(), study.settle)
+            if errors["estimation"] is not None:
+                metrics["estimate_rms"] = rms(errors["estimation"].norm.load())
+    except (BagError, KeyError) as exc:
+        raise PointError(f"its bag {run / 'bag'} is not readable: {exc}") from None
     metrics["ros_domain_id"] = int(info["ros_domain_id"])
     return metrics

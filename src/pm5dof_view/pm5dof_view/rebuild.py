@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pm5dof_bag.reader import BagError, read_run
+from pm5dof_bag.columns import Damage, McapColumns
+from pm5dof_bag.reader import BagError, bag_info, end_problems, misfit_problems, open_bag
 from pm5dof_bag.writer import BagWriter, qos_yaml
 from pm5dof_graph import nodes, topics
 from pm5dof_plant.model import Mechanism
@@ -38,8 +39,9 @@ def _defaults() -> dict:
 def rebuild(bag_path, out, display_rate: float | None = None) -> dict:
     """Write ``out`` (a new bag folder): the bag at ``bag_path`` with its scene drawn anew, a frame every
     ``display_rate``-th of a second of simulated time (default: the run's scene's rate, else 30 Hz); what was
-    written."""
-    run = read_run(bag_path, keep_raw=True)
+    written. The old bag is read as it streams (``pm5dof_bag.columns``), so a run of any length is rebuilt in the
+    memory of a few chunks; ``out`` is removed again if the bag turns out to lack what the scene needs."""
+    run = bag_info(bag_path)
     recorded = run.custom_data.get("parameters") or {}
     plant, trajectory = (recorded.get(node) if isinstance(recorded, dict) else None for node in ("plant", "trajectory"))
     if not plant or not trajectory:
@@ -48,9 +50,6 @@ def rebuild(bag_path, out, display_rate: float | None = None) -> dict:
     scene_values = {**_defaults(), **(recorded.get("scene") or {})}
     rate = display_rate or scene_values["display_rate"]
     period = IntegratorParameters.from_values(plant).sample_period
-    for name in ("truth", "estimate", "command"):
-        if not run.has(name):
-            raise BagError(f"{bag_path}: no {run.topic(name)} messages: the scene needs truth, estimate and command")
     try:
         signal = signal_from_values(trajectory)
     except (ValueError, KeyError) as exc:
@@ -58,53 +57,151 @@ def rebuild(bag_path, out, display_rate: float | None = None) -> dict:
     frames = Frames(Mechanism(*mechanism_from_values(plant)), signal, period, scene_values["ahead"],
                     scene_values["path_points"], int(round(scene_values["trail"] * rate)) + 1,
                     float(trajectory.get("duration", 0.0)) or None)
-    truth, estimate, command = run.by_name("truth"), run.by_name("estimate"), run.by_name("command")
-    estimates = {int(k): i for i, k in enumerate(estimate.fields["sample"])}
-    commands = {int(k): i for i, k in enumerate(command.fields["sample"])}
     step = max(1, int(round(1.0 / (rate * period))))  # samples from one frame to the next
-    drawn = {name: [] for name in DRAWN}  # (log time, stamp, bytes)
-    last = len(truth) - 1
-    for row, k in enumerate(truth.fields["sample"]):
-        k = int(k)
-        if k % step and row != last:  # every step-th sample, and the last, as the scene node ends
-            continue
-        i, j = estimates.get(k), commands.get(k)
-        frame = frames.make(k, int(truth.stamps[row]), truth.fields["q"][row],
-                            None if i is None else estimate.fields["q"][i],
-                            True if i is None else bool(estimate.fields["valid"][i]),
-                            "" if j is None else str(command.fields["controller"][j]))
-        _keep(drawn, frame, int(truth.receive_times[row]))
-    return _write(run, Path(out), drawn)
+    out = Path(out)
+    try:
+        return _stream(run, bag_path, out, _Drawing(frames, step))
+    except BaseException:
+        import shutil
+
+        shutil.rmtree(out, ignore_errors=True)
+        raise
 
 
-def _keep(drawn: dict, frame, log_time: int) -> None:
-    drawn["scene"].append((log_time, frame.stamp_ns, scene_bytes(frame)))
-    drawn["tracking_error"].append((log_time, frame.stamp_ns, tracking_error_bytes(frame)))
+class _Drawing:
+    """The frames of a streaming bag: every step-th truth sample and the last, each drawn once the estimate and
+    the command of its sample have come (or their topics have passed it), in the order of the samples."""
+
+    def __init__(self, frames: Frames, step: int):
+        self.frames, self.step = frames, step
+        self.pending: list = []           # truth rows to draw: (k, stamp, receive, q)
+        self.estimates: dict = {}         # k -> (q, valid)
+        self.commands: dict = {}          # k -> law
+        self.passed = {"estimate": -1, "command": -1}
+        self.last = None                  # the newest truth row (drawn at the end if no step fell on it)
+        self.drawn_last = False
+
+    def truth(self, samples, stamps, receive, q) -> None:
+        for row in np.flatnonzero(samples % self.step == 0).tolist():
+            self.pending.append((int(samples[row]), int(stamps[row]), int(receive[row]), q[row]))
+        self.last = (int(samples[-1]), int(stamps[-1]), int(receive[-1]), q[-1])
+        self.drawn_last = bool(samples[-1] % self.step == 0)
+
+    def estimate(self, samples, q, valid) -> None:
+        wanted = self._wanted(samples)
+        self.estimates.update({int(samples[i]): (q[i], bool(valid[i])) for i in wanted})
+        self.passed["estimate"] = max(self.passed["estimate"], int(samples.max()))
+
+    def command(self, samples, laws) -> None:
+        wanted = self._wanted(samples)
+        self.commands.update({int(samples[i]): str(laws[i]) for i in wanted})
+        self.passed["command"] = max(self.passed["command"], int(samples.max()))
+
+    def _wanted(self, samples) -> list:
+        """The rows a frame may need: those on a step, and the newest (the last truth row's may be any)."""
+        newest = self.last[0] if self.last else -1
+        return np.flatnonzero((samples % self.step == 0) | (samples >= newest - 1)).tolist()
+
+    def ready(self, finished: bool = False) -> list:
+        """The frames that can be drawn now: (log time, stamp, bytes) of each scene and tracking error."""
+        made = []
+        while self.pending:
+            k = self.pending[0][0]
+            if not finished and (self.passed["estimate"] < k or self.passed["command"] < k):
+                break
+            made += self._draw(*self.pending.pop(0))
+        if finished and self.last is not None and not self.drawn_last:
+            made += self._draw(*self.last)
+        newest = self.last[0] if self.last else -1
+        floor = self.pending[0][0] if self.pending else newest - 1
+        for held in (self.estimates, self.commands):
+            for k in [k for k in held if k < floor]:
+                del held[k]
+        return made
+
+    def _draw(self, k, stamp, receive, q) -> list:
+        estimate = self.estimates.get(k)
+        frame = self.frames.make(k, stamp, q, None if estimate is None else estimate[0],
+                                 True if estimate is None else estimate[1], self.commands.get(k, ""))
+        return [(receive, frame.stamp_ns, "scene", scene_bytes(frame)),
+                (receive, frame.stamp_ns, "tracking_error", tracking_error_bytes(frame))]
+
+    @property
+    def waiting_since(self):
+        """The log time of the oldest frame not yet drawn (messages after it wait, so the bag stays in log-time
+        order)."""
+        return self.pending[0][2] if self.pending else None
 
 
-def _write(run, out: Path, drawn: dict) -> dict:
+FLUSH_AT = 200_000  # messages held for ordering at most (a topic that stops early cannot hold the bag back)
+
+
+def _stream(run, bag_path, out: Path, drawing: _Drawing) -> dict:
+    mcap_path, metadata, info = open_bag(bag_path)
+    drawn_topics = {run.topic(name) for name in DRAWN}
+    fields = {run.topic("truth"): {"sample", "q"}, run.topic("estimate"): {"sample", "q", "valid"},
+              run.topic("command"): {"sample", "controller"}}
+
+    class Wanted(dict):  # every topic: its raw bytes, and the fields above where the scene needs them
+        def get(self, topic, default=None):
+            return fields.get(topic, set()) if topic not in drawn_topics else False
+
+    reader = McapColumns(mcap_path, Wanted(), raw=True)
     writer = BagWriter(out)
     writer.custom_data.update({key: value if isinstance(value, str) else json.dumps(value)
                                for key, value in run.custom_data.items()})
     writer.custom_data["scene"] = "rebuilt by pm5dof-analyze --scene"
-    messages = []
-    for topic, data in run.topics.items():
-        if topic in {run.topic(name) for name in DRAWN}:
-            continue  # drawn anew below
-        writer.add_topic(topic, data.type_name, qos_yaml("reliable", "volatile", 10000))
-        messages += [(int(log), int(stamp), topic, raw) for log, stamp, raw in
-                     zip(data.receive_times, data.stamps, data.raw, strict=True)]
     for name in DRAWN:
-        topic = run.topic(name)
-        writer.add_topic(topic, topics.type_name(name), qos_yaml("reliable", "volatile", 10000))
-        messages += [(log, stamp, topic, raw) for log, stamp, raw in drawn[name]]
-    order = np.argsort(np.array([m[0] for m in messages], dtype=np.int64), kind="stable")
-    for index in order:
-        log, stamp, topic, raw = messages[index]
-        writer.write(topic, raw, log, stamp)
-    writer.close(complete=not run.partial)
-    return {"bag": str(out), "frames": len(drawn["scene"]),
-            "messages": sum(entry["count"] for entry in writer.topics.values())}
+        writer.add_topic(run.topic(name), topics.type_name(name), qos_yaml("reliable", "volatile", 10000))
+    held: list = []  # (log time, order, topic, stamp, bytes) waiting to be written in log-time order
+    seen = set()
+    frames = 0
+
+    def flush(everything: bool) -> None:
+        nonlocal held
+        if not held:
+            return
+        held.sort(key=lambda m: (m[0], m[1]))
+        since = drawing.waiting_since
+        cut = len(held) if everything or since is None or len(held) > FLUSH_AT else \
+            next((i for i, m in enumerate(held) if m[0] >= since), len(held))
+        for log, _, topic, stamp, raw in held[:cut]:
+            writer.write(topic, raw, log, stamp)
+        held = held[cut:]
+
+    try:
+        for block in reader.blocks():
+            topic = block.topic
+            if topic not in seen:
+                seen.add(topic)
+                writer.add_topic(topic, block.type_name, qos_yaml("reliable", "volatile", 10000))
+            order = len(held)
+            held += [(log, order + i, topic, stamp, raw) for i, (log, stamp, raw) in
+                     enumerate(zip(block.receive_times.tolist(), block.stamps.tolist(), block.raw, strict=True))]
+            if topic == run.topic("truth"):
+                drawing.truth(block.fields["sample"], block.stamps, block.receive_times, block.fields["q"])
+            elif topic == run.topic("estimate"):
+                drawing.estimate(block.fields["sample"], block.fields["q"], block.fields["valid"])
+            elif topic == run.topic("command"):
+                drawing.command(block.fields["sample"], block.fields["controller"])
+            made = drawing.ready()
+            frames += len(made) // 2
+            held += [(log, len(held) + i, run.topic(name), stamp, raw) for i, (log, stamp, name, raw) in
+                     enumerate(made)]
+            flush(False)
+    except Damage as exc:
+        raise BagError(f"{mcap_path}: {exc}") from None
+    for name in ("truth", "estimate", "command"):
+        if run.topic(name) not in reader.state.counts:
+            raise BagError(f"{bag_path}: no {run.topic(name)} messages: the scene needs truth, estimate and command")
+    made = drawing.ready(finished=True)
+    frames += len(made) // 2
+    held += [(log, len(held) + i, run.topic(name), stamp, raw) for i, (log, stamp, name, raw) in enumerate(made)]
+    flush(True)
+    problems = [*reader.state.problems, *misfit_problems(reader.state),
+                *end_problems(info, dict(info.get("custom_data") or {}), metadata, reader.state.counts)]
+    writer.close(complete=not problems)
+    return {"bag": str(out), "frames": frames, "messages": sum(entry["count"] for entry in writer.topics.values())}
 
 
 def main(argv=None) -> int:
