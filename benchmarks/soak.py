@@ -74,7 +74,7 @@ def bag_bytes(out: Path) -> int:
 
 def counts(out: Path) -> dict:
     """The bag's message count of every per-sample topic, and the samples the plant says it ran."""
-    run = read_run(out / "bag")
+    run = read_run(out / "bag", fields={"diagnostics": ["samples"], **{name: [] for name in PER_SAMPLE}})
     diagnostics = run.by_name("diagnostics")
     plant_samples = int(diagnostics.fields["samples"][-1]) if len(diagnostics) else None
     per_topic = {name: len(run.by_name(name)) for name in PER_SAMPLE if run.has(name)}

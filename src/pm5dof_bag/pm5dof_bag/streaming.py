@@ -136,15 +136,16 @@ class ErrorSeries:
     """The error (first - second) of two topics' 5-vectors joined on the sample, spilled a coordinate at a time:
     ``stats()`` is ``metrics.error_stats`` of the whole error."""
 
-    def __init__(self, folder: Path, name: str):
-        self.samples = Series(folder, f"{name}_samples", np.int64)
+    def __init__(self, folder: Path, name: str, samples: bool = True):
+        self.samples = Series(folder, f"{name}_samples", np.int64) if samples else None
         self.columns = [Series(folder, f"{name}_{c}") for c in COORDINATES]
         self.norm = Series(folder, f"{name}_norm")
         self.join = SampleJoin(self._matched)
 
     def _matched(self, samples, first, second) -> None:
         error = first[0] - second[0]
-        self.samples.append(samples)
+        if self.samples is not None:
+            self.samples.append(samples)
         for i, column in enumerate(self.columns):
             column.append(error[:, i])
         self.norm.append(metrics.position_norm(error))
@@ -157,7 +158,8 @@ class ErrorSeries:
 
     def close(self) -> None:
         for series in (self.samples, *self.columns, self.norm):
-            series.close()
+            if series is not None:
+                series.close()
 
 
 def _no_messages(path, topic: str, order: list) -> KeyError:
@@ -168,8 +170,8 @@ class _Summary:
     """The consumers of one pass: every figure of ``metrics.summary``."""
 
     def __init__(self, folder: Path):
-        self.tracking = ErrorSeries(folder, "tracking")      # truth - reference
-        self.estimation = ErrorSeries(folder, "estimation")  # estimate - truth
+        self.tracking = ErrorSeries(folder, "tracking", samples=False)      # truth - reference
+        self.estimation = ErrorSeries(folder, "estimation", samples=False)  # estimate - truth
         self.hops = {name: Series(folder, f"hop{i}", np.int64) for i, (name, _, _) in enumerate(metrics.HOPS)}
         self.hop_joins = {name: SampleJoin(self._hop(name)) for name, _, _ in metrics.HOPS}
         self.cycle = Series(folder, "cycle", np.int64)
