@@ -165,8 +165,50 @@ def synthetic_run():
     return Run(Path("synthetic"), topics, {}, {})
 
 
-def test_every_metric_the_analysis_reports_has_its_known_value():
-    result = summary(synthetic_run())
+def synthetic_bag(folder, in_order: bool, chunk_size: int = 256):
+    """``synthetic_run`` written as a bag (the fields it does not set zero), its messages in the recorder's order
+    or in sample order, in chunks of a few messages."""
+    run = synthetic_run()
+    writer = BagWriter(folder, chunk_size=chunk_size)
+    messages = []
+    for topic, data in run.topics.items():
+        name = next(name for name in TOPICS if resolve(name) == topic)
+        type_name = TOPICS[name][1]
+        writer.add_topic(topic, type_name, qos_yaml("reliable", "volatile", 10))
+        rows = np.argsort(data.fields["sample"]) if in_order and "sample" in data.fields else range(len(data))
+        for row in rows:
+            values = {}
+            for field, kind in codec.layout(type_name):
+                given = data.fields.get(field)
+                values[field] = (given[row] if given is not None else
+                                 (int(data.stamps[row]), "base") if kind == "header" else
+                                 int(data.stamps[row]) if kind == "time" else "" if kind == "string" else
+                                 np.zeros(int(kind[4:])) if kind.startswith("f64x") else 0)
+                if kind in ("u8", "u16", "u32", "u64", "i8", "i16", "i32", "i64") and given is not None:
+                    values[field] = int(values[field])
+            messages.append((int(data.receive_times[row]), topic, codec.encode(type_name, values),
+                             int(data.stamps[row])))
+    for receive, topic, raw, stamp in sorted(messages, key=lambda m: m[0]) if in_order else messages:
+        writer.write(topic, raw, receive, stamp)
+    writer.close(complete=True)
+    return folder
+
+
+@pytest.mark.parametrize("source", ["in memory", "streamed", "streamed out of order"])
+def test_every_metric_the_analysis_reports_has_its_known_value(source, tmp_path, monkeypatch):
+    """Each figure on four samples computed by hand: by the in-memory metrics, by the streaming summary over a
+    bag in sample order (its joins and carried sums, a chunk of a few messages at a time), and over a bag in the
+    recorder's order (the in-memory fallback)."""
+    from pm5dof_bag import columns, streaming
+
+    monkeypatch.setattr(columns, "BATCH_BYTES", 1)
+    if source == "in memory":
+        result = summary(synthetic_run())
+    else:
+        if source == "streamed":  # no fallback to the in-memory metrics
+            monkeypatch.setattr(streaming.metrics, "summary", None)
+        result = streaming.summarise(synthetic_bag(tmp_path / "bag", in_order=source == "streamed"))
+        assert result["partial"] is False
     expected = {"x": (0.15, 0.3), "y": (0.2, 0.4), "z": (0.06, 0.12), "alpha": (0.05, 0.1), "beta": (0.1, 0.2)}
     for name, (rms, peak) in expected.items():
         assert result["tracking"][name] == pytest.approx({"rms": rms, "max": peak}, abs=1e-14), name

@@ -254,7 +254,7 @@ def test_joined_errors_are_aligned_as_the_study_reads_them(loop_bag, small_chunk
     """The study's recorded points read truth - reference and estimate - truth in one pass: the same numbers as
     metrics.aligned over the whole run, in order, for a recorded run, for small chunks and for a bag out of order."""
     from pm5dof_bag.metrics import aligned
-    from pm5dof_study.point import error_metrics, error_metrics_of
+    from pm5dof_study.point import error_metrics, error_metrics_of, recorded_error_metrics
 
     pairs = {"tracking": ("truth", "q", "reference", "q"), "estimation": ("estimate", "q", "truth", "q")}
     for bag in (loop_bag, small_chunks, unindexed_bag(tmp_path, shuffle=True)):
@@ -266,10 +266,12 @@ def test_joined_errors_are_aligned_as_the_study_reads_them(loop_bag, small_chunk
                 assert same(series.samples.load(), samples)
                 assert same(np.stack([c.load() for c in series.columns], axis=1), a - b)
             tracking = errors["tracking"]
-            mine = error_metrics_of(tracking.samples.load() * 1e-3, tracking.norm.load(),
-                                    lambda i, tracking=tracking: tracking.columns[i].load(), 0.5)
+            loaded = error_metrics_of(tracking.samples.load() * 1e-3, tracking.norm.load(),
+                                      lambda i, tracking=tracking: tracking.columns[i].load(), 0.5)
+            streamed = recorded_error_metrics(tracking, 1e-3, 0.5)
         samples, truth, reference = aligned(run, "truth", "q", "reference", "q")
-        assert same(mine, error_metrics(samples * 1e-3, truth - reference, 0.5))
+        assert same(loaded, error_metrics(samples * 1e-3, truth - reference, 0.5))
+        assert same(streamed, loaded)
     only_truth = tmp_path / "only"
     writer = BagWriter(only_truth)
     writer.add_topic(resolve("truth"), TOPICS["truth"][1], qos_yaml("reliable", "volatile", 10))

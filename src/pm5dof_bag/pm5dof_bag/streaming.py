@@ -4,9 +4,11 @@
 the bag is read as columns a chunk at a time (``pm5dof_bag.columns``), the topics are joined on their sample
 numbers as they come (``SampleJoin``: each topic's samples rise through the file, so a sample both sides have
 passed is complete), and what a figure reduces over the whole run (a coordinate's error, the position norm, a
-hop's latencies: 8 bytes a sample each) goes to a scratch file and is read back alone for its reduction, by the
-same numpy calls on the same numbers as the in-memory metrics. The sums over a run's rows (the forces' RMS and
-roughness) are carried from chunk to chunk in the order numpy's own reduction adds them (``RowSums``).
+hop's latencies: 8 bytes a sample each) goes to a scratch file, reduced from it block by block as numpy reduces the
+whole array (``pm5dof_bag.exact``: its pairwise sums, exact order statistics). The sums over a run's rows (the
+forces' RMS and roughness) are carried from chunk to chunk in the order numpy's own reduction adds them
+(``RowSums``). Memory: the reader's batch of chunks and a block of a series, whatever the run's length; disk:
+128 bytes a sample in the scratch folder (``TMPDIR``), removed at the end.
 
 A bag in which a topic's samples do not rise (none the recorder writes; a bag put together by hand) is summarised
 in memory instead, by ``metrics.summary`` over the columns it needs: the same figures, the memory of the run.
@@ -21,7 +23,7 @@ import numpy as np
 
 from pm5dof_graph.topics import COORDINATES, DEFAULT_NAMESPACE, resolve
 
-from . import metrics
+from . import exact, metrics
 from .columns import Damage, McapColumns
 from .reader import BagError, end_problems, misfit_problems, open_bag, parsed_custom, read_run
 
@@ -52,6 +54,11 @@ class Series:
     def load(self) -> np.ndarray:
         self._handle.flush()
         return np.fromfile(self.path, dtype=self.dtype)
+
+    def file(self) -> exact.FileSeries:
+        """The series as written so far, to reduce block by block (``pm5dof_bag.exact``)."""
+        self._handle.flush()
+        return exact.FileSeries(self.path, self.dtype, self.length)
 
     def close(self) -> None:
         self._handle.close()
@@ -151,15 +158,35 @@ class ErrorSeries:
         self.norm.append(metrics.position_norm(error))
 
     def stats(self) -> dict:
-        stats = {name: metrics.coordinate_stats(column.load()) for name, column in zip(COORDINATES, self.columns,
-                                                                                       strict=True)}
-        stats["position"] = metrics.norm_stats(self.norm.load())
+        """``metrics.error_stats`` of the whole error, each series reduced block by block from its file."""
+        stats = {name: coordinate_stats(column.file()) for name, column in zip(COORDINATES, self.columns,
+                                                                               strict=True)}
+        stats["position"] = norm_stats(self.norm.file())
         return stats
+
 
     def close(self) -> None:
         for series in (self.samples, *self.columns, self.norm):
             if series is not None:
                 series.close()
+
+
+def coordinate_stats(series: exact.FileSeries) -> dict:
+    """``metrics.coordinate_stats`` of a spilled series."""
+    return {"rms": exact.rms(series),
+            "max": float(exact.maximum(series, transform=np.abs))}
+
+
+def norm_stats(series: exact.FileSeries) -> dict:
+    """``metrics.norm_stats`` of a spilled series."""
+    return {"rms": exact.rms(series), "max": float(exact.maximum(series)),
+            "mean": float(exact.mean(series))}
+
+
+def latency_stats(series: exact.FileSeries) -> dict:
+    """``metrics.latency_stats`` of a spilled series of nanoseconds, in ms."""
+    return {"median": float(exact.median(series, 1e6)), "p99": float(exact.percentile(series, 99, 1e6)),
+            "max": float(exact.maximum(series, transform=lambda values: values / 1e6))}
 
 
 def _no_messages(path, topic: str, order: list) -> KeyError:
@@ -286,9 +313,9 @@ class _Summary:
         result = {}
         for name, first, second in metrics.HOPS:
             if self.seen.get(first) and self.seen.get(second) and self.hops[name].length:
-                result[name] = metrics.latency_stats(self.hops[name].load() / 1e6)
+                result[name] = latency_stats(self.hops[name].file())
         if self.seen.get("leg_state", 0) > 1:
-            result["cycle"] = metrics.latency_stats(self.cycle.load() / 1e6)
+            result["cycle"] = latency_stats(self.cycle.file())
         return result
 
     def close(self) -> None:
@@ -337,6 +364,9 @@ class _Held:
 
     def load(self) -> np.ndarray:
         return self.values
+
+    def file(self) -> exact.ArraySeries:
+        return exact.ArraySeries(self.values)
 
     def close(self) -> None:
         pass

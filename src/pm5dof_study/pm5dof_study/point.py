@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from pm5dof_bag import exact
 from pm5dof_bag.metrics import position_norm, position_rms, rms
 from pm5dof_graph.topics import COORDINATES
 
@@ -51,6 +52,29 @@ def error_metrics_of(time_s: np.ndarray, norm: np.ndarray, coordinate, settle: f
         metrics[f"{name}_rms"] = rms(values)
         metrics[f"{name}_max"] = float(np.max(np.abs(values)))
         metrics[f"{name}_settled_mean"] = float(np.mean(values[after]))
+    return metrics
+
+
+def recorded_error_metrics(tracking, period: float, settle: float) -> dict:
+    """``error_metrics`` of a recorded point's error (``pm5dof_bag.streaming.JoinedErrors``), each series reduced
+    block by block from its spilled file (``pm5dof_bag.exact``): the same bits, memory flat in the run's length.
+    The samples rise, so the settled part is the series from the first sample at ``settle`` on."""
+    samples = tracking.samples.file()
+    start = samples.length
+    for first, block in samples.blocks():
+        after = np.flatnonzero(block * period >= settle - 1e-12)
+        if len(after):
+            start = first + int(after[0])
+            break
+    norm = tracking.norm.file()
+    metrics = {"rms": exact.rms(norm), "max": float(exact.maximum(norm)),
+               "mean": float(exact.mean(norm)), "settled_mean": float(exact.mean(norm, start)),
+               "settled_max": float(exact.maximum(norm, start)), "samples": int(norm.length)}
+    for name, column in zip(COORDINATES, tracking.columns, strict=True):
+        values = column.file()
+        metrics[f"{name}_rms"] = exact.rms(values)
+        metrics[f"{name}_max"] = float(exact.maximum(values, transform=np.abs))
+        metrics[f"{name}_settled_mean"] = float(exact.mean(values, start))
     return metrics
 
 
@@ -147,11 +171,9 @@ def _graph(study: Study, point: Point, folder: Path, params: Path, composed: boo
     pairs = {"tracking": ("truth", "q", "reference", "q"), "estimation": ("estimate", "q", "truth", "q")}
     try:  # one streaming pass over the bag: a point's memory does not grow with its duration
         with JoinedErrors(run / "bag", pairs, optional=["estimation"]) as errors:
-            tracking = errors["tracking"]
-            metrics = error_metrics_of(tracking.samples.load() * period, tracking.norm.load(),
-                                       lambda i: tracking.columns[i].load(), study.settle)
+            metrics = recorded_error_metrics(errors["tracking"], period, study.settle)
             if errors["estimation"] is not None:
-                metrics["estimate_rms"] = rms(errors["estimation"].norm.load())
+                metrics["estimate_rms"] = exact.rms(errors["estimation"].norm.file())
     except (BagError, KeyError) as exc:
         raise PointError(f"its bag {run / 'bag'} is not readable: {exc}") from None
     metrics["ros_domain_id"] = int(info["ros_domain_id"])
