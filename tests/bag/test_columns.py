@@ -31,6 +31,8 @@ def same(a, b) -> bool:
         a, b = np.asarray(a), np.asarray(b)
         if a.dtype != b.dtype or a.shape != b.shape:
             return False
+        if a.dtype == object:  # mcap_ros2's decoded messages (the scene's), which have no equality: their text
+            return [repr(x) for x in a.ravel()] == [repr(x) for x in b.ravel()]
         if a.dtype.kind == "f":
             return bool(np.array_equal(a.view(np.int64) if a.dtype == np.float64 else a,
                                        b.view(np.int64) if b.dtype == np.float64 else b))

@@ -291,6 +291,29 @@ def test_a_trajectory_the_mechanism_cannot_follow_is_refused_before_start(tmp_pa
     assert not (tmp_path / "run").exists()
 
 
+def test_recorded_bags_read_and_summarise_as_the_message_reader_does(runs):
+    """The graph's own bags (every topic, the scene's MarkerArray among them, as the recorder wrote them over DDS):
+    the column reader gives the message-by-message reader's columns and the streaming summary its summary, to the
+    last bit; the summary.json the launcher wrote is that summary."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "tests" / "bag"))
+    from message_reader import read_run as message_read_run
+    from test_columns import assert_same_run, same
+
+    from pm5dof_bag.metrics import summary
+    from pm5dof_bag.streaming import summarise
+
+    for name in ("pd", "computed_torque"):
+        run, _ = runs[name]
+        assert_same_run(run.path)
+        expected = summary(message_read_run(run.path))
+        assert same(summarise(run.path), expected)
+        written = json.loads((run.path.parent / "summary.json").read_text())
+        assert {k: v for k, v in written.items() if k not in ("ended", "startup_seconds")} == json.loads(
+            json.dumps(expected))
+
+
 def test_bag_opens_with_stock_readers(runs):
     """rosbags reads the rosbag2 layout and decodes every message from the stored ros2msg schemas;
     the mcap library's ROS 2 decoder does the same from the MCAP file alone."""

@@ -23,7 +23,7 @@ import numpy as np
 
 BLOCK = 128        # numpy's PW_BLOCKSIZE
 READ = 1 << 20     # elements read at a time
-CANDIDATES = 1 << 21  # values collected at most for an exact selection
+CANDIDATES = 1 << 18  # values collected at most for an exact selection (2 MiB)
 
 
 class FileSeries:
@@ -54,19 +54,21 @@ class ArraySeries(FileSeries):
         return self.values[start:min(stop, self.length)]
 
 
-def _leaves(n: int) -> list[tuple[int, int]]:
-    """The (start, length) of numpy's pairwise blocks of an array of ``n``, left to right."""
-    out, stack = [], [(0, n)]
-    while stack:
-        start, count = stack.pop()
-        if count <= BLOCK:
-            out.append((start, count))
-        else:
-            half = count // 2
-            half -= half % 8
-            stack.append((start + half, count - half))
-            stack.append((start, half))
-    return out
+def _tree(n: int) -> tuple[np.ndarray, np.ndarray, list]:
+    """numpy's pairwise blocks of an array of ``n``: their (starts, lengths) left to right, and the splits that
+    made them, level by level (for each level, the parent of every node and whether it is a left child)."""
+    starts, counts = np.array([0], dtype=np.int64), np.array([n], dtype=np.int64)
+    levels = []
+    while (counts > BLOCK).any():
+        split = counts > BLOCK
+        half = counts // 2
+        half -= half % 8
+        parent = np.repeat(np.arange(len(counts)), 1 + split)
+        left = np.concatenate(([True], parent[1:] != parent[:-1]))
+        starts = starts[parent] + np.where(left, 0, half[parent])
+        counts = np.where(left, np.where(split[parent], half[parent], counts[parent]), (counts - half)[parent])
+        levels.append((parent, left))
+    return starts, counts, levels
 
 
 def _leaf_sums(values: np.ndarray, lengths: int) -> np.ndarray:
@@ -88,19 +90,16 @@ def _leaf_sums(values: np.ndarray, lengths: int) -> np.ndarray:
     return total
 
 
-def _combine(sums: np.ndarray, n: int) -> float:
-    """The pairwise tree over the leaves' sums, as numpy adds its halves."""
-    values = iter(sums.tolist())
-
-    def node(count: int) -> float:
-        if count <= BLOCK:
-            return next(values)
-        half = count // 2
-        half -= half % 8
-        left = node(half)
-        return left + node(count - half)
-
-    return node(n)
+def _combine(sums: np.ndarray, levels: list) -> float:
+    """The pairwise tree over the blocks' sums, bottom up: each split node is its left half plus its right."""
+    values = sums
+    for parent, left in reversed(levels):
+        up = np.empty(int(parent[-1]) + 1)
+        up[parent[left]] = values[left]
+        right = ~left
+        up[parent[right]] = up[parent[right]] + values[right]
+        values = up
+    return float(values[0])
 
 
 def sum_of(series: FileSeries, start: int = 0, stop: int | None = None, transform: Callable | None = None) -> float:
@@ -112,27 +111,22 @@ def sum_of(series: FileSeries, start: int = 0, stop: int | None = None, transfor
 
 
 def _pairwise_blocks(series: FileSeries, start: int, stop: int, transform: Callable | None) -> float:
-    """The leaves' sums computed block by block, a block always ending on a leaf's end (so no leaf is split)."""
-    n = stop - start
-    leaves = _leaves(n)
-    ends = np.array([s + c for s, c in leaves])
-    sums = np.empty(len(leaves))
-    at = 0
-    position = 0
-    while at < len(leaves):
-        limit = position + READ
-        done = max(at + 1, int(np.searchsorted(ends, limit, side="right")))
+    """The blocks' sums computed a read at a time, a read always ending on a block's end (no block is split)."""
+    starts, counts, levels = _tree(stop - start)
+    ends = starts + counts
+    sums = np.empty(len(starts))
+    at = position = 0
+    while at < len(starts):
+        done = max(at + 1, int(np.searchsorted(ends, position + READ, side="right")))
         block_end = int(ends[done - 1])
         block = series.read(start + position, start + block_end)
         block = block.astype(np.float64) if transform is None else transform(block)
-        chosen = leaves[at:done]
-        starts = np.array([s for s, _ in chosen]) - position
-        counts = np.array([c for _, c in chosen])
-        for count in np.unique(counts).tolist():
-            rows = np.flatnonzero(counts == count)
-            sums[at + rows] = _leaf_sums(block[starts[rows][:, None] + np.arange(count)], count)
+        local, sizes = starts[at:done] - position, counts[at:done]
+        for count in np.unique(sizes).tolist():
+            rows = np.flatnonzero(sizes == count)
+            sums[at + rows] = _leaf_sums(block[local[rows][:, None] + np.arange(count)], count)
         at, position = done, block_end
-    return _combine(sums, n)
+    return _combine(sums, levels)
 
 
 def mean(series: FileSeries, start: int = 0, stop: int | None = None, transform: Callable | None = None):
