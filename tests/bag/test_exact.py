@@ -24,7 +24,7 @@ def series_of(tmp_path, values, name="s"):
 
 @pytest.fixture(autouse=True)
 def small_reads(monkeypatch):
-    monkeypatch.setattr(exact, "READ", 1 << 18)  # several reads for the longer series
+    monkeypatch.setattr(exact, "READ", 1 << 16)  # several reads for the longer series
     monkeypatch.setattr(exact, "CANDIDATES", 1 << 12)  # the histogram narrowed several times
 
 

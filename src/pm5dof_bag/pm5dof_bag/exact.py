@@ -22,7 +22,7 @@ from collections.abc import Callable
 import numpy as np
 
 BLOCK = 128        # numpy's PW_BLOCKSIZE
-READ = 1 << 20     # elements read at a time
+READ = 1 << 18     # elements read at a time (2 MiB of float64)
 CANDIDATES = 1 << 18  # values collected at most for an exact selection (2 MiB)
 
 
