@@ -19,8 +19,9 @@ from rclpy.parameter import Parameter
 from pm5dof_graph import handshake, lines, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode
 
-from .laws import ActiveLaw, ControlSettings, LawError, LawSchedule, Sample, laws_from_values, own_parameters
+from .laws import ActiveLaw, ControlSettings, LawError, LawSchedule, laws_from_values, own_parameters
 from .node_parameters import PARAMETERS
+from .step import ControllerStep
 
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 TYPE = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
@@ -35,7 +36,7 @@ class ControllerNode(GraphNode):
         self.law = ActiveLaw(self.laws, control.controller)
         self.period = p["integrator.sample_period"]
         self.warned = set()  # laws whose wrong output has been reported
-        self.schedule = LawSchedule(control.switches, p["integrator.sample_period"])
+        self.step = ControllerStep(self.law, LawSchedule(control.switches, self.period), self.period)  # the loop's
         self.period_ns = int(round(p["integrator.sample_period"] * 1e9))
         self.references, self.legs, self.estimates = {}, {}, {}
         self.publisher = self.create_publisher(topics.message_class(TYPE["command"]), TOPIC["command"],
@@ -77,7 +78,7 @@ class ControllerNode(GraphNode):
 
     def apply_schedule(self, k: int) -> None:
         """A scheduled switch due at sample k sets the parameter, as a live switch does (the same log line)."""
-        law = self.schedule.due(k)
+        law = self.step.due(k)
         if law is not None and law != self.law.name:
             self.set_parameters([Parameter("controller", value=law)])
 
@@ -105,13 +106,11 @@ class ControllerNode(GraphNode):
                 break
             reference, legs = self.references.pop(k), self.legs.pop(k)
             estimate = self.estimates.pop(k, None)
-            sample = Sample(reference["q"], reference["qd"], reference["qdd"], legs["length"], legs["velocity"],
-                            t=k * self.period, k=k)
-            if estimate is not None and self.law.needs_estimate:
-                sample.q_hat, sample.qd_hat = estimate["q"], estimate["qd"]
             started = self.probe.start()
             try:
-                force, problem = self.law.compute(sample)
+                force, problem = self.step.compute(k, (reference["q"], reference["qd"], reference["qdd"]),
+                                                   legs["length"], legs["velocity"],
+                                                   None if estimate is None else (estimate["q"], estimate["qd"]))
             except LawError as exc:
                 self.fail(exc)
                 return

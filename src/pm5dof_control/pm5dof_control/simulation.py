@@ -20,10 +20,12 @@ from pm5dof_plant.assembly import SimulatedPlant
 from pm5dof_plant.hardware import LegDrives, LegSensors
 from pm5dof_plant.plant import Guard, PlantStopped
 from pm5dof_plant.scenario import run_files
+from pm5dof_plant.step import PlantStep
 from pm5dof_trajectory.signals import Signal, signal_from_values
 
 from .choices import RunChoices
-from .laws import ActiveLaw, ControlLaw, ControlSettings, LawSchedule, Sample, laws_from_values
+from .laws import ActiveLaw, ControlLaw, ControlSettings, LawSchedule, laws_from_values
+from .step import ControllerStep
 
 
 @dataclass
@@ -61,61 +63,53 @@ def simulate(plant: Plant, signal: Signal, law: ControlLaw, duration: float,
     estimator and the law see of the legs and the force that acts; the guard's end stops act on the true legs."""
     count = int(round(duration / plant.sample_period))
     by_name = {law.name: law, **{switched.name: switched for _, switched in switches}}
-    active = ActiveLaw(by_name, law.name)
     schedule = LawSchedule([(time, switched.name) for time, switched in switches], plant.sample_period)
-    mechanism = plant.mechanism
+    control = ControllerStep(ActiveLaw(by_name, law.name), schedule, plant.sample_period)  # the controller's step
     arrays = {name: np.full((count, 5), np.nan) for name in
               ("reference", "truth", "truth_rate", "estimate", "force", "disturbance")}
     times = np.empty(count)
     guard = Guard(plant, force_limit)
+    step = PlantStep(plant, guard, sensors, drives, disturbance)  # the plant node's step
     period_ns = int(round(plant.sample_period * 1e9))
-    lengths, rates = mechanism.leg_state(plant.q, plant.qd)
-    if sensors is not None:  # once per sample, in order, as the plant node measures
-        lengths, rates = sensors.measure(lengths, rates)
+    lengths, rates = step.measured()
     for i in range(count):
         t = plant.time
         q_d, qd_d, qdd_d = signal.evaluate(t)
-        sample = Sample(q_d, qd_d, qdd_d, lengths, rates, t=plant.k * plant.sample_period, k=plant.k)
-        due = schedule.due(i)
+        due = control.due(i)
         if due is not None:
-            active.select(due)
+            control.active.select(due)
         estimate = None
         if estimator is not None:  # as the FK node: a failed solve holds the last estimate, marked invalid
             estimate = estimator.estimate(lengths, rates)
             arrays["estimate"][i] = estimate.q
-            if active.law.needs_estimate:  # as the controller: only a law that asks for it sees it
-                sample.q_hat, sample.qd_hat = estimate.q, estimate.qd
         try:
-            command, _ = active.compute(sample)
+            command, _ = control.compute(plant.k, (q_d, qd_d, qdd_d), lengths, rates,
+                                         None if estimate is None else (estimate.q, estimate.qd))
         except Exception:
             if recorder is not None:
                 recorder.close(plant.k, period_ns, "a law raised")
             raise
-        law = active.law
-        force, rejected = guard.accept(command)
-        if drives is not None:  # once per sample, in order: what acts over the sample
-            force = drives.apply(force)
-        noise = disturbance.sample(plant.k) if disturbance is not None else np.zeros(5)
+        law = control.law
+        force, rejected = step.accept(command)
+        q, qd, gamma = step.truth()
+        done = step.advance(force, rejected)
         if recorder is not None:
-            _, _, gamma, friction = plant.measure()
-            recorder.sample(plant.k, period_ns, (q_d, qd_d, qdd_d), lengths, rates, (plant.q, plant.qd, gamma),
-                            estimate, dict(force=command, controller=law.name),
-                            dict(force=force, friction=friction, disturbance=noise, rejected=rejected))
+            recorder.sample(done.k, period_ns, (q_d, qd_d, qdd_d), lengths, rates, (q, qd, gamma), estimate,
+                            dict(force=command, controller=law.name),
+                            dict(force=done.force, friction=done.friction, disturbance=done.disturbance,
+                                 rejected=rejected))
         times[i] = t
         arrays["reference"][i] = q_d
-        arrays["truth"][i] = plant.q
-        arrays["truth_rate"][i] = plant.qd
-        arrays["force"][i] = force
-        arrays["disturbance"][i] = noise
-        plant.step(force, noise)
-        lengths, rates = mechanism.leg_state(plant.q, plant.qd)
-        problem = guard.state_problem(lengths)
-        if problem:
+        arrays["truth"][i] = q
+        arrays["truth_rate"][i] = qd
+        arrays["force"][i] = done.force
+        arrays["disturbance"][i] = done.disturbance
+        if done.problem:
             if recorder is not None:
-                recorder.close(plant.k, period_ns, problem)
-            raise PlantStopped(problem)
-        if sensors is not None and i + 1 < count:
-            lengths, rates = sensors.measure(lengths, rates)
+                recorder.close(plant.k, period_ns, done.problem)
+            raise PlantStopped(done.problem)
+        if i + 1 < count:
+            lengths, rates = step.measured()
     if recorder is not None:
         recorder.close(plant.k, period_ns)
     return SimulationResult(time=times, **arrays, rejected=guard.rejected)

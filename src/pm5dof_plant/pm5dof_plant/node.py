@@ -24,6 +24,7 @@ from pm5dof_graph.scheduling import scheduling_text
 
 from .assembly import SimulatedPlant
 from .node_parameters import PARAMETERS
+from .step import PlantStep
 
 TYPES = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
 TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
@@ -36,8 +37,8 @@ class PlantNode(GraphNode):
         machine = SimulatedPlant.from_values(p)
         integrator = machine.integrator
         self.scenario, self.mechanism, self.plant = machine.scenario, machine.mechanism, machine.plant
-        self.disturbance, self.guard = machine.disturbance, machine.guard  # the guard: refused commands, end stops
-        self.sensors, self.drives = machine.sensors, machine.drives
+        self.guard = machine.guard  # refused commands, end stops
+        self.step = PlantStep.of(machine)  # the sample's physics and what acts around it, as the plain loop's
         self.mode = p["mode"]
         self.samples = int(round(p["duration"] / integrator.sample_period))
         self.period_ns = int(round(integrator.sample_period * 1e9))
@@ -66,7 +67,7 @@ class PlantNode(GraphNode):
     def publish_measurement(self) -> None:
         """/pm5dof/leg_state of the current sample: the critical path, published first."""
         k = self.plant.k
-        lengths, rates = self.sensors.measure(self.current[0], self.current[1])  # once per sample, in order
+        lengths, rates = self.step.measured()  # once per sample, in order
         self.send(self.pub["leg_state"], "leg_state", messages.leg_state(k, self.period_ns, lengths, rates))
         self.waiting_since = time.monotonic()
 
@@ -74,8 +75,7 @@ class PlantNode(GraphNode):
         """/clock and /pm5dof/truth of the current sample."""
         k = self.plant.k
         self.send(self.pub["clock"], "clock", messages.clock(k, self.period_ns), sample=k)
-        self.send(self.pub["truth"], "truth", messages.truth(k, self.period_ns, self.plant.q, self.plant.qd,
-                                                             self.current[2]))
+        self.send(self.pub["truth"], "truth", messages.truth(k, self.period_ns, *self.step.truth()))
 
     def publish_diagnostics(self) -> None:
         self.send(self.pub["diagnostics"], "diagnostics", messages.diagnostics(
@@ -84,7 +84,7 @@ class PlantNode(GraphNode):
 
     # ------------------------------------------------------------------ one step
     def accept(self, force: np.ndarray) -> tuple[np.ndarray, bool]:
-        applied, rejected = self.guard.accept(force)
+        applied, rejected = self.step.accept(force)
         if rejected:
             if self.guard.rejected == 1 or self.guard.rejected % 1000 == 0:
                 self.get_logger().warning(f"sample {self.plant.k}: refused command {force} (not finite or above "
@@ -95,17 +95,13 @@ class PlantNode(GraphNode):
         """Integrate sample k with ``force`` held, publish sample k+1's measurement and k's plant input."""
         k = self.plant.k
         started = self.probe.start()
-        noise = self.disturbance.sample(k)
-        friction = self.current[3]
-        force = self.drives.apply(force)  # once per sample, in order: what acts over the sample
-        self.plant.step(force, noise)
-        self.current = self.plant.measure()
-        problem = self.guard.state_problem(self.current[0])
+        done = self.step.advance(force, rejected)
+        problem = done.problem
         self.probe.stop("compute", "physics", k, started)
         last = self.plant.k >= self.samples
         if not last and not problem:
             self.publish_measurement()
-        applied = messages.plant_input(k, self.period_ns, force, friction, noise, rejected)
+        applied = messages.plant_input(k, self.period_ns, done.force, done.friction, done.disturbance, rejected)
         self.send(self.pub["plant_input"], "plant_input", applied)
         if problem:
             self.finish(status.STOPPED, problem, 3)
@@ -158,7 +154,6 @@ class PlantNode(GraphNode):
         self.publish_diagnostics()
         self.wall_start = time.monotonic()
         self.next_tick = self.wall_start + self.period_ns / 1e9
-        self.current = self.plant.measure()
         self.publish_measurement()
         self.publish_state()
         if self.mode == "realtime":
