@@ -290,3 +290,29 @@ def test_joined_errors_are_aligned_as_the_study_reads_them(loop_bag, small_chunk
     with pytest.raises(KeyError, match="no messages on /pm5dof/estimate"):
         with streaming.JoinedErrors(only_truth, pairs):
             pass
+
+
+def test_a_chunk_whose_records_are_damaged_ends_the_reading_there(small_chunks, tmp_path, batch):
+    """A chunk that decompresses and passes its CRC but whose records do not parse (a record's length running
+    past its chunk, rewritten here with its CRC made to match): what came before it is read and the damage said."""
+    import zlib
+
+    import zstandard
+
+    data = bytearray(next(small_chunks.glob("*.mcap")).read_bytes())
+    position = data.find(b"zstd", len(data) // 2)
+    crc_at, (length,) = position - 8, struct.unpack_from("<Q", data, position + 4)
+    records = bytearray(zstandard.ZstdDecompressor().decompress(bytes(data[position + 12:position + 12 + length])))
+    struct.pack_into("<Q", records, 1, len(records))  # the first record's length: past the chunk
+    packed = zstandard.ZstdCompressor().compress(bytes(records))
+    struct.pack_into("<I", data, crc_at, zlib.crc32(records))
+    rebuilt = data[:position + 4] + struct.pack("<Q", len(packed)) + packed + data[position + 12 + length:]
+    struct.pack_into("<Q", rebuilt, crc_at - 24 - 8, struct.unpack_from("<Q", data, crc_at - 32)[0]
+                     - length + len(packed))  # the chunk record's own length
+    folder = tmp_path / "records"
+    folder.mkdir()
+    (folder / "records_0.mcap").write_bytes(bytes(rebuilt))
+    run = read_run(folder)
+    assert run.partial and any("runs past its chunk" in p or "ends early" in p for p in run.problems)
+    assert 0 < len(run.by_name("truth")) < N
+    assert same(streaming.summarise(folder), summary(run))

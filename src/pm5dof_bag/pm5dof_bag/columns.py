@@ -19,7 +19,9 @@ fixed array as an (n, N) float64 array, a string as numpy's unicode type, ``head
 """
 from __future__ import annotations
 
+import queue
 import struct
+import threading
 import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -33,12 +35,21 @@ FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX = 0x02, 0x03, 0x04, 0x05,
 MESSAGE_DATA = 31  # a message record's data starts 31 bytes after its opcode (opcode, length, channel, sequence, times)
 LOOSE_BATCH = 4096  # messages outside chunks (an unchunked file) decoded together, this many at a time
 UNIFORM_PREFIX = 64  # a message's first bytes gathered first (a header and its sample: what most readers ask for)
+AHEAD = 12  # chunks the reading thread decompresses ahead of the decoding
 BATCH_BYTES = 8 << 20  # chunks decoded together (about ten of the recorder's): fewer, larger blocks
 _INTEGERS = {"u8", "i8", "u16", "i16", "u32", "i32", "u64", "i64"}
 
 
 class Damage(ValueError):
     """The byte stream cannot be read on from here; the message says what was found."""
+
+
+class ChunkDamage(Exception):
+    """A chunk (or a batch of loose messages) whose records do not parse, at ``position`` in the file."""
+
+    def __init__(self, position: int, cause: Exception):
+        super().__init__(str(cause))
+        self.position, self.cause = position, cause
 
 
 @dataclass
@@ -394,68 +405,117 @@ class McapColumns:
 
     def blocks(self) -> Iterator[Block]:
         """Each topic's messages, a block per batch of chunks (``BATCH_BYTES`` of records decoded together), in
-        file order; reading stops at damage (said in ``state.problems``) after what came before it."""
+        file order; reading stops at damage (said in ``state.problems``) after what came before it. The file is
+        read and its chunks decompressed on a thread of their own (``_records``: zstd and the CRC release the
+        interpreter's lock), a few chunks ahead of the decoding here."""
         with open(self.path, "rb") as stream:
             size = stream.seek(0, 2)
             stream.seek(0)
             if stream.read(8) != MAGIC:
                 raise Damage("not an MCAP file (bad magic bytes)")
+            items: queue.Queue = queue.Queue(maxsize=AHEAD)
+            stop = threading.Event()
+            reader = threading.Thread(target=self._records, args=(stream, size, items, stop), daemon=True,
+                                      name="pm5dof-mcap-reader")
+            reader.start()
             batch: list = []  # (records, their MessageIndex bodies) decompressed, not yet decoded
-            chunk, indexes, loose, damage = None, [], [], None
+            damage = None
             try:
                 while True:
-                    start = stream.tell()
-                    head = stream.read(9)
-                    if len(head) < 9:
-                        raise Damage("the file ends without its footer" if not head else "a record is cut short")
-                    opcode, length = struct.unpack("<BQ", head)
-                    if length > size - start - 9:
-                        raise Damage(f"a record of {length} bytes runs past the end of the file")
-                    body = stream.read(length)
-                    if opcode == MESSAGE_INDEX and chunk is not None:
-                        indexes.append(body)
-                        continue
-                    if chunk is not None:
-                        batch.append((decompress(chunk), indexes))
-                        chunk, indexes = None, []
-                        if sum(len(records) for records, _ in batch) >= BATCH_BYTES:
-                            yield from self._batch(batch)
+                    kind, *item = items.get()
+                    if kind == "records":
+                        batch.append(tuple(item))
+                        if sum(len(entry[0]) for entry in batch) >= BATCH_BYTES:
+                            try:
+                                yield from self._batch(batch)
+                            except ChunkDamage as exc:  # a chunk's records themselves
+                                damage, batch = (exc.position, exc.cause), []
+                                break
                             batch = []
-                    if opcode == MESSAGE:
-                        loose.append(head + body)
-                        if len(loose) >= LOOSE_BATCH:
-                            batch.append((b"".join(loose), []))
-                            loose = []
-                        continue
-                    if loose:
-                        batch.append((b"".join(loose), []))
-                        loose = []
-                    if opcode == CHUNK:
-                        chunk = body
-                    elif opcode in (SCHEMA, CHANNEL):
-                        self._register(opcode, body)
-                    elif opcode == FOOTER:
-                        if stream.read(8) != MAGIC:
-                            raise Damage("the footer is not followed by the closing magic bytes")
+                    elif kind == "register":
+                        self._register(*item)
+                    else:  # the end: the file's footer, or damage
+                        damage = item[0]
                         break
-            except (Damage, struct.error, ValueError) as exc:
-                damage = (stream.tell(), exc)
-                if chunk is not None:  # a whole chunk before the damage is read (its index may be cut)
+                try:
+                    yield from self._batch(batch)
+                except ChunkDamage as exc:
+                    damage = damage or (exc.position, exc.cause)
+            finally:
+                stop.set()
+                while reader.is_alive():  # let it see the stop: it may wait for room in the queue
                     try:
-                        batch.append((decompress(chunk), indexes))
-                    except (Damage, struct.error, ValueError):
-                        pass
-                if loose:
-                    batch.append((b"".join(loose), []))
-            try:
-                yield from self._batch(batch)
-            except (Damage, struct.error, ValueError) as exc:
-                damage = damage or (stream.tell(), exc)
+                        items.get_nowait()
+                    except queue.Empty:
+                        reader.join(0.01)
             if damage:
                 position, exc = damage
                 self.state.problems.append(
                     f"{getattr(self.path, 'name', self.path)} ends early or is damaged near byte {position} of "
                     f"{size} ({type(exc).__name__}: {exc}); read the {self.state.read} messages before it")
+
+    @staticmethod
+    def _records(stream, size: int, items: queue.Queue, stop: threading.Event) -> None:
+        """The reading thread: the file's records in order, each chunk decompressed and checked, as
+        ("records", data, its MessageIndex bodies), ("register", opcode, body) for a schema or channel outside
+        the chunks, and last ("end", None) at the footer or ("end", (position, error)) at damage."""
+        def put(item) -> bool:
+            while not stop.is_set():
+                try:
+                    items.put(item, timeout=0.05)
+                    return True
+                except queue.Full:
+                    continue
+            return False
+
+        chunk, chunk_at, indexes, loose = None, 0, [], []
+        try:
+            while not stop.is_set():
+                start = stream.tell()
+                head = stream.read(9)
+                if len(head) < 9:
+                    raise Damage("the file ends without its footer" if not head else "a record is cut short")
+                opcode, length = struct.unpack("<BQ", head)
+                if length > size - start - 9:
+                    raise Damage(f"a record of {length} bytes runs past the end of the file")
+                body = stream.read(length)
+                if opcode == MESSAGE_INDEX and chunk is not None:
+                    indexes.append(body)
+                    continue
+                if chunk is not None:
+                    if not put(("records", decompress(chunk), indexes, chunk_at)):
+                        return
+                    chunk, indexes = None, []
+                if opcode == MESSAGE:
+                    loose.append(head + body)
+                    if len(loose) >= LOOSE_BATCH:
+                        put(("records", b"".join(loose), [], start))
+                        loose = []
+                    continue
+                if loose:
+                    put(("records", b"".join(loose), [], start))
+                    loose = []
+                if opcode == CHUNK:
+                    chunk, chunk_at = body, start
+                elif opcode in (SCHEMA, CHANNEL):
+                    put(("register", opcode, body))
+                elif opcode == FOOTER:
+                    if stream.read(8) != MAGIC:
+                        raise Damage("the footer is not followed by the closing magic bytes")
+                    put(("end", None))
+                    return
+        except (Damage, struct.error, ValueError) as exc:
+            damage = (stream.tell(), exc)
+            if chunk is not None:  # a whole chunk before the damage is read (its index may be cut)
+                try:
+                    put(("records", decompress(chunk), indexes, chunk_at))
+                except (Damage, struct.error, ValueError):
+                    pass
+            if loose:
+                put(("records", b"".join(loose), [], damage[0]))
+            put(("end", damage))
+        except BaseException as exc:  # noqa: BLE001 - anything else (an OSError) ends the reading, said
+            put(("end", (stream.tell(), exc)))
 
     def _batch(self, batch: list) -> Iterator[Block]:
         """The blocks of a batch of chunks; where one of them is damaged, those before it alone, chunk by chunk,
@@ -463,12 +523,12 @@ class McapColumns:
         if not batch:
             return
         try:
-            blocks = list(self._chunk_records(b"".join(r for r, _ in batch), self._based(batch)))
-        except (Damage, struct.error, ValueError):
+            blocks = list(self._chunk_records(b"".join(entry[0] for entry in batch), self._based(batch)))
+        except (Damage, struct.error, ValueError) as exc:
             if len(batch) == 1:
-                raise
-            for records, indexes in batch:
-                yield from self._batch([(records, indexes)])
+                raise ChunkDamage(batch[0][2], exc) from exc
+            for entry in batch:
+                yield from self._batch([entry])
             return
         yield from blocks
 
@@ -476,7 +536,7 @@ class McapColumns:
     def _based(batch: list) -> list:
         """Each MessageIndex body of a batch with the offset of its chunk's records in the batch."""
         based, base = [], 0
-        for records, indexes in batch:
+        for records, indexes, _ in batch:
             based += [(base, body) for body in indexes]
             base += len(records)
         return based
