@@ -3,7 +3,7 @@
 
 Runs scripts/run.sh's launcher several times per configuration, interleaved in one session: separate processes
 (the default) and composed (one process), lockstep and realtime; and the plain closed loop
-(``pm5dof_control.simulation``: the same computation in one process with no messaging, the limit for this code).
+(``pm5dof_loop.simulation``: the same computation in one process with no messaging, the limit for this code).
     python benchmarks/graph_rate.py [--duration 10] [--repeat 3] [--case 2]
 Prints a markdown table of medians (min-max): the real-time factor (simulated time over wall time from sample 0
 to the end as the bag's receive times give it, the launcher's summary.json; 1.00 = 1000 samples/s; the plain
@@ -45,7 +45,7 @@ CONFIGS = [("separate processes", "lockstep", "computed_torque", []),
 def plain_loop_seconds(case: int, controller: str, duration: float) -> tuple[float, float]:
     """(wall, CPU) seconds of the plain closed loop in a fresh interpreter (as a node's process would be), timed
     around the simulation (benchmarks/loop_cost.py uses the CPU)."""
-    code = ("import time; from pm5dof_control.simulation import simulate_scenario; "
+    code = ("import time; from pm5dof_loop.simulation import simulate_scenario; "
             "t, c = time.perf_counter(), time.process_time(); "
             f"simulate_scenario('case{case}', {controller!r}, {duration}); "
             "print(time.perf_counter() - t, time.process_time() - c)")

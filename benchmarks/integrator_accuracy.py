@@ -8,7 +8,7 @@ import argparse
 
 import numpy as np
 
-from pm5dof_control.simulation import simulate_scenario
+from pm5dof_loop.simulation import simulate_scenario
 
 
 def main():

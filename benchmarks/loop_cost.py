@@ -171,7 +171,7 @@ def main(argv=None) -> int:
 
 
 def plain_loop_cpu(args) -> float:
-    """CPU microseconds per sample of the plain closed loop (pm5dof_control.simulation), in a fresh interpreter."""
+    """CPU microseconds per sample of the plain closed loop (pm5dof_loop.simulation), in a fresh interpreter."""
     _, seconds = plain_loop_seconds(args.case, args.controller, args.duration)
     return seconds * 1e6 / int(round(args.duration * 1000))
 

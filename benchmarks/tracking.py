@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Tracking errors of the three controllers, section 5.3 trajectory, both cases (the paper's Figs. 11-12).
 
-Computed with the plain closed loop (pm5dof_control.simulation), which the node graph reproduces bit for bit
+Computed with the plain closed loop (pm5dof_loop.simulation), which the node graph reproduces bit for bit
 in lockstep (tests/system/test_graph.py::test_graph_equals_the_plain_python_loop).
     python benchmarks/tracking.py [--duration 10] [--omega 6.283185307179586] [--fk newton dnn]
 
@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from pm5dof_bag.metrics import position_norm, position_rms
-from pm5dof_control.simulation import simulate_scenario
+from pm5dof_loop.simulation import simulate_scenario
 
 
 def main():

@@ -3,15 +3,13 @@
 <package format="3">
   <name>pm5dof_control</name>
   <version>0.1.0</version>
-  <description>The control laws of Guo et al. 2023 (joint PD, dynamic feedforward, computed torque with DNN feedback; eqs. 32-34), a ROS-free closed-loop simulation, and the controller node.</description>
+  <description>The control laws of Guo et al. 2023 (joint PD, dynamic feedforward, computed torque with DNN feedback; eqs. 32-34), the controller's step and the controller node.</description>
   <maintainer email="maintainers@pm5dof.org">pm5dof maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <depend>pm5dof_msgs</depend>
   <exec_depend>pm5dof_graph</exec_depend>
   <exec_depend>pm5dof_plant</exec_depend>
-  <exec_depend>pm5dof_fk</exec_depend>
-  <exec_depend>pm5dof_trajectory</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>

@@ -15,7 +15,7 @@ setup(
     maintainer="pm5dof maintainers",
     maintainer_email="maintainers@pm5dof.org",
     description="The control laws of Guo et al. 2023 (joint PD, dynamic feedforward, computed torque with DNN "
-                "feedback; eqs. 32-34), a ROS-free closed-loop simulation, and the controller node.",
+                "feedback; eqs. 32-34), the controller's step and the controller node.",
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -69,7 +69,7 @@ def assert_same_summary(path):
 def loop_bag(tmp_path_factory):
     """A real run: the plain closed loop of case 2 under computed torque, 1.5 s, recorded as the graph records it."""
     from pm5dof_bag.loop_bag import LoopRecorder
-    from pm5dof_control.simulation import simulate_scenario
+    from pm5dof_loop.simulation import simulate_scenario
 
     folder = tmp_path_factory.mktemp("loop") / "bag"
     simulate_scenario("case2", duration=1.5, recorder=LoopRecorder(folder, {"scenario": "case2"}))

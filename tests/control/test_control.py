@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from pm5dof_control import Sample, make_law
-from pm5dof_control.simulation import simulate_scenario
 from pm5dof_fk import make_estimator
+from pm5dof_loop.simulation import simulate_scenario
 from pm5dof_plant import Mechanism, WorkspaceError, limb_friction, load_plant
 from pm5dof_trajectory import check_trajectory, load_signal
 

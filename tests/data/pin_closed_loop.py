@@ -12,7 +12,7 @@ import json
 from pathlib import Path
 
 from pm5dof_bag.metrics import error_stats
-from pm5dof_control.simulation import simulate_scenario
+from pm5dof_loop.simulation import simulate_scenario
 
 DURATION = 0.5
 CASES = [(case, controller, fk) for case in ("case1", "case2")

@@ -152,7 +152,7 @@ def test_a_noise_seed_changes_the_reported_legs_and_nothing_of_the_truth_at_the_
 
 
 def test_the_machine_scenario_says_what_it_is_and_the_laws_keep_their_order():
-    from pm5dof_control.simulation import simulate_scenario
+    from pm5dof_loop.simulation import simulate_scenario
     from pm5dof_plant import hardware
 
     plant = load_config(run_files("machine"))["plant"]
@@ -172,7 +172,7 @@ def test_the_machine_scenario_says_what_it_is_and_the_laws_keep_their_order():
 def test_the_graph_equals_the_plain_loop_on_the_machine_and_says_which_it_was(tmp_path):
     from graph_helpers import launch
     from pm5dof_bag.reader import read_run
-    from pm5dof_control.simulation import simulate_scenario
+    from pm5dof_loop.simulation import simulate_scenario
 
     out = tmp_path / "machine"
     process = launch(out, "--scenario", "machine", "--controller", "computed_torque", "--fk", "newton",

@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pm5dof_control.simulation import simulate_scenario
+from pm5dof_loop.simulation import simulate_scenario
 from pm5dof_plant import CuttingDisturbance, Mechanism, Plant, limb_friction, load_plant
 from pm5dof_plant.parameters import FrictionParameters
 

@@ -139,7 +139,7 @@ def test_the_five_processes_equal_the_plain_loop_of_the_users_laws_bit_for_bit(s
     np.save(legs, by_sample(run, "/pm5dof/leg_state", "length"))
     in_user_python(user_python, f"""
         import numpy as np
-        from pm5dof_control.simulation import simulate_scenario
+        from pm5dof_loop.simulation import simulate_scenario
         from pm5dof_fk import make_estimator
         from pm5dof_plant.scenario import load_scenario
         result = simulate_scenario("case2", "pid", {DURATION}, seed=7, fk_method="fixed_newton",
@@ -197,7 +197,7 @@ def test_a_small_study_takes_a_users_law_and_its_points_equal_the_plain_loop(use
     assert set(rows) == {"pd", "pd_gravity"} and {row["status"] for row in rows.values()} == {"done"}
     expected = json.loads(in_user_python(user_python, """
         import json
-        from pm5dof_control.simulation import simulate_scenario
+        from pm5dof_loop.simulation import simulate_scenario
         from pm5dof_study.point import error_metrics
         alone = simulate_scenario("case2", "pd_gravity", duration=0.2, seed=3)
         print(json.dumps(error_metrics(alone.time, alone.position_error, 0.1)["rms"]))

@@ -11,9 +11,9 @@ import yaml
 
 from pm5dof_control.laws import LawError, law_class
 from pm5dof_control.paper_laws import ComputedTorque, DynamicFeedforward, JointPD
-from pm5dof_control.simulation import simulate_scenario
 from pm5dof_graph import plugins
 from pm5dof_graph.params import ConfigError, load_config
+from pm5dof_loop.simulation import simulate_scenario
 from pm5dof_plant import Mechanism, WorkspaceError
 from pm5dof_plant.scenario import run_files
 from pm5dof_trajectory import check_trajectory

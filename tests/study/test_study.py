@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
-from pm5dof_control.simulation import simulate_scenario
+from pm5dof_loop.simulation import simulate_scenario
 from pm5dof_plant import Mechanism
 from pm5dof_study import results as studies
 from pm5dof_study.point import error_metrics

@@ -14,8 +14,8 @@ import pytest
 
 from graph_helpers import finish, free_domain, launch, param_command, progress_lines, start
 from pm5dof_bag.reader import read_run
-from pm5dof_control.simulation import simulate_scenario
 from pm5dof_graph.nodes import ALWAYS
+from pm5dof_loop.simulation import simulate_scenario
 
 pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
@@ -105,7 +105,7 @@ def test_same_seed_gives_the_same_messages_bit_for_bit(runs):
 
 
 def test_graph_equals_the_plain_python_loop(runs):
-    """The five processes compute exactly what pm5dof_control.simulation computes in one loop."""
+    """The five processes compute exactly what pm5dof_loop.simulation computes in one loop."""
     run, _ = runs["computed_torque"]
     reference = simulate_scenario("case2", "computed_torque", DURATION, seed=7)
     truth = run["/pm5dof/truth"]

@@ -11,7 +11,7 @@ from pm5dof_bag.reader import BagError, read_run
 from pm5dof_bag.writer import BagWriter, qos_yaml
 from pm5dof_graph import topics
 from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
+from pm5dof_plant.parameters import IntegratorParameters
 from pm5dof_trajectory.signals import signal_from_values
 from pm5dof_view.frames import Frames
 from pm5dof_view.messages import scene_bytes, tracking_error_bytes
@@ -38,7 +38,7 @@ def rebuild(bag_path, out, display_rate: float | None = None) -> dict:
         signal = signal_from_values(trajectory)
     except (ValueError, KeyError) as exc:
         raise BagError(f"{bag_path}: its signal cannot be built again ({exc})") from exc
-    frames = Frames(Mechanism(*mechanism_from_values(plant)), signal, period, scene_values["ahead"],
+    frames = Frames(Mechanism.from_values(plant), signal, period, scene_values["ahead"],
                     scene_values["path_points"], int(round(scene_values["trail"] * rate)) + 1,
                     float(trajectory.get("duration", 0.0)) or None)
     truth, estimate, command = run.by_name("truth"), run.by_name("estimate"), run.by_name("command")

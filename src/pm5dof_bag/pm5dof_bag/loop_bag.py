@@ -1,4 +1,4 @@
-"""A bag of the plain closed loop (``pm5dof_control.simulation``): the messages the graph's nodes would publish for
+"""A bag of the plain closed loop (``pm5dof_loop.simulation``): the messages the graph's nodes would publish for
 the same samples, in the same topics, types and CDR encoding, written as the recorder writes them (rosbag2
 layout, MCAP), so that ``pm5dof-analyze``, the plots and stock tools read a plain-loop run as they read a graph's.
 

@@ -177,7 +177,7 @@ def control(args) -> str:
 def settled_mean_error(run_, after: float = 1.0) -> float:
     """Mean of the position error norm from ``after`` seconds on (past the start-up transient)."""
     samples, q, q_d = aligned(run_, "truth", "q", "reference", "q")
-    keep = samples * 1e-3 >= after
+    keep = samples * run_.custom_data["parameters"]["plant"]["integrator.sample_period"] >= after
     return float(np.mean(np.linalg.norm((q - q_d)[keep, :3], axis=1)))
 
 

@@ -35,7 +35,6 @@ from pathlib import Path
 import yaml
 
 from pm5dof_bag.recorder_parameters import recorded_parameters
-from pm5dof_control.choices import RunChoices
 from pm5dof_control.laws import ControlSettings, parse_switches
 from pm5dof_fk.model_file import ModelFileError
 from pm5dof_graph import nodes, plugins
@@ -53,8 +52,9 @@ from pm5dof_graph.params import (
 )
 from pm5dof_graph.scheduling import RT_PRIORITY, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
+from pm5dof_loop.choices import RunChoices
 from pm5dof_plant import Mechanism, WorkspaceError, hardware
-from pm5dof_plant.parameters import PLANT_ONLY, IntegratorParameters, mechanism_from_values
+from pm5dof_plant.parameters import PLANT_ONLY, IntegratorParameters
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
 from pm5dof_trajectory.signals import Signal, SinusoidalSignal, signal_from_values
@@ -241,7 +241,7 @@ def preflight(args, files) -> tuple[dict, Signal]:
     trajectory = effective["trajectory"]
     signal = signal_from_values(trajectory)
     integrator = IntegratorParameters.from_values(trajectory)
-    mechanism = Mechanism(*mechanism_from_values(trajectory))
+    mechanism = Mechanism.from_values(trajectory)
     started = time.monotonic()
     check_trajectory(signal, mechanism, args.duration, integrator.sample_period, integrator.force_limit)
     print(f"pre-flight: {int(round(args.duration / integrator.sample_period)) + 1} samples of signal "

@@ -267,11 +267,11 @@ def laws_from_values(values: dict, mechanism: Mechanism | None = None) -> Laws:
     """The controller's laws, built from its node's values: its model of the mechanism (``mechanism`` replaces
     it), its gains and, when the scenario has friction and the node compensates it, its friction model. The
     controller node and the plain loop both assemble their laws here."""
-    from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
+    from pm5dof_plant.parameters import IntegratorParameters
     from pm5dof_plant.scenario import Scenario
 
     control, scenario = ControlSettings.from_values(values), Scenario.from_values(values)
-    model = mechanism or Mechanism(*mechanism_from_values(values))
+    model = mechanism or Mechanism.from_values(values)
     friction = FrictionParameters.from_values(values)
     compensated = friction if (scenario.friction and control.friction_compensation) else None
     period = IntegratorParameters.from_values(values).sample_period

@@ -18,6 +18,7 @@ from rclpy.parameter import Parameter
 
 from pm5dof_graph import handshake, lines, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode
+from pm5dof_plant.parameters import sample_period_ns
 
 from .laws import ActiveLaw, ControlSettings, LawError, LawSchedule, laws_from_values, own_parameters
 from .node_parameters import PARAMETERS
@@ -37,7 +38,7 @@ class ControllerNode(GraphNode):
         self.period = p["integrator.sample_period"]
         self.warned = set()  # laws whose wrong output has been reported
         self.step = ControllerStep(self.law, LawSchedule(control.switches, self.period), self.period)  # the loop's
-        self.period_ns = int(round(p["integrator.sample_period"] * 1e9))
+        self.period_ns = sample_period_ns(p["integrator.sample_period"])
         self.references, self.legs, self.estimates = {}, {}, {}
         self.publisher = self.create_publisher(topics.message_class(TYPE["command"]), TOPIC["command"],
                                                topics.stream_qos())

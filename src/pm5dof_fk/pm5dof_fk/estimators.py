@@ -97,10 +97,9 @@ def estimator_from_values(values: dict, mechanism: Mechanism | None = None) -> "
     """The estimator of the FK node's values (``method``, the shared settings, its own ``estimators.<method>.*``,
     the mechanism it inverts, which ``mechanism`` replaces, the scenario's initial pose): the FK node and the
     plain loop both build theirs here."""
-    from pm5dof_plant.parameters import mechanism_from_values
     from pm5dof_plant.scenario import Scenario
 
-    mechanism = mechanism or Mechanism(*mechanism_from_values(values))
+    mechanism = mechanism or Mechanism.from_values(values)
     cls = estimator_class(values["method"])
     settings = {name: values[name] for name in ("fallback", "tolerance", "mirror", "model")}
     context = EstimatorContext(mechanism, settings, Scenario.from_values(values).initial_pose)

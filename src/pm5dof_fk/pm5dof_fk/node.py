@@ -12,6 +12,7 @@ import time
 
 from pm5dof_graph import handshake, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
+from pm5dof_plant.parameters import sample_period_ns
 
 from .estimators import estimator_from_values
 from .model_file import ModelFileError
@@ -32,7 +33,7 @@ class FkNode(GraphNode):
         except ValueError as exc:  # a mechanism without the mirror symmetry
             raise ParameterError(f"fk: {exc}") from exc
         self.method = p["method"]
-        self.period_ns = int(round(p["integrator.sample_period"] * 1e9))
+        self.period_ns = sample_period_ns(p["integrator.sample_period"])
         self.publisher = self.create_publisher(topics.message_class(ESTIMATE), TOPIC["estimate"], topics.stream_qos())
         self.create_subscription(topics.message_class(LEG_STATE), TOPIC["leg_state"], self.on_leg_state,
                                  topics.stream_qos() if p["mode"] == "lockstep" else topics.newest_qos(), raw=True)

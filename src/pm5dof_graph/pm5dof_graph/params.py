@@ -259,7 +259,7 @@ def default_files() -> list[Path]:
 
 class Sections(dict):
     """Params-file sections held in memory (``{"/**/plant": {"ros__parameters": {...}}}``), named ``name`` in
-    messages: a run's own options (``pm5dof_control.choices.RunChoices.sections``) go through the loader as a file
+    messages: a run's own options (``pm5dof_loop.choices.RunChoices.sections``) go through the loader as a file
     does."""
 
     def __init__(self, sections: Mapping, name: str = "the run's options"):

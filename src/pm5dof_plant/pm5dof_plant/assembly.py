@@ -1,5 +1,5 @@
 """The simulated machine of a run, assembled in one place from its node's values (``pm5dof_graph.params``):
-the plant node and the plain loop (``pm5dof_control.simulation``) both build it here, so they simulate the same
+the plant node and the plain loop (``pm5dof_loop.simulation``) both build it here, so they simulate the same
 machine from the same parameters."""
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 from .disturbance import CuttingDisturbance
 from .hardware import ActuatorParameters, LegDrives, LegSensors, SensorParameters
 from .model import Mechanism
-from .parameters import DisturbanceParameters, FrictionParameters, IntegratorParameters, mechanism_from_values
+from .parameters import DisturbanceParameters, FrictionParameters, IntegratorParameters
 from .plant import Guard, Plant
 from .scenario import Scenario
 
@@ -35,7 +35,7 @@ class SimulatedPlant:
                     substeps: int | None = None) -> "SimulatedPlant":
         """From the plant node's values; ``mechanism`` replaces the one they describe, ``substeps`` the RK4
         steps per sample (a benchmark's)."""
-        mechanism = mechanism or Mechanism(*mechanism_from_values(values))
+        mechanism = mechanism or Mechanism.from_values(values)
         friction, disturbance = FrictionParameters.from_values(values), DisturbanceParameters.from_values(values)
         integrator = IntegratorParameters.from_values(values)
         scenario = Scenario.from_values(values)

@@ -13,7 +13,7 @@ import numpy as np
 from pm5dof_graph.topics import COORDINATES  # the messages' convention, re-exported here
 
 from . import compiled, symbolic
-from .parameters import Limits, MechanismParameters, load_mechanism
+from .parameters import Limits, MechanismParameters, load_mechanism, mechanism_from_values
 
 _ZERO5 = np.zeros(5)
 
@@ -49,6 +49,12 @@ class Mechanism:
         """The mechanism as params files give it (default: config/'s, ``mechanism.yaml``), read through the one
         loader (``pm5dof_graph.params.load_config``)."""
         return cls(*load_mechanism(files))
+
+    @classmethod
+    def from_values(cls, values: dict, where: str = "") -> "Mechanism":
+        """The mechanism a node's values describe (``mechanism.*`` and ``limits.*``, checked together:
+        ``parameters.mechanism_from_values``), as the other parts are built from theirs."""
+        return cls(*mechanism_from_values(values, where))
 
     # ----------------------------------------------------------------- kinematics (eqs. 1-14)
     def _kinematics(self, q):

@@ -41,7 +41,7 @@ class PlantNode(GraphNode):
         self.step = PlantStep.of(machine)  # the sample's physics and what acts around it, as the plain loop's
         self.mode = p["mode"]
         self.samples = int(round(p["duration"] / integrator.sample_period))
-        self.period_ns = int(round(integrator.sample_period * 1e9))
+        self.period_ns = integrator.sample_period_ns
         self.command_timeout = p["command_timeout"]
         self.max_missed_share, self.deadline_window, self.max_lag = (
             p["max_missed_share"], p["deadline_window"], p["max_lag"])

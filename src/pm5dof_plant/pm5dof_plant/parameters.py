@@ -158,6 +158,16 @@ class IntegratorParameters:
         section = _section(values, "integrator")
         return cls(section["sample_period"], section.get("substeps"), section["force_limit"])
 
+    @property
+    def sample_period_ns(self) -> int:
+        return sample_period_ns(self.sample_period)
+
+
+def sample_period_ns(seconds: float) -> int:
+    """The sample period in whole nanoseconds, the unit of every stamp (t_k = k times this): the one place it is
+    rounded."""
+    return int(round(seconds * 1e9))
+
 
 def mechanism_from_values(values: dict, where: str = "") -> tuple[MechanismParameters, Limits]:
     parameters, limits = MechanismParameters.from_values(values), Limits.from_values(values)

@@ -4,7 +4,7 @@ A scenario's parameters (``scenario.*``: its name, the signal it plays, whether 
 initial pose) are declared here. ``run_files(name, extra)`` is the list of params files a run of it reads, in
 order: the defaults (``config/mechanism.yaml``, ``plant.yaml``, ``control.yaml``), the scenario's file, its
 signal's (``config/signals/<signal>.yaml``), then ``extra`` (a user's ``--params-file``s, later wins). The
-launcher hands the nodes exactly these files; the plain loop (``pm5dof_control.simulation``) reads them too.
+launcher hands the nodes exactly these files; the plain loop (``pm5dof_loop.simulation``) reads them too.
 """
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ Sample k (t_k = k T):
   end-stop check at t_k+1 (``Guard.state_problem``): an :class:`Advanced` with all of it.
 
 So the node (``pm5dof_plant.node``: topics and timing around the step) and the plain loop
-(``pm5dof_control.simulation``) agree by construction, not by two copies kept alike.
+(``pm5dof_loop.simulation``) agree by construction, not by two copies kept alike.
 """
 from __future__ import annotations
 

@@ -3,7 +3,7 @@ run on Dask, with the spread of the errors over seeds.
 
     scripts/pm5dof-study SPEC.yaml [--workers N] [--scheduler ADDRESS] [--out DIR] [--layout plain|graph] [--bags]
 
-Each point runs as the plain closed loop (pm5dof_control.simulation: the graph's lockstep computation without
+Each point runs as the plain closed loop (pm5dof_loop.simulation: the graph's lockstep computation without
 messaging, bit-identical to it) or, with --layout graph, as the recorded node graph (its bag under
 DIR/points/<id>/run/). The spec's format: pm5dof_study.spec. Run the same command again after an interruption
 and only the points not done run. Results: DIR/points.csv, DIR/summary.json, the figures, and

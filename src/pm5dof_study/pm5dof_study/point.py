@@ -121,7 +121,7 @@ def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str
 
 def _plain(study: Study, point: Point, params: Path, bag: Path | None = None, used: dict | None = None,
            effective: dict | None = None) -> dict:
-    from pm5dof_control.simulation import simulate_scenario
+    from pm5dof_loop.simulation import simulate_scenario
 
     recorder = None
     if bag is not None:

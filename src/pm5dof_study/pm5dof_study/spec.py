@@ -29,7 +29,7 @@
 A mismatch gives a node (``plant``: the real machine differs from the model; ``controller``: the controller's
 model differs from the machine; ``fk``) parameter values as ``{scale: x}``, ``{add: x}`` of the value that node
 has, or a value. It becomes a params file for that node alone (``/**/<node>``), which the graph's nodes and the
-plain loop (``pm5dof_control.simulation``) read alike. ``none`` is always defined: no change. A hardware name
+plain loop (``pm5dof_loop.simulation``) read alike. ``none`` is always defined: no change. A hardware name
 is the same for the plant's ``sensors.*`` and ``actuators.*`` alone (values, ``{scale: x}`` or ``{add: x}``);
 ``ideal`` (the paper's exact sensors and drives) is always defined.
 
@@ -443,7 +443,7 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
 def point_sections(study: Study, point: Point, files) -> dict:
     """The params-file sections of a point's choices: what scripts/run.sh's options would write, and the
     mismatch's nodes."""
-    from pm5dof_control.choices import RunChoices
+    from pm5dof_loop.choices import RunChoices
 
     choices = RunChoices(controller=point.controller, kp=point.kp, kv=point.kv, seed=point.seed, omega=point.omega,
                          fk=point.fk)

@@ -13,7 +13,7 @@ import sys
 from pm5dof_graph import handshake, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_plant.model import Mechanism, WorkspaceError
-from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
+from pm5dof_plant.parameters import IntegratorParameters
 
 from .node_parameters import PARAMETERS
 from .signals import signal_from_values
@@ -26,10 +26,10 @@ class TrajectoryNode(GraphNode):
         p = self.params
         self.signal = signal_from_values(p)
         integrator = IntegratorParameters.from_values(p)
-        self.period_ns = int(round(integrator.sample_period * 1e9))
+        self.period_ns = integrator.sample_period_ns
         self.sample_period = integrator.sample_period
         self.samples = int(round(p["duration"] / integrator.sample_period))
-        mechanism = Mechanism(*mechanism_from_values(p))
+        mechanism = Mechanism.from_values(p)
         if not p["preflight_checked"]:
             try:
                 check_trajectory(self.signal, mechanism, p["duration"], integrator.sample_period,

@@ -20,7 +20,7 @@ from pm5dof_graph import codec, handshake, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError, native_value
 from pm5dof_graph.tap import Tap, best_effort
 from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import IntegratorParameters, mechanism_from_values
+from pm5dof_plant.parameters import IntegratorParameters
 from pm5dof_trajectory.signals import signal_from_values
 
 from .frames import Frames
@@ -37,7 +37,7 @@ class SceneNode(GraphNode):
         super().__init__("scene", PARAMETERS)
         p = self.params
         self.period = IntegratorParameters.from_values(p).sample_period
-        self.mechanism = Mechanism(*mechanism_from_values(p))
+        self.mechanism = Mechanism.from_values(p)
         self.frames = None  # once the trajectory node's signal is known
         self.tap = Tap("scene")  # the subscriptions it takes from itself, newest only
         for name in TAKEN:

@@ -13,19 +13,20 @@ from typing import Sequence
 
 import numpy as np
 
+from pm5dof_control.laws import ActiveLaw, ControlLaw, ControlSettings, LawSchedule, laws_from_values
+from pm5dof_control.step import ControllerStep
 from pm5dof_fk.estimators import estimator_from_values
 from pm5dof_graph.params import DURATION, load_config
 from pm5dof_plant import CuttingDisturbance, Mechanism, Plant
 from pm5dof_plant.assembly import SimulatedPlant
 from pm5dof_plant.hardware import LegDrives, LegSensors
+from pm5dof_plant.parameters import sample_period_ns
 from pm5dof_plant.plant import Guard, PlantStopped
 from pm5dof_plant.scenario import run_files
 from pm5dof_plant.step import PlantStep
 from pm5dof_trajectory.signals import Signal, signal_from_values
 
 from .choices import RunChoices
-from .laws import ActiveLaw, ControlLaw, ControlSettings, LawSchedule, laws_from_values
-from .step import ControllerStep
 
 
 @dataclass
@@ -70,7 +71,7 @@ def simulate(plant: Plant, signal: Signal, law: ControlLaw, duration: float,
     times = np.empty(count)
     guard = Guard(plant, force_limit)
     step = PlantStep(plant, guard, sensors, drives, disturbance)  # the plant node's step
-    period_ns = int(round(plant.sample_period * 1e9))
+    period_ns = sample_period_ns(plant.sample_period)
     lengths, rates = step.measured()
     for i in range(count):
         t = plant.time
