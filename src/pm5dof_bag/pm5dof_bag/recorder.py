@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph import codec, exits, handshake, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_graph.topics import PER_SAMPLE
 
@@ -157,7 +157,7 @@ class RecorderNode(GraphNode):
                  f"part written is readable: {bag} (pm5dof-analyze reads it; a clean copy: python -m "
                  f"pm5dof_bag.recover {bag} <new folder>)", stderr=True)
         self.done = True
-        self.exit_code = 4
+        self.exit_code = exits.DISK
 
     def release_reserve(self) -> None:
         try:
@@ -173,7 +173,7 @@ class RecorderNode(GraphNode):
         print(f"recorder: wrote {self.bag.folder} ({sum(self.counts().values())} per-sample messages, "
               f"{'complete' if complete else 'INCOMPLETE'})", flush=True)
         self.done = True
-        self.exit_code = 0 if complete else 3
+        self.exit_code = exits.DONE if complete else exits.FAILED
 
     def on_interrupt(self) -> None:
         """Ctrl-C: go on writing what has reached this node (it may lag the loop, which runs at a higher priority)

@@ -8,6 +8,7 @@ the rules of this application (which failure names the cause) are ``cause_order`
 """
 from __future__ import annotations
 
+import codecs
 import os
 import signal
 import subprocess
@@ -15,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from pm5dof_graph import lines, nodes
+from pm5dof_graph import exits, lines, nodes
 from pm5dof_graph.scheduling import RT_PRIORITY_VARIABLE
 
 
@@ -76,6 +77,7 @@ class Supervisor:
         self.logs: dict[str, Path] = {}
         self.said_done: dict[str, float] = {}  # when a still-running node's log first showed its exit line
         self.assumed: dict[str, int] = {}      # nodes stopped in their teardown: the exit code they had printed
+        self._logs_read: dict[str, dict] = {}  # each log read so far (read_log): where it stopped, the text
 
     def start(self, name: str, command: list[str], background: bool = False, priority: int | None = None) -> None:
         """Start a node's process: ``background`` at nice 10; ``priority``: at SCHED_FIFO from its start on (the
@@ -83,6 +85,7 @@ class Supervisor:
         environment = {**self.environment, RT_PRIORITY_VARIABLE: str(priority)} if priority else self.environment
         log = self.out / "logs" / f"{name}.log"
         self.logs[name] = log
+        self._logs_read.pop(name, None)  # a new log: read from its start
         if self.began is None:
             self.began, self.began_wall = time.monotonic(), time.time()
         with open(log, "w") as handle:
@@ -145,10 +148,20 @@ class Supervisor:
         return "\n".join(line if len(line) <= width else line[:width] + " [...]" for line in last)
 
     def read_log(self, name: str) -> str:
+        """A node's log so far. Each call reads only what was written since the last one (the supervisor looks
+        ten times a second: a long run's logs are not read again in full each time)."""
+        held = self._logs_read.setdefault(name, {"at": 0, "text": "",
+                                                 "decoder": codecs.getincrementaldecoder("utf-8")("replace")})
         try:
-            return self.logs[name].read_text(errors="replace")
+            with open(self.logs[name], "rb") as handle:
+                handle.seek(held["at"])
+                new = handle.read()
         except OSError:
-            return ""
+            return held["text"]
+        if new:
+            held["at"] += len(new)
+            held["text"] += held["decoder"].decode(new)
+        return held["text"]
 
     def not_started(self) -> str | None:
         """None while the run may still start (or has), else why it has not: the nodes that never said ready,
@@ -214,7 +227,7 @@ class Supervisor:
                 # the loop's nodes first: when the plant stops, the recorder's failure is only a consequence
                 failed = sorted((name for name, code in codes.items() if code not in (None, 0)),
                                 key=cause_order().index)
-                if failed == [recorder] and codes[recorder] == 3 and codes.get(nodes.STARTER, 0) is None:
+                if failed == [recorder] and codes[recorder] == exits.FAILED and codes.get(nodes.STARTER, 0) is None:
                     # the recorder closes an incomplete bag when the plant stops the run: the plant's exit, a
                     # moment later, says why; name the plant, not its consequence
                     recorder_failed = recorder_failed or time.monotonic()

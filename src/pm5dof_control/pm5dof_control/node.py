@@ -16,7 +16,7 @@ import traceback
 
 from rclpy.parameter import Parameter
 
-from pm5dof_graph import handshake, lines, messages, spin, status, topics
+from pm5dof_graph import exits, handshake, lines, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode
 from pm5dof_plant.parameters import sample_period_ns
 
@@ -133,7 +133,7 @@ class ControllerNode(GraphNode):
         """A law raised: its traceback to this node's log, the reason as the error line, the run ends (exit 3)."""
         traceback.print_exception(exc.__cause__ or exc, file=sys.stderr)
         print(lines.error(f"{exc} (its traceback: logs/controller.log)"), file=sys.stderr, flush=True)
-        self.exit_code, self.done = 3, True
+        self.exit_code, self.done = exits.FAILED, True
         self.legs.clear()
 
     def on_diagnostics(self, data: bytes) -> None:

@@ -14,7 +14,7 @@ import json
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from . import codec
+from . import codec, exits
 from .params import REQUIRED
 from .probe import Probe
 from .topics import DEFAULT_NAMESPACE, type_name
@@ -37,8 +37,26 @@ class GraphNode(Node):
     the type-description service (cheaper; the parameter services stay), its parameters declared from ``params``.
 
     ``self.params`` holds the values at start (dotted names, lists for arrays) and is printed as the node's first
-    line (``NAME: parameters {...}``); ``done`` and ``exit_code`` are what ``spin.run_nodes`` watches.
+    line (``NAME: parameters {...}``). The protocol ``spin.run_nodes`` drives, with what a node does by default:
+    ``poll()`` at 100 Hz until ``done``; ``exit_code`` (``pm5dof_graph.exits``); ``linger`` seconds of serving
+    after done; ``on_interrupt()`` at a signal before done; ``settled()`` until its work after a signal is over;
+    ``close()`` at the end.
     """
+
+    linger = 0.0
+
+    def poll(self) -> None:
+        """Called at 100 Hz until the node is done: start gates, timeouts. Nothing by default."""
+
+    def on_interrupt(self) -> None:
+        """A SIGINT or SIGTERM came before the node was done. Nothing by default."""
+
+    def settled(self) -> bool:
+        """False while the node still has work after a signal (the recorder writing what reached it)."""
+        return True
+
+    def close(self) -> None:
+        """The spin is over: release what the node holds. Nothing by default."""
 
     def __init__(self, name: str, params, plugins: bool = False):
         super().__init__(name, namespace=DEFAULT_NAMESPACE, enable_rosout=False,
@@ -59,7 +77,7 @@ class GraphNode(Node):
         self.add_on_set_parameters_callback(self.validate_parameters)
         self.add_post_set_parameters_callback(self.on_parameters_set)
         self.done = False
-        self.exit_code = 0
+        self.exit_code = exits.DONE
         self.probe = Probe(name)  # off unless PM5DOF_PROBE is set (benchmarks/loop_cost.py)
 
     def decode(self, name: str, data: bytes) -> dict:

@@ -10,7 +10,7 @@ import time
 
 import rclpy
 
-from . import lines
+from . import exits, lines
 from .node import ParameterError
 
 
@@ -95,13 +95,14 @@ def run_nodes(builds, args=None) -> int:
 
     The executor dispatches events in its own C++ loop (``spin_until_future_complete``); a 100 Hz timer calls
     each node's ``poll()`` (start-up gates, timeouts), notices when every node is ``done`` or a SIGINT/SIGTERM
-    came, and ends the spin. A node may have ``poll()``, ``exit_code``, ``linger`` (seconds to keep serving
-    after done), ``on_interrupt()`` (a signal before done), ``settled()`` (False while it still has work after
-    the signal: the spin goes on until every node is settled; the node bounds its own time) and ``close()``.
-    Each node is told how many others share its process (``companions``).
+    came, and ends the spin. Each node is a ``GraphNode``, whose protocol this is: ``poll()``, ``done``,
+    ``exit_code``, ``linger`` (seconds to keep serving after done), ``on_interrupt()`` (a signal before done),
+    ``settled()`` (False while it still has work after the signal: the spin goes on until every node is settled;
+    the node bounds its own time) and ``close()``. Each node is told how many others share its process
+    (``companions``).
 
-    Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up), 130 interrupted; with
-    several nodes the first non-zero one.
+    Exit codes (``pm5dof_graph.exits``): DONE, CONFIG for a bad parameter or config, FAILED when the run failed,
+    INTERRUPTED; with several nodes the first non-zero one.
     """
     import resource
     import signal
@@ -148,7 +149,7 @@ def run_nodes(builds, args=None) -> int:
         if state["signal"] is not None:
             return True
         for node in nodes:
-            if not node.done and hasattr(node, "poll"):
+            if not node.done:
                 node.poll()
         return all(node.done for node in nodes)
 
@@ -167,28 +168,24 @@ def run_nodes(builds, args=None) -> int:
         codes = []
         for node in nodes:
             if state["signal"] is not None and not node.done:
-                codes.append(130)
-                if hasattr(node, "on_interrupt"):
-                    node.on_interrupt()
+                codes.append(exits.INTERRUPTED)
+                node.on_interrupt()
             else:
                 codes.append(node.exit_code)
         code = next((c for c in codes if c), 0)
-        linger_end = time.monotonic() + max(getattr(node, "linger", 0.0) for node in nodes)
-        spin_until(lambda: time.monotonic() >= linger_end and all(node.settled() for node in nodes
-                                                                   if hasattr(node, "settled")))
+        linger_end = time.monotonic() + max(node.linger for node in nodes)
+        spin_until(lambda: time.monotonic() >= linger_end and all(node.settled() for node in nodes))
         wait_for_acknowledgements(nodes)
     except (ParameterError, ConfigError) as exc:
         print(lines.error(str(exc)), file=sys.stderr, flush=True)
-        code = 2
+        code = exits.CONFIG
     except TimeoutError as exc:
         print(lines.error(str(exc)), file=sys.stderr, flush=True)
-        code = 3
+        code = exits.FAILED
     finally:
         for node in nodes:
-            if hasattr(node, "close"):
-                node.close()
-            if hasattr(node, "probe"):
-                node.probe.save()
+            node.close()
+            node.probe.save()
         usage = resource.getrusage(resource.RUSAGE_SELF)
         names = ", ".join(node.get_name() for node in nodes) or "node"
         say(lines.exit_line(names, code, usage.ru_utime + usage.ru_stime))

@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from pm5dof_graph import handshake, lines, messages, spin, status, topics
+from pm5dof_graph import exits, handshake, lines, messages, spin, status, topics
 from pm5dof_graph.node import GraphNode
 from pm5dof_graph.scheduling import scheduling_text
 
@@ -104,10 +104,10 @@ class PlantNode(GraphNode):
         applied = messages.plant_input(k, self.period_ns, done.force, done.friction, done.disturbance, rejected)
         self.send(self.pub["plant_input"], "plant_input", applied)
         if problem:
-            self.finish(status.STOPPED, problem, 3)
+            self.finish(status.STOPPED, problem, exits.FAILED)
             return
         if last:
-            self.finish(status.FINISHED, "", 0)
+            self.finish(status.FINISHED, "", exits.DONE)
             return
         self.publish_state()
         if self.progress_every and self.plant.k % self.progress_every == 0:
@@ -180,7 +180,7 @@ class PlantNode(GraphNode):
         while not self.done and time.monotonic() >= self.next_tick:
             problem = self.realtime_problem(time.monotonic() - self.next_tick)
             if problem:
-                self.finish(status.STOPPED, problem, 3)
+                self.finish(status.STOPPED, problem, exits.FAILED)
                 return
             self.next_tick += self.period_ns / 1e9
             if self.latest is None or self.latest[0] != self.plant.k:
@@ -204,7 +204,7 @@ class PlantNode(GraphNode):
         if self.mode == "lockstep" and time.monotonic() - self.waiting_since > self.command_timeout:
             self.finish(status.STOPPED, f"timeout: no {self.resolve_topic_name(TOPIC['command'])} for sample "
                         f"{self.plant.k} (t = {self.plant.time:.3f} s) within command_timeout = "
-                        f"{self.command_timeout:g} s", 3)
+                        f"{self.command_timeout:g} s", exits.FAILED)
 
     def on_interrupt(self) -> None:
         self.status, self.reason = status.INTERRUPTED, f"at sample {self.plant.k}"
