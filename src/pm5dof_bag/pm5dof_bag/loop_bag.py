@@ -32,8 +32,7 @@ class LoopRecorder:
         for name in topics.RECORDED:
             _, type_name = topics.TOPICS[name]
             self.topic[name] = topics.resolve(name, namespace)
-            durability = "transient_local" if name == "diagnostics" else "volatile"
-            self.bag.add_topic(self.topic[name], type_name, qos_yaml("reliable", durability,
+            self.bag.add_topic(self.topic[name], type_name, qos_yaml("reliable", topics.durability(name),
                                                                      DEPTH.get(name, STREAM_DEPTH)))
         self.bag.write_metadata(complete=False)
         self.rejected = 0

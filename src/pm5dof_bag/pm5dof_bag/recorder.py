@@ -56,8 +56,7 @@ class RecorderNode(GraphNode):
             topic = self.resolve_topic_name(relative)
             self.recorded[name] = topic
             qos = topics.qos_for(name)
-            durability = "transient_local" if name == "diagnostics" else "volatile"
-            self.bag.add_topic(topic, type_name, qos_yaml("reliable", durability, qos.depth))
+            self.bag.add_topic(topic, type_name, qos_yaml("reliable", topics.durability(name), qos.depth))
             self.create_subscription(topics.message_class(type_name), relative, self.writer_for(name, topic), qos,
                                      raw=True)
         self.bag.write_metadata(complete=False)

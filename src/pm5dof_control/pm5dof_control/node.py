@@ -47,7 +47,7 @@ class ControllerNode(GraphNode):
             self.create_subscription(topics.message_class(TYPE[name]), TOPIC[name], self.receiver(name, store),
                                      qos, raw=True)
         self.create_subscription(topics.message_class(TYPE["diagnostics"]), TOPIC["diagnostics"],
-                                 self.on_diagnostics, topics.latched_qos(), raw=True)
+                                 self.on_diagnostics, topics.qos_for("diagnostics"), raw=True)
         self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
                                         timeout=p["start_timeout"])
         self.next_sample = 0

@@ -43,7 +43,7 @@ class FkNode(GraphNode):
         self.warned = False
         self.end = None      # (samples of the run, deadline) once the plant has finished
         self.create_subscription(topics.message_class(DIAGNOSTICS), TOPIC["diagnostics"], self.on_diagnostics,
-                                 topics.latched_qos(), raw=True)
+                                 topics.qos_for("diagnostics"), raw=True)
 
     def on_leg_state(self, data: bytes) -> None:
         message = self.decode("leg_state", data)

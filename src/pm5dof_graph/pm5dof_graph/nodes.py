@@ -99,10 +99,9 @@ SUBSCRIBED_BY = {topic: tuple(row.name for row in GRAPH if topic in row.subscrib
 
 
 def present(values) -> tuple[str, ...]:
-    """The nodes of a run, by a node's parameter ``values``: those of every run, without the recorder if
-    ``with_recorder`` is off, without the scene if ``with_scene`` is (an optional node is nobody's gate)."""
-    left_out = {name for name, key in ((RECORDER, "with_recorder"), (SCENE, "with_scene")) if not values.get(key, True)}
-    return tuple(name for name in ALWAYS if name not in left_out)
+    """The nodes of a run, by a node's parameter ``values``: those of every run, without the scene if
+    ``with_scene`` is off (an optional node is nobody's gate)."""
+    return tuple(name for name in ALWAYS if name != SCENE or values.get("with_scene", True))
 
 
 def _check_table() -> None:

@@ -207,8 +207,6 @@ def group(prefix: str, **params: Param) -> tuple[Param, ...]:
 DURATION = Param("duration", default=10.0, minimum=0.001, maximum=3600.0, description="simulated seconds")
 START_TIMEOUT = Param("start_timeout", default=30.0, minimum=0.1, maximum=600.0,
                       description="seconds to wait for the graph at start")
-WITH_RECORDER = Param("with_recorder", kind=bool, default=True,
-                      description="wait for the recorder to subscribe before reporting ready")
 WITH_SCENE = Param("with_scene", kind=bool, default=True,
                    description="the run has the scene node (scripts/run.sh --no-scene: it has not)")
 MODES = ("lockstep", "realtime")

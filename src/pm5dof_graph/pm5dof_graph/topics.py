@@ -27,6 +27,12 @@ TOPICS = {
 READY = ("ready", "std_msgs/msg/String")  # the start handshake (pm5dof_graph.handshake)
 RECORDED = tuple(TOPICS)  # the recorder writes every topic of the graph
 PER_SAMPLE = ("reference", "leg_state", "estimate", "truth", "command", "plant_input", "clock")  # one per sample
+LATCHED = frozenset({"diagnostics"})  # transient local: a late joiner gets the last reports (every other: volatile)
+
+
+def durability(name: str) -> str:
+    """The durability of a table entry's QoS, as rosbag2 writes it (``transient_local`` or ``volatile``)."""
+    return "transient_local" if name in LATCHED else "volatile"
 
 
 
@@ -87,8 +93,9 @@ def qos_profiles():
 
 
 def qos_for(name: str):
+    """The QoS a table entry is published and read with: latched for ``LATCHED``, a reliable stream otherwise."""
     stream, _, latched = qos_profiles()
-    return latched if name == "diagnostics" else stream
+    return latched if name in LATCHED else stream
 
 
 def stream_qos():

@@ -40,7 +40,7 @@ class TrajectoryNode(GraphNode):
         self.publisher = self.create_publisher(topics.message_class(REFERENCE), topics.topic_name("reference"),
                                                topics.stream_qos())
         self.create_subscription(topics.message_class(DIAGNOSTICS), topics.topic_name("diagnostics"),
-                                 self.on_diagnostics, topics.latched_qos(), raw=True)
+                                 self.on_diagnostics, topics.qos_for("diagnostics"), raw=True)
         self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
                                         timeout=p["start_timeout"])
         self.published = 0

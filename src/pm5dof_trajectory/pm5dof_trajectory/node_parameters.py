@@ -1,7 +1,7 @@
 """The trajectory node's parameters (pm5dof_trajectory.node), declared without rclpy (``pm5dof_graph.nodes``)."""
 from __future__ import annotations
 
-from pm5dof_graph.params import DURATION, START_TIMEOUT, WITH_RECORDER, WITH_SCENE, Param
+from pm5dof_graph.params import DURATION, START_TIMEOUT, WITH_SCENE, Param
 from pm5dof_plant.parameters import SHARED
 from pm5dof_plant.scenario import SCENARIO
 
@@ -16,7 +16,6 @@ PARAMETERS = SHARED + SCENARIO + SIGNAL + (
           description="the launcher has checked this signal over the whole run before starting the nodes "
                       "(scripts/run.sh sets it): the node does not check it again, so its start does not grow "
                       "with the duration"),
-    WITH_RECORDER,
     WITH_SCENE,
     START_TIMEOUT,
 )

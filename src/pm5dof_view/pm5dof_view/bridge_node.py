@@ -55,8 +55,8 @@ class BridgeNode(GraphNode):
         p = self.params
         self.namespace = self.get_namespace()
         self.tap = Tap("bridge")
-        self.qos = {name: topics.latched_qos() if name == "diagnostics" else best_effort(1 if name in PER_SAMPLE
-                                                                                         else 100)
+        self.qos = {name: topics.qos_for(name) if name in topics.LATCHED else best_effort(1 if name in PER_SAMPLE
+                                                                                              else 100)
                     for name in topics.TOPICS}
         self.channels, self.by_topic, self.subscribed = {}, {}, {}
         # a client's subscriptions arrive on the SDK's threads; the taps are made, taken from and destroyed on the
@@ -87,7 +87,8 @@ class BridgeNode(GraphNode):
               f"WebSocket)", flush=True)
         self.create_timer(1.0 / p["stream_rate"], self.forward)
         self.create_subscription(topics.message_class(topics.type_name("diagnostics")),
-                                 topics.topic_name("diagnostics"), self.on_diagnostics, topics.latched_qos(), raw=True)
+                                 topics.topic_name("diagnostics"), self.on_diagnostics, topics.qos_for("diagnostics"),
+                                 raw=True)
         self.sent = {name: 0 for name in topics.TOPICS}
         self.ended_at = None
         self.linger_seconds = p["linger"]

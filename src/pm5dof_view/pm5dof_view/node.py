@@ -48,7 +48,8 @@ class SceneNode(GraphNode):
         self.errors = self.create_publisher(topics.message_class(topics.type_name("tracking_error")),
                                             topics.topic_name("tracking_error"), topics.stream_qos())
         self.create_subscription(topics.message_class(topics.type_name("diagnostics")),
-                                 topics.topic_name("diagnostics"), self.on_diagnostics, topics.latched_qos(), raw=True)
+                                 topics.topic_name("diagnostics"), self.on_diagnostics, topics.qos_for("diagnostics"),
+                                 raw=True)
         from rcl_interfaces.srv import GetParameters, ListParameters
 
         trajectory = f"{self.get_namespace().rstrip('/')}/trajectory"
