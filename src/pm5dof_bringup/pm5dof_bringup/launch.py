@@ -30,6 +30,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
@@ -337,91 +338,115 @@ def stop_param_daemon(daemon: subprocess.Popen | None) -> None:
         terminate(daemon, 5.0)
 
 
-def main(argv=None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    args = parse_args(argv)
-    if args.list_laws:
-        print(catalogue_text())
-        return 0
-    scratch = tempfile.TemporaryDirectory()
+class Refused(Exception):
+    """The run will not start: the message says why (printed as ``error: ...``, exit code 2)."""
+
+
+@dataclass
+class Plan:
+    """What a run is, checked before anything starts: its params files (the options' file last), every node's
+    effective values, the signal the pre-flight check built, and what the run header names."""
+    files: list
+    effective: dict
+    signal: Signal
+    control: ControlSettings
+    controller: str
+    fk: str
+    omega: float | None
+    out: Path
+    view: tuple | None
+
+
+def plan_run(args, scratch: Path) -> Plan:
+    """The pre-flight check and every refusal before a run starts (Refused with the reason): its params files,
+    the trajectory, an output folder in use, the disk, the live view's port."""
     try:
-        options = write_params(Path(scratch.name) / "params.yaml", run_choices(args))
+        options = write_params(scratch / "params.yaml", run_choices(args))
         files = run_files(args.scenario, [*args.params_files, options])  # the options last: they name the signal
         omega_refused(args, files)
         effective, signal = preflight(args, files)
     except (WorkspaceError, ConfigError, ModelFileError) as exc:
-        print(f"error: will not run: {exc}", file=sys.stderr)
-        return 2
+        raise Refused(f"will not run: {exc}") from None
     control = ControlSettings.from_values(effective["controller"])
-    controller = plugins.name_of("law", control.controller)
-    fk = plugins.name_of("estimator", effective["fk"]["method"])
-    omega = effective["trajectory"].get("signal.omega")
     out = args.out or default_out(control, args.scenario)
     if out.exists() and any(out.iterdir()):
-        print(f"error: {out} exists and is not empty; choose another --out", file=sys.stderr)
-        return 2
+        raise Refused(f"{out} exists and is not empty; choose another --out")
     problem = space_problem(out, args.duration, effective["plant"]["integrator.sample_period"])
     if problem:
-        print(f"error: will not run: {problem}", file=sys.stderr)
-        return 2
+        raise Refused(f"will not run: {problem}")
     view = None
     if args.view:
         view = effective["bridge"]["host"], effective["bridge"]["port"]
         problem = port_problem(*view)
         if problem:
-            print(f"error: will not run: {problem}", file=sys.stderr)
-            return 2
-    (out / "logs").mkdir(parents=True, exist_ok=True)
-    files[-1] = write_params(out / "params.yaml", run_choices(args))
-    priority, scheduling = None, "normal"
+            raise Refused(f"will not run: {problem}")
+    return Plan(files, effective, signal, control, plugins.name_of("law", control.controller),
+                plugins.name_of("estimator", effective["fk"]["method"]), effective["trajectory"].get("signal.omega"),
+                out, view)
+
+
+def loop_priority(args) -> tuple[int | None, str]:
+    """(the loop's SCHED_FIFO priority or None, the scheduling in words): realtime only, where allowed."""
     # realtime only: a lockstep loop at SCHED_FIFO runs flat out and starves every other process of the machine
     # (the recorder, scripts/pm5dof-param: docs/results.md, "Loop rate")
     if args.mode == "realtime" and args.rt_priority:
         refused = realtime_scheduling(args.rt_priority)
         if refused:
-            scheduling = f"normal (SCHED_FIFO refused here: {refused})"
             print(f"warning: realtime scheduling refused here: {refused}; the loop runs at normal priority",
                   file=sys.stderr)
-        else:
-            priority = args.rt_priority
-            scheduling = f"SCHED_FIFO {priority} ({'the graph' if args.composed else 'plant, fk, controller'})"
-    domain, lock = reserve_domain()
-    environment = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
-    shown = recorded_parameters(effective)
+            return None, f"normal (SCHED_FIFO refused here: {refused})"
+        who = "the graph" if args.composed else "plant, fk, controller"
+        return args.rt_priority, f"SCHED_FIFO {args.rt_priority} ({who})"
+    return None, "normal"
+
+
+def write_run_folder(args, plan: Plan, domain: int, scheduling: str) -> tuple[dict, Path]:
+    """The run folder before any node starts: logs/, params.yaml (the options), run.json and recorder.yaml;
+    (the run's record, recorder.yaml)."""
+    out, effective = plan.out, plan.effective
+    (out / "logs").mkdir(parents=True, exist_ok=True)
+    plan.files[-1] = write_params(out / "params.yaml", run_choices(args))
     machine = hardware.describe(effective["plant"])  # the legs' sensors and drives, in words
-    run_info = {"scenario": args.scenario, "controller": controller,
-                "switches": ", ".join(f"{time:g} s: {law}" for time, law in control.switches) or "none",
+    run_info = {"scenario": args.scenario, "controller": plan.controller,
+                "switches": ", ".join(f"{time:g} s: {law}" for time, law in plan.control.switches) or "none",
                 "duration": str(args.duration),
-                "omega": "" if omega is None else str(omega), "signal": signal.title(),
-                **machine, "mode": args.mode, "fk": fk,
+                "omega": "" if plan.omega is None else str(plan.omega), "signal": plan.signal.title(),
+                **machine, "mode": args.mode, "fk": plan.fk,
                 "seed": str(effective["plant"]["disturbance.seed"]), "git_commit": git_commit(),
                 "gains": json.dumps({"kp": effective["controller"]["kp"], "kv": effective["controller"]["kv"]}),
                 "scheduling": scheduling,
                 "ros_domain_id": str(domain), "composed": str(args.composed).lower(), "namespace": args.namespace,
-                "arguments": args.arguments, "params_files": [str(path) for path in files],
-                "parameters": shown}
+                "arguments": args.arguments, "params_files": [str(path) for path in plan.files],
+                "parameters": recorded_parameters(effective)}
     # the launcher's process id: scripts/pm5dof-param tells a running run from one that ended (not in the bag)
     (out / "run.json").write_text(json.dumps({**run_info, "launcher_pid": os.getpid()}, indent=2) + "\n")
     recorder = write_params(out / "recorder.yaml", {"/**/recorder": {"ros__parameters": {
         "output": str((out / "bag").resolve()), "run_info": json.dumps(run_info)}}})
-    supervisor = Supervisor(out, environment, args.quiet, args.start_timeout)
-    scheduled = "".join(f" -> {plugins.name_of('law', law)} at {time:g} s" for time, law in control.switches)
-    played = f"omega {omega:.4g} rad/s" if omega is not None else signal.title()
-    print(f"pm5dof run: {controller}{scheduled}, {args.scenario}, {args.duration:g} s, {played}, "
-          f"{args.mode}{' at ' + scheduling if priority else ''}, fk {fk}{', composed' if args.composed else ''}; "
-          f"ROS domain {domain}"
-          f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {out}",
+    return run_info, recorder
+
+
+def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling: str, domain: int) -> None:
+    """The run's header: what runs, where, and the live view's address."""
+    scheduled = "".join(f" -> {plugins.name_of('law', law)} at {time:g} s" for time, law in plan.control.switches)
+    played = f"omega {plan.omega:.4g} rad/s" if plan.omega is not None else plan.signal.title()
+    print(f"pm5dof run: {plan.controller}{scheduled}, {args.scenario}, {args.duration:g} s, {played}, "
+          f"{args.mode}{' at ' + scheduling if priority else ''}, fk {plan.fk}"
+          f"{', composed' if args.composed else ''}; ROS domain {domain}"
+          f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {plan.out}",
           file=sys.stderr)
-    if not (hardware.SensorParameters.from_values(effective["plant"]).ideal
-            and hardware.ActuatorParameters.from_values(effective["plant"]).ideal):
-        print(f"machine: sensors {machine['sensors']}; actuators {machine['actuators']}", file=sys.stderr)
-    if view is not None:
-        print(f"view: open ws://{view[0]}:{view[1]} in Foxglove (Open connection, Foxglove WebSocket), layout "
-              f"config/foxglove/pm5dof.json", file=sys.stderr)
-    ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
-    for path in [*files, recorder]:
-        ros += ["--params-file", str(path)]
-    wall, startup, daemon = time.monotonic(), None, []
+    if not (hardware.SensorParameters.from_values(plan.effective["plant"]).ideal
+            and hardware.ActuatorParameters.from_values(plan.effective["plant"]).ideal):
+        print(f"machine: sensors {run_info['sensors']}; actuators {run_info['actuators']}", file=sys.stderr)
+    if plan.view is not None:
+        print(f"view: open ws://{plan.view[0]}:{plan.view[1]} in Foxglove (Open connection, Foxglove WebSocket), "
+              f"layout config/foxglove/pm5dof.json", file=sys.stderr)
+
+
+def orchestrate(args, supervisor: Supervisor, ros: list, priority: int | None, out: Path,
+                environment: dict) -> tuple[int, str, float | None]:
+    """Start the run's processes (the table's rows, or the composed process and the optional ones), watch them
+    to the end and start the parameter daemon once sample 0 has come; (exit code, message, start-up seconds)."""
+    daemon = []  # started once sample 0 has come: the nodes' start-up does not share the CPU with it
     try:
         chosen = {"view": args.view}  # the launcher's options that start an optional node
         running = nodes.present({"with_scene": not args.no_scene})
@@ -435,24 +460,50 @@ def main(argv=None) -> int:
             supervisor.start(row.name, executable(row.package, row.executable) + ros,
                              background=row.role == nodes.BACKGROUND,
                              priority=priority if row.role == nodes.LOOP else None)
-        daemon = []  # started once sample 0 has come: the nodes' start-up does not share the CPU with it
         code, message = supervisor.watch(on_started=lambda: daemon.append(start_param_daemon(out, environment)))
-        startup = supervisor.startup_seconds()
+        return code, message, supervisor.startup_seconds()
     finally:
         supervisor.stop_all()
         for process in daemon:
             stop_param_daemon(process)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    args = parse_args(argv)
+    if args.list_laws:
+        print(catalogue_text())
+        return 0
+    scratch = tempfile.TemporaryDirectory()
+    try:
+        plan = plan_run(args, Path(scratch.name))
+    except Refused as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    priority, scheduling = loop_priority(args)
+    domain, lock = reserve_domain()
+    environment = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
+    run_info, recorder = write_run_folder(args, plan, domain, scheduling)
+    supervisor = Supervisor(plan.out, environment, args.quiet, args.start_timeout)
+    announce(args, plan, run_info, priority, scheduling, domain)
+    ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
+    for path in [*plan.files, recorder]:
+        ros += ["--params-file", str(path)]
+    wall = time.monotonic()
+    try:
+        code, message, startup = orchestrate(args, supervisor, ros, priority, plan.out, environment)
+    finally:
         if lock is not None:
             lock.close()
         scratch.cleanup()
     wall = time.monotonic() - wall
     if code != 0:
         print(f"error: {message}", file=sys.stderr)
-    result = summarise(out, code, message.splitlines()[0] if message else "", startup)
+    result = summarise(plan.out, code, message.splitlines()[0] if message else "", startup)
     if result is None:
         return code or 1
     started = f"sample 0 after {startup:.2f} s" if startup is not None else "with start-up"
-    print(f"wall time {wall:.1f} s, {started}; logs in {out / 'logs'}")
+    print(f"wall time {wall:.1f} s, {started}; logs in {plan.out / 'logs'}")
     return code if code != 0 else (0 if not result["partial"] else 1)
 
 
