@@ -8,7 +8,13 @@ import json
 import numpy as np
 from mcap.reader import NonSeekingReader
 
-from pm5dof_bag.reader import BagError, LazyFields, Run, TopicData, _mcap_file, _object_array, damage, decoder_for
+from pm5dof_bag.reader import BagError, LazyFields, Run, TopicData, _mcap_file, _object_array, decoder_for
+
+
+def damage(exc: Exception) -> str:
+    """What a parse failure says, in one line, whatever library raised it (struct, zstd, lz4, mcap)."""
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def count_problems(info: dict, topics: dict) -> list[str]:

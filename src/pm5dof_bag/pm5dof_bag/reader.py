@@ -151,10 +151,6 @@ def _object_array(values: list) -> np.ndarray:
     return array
 
 
-def damage(exc: Exception) -> str:
-    """What a parse failure says, in one line, whatever library raised it (struct, zstd, lz4, mcap)."""
-    text = str(exc).splitlines()[0] if str(exc) else ""
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def count_problems(info: dict, counts: dict) -> list[str]:
@@ -196,9 +192,10 @@ def bag_info(path) -> Run:
     return Run(path, {}, metadata, parsed_custom(info))
 
 
-def end_problems(info: dict, custom: dict, metadata: dict, counts: dict) -> list[str]:
+def end_problems(info: dict, metadata: dict, counts: dict) -> list[str]:
     """What a bag's metadata says of it after its messages are read: message counts that disagree with what was
     read (``counts``: topic -> messages), messages the recorder missed, a bag marked incomplete, no metadata."""
+    custom = info.get("custom_data") or {}
     problems = count_problems(info, counts)
     if custom.get("missing_messages"):
         try:
@@ -237,8 +234,7 @@ def read_run(path, keep_raw: bool = False, fields: dict | None = None) -> Run:
     (``pm5dof_bag.columns``)."""
     path = Path(path)
     mcap_path, metadata, info = open_bag(path)
-    custom = dict(info.get("custom_data") or {})
-    namespace = custom.get("namespace") or DEFAULT_NAMESPACE
+    namespace = (info.get("custom_data") or {}).get("namespace") or DEFAULT_NAMESPACE
     wanted = None if fields is None else {resolve(name, namespace): (None if names is None else set(names))
                                           for name, names in fields.items()}
     reader = McapColumns(mcap_path, wanted, raw=keep_raw)
@@ -267,5 +263,5 @@ def read_run(path, keep_raw: bool = False, fields: dict | None = None) -> Run:
         else:
             columns = {name: np.concatenate([b.fields[name] for b in blocks]) for name in blocks[0].fields}
         topics[topic] = TopicData(topic, state.types[topic], stamps, receive, columns, raw)
-    problems += end_problems(info, custom, metadata, state.counts)
+    problems += end_problems(info, metadata, state.counts)
     return Run(path, topics, metadata, parsed_custom(info), partial=bool(problems), problems=problems)

@@ -164,7 +164,6 @@ class ErrorSeries:
         stats["position"] = norm_stats(self.norm.file())
         return stats
 
-
     def close(self) -> None:
         for series in (self.samples, *self.columns, self.norm):
             if series is not None:
@@ -349,7 +348,7 @@ def summarise(path) -> dict:
         problems = list(state.problems) + misfit_problems(state)
         if not state.counts and problems:
             raise BagError(f"{mcap_path}: nothing readable: {problems[0]}")
-        problems += end_problems(info, dict(info.get("custom_data") or {}), metadata, state.counts)
+        problems += end_problems(info, metadata, state.counts)
         try:
             return consumers.finish(path, namespace, state.order, custom, bool(problems), problems)
         finally:

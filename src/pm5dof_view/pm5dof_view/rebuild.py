@@ -199,7 +199,7 @@ def _stream(run, bag_path, out: Path, drawing: _Drawing) -> dict:
     held += [(log, len(held) + i, run.topic(name), stamp, raw) for i, (log, stamp, name, raw) in enumerate(made)]
     flush(True)
     problems = [*reader.state.problems, *misfit_problems(reader.state),
-                *end_problems(info, dict(info.get("custom_data") or {}), metadata, reader.state.counts)]
+                *end_problems(info, metadata, reader.state.counts)]
     writer.close(complete=not problems)
     return {"bag": str(out), "frames": frames, "messages": sum(entry["count"] for entry in writer.topics.values())}
 
