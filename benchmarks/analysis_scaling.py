@@ -40,7 +40,7 @@ def template(work: Path) -> Path:
         return scene
     from pm5dof_bag.loop_bag import LoopRecorder
     from pm5dof_bag.recorder_parameters import recorded_parameters
-    from pm5dof_graph.params import load_config
+    from pm5dof_loop.graph import load_config
     from pm5dof_loop.simulation import simulate_scenario
     from pm5dof_plant.scenario import run_files
     from pm5dof_view.rebuild import rebuild

@@ -25,7 +25,7 @@ from pm5dof_graph import lines
 
 PLAIN = "plain loop (no messaging)"
 FIFO = "separate processes, loop at SCHED_FIFO 50"
-LOOP = ("pm5dof_plant/plant", "pm5dof_fk/fk", "pm5dof_control/controller")
+LOOP = tuple(f"lib/pm5dof_bringup/node\0{name}\0" for name in ("plant", "fk", "controller"))  # their processes
 
 # (layout, mode, controller, extra arguments; None: the plain loop). The launcher runs a realtime loop at
 # SCHED_FIFO 50, a lockstep one at normal priority; the FIFO row measures that lever in lockstep (not the

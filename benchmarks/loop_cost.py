@@ -29,7 +29,7 @@ import numpy as np
 from graph_rate import plain_loop_seconds  # benchmarks/, this script's folder
 
 from pm5dof_graph import probe
-from pm5dof_graph.nodes import SUBSCRIBED_BY
+from pm5dof_loop.graph import GRAPH
 
 SAMPLE, START, WALL, CPU = range(4)
 # The loop's hops: (writer, topic, reader)
@@ -80,7 +80,7 @@ def part_table(nodes: dict, samples: int, skip: int, composed: bool) -> list[str
             marked[node] += per_sample
             subscribers = ""
             if part.startswith("publish "):
-                readers = len(SUBSCRIBED_BY.get(part.split()[1], ())) + 1  # + the recorder
+                readers = len(GRAPH.subscribed_by.get(part.split()[1], ())) + 1  # + the recorder
                 subscribers = f" ({readers} reader{'s' if readers > 1 else ''})"
             lines.append(f"| {node} | {part}{subscribers} | {len(rows) / samples:.2f} | "
                          f"{median_us(steady[:, WALL]):.1f} | {median_us(steady[:, CPU]):.1f} | {per_sample:.1f} |")

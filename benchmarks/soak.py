@@ -44,7 +44,7 @@ def launcher(out: Path, *arguments: str) -> subprocess.Popen:
 
 
 def node_processes(launcher_pid: int) -> dict[str, int]:
-    """The launcher's node processes by name (lib/<package>/<name>)."""
+    """The launcher's node processes by name (``lib/pm5dof_bringup/node NAME``, or ``composed``)."""
     found = {}
     children = subprocess.run(["pgrep", "-P", str(launcher_pid)], capture_output=True, text=True).stdout.split()
     for pid in map(int, children):
@@ -52,9 +52,10 @@ def node_processes(launcher_pid: int) -> dict[str, int]:
             command = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").split("\0")
         except OSError:
             continue
-        for part in command:
+        for i, part in enumerate(command):
             if "/lib/pm5dof_" in part:
-                found[part.rsplit("/", 1)[-1]] = pid
+                script = part.rsplit("/", 1)[-1]
+                found[command[i + 1] if script == "node" and i + 1 < len(command) else script] = pid
     return found
 
 

@@ -83,26 +83,26 @@ def progress_lines(out: Path, process: subprocess.Popen, at_least: int, timeout:
 
 
 def child(process: subprocess.Popen, name: str) -> int:
-    """The pid of the launcher's node process whose executable path holds ``lib/<name>``."""
+    """The pid of the launcher's process of node ``name`` (``lib/pm5dof_bringup/node NAME``)."""
     for pid in subprocess.run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True).stdout.split():
         try:
             command = open(f"/proc/{pid}/cmdline").read()
         except OSError:  # a short-lived child (the launcher's git calls) gone since pgrep listed it
             continue
-        if f"lib/{name}" in command.replace("\0", " "):
+        if f"lib/pm5dof_bringup/node\0{name}\0" in command:
             return int(pid)
     raise AssertionError(f"no {name} process under the launcher")
 
 
-def node_command(package: str, executable: str, *parameters: str, scenario: str = "case1", files=()) -> list[str]:
-    """A node's command line as the launcher builds it: the params files of a run of ``scenario`` (then
-    ``files``), then each ``name:=value`` of ``parameters``."""
+def node_command(node: str, *parameters: str, scenario: str = "case1", files=()) -> list[str]:
+    """Node ``node``'s command line as the launcher builds it (``lib/pm5dof_bringup/node NAME``): the params files
+    of a run of ``scenario`` (then ``files``), then each ``name:=value`` of ``parameters``."""
     from ament_index_python.packages import get_package_prefix
 
     from pm5dof_plant.scenario import run_files
 
-    path = Path(get_package_prefix(package)) / "lib" / package / executable
-    command = [str(path), "--ros-args"]
+    path = Path(get_package_prefix("pm5dof_bringup")) / "lib" / "pm5dof_bringup" / "node"
+    command = [str(path), node, "--ros-args"]
     for file in run_files(scenario, files):
         command += ["--params-file", str(file)]
     for parameter in parameters:

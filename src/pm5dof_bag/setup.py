@@ -18,7 +18,6 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "recorder = pm5dof_bag.recorder:main",
             "pm5dof-analyze = pm5dof_bag.analyze:main",
         ],
     },

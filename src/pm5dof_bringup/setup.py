@@ -20,6 +20,7 @@ setup(
         "console_scripts": [
             "run = pm5dof_bringup.launch:main",
             "composed = pm5dof_bringup.composed:main",
+            "node = pm5dof_bringup.composed:node",
             "pm5dof-param = pm5dof_bringup.param:main",
         ],
     },

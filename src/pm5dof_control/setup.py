@@ -18,9 +18,6 @@ setup(
                 "feedback; eqs. 32-34), the controller's step and the controller node.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-            "controller = pm5dof_control.node:main",
-        ],
         # the paper's laws, registered as a user's are (pm5dof_graph.plugins)
         "pm5dof.laws": [
             "pd = pm5dof_control.paper_laws:JointPD",                       # eq. 32

@@ -19,9 +19,6 @@ setup(
                 "and the FK node.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-            "fk = pm5dof_fk.node:main",
-        ],
         # the paper's estimators, registered as a user's are (pm5dof_graph.plugins)
         "pm5dof.estimators": [
             "dnn = pm5dof_fk.estimators:DnnEstimator",          # section 5.1's network

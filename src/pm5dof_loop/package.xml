@@ -3,11 +3,13 @@
 <package format="3">
   <name>pm5dof_loop</name>
   <version>0.1.0</version>
-  <description>The plain closed loop of the pm5dof graph without ROS (the nodes' own steps in one Python loop) and a run's options as the launcher takes them.</description>
+  <description>The pm5dof run assembled above its packages: the table of the graph (who implements each node), the plain closed loop without ROS (the nodes' own steps in one Python loop) and a run's options as the launcher takes them.</description>
   <maintainer email="maintainers@pm5dof.org">pm5dof maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>pm5dof_graph</exec_depend>
+  <exec_depend>pm5dof_bag</exec_depend>
+  <exec_depend>pm5dof_view</exec_depend>
   <exec_depend>pm5dof_plant</exec_depend>
   <exec_depend>pm5dof_fk</exec_depend>
   <exec_depend>pm5dof_trajectory</exec_depend>

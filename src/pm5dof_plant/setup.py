@@ -18,7 +18,6 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "plant = pm5dof_plant.node:main",
             "build_model = pm5dof_plant.compiled:main",
         ],
     },

@@ -8,6 +8,9 @@
   <license>Apache-2.0</license>
 
   <exec_depend>pm5dof_graph</exec_depend>
+  <exec_depend>pm5dof_fk</exec_depend>
+  <exec_depend>pm5dof_trajectory</exec_depend>
+  <exec_depend>pm5dof_loop</exec_depend>
   <exec_depend>pm5dof_plant</exec_depend>
   <exec_depend>pm5dof_control</exec_depend>
   <exec_depend>pm5dof_bag</exec_depend>

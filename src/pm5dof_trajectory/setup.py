@@ -17,9 +17,6 @@ setup(
     description="The leading signals of Guo et al. 2023 and the trajectory node.",
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-            "trajectory = pm5dof_trajectory.node:main",
-        ],
         # the signal kinds shipped, registered as a user's are (pm5dof_graph.plugins)
         "pm5dof.signals": [
             "sinusoid = pm5dof_trajectory.signals:SinusoidalSignal",   # the paper's leading signals

@@ -10,6 +10,7 @@
 
   <depend>pm5dof_msgs</depend>
   <exec_depend>pm5dof_graph</exec_depend>
+  <exec_depend>pm5dof_bag</exec_depend>
   <exec_depend>pm5dof_plant</exec_depend>
   <exec_depend>pm5dof_trajectory</exec_depend>
   <exec_depend>rclpy</exec_depend>

@@ -16,10 +16,4 @@ setup(
     maintainer_email="maintainers@pm5dof.org",
     description="The machine in 3D on scene, and the live view over the Foxglove WebSocket protocol.",
     license="Apache-2.0",
-    entry_points={
-        "console_scripts": [
-            "scene = pm5dof_view.node:main",
-            "bridge = pm5dof_view.bridge_node:main",
-        ],
-    },
 )

@@ -198,8 +198,8 @@ def test_every_shipped_signal_is_the_papers_at_two_instants(name, t):
 def test_a_signal_is_frozen_and_its_speed_changes_only_as_allowed():
     import dataclasses
 
-    from pm5dof_graph.nodes import parameter_tables
     from pm5dof_graph.params import named
+    from pm5dof_loop.graph import GRAPH
 
     signal = load_signal("control")
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -209,7 +209,7 @@ def test_a_signal_is_frozen_and_its_speed_changes_only_as_allowed():
     for bad in (-1.0, math.nan, math.inf):
         with pytest.raises(ValueError, match=rf"^omega must be a finite number >= 0, got {bad}$"):
             signal.with_omega(bad)
-    omega = named(parameter_tables()["trajectory"], "signal.omega")
+    omega = named(GRAPH.parameter_tables()["trajectory"], "signal.omega")
     assert omega.read_only and omega.descriptor().read_only  # a run's speed is fixed once it starts
 
 

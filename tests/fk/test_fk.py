@@ -917,7 +917,8 @@ def test_a_fresh_estimator_reports_an_exact_answer_and_holds_the_home_pose(mecha
 def test_the_fk_settings_reach_the_estimator_and_their_ranges_hold(tmp_path):
     from pm5dof_fk.estimators import estimator_from_values, inside_box, load_fk_settings
     from pm5dof_fk.model_file import ModelFileError
-    from pm5dof_graph.params import ConfigError, default_files, load_config
+    from pm5dof_graph.params import ConfigError, default_files
+    from pm5dof_loop.graph import load_config
     from pm5dof_plant.scenario import run_files
 
     def settings(**values):

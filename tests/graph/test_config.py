@@ -53,20 +53,54 @@ def test_from_yaml_reads_another_file(tmp_path):
      "no params file gives 'mechanism.m1' \\(kg\\)"),
     (lambda t: t.replace("m2: 5.756", "m2: -5.756"),
      "mechanism.yaml: node 'plant': mechanism.m2: must be > 0, got -5.756"),
-    (lambda t: t.replace("m3: 15.0", "m3: 15.0\n      m4: 2.0"), "unknown parameter 'mechanism.m4'"),
     (lambda t: t.replace("R1: 0.6", "R1: big"), "mechanism.R1: expected a number, got 'big'"),
     (lambda t: t.replace("x: [-0.15, 0.15]", "x: [0.15, -0.15]"), r"limits.x: expected \[low, high\] with low < high"),
     (lambda t: t.replace("H: 0.3", "H: .nan"), "mechanism.H: must be finite"),
-    (lambda t: t.replace("/**:", "pm5dof:"), "section 'pm5dof' matches no node"),  # of a node named pm5dof
-    (lambda t: t.replace("    limits:", "    limitz:"), "unknown parameter 'limitz.x'"),
+    (lambda t: t.replace("/**:", "pm5dof:"), "no params file gives 'mechanism.l_total'"),  # not the plant's section
+    (lambda t: t.replace("    limits:", "    limitz:"), "no params file gives 'limits.x'"),
     (lambda t: t.replace("m1: 34.443", "m1: 34"), "mechanism.m1: expected a floating-point number, got the integer 34"),
     (lambda t: t + "\n  : [", "not valid YAML"),
 ])
 def test_bad_mechanism_config_names_file_and_key(tmp_path, edit, message):
+    """The library's loader checks the parameters it reads, naming the file and the key."""
     path = write(tmp_path, edit(MECHANISM))
     with pytest.raises(ConfigError, match=message) as error:
         Mechanism.from_config(path)
     assert str(path) in str(error.value)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace("m3: 15.0", "m3: 15.0\n      m4: 2.0"), "unknown parameter 'mechanism.m4'"),
+    (lambda t: t.replace("/**:", "pm5dof:"), "section 'pm5dof' matches no node"),  # of a node named pm5dof
+    (lambda t: t.replace("    limits:", "    limitz:"), "unknown parameter 'limitz.x'"),
+    (lambda t: t.replace("m2: 5.756", "m2: -5.756"), "node 'plant': mechanism.m2: must be > 0, got -5.756"),
+])
+def test_a_runs_check_refuses_every_key_no_node_declares(tmp_path, edit, message):
+    """A run's check (the launcher's pre-flight, the plain loop, a study) reads every key of every file against
+    every node of the graph's table; a library's loader reads only its own keys, so a key it does not know is no
+    concern of it (the run's check has refused the file before any node starts)."""
+    from pm5dof_loop.graph import load_config
+
+    path = write(tmp_path, edit(MECHANISM))
+    with pytest.raises(ConfigError, match=message) as error:
+        load_config([path], require={})
+    assert str(path) in str(error.value)
+    if "m4" in message:
+        assert Mechanism.from_config(path).parameters == Mechanism.from_config().parameters
+
+
+@pytest.mark.slow
+def test_loading_the_mechanism_loads_no_other_part_of_the_workbench():
+    """The model's loader reads its own parameters: it imports neither the graph's table nor the packages above
+    the model (the laws, the estimators, the signals, the view, the bag)."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom pm5dof_plant import Mechanism\nMechanism.from_config()\n"
+            "print(sorted({m.split('.')[0] for m in sys.modules if m.startswith('pm5dof_')}))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "['pm5dof_graph', 'pm5dof_plant']"
 
 
 def test_missing_file_is_named(tmp_path):

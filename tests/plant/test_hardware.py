@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 import yaml
 
-from pm5dof_graph.params import ConfigError, load_config
+from pm5dof_graph.params import ConfigError
+from pm5dof_loop.graph import load_config
 from pm5dof_plant.assembly import SimulatedPlant
 from pm5dof_plant.hardware import ActuatorParameters, LegDrives, LegSensors, SensorParameters
 from pm5dof_plant.scenario import run_files

@@ -12,7 +12,8 @@ import yaml
 from pm5dof_control.laws import LawError, law_class
 from pm5dof_control.paper_laws import ComputedTorque, DynamicFeedforward, JointPD
 from pm5dof_graph import plugins
-from pm5dof_graph.params import ConfigError, load_config
+from pm5dof_graph.params import ConfigError
+from pm5dof_loop.graph import load_config
 from pm5dof_loop.simulation import simulate_scenario
 from pm5dof_plant import Mechanism, WorkspaceError
 from pm5dof_plant.scenario import run_files

@@ -19,7 +19,8 @@ from graph_helpers import child, finish, free_domain, launch, node_command, prog
 from pm5dof_bag import analyze
 from pm5dof_bag.reader import BagError, read_run
 from pm5dof_fk.model_file import DEFAULT_MODEL, ModelFileError, load_model
-from pm5dof_graph import lines, nodes
+from pm5dof_graph import lines
+from pm5dof_loop.graph import GRAPH
 
 
 @pytest.fixture(scope="module")
@@ -178,7 +179,7 @@ def test_a_command_timeout_marks_the_bag_incomplete_and_still_summarises(tmp_pat
     controller = None
     try:
         progress_lines(out, process, 1)
-        controller = child(process, "pm5dof_control/controller")
+        controller = child(process, "controller")
         os.kill(controller, signal.SIGSTOP)  # a controller that stops answering, alive
         deadline = time.monotonic() + 60
         while "timeout: no /pm5dof/command" not in (out / "logs" / "plant.log").read_text():
@@ -295,7 +296,7 @@ def test_a_node_that_never_says_ready_ends_the_run_in_bounded_time_naming_it(tmp
         while fk is None:  # catch the fk node while it is still importing: it never gets to say ready
             assert time.monotonic() < deadline and process.poll() is None, "no fk process appeared"
             with contextlib.suppress(AssertionError):
-                fk = child(process, "pm5dof_fk/fk")
+                fk = child(process, "fk")
             time.sleep(0.02)
         os.kill(fk, signal.SIGSTOP)
         while len(pids) < 5 and time.monotonic() < deadline:
@@ -326,7 +327,7 @@ def test_sigterm_to_the_run_script_leaves_no_process_behind(tmp_path):
     try:
         progress_lines(out, process, 1)
         pids = run_processes(process.pid)
-        assert len(pids) == len(nodes.ALWAYS) + 1, pids  # every node of a run and its parameter daemon
+        assert len(pids) == len(GRAPH.always) + 1, pids  # every node of a run and its parameter daemon
         process.send_signal(signal.SIGTERM)
         output, _ = finish(process, 90)
     finally:
@@ -370,7 +371,7 @@ def test_messages_the_recorder_never_received_mark_the_bag_and_the_summary(tmp_p
     from pm5dof_graph import status, topics
 
     domain = free_domain()
-    recorder = subprocess.Popen(node_command("pm5dof_bag", "recorder", f"output:={tmp_path / 'bag'}",
+    recorder = subprocess.Popen(node_command("recorder", f"output:={tmp_path / 'bag'}",
                                              "finish_timeout:=1.0"),
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                 env={**os.environ, "ROS_DOMAIN_ID": domain})
@@ -464,7 +465,7 @@ def test_a_realtime_plant_that_falls_behind_the_wall_clock_stops(tmp_path):
                                if (out / "logs" / "plant.log").exists() else "") is None:
             assert time.monotonic() < deadline and process.poll() is None, "the run did not start"
             time.sleep(0.05)
-        plant = child(process, "pm5dof_plant/plant")
+        plant = child(process, "plant")
         os.kill(plant, signal.SIGSTOP)  # half a second in which the plant does not run: it is then behind
         time.sleep(0.5)
         os.kill(plant, signal.SIGCONT)

@@ -14,7 +14,7 @@ import pytest
 
 from graph_helpers import finish, free_domain, launch, param_command, progress_lines, start
 from pm5dof_bag.reader import read_run
-from pm5dof_graph.nodes import ALWAYS
+from pm5dof_loop.graph import GRAPH
 from pm5dof_loop.simulation import simulate_scenario
 
 pytestmark = pytest.mark.ros
@@ -356,7 +356,7 @@ def test_ctrl_c_stops_every_node_and_finalises_the_bag(tmp_path):
     children = __import__("subprocess").run(["pgrep", "-P", str(process.pid)], capture_output=True, text=True)
     pids = [int(pid) for pid in children.stdout.split()]
     commands = [open(f"/proc/{pid}/cmdline").read().replace("\0", " ") for pid in pids]
-    assert len(pids) == len(ALWAYS) + 1, commands  # every node and the run's parameter daemon (from sample 0)
+    assert len(pids) == len(GRAPH.always) + 1, commands  # every node and the run's parameter daemon (from sample 0)
     assert sum("pm5dof_bringup.param_daemon" in command for command in commands) == 1, commands
     process.send_signal(signal.SIGINT)
     output, _ = finish(process, 60)

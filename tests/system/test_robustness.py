@@ -22,34 +22,34 @@ pytestmark = pytest.mark.ros
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def run_node(package, executable, *parameters, timeout=60, files=()):
+def run_node(node, *parameters, timeout=60, files=()):
     environment = {**os.environ, "ROS_DOMAIN_ID": free_domain()}
-    return subprocess.run(node_command(package, executable, *parameters, files=files), capture_output=True,
+    return subprocess.run(node_command(node, *parameters, files=files), capture_output=True,
                           text=True, env=environment, timeout=timeout)
 
 
 # ----------------------------------------------------------------------------- parameters and config
-@pytest.mark.parametrize("package, executable, parameter, message", [
-    ("pm5dof_plant", "plant", "mode:=fast", "parameter 'mode' = 'fast' is not one of lockstep, realtime"),
-    ("pm5dof_plant", "plant", "duration:=-1.0", "parameter 'duration'"),
-    ("pm5dof_plant", "plant", "duration:=abc", "parameter 'duration'"),
-    ("pm5dof_fk", "fk", "method:=magic", "parameter 'method' = 'magic': unknown forward-kinematics estimator "
+@pytest.mark.parametrize("node, parameter, message", [
+    ("plant", "mode:=fast", "parameter 'mode' = 'fast' is not one of lockstep, realtime"),
+    ("plant", "duration:=-1.0", "parameter 'duration'"),
+    ("plant", "duration:=abc", "parameter 'duration'"),
+    ("fk", "method:=magic", "parameter 'method' = 'magic': unknown forward-kinematics estimator "
                                          "'magic'; the registered ones are: dnn, hybrid, newton"),
-    ("pm5dof_control", "controller", "controller:=lqr",
+    ("controller", "controller:=lqr",
      "parameter 'controller' = 'lqr': unknown control law 'lqr'; the registered ones are: computed_torque, "
      "feedforward, pd"),
-    ("pm5dof_trajectory", "trajectory", "signal.omega:=1000.0", "trajectory refused: .* beyond the force limit"),
-    ("pm5dof_plant", "plant", "disturbance.seed:=-3", "parameter 'disturbance.seed'"),
-    ("pm5dof_plant", "plant", "friction.coulomb:=30", "parameter 'friction.coulomb'"),  # an integer for a double
+    ("trajectory", "signal.omega:=1000.0", "trajectory refused: .* beyond the force limit"),
+    ("plant", "disturbance.seed:=-3", "parameter 'disturbance.seed'"),
+    ("plant", "friction.coulomb:=30", "parameter 'friction.coulomb'"),  # an integer for a double
 ])
-def test_wrong_parameter_at_start_stops_the_node_naming_it(package, executable, parameter, message, tmp_path):
+def test_wrong_parameter_at_start_stops_the_node_naming_it(node, parameter, message, tmp_path):
     """The value given to that node in a params file of its own (as a user's --params-file would, applied last)."""
     import yaml
 
     name, value = parameter.split(":=")
     override = tmp_path / "override.yaml"
-    override.write_text(yaml.safe_dump({f"/**/{executable}": {"ros__parameters": {name: yaml.safe_load(value)}}}))
-    result = run_node(package, executable, files=[override])
+    override.write_text(yaml.safe_dump({f"/**/{node}": {"ros__parameters": {name: yaml.safe_load(value)}}}))
+    result = run_node(node, files=[override])
     assert result.returncode == 2, result.stdout + result.stderr
     import re
     assert re.search(message, result.stderr), result.stderr
@@ -60,7 +60,7 @@ def test_a_bad_value_in_a_params_file_given_to_a_node_stops_it_naming_the_parame
     refuses the value by the descriptor the parameter's declaration gives, and the node says which and why."""
     bad = tmp_path / "mechanism.yaml"
     bad.write_text((ROOT / "config" / "mechanism.yaml").read_text().replace("m1: 34.443", "m1: -34.443"))
-    result = run_node("pm5dof_plant", "plant", files=[bad])
+    result = run_node("plant", files=[bad])
     assert result.returncode == 2
     assert "plant: parameter 'mechanism.m1'" in result.stderr and "allowed: > 0" in result.stderr
 
@@ -127,7 +127,7 @@ class FakeController:
 
 def drive_plant(answer, *parameters, duration=0.05):
     domain = free_domain()
-    plant = subprocess.Popen(node_command("pm5dof_plant", "plant", f"duration:={duration}", "wait_for:=[controller]",
+    plant = subprocess.Popen(node_command("plant", f"duration:={duration}", "wait_for:=controller",
                                           *parameters),
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              env={**os.environ, "ROS_DOMAIN_ID": domain})
@@ -182,7 +182,7 @@ def wait_for_progress(tmp_path: Path, process: subprocess.Popen) -> None:
 def test_a_node_that_dies_stops_the_run_and_leaves_a_bag_marked_incomplete(tmp_path):
     process = start(tmp_path / "run", "--duration", "60", domain=free_domain())
     wait_for_progress(tmp_path, process)
-    os.kill(child(process, "pm5dof_fk/fk"), signal.SIGKILL)
+    os.kill(child(process, "fk"), signal.SIGKILL)
     output, _ = finish(process, 90)
     assert process.returncode != 0
     assert "node 'fk' failed (exit -9); stopped the others" in output
@@ -233,7 +233,7 @@ def test_a_recorder_killed_with_sigkill_leaves_a_recoverable_bag(tmp_path):
     process = start(tmp_path / "run", "--duration", "60", domain=free_domain())
     wait_for_progress(tmp_path, process)
     time.sleep(3.0)  # a few 768 KiB chunks written (about 1.2 s of the run each)
-    os.kill(child(process, "pm5dof_bag/recorder"), signal.SIGKILL)
+    os.kill(child(process, "recorder"), signal.SIGKILL)
     output, _ = finish(process, 90)
     assert process.returncode != 0 and "node 'recorder' failed (exit -9)" in output
     bag = tmp_path / "run" / "bag"
@@ -381,10 +381,9 @@ def test_a_realtime_run_puts_its_loop_at_sched_fifo_and_says_so(tmp_path):
         while "plant: sample 0" not in (log.read_text() if log.exists() else ""):
             assert time.monotonic() < deadline and process.poll() is None, "the run did not start"
             time.sleep(0.01)
-        policies = {name: os.sched_getscheduler(child(process, f"pm5dof_{package}/{name}"))
-                    for name, package in (("plant", "plant"), ("fk", "fk"), ("controller", "control"),
-                                          ("recorder", "bag"), ("trajectory", "trajectory"))}
-        priority = os.sched_getparam(child(process, "pm5dof_plant/plant")).sched_priority
+        policies = {name: os.sched_getscheduler(child(process, name))
+                    for name in ("plant", "fk", "controller", "recorder", "trajectory")}
+        priority = os.sched_getparam(child(process, "plant")).sched_priority
     finally:
         finish(process, 120)
     assert policies == {"plant": os.SCHED_FIFO, "fk": os.SCHED_FIFO, "controller": os.SCHED_FIFO,

@@ -43,7 +43,9 @@ LAYERS = {
     "pm5dof_fk": {"pm5dof_graph", "pm5dof_plant"},
     "pm5dof_trajectory": {"pm5dof_graph", "pm5dof_plant"},
     "pm5dof_control": {"pm5dof_graph", "pm5dof_plant"},  # its interface and the model, as a ros2_control controller
-    "pm5dof_loop": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control"},
+    # the run assembled above its packages: the graph's table (who implements each node), the plain loop
+    "pm5dof_loop": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control",
+                    "pm5dof_bag", "pm5dof_view"},
     "pm5dof_bag": {"pm5dof_graph"},
     "pm5dof_mujoco": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control"},
     "pm5dof_fk_training": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk"},
@@ -53,6 +55,9 @@ LAYERS = {
     "pm5dof_bringup": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control",
                        "pm5dof_loop", "pm5dof_bag", "pm5dof_mujoco", "pm5dof_view"},
 }
+
+
+MODULE_REFERENCE = __import__("re").compile(r"\b(pm5dof_\w+(?:\.\w+)*):\w+")
 
 
 def first_party_imports() -> dict[str, set[str]]:
@@ -79,6 +84,10 @@ def first_party_imports() -> dict[str, set[str]]:
                                     + ([node.module] if node.module else []))
                 targets = [f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base
                            for alias in node.names]
+            elif isinstance(node, ast.Constant) and isinstance(node.value, str):
+                # a module named in a string and imported by it later (a table's "module:attribute", an entry
+                # point): an import as much as one written out
+                targets = [match.group(1) for match in MODULE_REFERENCE.finditer(node.value)]
             found |= {target for target in targets if target.split(".")[0] in LAYERS}
         imports[name] = {target if target in modules else target.rsplit(".", 1)[0] for target in found} - {name}
     return imports
@@ -89,6 +98,7 @@ def test_the_packages_import_only_the_layers_below_them_and_no_module_imports_it
     no chain of imports between modules leads back to where it started (no import cycle, lazy imports too)."""
     imports = first_party_imports()
     assert len(imports) > 60  # the reading found the house
+    assert "pm5dof_plant.node" in imports["pm5dof_loop.graph"]  # and the modules a table names in its strings
     reaching = sorted(f"{module} imports {target}" for module, targets in imports.items() for target in targets
                       if target.split(".")[0] != module.split(".")[0]
                       and target.split(".")[0] not in LAYERS[module.split(".")[0]])

@@ -14,7 +14,7 @@ def recorded(tmp_path_factory):
     """A plain-loop run of case 2, 1.2 s, recorded with its parameters (as a --no-scene run has no scene)."""
     from pm5dof_bag.loop_bag import LoopRecorder
     from pm5dof_bag.recorder_parameters import recorded_parameters
-    from pm5dof_graph.params import load_config
+    from pm5dof_loop.graph import load_config
     from pm5dof_loop.simulation import simulate_scenario
     from pm5dof_plant.scenario import run_files
 

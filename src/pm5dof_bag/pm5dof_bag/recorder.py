@@ -18,7 +18,6 @@ from pm5dof_graph import codec, exits, handshake, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_graph.topics import PER_SAMPLE
 
-from .recorder_parameters import PARAMETERS
 from .writer import BagWriter, qos_yaml
 
 # In realtime mode the FK and the controller answer only the newest sample: fewer messages, by design.
@@ -35,8 +34,8 @@ RESERVE_BYTES = 256 * 1024
 
 
 class RecorderNode(GraphNode):
-    def __init__(self):
-        super().__init__("recorder", PARAMETERS)
+    def __init__(self, graph, name: str = "recorder"):
+        super().__init__(graph, name)
         p = self.params
         if not p["output"]:
             raise ParameterError("recorder: parameter 'output' (the bag folder) is required")
@@ -51,14 +50,12 @@ class RecorderNode(GraphNode):
                                      for key, value in run_info.items()})
         self.bag.custom_data.setdefault("namespace", self.get_namespace())
         self.recorded = {}  # table name -> the absolute topic the bag records it under
-        for name in topics.RECORDED:
-            relative, type_name = topics.TOPICS[name]
-            topic = self.resolve_topic_name(relative)
-            self.recorded[name] = topic
-            qos = topics.qos_for(name)
-            self.bag.add_topic(topic, type_name, qos_yaml("reliable", topics.durability(name), qos.depth))
-            self.create_subscription(topics.message_class(type_name), relative, self.writer_for(name, topic), qos,
-                                     raw=True)
+        for table_name in self.row.subscribes:
+            topic = self.resolved(table_name)
+            self.recorded[table_name] = topic
+            self.bag.add_topic(topic, topics.type_name(table_name), qos_yaml(
+                "reliable", topics.durability(table_name), topics.qos_for(table_name).depth))
+            self.reader(table_name, self.writer_for(table_name, topic))
         self.bag.write_metadata(complete=False)
         self.reserve = Path(p["output"]) / RESERVE
         try:
@@ -67,8 +64,7 @@ class RecorderNode(GraphNode):
         except OSError:
             self.release_reserve()  # a disk that cannot spare it: the pre-flight's estimate said it fits
         self.scene_stamp = self.truth_stamp = None  # the newest of each: the scene's last frame is waited for too
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
-                                        timeout=p["start_timeout"])
+        self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.finish_timeout = p["finish_timeout"]
         self.expected = None
         self.realtime = False
@@ -195,11 +191,3 @@ class RecorderNode(GraphNode):
         if not self.bag.closed:
             self.finalise(complete=False)
         self.release_reserve()  # also when a finalise failed on a full disk
-
-
-def main(args=None) -> int:
-    return spin.run_node(RecorderNode, args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -38,8 +38,9 @@ import yaml
 from pm5dof_bag.recorder_parameters import recorded_parameters
 from pm5dof_control.laws import ControlSettings, parse_switches
 from pm5dof_fk.model_file import ModelFileError
-from pm5dof_graph import nodes, plugins
+from pm5dof_graph import plugins
 from pm5dof_graph.domains import reserve_domain
+from pm5dof_graph.nodes import BACKGROUND, LOOP
 from pm5dof_graph.params import (
     DURATION,
     MODES,
@@ -47,13 +48,13 @@ from pm5dof_graph.params import (
     ConfigError,
     Param,
     config_dir,
-    load_config,
+    load_values,
     named,
-    value_of,
 )
 from pm5dof_graph.scheduling import RT_PRIORITY, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
 from pm5dof_loop.choices import RunChoices
+from pm5dof_loop.graph import GRAPH, load_config
 from pm5dof_plant import Mechanism, WorkspaceError, hardware
 from pm5dof_plant.parameters import PLANT_ONLY, IntegratorParameters
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
@@ -196,7 +197,7 @@ def omega_refused(args, files) -> None:
 
     if args.omega is None:
         return
-    kind = value_of(files, named(SIGNAL, "signal.kind"), "trajectory")
+    kind = load_values([named(SIGNAL, "signal.kind")], files, node="trajectory")["signal.kind"]
     if "omega" not in {param.name for param in signal_class(kind).parameters}:
         raise ConfigError(f"--omega sets a sinusoid's frequency; this run's signal is a {kind} (its speed is set by "
                           f"its own parameters: scripts/run.sh --list-laws)")
@@ -211,8 +212,6 @@ def launcher_sections(args) -> dict:
         sections["/**/bridge"] = {"ros__parameters": chosen}
     if args.no_scene:
         sections["/**"] = {"ros__parameters": {"with_scene": False}}
-        sections[f"/**/{nodes.STARTER}"] = {"ros__parameters": {
-            "wait_for": [name for name in nodes.present({"with_scene": False}) if name != nodes.STARTER]}}
     return sections
 
 
@@ -449,17 +448,16 @@ def orchestrate(args, supervisor: Supervisor, ros: list, priority: int | None, o
     daemon = []  # started once sample 0 has come: the nodes' start-up does not share the CPU with it
     try:
         chosen = {"view": args.view}  # the launcher's options that start an optional node
-        running = nodes.present({"with_scene": not args.no_scene})
+        running = GRAPH.present({"with_scene": not args.no_scene})
         if args.composed:
-            without = [word for name in nodes.ALWAYS if name not in running for word in ("--without", name)]
+            without = [word for name in GRAPH.always if name not in running for word in ("--without", name)]
             supervisor.start(COMPOSED, executable("pm5dof_bringup", "composed") + without + ros, priority=priority)
-        for row in nodes.GRAPH:
+        for row in GRAPH.rows:
             own_process = chosen[row.optional] if row.optional else row.name in running and not args.composed
             if not own_process:
                 continue
-            supervisor.start(row.name, executable(row.package, row.executable) + ros,
-                             background=row.role == nodes.BACKGROUND,
-                             priority=priority if row.role == nodes.LOOP else None)
+            supervisor.start(row.name, executable("pm5dof_bringup", "node") + [row.name] + ros,
+                             background=row.role == BACKGROUND, priority=priority if row.role == LOOP else None)
         code, message = supervisor.watch(on_started=lambda: daemon.append(start_param_daemon(out, environment)))
         return code, message, supervisor.startup_seconds()
     finally:

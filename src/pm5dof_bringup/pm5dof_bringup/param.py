@@ -35,9 +35,13 @@ from pm5dof_graph.topics import DEFAULT_NAMESPACE
 def graph_nodes() -> tuple[str, ...]:
     """The graph's nodes (the node table, imported only by the calls that need it: through the run's daemon the
     command imports little)."""
-    from pm5dof_graph.nodes import NAMES
+    return the_graph().names
 
-    return NAMES
+
+def the_graph():
+    from pm5dof_loop.graph import GRAPH
+
+    return GRAPH
 
 
 class ParamError(RuntimeError):
@@ -283,10 +287,10 @@ def run_command(args, graph: GraphParameters) -> int:
 
     if args.verb == "list":
         listed, problem = 0, None
-        from pm5dof_graph.nodes import OPTIONAL, SCENE
-
+        rows = the_graph().by_name
         for node in [args.node] if args.node else graph_nodes():
-            if not args.node and node in (*OPTIONAL, SCENE) and not graph.has_node(node):
+            sometimes = rows[node].optional or rows[node].switch if node in rows else False
+            if not args.node and sometimes and not graph.has_node(node):
                 continue  # not in this run
             try:
                 names = graph.names(node)

@@ -3,7 +3,7 @@
 ``scripts/run.sh`` (``pm5dof_bringup.launch``) builds the command lines; this starts each node as a process of
 its own session with its log in ``<out>/logs/<node>.log``, watches the exit codes and the lines the nodes print
 for it (``pm5dof_graph.lines``: ready, started, progress, error, exit), stops every node when one fails or on
-SIGINT / SIGTERM, and reports progress. Which node is which comes from the graph's table (``pm5dof_graph.nodes``);
+SIGINT / SIGTERM, and reports progress. Which node is which comes from the graph's table (``pm5dof_loop.graph``);
 the rules of this application (which failure names the cause) are ``cause_order`` and ``watch`` below.
 """
 from __future__ import annotations
@@ -16,8 +16,9 @@ import sys
 import time
 from pathlib import Path
 
-from pm5dof_graph import exits, lines, nodes
+from pm5dof_graph import exits, lines
 from pm5dof_graph.scheduling import RT_PRIORITY_VARIABLE
+from pm5dof_loop.graph import GRAPH
 
 
 def background_priority() -> None:
@@ -42,8 +43,8 @@ def cause_order() -> list[str]:
     """Which failed node names the cause when several failed: the loop's nodes first (when the plant stops, the
     others fail as a consequence), the background nodes after them, the recorder last (its incomplete bag is
     always a consequence), the composed process after all."""
-    background = [name for name in nodes.NAMES if name not in nodes.LOOP_NODES and name != nodes.RECORDER]
-    return [*nodes.LOOP_NODES, *background, nodes.RECORDER, COMPOSED]
+    background = [name for name in GRAPH.names if name not in GRAPH.loop_nodes and name != GRAPH.recorder]
+    return [*GRAPH.loop_nodes, *background, GRAPH.recorder, COMPOSED]
 
 
 def terminate(process: subprocess.Popen, grace: float) -> None:
@@ -57,8 +58,9 @@ def terminate(process: subprocess.Popen, grace: float) -> None:
 
 
 def executable(package: str, name: str) -> list[str]:
-    """A node's console script (``lib/<package>/<name>``), run by this Python: a plug-in installed in the
-    environment the launcher runs in (a virtual environment layered on the project's) is seen by every node."""
+    """A console script (``lib/<package>/<name>``: a node's is ``lib/pm5dof_bringup/node NAME``), run by this
+    Python: a plug-in installed in the environment the launcher runs in (a virtual environment layered on the
+    project's) is seen by every node."""
     from ament_index_python.packages import get_package_prefix
 
     path = Path(get_package_prefix(package)) / "lib" / package / name
@@ -175,7 +177,7 @@ class Supervisor:
         waited = time.monotonic() - self.began
         if waited < self.start_timeout + START_GRACE:
             return None
-        silent = [name for name in nodes.ALWAYS if name in self.logs or COMPOSED in self.logs
+        silent = [name for name in GRAPH.always if name in self.logs or COMPOSED in self.logs
                   if not any(lines.said_ready(name, text) for text in logs.values())] or list(self.logs)
         detail = "; ".join(f"{name}: {self.tail(name if name in self.logs else 'graph', 3)!r}"
                            for name in silent if name in self.logs or "graph" in self.logs)
@@ -192,13 +194,13 @@ class Supervisor:
         return lines.last_error(self.tail(name, 20, width=1000))
 
     def progress(self) -> str:
-        return lines.last_progress(self.tail(nodes.STARTER if nodes.STARTER in self.logs else COMPOSED, 5)) \
+        return lines.last_progress(self.tail(GRAPH.starter if GRAPH.starter in self.logs else COMPOSED, 5)) \
             or "starting"
 
     def started_wall(self) -> float | None:
         """The wall clock of the run's sample 0 (the starting node's, or the composed process's, start line), or
         None before it."""
-        for name in (nodes.STARTER, COMPOSED):
+        for name in (GRAPH.starter, COMPOSED):
             wall = lines.started_at(self.read_log(name)) if name in self.logs else None
             if wall is not None:
                 return wall
@@ -214,7 +216,7 @@ class Supervisor:
 
         previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
         shown, printed_at = "", time.monotonic()
-        recorder = nodes.RECORDER
+        recorder = GRAPH.recorder
         terminal = sys.stderr.isatty()
         others_ended = None  # when every node but the recorder had exited
         recorder_failed = None  # when the recorder exited with an incomplete bag
@@ -227,7 +229,7 @@ class Supervisor:
                 # the loop's nodes first: when the plant stops, the recorder's failure is only a consequence
                 failed = sorted((name for name, code in codes.items() if code not in (None, 0)),
                                 key=cause_order().index)
-                if failed == [recorder] and codes[recorder] == exits.FAILED and codes.get(nodes.STARTER, 0) is None:
+                if failed == [recorder] and codes[recorder] == exits.FAILED and codes.get(GRAPH.starter, 0) is None:
                     # the recorder closes an incomplete bag when the plant stops the run: the plant's exit, a
                     # moment later, says why; name the plant, not its consequence
                     recorder_failed = recorder_failed or time.monotonic()
@@ -252,7 +254,7 @@ class Supervisor:
                     on_started()
                     on_started = None
                 if codes.get(recorder) == 0 and all(code is not None for name, code in codes.items()
-                                                    if name in nodes.LOOP_NODES):
+                                                    if name in GRAPH.loop_nodes):
                     self.stop_all()  # the bag is closed and the loop is over; stragglers are told to stop
                     return 0, "finished"
                 if recorder in codes and codes[recorder] is None and \

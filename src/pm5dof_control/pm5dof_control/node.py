@@ -16,21 +16,17 @@ import traceback
 
 from rclpy.parameter import Parameter
 
-from pm5dof_graph import exits, handshake, lines, messages, spin, status, topics
+from pm5dof_graph import exits, handshake, lines, messages, status
 from pm5dof_graph.node import GraphNode
 from pm5dof_plant.parameters import sample_period_ns
 
 from .laws import ActiveLaw, ControlSettings, LawError, LawSchedule, laws_from_values, own_parameters
-from .node_parameters import PARAMETERS
 from .step import ControllerStep
-
-TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
-TYPE = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
 
 
 class ControllerNode(GraphNode):
-    def __init__(self):
-        super().__init__("controller", PARAMETERS, plugins=True)
+    def __init__(self, graph, name: str = "controller"):
+        super().__init__(graph, name)
         p = self.params
         control = ControlSettings.from_values(p)
         self.laws = laws_from_values(p)
@@ -40,16 +36,12 @@ class ControllerNode(GraphNode):
         self.step = ControllerStep(self.law, LawSchedule(control.switches, self.period), self.period)  # the loop's
         self.period_ns = sample_period_ns(p["integrator.sample_period"])
         self.references, self.legs, self.estimates = {}, {}, {}
-        self.publisher = self.create_publisher(topics.message_class(TYPE["command"]), TOPIC["command"],
-                                               topics.stream_qos())
-        for name, store in (("reference", self.references), ("leg_state", self.legs), ("estimate", self.estimates)):
-            qos = topics.stream_qos() if (name == "reference" or p["mode"] == "lockstep") else topics.newest_qos()
-            self.create_subscription(topics.message_class(TYPE[name]), TOPIC[name], self.receiver(name, store),
-                                     qos, raw=True)
-        self.create_subscription(topics.message_class(TYPE["diagnostics"]), TOPIC["diagnostics"],
-                                 self.on_diagnostics, topics.qos_for("diagnostics"), raw=True)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
-                                        timeout=p["start_timeout"])
+        self.commands = self.publisher("command")
+        for topic, store in (("reference", self.references), ("leg_state", self.legs), ("estimate", self.estimates)):
+            # realtime: the loop's streams keep their newest sample only (the reference is computed ahead)
+            self.reader(topic, self.receiver(topic, store), newest=topic != "reference" and p["mode"] == "realtime")
+        self.reader("diagnostics", self.on_diagnostics)
+        self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.next_sample = 0
         self.realtime = p["mode"] == "realtime"
         self.pruned = 0
@@ -120,7 +112,7 @@ class ControllerNode(GraphNode):
                 self.warned.add(self.law.name)
                 self.get_logger().warning(f"law {self.law.name!r} at sample {k}: {problem}; the plant refuses such a "
                                           f"command (counted in its summary) and holds the last one")
-            self.send(self.publisher, "command", messages.command(k, self.period_ns, force, self.law.name))
+            self.send(self.commands, "command", messages.command(k, self.period_ns, force, self.law.name))
             k += 1
             self.next_sample = k
         if self.realtime and self.next_sample - self.pruned > 100:
@@ -132,7 +124,7 @@ class ControllerNode(GraphNode):
     def fail(self, exc: LawError) -> None:
         """A law raised: its traceback to this node's log, the reason as the error line, the run ends (exit 3)."""
         traceback.print_exception(exc.__cause__ or exc, file=sys.stderr)
-        print(lines.error(f"{exc} (its traceback: logs/controller.log)"), file=sys.stderr, flush=True)
+        print(lines.error(f"{exc} (its traceback: logs/{self.get_name()}.log)"), file=sys.stderr, flush=True)
         self.exit_code, self.done = exits.FAILED, True
         self.legs.clear()
 
@@ -142,11 +134,3 @@ class ControllerNode(GraphNode):
 
     def poll(self) -> None:
         self.gate.poll()
-
-
-def main(args=None) -> int:
-    return spin.run_node(ControllerNode, args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -7,43 +7,35 @@ and the node's exit line and the run's summary count them.
 """
 from __future__ import annotations
 
-import sys
 import time
 
-from pm5dof_graph import handshake, messages, spin, status, topics
+from pm5dof_graph import handshake, messages, status
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_plant.parameters import sample_period_ns
 
 from .estimators import estimator_from_values
 from .model_file import ModelFileError
-from .node_parameters import PARAMETERS
-
-TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
-LEG_STATE, ESTIMATE, DIAGNOSTICS = (topics.type_name(name) for name in ("leg_state", "estimate", "diagnostics"))
 
 
 class FkNode(GraphNode):
-    def __init__(self):
-        super().__init__("fk", PARAMETERS, plugins=True)
+    def __init__(self, graph, name: str = "fk"):
+        super().__init__(graph, name)
         p = self.params
         try:
             self.estimator = estimator_from_values(p)
         except ModelFileError as exc:
-            raise ParameterError(f"fk: method '{p['method']}' needs a model: {exc}") from exc
+            raise ParameterError(f"{name}: method '{p['method']}' needs a model: {exc}") from exc
         except ValueError as exc:  # a mechanism without the mirror symmetry
-            raise ParameterError(f"fk: {exc}") from exc
+            raise ParameterError(f"{name}: {exc}") from exc
         self.method = p["method"]
         self.period_ns = sample_period_ns(p["integrator.sample_period"])
-        self.publisher = self.create_publisher(topics.message_class(ESTIMATE), TOPIC["estimate"], topics.stream_qos())
-        self.create_subscription(topics.message_class(LEG_STATE), TOPIC["leg_state"], self.on_leg_state,
-                                 topics.stream_qos() if p["mode"] == "lockstep" else topics.newest_qos(), raw=True)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
-                                        timeout=p["start_timeout"])
+        self.estimates = self.publisher("estimate")
+        self.reader("leg_state", self.on_leg_state, newest=p["mode"] == "realtime")
+        self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.published = 0   # samples answered so far
         self.warned = False
         self.end = None      # (samples of the run, deadline) once the plant has finished
-        self.create_subscription(topics.message_class(DIAGNOSTICS), TOPIC["diagnostics"], self.on_diagnostics,
-                                 topics.qos_for("diagnostics"), raw=True)
+        self.reader("diagnostics", self.on_diagnostics)
 
     def on_leg_state(self, data: bytes) -> None:
         message = self.decode("leg_state", data)
@@ -55,7 +47,7 @@ class FkNode(GraphNode):
             # invalid rather than the node dying; the plant's own checks stop such a run
             self.get_logger().error(f"sample {message['sample']}: {answer.error}")
             self.warned = True
-        self.send(self.publisher, "estimate", messages.estimate(message["sample"], self.period_ns, answer))
+        self.send(self.estimates, "estimate", messages.estimate(message["sample"], self.period_ns, answer))
         self.published = message["sample"] + 1
 
     def close(self) -> None:
@@ -75,11 +67,3 @@ class FkNode(GraphNode):
         if self.end is not None:
             samples, deadline = self.end
             self.done = self.published >= samples or time.monotonic() > deadline
-
-
-def main(args=None) -> int:
-    return spin.run_node(FkNode, args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,8 +1,8 @@
 """The start handshake: no node's first sample goes to subscribers that are not matched yet.
 
 Each node publishes its name on ``ready`` (latched, in the graph's namespace) once the topics it needs are
-matched (the counts come from the graph's table: ``nodes.gate``); the plant starts sample 0 only when every node
-it waits for has said so.
+matched (the counts come from the graph's table the node was handed: ``Graph.gate``); the plant starts sample 0
+only when every node it waits for has said so.
 """
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import time
 
 from rclpy.node import Node
 
-from . import lines, nodes
+from . import lines
 from .scheduling import enter_realtime
 from .topics import READY, latched_qos, message_class, topic_name
 
@@ -33,7 +33,9 @@ class Readiness:
 def graph_shortfall(node: Node, publishers: dict[str, int] | None = None,
                     subscribers: dict[str, int] | None = None) -> list[str]:
     """The topics (table names of ``topics.TOPICS``) that have fewer publishers / subscribers than required,
-    each named as resolved in the node's namespace with the nodes that should be there; empty when all are."""
+    each named as resolved in the node's namespace with the nodes that should be there (by the table of
+    ``node.graph``); empty when all are."""
+    graph = node.graph
     def count(name, kind):
         resolved = node.resolve_topic_name(topic_name(name))
         if kind == "publishers":
@@ -41,13 +43,13 @@ def graph_shortfall(node: Node, publishers: dict[str, int] | None = None,
         # an optional node (the live view's bridge) reads whatever it likes and is nobody's gate: its readers are
         # not counted, or a run with it would start before a reader it waits for has matched
         return sum(1 for info in node.get_subscriptions_info_by_topic(resolved)
-                   if not nodes.is_optional_endpoint(info.node_name))
+                   if not graph.is_optional_endpoint(info.node_name))
 
     def behind(name, kind):  # the nodes that should be there, by the graph's table
         if kind == "publishers":
-            expected = (nodes.PUBLISHED_BY[name],)
+            expected = (graph.published_by[name],)
         else:
-            expected = (*nodes.SUBSCRIBED_BY[name], nodes.RECORDER)
+            expected = (*graph.subscribed_by[name], graph.recorder)
         return f": the {' or '.join(expected)} node"
 
     return [f"{node.resolve_topic_name(topic_name(t))} ({kind} {count(t, kind)}/{n}{behind(t, kind)})"
@@ -58,13 +60,18 @@ def graph_shortfall(node: Node, publishers: dict[str, int] | None = None,
 class StartGate:
     """Poll until the graph has what a node needs; then announce readiness once. Times out with a clear message.
 
-    ``present``: the nodes of the graph that run beside this one (the node table's gate counts for them,
-    ``nodes.gate``); ``nodes``: those whose readiness it waits for too (the node that starts the run)."""
+    The nodes of the graph that run beside this one are those its parameter ``values`` leave in
+    (``Graph.present``: the gate counts of the node's table are for them), or ``wait_for`` if given (a partial
+    graph: a test's, a machine's driver beside one node); the node that starts the run (``readiness`` given)
+    waits for each of them to report ready too."""
 
-    def __init__(self, node: Node, readiness: Readiness, present=nodes.ALWAYS, wait_for=(), timeout: float = 30.0):
-        self.node, self.readiness = node, readiness
-        self.publishers, self.subscribers = nodes.gate(node.get_name(), present)
-        self.nodes = tuple(wait_for)
+    def __init__(self, node: Node, values, readiness: Readiness | None = None, wait_for=(), timeout: float = 30.0):
+        self.node = node
+        self.readiness = readiness if readiness is not None else Readiness(node)
+        name = node.get_name()
+        present = tuple(wait_for) or node.graph.present(values)
+        self.publishers, self.subscribers = node.graph.gate(name, present)
+        self.nodes = tuple(other for other in present if other != name) if node.row.starts_run else ()
         self.deadline = time.monotonic() + timeout
         self.timeout = timeout
         self.open = False
@@ -86,5 +93,3 @@ class StartGate:
                                + ", ".join(short))
         return False
 
-
-present = nodes.present  # the graph's nodes a node of it runs beside, by its parameter values

@@ -17,7 +17,7 @@ from rclpy.parameter import Parameter
 from . import codec, exits
 from .params import REQUIRED
 from .probe import Probe
-from .topics import DEFAULT_NAMESPACE, type_name
+from .topics import DEFAULT_NAMESPACE, LATCHED, message_class, newest_qos, qos_for, topic_name, type_name
 
 
 def native_value(value):
@@ -58,17 +58,17 @@ class GraphNode(Node):
     def close(self) -> None:
         """The spin is over: release what the node holds. Nothing by default."""
 
-    def __init__(self, name: str, params, plugins: bool = False):
+    def __init__(self, graph, name: str):
         super().__init__(name, namespace=DEFAULT_NAMESPACE, enable_rosout=False,
                          parameter_overrides=[Parameter("start_type_description_service", value=False)])
-        self.declared = {param.name: param for param in params}
+        self.graph, self.row = graph, graph.row(name)  # the table of the graph, handed down; this node's row
+        self.declared = {param.name: param for param in graph.parameters(name)}
         self.params = declare_parameters(self, self.declared.values())
-        if plugins:  # then the parameters of the plug-ins its values choose (the node table's plugin_parameters)
-            from .nodes import plugin_parameters
+        if self.row.plugin_parameters is not None:  # then the parameters of the plug-ins its values choose
             from .params import ConfigError
 
             try:
-                more = plugin_parameters(name, self.params)
+                more = graph.plugin_parameters(name, self.params)
             except ConfigError as exc:
                 raise ParameterError(f"{name}: {exc}") from exc
             self.declared.update({param.name: param for param in more})
@@ -79,6 +79,28 @@ class GraphNode(Node):
         self.done = False
         self.exit_code = exits.DONE
         self.probe = Probe(name)  # off unless PM5DOF_PROBE is set (benchmarks/loop_cost.py)
+
+    def publisher(self, name: str):
+        """A publisher of the topic table's entry ``name``, one of those this node's row publishes, with the QoS
+        of the table (``topics.qos_for``)."""
+        if name not in self.row.publishes:
+            raise ValueError(f"node {self.row.name} publishes {', '.join(self.row.publishes) or 'nothing'}, "
+                             f"not {name!r} (the graph's table, pm5dof_loop.graph)")
+        return self.create_publisher(message_class(type_name(name)), topic_name(name), qos_for(name))
+
+    def reader(self, name: str, callback, newest: bool = False):
+        """A subscription to the topic table's entry ``name``, one of those this node's row reads, its messages
+        handed to ``callback`` as CDR bytes (``self.decode``); with the QoS of the table, or with ``newest`` (a
+        realtime reader of a stream) only the newest message kept."""
+        if name not in self.row.subscribes:
+            raise ValueError(f"node {self.row.name} reads {', '.join(self.row.subscribes) or 'nothing'}, "
+                             f"not {name!r} (the graph's table, pm5dof_loop.graph)")
+        qos = newest_qos() if newest and name not in LATCHED else qos_for(name)
+        return self.create_subscription(message_class(type_name(name)), topic_name(name), callback, qos, raw=True)
+
+    def resolved(self, name: str) -> str:
+        """The absolute topic of the table's entry ``name`` as this node resolves it (for messages)."""
+        return self.resolve_topic_name(topic_name(name))
 
     def decode(self, name: str, data: bytes) -> dict:
         """A message of the topic table's entry ``name`` from its CDR bytes (timed as ``decode NAME``)."""

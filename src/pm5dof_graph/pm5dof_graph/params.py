@@ -15,10 +15,12 @@ The keys are the parameters' names as the nodes declare them (nested as ROS nest
 A parameter is a :class:`Param`: its name, type, range or allowed names, description and default (or none: then
 a file must give it). The same declaration gives the node its rclpy ``ParameterDescriptor`` (rclpy then enforces
 the type, the range and read-only) and checks a file before any node starts (``load_config``), so one rule says
-what a value may be. ``load_config(files)`` is the one loader: it merges the files as ROS does (later files win;
-within a file a node's own section wins over ``/**``), checks every key and returns every node's values; the
-launcher, the plain loop, the studies and the libraries (``load_values``) all read through it, so a run's
-plant, controller, trajectory and pre-flight check read the same values.
+what a value may be. Two readers, one merge (later files win; within a file a node's own section wins over
+``/**``, as ROS does): ``load_config(files, tables)`` checks every key of every file against every node's
+declarations and returns every node's values (a run's pre-flight, the plain loop and the studies read through it,
+with the graph's tables: ``pm5dof_loop.graph.load_config``); ``load_values(params, files)`` reads and checks only
+the parameters a library declares (``load_mechanism``, ``load_control``, ...), so loading the mechanism loads no
+other part of the workbench.
 """
 from __future__ import annotations
 
@@ -28,7 +30,7 @@ import os
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import yaml
 
@@ -354,33 +356,21 @@ def _view(merged: dict, node: str, namespace: str) -> dict[str, tuple[Any, str]]
     return values
 
 
-def value_of(files: Sequence[str | os.PathLike | Sections], param: Param, node: str,
-             namespace: str = "/pm5dof"):
-    """One parameter's value as ``node`` sees it in ``files``, checked by its own rule, or its default (None if it
-    has none): for a value needed before the list of files is complete (the scenario's signal names the last
-    file); the complete list goes through ``load_config``."""
-    view = _view(merge(files), node, namespace)
-    if param.name not in view:
-        return None if param.default is REQUIRED else param.default
-    value, path = view[param.name]
-    return param.check(value, f"{path}: node '{node}'")
-
-
-def load_config(files: Sequence[str | os.PathLike | Sections], namespace: str = "/pm5dof",
-                tables: Mapping[str, Sequence[Param]] | None = None,
-                require: Mapping[str, Iterable[str]] | None = None) -> dict[str, dict[str, Any]]:
-    """The one loader of the configuration: every node's checked values from ``files`` (params files, or
-    ``Sections``), as rclpy hands them to each node (later files win; a node's own section over ``/**``).
+def load_config(files: Sequence[str | os.PathLike | Sections], tables: Mapping[str, Sequence[Param]],
+                namespace: str = "/pm5dof", require: Mapping[str, Iterable[str]] | None = None,
+                plugins: Callable[[Callable[[str, Sequence[Param]], dict[str, Any]]], Mapping] | None = None
+                ) -> dict[str, dict[str, Any]]:
+    """A run's loader: every node's checked values from ``files`` (params files, or ``Sections``), as rclpy hands
+    them to each node (later files win; a node's own section over ``/**``).
 
     Every key of every file is checked against the parameters the graph's nodes declare (``tables``: node ->
-    Params; by default the node table's, ``pm5dof_graph.nodes.parameter_tables``): an unknown key, a value of
-    the wrong type or out of range, a section that matches no node raises ConfigError naming the file, the node
-    and the key. A required parameter (no default) that no file gives is an error too; with ``require`` (node
-    -> names) only those names must be there, and the others without a value are left out (a library that
-    needs the mechanism alone reads ``config/mechanism.yaml`` without a scenario)."""
-    if tables is None:
-        from .nodes import parameter_tables
-
+    Params; a run's are ``pm5dof_loop.graph.GRAPH``'s): an unknown key, a value of the wrong type or out of
+    range, a section that matches no node raises ConfigError naming the file, the node and the key. A required
+    parameter (no default) that no file gives is an error too; with ``require`` (node -> names) only those names
+    must be there, and the others without a value are left out. ``plugins(given) -> tables``: the tables once the
+    files' values have chosen the plug-ins (``Graph.parameter_tables``), given ``given(node, params)``, those
+    values as the files set them."""
+    if plugins is not None:
         merged = merge(files)
 
         def given(node: str, params: Sequence[Param]) -> dict[str, Any]:
@@ -396,7 +386,7 @@ def load_config(files: Sequence[str | os.PathLike | Sections], namespace: str = 
                         pass
             return values
 
-        tables = parameter_tables(given)
+        tables = plugins(given)
     return check_files(files, tables, namespace, require)
 
 
@@ -444,12 +434,22 @@ def check_files(files: Sequence[str | os.PathLike | Sections], tables: Mapping[s
 
 def load_values(params: Sequence[Param], files: Sequence[str | os.PathLike | Sections] | None = None,
                 node: str = "plant", namespace: str = "/pm5dof") -> dict[str, Any]:
-    """The values of ``params`` as ``node`` sees them in ``files`` (default: ``default_files()``), through the one
-    loader (``load_config``: every key of every file checked against every node's declarations); only
-    ``params`` need a value. The libraries' loaders (``load_mechanism``, ``load_control``, ...) are this."""
+    """A library's loader: the values of ``params`` as ``node`` sees them in ``files`` (default:
+    ``default_files()``), each checked by its own rule, or its default; a required one that no file gives is a
+    ConfigError. Only ``params`` are read and checked: the other keys are other parts' (a run's check of every key,
+    before any node starts, is ``load_config`` with the graph's tables). ``load_mechanism``, ``load_control``, ...
+    are this."""
     files = list(files) if files is not None else default_files()
-    values = load_config(files, namespace, require={node: [param.name for param in params]})[node]
-    undeclared = [param.name for param in params if param.name not in values]
-    if undeclared:
-        raise ValueError(f"node '{node}' does not declare {', '.join(undeclared)}")  # a caller's bug
-    return {param.name: values[param.name] for param in params}
+    view = _view(merge(files), node, namespace)
+    values = {}
+    for param in params:
+        if param.name in view:
+            value, path = view[param.name]
+            values[param.name] = param.check(value, f"{path}: node '{node}'")
+        elif param.default is REQUIRED:
+            raise ConfigError(f"node '{node}': no params file gives '{param.name}'"
+                              + (f" ({param.description})" if param.description else "")
+                              + f"; the files were: {', '.join(map(str, files))}")
+        else:
+            values[param.name] = param.default
+    return values

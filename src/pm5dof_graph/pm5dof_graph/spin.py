@@ -1,8 +1,9 @@
 """The spin loop of the graph's processes: init rclpy, build the nodes, spin until every one is done.
 
-``run_node(Build)`` runs one node per process (the default layout); ``run_nodes([...])`` runs several on one
-executor (``--composed``). Exit codes: 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up),
-130 interrupted. The last line a process prints is its exit line (``pm5dof_graph.lines``: the supervisor reads it).
+``run_nodes([...])`` runs the nodes built by each of its builds on one executor: one node per process in the
+default layout, several with ``--composed`` (``pm5dof_bringup.composed`` builds them from the graph's table).
+Exit codes (``pm5dof_graph.exits``): 0 done, 2 bad parameter or config, 3 the run failed (timeout, blow-up), 130
+interrupted. The last line a process prints is its exit line (``pm5dof_graph.lines``: the supervisor reads it).
 """
 from __future__ import annotations
 
@@ -83,11 +84,6 @@ def wait_for_acknowledgements(nodes, timeout: float = 30.0) -> None:
                 print(f"{node.get_name()}: warning: {publisher.topic_name} not acknowledged by every reader "
                       f"within {timeout:g} s", flush=True)
                 return
-
-
-def run_node(build, args=None) -> int:
-    """Run one node in this process until it is done (see run_nodes)."""
-    return run_nodes([build], args)
 
 
 def run_nodes(builds, args=None) -> int:

@@ -16,7 +16,7 @@ import numpy as np
 from pm5dof_control.laws import ActiveLaw, ControlLaw, ControlSettings, LawSchedule, laws_from_values
 from pm5dof_control.step import ControllerStep
 from pm5dof_fk.estimators import estimator_from_values
-from pm5dof_graph.params import DURATION, load_config
+from pm5dof_graph.params import DURATION
 from pm5dof_plant import CuttingDisturbance, Mechanism, Plant
 from pm5dof_plant.assembly import SimulatedPlant
 from pm5dof_plant.hardware import LegDrives, LegSensors
@@ -27,6 +27,7 @@ from pm5dof_plant.step import PlantStep
 from pm5dof_trajectory.signals import Signal, signal_from_values
 
 from .choices import RunChoices
+from .graph import load_config
 
 
 @dataclass
@@ -123,7 +124,7 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
                       switches: Sequence[tuple[float, str]] | None = None, recorder=None) -> SimulationResult:
     """A scenario of config/scenarios/ under one controller: the same params files a run of the graph reads
     (``pm5dof_plant.scenario.run_files``, then ``params_files``), then the arguments as scripts/run.sh's options
-    are (``choices.RunChoices``), all through the one loader (``pm5dof_graph.params.load_config``); each part is
+    are (``choices.RunChoices``), all through the one loader (``pm5dof_loop.graph.load_config``); each part is
     assembled from its own node's values by the factory that node uses (``SimulatedPlant``, ``laws_from_values``,
     ``estimator_from_values``, ``signal_from_values``).
 

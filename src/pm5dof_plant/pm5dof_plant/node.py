@@ -18,21 +18,17 @@ import time
 
 import numpy as np
 
-from pm5dof_graph import exits, handshake, lines, messages, spin, status, topics
-from pm5dof_graph.node import GraphNode
+from pm5dof_graph import exits, handshake, lines, messages, status
+from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_graph.scheduling import scheduling_text
 
 from .assembly import SimulatedPlant
-from .node_parameters import PARAMETERS
 from .step import PlantStep
-
-TYPES = {name: type_name for name, (_, type_name) in topics.TOPICS.items()}
-TOPIC = {name: topic for name, (topic, _) in topics.TOPICS.items()}
 
 
 class PlantNode(GraphNode):
-    def __init__(self):
-        super().__init__("plant", PARAMETERS)
+    def __init__(self, graph, name: str = "plant"):
+        super().__init__(graph, name)
         p = self.params
         machine = SimulatedPlant.from_values(p)
         integrator = machine.integrator
@@ -48,13 +44,14 @@ class PlantNode(GraphNode):
         self.progress_every = max(1, int(round(p["progress_period"] / integrator.sample_period))) \
             if p["progress_period"] > 0 else 0
 
-        self.pub = {name: self.create_publisher(topics.message_class(TYPES[name]), TOPIC[name], topics.qos_for(name))
-                    for name in ("leg_state", "clock", "truth", "plant_input", "diagnostics")}
-        self.create_subscription(topics.message_class(TYPES["command"]), TOPIC["command"],
-                                 self.on_command, topics.stream_qos(), raw=True)
-        self.readiness = handshake.Readiness(self)
-        self.gate = handshake.StartGate(self, self.readiness, present=p["wait_for"], wait_for=p["wait_for"],
-                                        timeout=p["start_timeout"])
+        self.pub = {name: self.publisher(name) for name in self.row.publishes}
+        self.reader("command", self.on_command)
+        partial = [other for other in p["wait_for"].split(",") if other]
+        unknown = [other for other in partial if other not in graph.names]
+        if unknown:
+            raise ParameterError(f"{name}: parameter 'wait_for' names {', '.join(unknown)}, not nodes of the graph "
+                                 f"({', '.join(graph.names)})")
+        self.gate = handshake.StartGate(self, p, wait_for=partial, timeout=p["start_timeout"])
         self.linger = 0.5  # seconds to keep serving after the end, so the latched diagnostics get out
         self.started = False
         self.waiting_since = 0.0
@@ -202,7 +199,7 @@ class PlantNode(GraphNode):
                     self.start()
             return
         if self.mode == "lockstep" and time.monotonic() - self.waiting_since > self.command_timeout:
-            self.finish(status.STOPPED, f"timeout: no {self.resolve_topic_name(TOPIC['command'])} for sample "
+            self.finish(status.STOPPED, f"timeout: no {self.resolved('command')} for sample "
                         f"{self.plant.k} (t = {self.plant.time:.3f} s) within command_timeout = "
                         f"{self.command_timeout:g} s", exits.FAILED)
 
@@ -210,11 +207,3 @@ class PlantNode(GraphNode):
         self.status, self.reason = status.INTERRUPTED, f"at sample {self.plant.k}"
         self.publish_diagnostics()
         self.done = True  # no sample after the one the report names (commands still come while the graph lingers)
-
-
-def main(args=None) -> int:
-    return spin.run_node(PlantNode, args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

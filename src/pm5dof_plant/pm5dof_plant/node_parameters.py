@@ -1,9 +1,8 @@
 """The plant node's parameters (pm5dof_plant.node), declared without rclpy: the launcher and the studies check
-the params files against them before any node starts (``pm5dof_graph.nodes``)."""
+the params files against them before any node starts (the graph's table, ``pm5dof_loop.graph``)."""
 from __future__ import annotations
 
-from pm5dof_graph.nodes import ALWAYS, STARTER
-from pm5dof_graph.params import DURATION, START_TIMEOUT, STRINGS, Param, mode_param
+from pm5dof_graph.params import DURATION, START_TIMEOUT, WITH_SCENE, Param, mode_param
 
 from .hardware import HARDWARE
 from .parameters import PLANT_ONLY, SHARED
@@ -15,8 +14,10 @@ PARAMETERS = SHARED + PLANT_ONLY + HARDWARE + SCENARIO + (
     Param("command_timeout", default=5.0, minimum=0.01, maximum=600.0,
           description="lockstep: seconds to wait for a command before giving up"),
     START_TIMEOUT,
-    Param("wait_for", kind=STRINGS, default=[name for name in ALWAYS if name != STARTER],
-          description="nodes whose readiness the plant waits for before sample 0"),
+    WITH_SCENE,
+    Param("wait_for", kind=str, default="",
+          description="the nodes whose readiness the plant waits for before sample 0, comma-separated, for a partial "
+                      "graph (a test's, a machine's driver beside one node); empty: every other node of the run"),
     Param("progress_period", default=1.0, minimum=0.0, description="simulated seconds between progress lines"),
     Param("max_missed_share", default=0.05, minimum=0.0, maximum=1.0,
           description="realtime: stop the run when more than this share of the deadlines so far were missed "

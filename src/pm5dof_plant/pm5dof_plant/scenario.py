@@ -24,7 +24,6 @@ from pm5dof_graph.params import (
     group,
     load_values,
     named,
-    value_of,
 )
 
 DEFAULT_SCENARIO = "case2"  # section 5.3 with friction and the cutting disturbance: a run's and a study's default
@@ -83,7 +82,7 @@ def run_files(name: str, extra: Sequence[str | os.PathLike] = ()) -> list[Path]:
     """The params files of a run of scenario ``name``, in the order they apply (see the module's docstring). The
     signal is the one the scenario names after ``extra`` is applied (a user's file may name another)."""
     first = [*default_files(), scenario_file(name)]
-    signal = value_of([*first, *extra], named(SCENARIO, "scenario.signal"), "plant")
+    signal = load_values([named(SCENARIO, "scenario.signal")], [*first, *extra])["scenario.signal"]
     if not isinstance(signal, str):
         raise ConfigError(f"{scenario_file(name)}: scenario.signal must name a signal of config/signals/")
     return [*first, signal_file(signal), *map(Path, extra)]

@@ -49,7 +49,8 @@ from typing import Any
 
 import yaml
 
-from pm5dof_graph.params import DURATION, ConfigError, Param, did_you_mean, load_config, named
+from pm5dof_graph.params import DURATION, ConfigError, Param, did_you_mean, named
+from pm5dof_loop.graph import GRAPH, load_config
 from pm5dof_plant.scenario import DEFAULT_SCENARIO
 
 AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "hardware", "fk")
@@ -57,7 +58,7 @@ STUDY_KEYS = {"name", "description", "duration", "settle", "layout"}
 STUDY_DURATION = 5.0  # s a point runs unless the spec says (shorter than a run's default: a study has many)
 TOP_KEYS = {"study", "defaults", "grid", "points", "mismatches", "hardware"}
 LAYOUTS = ("plain", "graph")
-MISMATCH_NODES = ("plant", "controller", "fk")
+MISMATCH_NODES = GRAPH.loop_nodes  # a mismatch changes the loop's parameters: the plant's, the controller's, the fk's
 NO_MISMATCH = "none"
 IDEAL = "ideal"  # the hardware of the paper: exact sensors, ideal drives
 HARDWARE_PREFIXES = ("sensors.", "actuators.")
@@ -226,9 +227,7 @@ def _axis_values(axis: str, raw, where: str) -> list:
 
 # ----------------------------------------------------------------------------- mismatches
 def _parameter_tables() -> dict:
-    from pm5dof_graph.nodes import parameter_tables
-
-    return parameter_tables()
+    return GRAPH.parameter_tables()
 
 
 def check_mismatches(raw, where: str = "mismatches", node_in_keys: bool = True) -> dict[str, dict[str, dict[str, Any]]]:

@@ -8,21 +8,18 @@ launcher's pre-flight has: ``preflight_checked``).
 """
 from __future__ import annotations
 
-import sys
-
-from pm5dof_graph import handshake, messages, spin, status, topics
+from pm5dof_graph import handshake, messages, status
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_plant.model import Mechanism, WorkspaceError
 from pm5dof_plant.parameters import IntegratorParameters
 
-from .node_parameters import PARAMETERS
 from .signals import signal_from_values
 from .validation import check_trajectory
 
-REFERENCE, DIAGNOSTICS = topics.type_name("reference"), topics.type_name("diagnostics")
+
 class TrajectoryNode(GraphNode):
-    def __init__(self):
-        super().__init__("trajectory", PARAMETERS, plugins=True)
+    def __init__(self, graph, name: str = "trajectory"):
+        super().__init__(graph, name)
         p = self.params
         self.signal = signal_from_values(p)
         integrator = IntegratorParameters.from_values(p)
@@ -37,19 +34,16 @@ class TrajectoryNode(GraphNode):
             except WorkspaceError as exc:
                 raise ParameterError(f"trajectory refused: {exc}") from exc
         self.lead = p["lead"]
-        self.publisher = self.create_publisher(topics.message_class(REFERENCE), topics.topic_name("reference"),
-                                               topics.stream_qos())
-        self.create_subscription(topics.message_class(DIAGNOSTICS), topics.topic_name("diagnostics"),
-                                 self.on_diagnostics, topics.qos_for("diagnostics"), raw=True)
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
-                                        timeout=p["start_timeout"])
+        self.references = self.publisher("reference")
+        self.reader("diagnostics", self.on_diagnostics)
+        self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.published = 0
 
     def publish_until(self, end: int) -> None:
         while self.published < min(end, self.samples):
             k = self.published
             q, qd, qdd = self.signal.evaluate(k * self.sample_period)  # t_k exactly as the plant computes it
-            self.send(self.publisher, "reference", messages.reference(k, self.period_ns, q, qd, qdd))
+            self.send(self.references, "reference", messages.reference(k, self.period_ns, q, qd, qdd))
             self.published += 1
 
     def on_diagnostics(self, data: bytes) -> None:
@@ -62,11 +56,3 @@ class TrajectoryNode(GraphNode):
     def poll(self) -> None:
         if self.gate.poll() and self.published == 0:
             self.publish_until(self.lead)
-
-
-def main(args=None) -> int:
-    return spin.run_node(TrajectoryNode, args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -15,7 +15,6 @@ Foxglove's parameters panel, a value goes to the controller's ``set_parameters``
 from __future__ import annotations
 
 import queue
-import sys
 import threading
 import time
 
@@ -24,14 +23,12 @@ from foxglove.websocket import Capability, ServerListener, StatusLevel
 from rclpy.parameter import Parameter as RosParameter
 
 from pm5dof_bag.schemas import schema_text
-from pm5dof_graph import codec, spin, status, topics
+from pm5dof_graph import codec, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError, native_value
 from pm5dof_graph.tap import Tap, best_effort
 from pm5dof_graph.topics import PER_SAMPLE
 
-from .bridge_parameters import PARAMETERS
-
-SERVED_NODE = "controller"  # whose parameters the view shows and sets
+SERVED_TOPIC = "command"  # the view shows and sets the parameters of its publisher's node (the controller)
 SERVICE_TIMEOUT = 3.0  # s a parameter call to the controller may take
 
 
@@ -50,46 +47,44 @@ def split_parameter_name(namespace: str, full: str) -> tuple[str, str] | None:
 
 
 class BridgeNode(GraphNode):
-    def __init__(self):
-        super().__init__("bridge", PARAMETERS)
+    def __init__(self, graph, name: str = "bridge"):
+        super().__init__(graph, name)
         p = self.params
         self.namespace = self.get_namespace()
-        self.tap = Tap("bridge")
-        self.qos = {name: topics.qos_for(name) if name in topics.LATCHED else best_effort(1 if name in PER_SAMPLE
-                                                                                              else 100)
-                    for name in topics.TOPICS}
+        self.served = graph.published_by[SERVED_TOPIC]
+        self.tap = Tap(name)
+        self.qos = {topic: topics.qos_for(topic) if topic in topics.LATCHED
+                    else best_effort(1 if topic in PER_SAMPLE else 100) for topic in self.row.subscribes}
         self.channels, self.by_topic, self.subscribed = {}, {}, {}
         # a client's subscriptions arrive on the SDK's threads; the taps are made, taken from and destroyed on the
         # executor's alone (``forward``), so no lock is held across a call into the SDK
         self.requests: queue.SimpleQueue = queue.SimpleQueue()
-        for name, (relative, type_name) in topics.TOPICS.items():
-            topic = self.resolve_topic_name(relative)
+        for entry in self.row.subscribes:
+            topic, type_name = self.resolved(entry), topics.type_name(entry)
             schema = foxglove.Schema(name=type_name, encoding="ros2msg", data=schema_text(type_name).encode())
-            self.channels[name] = foxglove.Channel(topic, message_encoding="cdr", schema=schema)
-            self.by_topic[topic] = name
-        self.offsets = {name: codec.stamp_offset(type_name) for name, (_, type_name) in topics.TOPICS.items()}
+            self.channels[entry] = foxglove.Channel(topic, message_encoding="cdr", schema=schema)
+            self.by_topic[topic] = entry
+        self.offsets = {entry: codec.stamp_offset(topics.type_name(entry)) for entry in self.row.subscribes}
         self.parameter_clients = {}
         from rcl_interfaces import srv
 
         for service, kind in (("get_parameters", srv.GetParameters), ("set_parameters", srv.SetParameters),
                               ("list_parameters", srv.ListParameters)):
             self.parameter_clients[service] = self.create_client(
-                kind, f"{self.namespace.rstrip('/')}/{SERVED_NODE}/{service}")
+                kind, f"{self.namespace.rstrip('/')}/{self.served}/{service}")
         try:
             self.server = foxglove.start_server(
                 name=f"pm5dof {self.namespace}", host=p["host"], port=p["port"],
                 capabilities=[Capability.Parameters], server_listener=Listener(self),
                 supported_encodings=["cdr"], message_backlog_size=p["message_backlog"])
         except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types for a port in use
-            raise ParameterError(f"bridge: cannot serve on {p['host']}:{p['port']} ({exc}); choose another "
+            raise ParameterError(f"{name}: cannot serve on {p['host']}:{p['port']} ({exc}); choose another "
                                  f"--view-port") from exc
-        print(f"bridge: serving ws://{p['host']}:{self.server.port} (Foxglove: Open connection, Foxglove "
+        print(f"{name}: serving ws://{p['host']}:{self.server.port} (Foxglove: Open connection, Foxglove "
               f"WebSocket)", flush=True)
         self.create_timer(1.0 / p["stream_rate"], self.forward)
-        self.create_subscription(topics.message_class(topics.type_name("diagnostics")),
-                                 topics.topic_name("diagnostics"), self.on_diagnostics, topics.qos_for("diagnostics"),
-                                 raw=True)
-        self.sent = {name: 0 for name in topics.TOPICS}
+        self.reader("diagnostics", self.on_diagnostics)
+        self.sent = {topic: 0 for topic in self.row.subscribes}
         self.ended_at = None
         self.linger_seconds = p["linger"]
 
@@ -168,7 +163,7 @@ class BridgeNode(GraphNode):
 
         declared = self.current([name]).get(name)
         if declared is None:
-            return f"{SERVED_NODE} has no parameter {name!r}"
+            return f"{self.served} has no parameter {name!r}"
         kind = RosParameter.Type(declared.type)
         if kind is RosParameter.Type.DOUBLE and isinstance(native, int) and not isinstance(native, bool):
             native = float(native)
@@ -178,7 +173,7 @@ class BridgeNode(GraphNode):
             return f"{name} takes a value of type {kind.name.lower()}, not {native!r}"
         answer = self.call("set_parameters", SetParameters.Request(parameters=[Parameter(name=name, value=value)]))
         if answer is None:
-            return f"{SERVED_NODE} did not answer within {SERVICE_TIMEOUT:g} s"
+            return f"{self.served} did not answer within {SERVICE_TIMEOUT:g} s"
         result = answer.results[0]
         return None if result.successful else (result.reason or "refused")
 
@@ -200,11 +195,11 @@ class Listener(ServerListener):
         wanted = None
         if names:
             wanted = [split[1] for split in (split_parameter_name(self.node.namespace, n) for n in names)
-                      if split is not None and split[0] == SERVED_NODE]
+                      if split is not None and split[0] == self.node.served]
             if not wanted:
                 return []
-        return [foxglove.Parameter(parameter_name(self.node.namespace, SERVED_NODE, name), value=native_value(value))
-                for name, value in self.node.current(wanted).items()]
+        return [foxglove.Parameter(parameter_name(self.node.namespace, self.node.served, name),
+                                   value=native_value(value)) for name, value in self.node.current(wanted).items()]
 
     def on_get_parameters(self, client, param_names, request_id=None):
         return self._parameters(param_names)
@@ -213,22 +208,14 @@ class Listener(ServerListener):
         names = []
         for parameter in parameters:
             split = split_parameter_name(self.node.namespace, parameter.name)
-            if split is None or split[0] != SERVED_NODE:
-                self.node.server.publish_status(f"{parameter.name}: only {SERVED_NODE}'s parameters are served "
-                                                f"({parameter_name(self.node.namespace, SERVED_NODE, 'NAME')})",
+            if split is None or split[0] != self.node.served:
+                self.node.server.publish_status(f"{parameter.name}: only {self.node.served}'s parameters are served "
+                                                f"({parameter_name(self.node.namespace, self.node.served, 'NAME')})",
                                                 StatusLevel.Error)
                 continue
             refused = self.node.set(split[1], parameter.get_value())
             if refused:
-                self.node.server.publish_status(f"{SERVED_NODE} refused {split[1]} = {parameter.get_value()!r}: "
+                self.node.server.publish_status(f"{self.node.served} refused {split[1]} = {parameter.get_value()!r}: "
                                                 f"{refused}", StatusLevel.Error)
             names.append(parameter.name)
         return self._parameters(names) if names else []
-
-
-def main(args=None) -> int:
-    return spin.run_node(BridgeNode, args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -13,10 +13,9 @@ it.
 """
 from __future__ import annotations
 
-import sys
 import time
 
-from pm5dof_graph import codec, handshake, spin, status, topics
+from pm5dof_graph import codec, handshake, nodes, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError, native_value
 from pm5dof_graph.tap import Tap, best_effort
 from pm5dof_plant.model import Mechanism
@@ -25,41 +24,36 @@ from pm5dof_trajectory.signals import signal_from_values
 
 from .frames import Frames
 from .messages import scene_bytes, tracking_error_bytes
-from .node_parameters import PARAMETERS
 
-TAKEN = ("truth", "estimate", "command")
 SIGNAL_PREFIXES = ("signal", "scenario")  # the trajectory node's values its signal is built from
 END_GRACE = 2.0  # s after the plant's end that its last truth may take to arrive
 
 
 class SceneNode(GraphNode):
-    def __init__(self):
-        super().__init__("scene", PARAMETERS)
+    def __init__(self, graph, name: str = "scene"):
+        super().__init__(graph, name)
         p = self.params
+        self.taken = nodes.streams(self.row.subscribes)  # truth, the estimate, the command
         self.period = IntegratorParameters.from_values(p).sample_period
         self.mechanism = Mechanism.from_values(p)
         self.frames = None  # once the trajectory node's signal is known
-        self.tap = Tap("scene")  # the subscriptions it takes from itself, newest only
-        for name in TAKEN:
-            self.tap.subscribe(name, best_effort(1))
-        self.layouts = {name: codec.layout(topics.type_name(name)) for name in TAKEN}
-        self.scene = self.create_publisher(topics.message_class(topics.type_name("scene")),
-                                           topics.topic_name("scene"), topics.stream_qos())
-        self.errors = self.create_publisher(topics.message_class(topics.type_name("tracking_error")),
-                                            topics.topic_name("tracking_error"), topics.stream_qos())
-        self.create_subscription(topics.message_class(topics.type_name("diagnostics")),
-                                 topics.topic_name("diagnostics"), self.on_diagnostics, topics.qos_for("diagnostics"),
-                                 raw=True)
+        self.tap = Tap(name)  # the subscriptions it takes from itself, newest only
+        for topic in self.taken:
+            self.tap.subscribe(topic, best_effort(1))
+        self.layouts = {topic: codec.layout(topics.type_name(topic)) for topic in self.taken}
+        self.scene = self.publisher("scene")
+        self.errors = self.publisher("tracking_error")
+        self.reader("diagnostics", self.on_diagnostics)
         from rcl_interfaces.srv import GetParameters, ListParameters
 
-        trajectory = f"{self.get_namespace().rstrip('/')}/trajectory"
+        # the node of the signal: the reference's publisher, by the table
+        trajectory = f"{self.get_namespace().rstrip('/')}/{graph.published_by['reference']}"
         self.list_client = self.create_client(ListParameters, f"{trajectory}/list_parameters")
         self.get_client = self.create_client(GetParameters, f"{trajectory}/get_parameters")
         self.asked = None  # the pending service call
-        self.gate = handshake.StartGate(self, handshake.Readiness(self), handshake.present(p),
-                                        timeout=p["start_timeout"])
+        self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.create_timer(1.0 / p["display_rate"], self.take)
-        self.newest = {name: None for name in TAKEN}
+        self.newest = {topic: None for topic in self.taken}
         self.drawn = -1  # the sample of the last frame
         self.published = 0
         self.last_sample, self.end_deadline = None, None  # once the plant has reported its end
@@ -84,7 +78,7 @@ class SceneNode(GraphNode):
         try:
             signal = signal_from_values(values)
         except (ValueError, KeyError) as exc:
-            raise ParameterError(f"scene: cannot build the trajectory node's signal ({exc})") from exc
+            raise ParameterError(f"{self.get_name()}: cannot build the trajectory node's signal ({exc})") from exc
         p = self.params
         self.frames = Frames(self.mechanism, signal, self.period, p["ahead"], p["path_points"],
                              int(round(p["trail"] * p["display_rate"])) + 1, p["duration"])
@@ -103,7 +97,7 @@ class SceneNode(GraphNode):
 
     # ------------------------------------------------------------------ frames
     def take_newest(self) -> None:
-        for name in TAKEN:
+        for name in self.taken:
             for data in self.tap.take(name):  # the history keeps one
                 self.newest[name] = codec.decode(topics.type_name(name), data, self.layouts[name])
 
@@ -134,11 +128,3 @@ class SceneNode(GraphNode):
 
     def close(self) -> None:
         self.tap.close()
-
-
-def main(args=None) -> int:
-    return spin.run_node(SceneNode, args)
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -20,7 +20,7 @@ import numpy as np
 from pm5dof_bag.columns import Damage, McapColumns
 from pm5dof_bag.reader import BagError, bag_info, end_problems, misfit_problems, open_bag
 from pm5dof_bag.writer import BagWriter, qos_yaml
-from pm5dof_graph import nodes, topics
+from pm5dof_graph import topics
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import IntegratorParameters
 from pm5dof_trajectory.signals import signal_from_values
@@ -28,12 +28,13 @@ from pm5dof_trajectory.signals import signal_from_values
 from .frames import Frames
 from .messages import scene_bytes, tracking_error_bytes
 from .node_parameters import DISPLAY_RATE
+from .node_parameters import PARAMETERS as SCENE_PARAMETERS
 
 DRAWN = ("scene", "tracking_error")
 
 
 def _defaults() -> dict:
-    return {param.name: param.default for param in nodes.parameters("scene")}
+    return {param.name: param.default for param in SCENE_PARAMETERS}
 
 
 def rebuild(bag_path, out, display_rate: float | None = None) -> dict:
