@@ -311,7 +311,8 @@ def test_the_laws_declarations_and_their_edges(mechanism):
         False, False, True]
     params = {param.name: param for param in CONTROL}
     assert not params["controller"].read_only and not params["controller"].descriptor().read_only  # live switch
-    assert params["kp"].read_only and params["kv"].read_only and params["switches"].read_only
+    assert not params["kp"].read_only and not params["kv"].read_only  # the gains: live
+    assert params["switches"].read_only and params["friction_compensation"].read_only
     with pytest.raises(ConfigError, match="must be > 0"):
         params["kp"].check(0.0)
     assert params["kv"].check(0.0) == 0.0 and params["kv"].check(0.5) == 0.5
@@ -337,3 +338,66 @@ def test_the_laws_declarations_and_their_edges(mechanism):
             parse_switches(text)
     with pytest.raises(ValueError, match="must increase"):
         parse_switches("5:pd,5:feedforward")
+
+
+def test_live_gains_and_a_laws_own_live_parameter_reach_the_laws_they_are_for(mechanism):
+    """``Laws.apply``: the gains go to every law built and to the laws built later; ``laws.<name>.<param>`` to
+    that law alone, and to its values if it is built later; the next command computed is the new gains' (eq. 32
+    recomputed), and a law built from the same values before and after gives the same command (nothing else
+    changed)."""
+    from pm5dof_control.laws import ControlLaw, LawContext, Laws
+    from pm5dof_graph.params import Param
+
+    class Scaled(ControlLaw):
+        name = "scaled"
+        parameters = (Param("scale", default=1.0, positive=True, read_only=False, description="a factor"),)
+
+        def compute(self, sample):
+            return self.params["scale"] * np.full(5, self.kp)
+
+    context = LawContext(mechanism, 20000.0, 400.0, None, 0.001)
+    laws = Laws(context, {"controller": "pd"})
+    pd = laws["pd"]
+    q_d, qd_d = np.array([0.01, 0.1, -0.55, 0.02, -0.01]), np.array([0.02, 0.0, 0.01, 0.0, 0.1])
+    lengths, rates = mechanism.leg_state(np.array([0.0, 0.1, -0.55, 0.0, 0.0]), np.zeros(5))
+    sample = Sample(q_d, qd_d, np.zeros(5), lengths, rates)
+    desired, desired_rates = mechanism.leg_state(q_d, qd_d)
+    before = pd.compute(sample)
+    assert np.array_equal(before, 20000.0 * (desired - lengths) + 400.0 * (desired_rates - rates))
+    assert laws.apply({"kp": 15000.0, "kv": 300.0, "controller": "pd"}) == ["kp", "kv"]
+    assert np.array_equal(pd.compute(sample), 15000.0 * (desired - lengths) + 300.0 * (desired_rates - rates))
+    assert (laws["feedforward"].kp, laws["feedforward"].kv) == (15000.0, 300.0)  # built after: the new gains
+    # a law's own live parameter, by its node's name
+    scaled = Scaled.build(laws.context, {})
+    laws.built["scaled"] = scaled
+    laws.apply({"laws.scaled.scale": 2.0})
+    assert np.array_equal(scaled.compute(sample), np.full(5, 30000.0)) and scaled.params == {"scale": 2.0}
+    assert laws.values["laws.scaled.scale"] == 2.0 and pd.params == {}
+
+
+def test_the_three_kinds_build_a_plug_in_from_its_nodes_values_through_one_door(mechanism):
+    """``Kind.build(name, context, node values)`` for a law, an estimator and a signal: each gets its own
+    parameters from its section of its node's values (defaults where none), the paper's as a user's."""
+    from pm5dof_control.laws import LAWS, LawContext
+    from pm5dof_fk.estimators import ESTIMATORS, EstimatorContext, NewtonEstimator
+    from pm5dof_trajectory.signals import SIGNALS, SignalContext, SinusoidalSignal
+
+    law = LAWS.build("pd", LawContext(mechanism, 1.0, 2.0), {"laws.pd.nothing": 1})
+    assert (law.name, law.kp, law.kv, law.params) == ("pd", 1.0, 2.0, {})
+    estimator = ESTIMATORS.build("newton", EstimatorContext.around(mechanism, {"tolerance": 1e-9}), {})
+    assert isinstance(estimator, NewtonEstimator) and estimator.tolerance == 1e-9
+    assert estimator.context.settings["fallback"] is True  # the shipped config/fk.yaml where none was given
+    values = {"signal.offset": [0.0, 0.1, -0.55, 0.0, 0.0], "signal.amplitude": [0.01] * 5, "signal.phase": [0.0] * 5,
+              "signal.omega": 3.0, "signal.kind": "sinusoid", "signal.name": "s"}
+    signal = SIGNALS.build("sinusoid", SignalContext("s"), values)
+    assert isinstance(signal, SinusoidalSignal) and signal.omega == 3.0
+    assert [p.name for p in SIGNALS.own_parameters(SinusoidalSignal)] == [
+        "signal.offset", "signal.amplitude", "signal.phase", "signal.omega"]
+    assert [p.name for p in LAWS.own_parameters(law_class_of("computed_torque"))] == []
+    assert LAWS.section(type(law)) == "laws.pd." and ESTIMATORS.section(NewtonEstimator) == "estimators.newton."
+
+
+def law_class_of(name):
+    from pm5dof_control.laws import LAWS
+
+    return LAWS.load(name)

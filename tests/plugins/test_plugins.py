@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 import yaml
 
-from pm5dof_control.laws import LawError, law_class
+from pm5dof_control.laws import LAWS, LawError, law_class
 from pm5dof_control.paper_laws import ComputedTorque, DynamicFeedforward, JointPD
+from pm5dof_fk.estimators import ESTIMATORS
 from pm5dof_graph import plugins
 from pm5dof_graph.params import ConfigError
 from pm5dof_loop.graph import load_config
@@ -18,7 +19,7 @@ from pm5dof_loop.simulation import simulate_scenario
 from pm5dof_plant import Mechanism, WorkspaceError
 from pm5dof_plant.scenario import run_files
 from pm5dof_trajectory import check_trajectory
-from pm5dof_trajectory.signals import SignalContext, signal_class
+from pm5dof_trajectory.signals import SIGNALS, SignalContext, signal_class
 
 MECHANISM = Mechanism.from_config()
 
@@ -63,19 +64,19 @@ def test_the_papers_laws_estimators_and_signals_come_through_the_entry_point_gro
         "computed_torque": "pm5dof_control.paper_laws:ComputedTorque"}
     assert (law_class("pd"), law_class("feedforward"), law_class("computed_torque")) == (
         JointPD, DynamicFeedforward, ComputedTorque)
-    assert {"dnn", "newton", "hybrid"} <= set(plugins.names("estimator"))
-    assert {"sinusoid", "tool_path"} <= set(plugins.names("signal"))
-    assert plugins.registered("law")["pd"].distribution == "pm5dof_control"
+    assert {"dnn", "newton", "hybrid"} <= set(ESTIMATORS.names())
+    assert {"sinusoid", "tool_path"} <= set(SIGNALS.names())
+    assert LAWS.registered()["pd"].distribution == "pm5dof_control"
 
 
 def test_an_unknown_name_lists_the_registered_ones_and_the_nearest():
     with pytest.raises(plugins.PluginError) as error:
-        plugins.load("law", "feedforwrd")
+        LAWS.load("feedforwrd")
     assert str(error.value) == ("unknown control law 'feedforwrd'; the registered ones are: computed_torque, "
                                 "feedforward, pd; did you mean 'feedforward'? (or name a class as "
                                 "package.module:Class)")
     with pytest.raises(plugins.PluginError, match="unknown forward-kinematics estimator 'newtn'.*'newton'"):
-        plugins.load("estimator", "newtn")
+        ESTIMATORS.load("newtn")
 
 
 def test_a_plug_in_that_fails_to_import_is_one_line_naming_its_module_and_exception(user_module):
@@ -106,7 +107,7 @@ def test_two_plug_ins_with_one_name_are_refused_naming_both(tmp_path, monkeypatc
     _distribution(tmp_path, "someones_laws", "pm5dof.laws", {"pd": "someones_laws.pd:BetterPD"})
     monkeypatch.syspath_prepend(str(tmp_path))
     with pytest.raises(plugins.PluginError) as error:
-        plugins.registered("law")
+        LAWS.registered()
     message = str(error.value)
     assert message.startswith("two control laws are registered as 'pd': ")
     assert "pm5dof_control.paper_laws:JointPD (from pm5dof_control)" in message

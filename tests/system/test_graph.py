@@ -220,7 +220,8 @@ def test_a_wrong_switch_is_refused_before_start(tmp_path, switch, message):
 
 def test_live_switch_with_pm5dof_param(tmp_path):
     """pd -> feedforward mid-run through scripts/pm5dof-param, addressing the run by its folder: the new law acts
-    from one sample on; an unknown law and a read-only gain are refused with the node's reason and exit 1; a
+    from one sample on; the gain kp set live acts from the sample the log names, every command after it that of
+    the new gain; an unknown law and a read-only parameter are refused with the node's reason and exit 1; a
     parameter that does not exist says so; once the run has ended the command says it is not running."""
     out = tmp_path / "run"
     process = start(out, "--controller", "pd", "--duration", "60", domain=free_domain())
@@ -240,16 +241,20 @@ def test_live_switch_with_pm5dof_param(tmp_path):
         assert refused.returncode == 1, refused
         assert "Set parameter failed: parameter 'controller' = 'lqr': unknown control law 'lqr'; the registered " \
                "ones are: computed_torque, feedforward, pd" in refused.stderr
-        read_only = param_command("set", "/pm5dof/controller", "kp", "1", *run)
-        assert read_only.returncode == 1 and "read-only parameter: kp" in read_only.stderr, read_only
+        read_only = param_command("set", "/pm5dof/controller", "friction_compensation", "false", *run)
+        assert read_only.returncode == 1 and "read-only parameter: friction_compensation" in read_only.stderr, \
+            read_only
         missing = param_command("get", "controller", "gain", *run)
         assert missing.returncode == 1 and "has no parameter 'gain'" in missing.stderr, missing
+        gain = param_command("set", "controller", "kp", "15000.0", *run)
+        assert (gain.returncode, gain.stdout) == (0, "Set parameter successful\n"), gain
+        progress_lines(out, process, progress_lines(out, process, 0) + 1)  # a simulated second at the new gain
         accepted = param_command("set", "controller", "controller", "feedforward", *run)
         assert (accepted.returncode, accepted.stdout) == (0, "Set parameter successful\n"), accepted
         assert param_command("get", "controller", "controller", *run).stdout == "String value is: feedforward\n"
         # the run's daemon answered all seven (pm5dof_bringup.param_daemon); without it, the same answer
         served = (out / "logs" / "param_daemon.log").read_text()
-        assert served.count("\npm5dof-param daemon: ") == 7 and "set controller controller lqr" in served
+        assert served.count("\npm5dof-param daemon: ") == 8 and "set controller controller lqr" in served
         assert "get controller gain --run" in served and served.count("-> exit 1") == 3, served
         (out / "param.sock").rename(out / "hidden.sock")
         direct = param_command("get", "controller", "controller", *run)
@@ -282,6 +287,24 @@ def test_live_switch_with_pm5dof_param(tmp_path):
     assert switch >= 1000 and len(laws) - switch >= 900  # after the first simulated second, and with time to act
     log = (out / "logs" / "controller.log").read_text()
     assert f"controller switched to feedforward from sample {switch}" in log
+    gain_from = int(re.search(r"kp = 15000\.0 from sample (\d+)", log).group(1))
+    assert 1000 <= gain_from < switch - 500, (gain_from, switch)
+    # pd's command (eq. 32) recomputed from the bag's reference and legs: kp 20000 before the set, 15000 after
+    from pm5dof_plant import Mechanism
+
+    bag = read_run(out / "bag")
+    def by_sample(topic, field):
+        data = bag[topic]
+        return data.fields[field][np.argsort(data.fields["sample"])]
+    q_d, qd_d = by_sample("/pm5dof/reference", "q"), by_sample("/pm5dof/reference", "qd")
+    lengths, rates = by_sample("/pm5dof/leg_state", "length"), by_sample("/pm5dof/leg_state", "velocity")
+    force = by_sample("/pm5dof/command", "force")
+    mechanism = Mechanism.from_config()
+    for k in (gain_from - 2, gain_from - 1, gain_from, gain_from + 1, switch - 1):
+        desired, desired_rates = mechanism.leg_state(q_d[k], qd_d[k])
+        kp = 15000.0 if k >= gain_from else 20000.0
+        expected = kp * (desired - lengths[k]) + 400.0 * (desired_rates - rates[k])
+        assert np.allclose(force[k], expected, rtol=1e-12, atol=1e-9), (k, force[k], expected)
 
 
 def test_a_trajectory_the_mechanism_cannot_follow_is_refused_before_start(tmp_path):

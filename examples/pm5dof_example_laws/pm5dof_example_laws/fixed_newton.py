@@ -21,8 +21,8 @@ class FixedStepNewton(Estimator):
     )
 
     def __init__(self, context: EstimatorContext, params: dict):
-        super().__init__(context.mechanism)
-        self.steps = params["steps"]
+        super().__init__(context, params)  # the base keeps the context, the mechanism and its values (self.params)
+        self.steps = self.params["steps"]
         self.q = np.array(context.initial_pose, dtype=float)  # the machine starts here, at rest
         self.lower, self.upper = context.mechanism.limits.lower, context.mechanism.limits.upper
 

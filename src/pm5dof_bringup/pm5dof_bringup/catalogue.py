@@ -18,32 +18,22 @@ def _parameters(declared) -> list[str]:
 def catalogue_text() -> str:
     """The plug-ins of every kind, by kind: name, distribution, description and parameters (as a params file
     names them), or the one-line reason one cannot be loaded."""
-    from pm5dof_control.laws import law_class, own_parameters
-    from pm5dof_fk.estimators import estimator_class, section
-    from pm5dof_trajectory.signals import PREFIX, signal_class
-
-    def laws(name):
-        return law_class(name), own_parameters(law_class(name))
-
-    def estimators(name):
-        cls = estimator_class(name)
-        return cls, plugins.declared_as(section(cls), cls.parameters, True, name)
-
-    def signals(name):
-        cls = signal_class(name)
-        return cls, plugins.declared_as(PREFIX, cls.parameters, False, name)
+    from pm5dof_control.laws import LAWS
+    from pm5dof_fk.estimators import ESTIMATORS
+    from pm5dof_trajectory.signals import SIGNALS
 
     parts = []
-    headings = {"law": ("control laws (--controller, --switch; the controller's kp, kv and friction_compensation "
-                        "are given to every law)", laws),
-                "estimator": ("forward-kinematics estimators (--fk; fk's tolerance, fallback, mirror and model are "
-                              "given to every estimator)", estimators),
-                "signal": ("signal kinds (signal.kind in a signal's params file)", signals)}
-    for kind, (heading, describe) in headings.items():
+    headings = ((LAWS, "control laws (--controller, --switch; the controller's kp, kv and friction_compensation are "
+                       "given to every law, kp and kv settable live)"),
+                (ESTIMATORS, "forward-kinematics estimators (--fk; fk's tolerance, fallback, mirror and model are "
+                             "given to every estimator)"),
+                (SIGNALS, "signal kinds (signal.kind in a signal's params file)"))
+    for kind, heading in headings:
         parts.append(f"{heading}:")
-        for name, registration in plugins.registered(kind).items():
+        for name, registration in kind.registered().items():
             try:
-                cls, declared = describe(name)
+                cls = kind.load(name)
+                declared = kind.own_parameters(cls)
             except plugins.PluginError as exc:
                 parts.append(f"  {name} ({registration.distribution}): cannot be loaded: {exc}")
                 continue

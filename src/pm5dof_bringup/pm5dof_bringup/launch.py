@@ -36,7 +36,8 @@ from pathlib import Path
 import yaml
 
 from pm5dof_bag.recorder_parameters import recorded_parameters
-from pm5dof_control.laws import ControlSettings, parse_switches
+from pm5dof_control.laws import LAWS, ControlSettings, parse_switches
+from pm5dof_fk.estimators import ESTIMATORS
 from pm5dof_fk.model_file import ModelFileError
 from pm5dof_graph import plugins
 from pm5dof_graph.domains import reserve_domain
@@ -86,10 +87,10 @@ def option(param: Param, convert=float):
     return parse
 
 
-def plugin(kind: str):
+def plugin(kind: plugins.Kind):
     """An argparse ``type``: a plug-in's name (or ``package.module:Class``), refused with the registered ones."""
     def parse(text: str):
-        problem = plugins.problem(kind, text)
+        problem = kind.problem(text)
         if problem:
             raise argparse.ArgumentTypeError(problem)
         return text
@@ -100,7 +101,7 @@ def plugin(kind: str):
 def parse_args(argv):
     parser = argparse.ArgumentParser(prog="scripts/run.sh", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--controller", type=plugin("law"), metavar="LAW",
+    parser.add_argument("--controller", type=plugin(LAWS), metavar="LAW",
                         help="control law: a registered one (--list-laws) or package.module:Class (default: "
                              "config/control.yaml's, computed_torque)")
     parser.add_argument("--list-laws", action="store_true",
@@ -121,7 +122,7 @@ def parse_args(argv):
     parser.add_argument("--omega", type=option(OMEGA), help="signal frequency in rad/s (default: the signal's, 2 pi "
                                                              "for section 5.3)")
     parser.add_argument("--mode", choices=MODES, default="lockstep")
-    parser.add_argument("--fk", type=plugin("estimator"), metavar="METHOD",
+    parser.add_argument("--fk", type=plugin(ESTIMATORS), metavar="METHOD",
                         help="forward-kinematics estimator (default: config/fk.yaml's, dnn: the paper's network, "
                              "Newton answering the samples it flags); newton and hybrid are the exact baselines; "
                              "or a plug-in's (--list-laws)")
@@ -379,8 +380,8 @@ def plan_run(args, scratch: Path) -> Plan:
         problem = port_problem(*view)
         if problem:
             raise Refused(f"will not run: {problem}")
-    return Plan(files, effective, signal, control, plugins.name_of("law", control.controller),
-                plugins.name_of("estimator", effective["fk"]["method"]), effective["trajectory"].get("signal.omega"),
+    return Plan(files, effective, signal, control, LAWS.name_of(control.controller),
+                ESTIMATORS.name_of(effective["fk"]["method"]), effective["trajectory"].get("signal.omega"),
                 out, view)
 
 
@@ -426,7 +427,7 @@ def write_run_folder(args, plan: Plan, domain: int, scheduling: str) -> tuple[di
 
 def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling: str, domain: int) -> None:
     """The run's header: what runs, where, and the live view's address."""
-    scheduled = "".join(f" -> {plugins.name_of('law', law)} at {time:g} s" for time, law in plan.control.switches)
+    scheduled = "".join(f" -> {LAWS.name_of(law)} at {time:g} s" for time, law in plan.control.switches)
     played = f"omega {plan.omega:.4g} rad/s" if plan.omega is not None else plan.signal.title()
     print(f"pm5dof run: {plan.controller}{scheduled}, {args.scenario}, {args.duration:g} s, {played}, "
           f"{args.mode}{' at ' + scheduling if priority else ''}, fk {plan.fk}"

@@ -24,7 +24,7 @@ from pm5dof_plant.parameters import FrictionParameters
 
 def law_names() -> tuple[str, ...]:
     """The laws installed in this environment (the entry-point group ``pm5dof.laws``), sorted."""
-    return plugins.names("law")
+    return LAWS.names()
 
 
 def parse_switches(text: str) -> tuple[tuple[float, str], ...]:
@@ -42,7 +42,7 @@ def parse_switches(text: str) -> tuple[tuple[float, str], ...]:
             time = math.nan
         if not colon or not math.isfinite(time) or time < 0:
             raise ValueError(f"switch {entry!r}: write TIME:LAW with TIME in seconds >= 0, as 5:feedforward")
-        problem = plugins.problem("law", law)
+        problem = LAWS.problem(law)
         if problem:
             raise ValueError(f"switch {entry!r}: {problem}")
         if switches and time <= switches[-1][0]:
@@ -82,13 +82,15 @@ class LawSchedule:
 
 
 CONTROL = (  # the controller node's parameters (config/control.yaml)
-    Param("controller", kind=str, read_only=False, validate=lambda name: plugins.problem("law", name),
+    Param("controller", kind=str, read_only=False, validate=lambda name: LAWS.problem(name),
           description="control law: a registered one (scripts/run.sh --list-laws; the paper's pd, feedforward, "
                       "computed_torque: eqs. 32-34) or package.module:Class; settable at runtime"),
-    Param("kp", positive=True, description="the controller's position gain Kp, given to every law: joint (N/m) for "
-                                           "pd and feedforward, task (1/s^2) for computed torque"),
-    Param("kv", minimum=0.0, description="the controller's velocity gain Kv, given to every law: joint (N s/m), "
-                                         "task (1/s)"),
+    Param("kp", positive=True, read_only=False,
+          description="the controller's position gain Kp, given to every law: joint (N/m) for pd and feedforward, "
+                      "task (1/s^2) for computed torque; settable at runtime"),
+    Param("kv", minimum=0.0, read_only=False,
+          description="the controller's velocity gain Kv, given to every law: joint (N s/m), task (1/s); settable at "
+                      "runtime"),
     Param("friction_compensation", kind=bool, description="give the laws the friction model, to add at the measured "
                                                           "Ldot (eqs. 33-34)"),
     Param("switches", kind=str, validate=_switches_problem,
@@ -118,7 +120,7 @@ class ControlSettings:
     @property
     def law_names(self) -> tuple[str, ...]:
         """``laws`` by the names the laws go by (a ``package.module:Class`` by its class's ``name``)."""
-        return tuple(plugins.name_of("law", law) for law in self.laws)
+        return tuple(LAWS.name_of(law) for law in self.laws)
 
 
 def load_control(files: Sequence[str | os.PathLike] | None = None) -> ControlSettings:
@@ -169,7 +171,12 @@ class ControlLaw:
       waits for it each sample;
     - ``parameters``: its own ``Param``s, declared on the controller as ``laws.<name>.<param>`` (a params file's
       ``laws: {smc: {lambda: 5.0}}``), each with a default (a law can be switched to at any time); their values
-      are ``self.params[<param>]``;
+      are ``self.params[<param>]``; one declared ``read_only=False`` may be changed while the run goes
+      (``pm5dof-param set``, the live view), as the controller's gains ``kp`` and ``kv`` may;
+    - ``build(context, params)``: the law the controller runs, by default ``cls(context, params)``;
+    - ``on_parameters(changed)``: live values (the gains by ``kp``, ``kv``, its own by their names), validated by
+      their rules before they were set, for the next sample it computes; by default stored where ``compute``
+      reads them (``self.kp``, ``self.kv``, ``self.params``);
     - ``compute(sample) -> F``; ``on_activate(sample)`` before the first sample it computes after a start or a
       switch to it, ``on_deactivate()`` when the controller switches away: a law with state (an integrator, an
       observer) resets it there, so a run with it is as reproducible as one without.
@@ -180,11 +187,24 @@ class ControlLaw:
     parameters: tuple[Param, ...] = ()
     description = ""
 
+    @classmethod
+    def build(cls, context: LawContext, params: Mapping) -> "ControlLaw":
+        """The law the controller runs, from its context and own parameter values."""
+        return cls(context, params)
+
     def __init__(self, context: LawContext, params: Mapping | None = None):
         self.context = context
         self.mechanism = context.mechanism
         self.kp, self.kv, self.friction = float(context.kp), float(context.kv), context.friction
         self.params = plugins.own_values(type(self), params, f"law {self.name!r}")
+
+    def on_parameters(self, changed: Mapping) -> None:
+        """Live values for the next sample computed: ``kp``, ``kv`` and the law's own (by their own names)."""
+        if "kp" in changed:
+            self.kp = float(changed["kp"])
+        if "kv" in changed:
+            self.kv = float(changed["kv"])
+        self.params.update({name: value for name, value in changed.items() if name in self.params})
 
     def friction_compensation(self, length_rates) -> np.ndarray:
         return np.zeros(5) if self.friction is None else limb_friction(length_rates, self.friction)
@@ -199,22 +219,20 @@ class ControlLaw:
         raise NotImplementedError
 
 
+# the kind of plug-in a law is: its base class, the attribute it names itself by, where its own parameters go on
+# the controller (laws.<name>.<param>, each with a default: a law can be switched to at any time)
+LAWS = plugins.Kind("pm5dof.laws", "name", "control law", base=ControlLaw, prefix="laws.", per_name=True,
+                    need_default=True)
+
+
 def law_class(name: str) -> type[ControlLaw]:
     """The class of the law ``name``: registered, or ``package.module:Class`` (``pm5dof_graph.plugins``)."""
-    law = plugins.load("law", name)
-    if not (isinstance(law, type) and issubclass(law, ControlLaw)):
-        raise plugins.PluginError(f"law {name!r}: {law!r} is not a subclass of pm5dof_control.laws.ControlLaw")
-    return law
-
-
-def section(law: type[ControlLaw]) -> str:
-    """The prefix of a law's own parameters on the controller: ``laws.<name>.``."""
-    return f"laws.{law.name}."
+    return LAWS.load(name)
 
 
 def own_parameters(law: type[ControlLaw]) -> tuple[Param, ...]:
     """A law's parameters as the controller declares them (``laws.<name>.<param>``); each needs a default."""
-    return plugins.declared_as(section(law), law.parameters, True, f"law {law.name!r}")
+    return LAWS.own_parameters(law)
 
 
 def _named_laws(values: Mapping) -> list:
@@ -232,29 +250,59 @@ def law_parameters(values: Mapping) -> tuple[Param, ...]:
     """The parameters the controller declares for its laws, given its other values (``controller``,
     ``switches``): those of every registered law, and of a ``package.module:Class`` the values name. A
     registered law that fails to import is left out unless the values name it (then its error is raised)."""
-    return plugins.node_parameters("law", _named_laws(values), lambda name: own_parameters(law_class(name)))
+    return LAWS.node_parameters(_named_laws(values))
 
 
 def make_law(name: str, mechanism: Mechanism, kp: float, kv: float, friction: FrictionParameters | None,
              sample_period: float = 0.001, params: Mapping | None = None) -> ControlLaw:
     """The law ``name`` built by hand (research tools, tests): the controller builds its own in ``Laws``."""
-    return law_class(name)(LawContext(mechanism, kp, kv, friction, sample_period), params)
+    cls = law_class(name)
+    context = LawContext(mechanism, kp, kv, friction, sample_period)
+    return cls.build(context, plugins.own_values(cls, params, LAWS.what(cls)))
+
+
+GAINS = ("kp", "kv")  # the controller's gains, given to every law and settable at runtime
 
 
 class Laws(Mapping):
     """The laws a controller can run, built when first asked for (by name, or as ``package.module:Class``), each
-    from the controller's values: its context and its own parameters ``laws.<name>.*``."""
+    from the controller's values: its context and its own parameters ``laws.<name>.*``. ``apply`` hands live
+    values to the laws they are for."""
 
     def __init__(self, context: LawContext, values: Mapping):
-        self.context, self.values = context, values
+        self.context, self.values = context, dict(values)
         self.built: dict[str, ControlLaw] = {}
 
     def __getitem__(self, name: str) -> ControlLaw:
-        key = plugins.name_of("law", name)
+        key = LAWS.name_of(name)
         if key not in self.built:
-            law = law_class(name)
-            self.built[key] = law(self.context, plugins.strip(self.values, section(law)))
+            self.built[key] = LAWS.build(name, self.context, self.values)
         return self.built[key]
+
+    def declare(self, values: Mapping) -> None:
+        """Values of parameters declared after the start (a law named first as ``package.module:Class``)."""
+        self.values.update(values)
+
+    def apply(self, changed: Mapping) -> list[str]:
+        """Live values of the controller's parameters (``kp``, ``kv``, ``laws.<name>.<param>``), already
+        validated: each to every built law it is for (the gains to every law, and to the context the laws built
+        later get), and to the values a law built later is built from. Returns the names applied."""
+        import dataclasses
+
+        gains = {name: float(value) for name, value in changed.items() if name in GAINS}
+        if gains:
+            self.context = dataclasses.replace(self.context, **gains)
+            for law in self.built.values():
+                law.on_parameters(gains)
+        for name, value in changed.items():
+            if not name.startswith("laws."):
+                continue
+            law_name, _, own = name[len("laws."):].partition(".")
+            if law_name in self.built and own:
+                self.built[law_name].on_parameters({own: value})
+        applied = [name for name in changed if name in GAINS or name.startswith("laws.")]
+        self.values.update({name: changed[name] for name in applied})
+        return applied
 
     def __iter__(self):
         return iter(law_names())

@@ -5,7 +5,10 @@ computed_torque, a user's, or ``package.module:Class``) can be set at start (``-
 (``switches``: ``"5:feedforward"`` switches at the sample of t = 5 s, exactly, so a run with switches is as
 reproducible as one without) and at runtime through the parameter service (scripts/pm5dof-param); the new law is
 activated at and computes the next sample's command (``laws.ActiveLaw``), an unknown name is refused with the
-registered ones and the running law stays. A law that raises stops the run naming it and the sample (its
+registered ones and the running law stays. The gains ``kp`` and ``kv`` and a law's own parameters declared
+``read_only=False`` are changeable at runtime the same way (``pm5dof-param set controller kp 15000.0``, the live
+view): each set value is checked by its rule before it is set and acts from the next command computed, and the
+node's log says from which sample. A law that raises stops the run naming it and the sample (its
 traceback in this node's log); one that returns no five finite numbers sends a command the plant refuses,
 counted, with a warning here.
 """
@@ -17,10 +20,10 @@ import traceback
 from rclpy.parameter import Parameter
 
 from pm5dof_graph import exits, handshake, lines, messages, status
-from pm5dof_graph.node import GraphNode
+from pm5dof_graph.node import GraphNode, declare_parameters
 from pm5dof_plant.parameters import sample_period_ns
 
-from .laws import ActiveLaw, ControlSettings, LawError, LawSchedule, laws_from_values, own_parameters
+from .laws import ActiveLaw, ControlSettings, LawError, LawSchedule, law_class, laws_from_values, own_parameters
 from .step import ControllerStep
 
 
@@ -43,31 +46,36 @@ class ControllerNode(GraphNode):
         self.reader("diagnostics", self.on_diagnostics)
         self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.next_sample = 0
+        self.declaring = False
         self.realtime = p["mode"] == "realtime"
         self.pruned = 0
 
-    def validate_parameters(self, parameters):
-        """A law named as ``package.module:Class`` for the first time: its own parameters are declared before it
-        is built (the registered ones were at start)."""
-        result = super().validate_parameters(parameters)
-        for parameter in parameters:
-            if result.successful and parameter.name == "controller":
-                from pm5dof_graph.node import declare_parameters
-
-                from .laws import law_class
-
-                more = [param for param in own_parameters(law_class(parameter.value))
-                        if param.name not in self.declared]
-                self.declared.update({param.name: param for param in more})
-                self.params.update(declare_parameters(self, more))
-        return result
-
     def on_parameters_set(self, parameters) -> None:
-        """A new law, validated by the on-set callback (GraphNode), acts from the next command computed."""
-        for parameter in parameters:
-            if parameter.name == "controller":
-                law = self.law.select(parameter.value)
-                self.get_logger().info(f"controller switched to {law.name} from sample {self.next_sample}")
+        """Values validated by the on-set callback (GraphNode: the descriptors' types and ranges, the allowed
+        names) and set, applied here, after it (as ros2/demos separate them), from the next command computed: a
+        new law (a ``package.module:Class`` named first now gets its own parameters declared first, here, outside
+        the on-set callback), the gains and the laws' own live parameters (``Laws.apply``)."""
+        if self.declaring:
+            return  # a law's own parameters being declared (below): their values are its start values
+        changed = {parameter.name: parameter.value for parameter in parameters}
+        if "controller" in changed:
+            more = [param for param in own_parameters(law_class(changed["controller"]))
+                    if param.name not in self.declared]
+            if more:
+                self.declared.update({param.name: param for param in more})
+                self.declaring = True
+                try:
+                    declared = declare_parameters(self, more)
+                finally:
+                    self.declaring = False
+                self.params.update(declared)
+                self.laws.declare(declared)
+            law = self.law.select(changed["controller"])
+            self.get_logger().info(f"controller switched to {law.name} from sample {self.next_sample}")
+        live = {name: value for name, value in changed.items() if name != "controller"}
+        for name in self.laws.apply(live):
+            self.params[name] = live[name]
+            self.get_logger().info(f"{name} = {live[name]!r} from sample {self.next_sample}")
 
     def apply_schedule(self, k: int) -> None:
         """A scheduled switch due at sample k sets the parameter, as a live switch does (the same log line)."""

@@ -36,11 +36,11 @@ from .network import within
 
 def method_names() -> tuple[str, ...]:
     """The estimators installed in this environment (the entry-point group ``pm5dof.estimators``), sorted."""
-    return plugins.names("estimator")
+    return ESTIMATORS.names()
 
 
 FK = (  # the FK node's parameters; their values: config/fk.yaml (method dnn since issue 22: the paper's loop)
-    Param("method", kind=str, validate=lambda name: plugins.problem("estimator", name),
+    Param("method", kind=str, validate=lambda name: ESTIMATORS.problem(name),
           description="forward-kinematics estimator: a registered one (scripts/run.sh --list-laws; the paper's "
                       "dnn, the baselines newton and hybrid) or package.module:Class"),
     Param("fallback", kind=bool, description="dnn: a sample the network flags as outside its region is solved by "
@@ -58,39 +58,39 @@ def load_fk_settings(files=None) -> dict:
     return load_values(FK, files, node="fk")
 
 
+SETTINGS = ("fallback", "tolerance", "mirror", "model")  # the FK node's values given to every estimator
+HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
+
+
 @dataclass(frozen=True)
 class EstimatorContext:
     """What the FK node gives the estimator it builds: the mechanism it inverts (the FK node's params files),
-    the node's shared settings (``tolerance``, ``fallback``, ``mirror``, ``model``: config/fk.yaml) and the
-    scenario's initial pose (where the machine starts: a first guess)."""
+    the node's shared settings (``SETTINGS``: config/fk.yaml) and the scenario's initial pose (where the machine
+    starts: a first guess)."""
 
     mechanism: Mechanism
     settings: Mapping
     initial_pose: np.ndarray
 
+    @classmethod
+    def around(cls, mechanism: Mechanism, settings: Mapping | None = None, initial_pose=None) -> "EstimatorContext":
+        """A context for an estimator built by hand: the shipped settings (config/fk.yaml) where ``settings``
+        gives none, the home pose as the first guess where none is given."""
+        shipped = load_fk_settings() if settings is None or set(SETTINGS) - set(settings) else {}
+        return cls(mechanism, {**{name: shipped[name] for name in SETTINGS if name in shipped}, **(settings or {})},
+                   np.array(HOME_POSE if initial_pose is None else initial_pose, dtype=float))
+
 
 def estimator_class(method: str) -> type["Estimator"]:
     """The class of the estimator ``method``: registered, or ``package.module:Class``."""
-    cls = plugins.load("estimator", method)
-    if not (isinstance(cls, type) and issubclass(cls, Estimator)):
-        raise plugins.PluginError(f"estimator {method!r}: {cls!r} is not a subclass of pm5dof_fk.estimators.Estimator")
-    return cls
-
-
-def section(cls) -> str:
-    """The prefix of an estimator's own parameters on the FK node: ``estimators.<method>.``."""
-    return f"estimators.{cls.method}."
+    return ESTIMATORS.load(method)
 
 
 def estimator_parameters(values: Mapping) -> tuple[Param, ...]:
     """The parameters the FK node declares for its estimators, given its other values (``method``): those of
     every registered estimator, and of a ``package.module:Class`` it names; a registered one that fails to
     import is left out unless ``method`` names it."""
-    def declare(name: str) -> tuple[Param, ...]:
-        cls = estimator_class(name)
-        return plugins.declared_as(section(cls), cls.parameters, True, f"estimator {name!r}")
-
-    return plugins.node_parameters("estimator", [values.get("method")], declare)
+    return ESTIMATORS.node_parameters([values.get("method")])
 
 
 def estimator_from_values(values: dict, mechanism: Mechanism | None = None) -> "Estimator":
@@ -100,14 +100,9 @@ def estimator_from_values(values: dict, mechanism: Mechanism | None = None) -> "
     from pm5dof_plant.scenario import Scenario
 
     mechanism = mechanism or Mechanism.from_values(values)
-    cls = estimator_class(values["method"])
-    settings = {name: values[name] for name in ("fallback", "tolerance", "mirror", "model")}
-    context = EstimatorContext(mechanism, settings, Scenario.from_values(values).initial_pose)
-    return cls.build(context, plugins.own_values(cls, plugins.strip(values, section(cls)),
-                                                 f"estimator {cls.method!r}"))
-
-
-HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
+    context = EstimatorContext(mechanism, {name: values[name] for name in SETTINGS},
+                               Scenario.from_values(values).initial_pose)
+    return ESTIMATORS.build(values["method"], context, values)
 
 
 @dataclass(frozen=True)
@@ -142,12 +137,13 @@ def inside_box(q, bounds) -> bool:
 class Estimator:
     """A forward-kinematics estimator: the pose q (5,) of measured legs L (5,).
 
-    A plug-in (the entry-point group ``pm5dof.estimators``, or ``package.module:Class``) says its ``method`` (the
-    name it is registered under), its own ``parameters`` (``Param``s, each with a default, declared on the FK node
-    as ``estimators.<method>.<param>``) and implements ``solve(lengths) -> q``, setting ``valid`` (the answer is
-    trusted) and ``iterations``; ``build(context, params)`` makes one for the FK node, by default
-    ``cls(context, params)`` (an ``EstimatorContext``, its own values). ``estimate`` adds the rate and the
-    bookkeeping the FK node publishes.
+    A plug-in (the entry-point group ``pm5dof.estimators``, or ``package.module:Class``; its kind is
+    ``ESTIMATORS``) says its ``method`` (the name it is registered under), its own ``parameters`` (``Param``s,
+    each with a default, declared on the FK node as ``estimators.<method>.<param>``) and implements
+    ``solve(lengths) -> q``, setting ``valid`` (the answer is trusted) and ``iterations``; ``build(context,
+    params)`` makes one for the FK node, by default ``cls(context, params)``: the base's constructor takes the
+    ``EstimatorContext`` and its own values (``self.params``). ``estimate`` adds the rate and the bookkeeping the
+    FK node publishes.
     """
 
     method = ""
@@ -160,8 +156,10 @@ class Estimator:
         """The estimator the FK node runs, from its context and own parameter values."""
         return cls(context, params)
 
-    def __init__(self, mechanism: Mechanism):
-        self.mechanism = mechanism
+    def __init__(self, context: EstimatorContext, params: Mapping | None = None):
+        self.context = context
+        self.mechanism = context.mechanism
+        self.params = plugins.own_values(type(self), params, f"estimator {self.method!r}")
         self.iterations = 0
         self.valid = True
         self.source = self.method  # which method gave the last answer (the dnn's fallback: "newton")
@@ -204,11 +202,12 @@ class NewtonEstimator(Estimator):
 
     @classmethod
     def build(cls, context: EstimatorContext, params: Mapping) -> "NewtonEstimator":
-        return cls(context.mechanism, tolerance=context.settings["tolerance"], initial_guess=context.initial_pose)
+        return cls(context.mechanism, tolerance=context.settings["tolerance"], initial_guess=context.initial_pose,
+                   context=context)
 
     def __init__(self, mechanism: Mechanism, tolerance: float = 1e-5, max_iterations: int = 50,
-                 initial_guess=None):
-        super().__init__(mechanism)
+                 initial_guess=None, context: EstimatorContext | None = None):
+        super().__init__(context or EstimatorContext(mechanism, {"tolerance": tolerance}, initial_guess))
         if not tolerance > 0:
             raise ValueError(f"tolerance must be > 0, got {tolerance}")
         self.tolerance = float(tolerance)
@@ -250,11 +249,12 @@ class DnnEstimator(Estimator):
         settings = context.settings
         fallback = (NewtonEstimator(context.mechanism, tolerance=settings["tolerance"],
                                     initial_guess=context.initial_pose) if settings["fallback"] else None)
-        return cls(context.mechanism, settings["model"] or None, mirror=settings["mirror"], fallback=fallback)
+        return cls(context.mechanism, settings["model"] or None, mirror=settings["mirror"], fallback=fallback,
+                   context=context)
 
     def __init__(self, mechanism: Mechanism, model_path=None, margin: float = 1e-9, mirror: bool = True,
-                 fallback: Estimator | None = None):
-        super().__init__(mechanism)
+                 fallback: Estimator | None = None, context: EstimatorContext | None = None):
+        super().__init__(context or EstimatorContext(mechanism, {"model": model_path, "mirror": mirror}, None))
         self.fallback = fallback  # answers the samples the network flags (a NewtonEstimator), or None
         self.previous = None      # the last answer solve() gave: the fallback's warm start
         from .model_file import load_model
@@ -309,11 +309,12 @@ class HybridEstimator(DnnEstimator):
 
     @classmethod
     def build(cls, context: EstimatorContext, params: Mapping) -> "HybridEstimator":
-        return cls(context.mechanism, context.settings["model"] or None, mirror=context.settings["mirror"])
+        return cls(context.mechanism, context.settings["model"] or None, mirror=context.settings["mirror"],
+                   context=context)
 
     def __init__(self, mechanism: Mechanism, model_path=None, tolerance: float = 1e-12, max_iterations: int = 10,
-                 mirror: bool = True):
-        super().__init__(mechanism, model_path, mirror=mirror, fallback=None)
+                 mirror: bool = True, context: EstimatorContext | None = None):
+        super().__init__(mechanism, model_path, mirror=mirror, fallback=None, context=context)
         self.tolerance, self.max_iterations = float(tolerance), int(max_iterations)
         self._pose_bounds = box(self._lower, self._upper)
 
@@ -330,31 +331,23 @@ class HybridEstimator(DnnEstimator):
         return Estimator.solve_batch(self, lengths)
 
 
-def make_estimator(method: str, mechanism: Mechanism | None = None, **options) -> Estimator:
+def make_estimator(method: str, mechanism: Mechanism | None = None, initial_guess=None, **options) -> Estimator:
     """An estimator by hand (research tools, benchmarks, tests), by name (``method_names()``) or
-    ``package.module:Class``; the FK node builds its own with ``estimator_from_values``.
-
-    The paper's take keyword options: ``tolerance`` and ``initial_guess`` (newton, and the dnn's fallback),
-    ``model_path`` and ``mirror`` (dnn, hybrid), ``fallback`` (dnn: Newton answers the samples the network flags;
-    default True). Any other estimator is built as the FK node builds it, from the default settings of
-    config/fk.yaml, ``initial_guess`` as the initial pose and ``options`` as its own parameters."""
+    ``package.module:Class``, built as the FK node builds it (``ESTIMATORS.build``): the FK node's settings
+    (``SETTINGS``: the shipped config/fk.yaml's, those among ``options`` replacing them; ``model_path`` is the
+    ``model`` setting), ``initial_guess`` as the initial pose, and the other ``options`` as the estimator's own
+    parameters; the FK node builds its own with ``estimator_from_values``."""
     mechanism = mechanism or Mechanism.from_config()
+    settings = {name: options.pop(name) for name in SETTINGS if name in options}
+    if "model_path" in options:
+        model = options.pop("model_path")
+        settings["model"] = "" if model is None else str(model)
+    context = EstimatorContext.around(mechanism, settings, initial_guess)
     cls = estimator_class(method)
-    if cls is NewtonEstimator:
-        options.pop("fallback", None)
-        return NewtonEstimator(mechanism, **options)
-    if cls is DnnEstimator:
-        tolerance = options.pop("tolerance", 1e-5)
-        initial_guess = options.pop("initial_guess", None)
-        if options.pop("fallback", True):
-            options["fallback"] = NewtonEstimator(mechanism, tolerance=tolerance, initial_guess=initial_guess)
-        return DnnEstimator(mechanism, **options)
-    if cls is HybridEstimator:
-        options.pop("initial_guess", None)
-        options.pop("fallback", None)
-        options.setdefault("tolerance", 1e-12)
-        return HybridEstimator(mechanism, **options)
-    initial = options.pop("initial_guess", None)
-    context = EstimatorContext(mechanism, load_fk_settings(),
-                               np.array(HOME_POSE if initial is None else initial, dtype=float))
     return cls.build(context, plugins.own_values(cls, options, f"estimator {cls.method!r}"))
+
+
+# the kind of plug-in an estimator is: its base class, the attribute it names itself by, where its own parameters
+# go on the FK node (estimators.<method>.<param>, each with a default: every registered one is declared)
+ESTIMATORS = plugins.Kind("pm5dof.estimators", "method", "forward-kinematics estimator", base=Estimator,
+                          prefix="estimators.", per_name=True, need_default=True)

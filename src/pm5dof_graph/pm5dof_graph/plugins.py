@@ -10,10 +10,12 @@ The paper's own are registered the same way (``src/pm5dof_control/setup.py`` and
 them exactly as it finds a user's. A class not installed is named in the form ``package.module:Class`` (as
 uvicorn and pytest take an application), imported from the Python path with the current directory first.
 
-Every class says its own name in one attribute (``KINDS``: ``name`` for a law, ``method`` for an estimator,
-``kind`` for a signal) and must agree with the name it is registered under. Everything wrong with a plug-in is a
-``PluginError`` in one line: an unknown name (with the registered ones and the nearest), a module that fails to
-import (the module and its exception), two plug-ins with one name.
+Each kind is a ``Kind``, defined beside its base class: every class of it derives from the base, is built by
+``build(context, params)`` (its node's context, its own parameter values), says its own name in the kind's one
+attribute (``name`` for a law, ``method`` for an estimator, ``kind`` for a signal; it must agree with the name it
+is registered under) and has its own parameters declared on its node under the kind's prefix. Everything wrong
+with a plug-in is a ``PluginError`` in one line: an unknown name (with the registered ones and the nearest), a
+module that fails to import (the module and its exception), two plug-ins with one name.
 """
 from __future__ import annotations
 
@@ -33,18 +35,88 @@ class PluginError(ConfigError):
 
 @dataclass(frozen=True)
 class Kind:
-    """One kind of plug-in: its entry-point group, the attribute its classes name themselves by, its noun."""
+    """One kind of plug-in, the one contract its classes follow: its entry-point group, its ``base`` class (every
+    plug-in of the kind derives from it and is built by ``base.build(context, params)``: the kind's context, the
+    plug-in's own parameter values), the attribute its classes name themselves by, its noun, and where a plug-in's
+    own parameters live on its node: ``prefix`` + (``<name>.`` when ``per_name``: several of the kind are declared
+    side by side, as the controller's laws) + the parameter's name; with ``need_default`` each needs a default (a
+    law can be switched to at any time, an estimator not chosen is declared too).
+
+    Each kind is defined beside its base class (``pm5dof_control.laws.LAWS``, ``pm5dof_fk.estimators.ESTIMATORS``,
+    ``pm5dof_trajectory.signals.SIGNALS``); the paper's plug-ins go through it exactly as a user's do."""
 
     group: str
     attribute: str
     noun: str
+    base: type
+    prefix: str
+    per_name: bool = True
+    need_default: bool = True
+
+    def registered(self) -> dict[str, "Registration"]:
+        return registered(self)
+
+    def names(self) -> tuple[str, ...]:
+        """The registered names of the kind, sorted."""
+        return tuple(registered(self))
+
+    def load(self, name: str) -> type:
+        """The class of the plug-in ``name`` (registered, or ``package.module:Class``), a subclass of ``base``;
+        PluginError saying what is wrong and what to do."""
+        cls = load(self, name)
+        if not (isinstance(cls, type) and issubclass(cls, self.base)):
+            raise PluginError(f"{self.noun} {name!r}: {cls!r} is not a subclass of "
+                              f"{self.base.__module__}.{self.base.__qualname__}")
+        return cls
+
+    def name_of(self, name: str) -> str:
+        """The name a plug-in goes by in messages, logs and bags (``package.module:Class`` -> the class's)."""
+        return getattr(self.load(name), self.attribute) if is_reference(name) else name
+
+    def problem(self, name) -> str | None:
+        """None if ``name`` loads as a plug-in of the kind, else why not (a ``Param``'s ``validate``)."""
+        if not isinstance(name, str):
+            return f"{name!r} is not a name"
+        try:
+            self.load(name)
+        except PluginError as exc:
+            return str(exc)
+        return None
+
+    def section(self, cls) -> str:
+        """Where a plug-in's own parameters live on its node: ``laws.<name>.``, ``signal.``."""
+        return f"{self.prefix}{getattr(cls, self.attribute)}." if self.per_name else self.prefix
+
+    def what(self, cls) -> str:
+        return f"{self.noun} {getattr(cls, self.attribute)!r}"
+
+    def own_parameters(self, cls) -> tuple:
+        """A plug-in's ``parameters`` as its node declares them (``section(cls)`` + name)."""
+        return declared_as(self.section(cls), getattr(cls, "parameters", ()), self.need_default, self.what(cls))
+
+    def node_parameters(self, named) -> tuple:
+        """The parameters a node declares for the plug-ins of the kind: every registered one's (a per-name kind)
+        and those of each ``package.module:Class`` among ``named`` (the names its values give); a registered one
+        that fails to load is left out unless named (then its PluginError is raised). A kind of one plug-in per
+        node (a signal) declares the one named only."""
+        if not self.per_name:
+            return self.own_parameters(self.load(named[0]))
+        return node_parameters(self, named, lambda name: self.own_parameters(self.load(name)))
+
+    def own_values(self, cls, values) -> dict:
+        """A plug-in's own parameter values from its node's ``values`` (its parameters under its section, named
+        without it), each checked by its rule, a default where none is given."""
+        section = self.section(cls)
+        given = {param.name: values[section + param.name] for param in getattr(cls, "parameters", ())
+                 if section + param.name in values}
+        return own_values(cls, given, self.what(cls))
+
+    def build(self, name: str, context, values):
+        """The plug-in ``name`` as its node runs it: ``cls.build(context, its own values from the node's)``."""
+        cls = self.load(name)
+        return cls.build(context, self.own_values(cls, values))
 
 
-KINDS = {
-    "law": Kind("pm5dof.laws", "name", "control law"),
-    "estimator": Kind("pm5dof.estimators", "method", "forward-kinematics estimator"),
-    "signal": Kind("pm5dof.signals", "kind", "signal kind"),
-}
 _REFERENCE = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 
 
@@ -63,28 +135,23 @@ def is_reference(text: str) -> bool:
 
 
 @lru_cache(maxsize=None)
-def registered(kind: str) -> dict[str, Registration]:
+def registered(kind: Kind) -> dict[str, Registration]:
     """The plug-ins of ``kind`` installed in this Python environment, by name (sorted). Two distributions that
     register one name with different classes are an error naming both (the same distribution found twice on
     the path, as a colcon workspace and an editable install can list it, is one)."""
     from importlib.metadata import entry_points
 
     found: dict[str, Registration] = {}
-    for entry in entry_points(group=KINDS[kind].group):
+    for entry in entry_points(group=kind.group):
         distribution = entry.dist.name if entry.dist is not None else "?"
         here = Registration(entry.name, entry.value.replace(" ", ""), distribution)
         there = found.get(entry.name)
         if there is not None and there.reference != here.reference:
-            raise PluginError(f"two {KINDS[kind].noun}s are registered as {entry.name!r}: {there.reference} (from "
+            raise PluginError(f"two {kind.noun}s are registered as {entry.name!r}: {there.reference} (from "
                               f"{there.distribution}) and {here.reference} (from {here.distribution}); uninstall "
-                              f"one or rename its entry point in the group {KINDS[kind].group}")
+                              f"one or rename its entry point in the group {kind.group}")
         found[entry.name] = here
     return dict(sorted(found.items()))
-
-
-def names(kind: str) -> tuple[str, ...]:
-    """The registered names of ``kind``."""
-    return tuple(registered(kind))
 
 
 def _import(reference: str, what: str):
@@ -103,12 +170,12 @@ def _import(reference: str, what: str):
 
 
 @lru_cache(maxsize=None)
-def load(kind: str, name: str):
+def load(kind: Kind, name: str):
     """The class of the ``kind`` plug-in named ``name`` (registered, or ``package.module:Class``), imported when
     first asked for. Raises PluginError saying what is wrong and what to do."""
-    noun, attribute = KINDS[kind].noun, KINDS[kind].attribute
+    noun, attribute = kind.noun, kind.attribute
     if not isinstance(name, str) or not name:
-        raise PluginError(f"a {noun} needs a name; the registered ones are: {', '.join(names(kind))}")
+        raise PluginError(f"a {noun} needs a name; the registered ones are: {', '.join(kind.names())}")
     if is_reference(name):
         cls = _import(name, f"{noun} {name}")
         own = getattr(cls, attribute, None)
@@ -131,20 +198,6 @@ def load(kind: str, name: str):
         raise PluginError(f"{noun} {name!r}: {registration.reference} (from {registration.distribution}) names "
                           f"itself {own!r} in {attribute!r}; the entry point and the class must agree")
     return cls
-
-
-def name_of(kind: str, name: str) -> str:
-    """The name a plug-in goes by in messages, logs and bags: its own (``package.module:Class`` -> the class's)."""
-    return getattr(load(kind, name), KINDS[kind].attribute) if is_reference(name) else name
-
-
-def problem(kind: str, name: str) -> str | None:
-    """None if ``name`` loads as a ``kind`` plug-in, else why not (a ``Param``'s ``validate``)."""
-    try:
-        load(kind, name)
-    except PluginError as exc:
-        return str(exc)
-    return None
 
 
 def summary(cls) -> str:
@@ -186,13 +239,13 @@ def declared_as(prefix: str, params, need_default: bool, what: str) -> tuple:
     return tuple(declared)
 
 
-def node_parameters(kind: str, named, declare) -> tuple:
+def node_parameters(kind: Kind, named, declare) -> tuple:
     """The parameters a node declares for its plug-ins of ``kind``: ``declare(name)`` of every registered one
     and of each ``package.module:Class`` among ``named`` (the names the node's values give). A registered one
     that fails to load is left out unless it is named (then its PluginError is raised)."""
     named = [name for name in named if isinstance(name, str) and name]
     declared: list = []
-    for name in dict.fromkeys([*names(kind), *(name for name in named if is_reference(name))]):
+    for name in dict.fromkeys([*kind.names(), *(name for name in named if is_reference(name))]):
         try:
             declared.extend(declare(name))
         except PluginError:

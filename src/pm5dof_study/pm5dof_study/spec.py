@@ -131,11 +131,9 @@ class Study:
 
 
 # ----------------------------------------------------------------------------- checks of single values
-def _plugin(kind: str, value, where: str) -> str:
+def _plugin(kind, value, where: str) -> str:
     """A plug-in's name (registered, or package.module:Class), or SpecError with what the registry says."""
-    from pm5dof_graph import plugins
-
-    problem = plugins.problem(kind, value) if isinstance(value, str) else f"{value!r} is not a name"
+    problem = kind.problem(value)
     if problem:
         raise SpecError(f"{where}: {problem}")
     return value
@@ -156,7 +154,9 @@ def _number(value, where: str) -> float:
 def check_value(axis: str, value, where: str):
     """``value`` of ``axis`` converted and checked, or SpecError naming ``where``."""
     if axis == "controller":
-        return _plugin("law", value, where)
+        from pm5dof_control.laws import LAWS
+
+        return _plugin(LAWS, value, where)
     if axis == "case":
         from pm5dof_plant.scenario import scenario_names
 
@@ -165,7 +165,9 @@ def check_value(axis: str, value, where: str):
                             f"{', '.join(scenario_names())}")
         return value
     if axis == "fk":
-        return _plugin("estimator", value, where)
+        from pm5dof_fk.estimators import ESTIMATORS
+
+        return _plugin(ESTIMATORS, value, where)
     if axis in ("omega", "frequency"):
         number = _number(value, where)
         if number < 0:

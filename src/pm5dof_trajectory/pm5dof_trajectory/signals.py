@@ -16,11 +16,11 @@ from typing import Sequence
 import numpy as np
 
 from pm5dof_graph import plugins
-from pm5dof_graph.params import FLOATS, Param, config_dir, load_values
+from pm5dof_graph.params import FLOATS, Param, config_dir, load_values, named
 
 SIGNAL = (  # the trajectory node's signal parameters of every kind; a kind's own are signal.<param>
     Param("signal.name", kind=str, description="the signal's name (its file's)"),
-    Param("signal.kind", kind=str, default="sinusoid", validate=lambda name: plugins.problem("signal", name),
+    Param("signal.kind", kind=str, default="sinusoid", validate=lambda name: SIGNALS.problem(name),
           description="the kind of signal: a registered one (scripts/run.sh --list-laws; sinusoid: the paper's, "
                       "tool_path: a path from a file) or package.module:Class"),
 )
@@ -54,7 +54,12 @@ class Signal:
 
     @classmethod
     def build(cls, context: SignalContext, params: Mapping) -> "Signal":
+        """The signal the trajectory node runs, from its context and own parameter values."""
         return cls(context, params)
+
+    def __init__(self, context: SignalContext, params: Mapping | None = None):
+        self.context, self.name = context, context.name
+        self.params = plugins.own_values(type(self), params, f"signal kind {self.kind!r}")
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise NotImplementedError
@@ -126,31 +131,31 @@ class SinusoidalSignal(Signal):
                 -self.amplitude * self.omega ** 2 * s)
 
 
+# the kind of plug-in a signal is: its base class, the attribute it names itself by, where its own parameters go
+# on the trajectory node (signal.<param>: one kind per run, so its required parameters stay required)
+SIGNALS = plugins.Kind("pm5dof.signals", "kind", "signal kind", base=Signal, prefix=PREFIX, per_name=False,
+                       need_default=False)
+DEFAULT_KIND = named(SIGNAL, "signal.kind").default
+
+
 def signal_class(kind: str) -> type[Signal]:
     """The class of the signal kind ``kind``: registered, or ``package.module:Class``."""
-    cls = plugins.load("signal", kind)
-    if not (isinstance(cls, type) and issubclass(cls, Signal)):
-        raise plugins.PluginError(f"signal kind {kind!r}: {cls!r} is not a subclass of "
-                                  f"pm5dof_trajectory.signals.Signal")
-    return cls
+    return SIGNALS.load(kind)
 
 
 def signal_parameters(values: Mapping) -> tuple[Param, ...]:
     """The parameters of the signal kind the trajectory node's ``signal.kind`` names (``signal.<param>``)."""
     kind = values.get("signal.kind")
-    cls = signal_class(kind if isinstance(kind, str) else "sinusoid")
-    return plugins.declared_as(PREFIX, cls.parameters, False, f"signal kind {cls.kind!r}")
+    return SIGNALS.node_parameters([kind if isinstance(kind, str) else DEFAULT_KIND])
 
 
 def signal_from_values(values: Mapping) -> Signal:
     """The signal of the trajectory node's values (``signal.kind`` and the kind's ``signal.*``; the scenario's
     initial pose where the values have it): the trajectory node, the launcher's pre-flight check and the plain
     loop all build theirs here."""
-    cls = signal_class(values.get("signal.kind", "sinusoid"))
     initial = values.get("scenario.initial_pose")
     context = SignalContext(values["signal.name"], None if initial is None else np.array(initial, dtype=float))
-    own = {param.name: values[PREFIX + param.name] for param in cls.parameters if PREFIX + param.name in values}
-    return cls.build(context, plugins.own_values(cls, own, f"signal kind {cls.kind!r}"))
+    return SIGNALS.build(values.get("signal.kind", DEFAULT_KIND), context, values)
 
 
 def load_signal(name: str, omega: float | None = None, files: Sequence[str | os.PathLike] = ()) -> Signal:
@@ -160,7 +165,7 @@ def load_signal(name: str, omega: float | None = None, files: Sequence[str | os.
 
     files = [signal_file(name), *files]
     kind = load_values(SIGNAL, files, node="trajectory")["signal.kind"]
-    params = SIGNAL + plugins.declared_as(PREFIX, signal_class(kind).parameters, False, f"signal kind {kind!r}")
+    params = SIGNAL + SIGNALS.own_parameters(signal_class(kind))
     signal = signal_from_values(load_values(params, files, node="trajectory"))
     if omega is not None:
         if not isinstance(signal, SinusoidalSignal):
