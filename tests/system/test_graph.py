@@ -248,7 +248,7 @@ def test_live_switch_with_pm5dof_param(tmp_path):
         assert missing.returncode == 1 and "has no parameter 'gain'" in missing.stderr, missing
         gain = param_command("set", "controller", "kp", "15000.0", *run)
         assert (gain.returncode, gain.stdout) == (0, "Set parameter successful\n"), gain
-        progress_lines(out, process, progress_lines(out, process, 0) + 1)  # a simulated second at the new gain
+        progress_lines(out, process, progress_lines(out, process, 0) + 2)  # over a simulated second at the new gain
         accepted = param_command("set", "controller", "controller", "feedforward", *run)
         assert (accepted.returncode, accepted.stdout) == (0, "Set parameter successful\n"), accepted
         assert param_command("get", "controller", "controller", *run).stdout == "String value is: feedforward\n"
@@ -288,7 +288,7 @@ def test_live_switch_with_pm5dof_param(tmp_path):
     log = (out / "logs" / "controller.log").read_text()
     assert f"controller switched to feedforward from sample {switch}" in log
     gain_from = int(re.search(r"kp = 15000\.0 from sample (\d+)", log).group(1))
-    assert 1000 <= gain_from < switch - 500, (gain_from, switch)
+    assert 1000 <= gain_from < switch - 900, (gain_from, switch)
     # pd's command (eq. 32) recomputed from the bag's reference and legs: kp 20000 before the set, 15000 after
     from pm5dof_plant import Mechanism
 

@@ -108,51 +108,21 @@ def parse_value(text: str):
     return text if value is None or isinstance(value, dict) else value
 
 
-# ros2 param get's label of each parameter type, and what a value of that type is, in words
-_TYPES = {  # rcl_interfaces ParameterType: (label, wanted)
-    1: ("Boolean value is:", "true or false"), 2: ("Integer value is:", "an integer"),
-    3: ("Double value is:", "a number"), 4: ("String value is:", "a string"), 5: ("Byte values are:", "bytes"),
-    6: ("Boolean values are:", "a list of true/false"), 7: ("Integer values are:", "a list of integers"),
-    8: ("Double values are:", "a list of numbers [1.0, 2.0]"), 9: ("String values are:", "a list of strings [a, b]"),
-}
-
-
 def to_parameter_value(value, declared_type: int):
-    """An rcl_interfaces ParameterValue of the declared type (rclpy's Parameter checks the type and fills the
-    field), the value first converted where nothing is lost (2 for a double is 2.0), or ParamError saying what
-    would be needed."""
-    from rclpy.parameter import Parameter
+    """``value`` as a ParameterValue of the declared type (``pm5dof_graph.parameter_client``), or ParamError saying
+    what would be needed, as ``ros2 param set`` says it."""
+    from pm5dof_graph import parameter_client
 
-    kind = Parameter.Type(declared_type)
-    if kind is Parameter.Type.DOUBLE and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    elif kind is Parameter.Type.STRING and isinstance(value, (int, float, bool)):
-        value = str(value).lower() if isinstance(value, bool) else str(value)
-    elif kind is Parameter.Type.DOUBLE_ARRAY and isinstance(value, list):
-        value = [float(v) if isinstance(v, int) and not isinstance(v, bool) else v for v in value]
-    if declared_type not in _TYPES:
-        raise ParamError(f"cannot set a parameter of type {declared_type}")
-    items = value if isinstance(value, list) else [value]
-    if kind in (Parameter.Type.INTEGER, Parameter.Type.INTEGER_ARRAY) and any(isinstance(v, bool) for v in items):
-        raise ParamError(f"Set parameter failed: expected {_TYPES[declared_type][1]}, got {value!r}")
     try:
-        return Parameter("value", kind, value).get_parameter_value()
-    except (ValueError, TypeError):
-        raise ParamError(f"Set parameter failed: expected {_TYPES[declared_type][1]}, got {value!r}") from None
-
-
-def format_value(value) -> str:
-    """``ros2 param get``'s line for a ParameterValue."""
-    from rclpy.parameter import parameter_value_to_python
-
-    if value.type not in _TYPES:
-        return "Parameter not set."
-    return f"{_TYPES[value.type][0]} {parameter_value_to_python(value)}"
+        return parameter_client.to_parameter_value(value, declared_type)
+    except parameter_client.ValueTypeError as exc:
+        raise ParamError(f"Set parameter failed: {exc}") from None
 
 
 # ----------------------------------------------------------------------------- the services
 class GraphParameters:
-    """Parameter-service clients to the nodes of one run (its ROS domain, its namespace)."""
+    """The parameters of the nodes of one run (its ROS domain, its namespace), through one
+    ``pm5dof_graph.parameter_client.ParameterClient`` per node, each answer waited for ``timeout`` seconds."""
 
     def __init__(self, address: dict, timeout: float):
         import rclpy
@@ -184,27 +154,27 @@ class GraphParameters:
                              f"{', '.join(f'{namespace}/{name}' for name in graph_nodes())}")
         return full
 
-    def call(self, node: str, service: str, request):
-        from rcl_interfaces import srv
+    def call(self, node: str, ask):
+        """The answer of ``ask(client)`` (a Future) from ``node``'s parameter client, or ParamError saying why none
+        came (the node is not there, the run has ended, no answer in time)."""
+        from pm5dof_graph.parameter_client import ParameterClient
 
-        name = f"{self.full_name(node)}/{service}"
-        if name not in self.clients:
-            kind = {"list_parameters": srv.ListParameters, "get_parameters": srv.GetParameters,
-                    "set_parameters": srv.SetParameters, "describe_parameters": srv.DescribeParameters}[service]
-            self.clients[name] = self.node.create_client(kind, name)
-        client = self.clients[name]
-        if not client.wait_for_service(timeout_sec=self.timeout):
+        full = self.full_name(node)
+        if full not in self.clients:
+            self.clients[full] = ParameterClient(self.node, full)
+        client = self.clients[full]
+        if not client.wait_ready(self.timeout):
             if launcher_alive(self.address["pid"]) is False:
                 raise ParamError(not_running(self.address))
-            raise ParamError(f"Node not found: {self.full_name(node)} (no parameter service within "
+            raise ParamError(f"Node not found: {full} (no parameter service within "
                              f"{self.timeout:g} s in ROS domain {self.address['domain']}: is the run still starting?"
                              f" try a longer --timeout)")
-        future = client.call_async(request)
+        future = ask(client)
         self.executor.spin_until_future_complete(future, timeout_sec=self.timeout)
-        if future.result() is None:
+        if not future.done():
             if launcher_alive(self.address["pid"]) is False:
                 raise ParamError(not_running(self.address))
-            raise ParamError(f"{name}: no answer within {self.timeout:g} s")
+            raise ParamError(f"{full}: no answer within {self.timeout:g} s")
         return future.result()
 
     def has_node(self, node: str, wait: float = 0.5) -> bool:
@@ -222,27 +192,17 @@ class GraphParameters:
             self.executor.spin_once(timeout_sec=0.05)
 
     def names(self, node: str) -> list[str]:
-        from rcl_interfaces.srv import ListParameters
-
-        return sorted(self.call(node, "list_parameters", ListParameters.Request()).result.names)
+        return self.call(node, lambda client: client.list())
 
     def get(self, node: str, name: str):
-        from rcl_interfaces.srv import GetParameters
+        """The ParameterValue of ``name``, or None when the node does not declare it."""
+        return self.call(node, lambda client: client.get([name])).get(name)
 
-        values = self.call(node, "get_parameters", GetParameters.Request(names=[name])).values
-        return values[0] if values else None  # rclpy answers nothing for a name the node did not declare
+    def declared_type(self, node: str, name: str) -> int:
+        return self.call(node, lambda client: client.describe(name))
 
-    def describe(self, node: str, name: str):
-        from rcl_interfaces.srv import DescribeParameters
-
-        return self.call(node, "describe_parameters", DescribeParameters.Request(names=[name])).descriptors[0]
-
-    def set(self, node: str, name: str, value):
-        from rcl_interfaces.msg import Parameter
-        from rcl_interfaces.srv import SetParameters
-
-        request = SetParameters.Request(parameters=[Parameter(name=name, value=value)])
-        return self.call(node, "set_parameters", request).results[0]
+    def set(self, node: str, name: str, value) -> tuple[bool, str]:
+        return self.call(node, lambda client: client.set(name, value))
 
 
 # ----------------------------------------------------------------------------- the run's daemon
@@ -285,6 +245,8 @@ def ask(folder: Path, argv: list[str], timeout: float) -> dict | None:
 def run_command(args, graph: GraphParameters) -> int:
     from rcl_interfaces.msg import ParameterType
 
+    from pm5dof_graph.parameter_client import format_value
+
     if args.verb == "list":
         listed, problem = 0, None
         rows = the_graph().by_name
@@ -313,15 +275,15 @@ def run_command(args, graph: GraphParameters) -> int:
                              f"(list them: scripts/pm5dof-param list {args.node})")
         print(format_value(value))
         return 0
-    descriptor = graph.describe(args.node, args.name)
-    if descriptor.type == ParameterType.PARAMETER_NOT_SET:
+    declared = graph.declared_type(args.node, args.name)
+    if declared == ParameterType.PARAMETER_NOT_SET:
         raise ParamError(f"Set parameter failed: {graph.full_name(args.node)} has no parameter '{args.name}' "
                          f"(list them: scripts/pm5dof-param list {args.node})")
-    result = graph.set(args.node, args.name, to_parameter_value(parse_value(args.value), descriptor.type))
-    if result.successful:
-        print("Set parameter successful" + (f": {result.reason}" if result.reason else ""))
+    successful, reason = graph.set(args.node, args.name, to_parameter_value(parse_value(args.value), declared))
+    if successful:
+        print("Set parameter successful" + (f": {reason}" if reason else ""))
         return 0
-    print("Set parameter failed" + (f": {result.reason}" if result.reason else ""), file=sys.stderr)
+    print("Set parameter failed" + (f": {reason}" if reason else ""), file=sys.stderr)
     return 1
 
 

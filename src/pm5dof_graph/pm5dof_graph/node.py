@@ -20,14 +20,6 @@ from .probe import Probe
 from .topics import DEFAULT_NAMESPACE, LATCHED, message_class, newest_qos, qos_for, topic_name, type_name
 
 
-def native_value(value):
-    """An rcl_interfaces ParameterValue as a plain Python value (arrays as lists)."""
-    from rclpy.parameter import parameter_value_to_python
-
-    native = parameter_value_to_python(value)
-    return native if native is None or isinstance(native, (str, bytes, bool, int, float)) else list(native)
-
-
 class ParameterError(ValueError):
     """A node parameter has a wrong value; the message names it and what is allowed."""
 

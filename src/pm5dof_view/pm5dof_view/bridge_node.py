@@ -20,11 +20,11 @@ import time
 
 import foxglove
 from foxglove.websocket import Capability, ServerListener, StatusLevel
-from rclpy.parameter import Parameter as RosParameter
 
 from pm5dof_bag.schemas import schema_text
 from pm5dof_graph import codec, status, topics
-from pm5dof_graph.node import GraphNode, ParameterError, native_value
+from pm5dof_graph.node import GraphNode, ParameterError
+from pm5dof_graph.parameter_client import ParameterClient, ValueTypeError, native_value, to_parameter_value
 from pm5dof_graph.tap import Tap, best_effort
 from pm5dof_graph.topics import PER_SAMPLE
 
@@ -65,13 +65,7 @@ class BridgeNode(GraphNode):
             self.channels[entry] = foxglove.Channel(topic, message_encoding="cdr", schema=schema)
             self.by_topic[topic] = entry
         self.offsets = {entry: codec.stamp_offset(topics.type_name(entry)) for entry in self.row.subscribes}
-        self.parameter_clients = {}
-        from rcl_interfaces import srv
-
-        for service, kind in (("get_parameters", srv.GetParameters), ("set_parameters", srv.SetParameters),
-                              ("list_parameters", srv.ListParameters)):
-            self.parameter_clients[service] = self.create_client(
-                kind, f"{self.namespace.rstrip('/')}/{self.served}/{service}")
+        self.parameters = ParameterClient(self, f"{self.namespace.rstrip('/')}/{self.served}")
         try:
             self.server = foxglove.start_server(
                 name=f"pm5dof {self.namespace}", host=p["host"], port=p["port"],
@@ -132,50 +126,38 @@ class BridgeNode(GraphNode):
         self.tap.close()
 
     # ------------------------------------------------------------------ parameters (called on the SDK's threads)
-    def call(self, service: str, request):
-        """The controller's answer to ``request`` (the executor, spinning on the main thread, completes it), or
-        None after SERVICE_TIMEOUT."""
-        client = self.parameter_clients[service]
-        if not client.service_is_ready():
+    def call(self, ask):
+        """The served node's answer to ``ask(client)`` (a Future of the one parameter client: the executor,
+        spinning on the main thread, completes it), or None after SERVICE_TIMEOUT or when its services are not
+        there."""
+        if not self.parameters.ready():
             return None
         done = threading.Event()
-        future = client.call_async(request)
+        future = ask(self.parameters)
         future.add_done_callback(lambda _future: done.set())
         done.wait(SERVICE_TIMEOUT)
         return future.result() if future.done() else None
 
     def current(self, names=None) -> dict:
-        """The controller's parameters (all, or ``names``) -> rcl_interfaces ParameterValue."""
-        from rcl_interfaces.srv import GetParameters, ListParameters
-
+        """The served node's parameters (all, or ``names``) -> rcl_interfaces ParameterValue."""
         if not names:
-            listed = self.call("list_parameters", ListParameters.Request())
-            names = sorted(listed.result.names) if listed is not None else []
-        answer = self.call("get_parameters", GetParameters.Request(names=list(names)))
-        if answer is None:
-            return {}
-        return {name: value for name, value in zip(names, answer.values, strict=False) if value.type != 0}
+            names = self.call(lambda client: client.list()) or []
+        return self.call(lambda client: client.get(names)) or {}
 
     def set(self, name: str, native) -> str | None:
-        """Set the controller's ``name`` to ``native``: None when it was set, else the node's reason."""
-        from rcl_interfaces.msg import Parameter
-        from rcl_interfaces.srv import SetParameters
-
+        """Set the served node's ``name`` to ``native``: None when it was set, else the node's reason."""
         declared = self.current([name]).get(name)
         if declared is None:
             return f"{self.served} has no parameter {name!r}"
-        kind = RosParameter.Type(declared.type)
-        if kind is RosParameter.Type.DOUBLE and isinstance(native, int) and not isinstance(native, bool):
-            native = float(native)
         try:
-            value = RosParameter(name, kind, native).get_parameter_value()
-        except (TypeError, ValueError):
-            return f"{name} takes a value of type {kind.name.lower()}, not {native!r}"
-        answer = self.call("set_parameters", SetParameters.Request(parameters=[Parameter(name=name, value=value)]))
+            value = to_parameter_value(native, declared.type)
+        except ValueTypeError as exc:
+            return f"{name}: {exc}"
+        answer = self.call(lambda client: client.set(name, value))
         if answer is None:
             return f"{self.served} did not answer within {SERVICE_TIMEOUT:g} s"
-        result = answer.results[0]
-        return None if result.successful else (result.reason or "refused")
+        successful, reason = answer
+        return None if successful else (reason or "refused")
 
 
 class Listener(ServerListener):

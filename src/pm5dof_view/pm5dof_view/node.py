@@ -16,7 +16,8 @@ from __future__ import annotations
 import time
 
 from pm5dof_graph import codec, handshake, nodes, status, topics
-from pm5dof_graph.node import GraphNode, ParameterError, native_value
+from pm5dof_graph.node import GraphNode, ParameterError
+from pm5dof_graph.parameter_client import ParameterClient, native_value
 from pm5dof_graph.tap import Tap, best_effort
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import IntegratorParameters
@@ -44,13 +45,9 @@ class SceneNode(GraphNode):
         self.scene = self.publisher("scene")
         self.errors = self.publisher("tracking_error")
         self.reader("diagnostics", self.on_diagnostics)
-        from rcl_interfaces.srv import GetParameters, ListParameters
-
-        # the node of the signal: the reference's publisher, by the table
-        trajectory = f"{self.get_namespace().rstrip('/')}/{graph.published_by['reference']}"
-        self.list_client = self.create_client(ListParameters, f"{trajectory}/list_parameters")
-        self.get_client = self.create_client(GetParameters, f"{trajectory}/get_parameters")
-        self.asked = None  # the pending service call
+        signal_node = graph.published_by["reference"]  # the node of the signal, by the table
+        self.signal_node = ParameterClient(self, f"{self.get_namespace().rstrip('/')}/{signal_node}")
+        self.asked = None  # the pending call: the names, then their values
         self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.create_timer(1.0 / p["display_rate"], self.take)
         self.newest = {topic: None for topic in self.taken}
@@ -60,21 +57,17 @@ class SceneNode(GraphNode):
 
     # ------------------------------------------------------------------ start: the trajectory node's signal
     def ask_for_signal(self) -> None:
-        from rcl_interfaces.srv import GetParameters, ListParameters
-
         if self.asked is None:
-            if self.list_client.service_is_ready():
-                self.asked = ("list", self.list_client.call_async(ListParameters.Request(prefixes=SIGNAL_PREFIXES)),
-                              None)
+            if self.signal_node.ready():
+                self.asked = ("list", self.signal_node.list(SIGNAL_PREFIXES))
             return
-        kind, future, names = self.asked
+        kind, future = self.asked
         if not future.done():
             return
         if kind == "list":
-            names = list(future.result().result.names)
-            self.asked = ("get", self.get_client.call_async(GetParameters.Request(names=names)), names)
+            self.asked = ("get", self.signal_node.get(future.result()))
             return
-        values = {name: native_value(value) for name, value in zip(names, future.result().values, strict=True)}
+        values = {name: native_value(value) for name, value in future.result().items()}
         try:
             signal = signal_from_values(values)
         except (ValueError, KeyError) as exc:
