@@ -45,26 +45,12 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
     "metrics": ("src/pm5dof_bag/pm5dof_bag/metrics.py", "tests/bag/test_analysis.py"),
     "model": ("src/pm5dof_plant/pm5dof_plant/model.py",
               "tests/plant/test_model.py tests/plant/test_plant.py tests/control/test_control.py"),
-    # the closed loop with each estimator, then the FK tests that use the estimators (the rest of test_fk.py trains
-    # networks and never runs estimators.py: 80 s a mutant for nothing)
+    # the closed loop with each estimator, then the FK tests that use the estimators (the training tests train
+    # networks and never run estimators.py: 80 s a mutant for nothing), the training margin's region among them
     "estimators": ("src/pm5dof_fk/pm5dof_fk/estimators.py",
-                   "tests/control/test_control.py " + " ".join(f"tests/fk/test_fk.py::{test}" for test in (
-                       "test_estimators_agree_with_the_inverse_kinematics_round_trip",
-                       "test_a_failed_solve_holds_the_last_estimate_marked_invalid",
-                       "test_the_dnn_falls_back_to_newton_outside_its_region_and_back",
-                       "test_out_of_region_inputs_are_flagged", "test_the_generated_region_check_agrees_with_numpy",
-                       "test_the_mirror_averaged_network_has_the_mechanisms_symmetry",
-                       "test_the_shipped_model_loads_fits_the_config_and_keeps_its_recorded_accuracy",
-                       "test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation",
-                       "test_compiled_caches_are_keyed_by_their_generators_source",
-                       "test_a_fresh_estimator_reports_an_exact_answer_and_holds_the_home_pose",
-                       "test_the_fk_settings_reach_the_estimator_and_their_ranges_hold",
-                       "test_every_estimator_reports_a_failed_first_solve_the_same_way",
-                       "test_the_velocity_is_the_inverse_jacobian_times_the_leg_rates",
-                       "test_the_networks_region_is_its_training_range_widened_by_a_nanometre",
-                       "test_a_first_sample_outside_the_region_is_answered_by_the_fallback_from_its_own_start",
-                       "test_the_fallback_starts_from_the_networks_last_answer",
-                       "test_the_networks_region_of_poses_is_the_configured_one_widened_by_a_nanometre"))),
+                   "tests/control/test_control.py tests/fk/test_estimators.py tests/fk/test_dnn.py "
+                   "tests/fk/test_training.py::"
+                   "test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation"),
 }
 KILLED = ("ok_killed", "bad_timeout")
 # mutmut ends a mutant's tests after baseline x multiplier + base seconds and counts it killed (a mutant that

@@ -305,66 +305,21 @@ class Trainer:
         torch = self.torch
         from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
-        from .linearisation import Linearisation, layer_shapes, outputs, tail_weights
+        from .linearisation import Linearisation, layer_shapes
 
-        # the arguments first, before anything changes
-        if cg_precision not in ("float64", "float32"):
-            raise ValueError(f"cg_precision must be 'float64' or 'float32', got {cg_precision!r}")
-        if accumulate_tails and keep_tails:
-            raise ValueError("accumulate_tails and keep_tails exclude each other: multiply new weights in, or keep "
-                             "the earlier ones as they are")
-        if accumulate_tails and (tail_threshold <= 0 or self.tail_weights is None):
-            raise ValueError("accumulate_tails needs tail_threshold > 0 and the weights of an earlier weighted call "
-                             "(none in this trainer or its checkpoint): run one weighted call without it first")
-        if output_weights is not None:
-            output_weights = torch.as_tensor(output_weights, dtype=self.y.dtype)
-            if output_weights.shape != (self.y.shape[1],) or not bool(torch.all(torch.isfinite(output_weights)
-                                                                                    & (output_weights > 0))):
-                raise ValueError(f"output_weights must be {self.y.shape[1]} positive finite factors (x, y, z, "
-                                 f"alpha, beta), got {output_weights.tolist()}")
-        if not (math.isfinite(tail_exponent) and tail_exponent > 0):
-            raise ValueError(f"tail_exponent must be a positive number, got {tail_exponent} (for plain least "
-                             "squares run without tail weights)")
-        if not (math.isfinite(acceleration_limit) and acceleration_limit > 0):
-            raise ValueError(f"acceleration_limit must be a positive number, got {acceleration_limit}")
-        if tail_neighbours and (tail_neighbours < 2 or tail_threshold <= 0 or keep_tails):
-            raise ValueError(f"tail_neighbours must be 0 or at least 2 and goes with fresh weights "
-                             f"(tail_threshold > 0, keep_tails off), got {tail_neighbours}")
-        if tail_exponent != 1.0 and not keep_tails:
-            raise ValueError("tail_exponent applies to kept weights: pass keep_tails=True with it")
-        if keep_tails and self.tail_weights is None:
-            raise ValueError("keep_tails needs the weights of an earlier weighted call (none in this trainer or its "
-                             "checkpoint): run one weighted call (tail_threshold > 0) first")
+        output_weights = self._check_full_lm_arguments(cg_precision, accumulate_tails, keep_tails, tail_threshold,
+                                                       output_weights, tail_exponent, acceleration_limit,
+                                                       tail_neighbours)
         generator = torch.Generator().manual_seed(self.seed + 7 + len(self.history))
         shapes = layer_shapes(self.net)
         theta = parameters_to_vector(self.net.parameters()).detach().clone()
         start = time.monotonic()
         step = 0
-        # one weighted objective for the whole call: renewing the weights as the errors move makes the fit chase
-        # its own tails
-        weighted = tail_threshold > 0 or keep_tails
-        if keep_tails:
-            # softened for this call only, like output_weights: a resumed run with the same options then goes
-            # on with the same objective instead of softening twice
-            weights = self.tail_weights if tail_exponent == 1.0 else self.tail_weights ** tail_exponent
-        elif weighted:
-            with torch.no_grad():
-                weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power,
-                                       self.y, tail_neighbours)
-            if accumulate_tails:
-                weights = weights * self.tail_weights
-            self.tail_weights = weights
-        else:
-            weights = None
-        phase = ("full_lm_tails_softened" if keep_tails and tail_exponent != 1.0
-                 else "full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
-                 else "full_lm_tails" if weighted else "full_lm")
-        if tail_neighbours:
-            phase += "_smoothed"
-        if geodesic_acceleration:
-            phase += "_accelerated"
+        weights, weighted = self._full_lm_weights(theta, shapes, tail_threshold, tail_power, tail_neighbours,
+                                                  accumulate_tails, keep_tails, tail_exponent)
+        phase = _full_lm_phase(keep_tails, tail_exponent, accumulate_tails, weighted, tail_neighbours,
+                               geodesic_acceleration, output_weights is not None)
         if output_weights is not None:  # on top of the tail weights, not stored with them; a stage of its own
-            phase += "_outputs_weighted"
             weights = (torch.ones_like(self.y) if weights is None else weights.view_as(self.y)) * output_weights
             weights = weights.reshape(-1)
             weighted = True
@@ -432,8 +387,82 @@ class Trainer:
             if progress:
                 progress(self.history[-1])
 
+    def _check_full_lm_arguments(self, cg_precision, accumulate_tails, keep_tails, tail_threshold, output_weights,
+                                 tail_exponent, acceleration_limit, tail_neighbours):
+        """Phase 3's arguments checked before anything changes (ValueError saying which and why); the output
+        weights as a tensor."""
+        torch = self.torch
+        if cg_precision not in ("float64", "float32"):
+            raise ValueError(f"cg_precision must be 'float64' or 'float32', got {cg_precision!r}")
+        if accumulate_tails and keep_tails:
+            raise ValueError("accumulate_tails and keep_tails exclude each other: multiply new weights in, or keep "
+                             "the earlier ones as they are")
+        if accumulate_tails and (tail_threshold <= 0 or self.tail_weights is None):
+            raise ValueError("accumulate_tails needs tail_threshold > 0 and the weights of an earlier weighted call "
+                             "(none in this trainer or its checkpoint): run one weighted call without it first")
+        if output_weights is not None:
+            output_weights = torch.as_tensor(output_weights, dtype=self.y.dtype)
+            if output_weights.shape != (self.y.shape[1],) or not bool(torch.all(torch.isfinite(output_weights)
+                                                                                    & (output_weights > 0))):
+                raise ValueError(f"output_weights must be {self.y.shape[1]} positive finite factors (x, y, z, "
+                                 f"alpha, beta), got {output_weights.tolist()}")
+        if not (math.isfinite(tail_exponent) and tail_exponent > 0):
+            raise ValueError(f"tail_exponent must be a positive number, got {tail_exponent} (for plain least "
+                             "squares run without tail weights)")
+        if not (math.isfinite(acceleration_limit) and acceleration_limit > 0):
+            raise ValueError(f"acceleration_limit must be a positive number, got {acceleration_limit}")
+        if tail_neighbours and (tail_neighbours < 2 or tail_threshold <= 0 or keep_tails):
+            raise ValueError(f"tail_neighbours must be 0 or at least 2 and goes with fresh weights "
+                             f"(tail_threshold > 0, keep_tails off), got {tail_neighbours}")
+        if tail_exponent != 1.0 and not keep_tails:
+            raise ValueError("tail_exponent applies to kept weights: pass keep_tails=True with it")
+        if keep_tails and self.tail_weights is None:
+            raise ValueError("keep_tails needs the weights of an earlier weighted call (none in this trainer or its "
+                             "checkpoint): run one weighted call (tail_threshold > 0) first")
+        return output_weights
+
+    def _full_lm_weights(self, theta, shapes, tail_threshold, tail_power, tail_neighbours, accumulate_tails,
+                         keep_tails, tail_exponent):
+        """Phase 3's tail weights for the whole call (None: plain least squares) and whether the objective is
+        weighted; fresh ones are stored in ``self.tail_weights`` (the checkpoint keeps them)."""
+        torch = self.torch
+        from .linearisation import outputs, tail_weights
+
+        # one weighted objective for the whole call: renewing the weights as the errors move makes the fit chase
+        # its own tails
+        weighted = tail_threshold > 0 or keep_tails
+        if keep_tails:
+            # softened for this call only, like output_weights: a resumed run with the same options then goes
+            # on with the same objective instead of softening twice
+            weights = self.tail_weights if tail_exponent == 1.0 else self.tail_weights ** tail_exponent
+        elif weighted:
+            with torch.no_grad():
+                weights = tail_weights(outputs(theta, shapes, self.x) - self.y, tail_threshold, tail_power,
+                                       self.y, tail_neighbours)
+            if accumulate_tails:
+                weights = weights * self.tail_weights
+            self.tail_weights = weights
+        else:
+            weights = None
+        return weights, weighted
+
     def numpy_network(self):
         return numpy_from_torch(self.net, self.norm)
+
+
+def _full_lm_phase(keep_tails, tail_exponent, accumulate_tails, weighted, tail_neighbours, geodesic_acceleration,
+                   output_weighted) -> str:
+    """The name of a phase-3 call's stage in the history: its objective and its options."""
+    phase = ("full_lm_tails_softened" if keep_tails and tail_exponent != 1.0
+             else "full_lm_tails_kept" if keep_tails else "full_lm_tails_accumulated" if accumulate_tails
+             else "full_lm_tails" if weighted else "full_lm")
+    if tail_neighbours:
+        phase += "_smoothed"
+    if geodesic_acceleration:
+        phase += "_accelerated"
+    if output_weighted:
+        phase += "_outputs_weighted"
+    return phase
 
 
 def _stages(history, starts=()) -> list[dict]:
@@ -478,7 +507,8 @@ def _preconditioned_cg(product, rhs, cholesky_factor, iterations, tolerance):
     return solution
 
 
-def main(argv=None) -> int:
+def parse_args(argv):
+    """The command's options, each checked (``parser.error`` says what is wrong with one)."""
     parser = argparse.ArgumentParser(prog="python -m pm5dof_fk_training.training", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, required=True, help="the model file to write")
@@ -539,12 +569,6 @@ def main(argv=None) -> int:
                         help="phase 3: the tail weights of an earlier weighted run (the NAME.tails.npz the command "
                              "writes beside its model file), for --tail-keep / --tail-accumulate after --init-from")
     args = parser.parse_args(argv)
-    from tqdm import tqdm
-
-    from pm5dof_fk.model_file import save_model
-    from pm5dof_plant import Mechanism
-
-    torch = _torch()
     if not 0.0 <= args.margin <= 0.5:
         parser.error(f"--margin must be in [0, 0.5], got {args.margin}")
     if args.tail_keep and args.tail_accumulate:
@@ -575,12 +599,20 @@ def main(argv=None) -> int:
     if args.tail_threshold < 0 or args.tail_power <= 0:
         parser.error(f"--tail-threshold must be >= 0 (0: plain least squares) and --tail-power > 0, got "
                      f"{args.tail_threshold} and {args.tail_power}")
+    return args
+
+
+def start_trainer(args, torch):
+    """The trainer the options ask for: resumed from the checkpoint, started from a model file's weights or at
+    random, with the tail weights of an earlier run; (trainer, None), or (None, the error line) when an option's
+    file cannot serve."""
+    from pm5dof_plant import Mechanism
+
     trainer = Trainer(Mechanism.from_config(), args.samples, args.seed, args.hidden, args.threads, args.margin)
     checkpoint = args.out.with_suffix(".checkpoint")
     if args.resume:
         if not checkpoint.exists():
-            print(f"error: --resume: no checkpoint at {checkpoint}", file=sys.stderr)
-            return 2
+            return None, f"error: --resume: no checkpoint at {checkpoint}"
         trainer.load(torch.load(checkpoint, weights_only=False))
     elif args.init_from:
         from pm5dof_fk.model_file import load_model
@@ -589,8 +621,7 @@ def main(argv=None) -> int:
         try:
             trainer.initialise_from(initial, widen=args.widen)
         except ValueError as exc:
-            print(f"error: --init-from {args.init_from}: {exc}", file=sys.stderr)
-            return 2
+            return None, f"error: --init-from {args.init_from}: {exc}"
         trainer.initialised_from = {"file": args.init_from.name, "recipe": initial_info.get("recipe"),
                                     "widened": [w.shape[0] for w in initial.weights[:-1]] != list(args.hidden)}
     if args.tail_weights_from:
@@ -599,14 +630,21 @@ def main(argv=None) -> int:
         try:
             trainer.tail_weights = torch.tensor(load_tail_weights(args.tail_weights_from, trainer))
         except TailFileError as exc:
-            print(f"error: --tail-weights-from: {exc}", file=sys.stderr)
-            return 2
+            return None, f"error: --tail-weights-from: {exc}"
     if (args.tail_accumulate or args.tail_keep) and trainer.tail_weights is None:
         option = "--tail-accumulate" if args.tail_accumulate else "--tail-keep"
-        print(f"error: {option}: no tail weights in the checkpoint; they come from an earlier weighted run "
-              "(--tail-threshold, without --tail-accumulate) of this checkpoint: pass --resume, or "
-              "--tail-weights-from the NAME.tails.npz of that run", file=sys.stderr)
-        return 2
+        return None, (f"error: {option}: no tail weights in the checkpoint; they come from an earlier weighted run "
+                      "(--tail-threshold, without --tail-accumulate) of this checkpoint: pass --resume, or "
+                      "--tail-weights-from the NAME.tails.npz of that run")
+    return trainer, None
+
+
+def train(trainer, args, torch) -> None:
+    """The three phases for the minutes the options give, with a progress bar (or status lines without a
+    terminal) and the checkpoint saved every 30 s."""
+    from tqdm import tqdm
+
+    checkpoint = args.out.with_suffix(".checkpoint")
     args.out.parent.mkdir(parents=True, exist_ok=True)  # the checkpoint goes there from the first minute
     # this command in the recipe: its options and where its part of the history starts
     trainer.calls.append({"history_start": len(trainer.history),
@@ -643,6 +681,13 @@ def main(argv=None) -> int:
                                            geodesic_acceleration=args.geodesic_acceleration,
                                            tail_neighbours=args.tail_neighbours)
     bar.close()
+
+
+def write_results(trainer, args, torch) -> None:
+    """The checkpoint, the model file with its recipe and test-set accuracy, and the tail weights if any."""
+    from pm5dof_fk.model_file import save_model
+
+    checkpoint = args.out.with_suffix(".checkpoint")
     torch.save(trainer.state(), checkpoint)
     network = trainer.numpy_network()
     # each command's phase-3 options are in "calls" (files written by earlier versions also carry a "full_lm" entry:
@@ -665,6 +710,18 @@ def main(argv=None) -> int:
         print(f"wrote {tails_path(args.out)} (tail weights, {stored} of {trainer.tail_weights.numel()} not 1; "
               "continue with --init-from and --tail-weights-from)")
     print(f"wrote {args.out}; test-set max errors: " + ", ".join(f"{k} {v['max']:.2e}" for k, v in test.items()))
+
+
+def main(argv=None) -> int:
+    """Train the network of section 5.1 (``python -m pm5dof_fk_training.training --out FILE``)."""
+    args = parse_args(argv)
+    torch = _torch()
+    trainer, problem = start_trainer(args, torch)
+    if trainer is None:
+        print(problem, file=sys.stderr)
+        return 2
+    train(trainer, args, torch)
+    write_results(trainer, args, torch)
     return 0
 
 

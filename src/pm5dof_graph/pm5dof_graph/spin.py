@@ -86,42 +86,42 @@ def wait_for_acknowledgements(nodes, timeout: float = 30.0) -> None:
                 return
 
 
-def run_nodes(builds, args=None) -> int:
-    """Init rclpy, build the nodes (each ``build() -> node``), spin them on one executor until all are done.
+class Spin:
+    """One process's nodes on one executor: the 100 Hz tick that polls them, the signal that came, their exit
+    codes. Each node is a ``GraphNode``, whose protocol this drives: ``poll()``, ``done``, ``exit_code``,
+    ``linger`` (seconds to keep serving after done), ``on_interrupt()`` (a signal before done), ``settled()``
+    (False while it still has work after the signal: the spin goes on until every node is settled; the node bounds
+    its own time) and ``close()``. Each node is told how many others share its process (``companions``)."""
 
-    The executor dispatches events in its own C++ loop (``spin_until_future_complete``); a 100 Hz timer calls
-    each node's ``poll()`` (start-up gates, timeouts), notices when every node is ``done`` or a SIGINT/SIGTERM
-    came, and ends the spin. Each node is a ``GraphNode``, whose protocol this is: ``poll()``, ``done``,
-    ``exit_code``, ``linger`` (seconds to keep serving after done), ``on_interrupt()`` (a signal before done),
-    ``settled()`` (False while it still has work after the signal: the spin goes on until every node is settled;
-    the node bounds its own time) and ``close()``. Each node is told how many others share its process
-    (``companions``).
+    def __init__(self, executor):
+        self.executor = executor
+        self.nodes: list = []
+        self.signal: int | None = None
+        self.error: Exception | None = None
 
-    Exit codes (``pm5dof_graph.exits``): DONE, CONFIG for a bad parameter or config, FAILED when the run failed,
-    INTERRUPTED; with several nodes the first non-zero one.
-    """
-    import resource
-    import signal
-    import sys
+    def catch_signals(self) -> None:
+        """SIGINT and SIGTERM end the spin at the next tick (rclpy's own handlers are off)."""
+        import signal
 
-    from rclpy.signals import SignalHandlerOptions
-    from rclpy.task import Future
+        def on_signal(number, _frame):
+            self.signal = number
 
-    from .params import ConfigError
+        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, on_signal)
 
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    executor = make_executor()
-    nodes = []
-    code = 0
-    state = {"signal": None, "error": None}
+    def build(self, builds) -> None:
+        """Build each node (``build() -> node``) and add it to the executor."""
+        for build in builds:
+            self.nodes.append(build())
+            self.executor.add_node(self.nodes[-1])
+        for node in self.nodes:
+            node.companions = len(self.nodes) - 1  # the other nodes of this process (the composed layout's)
 
-    def on_signal(number, _frame):
-        state["signal"] = number
+    def until(self, stop) -> None:
+        """Spin until ``stop()`` (asked at every tick) is true; an error ``stop`` raises ends the spin, raised
+        here. The executor dispatches events in its own C++ loop (``spin_until_future_complete``)."""
+        from rclpy.task import Future
 
-    signal.signal(signal.SIGTERM, on_signal)
-    signal.signal(signal.SIGINT, on_signal)
-
-    def spin_until(stop) -> None:
         future = Future()
 
         def tick():
@@ -131,47 +131,86 @@ def run_nodes(builds, args=None) -> int:
                 if stop():
                     future.set_result(True)
             except Exception as exc:  # an error in poll(): end the spin and raise it below
-                state["error"] = exc
+                self.error = exc
                 future.set_result(False)
 
-        timer = nodes[0].create_timer(0.01, tick)
+        timer = self.nodes[0].create_timer(0.01, tick)
         while not future.done() and rclpy.ok():
-            executor.spin_until_future_complete(future, timeout_sec=1.0)
-        nodes[0].destroy_timer(timer)
-        if state["error"] is not None:
-            raise state["error"]
+            self.executor.spin_until_future_complete(future, timeout_sec=1.0)
+        self.nodes[0].destroy_timer(timer)
+        if self.error is not None:
+            raise self.error
 
-    def all_done():
-        if state["signal"] is not None:
+    def all_done(self) -> bool:
+        """Poll every node not yet done; true once all are, or a signal came."""
+        if self.signal is not None:
             return True
-        for node in nodes:
+        for node in self.nodes:
             if not node.done:
                 node.poll()
-        return all(node.done for node in nodes)
+        return all(node.done for node in self.nodes)
 
-    traced = memory_trace()
-    try:
-        for build in builds:
-            nodes.append(build())
-            executor.add_node(nodes[-1])
-        for node in nodes:
-            node.companions = len(nodes) - 1  # the other nodes of this process (the composed layout's)
-        if traced is not None:
-            traced.begin()
-        spin_until(all_done)
-        if traced is not None:
-            traced.report()
+    def exit_code(self) -> int:
+        """The process's exit code, the first non-zero of its nodes' (INTERRUPTED for a node a signal found not
+        done, which is told so)."""
         codes = []
-        for node in nodes:
-            if state["signal"] is not None and not node.done:
+        for node in self.nodes:
+            if self.signal is not None and not node.done:
                 codes.append(exits.INTERRUPTED)
                 node.on_interrupt()
             else:
                 codes.append(node.exit_code)
-        code = next((c for c in codes if c), 0)
-        linger_end = time.monotonic() + max(node.linger for node in nodes)
-        spin_until(lambda: time.monotonic() >= linger_end and all(node.settled() for node in nodes))
-        wait_for_acknowledgements(nodes)
+        return next((code for code in codes if code), exits.DONE)
+
+    def linger(self) -> None:
+        """Serve the longest ``linger`` of the nodes, and on until each is settled; then wait until every reliable
+        reader has acknowledged what they published."""
+        linger_end = time.monotonic() + max(node.linger for node in self.nodes)
+        self.until(lambda: time.monotonic() >= linger_end and all(node.settled() for node in self.nodes))
+        wait_for_acknowledgements(self.nodes)
+
+    def close(self, code: int) -> None:
+        """Close every node, save its probes, print the process's exit line, tear rclpy down."""
+        import resource
+
+        for node in self.nodes:
+            node.close()
+            node.probe.save()
+        usage = resource.getrusage(resource.RUSAGE_SELF)
+        names = ", ".join(node.get_name() for node in self.nodes) or "node"
+        say(lines.exit_line(names, code, usage.ru_utime + usage.ru_stime))
+        for node in self.nodes:
+            node.destroy_node()
+        self.executor.shutdown()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+def run_nodes(builds, args=None) -> int:
+    """Init rclpy, build the nodes (each ``build() -> node``), spin them on one executor until all are done
+    (``Spin``), let them linger, close them; the process's exit code (``pm5dof_graph.exits``): DONE, CONFIG for
+    a bad parameter or config, FAILED when the run failed, INTERRUPTED; with several nodes the first non-zero one.
+    """
+    import sys
+
+    from rclpy.signals import SignalHandlerOptions
+
+    from .params import ConfigError
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    spin = Spin(make_executor())
+    spin.catch_signals()
+    code = exits.DONE
+    traced = memory_trace()
+    try:
+        spin.build(builds)
+        if traced is not None:
+            traced.begin()
+        spin.until(spin.all_done)
+        if traced is not None:
+            traced.report()
+        code = spin.exit_code()
+        spin.linger()
     except (ParameterError, ConfigError) as exc:
         print(lines.error(str(exc)), file=sys.stderr, flush=True)
         code = exits.CONFIG
@@ -179,15 +218,5 @@ def run_nodes(builds, args=None) -> int:
         print(lines.error(str(exc)), file=sys.stderr, flush=True)
         code = exits.FAILED
     finally:
-        for node in nodes:
-            node.close()
-            node.probe.save()
-        usage = resource.getrusage(resource.RUSAGE_SELF)
-        names = ", ".join(node.get_name() for node in nodes) or "node"
-        say(lines.exit_line(names, code, usage.ru_utime + usage.ru_stime))
-        for node in nodes:
-            node.destroy_node()
-        executor.shutdown()
-        if rclpy.ok():
-            rclpy.shutdown()
+        spin.close(code)
     return code
