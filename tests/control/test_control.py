@@ -401,3 +401,32 @@ def law_class_of(name):
     from pm5dof_control.laws import LAWS
 
     return LAWS.load(name)
+
+
+def test_a_runs_configuration_is_read_once_and_each_part_built_from_its_nodes_values(tmp_path):
+    """``RunConfig``: the files read once, every node's values; each part as its node builds it (the same
+    signal, settings and mechanism a node's own factory gives), each node on its own mechanism (a model mismatch
+    in the controller's section acts on its laws alone), the mechanism built once per node."""
+    import yaml
+
+    from pm5dof_control.laws import ControlSettings
+    from pm5dof_loop.choices import RunChoices
+    from pm5dof_loop.graph import CONTROLLER, ESTIMATOR, PLANT, TRAJECTORY
+    from pm5dof_loop.run import RunConfig
+    from pm5dof_trajectory.signals import signal_from_values
+
+    heavier = tmp_path / "mismatch.yaml"
+    heavier.write_text(yaml.safe_dump({f"/**/{CONTROLLER}": {"ros__parameters": {"mechanism": {"m3": 18.0}}}}))
+    config = RunConfig.of_scenario("case2", [heavier], RunChoices(controller="pd", duration=0.5, seed=4))
+    assert (config.control, config.samples, config.sample_period) == (
+        ControlSettings.from_values(config.node(CONTROLLER)), 500, 0.001)
+    assert config.control.controller == "pd" and config.node(PLANT)["disturbance.seed"] == 4
+    signal, same = config.signal, signal_from_values(config.node(TRAJECTORY))
+    assert all(np.array_equal(a, b) for a, b in zip(signal.evaluate(0.123), same.evaluate(0.123), strict=True))
+    assert config.signal is signal  # built once
+    assert config.mechanism(CONTROLLER).parameters.m3 == 18.0 and config.mechanism(PLANT).parameters.m3 == 15.0
+    assert config.mechanism(CONTROLLER) is config.mechanism(CONTROLLER)  # built once
+    assert config.laws()["pd"].mechanism.parameters.m3 == 18.0
+    assert config.estimator().mechanism.parameters.m3 == config.mechanism(ESTIMATOR).parameters.m3 == 15.0
+    assert config.estimator() is not config.estimator()  # a new one per use: an estimator has state
+    assert config.machine().mechanism.parameters.m3 == 15.0

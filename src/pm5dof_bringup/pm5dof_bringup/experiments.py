@@ -29,6 +29,7 @@ from pm5dof_bag.plots import plot_runs
 from pm5dof_bag.reader import BagError, read_run
 from pm5dof_bringup.launch import git_commit
 from pm5dof_graph.params import DURATION
+from pm5dof_loop.graph import PLANT
 
 CONTROLLERS = ("pd", "feedforward", "computed_torque")
 SWEEP_MULTIPLES = (1.0, 1.5, 2.0, 2.5)  # omega / (2 pi); why: the sweep's README
@@ -177,7 +178,7 @@ def control(args) -> str:
 def settled_mean_error(run_, after: float = 1.0) -> float:
     """Mean of the position error norm from ``after`` seconds on (past the start-up transient)."""
     samples, q, q_d = aligned(run_, "truth", "q", "reference", "q")
-    keep = samples * run_.custom_data["parameters"]["plant"]["integrator.sample_period"] >= after
+    keep = samples * run_.custom_data["parameters"][PLANT]["integrator.sample_period"] >= after
     return float(np.mean(np.linalg.norm((q - q_d)[keep, :3], axis=1)))
 
 

@@ -55,17 +55,19 @@ from pm5dof_graph.params import (
 from pm5dof_graph.scheduling import RT_PRIORITY, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
 from pm5dof_loop.choices import RunChoices
-from pm5dof_loop.graph import GRAPH, load_config
-from pm5dof_plant import Mechanism, WorkspaceError, hardware
-from pm5dof_plant.parameters import PLANT_ONLY, IntegratorParameters
+from pm5dof_loop.graph import CONTROLLER, ESTIMATOR, GRAPH, PLANT, TRAJECTORY
+from pm5dof_loop.run import RunConfig
+from pm5dof_plant import WorkspaceError, hardware
+from pm5dof_plant.parameters import PLANT_ONLY
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
-from pm5dof_trajectory.signals import Signal, SinusoidalSignal, signal_from_values
+from pm5dof_trajectory.signals import Signal, SinusoidalSignal
 from pm5dof_view.bridge_parameters import PARAMETERS as BRIDGE_PARAMETERS
 
 from .catalogue import catalogue_text
 from .supervisor import COMPOSED, Supervisor, executable, terminate
 
+BRIDGE = next(name for name in GRAPH.optional if GRAPH.row(name).optional == "view")  # the live view's node
 OMEGA, SEED = named(SinusoidalSignal.parameters, "omega"), named(PLANT_ONLY, "disturbance.seed")
 VIEW_PORT = named(BRIDGE_PARAMETERS, "port")
 
@@ -235,38 +237,34 @@ def write_params(path: Path, sections: dict) -> Path:
     return path
 
 
-def preflight(args, files) -> tuple[dict, Signal]:
-    """Check every params file and the trajectory before any process starts; return each node's effective
-    parameters and the run's signal. Raises ConfigError, WorkspaceError or ModelFileError with the reason."""
-    effective = load_config(files, args.namespace)
-    trajectory = effective["trajectory"]
-    signal = signal_from_values(trajectory)
-    integrator = IntegratorParameters.from_values(trajectory)
-    mechanism = Mechanism.from_values(trajectory)
+def preflight(args, files) -> RunConfig:
+    """Check every params file and the trajectory before any process starts; the run's configuration, read once.
+    Raises ConfigError, WorkspaceError or ModelFileError with the reason."""
+    config = RunConfig.load(files, args.namespace)
+    signal, integrator = config.signal, config.integrator
+    mechanism = config.mechanism(TRAJECTORY)  # the trajectory node checks the signal on its own model
     started = time.monotonic()
     check_trajectory(signal, mechanism, args.duration, integrator.sample_period, integrator.force_limit)
     print(f"pre-flight: {int(round(args.duration / integrator.sample_period)) + 1} samples of signal "
           f"'{signal.name}' checked in {time.monotonic() - started:.2f} s (force limit "
           f"{integrator.force_limit:g} N, sample period {integrator.sample_period:g} s)", file=sys.stderr)
-    build_plugins(effective, mechanism)
-    return effective, signal
+    build_plugins(config)
+    return config
 
 
-def build_plugins(effective: dict, mechanism: Mechanism) -> None:
-    """Build the estimator and the laws the run names as their nodes will (a network must fit this mechanism, a
-    plug-in's parameters must suit it), so that a plug-in that cannot start fails here, before any process."""
-    from pm5dof_control.laws import laws_from_values
-    from pm5dof_fk.estimators import estimator_from_values
-
-    method = effective["fk"]["method"]
+def build_plugins(config: RunConfig) -> None:
+    """Build the estimator and the laws the run names as their nodes will, each on its node's mechanism (a network
+    must fit it, a plug-in's parameters must suit it), so that a plug-in that cannot start fails here, before any
+    process."""
+    method = config.node(ESTIMATOR)["method"]
     try:
-        estimator_from_values(effective["fk"], mechanism)
+        config.estimator()
     except (ConfigError, ModelFileError):
         raise
     except Exception as exc:  # a plug-in's own constructor
         raise ConfigError(f"estimator {method!r} could not be built: {type(exc).__name__}: {exc}") from exc
-    laws = laws_from_values(effective["controller"])
-    for law in ControlSettings.from_values(effective["controller"]).laws:
+    laws = config.laws()
+    for law in config.control.laws:
         try:
             laws[law]
         except ConfigError:
@@ -364,24 +362,24 @@ def plan_run(args, scratch: Path) -> Plan:
         options = write_params(scratch / "params.yaml", run_choices(args))
         files = run_files(args.scenario, [*args.params_files, options])  # the options last: they name the signal
         omega_refused(args, files)
-        effective, signal = preflight(args, files)
+        config = preflight(args, files)
     except (WorkspaceError, ConfigError, ModelFileError) as exc:
         raise Refused(f"will not run: {exc}") from None
-    control = ControlSettings.from_values(effective["controller"])
+    effective, signal, control = config.values, config.signal, config.control
     out = args.out or default_out(control, args.scenario)
     if out.exists() and any(out.iterdir()):
         raise Refused(f"{out} exists and is not empty; choose another --out")
-    problem = space_problem(out, args.duration, effective["plant"]["integrator.sample_period"])
+    problem = space_problem(out, args.duration, config.sample_period)
     if problem:
         raise Refused(f"will not run: {problem}")
     view = None
     if args.view:
-        view = effective["bridge"]["host"], effective["bridge"]["port"]
+        view = effective[BRIDGE]["host"], effective[BRIDGE]["port"]
         problem = port_problem(*view)
         if problem:
             raise Refused(f"will not run: {problem}")
     return Plan(files, effective, signal, control, LAWS.name_of(control.controller),
-                ESTIMATORS.name_of(effective["fk"]["method"]), effective["trajectory"].get("signal.omega"),
+                ESTIMATORS.name_of(effective[ESTIMATOR]["method"]), effective[TRAJECTORY].get("signal.omega"),
                 out, view)
 
 
@@ -406,14 +404,14 @@ def write_run_folder(args, plan: Plan, domain: int, scheduling: str) -> tuple[di
     out, effective = plan.out, plan.effective
     (out / "logs").mkdir(parents=True, exist_ok=True)
     plan.files[-1] = write_params(out / "params.yaml", run_choices(args))
-    machine = hardware.describe(effective["plant"])  # the legs' sensors and drives, in words
+    machine = hardware.describe(effective[PLANT])  # the legs' sensors and drives, in words
     run_info = {"scenario": args.scenario, "controller": plan.controller,
                 "switches": ", ".join(f"{time:g} s: {law}" for time, law in plan.control.switches) or "none",
                 "duration": str(args.duration),
                 "omega": "" if plan.omega is None else str(plan.omega), "signal": plan.signal.title(),
                 **machine, "mode": args.mode, "fk": plan.fk,
-                "seed": str(effective["plant"]["disturbance.seed"]), "git_commit": git_commit(),
-                "gains": json.dumps({"kp": effective["controller"]["kp"], "kv": effective["controller"]["kv"]}),
+                "seed": str(effective[PLANT]["disturbance.seed"]), "git_commit": git_commit(),
+                "gains": json.dumps({"kp": effective[CONTROLLER]["kp"], "kv": effective[CONTROLLER]["kv"]}),
                 "scheduling": scheduling,
                 "ros_domain_id": str(domain), "composed": str(args.composed).lower(), "namespace": args.namespace,
                 "arguments": args.arguments, "params_files": [str(path) for path in plan.files],
@@ -434,8 +432,8 @@ def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling:
           f"{', composed' if args.composed else ''}; ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {plan.out}",
           file=sys.stderr)
-    if not (hardware.SensorParameters.from_values(plan.effective["plant"]).ideal
-            and hardware.ActuatorParameters.from_values(plan.effective["plant"]).ideal):
+    if not (hardware.SensorParameters.from_values(plan.effective[PLANT]).ideal
+            and hardware.ActuatorParameters.from_values(plan.effective[PLANT]).ideal):
         print(f"machine: sensors {run_info['sensors']}; actuators {run_info['actuators']}", file=sys.stderr)
     if plan.view is not None:
         print(f"view: open ws://{plan.view[0]}:{plan.view[1]} in Foxglove (Open connection, Foxglove WebSocket), "

@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 from pm5dof_graph.params import Sections
 
+from .graph import CONTROLLER, ESTIMATOR, PLANT, TRAJECTORY
+
 
 @dataclass(frozen=True)
 class RunChoices:
@@ -32,28 +34,29 @@ class RunChoices:
         ``extra`` sections of the launcher's own (the live view's address)."""
         every = {"mode": self.mode, "duration": None if self.duration is None else float(self.duration),
                  "start_timeout": None if self.start_timeout is None else float(self.start_timeout)}
+        fk, controller, plant, trajectory = (f"/**/{node}" for node in (ESTIMATOR, CONTROLLER, PLANT, TRAJECTORY))
         by_node: dict[str, dict] = {"/**": {key: value for key, value in every.items() if value is not None},
-                                    "/**/fk": {}, "/**/controller": {}, "/**/plant": {}, "/**/trajectory": {}}
+                                    fk: {}, controller: {}, plant: {}, trajectory: {}}
         if self.signal is not None:
             by_node["/**"]["scenario"] = {"signal": self.signal}
         if self.preflight_checked:
-            by_node["/**/trajectory"]["preflight_checked"] = True
+            by_node[trajectory]["preflight_checked"] = True
         if self.fk is not None:
-            by_node["/**/fk"]["method"] = self.fk
+            by_node[fk]["method"] = self.fk
         if self.mirror is not None:
-            by_node["/**/fk"]["mirror"] = bool(self.mirror)
+            by_node[fk]["mirror"] = bool(self.mirror)
         if self.controller is not None:
-            by_node["/**/controller"]["controller"] = self.controller
+            by_node[controller]["controller"] = self.controller
         if self.switches is not None:
-            by_node["/**/controller"]["switches"] = ",".join(self.switches)
+            by_node[controller]["switches"] = ",".join(self.switches)
         if self.kp is not None:
-            by_node["/**/controller"]["kp"] = float(self.kp)
+            by_node[controller]["kp"] = float(self.kp)
         if self.kv is not None:
-            by_node["/**/controller"]["kv"] = float(self.kv)
+            by_node[controller]["kv"] = float(self.kv)
         if self.seed is not None:
-            by_node["/**/plant"]["disturbance"] = {"seed": int(self.seed)}
+            by_node[plant]["disturbance"] = {"seed": int(self.seed)}
         if self.omega is not None:
-            by_node["/**/trajectory"]["signal"] = {"omega": float(self.omega)}
+            by_node[trajectory]["signal"] = {"omega": float(self.omega)}
         for section, entries in (extra or {}).items():
             by_node.setdefault(section, {}).update(entries["ros__parameters"])
         return Sections({section: {"ros__parameters": values} for section, values in by_node.items() if values})

@@ -42,6 +42,11 @@ GRAPH = Graph((  # in start order: the recorder first, so that it is subscribed 
     NodeRow("bridge", "pm5dof_view.bridge_node:BridgeNode", BRIDGE, BACKGROUND, publishes=(), subscribes=RECORDED,
             optional="view"),
 ))
+# the nodes of the loop's parts, by what they do in the table (a section of a params file names them)
+PLANT = GRAPH.starter                        # the machine: its values are the plant's
+CONTROLLER = GRAPH.published_by["command"]   # the laws
+ESTIMATOR = GRAPH.published_by["estimate"]   # forward kinematics
+TRAJECTORY = GRAPH.published_by["reference"]  # the signal
 
 
 def load_config(files: Sequence, namespace: str = "/pm5dof",

@@ -13,21 +13,18 @@ from typing import Sequence
 
 import numpy as np
 
-from pm5dof_control.laws import ActiveLaw, ControlLaw, ControlSettings, LawSchedule, laws_from_values
+from pm5dof_control.laws import ActiveLaw, ControlLaw, LawSchedule
 from pm5dof_control.step import ControllerStep
-from pm5dof_fk.estimators import estimator_from_values
 from pm5dof_graph.params import DURATION
 from pm5dof_plant import CuttingDisturbance, Mechanism, Plant
-from pm5dof_plant.assembly import SimulatedPlant
 from pm5dof_plant.hardware import LegDrives, LegSensors
 from pm5dof_plant.parameters import sample_period_ns
 from pm5dof_plant.plant import Guard, PlantStopped
-from pm5dof_plant.scenario import run_files
 from pm5dof_plant.step import PlantStep
-from pm5dof_trajectory.signals import Signal, signal_from_values
+from pm5dof_trajectory.signals import Signal
 
 from .choices import RunChoices
-from .graph import load_config
+from .run import RunConfig
 
 
 @dataclass
@@ -124,26 +121,24 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
                       switches: Sequence[tuple[float, str]] | None = None, recorder=None) -> SimulationResult:
     """A scenario of config/scenarios/ under one controller: the same params files a run of the graph reads
     (``pm5dof_plant.scenario.run_files``, then ``params_files``), then the arguments as scripts/run.sh's options
-    are (``choices.RunChoices``), all through the one loader (``pm5dof_loop.graph.load_config``); each part is
-    assembled from its own node's values by the factory that node uses (``SimulatedPlant``, ``laws_from_values``,
-    ``estimator_from_values``, ``signal_from_values``).
+    are (``choices.RunChoices``), read once into a ``RunConfig``; each part is assembled from its own node's values
+    by the factory that node uses (``SimulatedPlant``, ``laws_from_values``, ``estimator_from_values``,
+    ``signal_from_values``).
 
     So a params file for one node alone (``/**/controller``: a model mismatch) acts on that part only, as in the
     graph. ``mechanism`` replaces all three parts' mechanism; ``substeps`` the plant's RK4 steps per sample."""
     choices = RunChoices(controller=controller, fk=fk_method, seed=seed, omega=omega, duration=duration,
                          switches=None if switches is None else tuple(f"{time!r}:{law}" for time, law in switches))
-    config = load_config([*run_files(scenario_name, params_files), choices.sections()])
-    machine = SimulatedPlant.from_values(config["plant"], mechanism, substeps)
-    laws = laws_from_values(config["controller"], mechanism)
-    control = ControlSettings.from_values(config["controller"])
-    law = laws[control.controller]
-    switched = [(time, laws[name]) for time, name in control.switches]
-    signal = signal_from_values(config["trajectory"])
+    config = RunConfig.of_scenario(scenario_name, params_files, choices)
+    machine = config.machine(mechanism, substeps)
+    laws = config.laws(mechanism)
+    law = laws[config.control.controller]
+    switched = [(time, laws[name]) for time, name in config.control.switches]
     disturbance = machine.disturbance if machine.scenario.disturbance else None
     estimator = None
     # the FK node estimates every sample whatever the law: a recorded loop does too, so its bag has the graph's
     # estimate messages (the laws that use none compute the same either way)
     if recorder is not None or law.needs_estimate or any(other.needs_estimate for _, other in switched):
-        estimator = estimator_from_values(config["fk"], mechanism)
-    return simulate(machine.plant, signal, law, config["plant"]["duration"], disturbance, estimator, switched,
+        estimator = config.estimator(mechanism)
+    return simulate(machine.plant, config.signal, law, config.duration, disturbance, estimator, switched,
                     machine.integrator.force_limit, recorder, machine.sensors, machine.drives)

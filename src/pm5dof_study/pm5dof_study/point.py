@@ -21,6 +21,7 @@ import yaml
 from pm5dof_bag import exact
 from pm5dof_bag.metrics import position_norm, position_rms, rms
 from pm5dof_graph.topics import COORDINATES
+from pm5dof_loop.graph import PLANT
 
 from .spec import Point, Study, point_files
 
@@ -167,7 +168,7 @@ def _graph(study: Study, point: Point, folder: Path, params: Path, composed: boo
         lines = [line for line in (result.stdout + result.stderr).splitlines() if line.strip()]
         raise PointError(f"the run exited {result.returncode}: " + " | ".join(lines[-4:]) + f" (its folder: {run})")
     info = json.loads((run / "run.json").read_text())
-    period = info["parameters"]["plant"]["integrator.sample_period"]
+    period = info["parameters"][PLANT]["integrator.sample_period"]
     pairs = {"tracking": ("truth", "q", "reference", "q"), "estimation": ("estimate", "q", "truth", "q")}
     try:  # one streaming pass over the bag: a point's memory does not grow with its duration
         with JoinedErrors(run / "bag", pairs, optional=["estimation"]) as errors:

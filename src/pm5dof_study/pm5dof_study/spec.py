@@ -50,7 +50,7 @@ from typing import Any
 import yaml
 
 from pm5dof_graph.params import DURATION, ConfigError, Param, did_you_mean, named
-from pm5dof_loop.graph import GRAPH, load_config
+from pm5dof_loop.graph import CONTROLLER, ESTIMATOR, GRAPH, PLANT, TRAJECTORY, load_config
 from pm5dof_plant.scenario import DEFAULT_SCENARIO
 
 AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "hardware", "fk")
@@ -294,7 +294,7 @@ def check_hardware(raw, where: str = "hardware") -> dict[str, dict[str, dict[str
         if outside:
             raise SpecError(f"{here}.{outside[0]}: a hardware changes the plant's sensors.* and actuators.* only "
                             f"(a model mismatch goes under mismatches)")
-        hardware[name] = check_mismatches({name: {"plant": changes}}, where, node_in_keys=False)[name]
+        hardware[name] = check_mismatches({name: {PLANT: changes}}, where, node_in_keys=False)[name]
     return hardware
 
 
@@ -304,9 +304,10 @@ def mismatch_sections(changes: dict[str, dict[str, Any]], files, where: str, nod
     the node unless ``node_in_keys`` is False)."""
     tables = _parameter_tables()
     sections = {}
+    every = load_config(files) if changes else {}  # each node's checked values, with the defaults: read once
     for node, node_changes in changes.items():
         declared = {param.name: param for param in tables[node]}
-        seen = load_config(files)[node]  # checked, with the defaults
+        seen = every[node]
         values = {}
         for parameter, change in node_changes.items():
             key = f"{where}.{node}.{parameter}" if node_in_keys else f"{where}.{parameter}"
@@ -484,9 +485,9 @@ def point_files(study: Study, point: Point) -> tuple[dict, dict, dict]:
             effective = load_config([*files, extra])
         except ConfigError as exc:
             raise SpecError(f"point {point.as_dict()}: {str(exc).replace(str(extra), 'its params')}") from None
-    control = effective["controller"]
+    control = effective[CONTROLLER]
     used = {"controller": control["controller"], "case": point.case,
-            "omega": effective["trajectory"].get("signal.omega"), "seed": effective["plant"]["disturbance.seed"],
-            "kp": control["kp"], "kv": control["kv"], "mismatch": point.mismatch, "fk": effective["fk"]["method"],
+            "omega": effective[TRAJECTORY].get("signal.omega"), "seed": effective[PLANT]["disturbance.seed"],
+            "kp": control["kp"], "kv": control["kv"], "mismatch": point.mismatch, "fk": effective[ESTIMATOR]["method"],
             "hardware": point.hardware}
     return sections, used, effective
