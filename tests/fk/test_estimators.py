@@ -146,3 +146,28 @@ def test_the_velocity_is_the_inverse_jacobian_times_the_leg_rates(mechanism):
     assert np.allclose(mechanism.jacobian(q) @ qd, rates, rtol=0, atol=1e-12)
     with pytest.raises(ValueError, match="tolerance must be > 0"):
         make_estimator("newton", mechanism, tolerance=0.0)
+
+
+def test_an_estimator_returns_its_answer_as_a_value_and_the_node_publishes_that_value(mechanism):
+    """The plug-in contract: ``answer(lengths) -> Solution``; ``estimate`` publishes exactly that answer (its pose,
+    flag, iterations and source, with the rate W(q)^-1 Ldot), and ``solve`` gives its pose with the attributes
+    describing it, for the research tools."""
+    from pm5dof_fk.estimators import Estimator, EstimatorContext, Solution
+
+    pose = np.array([0.02, -0.03, -0.6, 0.05, -0.04])
+
+    class Oracle(Estimator):
+        method = "oracle"
+
+        def answer(self, lengths):
+            return Solution(pose.copy(), False, 7, "someone")
+
+    oracle = Oracle(EstimatorContext.around(mechanism, {"tolerance": 1e-5, "fallback": True, "mirror": True,
+                                                        "model": ""}))
+    lengths, rates = mechanism.leg_state(pose, np.full(5, 0.01))
+    estimate = oracle.estimate(lengths, rates)
+    assert np.array_equal(estimate.q, pose) and (estimate.valid, estimate.iterations, estimate.source) == (
+        False, 7, "someone")
+    assert np.allclose(estimate.qd, np.full(5, 0.01), atol=1e-12)
+    assert np.array_equal(oracle.solve(lengths), pose) and (oracle.valid, oracle.iterations, oracle.source) == (
+        False, 7, "someone")

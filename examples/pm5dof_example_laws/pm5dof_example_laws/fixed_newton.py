@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from pm5dof_fk.estimators import Estimator, EstimatorContext
+from pm5dof_fk.estimators import Estimator, EstimatorContext, Solution
 from pm5dof_graph.params import Param
 
 
@@ -26,12 +26,10 @@ class FixedStepNewton(Estimator):
         self.q = np.array(context.initial_pose, dtype=float)  # the machine starts here, at rest
         self.lower, self.upper = context.mechanism.limits.lower, context.mechanism.limits.upper
 
-    def solve(self, lengths) -> np.ndarray:
+    def answer(self, lengths) -> Solution:
         lengths = np.asarray(lengths, dtype=float)
         for _ in range(self.steps):
             residual = self.mechanism.leg_lengths(self.q) - lengths
             self.q = self.q - np.linalg.solve(self.mechanism.jacobian(self.q), residual)
-        self.iterations = self.steps
-        self.valid = bool(np.all(np.isfinite(self.q)) and np.all(self.q >= self.lower)
-                          and np.all(self.q <= self.upper))
-        return self.q.copy()
+        valid = bool(np.all(np.isfinite(self.q)) and np.all(self.q >= self.lower) and np.all(self.q <= self.upper))
+        return Solution(self.q.copy(), valid, self.steps, self.method)

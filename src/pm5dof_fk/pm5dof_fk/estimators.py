@@ -3,10 +3,12 @@
 by the FK node and the plain loop from the node's values (``estimator_from_values``: ``build(context, params)``)
 and by hand with ``make_estimator(method, mechanism, ...)``.
 
-Each estimator has ``estimate(L, Ldot) -> Estimate`` (one measured sample, as the FK node and the plain loop
-use it: the pose, its rate and how it was found, in one value), ``solve(L) -> q`` (shape (5,)) and
-``solve_batch(L) -> q`` (shape (n, 5)) for the research tools (after ``solve`` the attributes ``iterations``,
-``valid`` and ``source`` describe the last answer). ``velocity(q, Ldot)`` gives ``qd = W(q)^-1 Ldot``.
+Each estimator answers one measured sample with values: ``answer(L) -> Solution`` (the pose, whether it is
+trusted, the iterations, the method that answered: what a plug-in implements) and ``estimate(L, Ldot) ->
+Estimate`` (the answer with its rate, as the FK node and the plain loop use it). For the research tools,
+``solve(L) -> q`` (shape (5,)) and ``solve_batch(L) -> q`` (shape (n, 5)) give the poses alone (after ``solve``
+the attributes ``iterations``, ``valid`` and ``source`` describe the last answer). ``velocity(q, Ldot)`` gives
+``qd = W(q)^-1 Ldot``.
 
 * ``newton``: Newton's method on L(q) = L, warm-started from the previous solution (section 5.1), stopping
   when the step is below ``tolerance`` (1e-5 m as in the paper by default).
@@ -24,6 +26,7 @@ from __future__ import annotations
 import hashlib
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -60,6 +63,17 @@ def load_fk_settings(files=None) -> dict:
 
 SETTINGS = ("fallback", "tolerance", "mirror", "model")  # the FK node's values given to every estimator
 HOME_POSE = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
+
+
+class Solution(NamedTuple):
+    """One solve's answer, as an estimator returns it (``Estimator.answer``): the pose q (5,), whether it lies in
+    the trusted region, the solver's iterations (0 for the network) and the method that answered (the dnn's
+    fallback: ``newton``)."""
+
+    q: np.ndarray
+    valid: bool
+    iterations: int
+    source: str
 
 
 @dataclass(frozen=True)
@@ -140,10 +154,11 @@ class Estimator:
     A plug-in (the entry-point group ``pm5dof.estimators``, or ``package.module:Class``; its kind is
     ``ESTIMATORS``) says its ``method`` (the name it is registered under), its own ``parameters`` (``Param``s,
     each with a default, declared on the FK node as ``estimators.<method>.<param>``) and implements
-    ``solve(lengths) -> q``, setting ``valid`` (the answer is trusted) and ``iterations``; ``build(context,
-    params)`` makes one for the FK node, by default ``cls(context, params)``: the base's constructor takes the
-    ``EstimatorContext`` and its own values (``self.params``). ``estimate`` adds the rate and the bookkeeping the
-    FK node publishes.
+    ``answer(lengths) -> Solution`` (the pose, whether it is trusted, the iterations, the method that answered:
+    its result as a value); ``build(context, params)`` makes one for the FK node, by default
+    ``cls(context, params)``: the base's constructor takes the ``EstimatorContext`` and its own values
+    (``self.params``). ``estimate`` adds the rate and the bookkeeping the FK node publishes. For the research tools
+    ``solve(lengths) -> q`` is the answer's pose, and ``valid``, ``iterations`` and ``source`` then describe it.
     """
 
     method = ""
@@ -166,8 +181,15 @@ class Estimator:
         self.fallbacks = 0         # samples answered by the fallback so far
         self.last = HOME_POSE.copy()  # the last answer estimate() gave, held when a solve fails
 
-    def solve(self, lengths) -> np.ndarray:
+    def answer(self, lengths) -> Solution:
+        """The pose of measured legs ``lengths`` (5,), as a value; ForwardKinematicsError when there is none."""
         raise NotImplementedError
+
+    def solve(self, lengths) -> np.ndarray:
+        """The answer's pose (the research tools' form); ``valid``, ``iterations`` and ``source`` describe it."""
+        solution = self.answer(lengths)
+        self.valid, self.iterations, self.source = solution.valid, solution.iterations, solution.source
+        return solution.q
 
     def solve_batch(self, lengths) -> np.ndarray:
         lengths = np.atleast_2d(np.asarray(lengths, dtype=float))
@@ -180,19 +202,20 @@ class Estimator:
     def estimate(self, lengths, length_rates) -> Estimate:
         """One measured sample, as the FK node publishes it.
 
-        ``error`` is None, or the message of the ForwardKinematicsError that ``solve`` raised (no solution near
+        ``error`` is None, or the message of the ForwardKinematicsError that ``answer`` raised (no solution near
         the start: legs the mechanism cannot reach, or NaN): then ``q`` is the last answer held, ``qd`` and
         ``gamma`` are NaN, ``valid`` is False and ``iterations`` the most allowed, so that a run goes on with
         the sample marked invalid rather than stopping the node."""
         try:
-            q = self.solve(lengths)
-            gamma, qd = self.mechanism.estimate_outputs(q, length_rates)
+            solution = self.answer(lengths)
+            gamma, qd = self.mechanism.estimate_outputs(solution.q, length_rates)
         except ForwardKinematicsError as exc:
             self.valid, self.iterations = False, self.max_iterations
             return Estimate(self.last.copy(), np.full(5, np.nan), float("nan"), self.source, False,
                             int(self.max_iterations), str(exc))
-        self.last = np.array(q, dtype=float)
-        return Estimate(q, qd, gamma, self.source, bool(self.valid), int(self.iterations))
+        self.last = np.array(solution.q, dtype=float)
+        self.valid, self.iterations, self.source = solution.valid, solution.iterations, solution.source
+        return Estimate(solution.q, qd, gamma, solution.source, bool(solution.valid), int(solution.iterations))
 
 
 class NewtonEstimator(Estimator):
@@ -216,23 +239,22 @@ class NewtonEstimator(Estimator):
         self.last = self.guess.copy()
         self._pose_bounds = box(mechanism.limits.lower, mechanism.limits.upper)
 
-    def solve(self, lengths, start=None) -> np.ndarray:
+    def answer(self, lengths, start=None) -> Solution:
         """Newton's method from ``start`` (default: the previous answer, or ``initial_guess`` at first)."""
         lengths = np.asarray(lengths, dtype=float)
         if start is not None:
             self.guess = np.array(start, dtype=float)
         try:
-            q, self.iterations = self.mechanism.forward_kinematics(lengths, self.guess, self.tolerance,
-                                                                   self.max_iterations)
+            q, iterations = self.mechanism.forward_kinematics(lengths, self.guess, self.tolerance,
+                                                              self.max_iterations)
         except ForwardKinematicsError:
             # a lost warm start (a jump in L): try once more from the home pose before giving up
             if not np.all(np.isfinite(lengths)):
                 raise
-            q, self.iterations = self.mechanism.forward_kinematics(lengths, HOME_POSE, self.tolerance,
-                                                                   self.max_iterations)
-        self.valid = inside_box(q, self._pose_bounds)
+            q, iterations = self.mechanism.forward_kinematics(lengths, HOME_POSE, self.tolerance,
+                                                              self.max_iterations)
         self.guess = q
-        return q.copy()
+        return Solution(q.copy(), inside_box(q, self._pose_bounds), iterations, self.method)
 
     def solve_batch(self, lengths) -> np.ndarray:
         """Each row solved from the previous row's answer (a trajectory), as solve() would."""
@@ -280,18 +302,16 @@ class DnnEstimator(Estimator):
         of them for a batch (n, 5)."""
         return within(lengths, q, self._bounds)
 
-    def solve(self, lengths) -> np.ndarray:
+    def answer(self, lengths) -> Solution:
         """The network's answer; a flagged one replaced by the fallback's, warm-started from the previous answer."""
         lengths = np.asarray(lengths, dtype=float)
-        q, self.valid = self.evaluate(lengths)
-        self.iterations, self.source = 0, self.method
-        if not self.valid and self.fallback is not None:
-            q = self.fallback.solve(lengths, start=self.previous)  # warm-started from the network's last answer
-            fallback = self.fallback
-            self.valid, self.iterations, self.source = fallback.valid, fallback.iterations, fallback.method
+        q, valid = self.evaluate(lengths)
+        solution = Solution(q, valid, 0, self.method)
+        if not valid and self.fallback is not None:
+            solution = self.fallback.answer(lengths, start=self.previous)  # from the network's last answer
             self.fallbacks += 1
-        self.previous = np.array(q, dtype=float)
-        return q
+        self.previous = np.array(solution.q, dtype=float)
+        return solution
 
     def solve_batch(self, lengths) -> np.ndarray:
         lengths = np.atleast_2d(np.asarray(lengths, dtype=float))
@@ -318,14 +338,13 @@ class HybridEstimator(DnnEstimator):
         self.tolerance, self.max_iterations = float(tolerance), int(max_iterations)
         self._pose_bounds = box(self._lower, self._upper)
 
-    def solve(self, lengths) -> np.ndarray:
+    def answer(self, lengths) -> Solution:
         """Valid when the legs lie in the network's training range and both the network's start and Newton's
         answer in the region (the legs and the start checked by the generated call, the answer here)."""
         lengths = np.asarray(lengths, dtype=float)
         start, trusted = self.evaluate(lengths)
-        q, self.iterations = self.mechanism.forward_kinematics(lengths, start, self.tolerance, self.max_iterations)
-        self.valid = trusted and inside_box(q, self._pose_bounds)
-        return q
+        q, iterations = self.mechanism.forward_kinematics(lengths, start, self.tolerance, self.max_iterations)
+        return Solution(q, trusted and inside_box(q, self._pose_bounds), iterations, self.method)
 
     def solve_batch(self, lengths) -> np.ndarray:
         return Estimator.solve_batch(self, lengths)
