@@ -146,23 +146,33 @@ def synthetic_run():
     force = np.array([legs * (k + 1) for k in range(4)])  # leg j: (j + 1) (k + 1) N
 
     def topic(name, type_name, fields, offset_ms):
+        """Sample k received at 2k ms + ``offset_ms[k]``: each hop's latencies differ from sample to sample, so
+        that a median, a 99th percentile and a maximum each have their own value."""
         fields = {"sample": order, **{key: value[order] for key, value in fields.items()}}
-        receive = (order * 2 * ms + int(offset_ms * ms)).astype(np.int64)
+        receive = (order * 2 * ms + np.round(np.asarray(offset_ms, dtype=float)[order] * ms)).astype(np.int64)
         return TopicData(f"/pm5dof/{name}", type_name, order * ms, receive, fields)
 
     topics = {t.topic: t for t in (
-        topic("reference", "pm5dof_msgs/msg/TaskReference", {"q": np.full((4, 5), 0.01)}, 0.0),
-        topic("truth", "pm5dof_msgs/msg/TaskState", {"q": truth + 0.01}, 0.0),  # errors on a moving reference
-        topic("leg_state", "pm5dof_msgs/msg/LegState", {"length": np.ones((4, 5))}, 0.0),
+        topic("reference", "pm5dof_msgs/msg/TaskReference", {"q": np.full((4, 5), 0.01)}, [0.0] * 4),
+        topic("truth", "pm5dof_msgs/msg/TaskState", {"q": truth + 0.01}, [0.0] * 4),  # errors on a moving reference
+        topic("leg_state", "pm5dof_msgs/msg/LegState", {"length": np.ones((4, 5))}, LEG_OFFSETS),
         topic("estimate", "pm5dof_msgs/msg/TaskState",
-              {"q": truth + 0.01 + [0.001, 0, 0, 0, 0], "source": np.array(["dnn", "newton", "dnn", "dnn"])}, 0.3),
+              {"q": truth + 0.01 + [0.001, 0, 0, 0, 0], "source": np.array(["dnn", "newton", "dnn", "dnn"])},
+              HOP_MS[0] + LEG_OFFSETS),
         topic("command", "pm5dof_msgs/msg/LegForce",
-              {"force": force, "controller": np.array(["pd", "pd", "feedforward", "feedforward"])}, 0.5),
-        topic("plant_input", "pm5dof_msgs/msg/PlantInput", {"force": force}, 0.9),
+              {"force": force, "controller": np.array(["pd", "pd", "feedforward", "feedforward"])},
+              np.sum(HOP_MS[:2], axis=0) + LEG_OFFSETS),
+        topic("plant_input", "pm5dof_msgs/msg/PlantInput", {"force": force}, np.sum(HOP_MS, axis=0) + LEG_OFFSETS),
     )}
     clock = TopicData("/clock", "rosgraph_msgs/msg/Clock", order * ms, order * 2 * ms, {})
     topics["/clock"] = clock
     return Run(Path("synthetic"), topics, {}, {})
+
+
+LEG_OFFSETS = np.array([0.0, 0.5, 0.2, 0.1])  # ms after 2k ms that sample k's leg_state is received
+HOP_MS = np.array([[0.3, 0.1, 0.5, 0.2],    # leg_state -> estimate, per sample (ms)
+                   [0.2, 0.4, 0.1, 0.3],    # estimate -> command
+                   [0.4, 0.2, 0.6, 0.1]])   # command -> plant_input
 
 
 def synthetic_bag(folder, in_order: bool, chunk_size: int = 256):
@@ -224,10 +234,14 @@ def test_every_metric_the_analysis_reports_has_its_known_value(source, tmp_path,
     assert result["controllers"] == ["pd", "feedforward"]
     assert result["real_time_factor"] == pytest.approx(0.5, rel=1e-12)  # 3 ms simulated over 6 ms of wall time
     assert result["samples"] == 4
+    # by hand: the median of four is the mean of the middle two, the 99th percentile numpy's linear one (between
+    # the third and fourth of four at 0.97, between the second and third of three at 0.98), the maximum the largest
     latency = result["latency_ms"]
-    for hop, value in (("leg_state->estimate", 0.3), ("estimate->command", 0.2), ("command->plant_input", 0.4),
-                       ("cycle", 2.0)):
-        assert latency[hop] == pytest.approx({"median": value, "p99": value, "max": value}, abs=1e-9), hop
+    for hop, (median, p99, peak) in (("leg_state->estimate", (0.25, 0.3 + 0.97 * 0.2, 0.5)),
+                                     ("estimate->command", (0.25, 0.3 + 0.97 * 0.1, 0.4)),
+                                     ("command->plant_input", (0.3, 0.4 + 0.97 * 0.2, 0.6)),
+                                     ("cycle", (1.9, 1.9 + 0.98 * 0.6, 2.5))):  # 2.5, 1.7 and 1.9 ms
+        assert latency[hop] == pytest.approx({"median": median, "p99": p99, "max": peak}, abs=1e-9), hop
 
 
 def test_the_csv_time_column_is_the_samples_stamp(tmp_path):
