@@ -430,3 +430,42 @@ def test_a_runs_configuration_is_read_once_and_each_part_built_from_its_nodes_va
     assert config.estimator().mechanism.parameters.m3 == config.mechanism(ESTIMATOR).parameters.m3 == 15.0
     assert config.estimator() is not config.estimator()  # a new one per use: an estimator has state
     assert config.machine().mechanism.parameters.m3 == 15.0
+
+
+def test_the_law_pages_template_runs_and_its_tables_name_what_the_code_has(mechanism):
+    """docs/laws.md: its template law, executed as written, computes eq. 32 with its damping scale, takes a live
+    value of its own parameter, and every Sample field, law attribute and mechanism method its tables name
+    exists."""
+    import re
+    from pathlib import Path
+
+    from pm5dof_control.laws import LAWS, LawContext, Laws, Sample
+
+    page = (Path(__file__).resolve().parents[2] / "docs" / "laws.md").read_text()
+    code = re.search(r"```python\n(.*?)```", page, re.S).group(1)
+    namespace: dict = {}
+    exec(compile(code, "docs/laws.md", "exec"), namespace)
+    law_class = namespace["DampedPD"]
+    context = LawContext(mechanism, 20000.0, 400.0, None, 0.001)
+    law = law_class.build(context, LAWS.own_values(law_class, {}))
+    pose, rate = np.array([0.01, 0.1, -0.55, 0.02, -0.01]), np.array([0.02, 0.0, 0.01, 0.0, 0.1])
+    lengths, rates = mechanism.leg_state(np.array([0.0, 0.1, -0.55, 0.0, 0.0]), np.zeros(5))
+    sample = Sample(pose, rate, np.zeros(5), lengths, rates)
+    desired, desired_rates = mechanism.leg_state(pose, rate)
+    assert np.array_equal(law.compute(sample), 20000.0 * (desired - lengths) + 400.0 * (desired_rates - rates))
+    laws = Laws(context, {})
+    laws.built[law.name] = law
+    laws.apply({"laws.damped_pd.damping_scale": 2.0})
+    assert np.array_equal(law.compute(sample), 20000.0 * (desired - lengths) + 2.0 * 400.0 * (desired_rates - rates))
+    assert [param.name for param in LAWS.own_parameters(law_class)] == ["laws.damped_pd.damping_scale"]
+    assert not LAWS.own_parameters(law_class)[0].read_only
+    # the tables name what the code has
+    sample_fields = {name for row in re.findall(r"^\| `([a-z_]+)`(?:, `([a-z_]+)`)?(?:, `([a-z_]+)`)? \|",
+                                                 page.split("## What a law sees")[1].split("## What a law")[0], re.M)
+                     for name in row if name}
+    assert sample_fields == set(Sample.__dataclass_fields__), sample_fields  # every field, and no other
+    methods = set(re.findall(r"^\| `([a-z_]+)\(", page, re.M)) | set(re.findall(r"`, `([a-z_]+)\(", page))
+    assert len(methods) >= 12 and all(callable(getattr(mechanism, name, None)) for name in methods), methods
+    for attribute in ("kp", "kv", "params", "mechanism", "friction", "context"):
+        assert hasattr(law, attribute), attribute
+    assert callable(law.friction_compensation) and callable(law.on_parameters) and callable(law.on_activate)
