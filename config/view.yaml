@@ -1,4 +1,4 @@
-# The machine in 3D and the live view (issue 33): the scene node (pm5dof_view.node), which every run has and
+# The machine in 3D and the live view: the scene node (pm5dof_view.node), which every run has and
 # records, and the Foxglove bridge (pm5dof_view.bridge_node) that scripts/run.sh --view starts.
 /**/scene:
   ros__parameters:

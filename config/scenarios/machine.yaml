@@ -1,4 +1,4 @@
-# Case 2 (friction and the cutting disturbance, section 5.3) on a machine as it is measured and driven (issue 34):
+# Case 2 (friction and the cutting disturbance, section 5.3) on a machine as it is measured and driven:
 # encoders, noise, rates by differencing, a sample's delay each way and drives of finite bandwidth
 # (pm5dof_plant/hardware.py). Where each value comes from:
 #   resolution 1 um: the counts of the linear scales and screw encoders of machine-tool axes are 0.01-1 um; 1 um

@@ -1,5 +1,5 @@
 # A pocket cut at a constant feed (config/signals/pocket.yaml, pocket.csv) with friction and the cutting
-# disturbance of section 5.3, from a pose above the pocket: the tool path's example scenario (issue 32).
+# disturbance of section 5.3, from a pose above the pocket: the tool path's example scenario.
 /**:
   ros__parameters:
     scenario:

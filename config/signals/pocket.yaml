@@ -1,4 +1,4 @@
-# A machining-like tool path (issue 32): the pocket of pocket.csv at a constant feed of 50 mm/s (3 m/min),
+# A machining-like tool path: the pocket of pocket.csv at a constant feed of 50 mm/s (3 m/min),
 # approached from the scenario's initial pose; the signal kind tool_path (src/pm5dof_trajectory/tool_path.py).
 /**:
   ros__parameters:

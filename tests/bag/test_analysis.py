@@ -343,3 +343,16 @@ def test_two_runs_of_one_law_and_case_are_told_apart_by_their_folders_and_no_out
     assert sorted(path.name for path in (tmp_path / "other").iterdir()) == ["A.csv", "pd_ff_case_2.csv"]
     same_name = make_bag(tmp_path / "elsewhere" / "A" / "bag")
     assert analyze.run_labels([first.parent, same_name.parent]) == [f"{tmp_path.name}/A", "elsewhere/A"]
+
+
+def test_the_help_names_every_door_of_the_command(capsys):
+    """``pm5dof-analyze --help`` lists the runs' options and the two the script hands on: a study's tables and an
+    older bag's scene."""
+    from pm5dof_bag.analyze import main
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    text = capsys.readouterr().out
+    assert exit_info.value.code == 0
+    for option in ("--compare", "--json", "--csv", "--plots", "--overwrite", "--study DIR", "--scene BAG"):
+        assert option in text, option

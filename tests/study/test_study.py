@@ -222,7 +222,7 @@ def test_the_summary_gives_each_groups_mean_deviation_and_t_interval_over_seeds(
     assert pd["rms"]["std"] == pytest.approx(np.std([1, 2, 4], ddof=1))
     half = 4.302652729911275 * np.std([1, 2, 4], ddof=1) / math.sqrt(3)  # t(0.975, 2 degrees of freedom)
     # an error norm is never negative: a t interval reaching below 0 (three seeds this spread) is clipped at 0,
-    # and the table says why (issue 35: '[-1.461e+00, ...]' read wrong)
+    # and the table says why ('[-1.461e+00, ...]' read wrong)
     assert 7 / 3 - half < 0 and pd["rms"]["clipped"]
     assert pd["rms"]["ci95"] == pytest.approx([0.0, 7 / 3 + half])
     assert ct["max"]["mean"] == pytest.approx(0.4) and ct["settled_mean"]["n"] == 2
@@ -234,6 +234,11 @@ def test_the_summary_gives_each_groups_mean_deviation_and_t_interval_over_seeds(
     assert ranked["seeds"] == 2 and ranked["rankings"] == {"computed_torque < pd": 2}
     rows[4]["metrics"]["rms"] = 5.0  # computed torque's seed 1 worse than pd's (2.0)
     assert studies.orderings(rows)[0]["rankings"] == {"computed_torque < pd": 1, "pd < computed_torque": 1}
+    # equal results are ties, named in the spec's order, whatever rounding put first; a real difference is not
+    order = ["pd", "pd_copy", "ct"]
+    assert studies.ranked({"pd": 2.0 + 1e-17, "pd_copy": 2.0, "ct": 1.0}, order) == "ct < pd = pd_copy"
+    assert studies.ranked({"pd": 2.0, "pd_copy": 2.0 + 1e-17, "ct": 3.0}, order[::-1]) == "pd_copy = pd < ct"
+    assert studies.ranked({"pd": 2.0, "other": 2.0 + 1e-6}, ["other", "pd"]) == "pd < other"
 
 
 def test_the_error_metrics_are_those_of_the_position_norm_and_its_settled_part():

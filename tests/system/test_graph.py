@@ -211,6 +211,7 @@ def test_runs_with_the_same_switches_are_bit_identical_and_equal_the_plain_loop(
     ("12:pd", "--switch at 12 s: after the run's end (10 s)"),
     ("5:lqr", "unknown control law 'lqr'; the registered ones are: computed_torque, feedforward, pd"),
     ("five:pd", "write TIME:LAW with TIME in seconds >= 0"),
+    ("-1:pd", "switch '-1:pd': write TIME:LAW with TIME in seconds >= 0"),  # not argparse's "expected one argument"
 ])
 def test_a_wrong_switch_is_refused_before_start(tmp_path, switch, message):
     process = launch(tmp_path / "run", "--switch", switch, "--duration", "10", timeout=60)

@@ -176,8 +176,11 @@ def write_csv(run, folder: Path, name: str) -> Path:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="pm5dof-analyze", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        prog="pm5dof-analyze", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="scripts/pm5dof-analyze also takes, in place of runs:\n"
+               "  --study DIR   a study's tables, statistics and figures (--help there: pm5dof_study.results)\n"
+               "  --scene BAG   the scene of a bag recorded without one (--help there: pm5dof_view.rebuild)")
     parser.add_argument("runs", nargs="*", type=Path)
     parser.add_argument("--compare", action="store_true", help="one table with the runs side by side")
     parser.add_argument("--json", type=Path, help="write the metrics of every run to this file")

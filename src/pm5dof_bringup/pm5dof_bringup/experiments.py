@@ -158,7 +158,7 @@ def control(args) -> str:
               f"Command: `{command_line('control', args)}`\n\n"
               "The section 5.3 trajectory (omega = 2 pi), Kp = 20000, Kv = 400; case 1 friction, case 2 friction and "
               "the cutting disturbance of eq. 35. Computed torque takes its feedback from the FK node: the network "
-              "(`dnn`, the default since issue 22; Newton's method answers the samples it flags). Figures per case: "
+              "(`dnn`, the default; Newton's method answers the samples it flags). Figures per case: "
               "`caseK/tracking.png` (11a/12a), `caseK/tracking_error.png` (11b/12b), `caseK/forces.png` (13), "
               "`caseK/disturbance.png` (10), `caseK/fk_error.png`, `caseK/loop_timing.png`.\n")]
     metrics = {}

@@ -100,6 +100,20 @@ def plugin(kind: plugins.Kind):
     return parse
 
 
+def glued(argv, options) -> list[str]:
+    """``argv`` with the value after each of ``options`` glued to it (``--switch=-1:pd``), so that a value that
+    starts with '-' reaches the option's own check and its message (argparse takes it for an option)."""
+    argv, out, i = list(argv), [], 0
+    while i < len(argv):
+        if argv[i] in options and i + 1 < len(argv) and argv[i + 1].startswith("-") and argv[i + 1] != "--":
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
 def parse_args(argv):
     parser = argparse.ArgumentParser(prog="scripts/run.sh", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -161,7 +175,7 @@ def parse_args(argv):
                         help="no scene node: the bag holds no 3D scene (pm5dof-analyze --scene draws one afterwards); "
                              "the loop does not share the machine with it")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
-    args = parser.parse_args(argv)
+    args = parser.parse_args(glued(argv, ("--switch", "--omega")))
     if (args.view_host is not None or args.view_port is not None) and not args.view:
         parser.error("--view-host and --view-port go with --view")
     problem = check_namespace(args.namespace)

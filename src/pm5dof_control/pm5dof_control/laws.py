@@ -147,7 +147,7 @@ class Sample:
 @dataclass(frozen=True)
 class LawContext:
     """What the controller gives every law it builds: its model of the mechanism (the controller's params files:
-    a model mismatch acts here), its gains ``kp``, ``kv`` (config/control.yaml, --kp, --kv), the friction model
+    a model mismatch acts here), its gains ``kp``, ``kv`` (config/control.yaml; settable live), the friction model
     when the scenario has friction and the controller compensates it (else None) and the sample period."""
 
     mechanism: Mechanism

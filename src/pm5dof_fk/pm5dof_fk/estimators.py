@@ -42,7 +42,7 @@ def method_names() -> tuple[str, ...]:
     return ESTIMATORS.names()
 
 
-FK = (  # the FK node's parameters; their values: config/fk.yaml (method dnn since issue 22: the paper's loop)
+FK = (  # the FK node's parameters; their values: config/fk.yaml (method dnn: the paper's loop)
     Param("method", kind=str, validate=lambda name: ESTIMATORS.problem(name),
           description="forward-kinematics estimator: a registered one (scripts/run.sh --list-laws; the paper's "
                       "dnn, the baselines newton and hybrid) or package.module:Class"),

@@ -1,6 +1,6 @@
 """CDR encoding and decoding of the graph's messages, without building ROS message objects.
 
-The 1 kHz loop publishes pre-serialized bytes and subscribes raw (``../shared/docs/rclpy-rates.md``: the cheapest
+The 1 kHz loop publishes pre-serialized bytes and subscribes raw (measured here: the cheapest
 path in rclpy). This module writes exactly the bytes the ROS 2 CDR serializer writes (XCDR1 little-endian,
 encapsulation ``00 01 00 00``, each primitive aligned to its size from the start of the payload), except that
 padding bytes are zero (rclpy leaves them uninitialised), so equal messages give equal bytes, and the payload is

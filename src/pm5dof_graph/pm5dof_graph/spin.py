@@ -30,7 +30,7 @@ def say(line: str, stderr: bool = False) -> None:
 
 class MemoryTrace:
     """``PM5DOF_TRACEMALLOC=N`` (frames): what the Python heap gained between a process's start of spinning and
-    its end, by the line that allocated it, the 15 largest, into its log (issue 35's memory growth; the run is
+    its end, by the line that allocated it, the 15 largest, into its log (a long run's memory growth; the run is
     slower with it)."""
 
     def __init__(self, frames: int):

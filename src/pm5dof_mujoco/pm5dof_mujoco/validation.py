@@ -224,7 +224,7 @@ def markdown(report: dict, command: str) -> str:
                      f"{r['max_constraint_violation_m']:.1e} | {r['max_revolute_constraint_force_N']:.2g} | "
                      f"{r['ours_seconds_per_simulated_second']:.3f} | {r['mujoco_seconds_per_simulated_second']:.3f} |")
     lines += ["", "s/s: wall seconds of stepping per simulated second (this machine, both in the same run). "
-              "Targets (issue 7): 1e-8 m in leg length over the section 4 runs, 1e-6 N in holding forces.", ""]
+              "Targets: 1e-8 m in leg length over the section 4 runs, 1e-6 N in holding forces.", ""]
     return "\n".join(lines)
 
 

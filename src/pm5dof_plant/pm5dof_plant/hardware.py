@@ -1,7 +1,7 @@
 """The machine as it is measured and driven: the legs' sensors and drives between the mechanism and the graph.
 
 The paper's plant reports the leg lengths and rates exactly and applies each force command at once and in full.
-A real machine does neither (issue 34), so the plant has two more parts, both off by default (then they pass
+A real machine does neither, so the plant has two more parts, both off by default (then they pass
 their input through untouched, and a run is bit for bit the paper's):
 
 ``LegSensors`` (``sensors.*``): what ``leg_state`` reports for sample k.

@@ -108,9 +108,30 @@ def summarise(rows: list[dict]) -> dict:
             "failed": sum(row["status"] == "failed" for row in rows), "groups": summary}
 
 
+TIE = dict(rel_tol=1e-9, abs_tol=1e-15)  # results this close are equal: float rounding, not a difference (m)
+
+
+def ranked(values: dict, order) -> str:
+    """``values`` (controller -> metric) ranked best first: ``a < b``, and ``a = b`` for results equal to within
+    ``TIE`` (two identical laws differ by rounding alone), the tied ones in ``order`` (the spec's)."""
+    import math
+
+    position = {name: index for index, name in enumerate(order)}
+    names = sorted(values, key=lambda name: (values[name], position.get(name, len(position))))
+    groups: list[list[str]] = []
+    for name in names:
+        if groups and math.isclose(values[name], values[groups[-1][0]], **TIE):
+            groups[-1].append(name)
+        else:
+            groups.append([name])
+    return " < ".join(" = ".join(sorted(group, key=lambda name: position.get(name, len(position))))
+                      for group in groups)
+
+
 def orderings(rows: list[dict], metric: str = "rms") -> list[dict]:
     """How the controllers rank by ``metric`` seed by seed: per group of points that differ only in their controller
-    and seed, the count of seeds giving each ranking (best first), over the seeds where every controller ran."""
+    and seed, the count of seeds giving each ranking (best first; equal results tied: ``ranked``), over the seeds
+    where every controller ran."""
     done = [row for row in rows if row["status"] == "done"]
     varying = [axis for axis in AXES if len({row[axis] for row in done}) > 1]
     if "controller" not in varying:
@@ -127,7 +148,7 @@ def orderings(rows: list[dict], metric: str = "rms") -> list[dict]:
         for values in seeds.values():
             if set(values) != set(controllers):
                 continue
-            ranking = " < ".join(sorted(values, key=values.get))
+            ranking = ranked(values, controllers)
             rankings[ranking] = rankings.get(ranking, 0) + 1
         result.append({**dict(zip(by, key, strict=True)), "metric": metric, "seeds": sum(rankings.values()),
                        "rankings": dict(sorted(rankings.items(), key=lambda item: -item[1]))})

@@ -3,8 +3,8 @@
 
 Off the loop's critical path and nearly free to it: truth, the estimate and the command reach it through
 best-effort subscriptions that keep only the newest message, on a node no executor spins, taken ``display_rate``
-times a second of wall time (DDS keeps the newest sample without waking Python: ``../shared/docs/rclpy-rates.md``
-measured 8x less CPU than a callback per message). Each take of a new truth sample makes a frame
+times a second of wall time (DDS keeps the newest sample without waking Python: measured here at
+8x less CPU than a callback per message). Each take of a new truth sample makes a frame
 (``pm5dof_view.frames``) with the newest estimate and command. The path ahead and the tracking error come from the
 trajectory node's own signal: at start the node asks the trajectory node for its ``signal.*`` and ``scenario.*``
 values (its parameter service) and builds the same signal (``signal_from_values``), whatever params files or
