@@ -331,8 +331,12 @@ def test_an_interrupted_study_started_again_runs_only_the_missing_points(tmp_pat
     _, err = process.communicate(timeout=120)
     assert process.returncode == 130, err
     first = done_points(out)
-    assert 2 <= len(first) < 30 and "interrupted: run the same command again" in err
-    result = study_command(spec, "--out", out, "--workers", "2")
+    assert 2 <= len(first) < 30 and "interrupted: run the same command with --resume" in err
+    refused = study_command(spec, "--out", out, "--workers", "2")  # without --resume: nothing runs, nothing lost
+    assert refused.returncode == 2 and f"holds a study already ({len(first)} points done): --resume" in \
+        refused.stderr, refused.stderr
+    assert done_points(out) == first
+    result = study_command(spec, "--out", out, "--workers", "2", "--resume")
     assert result.returncode == 0, result.stderr
     assert f"{len(first)} done before, {30 - len(first)} to run" in result.stderr
     after = done_points(out)
@@ -458,3 +462,31 @@ def test_a_study_without_settle_says_where_its_settled_errors_start():
     given = load_study(text="study: {duration: 4.0, settle: 1.5}\ngrid: {controller: [pd]}\n")
     assert given.settle_given and studies.settle_text(given.settle, 4.0, True) == (
         "settled errors (settled_mean, settled_max) from t = 1.5 s on")
+
+
+def test_a_study_never_writes_over_an_output_it_was_not_asked_to(tmp_path):
+    """``claim_output``: a new or empty folder is taken; one that holds a study only with --resume (kept) or
+    --overwrite (removed first); a file, or a folder of something else, never (its files untouched)."""
+    from pm5dof_study.cli import claim_output, parse_args
+
+    assert parse_args(["s.yaml"]).out is None  # the default is chosen from the spec's name: runs/studies/<name>
+    assert claim_output(tmp_path / "new", False, False) is None
+    (tmp_path / "empty").mkdir()
+    assert claim_output(tmp_path / "empty", False, False) is None
+    study = tmp_path / "study"
+    (study / "points" / "abc").mkdir(parents=True)
+    (study / "points" / "abc" / "metrics.json").write_text("{}")
+    (study / "summary.json").write_text("{}")
+    assert "holds a study already (1 points done): --resume" in claim_output(study, False, False)
+    assert claim_output(study, True, False) is None and (study / "summary.json").exists()  # resumed: kept
+    assert claim_output(study, False, True) is None and not study.exists()  # overwritten: removed first
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "thesis.tex").write_text("mine")
+    for resume, overwrite in ((False, False), (True, False), (False, True)):
+        assert "holds something else than a study" in claim_output(other, resume, overwrite)
+    assert (other / "thesis.tex").read_text() == "mine"
+    (tmp_path / "file").write_text("x")
+    assert "is a file" in claim_output(tmp_path / "file", False, True)
+    with pytest.raises(SystemExit):
+        parse_args(["s.yaml", "--resume", "--overwrite"])

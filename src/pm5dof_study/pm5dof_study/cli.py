@@ -1,14 +1,16 @@
 """Studies beyond one run: a grid (or a list) of runs over controller, case, omega, seed, gains and model mismatch,
 run on Dask, with the spread of the errors over seeds.
 
-    scripts/pm5dof-study SPEC.yaml [--workers N] [--scheduler ADDRESS] [--out DIR] [--layout plain|graph] [--bags]
+    scripts/pm5dof-study SPEC.yaml [--workers N] [--scheduler ADDRESS] [--out DIR] [--resume | --overwrite]
+                                   [--layout plain|graph] [--bags]
 
 Each point runs as the plain closed loop (pm5dof_loop.simulation: the graph's lockstep computation without
 messaging, bit-identical to it) or, with --layout graph, as the recorded node graph (its bag under
-DIR/points/<id>/run/). The spec's format: pm5dof_study.spec. Run the same command again after an interruption
-and only the points not done run. Results: DIR/points.csv, DIR/summary.json, the figures, and
-`scripts/pm5dof-analyze --study DIR`. Exit status: 0 all points done, 1 some failed, 2 a spec or option refused,
-130 interrupted.
+DIR/points/<id>/run/). The spec's format: pm5dof_study.spec. DIR is runs/studies/<name> unless given, and a DIR
+that holds a study already is refused: --resume runs only its points not done (after an interruption), --overwrite
+starts it over. Results: DIR/points.csv, DIR/summary.json, the figures, and `scripts/pm5dof-analyze --study DIR`.
+The shipped results are rebuilt with `--out results/studies/<name> --overwrite`. Exit status: 0 all points done,
+1 some failed, 2 a spec or option refused, 130 interrupted.
 """
 from __future__ import annotations
 
@@ -30,7 +32,12 @@ def parse_args(argv):
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="an existing Dask scheduler (tcp://host:8786) instead of a LocalCluster; DIR must be on "
                              "a file system its workers share")
-    parser.add_argument("--out", type=Path, help="output folder (default results/studies/<spec name>)")
+    parser.add_argument("--out", type=Path, help="output folder (default runs/studies/<spec name>)")
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help="DIR holds this study already: run only the points it does not hold yet")
+    again.add_argument("--overwrite", action="store_true",
+                       help="DIR holds a study already: remove it and run every point again")
     parser.add_argument("--layout", choices=LAYOUTS, help="plain (default) or graph: the recorded node graph")
     parser.add_argument("--composed", action="store_true", help="graph layout: the five nodes in one process")
     parser.add_argument("--bags", action="store_true",
@@ -45,6 +52,31 @@ def parse_args(argv):
     return args
 
 
+def holds_a_study(out: Path) -> bool:
+    return (out / "points").is_dir() or (out / "points.csv").exists() or (out / "summary.json").exists()
+
+
+def claim_output(out: Path, resume: bool, overwrite: bool) -> str | None:
+    """None when the study may write to ``out``, else why not. A folder that holds a study is used only with
+    ``resume`` (its points are kept) or ``overwrite`` (it is removed first); any other non-empty folder never."""
+    import shutil
+
+    if out.exists() and not out.is_dir():
+        return f"--out {out} is a file, not a folder"
+    if not out.exists() or not any(out.iterdir()):
+        return None
+    if not holds_a_study(out):
+        return f"--out {out} exists and holds something else than a study: choose another folder"
+    if resume:
+        return None
+    if overwrite:
+        shutil.rmtree(out)
+        return None
+    done = len(list((out / "points").glob("*/metrics.json")))
+    return (f"{out} holds a study already ({done} points done): --resume to run only the points not done, "
+            f"--overwrite to start it over, or choose another --out")
+
+
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
@@ -52,7 +84,11 @@ def main(argv=None) -> int:
     except (SpecError, ConfigError) as exc:
         print(f"error: {args.spec}: {exc}; nothing was run", file=sys.stderr)
         return 2
-    out = args.out or Path("results") / "studies" / study.name
+    out = args.out or Path("runs") / "studies" / study.name
+    problem = claim_output(out, args.resume, args.overwrite)
+    if problem:
+        print(f"error: {problem}; nothing was run", file=sys.stderr)
+        return 2
     try:
         outcome = run_study(study, out, workers=args.workers, scheduler=args.scheduler, composed=args.composed,
                             quiet=args.quiet, bags=args.bags)
@@ -67,8 +103,8 @@ def main(argv=None) -> int:
           f"{len(outcome.failed)} failed, {outcome.seconds:.0f} s; results in {out} "
           f"(scripts/pm5dof-analyze --study {out})", file=sys.stderr)
     if outcome.interrupted:
-        print(f"interrupted: run the same command again to run the {total - done - len(outcome.failed)} points "
-              "not done", file=sys.stderr)
+        print(f"interrupted: run the same command with --resume to run the {total - done - len(outcome.failed)} "
+              "points not done", file=sys.stderr)
         return 130
     return 1 if outcome.failed else 0
 
