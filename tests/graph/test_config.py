@@ -122,3 +122,71 @@ def test_bad_control_config(tmp_path):
                        match="control.yaml: node 'controller': controller: unknown control law 'lqr'; the "
                              "registered ones are: computed_torque, feedforward, pd"):
         load_control([*default_files()[:2], path])
+
+
+def _pocket_waypoints():
+    return (config_dir() / "signals" / "pocket.csv").read_text()
+
+
+def test_a_tool_path_file_is_a_signal_as_it_is(tmp_path, monkeypatch):
+    """``--signal hexagon.csv`` (or a YAML file of waypoints): the tool path itself, kind tool_path, named by the
+    file, timed at the kind's feed or the run's; a missing one is named."""
+    import yaml
+
+    from pm5dof_graph.params import named
+    from pm5dof_loop.choices import RunChoices
+    from pm5dof_loop.run import RunConfig
+    from pm5dof_trajectory.tool_path import ToolPathSignal, read_waypoints
+
+    FEED = named(ToolPathSignal.parameters, "feed")
+
+    paths = tmp_path / "paths"
+    paths.mkdir()
+    (paths / "hexagon.csv").write_text(_pocket_waypoints())
+    rows = read_waypoints(paths / "hexagon.csv")
+    (paths / "contour.yaml").write_text(yaml.safe_dump({"waypoints": [
+        dict(zip(("x", "y", "z", "alpha", "beta"), map(float, row.pose), strict=True))
+        for row in rows]}))
+    monkeypatch.chdir(tmp_path)
+    signals = {}
+    for name, feed in (("paths/hexagon.csv", None), ("paths/contour.yaml", None), ("paths/hexagon.csv", 0.01)):
+        config = RunConfig.of_scenario("pocket", choices=RunChoices(signal=name, feed=feed, duration=1.0))
+        signals[name, feed] = signal = config.signal
+        assert isinstance(signal, ToolPathSignal) and signal.path == (tmp_path / name).resolve()
+        assert signal.name == Path(name).stem and signal.feed == (feed or FEED.default)  # the kind's default
+    slow = signals["paths/hexagon.csv", 0.01]
+    assert signals["paths/contour.yaml", None].duration == pytest.approx(signals["paths/hexagon.csv", None].duration)
+    assert slow.duration > 1.9 * signals["paths/hexagon.csv", None].duration  # half the feed, twice as long
+    with pytest.raises(ConfigError, match="signal 'paths/none.csv': no such file"):
+        RunConfig.of_scenario("pocket", choices=RunChoices(signal="paths/none.csv"))
+
+
+def test_a_relative_tool_path_is_looked_for_beside_the_file_that_names_it(tmp_path, monkeypatch):
+    import yaml
+
+    from pm5dof_loop.choices import RunChoices
+    from pm5dof_loop.run import RunConfig
+
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "hexagon.csv").write_text(_pocket_waypoints())
+    (mine / "my_path.yaml").write_text(yaml.safe_dump({"/**": {"ros__parameters": {"signal": {
+        "name": "mine", "kind": "tool_path", "path": "hexagon.csv", "feed": 0.04}}}}))
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)  # not where the path file is
+    signal = RunConfig.of_scenario("pocket", choices=RunChoices(signal=str(mine / "my_path.yaml"))).signal
+    assert signal.path == (mine / "hexagon.csv").resolve() and (signal.name, signal.feed) == ("mine", 0.04)
+
+
+def test_a_speed_option_for_another_kind_of_signal_is_refused_naming_the_kind():
+    from argparse import Namespace
+
+    from pm5dof_bringup.launch import speed_refused
+    from pm5dof_plant.scenario import run_files
+
+    with pytest.raises(ConfigError, match="--feed sets a tool path's feed; this run's signal is a sinusoid"):
+        speed_refused(Namespace(omega=None, feed=0.1), run_files("case2"))
+    with pytest.raises(ConfigError, match="--omega sets a sinusoid's frequency; this run's signal is a tool_path"):
+        speed_refused(Namespace(omega=3.0, feed=None), run_files("pocket"))
+    speed_refused(Namespace(omega=None, feed=0.1), run_files("pocket"))  # a tool path's own: no refusal

@@ -24,6 +24,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -62,6 +63,7 @@ from pm5dof_plant.parameters import PLANT_ONLY
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
 from pm5dof_trajectory.signals import Signal, SinusoidalSignal
+from pm5dof_trajectory.tool_path import ToolPathSignal
 from pm5dof_view.bridge_parameters import PARAMETERS as BRIDGE_PARAMETERS
 
 from .catalogue import catalogue_text
@@ -69,6 +71,7 @@ from .supervisor import COMPOSED, Supervisor, executable, terminate
 
 BRIDGE = next(name for name in GRAPH.optional if GRAPH.row(name).optional == "view")  # the live view's node
 OMEGA, SEED = named(SinusoidalSignal.parameters, "omega"), named(PLANT_ONLY, "disturbance.seed")
+FEED = named(ToolPathSignal.parameters, "feed")
 VIEW_PORT = named(BRIDGE_PARAMETERS, "port")
 
 
@@ -133,8 +136,12 @@ def parse_args(argv):
                         help=f"simulated seconds (default {DURATION.default:g}, at most {DURATION.maximum:g})")
     parser.add_argument("--signal", metavar="NAME|FILE",
                         help="the signal to play instead of the scenario's: a name of config/signals/ (pocket) or a "
-                             "signal's params file of your own (my_path.yaml: signal.kind tool_path and its "
-                             "signal.path, a CSV or YAML tool path)")
+                             "tool path itself (a CSV or YAML file of waypoints: ../paths/hexagon.csv, timed at --feed)"
+                             " or a signal's params file of your own (my_path.yaml: signal.kind tool_path and its "
+                             "signal.path, looked for beside it first)")
+    parser.add_argument("--feed", type=option(FEED),
+                        help=f"a tool path's feed along its waypoints without times, m/s (default: the signal file's; "
+                             f"a path file's {FEED.default})")
     parser.add_argument("--omega", type=option(OMEGA), help="signal frequency in rad/s (default: the signal's, 2 pi "
                                                              "for section 5.3)")
     parser.add_argument("--mode", choices=MODES, default="lockstep")
@@ -202,22 +209,28 @@ def parse_args(argv):
 def run_choices(args) -> dict:
     """The options of this run as a params file's sections (the last file every node gets)."""
     return RunChoices(controller=args.controller, signal=args.signal, switches=tuple(args.switches) or None, fk=args.fk,
-                      mirror=False if args.fk_one_pass else None, seed=args.seed, omega=args.omega, mode=args.mode,
+                      mirror=False if args.fk_one_pass else None, seed=args.seed, omega=args.omega, feed=args.feed,
+                      mode=args.mode,
                       duration=args.duration, start_timeout=args.start_timeout,
                       # preflight() checks the signal over the whole run before any node starts (or it is refused)
                       preflight_checked=True).sections(extra=launcher_sections(args))
 
 
-def omega_refused(args, files) -> None:
-    """--omega with a signal that is not a sinusoid: a ConfigError saying what sets that signal's speed."""
+def speed_refused(args, files) -> None:
+    """--omega with a signal that is not a sinusoid, --feed with one that is not a tool path: a ConfigError saying
+    what sets that signal's speed."""
     from pm5dof_trajectory.signals import SIGNAL, signal_class
 
-    if args.omega is None:
+    given = [(option, name, what) for option, name, what, value in (
+        ("--omega", "omega", "a sinusoid's frequency", args.omega), ("--feed", "feed", "a tool path's feed",
+                                                                     args.feed)) if value is not None]
+    if not given:
         return
-    kind = load_values([named(SIGNAL, "signal.kind")], files, node="trajectory")["signal.kind"]
-    if "omega" not in {param.name for param in signal_class(kind).parameters}:
-        raise ConfigError(f"--omega sets a sinusoid's frequency; this run's signal is a {kind} (its speed is set by "
-                          f"its own parameters: scripts/run.sh --list-laws)")
+    kind = load_values([named(SIGNAL, "signal.kind")], files, node=TRAJECTORY)["signal.kind"]
+    for option, name, what in given:
+        if name not in {param.name for param in signal_class(kind).parameters}:
+            raise ConfigError(f"{option} sets {what}; this run's signal is a {kind} (its speed is set by its own "
+                              f"parameters: scripts/run.sh --list-laws)")
 
 
 def launcher_sections(args) -> dict:
@@ -375,11 +388,15 @@ def plan_run(args, scratch: Path) -> Plan:
     try:
         options = write_params(scratch / "params.yaml", run_choices(args))
         files = run_files(args.scenario, [*args.params_files, options])  # the options last: they name the signal
-        omega_refused(args, files)
+        speed_refused(args, files)
         config = preflight(args, files)
     except (WorkspaceError, ConfigError, ModelFileError) as exc:
         raise Refused(f"will not run: {exc}") from None
     effective, signal, control = config.values, config.signal, config.control
+    end = getattr(signal, "duration", None)  # a tool path's end: the run does not wait for it
+    if isinstance(end, float) and end > args.duration + 1e-9:
+        print(f"warning: {signal.title()} is longer than the run ({args.duration:g} s): the run ends before the "
+              f"path does; --duration {math.ceil(end * 10) / 10:g} runs it to its end", file=sys.stderr)
     out = args.out or default_out(control, args.scenario)
     if out.exists() and any(out.iterdir()):
         raise Refused(f"{out} exists and is not empty; choose another --out")

@@ -23,7 +23,8 @@ class RunChoices:
     fk: str | None = None                  # fk: method
     mirror: bool | None = None             # fk: mirror (False: --fk-one-pass)
     seed: int | None = None                # plant: disturbance.seed
-    omega: float | None = None             # trajectory: signal.omega
+    omega: float | None = None             # trajectory: signal.omega (a sinusoid's)
+    feed: float | None = None              # trajectory: signal.feed (a tool path's)
     mode: str | None = None                # every node: mode
     duration: float | None = None          # every node: duration
     start_timeout: float | None = None     # every node: start_timeout
@@ -56,7 +57,9 @@ class RunChoices:
         if self.seed is not None:
             by_node[plant]["disturbance"] = {"seed": int(self.seed)}
         if self.omega is not None:
-            by_node[trajectory]["signal"] = {"omega": float(self.omega)}
+            by_node[trajectory].setdefault("signal", {})["omega"] = float(self.omega)
+        if self.feed is not None:
+            by_node[trajectory].setdefault("signal", {})["feed"] = float(self.feed)
         for section, entries in (extra or {}).items():
             by_node.setdefault(section, {}).update(entries["ros__parameters"])
         return Sections({section: {"ros__parameters": values} for section, values in by_node.items() if values})

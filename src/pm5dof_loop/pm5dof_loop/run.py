@@ -43,8 +43,9 @@ class RunConfig:
                     namespace: str = "/pm5dof") -> "RunConfig":
         """A run of ``scenario``: the files a run of the graph reads (``run_files``, then ``params_files``), then
         a run's ``choices`` (``pm5dof_loop.choices.RunChoices``: the launcher's options) as their sections."""
-        files = run_files(scenario, params_files)
-        return cls.load([*files, choices.sections()] if choices is not None else files, namespace)
+        # the choices last, and seen by run_files: a choice may name the signal
+        return cls.load(run_files(scenario, [*params_files, *([choices.sections()] if choices is not None else [])]),
+                        namespace)
 
     def node(self, name: str) -> Mapping[str, Any]:
         """Node ``name``'s values."""

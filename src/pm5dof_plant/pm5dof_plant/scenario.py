@@ -19,6 +19,7 @@ from pm5dof_graph.params import (
     FLOATS,
     ConfigError,
     Param,
+    Sections,
     config_dir,
     default_files,
     group,
@@ -63,9 +64,80 @@ def scenario_file(name: str) -> Path:
     return path
 
 
+TOOL_PATH_SUFFIXES = (".csv", ".yaml", ".yml")
+
+
+def signal_files(name: str) -> list[Path]:
+    """The params files of signal ``name``, in the order they apply:
+
+    - a name of ``config/signals/`` (``pocket``): its file;
+    - a tool path itself, a CSV or a YAML file of ``waypoints:`` (``../paths/hexagon.csv``): a params file made for
+      it (``signal.kind: tool_path``, its absolute path, named by the file's stem; in the cache folder), its
+      timing the kind's defaults or the run's (``--feed``);
+    - a signal's params file of a user's own (``my_path.yaml``): that file, and when its ``signal.path`` is
+      relative and names a file next to it, a params file that names that file absolutely (a path is looked for
+      beside the file that names it first).
+
+    A path is relative to the current directory."""
+    if name.endswith(TOOL_PATH_SUFFIXES):
+        path = Path(name).expanduser().resolve()
+        if not path.is_file():
+            raise ConfigError(f"signal {name!r}: no such file ({path})")
+        document = _yaml_document(path) if path.suffix.lower() != ".csv" else None
+        if path.suffix.lower() == ".csv" or (isinstance(document, dict) and "waypoints" in document):
+            return [_made_signal_file(path, {"name": path.stem, "kind": "tool_path", "path": str(path)})]
+        relative = _relative_tool_path(document)
+        beside = path.parent / relative if relative else None
+        if beside is not None and beside.is_file():
+            return [path, _made_signal_file(beside, {"path": str(beside.resolve())})]
+        return [path]
+    return [signal_file(name)]
+
+
+def _yaml_document(path: Path):
+    import yaml
+
+    try:
+        return yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ConfigError(f"{path}: cannot read it as YAML ({exc})") from None
+
+
+def _relative_tool_path(document) -> str | None:
+    """The ``signal.path`` a signal's params file gives, if relative (any section)."""
+    if not isinstance(document, dict):
+        return None
+    for section in document.values():
+        values = section.get("ros__parameters") if isinstance(section, dict) else None
+        signal = values.get("signal") if isinstance(values, dict) else None
+        path = signal.get("path") if isinstance(signal, dict) else None
+        if isinstance(path, str) and path and not Path(path).expanduser().is_absolute():
+            return path
+    return None
+
+
+def _made_signal_file(source: Path, values: dict) -> Path:
+    """A params file giving ``signal.*`` ``values`` for every node, in the cache folder, named after ``source``
+    (the same file each time for the same values)."""
+    import hashlib
+
+    import yaml
+
+    from .codegen import cache_dir
+
+    text = yaml.safe_dump({"/**": {"ros__parameters": {"signal": values}}}, sort_keys=False)
+    folder = cache_dir() / "signals"
+    folder.mkdir(parents=True, exist_ok=True)
+    made = folder / f"{source.stem}-{hashlib.sha256(text.encode()).hexdigest()[:12]}.yaml"
+    content = f"# made by pm5dof for {source}\n" + text
+    if not made.is_file() or made.read_text() != content:
+        made.write_text(content)
+    return made
+
+
 def signal_file(name: str) -> Path:
-    """The params file of signal ``name``: ``config/signals/<name>.yaml``, or a params file of a user's own given
-    by its path (``my_path.yaml``, relative to the current directory)."""
+    """The params file of signal ``name`` of ``config/signals/``, or a user's own params file given by its path
+    (``my_path.yaml``, relative to the current directory): ``signal_files`` says all a name may be."""
     if name.endswith((".yaml", ".yml")):
         path = Path(name).expanduser().resolve()
         if not path.is_file():
@@ -85,7 +157,7 @@ def run_files(name: str, extra: Sequence[str | os.PathLike] = ()) -> list[Path]:
     signal = load_values([named(SCENARIO, "scenario.signal")], [*first, *extra])["scenario.signal"]
     if not isinstance(signal, str):
         raise ConfigError(f"{scenario_file(name)}: scenario.signal must name a signal of config/signals/")
-    return [*first, signal_file(signal), *map(Path, extra)]
+    return [*first, *signal_files(signal), *(item if isinstance(item, Sections) else Path(item) for item in extra)]
 
 
 def load_scenario(name: str, extra: Sequence[str | os.PathLike] = ()) -> Scenario:
