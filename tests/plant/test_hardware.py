@@ -182,7 +182,7 @@ def test_the_graph_equals_the_plain_loop_on_the_machine_and_says_which_it_was(tm
     expected = ("sensors: encoder 1 um, noise 0.5 um, rates by difference, 500 Hz low-pass, delay 1 sample, seed 11; "
                 "actuators: delay 1 sample, first-order lag 200 Hz")
     assert expected in process.stdout
-    assert ("machine: sensors encoder 1 um, noise 0.5 um, rates by difference, 500 Hz low-pass, delay 1 sample, "
+    assert ("legs: sensors encoder 1 um, noise 0.5 um, rates by difference, 500 Hz low-pass, delay 1 sample, "
             "seed 11; actuators delay 1 sample, first-order lag 200 Hz") in process.stderr
     run = read_run(out / "bag")
     info = json.loads((out / "run.json").read_text())

@@ -465,7 +465,7 @@ def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling:
           file=sys.stderr)
     if not (hardware.SensorParameters.from_values(plan.effective[PLANT]).ideal
             and hardware.ActuatorParameters.from_values(plan.effective[PLANT]).ideal):
-        print(f"machine: sensors {run_info['sensors']}; actuators {run_info['actuators']}", file=sys.stderr)
+        print(f"legs: sensors {run_info['sensors']}; actuators {run_info['actuators']}", file=sys.stderr)
     if plan.view is not None:
         print(f"view: open ws://{plan.view[0]}:{plan.view[1]} in Foxglove (Open connection, Foxglove WebSocket), "
               f"layout config/foxglove/pm5dof.json", file=sys.stderr)
