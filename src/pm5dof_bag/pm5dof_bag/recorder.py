@@ -50,7 +50,8 @@ class RecorderNode(GraphNode):
                                      for key, value in run_info.items()})
         self.bag.custom_data.setdefault("namespace", self.get_namespace())
         self.recorded = {}  # table name -> the absolute topic the bag records it under
-        for table_name in self.row.subscribes:
+        running = graph.present(p)  # a topic of a node the run leaves out (--no-scene) is not in the bag at all
+        for table_name in (name for name in self.row.subscribes if graph.published_by[name] in running):
             topic = self.resolved(table_name)
             self.recorded[table_name] = topic
             self.bag.add_topic(topic, topics.type_name(table_name), qos_yaml(
@@ -107,7 +108,7 @@ class RecorderNode(GraphNode):
         """True once the scene node's frame of the last truth sample is in, or when no scene node runs (the scene
         is drawn at a display rate, not per sample: its last frame, of the last sample, is the one waited for)."""
         drawn = self.scene_stamp is not None and self.truth_stamp is not None and self.scene_stamp >= self.truth_stamp
-        return drawn or self.count_publishers(self.recorded["scene"]) == 0
+        return drawn or "scene" not in self.recorded or self.count_publishers(self.recorded["scene"]) == 0
 
     def poll(self) -> None:
         self.gate.poll()
