@@ -190,3 +190,45 @@ def test_a_speed_option_for_another_kind_of_signal_is_refused_naming_the_kind():
     with pytest.raises(ConfigError, match="--omega sets a sinusoid's frequency; this run's signal is a tool_path"):
         speed_refused(Namespace(omega=3.0, feed=None), run_files("pocket"))
     speed_refused(Namespace(omega=None, feed=0.1), run_files("pocket"))  # a tool path's own: no refusal
+
+
+def test_one_off_values_go_as_a_params_file_would_and_are_checked_as_one():
+    """``-p [NODE:]NAME:=VALUE``: a node's section or every node's, the value read as YAML, the name checked against
+    what the node declares (the nearest named), nested as a params file nests it and merged with the other options;
+    a value of the wrong type is refused by the run's check naming the options."""
+    import argparse
+    from argparse import Namespace
+
+    from pm5dof_bringup.launch import launcher_sections, one_value
+    from pm5dof_loop.choices import RunChoices
+    from pm5dof_loop.run import RunConfig
+
+    assert one_value("controller:kp:=15000.0") == ("controller", "kp", 15000.0)
+    assert one_value("mechanism.m3:=18.0") == ("", "mechanism.m3", 18.0)
+    assert one_value("controller:controller:=pd") == ("controller", "controller", "pd")
+    for text, message in (("controller:kpp:=1", "node 'controller' declares no parameter 'kpp'; did you mean 'kp'?"),
+                          ("robot:kp:=1", "no node 'robot' in the graph"), ("kp=1", "write [NODE:]NAME:=VALUE"),
+                          ("mechanism.m33:=1.0",
+                           "declares no parameter 'mechanism.m33'; did you mean 'mechanism.m3'?")):
+        with pytest.raises(argparse.ArgumentTypeError, match=re.escape(message)):
+            one_value(text)
+    args = Namespace(view_host=None, view_port=None, no_scene=False,
+                     values=[one_value("mechanism.m3:=18.0"), one_value("controller:kp:=15000.0"),
+                             one_value("trajectory:signal.omega:=3.0")])
+    sections = RunChoices(controller="pd", omega=2.0, duration=0.5).sections(extra=launcher_sections(args))
+    assert sections["/**/trajectory"]["ros__parameters"]["signal"] == {"omega": 3.0}  # -p after --omega: wins
+    config = RunConfig.of_scenario("case2", [sections])
+    assert config.mechanism("plant").parameters.m3 == 18.0 and config.node("controller")["kp"] == 15000.0
+    assert config.control.controller == "pd" and config.signal.omega == 3.0
+    wrong = Namespace(view_host=None, view_port=None, no_scene=False, values=[one_value("controller:kp:=abc")])
+    with pytest.raises(ConfigError, match="node 'controller': kp: expected a number, got 'abc'"):
+        RunConfig.of_scenario("case2", [RunChoices().sections(extra=launcher_sections(wrong))])
+
+
+def test_the_run_header_names_each_plug_in_parameter_that_differs_from_its_default():
+    from pm5dof_bringup.launch import changed_plugin_parameters
+    from pm5dof_loop.run import RunConfig
+
+    assert changed_plugin_parameters(RunConfig.of_scenario("case2").values) == []
+    pocket = changed_plugin_parameters(RunConfig.of_scenario("pocket").values)
+    assert ("trajectory", "signal.feed", 0.05) in pocket  # config/signals/pocket.yaml's, the kind's is 0.02

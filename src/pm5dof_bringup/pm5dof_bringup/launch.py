@@ -55,7 +55,7 @@ from pm5dof_graph.params import (
 )
 from pm5dof_graph.scheduling import RT_PRIORITY, realtime_scheduling
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, check_namespace
-from pm5dof_loop.choices import RunChoices
+from pm5dof_loop.choices import RunChoices, merge_values
 from pm5dof_loop.graph import CONTROLLER, ESTIMATOR, GRAPH, PLANT, TRAJECTORY
 from pm5dof_loop.run import RunConfig
 from pm5dof_plant import WorkspaceError, hardware
@@ -155,6 +155,11 @@ def parse_args(argv):
     parser.add_argument("--seed", type=option(SEED, int), help="disturbance seed (default: config/plant.yaml's)")
     parser.add_argument("--params-file", type=Path, action="append", default=[], dest="params_files",
                         metavar="FILE", help="a ROS 2 params file applied after config/'s (repeatable, later wins)")
+    parser.add_argument("-p", "--param", type=one_value, action="append", default=[], dest="values",
+                        metavar="[NODE:]NAME:=VALUE",
+                        help="one parameter's value without a file, as ROS's -p takes it (controller:kp:=15000.0, "
+                             "mechanism.m3:=18.0 for every node; the value read as YAML), checked as a params file's "
+                             "and applied after the files (repeatable, later wins)")
     parser.add_argument("--out", type=Path, help="output folder (default runs/<time>_<controller>_<scenario>)")
     parser.add_argument("--composed", action="store_true",
                         help="the graph's nodes in one process (faster; the default is one process per node; the live "
@@ -233,15 +238,48 @@ def speed_refused(args, files) -> None:
                               f"parameters: scripts/run.sh --list-laws)")
 
 
+def one_value(text: str) -> tuple[str, str, object]:
+    """An argparse ``type``: ``[NODE:]NAME:=VALUE`` as (node or "", name, value read as YAML), the node one of the
+    graph's and the name one it declares (any node's without NODE)."""
+    head, assign, raw = text.partition(":=")
+    node, _, name = head.rpartition(":")
+    if not assign or not name:
+        raise argparse.ArgumentTypeError(f"{text!r}: write [NODE:]NAME:=VALUE, as controller:kp:=15000.0")
+    if node and node not in GRAPH.names:
+        raise argparse.ArgumentTypeError(f"{text!r}: no node {node!r} in the graph ({', '.join(GRAPH.names)})")
+    tables = GRAPH.parameter_tables()
+    known = {param.name for table in ([tables[node]] if node else tables.values()) for param in table}
+    if name not in known:
+        from pm5dof_graph.params import did_you_mean
+
+        raise argparse.ArgumentTypeError(f"{text!r}: {'node ' + repr(node) if node else 'no node'} declares no "
+                                         f"parameter {name!r}{did_you_mean(name, known)}")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    return node, name, raw if value is None or isinstance(value, dict) else value
+
+
+def nested(name: str, value) -> dict:
+    """``mechanism.m3``, 18.0 as a params file nests it: {"mechanism": {"m3": 18.0}}."""
+    for part in reversed(name.split(".")):
+        value = {part: value}
+    return value
+
+
 def launcher_sections(args) -> dict:
     """The sections of the run's params that only the launcher's options write: the bridge's address (--view),
-    a run without the scene node (--no-scene)."""
+    a run without the scene node (--no-scene), one-off values (-p)."""
     sections = {}
     chosen = {key: value for key, value in (("host", args.view_host), ("port", args.view_port)) if value is not None}
     if chosen:
         sections["/**/bridge"] = {"ros__parameters": chosen}
     if args.no_scene:
         sections["/**"] = {"ros__parameters": {"with_scene": False}}
+    for node, name, value in args.values:
+        section = sections.setdefault(f"/**/{node}" if node else "/**", {"ros__parameters": {}})
+        merge_values(section["ros__parameters"], nested(name, value))
     return sections
 
 
@@ -385,13 +423,15 @@ class Plan:
 def plan_run(args, scratch: Path) -> Plan:
     """The pre-flight check and every refusal before a run starts (Refused with the reason): its params files,
     the trajectory, an output folder in use, the disk, the live view's port."""
+    options = scratch / "params.yaml"
     try:
-        options = write_params(scratch / "params.yaml", run_choices(args))
+        write_params(options, run_choices(args))
         files = run_files(args.scenario, [*args.params_files, options])  # the options last: they name the signal
         speed_refused(args, files)
         config = preflight(args, files)
-    except (WorkspaceError, ConfigError, ModelFileError) as exc:
-        raise Refused(f"will not run: {exc}") from None
+    except (WorkspaceError, ConfigError, ModelFileError) as exc:  # the options' file is the command line's
+        raise Refused(f"will not run: {str(exc).replace(str(options), 'the options (-p, --controller, ...)')}") \
+            from None
     effective, signal, control = config.values, config.signal, config.control
     end = getattr(signal, "duration", None)  # a tool path's end: the run does not wait for it
     if isinstance(end, float) and end > args.duration + 1e-9:
@@ -454,15 +494,37 @@ def write_run_folder(args, plan: Plan, domain: int, scheduling: str) -> tuple[di
     return run_info, recorder
 
 
+def changed_plugin_parameters(effective: dict) -> list[tuple[str, str, object]]:
+    """(node, name, value) of each plug-in parameter of the run (a law's, an estimator's) whose value differs from
+    its default: what makes this run's law or estimator other than the one its name says."""
+    tables = GRAPH.parameter_tables(lambda node, params: {param.name: effective[node].get(param.name, param.default)
+                                                          for param in params})
+    own = {row.name: {param.name for param in GRAPH.plugin_parameters(row.name, effective[row.name])}
+           for row in GRAPH.rows if row.plugin_parameters is not None and row.name in effective}
+    changed = []
+    for node, names in own.items():
+        for param in tables[node]:
+            if param.name in names and repr(param.default) != "REQUIRED" and param.name in effective[node] \
+                    and effective[node][param.name] != param.default:
+                changed.append((node, param.name, effective[node][param.name]))
+    return changed
+
+
 def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling: str, domain: int) -> None:
     """The run's header: what runs, where, and the live view's address."""
     scheduled = "".join(f" -> {LAWS.name_of(law)} at {time:g} s" for time, law in plan.control.switches)
     played = f"omega {plan.omega:.4g} rad/s" if plan.omega is not None else plan.signal.title()
-    print(f"pm5dof run: {plan.controller}{scheduled}, {args.scenario}, {args.duration:g} s, {played}, "
+    control = plan.effective[CONTROLLER]
+    gains = f" (kp {control['kp']:g}, kv {control['kv']:g})"
+    print(f"pm5dof run: {plan.controller}{gains}{scheduled}, {args.scenario}, {args.duration:g} s, {played}, "
           f"{args.mode}{' at ' + scheduling if priority else ''}, fk {plan.fk}"
           f"{', composed' if args.composed else ''}; ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {plan.out}",
           file=sys.stderr)
+    changed = changed_plugin_parameters(plan.effective)
+    if changed:
+        print("plug-in parameters changed from their defaults: "
+              + ", ".join(f"{node}:{name} = {value!r}" for node, name, value in changed), file=sys.stderr)
     if not (hardware.SensorParameters.from_values(plan.effective[PLANT]).ideal
             and hardware.ActuatorParameters.from_values(plan.effective[PLANT]).ideal):
         print(f"legs: sensors {run_info['sensors']}; actuators {run_info['actuators']}", file=sys.stderr)

@@ -13,6 +13,15 @@ from pm5dof_graph.params import Sections
 from .graph import CONTROLLER, ESTIMATOR, PLANT, TRAJECTORY
 
 
+def merge_values(into: dict, more: dict) -> None:
+    """``more``'s values into ``into``, nested mappings merged key by key (later wins)."""
+    for key, value in more.items():
+        if isinstance(value, dict) and isinstance(into.get(key), dict):
+            merge_values(into[key], value)
+        else:
+            into[key] = value
+
+
 @dataclass(frozen=True)
 class RunChoices:
     controller: str | None = None          # controller: controller
@@ -61,5 +70,5 @@ class RunChoices:
         if self.feed is not None:
             by_node[trajectory].setdefault("signal", {})["feed"] = float(self.feed)
         for section, entries in (extra or {}).items():
-            by_node.setdefault(section, {}).update(entries["ros__parameters"])
+            merge_values(by_node.setdefault(section, {}), entries["ros__parameters"])
         return Sections({section: {"ros__parameters": values} for section, values in by_node.items() if values})
