@@ -191,7 +191,7 @@ def test_view_options_are_refused_clearly(tmp_path):
     """--view-port without --view, a port in use: refused before any node starts, saying what to do."""
     alone = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--view-port", "9000", "--out",
                             str(tmp_path / "a")], capture_output=True, text=True, timeout=120)
-    assert alone.returncode == 2 and "--view-host and --view-port go with --view" in alone.stderr
+    assert alone.returncode == 2 and "--view-host, --view-port and --view-allow-set go with --view" in alone.stderr
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))
         busy.listen()
@@ -202,3 +202,41 @@ def test_view_options_are_refused_clearly(tmp_path):
     assert taken.returncode == 2, taken.stderr
     assert f"cannot serve on 127.0.0.1:{port}" in taken.stderr and "choose another --view-port" in taken.stderr
     assert not (tmp_path / "b" / "logs").exists()
+
+
+def test_the_settable_rule_of_the_live_view():
+    """Clients may set parameters on a loopback address, elsewhere only when allowed (a name is not known to be
+    this machine's alone)."""
+    from pm5dof_view.bridge_parameters import settable
+
+    for host in ("127.0.0.1", "127.0.0.2", "::1", "localhost"):
+        assert settable(host, False), host
+    for host in ("0.0.0.0", "192.168.1.20", "::", "machine.local"):
+        assert not settable(host, False) and settable(host, True), host
+
+
+@pytest.mark.slow
+def test_on_a_network_address_the_live_view_is_read_only_unless_allowed(tmp_path):
+    """``--view --view-host 0.0.0.0``: the header and the bridge say read-only; a client's set is refused with a
+    status saying why and what allows it, and the law runs on; the run's bag has the start law only."""
+    port, out, domain = free_port(), tmp_path / "run", free_domain()
+    process = start(out, "--duration", "4", "--controller", "pd", "--view", "--view-host", "0.0.0.0",
+                    "--view-port", str(port), domain=domain)
+    try:
+        served = wait_for_line(out / "logs" / "bridge.log", "bridge: serving", process)
+        assert "read-only: its clients cannot set parameters" in served
+        client = FoxgloveClient(f"ws://127.0.0.1:{port}")
+        client.until(lambda: len(client.channels) == len(TOPICS))
+        name = "/pm5dof/controller.controller"
+        assert client.set_parameters({name: "feedforward"}, "switch") == [{"name": name, "value": "pd"}]
+        refusal = client.until(lambda: [s for s in client.statuses if "read-only" in s["message"]], timeout=10)[0]
+        assert refusal["level"] == 2 and "--view-allow-set" in refusal["message"], refusal
+        client.close()
+        output, _ = finish(process, timeout=120)
+    finally:
+        if process.poll() is None:
+            process.terminate()
+    assert process.returncode == 0, output
+    assert "read-only on this address" in output
+    laws = read_run(out / "bag")["/pm5dof/command"].fields["controller"]
+    assert set(laws) == {"pd"}

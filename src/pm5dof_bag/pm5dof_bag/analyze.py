@@ -81,7 +81,9 @@ def laws_text(result: dict, run) -> str:
 def extended_text(result: dict) -> str:
     lines = [format_summary(result)]
     if "estimation" in result:
-        lines.append("FK estimate error (estimate - truth):")
+        # the estimate is the FK of the legs as measured: on a machine with sensors (the machine scenario) it holds
+        # the encoders' resolution, the noise and the delay as much as the estimator's own error
+        lines.append("FK estimate error (estimate - truth, from the legs as measured: the sensors' errors included):")
         for name in (*COORDINATES, "position"):
             stats = result["estimation"][name]
             lines.append(f"  {name:<10} {stats['rms']:.4e} {stats['max']:.4e}")
@@ -131,7 +133,8 @@ def compare_table(results: list[dict], labels: list[str], runs=None) -> str:
             ("position max (m)", lambda r: r["tracking"]["position"]["max"]),
             ("position mean (m)", lambda r: r["tracking"]["position"]["mean"])]
     rows += [(f"{c} RMS", _rms_of(c)) for c in COORDINATES]
-    rows += [("FK position RMS (m)", lambda r: r.get("estimation", {}).get("position", {}).get("rms", float("nan"))),
+    rows += [("estimate - truth, position RMS (m)",
+              lambda r: r.get("estimation", {}).get("position", {}).get("rms", float("nan"))),
              ("force RMS mean (N)", lambda r: float(np.mean(r["forces"]["rms"])) if "forces" in r else math.nan),
              ("roughness mean (N/s)",
               lambda r: float(np.mean(r["forces"]["roughness"])) if "forces" in r else math.nan),

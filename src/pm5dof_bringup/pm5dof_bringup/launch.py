@@ -183,13 +183,17 @@ def parse_args(argv):
                              "only; 0.0.0.0: every interface)")
     parser.add_argument("--view-port", type=option(VIEW_PORT, int), default=None, metavar="PORT",
                         help="--view: the port (default config/view.yaml's, 8765)")
+    parser.add_argument("--view-allow-set", action="store_true",
+                        help="--view on an address other than 127.0.0.1: let its clients set the controller's "
+                             "parameters too (without it the view is read-only there: anyone who reaches the port "
+                             "could switch the law of the running machine)")
     parser.add_argument("--no-scene", action="store_true",
                         help="no scene node: the bag holds no 3D scene (pm5dof-analyze --scene draws one afterwards); "
                              "the loop does not share the machine with it")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(glued(argv, ("--switch", "--omega")))
-    if (args.view_host is not None or args.view_port is not None) and not args.view:
-        parser.error("--view-host and --view-port go with --view")
+    if (args.view_host is not None or args.view_port is not None or args.view_allow_set) and not args.view:
+        parser.error("--view-host, --view-port and --view-allow-set go with --view")
     problem = check_namespace(args.namespace)
     if problem:
         parser.error(problem)
@@ -272,7 +276,8 @@ def launcher_sections(args) -> dict:
     """The sections of the run's params that only the launcher's options write: the bridge's address (--view),
     a run without the scene node (--no-scene), one-off values (-p)."""
     sections = {}
-    chosen = {key: value for key, value in (("host", args.view_host), ("port", args.view_port)) if value is not None}
+    chosen = {key: value for key, value in (("host", args.view_host), ("port", args.view_port),
+                                            ("allow_set", True if args.view_allow_set else None)) if value is not None}
     if chosen:
         sections["/**/bridge"] = {"ros__parameters": chosen}
     if args.no_scene:
@@ -529,8 +534,14 @@ def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling:
             and hardware.ActuatorParameters.from_values(plan.effective[PLANT]).ideal):
         print(f"legs: sensors {run_info['sensors']}; actuators {run_info['actuators']}", file=sys.stderr)
     if plan.view is not None:
-        print(f"view: open ws://{plan.view[0]}:{plan.view[1]} in Foxglove (Open connection, Foxglove WebSocket), "
-              f"layout config/foxglove/pm5dof.json", file=sys.stderr)
+        from pm5dof_view.bridge_parameters import settable
+
+        host, port = plan.view
+        read_only = not settable(host, plan.effective[BRIDGE]["allow_set"])
+        print(f"view: open ws://{host}:{port} in Foxglove (Open connection, Foxglove WebSocket), "
+              f"layout config/foxglove/pm5dof.json"
+              + ("; read-only on this address: any client that reaches it sees the run, none may set a parameter "
+                 "(--view-allow-set lets them)" if read_only else ""), file=sys.stderr)
 
 
 def orchestrate(args, supervisor: Supervisor, ros: list, priority: int | None, out: Path,

@@ -28,6 +28,8 @@ from pm5dof_graph.parameter_client import ParameterClient, ValueTypeError, nativ
 from pm5dof_graph.tap import Tap, best_effort
 from pm5dof_graph.topics import PER_SAMPLE
 
+from .bridge_parameters import settable
+
 SERVED_TOPIC = "command"  # the view shows and sets the parameters of its publisher's node (the controller)
 SERVICE_TIMEOUT = 3.0  # s a parameter call to the controller may take
 
@@ -52,6 +54,7 @@ class BridgeNode(GraphNode):
         p = self.params
         self.namespace = self.get_namespace()
         self.served = graph.published_by[SERVED_TOPIC]
+        self.settable = settable(p["host"], p["allow_set"])  # read-only to a network unless asked
         self.tap = Tap(name)
         self.qos = {topic: topics.qos_for(topic) if topic in topics.LATCHED
                     else best_effort(1 if topic in PER_SAMPLE else 100) for topic in self.row.subscribes}
@@ -75,7 +78,7 @@ class BridgeNode(GraphNode):
             raise ParameterError(f"{name}: cannot serve on {p['host']}:{p['port']} ({exc}); choose another "
                                  f"--view-port") from exc
         print(f"{name}: serving ws://{p['host']}:{self.server.port} (Foxglove: Open connection, Foxglove "
-              f"WebSocket)", flush=True)
+              f"WebSocket){'' if self.settable else '; read-only: its clients cannot set parameters'}", flush=True)
         self.create_timer(1.0 / p["stream_rate"], self.forward)
         self.reader("diagnostics", self.on_diagnostics)
         self.sent = {topic: 0 for topic in self.row.subscribes}
@@ -187,6 +190,11 @@ class Listener(ServerListener):
         return self._parameters(param_names)
 
     def on_set_parameters(self, client, parameters, request_id=None):
+        if not self.node.settable:
+            self.node.server.publish_status(
+                "the live view is read-only on this address (any client that reaches the port sees the run): "
+                "scripts/run.sh --view-allow-set lets its clients set the controller's parameters", StatusLevel.Error)
+            return self._parameters([parameter.name for parameter in parameters])
         names = []
         for parameter in parameters:
             split = split_parameter_name(self.node.namespace, parameter.name)

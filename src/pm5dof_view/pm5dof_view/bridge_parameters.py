@@ -14,4 +14,20 @@ PARAMETERS = (
           description="messages queued per client: a client that lags loses the oldest, the run never waits"),
     Param("linger", default=1.0, minimum=0.0, maximum=60.0,
           description="seconds it keeps serving after the run's end"),
+    Param("allow_set", kind=bool, default=False,
+          description="let clients set the controller's parameters on an address other than this machine's own "
+                      "(scripts/run.sh --view-allow-set); on 127.0.0.1 they may always"),
 )
+
+
+def settable(host: str, allow_set: bool) -> bool:
+    """Whether the live view's clients may set parameters: always on a loopback address (only this machine's
+    users reach it), elsewhere (any client that reaches the port) only when ``allow_set``."""
+    import ipaddress
+
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback or allow_set
+    except ValueError:  # a name: not known to be this machine's alone
+        return allow_set
