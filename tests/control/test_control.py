@@ -393,14 +393,8 @@ def test_the_three_kinds_build_a_plug_in_from_its_nodes_values_through_one_door(
     assert isinstance(signal, SinusoidalSignal) and signal.omega == 3.0
     assert [p.name for p in SIGNALS.own_parameters(SinusoidalSignal)] == [
         "signal.offset", "signal.amplitude", "signal.phase", "signal.omega"]
-    assert [p.name for p in LAWS.own_parameters(law_class_of("computed_torque"))] == []
+    assert [p.name for p in LAWS.own_parameters(LAWS.load("computed_torque"))] == []
     assert LAWS.section(type(law)) == "laws.pd." and ESTIMATORS.section(NewtonEstimator) == "estimators.newton."
-
-
-def law_class_of(name):
-    from pm5dof_control.laws import LAWS
-
-    return LAWS.load(name)
 
 
 def test_a_runs_configuration_is_read_once_and_each_part_built_from_its_nodes_values(tmp_path):

@@ -502,17 +502,13 @@ def write_run_folder(args, plan: Plan, domain: int, scheduling: str) -> tuple[di
 def changed_plugin_parameters(effective: dict) -> list[tuple[str, str, object]]:
     """(node, name, value) of each plug-in parameter of the run (a law's, an estimator's) whose value differs from
     its default: what makes this run's law or estimator other than the one its name says."""
-    tables = GRAPH.parameter_tables(lambda node, params: {param.name: effective[node].get(param.name, param.default)
-                                                          for param in params})
-    own = {row.name: {param.name for param in GRAPH.plugin_parameters(row.name, effective[row.name])}
-           for row in GRAPH.rows if row.plugin_parameters is not None and row.name in effective}
-    changed = []
-    for node, names in own.items():
-        for param in tables[node]:
-            if param.name in names and repr(param.default) != "REQUIRED" and param.name in effective[node] \
-                    and effective[node][param.name] != param.default:
-                changed.append((node, param.name, effective[node][param.name]))
-    return changed
+    from pm5dof_graph.params import REQUIRED
+
+    return [(row.name, param.name, effective[row.name][param.name])
+            for row in GRAPH.rows if row.plugin_parameters is not None and row.name in effective
+            for param in GRAPH.plugin_parameters(row.name, effective[row.name])
+            if param.default is not REQUIRED and param.name in effective[row.name]
+            and effective[row.name][param.name] != param.default]
 
 
 def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling: str, domain: int) -> None:

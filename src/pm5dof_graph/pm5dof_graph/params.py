@@ -356,9 +356,9 @@ def _view(merged: dict, node: str, namespace: str) -> dict[str, tuple[Any, str]]
     return values
 
 
-def load_config(files: Sequence[str | os.PathLike | Sections], tables: Mapping[str, Sequence[Param]],
-                namespace: str = "/pm5dof", require: Mapping[str, Iterable[str]] | None = None,
-                plugins: Callable[[Callable[[str, Sequence[Param]], dict[str, Any]]], Mapping] | None = None
+def load_config(files: Sequence[str | os.PathLike | Sections],
+                tables: Mapping[str, Sequence[Param]] | Callable[[Callable[[str, Sequence[Param]], dict]], Mapping],
+                namespace: str = "/pm5dof", require: Mapping[str, Iterable[str]] | None = None
                 ) -> dict[str, dict[str, Any]]:
     """A run's loader: every node's checked values from ``files`` (params files, or ``Sections``), as rclpy hands
     them to each node (later files win; a node's own section over ``/**``).
@@ -367,10 +367,10 @@ def load_config(files: Sequence[str | os.PathLike | Sections], tables: Mapping[s
     Params; a run's are ``pm5dof_loop.graph.GRAPH``'s): an unknown key, a value of the wrong type or out of
     range, a section that matches no node raises ConfigError naming the file, the node and the key. A required
     parameter (no default) that no file gives is an error too; with ``require`` (node -> names) only those names
-    must be there, and the others without a value are left out. ``plugins(given) -> tables``: the tables once the
-    files' values have chosen the plug-ins (``Graph.parameter_tables``), given ``given(node, params)``, those
-    values as the files set them."""
-    if plugins is not None:
+    must be there, and the others without a value are left out. ``tables`` may be a function, ``tables(given)``:
+    the tables once the files' values have chosen the plug-ins (``Graph.parameter_tables``), given
+    ``given(node, params)``, those values as the files set them."""
+    if callable(tables):
         merged = merge(files)
 
         def given(node: str, params: Sequence[Param]) -> dict[str, Any]:
@@ -386,7 +386,7 @@ def load_config(files: Sequence[str | os.PathLike | Sections], tables: Mapping[s
                         pass
             return values
 
-        tables = plugins(given)
+        tables = tables(given)
     return check_files(files, tables, namespace, require)
 
 

@@ -54,4 +54,4 @@ def load_config(files: Sequence, namespace: str = "/pm5dof",
     """A run's configuration: every node's checked values from ``files``, every key of every file checked against
     the graph's declarations (each node's plug-in parameters those its values choose): ``params.load_config``
     with ``GRAPH``'s tables."""
-    return params.load_config(files, {}, namespace, require, plugins=GRAPH.parameter_tables)
+    return params.load_config(files, GRAPH.parameter_tables, namespace, require)

@@ -228,10 +228,6 @@ def _axis_values(axis: str, raw, where: str) -> list:
 
 
 # ----------------------------------------------------------------------------- mismatches
-def _parameter_tables() -> dict:
-    return GRAPH.parameter_tables()
-
-
 def check_mismatches(raw, where: str = "mismatches", node_in_keys: bool = True) -> dict[str, dict[str, dict[str, Any]]]:
     """The spec's mismatches, their nodes and parameter names checked (the values are checked per scenario,
     ``mismatch_sections``); ``node_in_keys=False``: the messages name a parameter without its node (a
@@ -240,7 +236,7 @@ def check_mismatches(raw, where: str = "mismatches", node_in_keys: bool = True) 
         raw = {}
     if not isinstance(raw, dict):
         raise SpecError(f"{where}: expected a mapping of names to changes, got {raw!r}")
-    tables = _parameter_tables()
+    tables = GRAPH.parameter_tables()
     mismatches: dict[str, dict[str, dict[str, Any]]] = {NO_MISMATCH: {}}
     for name, nodes in raw.items():
         here = f"{where}.{name}"
@@ -302,7 +298,7 @@ def mismatch_sections(changes: dict[str, dict[str, Any]], files, where: str, nod
     """The params-file sections of a mismatch: for each node, its parameters' new values, computed from the
     values that node has in ``files`` and checked by the parameters' own rules (SpecError naming ``where``, and
     the node unless ``node_in_keys`` is False)."""
-    tables = _parameter_tables()
+    tables = GRAPH.parameter_tables()
     sections = {}
     every = load_config(files) if changes else {}  # each node's checked values, with the defaults: read once
     for node, node_changes in changes.items():
