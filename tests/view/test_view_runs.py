@@ -1,6 +1,7 @@
 """The live view and the scene in real runs: a client of the Foxglove WebSocket protocol (the test's own,
 ``foxglove_client``) against ``scripts/run.sh --view``; the scene in the bag against the model; an older bag's scene
 rebuilt by ``pm5dof-analyze --scene``."""
+import signal
 import socket
 import subprocess
 import sys
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 from view.foxglove_client import FoxgloveClient, stalled_client
 
-from graph_helpers import ROOT, finish, free_domain, launch, start
+from graph_helpers import ROOT, finish, free_domain, launch, progress_lines, start
 from pm5dof_bag.reader import read_run
 from pm5dof_graph import codec
 from pm5dof_graph.topics import PER_SAMPLE, TOPICS, resolve
@@ -220,23 +221,25 @@ def test_on_a_network_address_the_live_view_is_read_only_unless_allowed(tmp_path
     """``--view --view-host 0.0.0.0``: the header and the bridge say read-only; a client's set is refused with a
     status saying why and what allows it, and the law runs on; the run's bag has the start law only."""
     port, out, domain = free_port(), tmp_path / "run", free_domain()
-    process = start(out, "--duration", "4", "--controller", "pd", "--view", "--view-host", "0.0.0.0",
-                    "--view-port", str(port), domain=domain)
+    process = start(out, "--duration", "60", "--controller", "pd", "--view", "--view-host", "0.0.0.0",
+                    "--view-port", str(port), domain=domain)  # long enough to outlast the set; stopped below
     try:
         served = wait_for_line(out / "logs" / "bridge.log", "bridge: serving", process)
         assert "read-only: its clients cannot set parameters" in served
         client = FoxgloveClient(f"ws://127.0.0.1:{port}")
         client.until(lambda: len(client.channels) == len(TOPICS))
+        progress_lines(out, process, 1)  # the run is going: the law computes while the set is tried
         name = "/pm5dof/controller.controller"
         assert client.set_parameters({name: "feedforward"}, "switch") == [{"name": name, "value": "pd"}]
         refusal = client.until(lambda: [s for s in client.statuses if "read-only" in s["message"]], timeout=10)[0]
         assert refusal["level"] == 2 and "--view-allow-set" in refusal["message"], refusal
         client.close()
+        process.send_signal(signal.SIGINT)  # as a user stops a run: the bag is closed, marked incomplete
         output, _ = finish(process, timeout=120)
     finally:
         if process.poll() is None:
             process.terminate()
-    assert process.returncode == 0, output
+    assert process.returncode == 130, output
     assert "read-only on this address" in output
     laws = read_run(out / "bag")["/pm5dof/command"].fields["controller"]
     assert set(laws) == {"pd"}
