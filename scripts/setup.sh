@@ -85,6 +85,9 @@ if [[ $FORCE == 1 || ! -f install/setup.bash || "$(cat install/.pm5dof-src 2>/de
     log "error: colcon build failed; the whole output is in log/colcon-build.txt"
     exit 1
   fi
+  # byte-compiled once here: a shell with PYTHONDONTWRITEBYTECODE set (as some images are) would otherwise
+  # compile every module again in each node's process (about 70 ms of CPU each, six processes at a run's start)
+  python -m compileall -q -j 0 src > /dev/null
   echo "$SRC_HASH" > install/.pm5dof-src
 else
   info "install/ up to date"

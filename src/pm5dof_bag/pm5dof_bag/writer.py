@@ -15,7 +15,6 @@ import os
 from pathlib import Path
 
 import yaml
-from mcap.writer import CompressionType, Writer
 
 from .schemas import schema_text, type_hash
 
@@ -45,6 +44,8 @@ class BagWriter:
         self.folder.mkdir(parents=True, exist_ok=True)
         self.file_name = f"{self.folder.name}_0.mcap"
         self._stream = open(self.folder / self.file_name, "wb")
+        from mcap.writer import CompressionType, Writer  # here: the nodes that only read CHUNK_SIZE start faster
+
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library="pm5dof recorder")
         self._schemas: dict[str, int] = {}

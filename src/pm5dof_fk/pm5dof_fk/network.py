@@ -167,20 +167,17 @@ class NumpyNetwork:
         that L and q lie within ``bounds`` = (input_low, input_high, pose_low, pose_high), in a few microseconds
         (the same check in numpy costs more than the network itself). Falls back to numpy where no compiler
         is found."""
-        import ctypes
-
         from pm5dof_plant import codegen
 
         def in_numpy(lengths):
             q = self(lengths)
             return q, bool(within(lengths, q, bounds))
 
-        function = self.casadi_function(bounds)
         try:
             name = network_cache_key(key, sources or self.generator_sources())
             target = codegen.cache_dir() / f"pm5dof_fk_network_{name}.so"
-            path = codegen.compile_functions(lambda: [function], target)
-            runner = codegen.CompiledFunction(ctypes.CDLL(str(path)), function)
+            library, (signature,) = codegen.load_compiled(lambda: [self.casadi_function(bounds)], target)
+            runner = codegen.CompiledFunction(library, signature)
         except (RuntimeError, OSError):
             return in_numpy
         buffer, output, inside = runner.inputs[0], runner.outputs[0], runner.outputs[1]

@@ -11,12 +11,14 @@ from __future__ import annotations
 import ctypes
 import fcntl
 import hashlib
+import json
 import logging
 import os
 import shlex
 import shutil
 import subprocess
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
@@ -58,8 +60,66 @@ def generated_code_key(sources, *inputs: str) -> str:
     return digest.hexdigest()
 
 
+@dataclass(frozen=True)
+class Signature:
+    """What calling a generated C function needs to know of its CasADi function: its name, the number of values
+    of each input and output, and each output's shape. Kept beside the compiled library (``NAME.json``), so a
+    process that loads the library need not build the CasADi functions again (0.1 s of CPU for the model, in
+    every node's start)."""
+
+    name: str
+    inputs: tuple[int, ...]
+    outputs: tuple[int, ...]
+    output_shapes: tuple[tuple[int, int], ...]
+
+    @classmethod
+    def of(cls, function: ca.Function) -> "Signature":
+        for kind, count, sparsity in (("input", function.n_in(), function.sparsity_in),
+                                      ("output", function.n_out(), function.sparsity_out)):
+            for i in range(count):
+                if not sparsity(i).is_dense():
+                    raise ValueError(f"{function.name()}: {kind} {i} is not dense")
+        return cls(function.name(), tuple(function.nnz_in(i) for i in range(function.n_in())),
+                   tuple(function.nnz_out(i) for i in range(function.n_out())),
+                   tuple(tuple(function.size_out(i)) for i in range(function.n_out())))
+
+    def to_json(self) -> dict:
+        return {"name": self.name, "inputs": list(self.inputs), "outputs": list(self.outputs),
+                "output_shapes": [list(shape) for shape in self.output_shapes]}
+
+    @classmethod
+    def from_json(cls, entry: dict) -> "Signature":
+        return cls(str(entry["name"]), tuple(int(n) for n in entry["inputs"]),
+                   tuple(int(n) for n in entry["outputs"]),
+                   tuple((int(rows), int(cols)) for rows, cols in entry["output_shapes"]))
+
+
+def signatures_path(target: Path) -> Path:
+    return target.with_suffix(".json")
+
+
+def _write_signatures(functions, target: Path) -> list[Signature]:
+    signatures = [Signature.of(function) for function in functions]
+    path = signatures_path(target)
+    scratch = path.with_name(f".{path.name}.{os.getpid()}")
+    scratch.write_text(json.dumps([signature.to_json() for signature in signatures], indent=1))
+    os.replace(scratch, path)
+    return signatures
+
+
+def _read_signatures(target: Path) -> list[Signature] | None:
+    """The signatures kept beside ``target``, or None when there are none or they cannot be read (then they are
+    written again from the functions)."""
+    try:
+        entries = json.loads(signatures_path(target).read_text())
+        return [Signature.from_json(entry) for entry in entries]
+    except (OSError, ValueError, TypeError, KeyError):
+        return None
+
+
 def compile_functions(make_functions, target: Path, force: bool = False) -> Path:
-    """Generate C for ``make_functions()`` (CasADi functions) and compile it into ``target`` (cached)."""
+    """Generate C for ``make_functions()`` (CasADi functions) and compile it into ``target`` (cached), with the
+    functions' signatures beside it."""
     if target.exists() and not force:
         return target
     compiler = _compiler()
@@ -70,10 +130,11 @@ def compile_functions(make_functions, target: Path, force: bool = False) -> Path
         fcntl.flock(lock, fcntl.LOCK_EX)
         if target.exists() and not force:
             return target
+        functions = list(make_functions())
         with tempfile.TemporaryDirectory(dir=target.parent) as work:
             source = Path(work) / "pm5dof_model.c"
             generator = ca.CodeGenerator(source.name, {"with_header": False})
-            for function in make_functions():
+            for function in functions:
                 generator.add(function)
             generator.generate(work + os.sep)
             output = Path(work) / target.name
@@ -82,8 +143,20 @@ def compile_functions(make_functions, target: Path, force: bool = False) -> Path
             result = subprocess.run(command, capture_output=True, text=True)
             if result.returncode != 0:
                 raise RuntimeError(f"compiling {target.name} failed: {' '.join(command)}\n{result.stderr[-2000:]}")
+            _write_signatures(functions, target)
             os.replace(output, target)
     return target
+
+
+def load_compiled(make_functions, target: Path, force: bool = False) -> tuple[ctypes.CDLL, list[Signature]]:
+    """The compiled library of ``make_functions()`` at ``target`` (compiled first if it is not in the cache) and
+    its functions' signatures, in order. The CasADi functions are built only to compile them or when their
+    signatures beside the library are missing or unreadable (then written again)."""
+    path = compile_functions(make_functions, target, force)
+    signatures = _read_signatures(path)
+    if signatures is None:
+        signatures = _write_signatures(make_functions(), path)
+    return ctypes.CDLL(str(path)), signatures
 
 
 class CompiledFunction:
@@ -93,22 +166,18 @@ class CompiledFunction:
     CasADi outputs (matrices are column-major in CasADi, returned as normal numpy matrices).
     """
 
-    def __init__(self, library: ctypes.CDLL, function: ca.Function):
-        self.name = function.name()
+    def __init__(self, library: ctypes.CDLL, signature: Signature | ca.Function):
+        if not isinstance(signature, Signature):
+            signature = Signature.of(signature)
+        self.name = signature.name
         entry = getattr(library, self.name)
         entry.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
         entry.restype = ctypes.c_int
         sizes = [ctypes.c_longlong() for _ in range(4)]
         getattr(library, self.name + "_work")(*[ctypes.byref(s) for s in sizes])
-        self.inputs = [np.zeros(function.nnz_in(i)) for i in range(function.n_in())]
-        self.outputs = [np.zeros(function.nnz_out(i)) for i in range(function.n_out())]
-        self._shapes = [function.size_out(i) for i in range(function.n_out())]
-        for i in range(function.n_in()):
-            if not function.sparsity_in(i).is_dense():
-                raise ValueError(f"{self.name}: input {i} is not dense")
-        for i in range(function.n_out()):
-            if not function.sparsity_out(i).is_dense():
-                raise ValueError(f"{self.name}: output {i} is not dense")
+        self.inputs = [np.zeros(n) for n in signature.inputs]
+        self.outputs = [np.zeros(n) for n in signature.outputs]
+        self._shapes = list(signature.output_shapes)
         self._arg = (ctypes.c_void_p * max(sizes[0].value, len(self.inputs)))(*[a.ctypes.data for a in self.inputs])
         self._res = (ctypes.c_void_p * max(sizes[1].value, len(self.outputs)))(*[a.ctypes.data for a in self.outputs])
         self._iw = (ctypes.c_longlong * max(sizes[2].value, 1))()

@@ -12,14 +12,13 @@ Without a C compiler the same functions run in CasADi's own virtual machine (slo
 """
 from __future__ import annotations
 
-import ctypes
 import logging
 import os
 import sys
 from pathlib import Path
 
 from . import codegen, parameters, symbolic
-from .codegen import CompiledFunction, VirtualMachineFunction, cache_dir, compile_functions, generated_code_key
+from .codegen import CompiledFunction, VirtualMachineFunction, generated_code_key, load_compiled
 
 _log = logging.getLogger("pm5dof_plant.compiled")
 _BACKEND_REASON = ""
@@ -33,34 +32,36 @@ def source_hash(sources=None) -> str:
 
 
 def library_path() -> Path:
-    return cache_dir() / f"pm5dof_model_{source_hash()}.so"
+    return codegen.cache_dir() / f"pm5dof_model_{source_hash()}.so"
 
 
 def build_library(force: bool = False) -> Path:
     """Generate and compile the model library if it is not in the cache; return its path."""
-    return compile_functions(symbolic.build_functions, library_path(), force)
+    return codegen.compile_functions(symbolic.build_functions, library_path(), force)
 
 
-_SHARED: dict | None = None  # the immutable part, built once per process: the CasADi functions and the library
+_SHARED: dict | None = None  # the immutable part, loaded once per process: the library and its functions' signatures
 
 
 def _shared() -> dict:
-    """The CasADi functions and the loaded library (or None and the reason): what every workspace shares."""
+    """The loaded library and its functions' signatures (compiled C), or the CasADi functions (the virtual
+    machine) and the reason: what every workspace shares. The CasADi functions are built only where they are
+    needed (no library yet, or no compiler), not in every process that loads the library."""
     global _SHARED, _BACKEND_REASON
     if _SHARED is not None:
         return _SHARED
-    symbolic_functions = symbolic.build_functions()
-    library = None
     if os.environ.get("PM5DOF_BACKEND", "compiled") == "casadi":
         _BACKEND_REASON = "PM5DOF_BACKEND=casadi"
     else:
         try:
-            library = ctypes.CDLL(str(build_library()))
+            library, signatures = load_compiled(symbolic.build_functions, library_path())
             _BACKEND_REASON = f"compiled C ({library_path()})"
+            _SHARED = {"library": library, "signatures": signatures}
+            return _SHARED
         except (RuntimeError, OSError) as exc:
             _BACKEND_REASON = f"CasADi virtual machine: {exc}"
             _log.warning("falling back to CasADi's virtual machine (slower): %s", exc)
-    _SHARED = {"functions": symbolic_functions, "library": library}
+    _SHARED = {"functions": symbolic.build_functions()}
     return _SHARED
 
 
@@ -71,12 +72,11 @@ def functions() -> dict:
     process, and each call returns callables with buffers of their own (inputs, outputs, work arrays), so two
     Mechanism or Plant instances, or two threads with one each, never write into each other's buffers."""
     shared = _shared()
-    library = shared["library"]
-    table = {}
-    for function in shared["functions"]:
-        short = function.name().removeprefix("pm5dof_")
-        table[short] = CompiledFunction(library, function) if library is not None else VirtualMachineFunction(function)
-    return table
+    if "library" in shared:
+        return {signature.name.removeprefix("pm5dof_"): CompiledFunction(shared["library"], signature)
+                for signature in shared["signatures"]}
+    return {function.name().removeprefix("pm5dof_"): VirtualMachineFunction(function)
+            for function in shared["functions"]}
 
 
 def backend() -> str:
