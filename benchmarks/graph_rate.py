@@ -9,7 +9,8 @@ Prints a markdown table of medians (min-max): the real-time factor (simulated ti
 to the end as the bag's receive times give it, the launcher's summary.json; 1.00 = 1000 samples/s; the plain
 loop's includes its set-up), in realtime mode the share of samples
 whose command missed its 1 ms deadline, and the start-up (the nodes' start to sample 0, the launcher's
-``startup_seconds``); then the ratios of issue 21 (five processes over composed, and over the plain loop).
+``startup_seconds``); then the ratios against their targets (five processes over composed, and over the plain
+loop).
 """
 import argparse
 import json
@@ -129,11 +130,11 @@ def main():
               f"{missed} | {startup} | {completed}/{len(runs)} |")
     rate = {CONFIGS[index][0]: statistics.median(r["rtf"] for r in results[index]) for index in (0, 1, 2, 3)}
     five, composed, plain = rate["separate processes"], rate["composed (one process)"], rate[PLAIN]
-    print("\n| computed torque, lockstep | ratio | target (issue 21) |\n|---|---:|---:|")
+    print("\n| computed torque, lockstep | ratio | target |\n|---|---:|---:|")
     print(f"| five processes / composed | {five / composed:.2f} | >= 0.7 |")
     print(f"| five processes / plain loop | {five / plain:.2f} | >= 0.5 |")
     print(f"| composed / plain loop | {composed / plain:.2f} | - |")
-    print(f"| five processes with the scene node / without (issue 33) | "
+    print(f"| five processes with the scene node / without | "
           f"{five / rate['separate processes, no scene node']:.2f} | - |")
     startups = [r["startup"] for runs in results.values() for r in runs if r["startup"] is not None]
     if startups:

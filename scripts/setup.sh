@@ -46,14 +46,22 @@ if [[ $VENV_READY == 0 ]]; then
     "$PYTHON" -m venv "$VENV"
   fi
   log "installing the pinned packages (requirements.txt, constraints.txt); the first time fills .venv/ with about 6 GB"
-  # pip's own lines, each package it collects counted ("[setup] pip 12: numpy==2.2.6"; constraints.txt pins
-  # TOTAL, and pip may collect a few more, as build dependencies), the download sizes shown; pip's output in full
-  # goes to .venv/pip.log
+  # pip's own lines, each pinned package it collects counted against the TOTAL that constraints.txt pins
+  # ("[setup] pip 12/230: numpy==2.2.6"), a build dependency beyond them named as one, the download sizes shown;
+  # pip's output in full goes to .venv/pip.log
   TOTAL="$(grep -c '==' constraints.txt)"
-  log "pip: $TOTAL packages pinned in constraints.txt (pip counts each one it collects, build needs included)"
+  PINNED="$(grep '==' constraints.txt | cut -d= -f1 | tr 'A-Z._' 'a-z--' | tr '\n' ' ')"
+  log "pip: $TOTAL packages pinned in constraints.txt"
   "$VENV/bin/python" -m pip install --disable-pip-version-check --progress-bar off \
-      -r requirements.txt -c constraints.txt 2>&1 | tee "$VENV/pip.log" | awk '
-    /^Collecting / { n++; printf "[setup] pip %d: %s\n", n, $2; fflush(); next }
+      -r requirements.txt -c constraints.txt 2>&1 | tee "$VENV/pip.log" | awk -v total="$TOTAL" -v pinned="$PINNED" '
+    BEGIN { count = split(pinned, names, " "); for (i = 1; i <= count; i++) is_pinned[names[i]] = 1 }
+    /^Collecting / {
+      name = tolower($2); sub(/[<>=!~;[ (].*/, "", name); gsub(/[._]/, "-", name)
+      if (name in is_pinned) {
+        if (!(name in seen)) { seen[name] = 1; n++ }
+        printf "[setup] pip %d/%d: %s\n", n, total, $2
+      } else printf "[setup] pip: %s (a dependency not pinned in constraints.txt)\n", $2
+      fflush(); next }
     /^ *Downloading / { printf "[setup]     downloading %s %s%s\n", $2, $3, $4; fflush(); next }
     /^Installing collected packages/ { print "[setup] pip: unpacking into .venv/ (a few minutes for torch)"; fflush(); next }
     /^Successfully installed/ { print "[setup] pip: installed"; fflush(); next }

@@ -1,6 +1,7 @@
 """Bag analysis: metrics of a bag made from known signals, the CLI's outputs and its errors."""
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -17,13 +18,13 @@ N = 2000
 PERIOD = 1_000_000
 
 
-def make_bag(folder, rtf=0.5, period=None, chunk_size=None):
+def make_bag(folder, rtf=0.5, period=None, chunk_size=None, custom=None):
     """Reference 0; truth with x error 1 mm, y error 2 mm sin(2 pi t), z error 0; estimate = truth + 1e-6 on
     alpha; forces F_i = 10 i t (a ramp: |dF/dt| = 10 i N/s); received at 1/rtf of real time."""
     writer = BagWriter(folder) if chunk_size is None else BagWriter(folder, chunk_size=chunk_size)
     for name in RECORDED:
         writer.add_topic(resolve(name), TOPICS[name][1], qos_yaml("reliable", "volatile", 10))
-    writer.custom_data.update({"controller": "pd", "scenario": "test"})
+    writer.custom_data.update({"controller": "pd", "scenario": "test", **(custom or {})})
     period = PERIOD if period is None else period
     t = np.arange(N) * period / 1e9
     for k in range(N):
@@ -242,6 +243,99 @@ def test_every_metric_the_analysis_reports_has_its_known_value(source, tmp_path,
                                      ("command->plant_input", (0.3, 0.4 + 0.97 * 0.2, 0.6)),
                                      ("cycle", (1.9, 1.9 + 0.98 * 0.6, 2.5))):  # 2.5, 1.7 and 1.9 ms
         assert latency[hop] == pytest.approx({"median": median, "p99": p99, "max": peak}, abs=1e-9), hop
+
+
+@pytest.mark.parametrize("source", ["in memory", "streamed", "streamed out of order"])
+def test_a_window_gives_every_figure_of_its_samples_alone(source, tmp_path, monkeypatch):
+    """The four samples of ``synthetic_run`` over the window t = 1 to 2 ms: samples 1 and 2 alone, each figure by
+    hand, by the in-memory metrics of the cut run, the streaming summary and its in-memory fallback."""
+    from pm5dof_bag import columns, streaming
+    from pm5dof_bag.window import Window
+
+    monkeypatch.setattr(columns, "BATCH_BYTES", 1)
+    window = Window(0.001, 0.002)
+    if source == "in memory":
+        result = summary(window.cut_run(synthetic_run()))
+    else:
+        if source == "streamed":
+            monkeypatch.setattr(streaming.metrics, "summary", None)
+        result = streaming.summarise(synthetic_bag(tmp_path / "bag", in_order=source == "streamed"), window)
+        assert result["window"] == [0.001, 0.002]
+    half = math.sqrt(0.5)
+    expected = {"x": (0.3 * half, 0.3), "y": (0.4 * half, 0.4), "z": (0.12 * half, 0.12), "alpha": (0.1 * half, 0.1),
+                "beta": (0.0, 0.0)}
+    for name, (rms, peak) in expected.items():
+        assert result["tracking"][name] == pytest.approx({"rms": rms, "max": peak}, abs=1e-14), name
+    assert result["tracking"]["position"] == pytest.approx(
+        {"rms": math.sqrt((0.25 + 0.0144) / 2), "max": 0.5, "mean": (0.5 + 0.12) / 2}, abs=1e-14)
+    assert result["samples"] == 2 and result["estimate_sources"] == {"dnn": 1, "newton": 1}
+    legs = np.arange(1.0, 6.0)
+    assert result["forces"]["rms"] == pytest.approx((legs * math.sqrt(6.5)).tolist(), rel=1e-14)  # 2 and 3 N/leg
+    assert result["forces"]["roughness"] == pytest.approx((legs * 1000.0).tolist(), rel=1e-12)  # the one step
+    assert result["controller_switches"] == [[1, "pd"], [2, "feedforward"]]
+    assert result["real_time_factor"] == pytest.approx(0.5, rel=1e-12)
+
+
+def test_a_window_is_read_as_written_and_one_that_misses_the_run_is_refused(tmp_path):
+    from pm5dof_bag.streaming import summarise
+    from pm5dof_bag.window import Window
+
+    assert Window.parse("1:") == Window(1.0) and Window.parse(":5") == Window(0.0, 5.0)
+    assert Window.parse("0.5:2") == Window(0.5, 2.0) and Window.parse("0:").whole
+    for text, message in (("5", "a window is START:END"), ("a:b", "a window is START:END"),
+                          ("2:1", "end must be after its start (2 s)"), ("-1:", "start must be a time >= 0 s"),
+                          ("nan:", "start must be a time >= 0 s"), ("1:1", "end must be after its start")):
+        with pytest.raises(ValueError, match=re.escape(message)):
+            Window.parse(text)
+    bag = synthetic_bag(tmp_path / "bag", in_order=True)
+    with pytest.raises(BagError, match=r"no sample lies in the window t = 5 s to the end: the run covers t = 0 to "
+                                       r"0.003 s"):
+        summarise(bag, Window(5.0))
+    assert "window" not in summarise(bag, Window(0.0))  # the whole run is no window
+
+
+def test_analyze_takes_a_window_and_a_study_points_run_defaults_to_its_settle_time(tmp_path, capsys):
+    folder = tmp_path / "points" / "p1" / "run"
+    make_bag(folder / "bag")
+    assert analyze.main([str(folder), "--window", "1:", "--json", str(tmp_path / "a.json")]) == 0
+    out = capsys.readouterr().out
+    assert "window: t = 1 s to the end (every figure below is of this part alone)" in out
+    windowed = json.loads((tmp_path / "a.json").read_text())["runs"][0]
+    assert windowed["window"] == [1.0, None] and windowed["samples"] == 1000  # samples 1000..1999
+    assert windowed["tracking"]["x"]["rms"] == pytest.approx(1e-3, rel=1e-12)
+    (folder.parent / "point.json").write_text(json.dumps({"id": "p1", "settle": 1.0}))
+    assert analyze.main([str(folder), "--json", str(tmp_path / "b.json")]) == 0
+    captured = capsys.readouterr()
+    assert "a study's point: every figure from its settle time t = 1 s on (--window 0: for the whole run)" \
+        in captured.err
+    assert json.loads((tmp_path / "b.json").read_text())["runs"][0]["samples"] == 1000
+    assert analyze.main([str(folder), "--window", "0:", "--json", str(tmp_path / "c.json")]) == 0
+    whole = json.loads((tmp_path / "c.json").read_text())["runs"][0]
+    assert whole["samples"] == N and "window" not in whole
+    assert analyze.main([str(folder), "--window", "3:4"]) == 2
+    assert "no sample lies in the window t = 3 to 4 s: the run covers t = 0 to 1.999 s" in capsys.readouterr().err
+    assert analyze.main([str(folder), "--window", "4"]) == 2
+    assert "error: --window: a window is START:END in seconds" in capsys.readouterr().err
+
+
+def test_compare_shows_each_runs_gains_changed_plugin_parameters_and_the_parameters_that_differ(tmp_path, capsys):
+    first = {"parameters": json.dumps({"controller": {"kp": 20000.0, "kv": 400.0, "mechanism.m3": 15.0,
+                                                      "laws.pid.ki": 1.0},
+                                       "plant": {"mechanism.m3": 15.0, "disturbance.seed": 1}}),
+             "changed_parameters": json.dumps([["controller", "laws.pid.ki", 1.0]])}
+    second = {"parameters": json.dumps({"controller": {"kp": 15000.0, "kv": 400.0, "mechanism.m3": 15.0,
+                                                       "laws.pid.ki": 1.0},
+                                        "plant": {"mechanism.m3": 18.0, "disturbance.seed": 1}}),
+              "changed_parameters": "[]"}
+    make_bag(tmp_path / "a" / "bag", custom=first)
+    make_bag(tmp_path / "b" / "bag", custom=second)
+    assert analyze.main([str(tmp_path / "a"), str(tmp_path / "b"), "--compare", "--window", ":1"]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert "| gains | kp 20000, kv 400 | kp 15000, kv 400 |" in table
+    assert "| plug-in parameters changed from their defaults | controller:laws.pid.ki = 1.0 | none |" in table
+    differs = [line for line in table if line.startswith("| differs:")]
+    assert differs == ["| differs: kp | 20000.0 | 15000.0 |", "| differs: plant:mechanism.m3 | 15.0 | 18.0 |"]
+    assert "| window | t = 0 to 1 s | t = 0 to 1 s |" in table
 
 
 def test_the_csv_time_column_is_the_samples_stamp(tmp_path):

@@ -204,6 +204,67 @@ def test_a_hardware_axis_reaches_the_plant_alone_and_leaves_the_ideal_points_ids
     assert metrics["rms"] == error_metrics(alone.time, alone.position_error, 0.1)["rms"]
 
 
+EXAMPLE_LAWS = ROOT / "examples" / "pm5dof_example_laws"  # an outside package of laws, as a user writes one
+PID = "pm5dof_example_laws.pid:JointPID"  # its law 'pid', with its own parameters ki and integral_limit
+
+
+def test_a_law_parameter_is_an_axis_given_to_the_controller_alone_and_its_run_uses_it(tmp_path, monkeypatch):
+    """``laws.<law>.<param>`` is an axis: each value goes to the controller's section alone, the point's run has
+    it (the plain loop's run with that value in a params file, bit for bit), the ids and the table name it, and
+    the summary groups by it."""
+    from pm5dof_study import runner
+    from pm5dof_study.point import run_point
+
+    monkeypatch.syspath_prepend(str(EXAMPLE_LAWS))
+    study = load_study(text=f"study: {{duration: 0.3, settle: 0.1}}\ngrid: {{controller: ['{PID}'], seed: [2], "
+                            f"laws.pid.ki: [0, 400000.0]}}\n")
+    assert study.varying == ("laws.pid.ki",) and study.law_axes == ("laws.pid.ki",)
+    off, on = study.points
+    assert (off.law_parameters, on.law_parameters) == ((("laws.pid.ki", 0.0),), (("laws.pid.ki", 400000.0),))
+    assert study.point_id(off).startswith("ki0_") and study.point_id(on).startswith("ki400000_")
+    sections, used, effective = point_files(study, on)
+    assert sections["/**/controller"]["ros__parameters"]["laws"] == {"pid": {"ki": 400000.0}}
+    assert effective["controller"]["laws.pid.ki"] == 400000.0 and used["laws.pid.ki"] == 400000.0
+    assert effective["controller"]["laws.pid.integral_limit"] == 2000.0  # the other parameter: the law's default
+    assert not any(key.startswith("laws.") for key in effective["plant"])
+    out = tmp_path / "study"
+    metrics = {}
+    for point in study.points:
+        ki = dict(point.law_parameters)["laws.pid.ki"]
+        metrics[ki] = run_point(study, point, out / "points" / study.point_id(point))
+        params = tmp_path / f"ki{ki:g}.yaml"
+        params.write_text(yaml.safe_dump({"/**/controller": {"ros__parameters": {"laws": {"pid": {"ki": ki}}}}}))
+        alone = simulate_scenario("case2", PID, duration=0.3, seed=2, params_files=[params])
+        assert metrics[ki]["rms"] == error_metrics(alone.time, alone.position_error, 0.1)["rms"]
+    assert metrics[0.0]["rms"] != metrics[400000.0]["rms"]  # the integral acts
+    rows = runner.rows(study, out)
+    studies.write_points(rows, tmp_path / "points.csv")
+    read = studies.read_points(tmp_path / "points.csv")
+    assert [row["laws.pid.ki"] for row in read] == [0.0, 400000.0]
+    summary = studies.summarise(read)
+    assert summary["by"] == ["laws.pid.ki"]
+    assert [group["rms"]["mean"] for group in summary["groups"]] == [metrics[0.0]["rms"], metrics[400000.0]["rms"]]
+    assert "| laws.pid.ki |" in studies.format_table(summary)
+
+
+@pytest.mark.parametrize("grid, message", [
+    ("{controller: [pd], laws.pid.ki: [1.0]}", "grid.laws.pid.ki[0]: no law the study's controllers name has a "
+                                               "parameter 'pid.ki' (their parameters: none)"),
+    (f"{{controller: ['{PID}'], laws.pid.kii: [1.0]}}", "grid.laws.pid.kii[0]: no law the study's controllers name "
+                                                        "has a parameter 'pid.kii'; did you mean 'laws.pid.ki'?"),
+    (f"{{controller: ['{PID}'], laws.pid.ki: [-1.0]}}", "grid.laws.pid.ki[0]: must be >= 0.0, got -1.0"),
+    (f"{{controller: ['{PID}', pd], laws.pid.ki: [1.0]}}", "grid.laws.pid.ki: the point's controller 'pd' does "
+                                                           "not declare it"),
+    (f"{{controller: ['{PID}'], laws.pid.integral_limit: [true]}}", "grid.laws.pid.integral_limit[0]:"),
+])
+def test_a_law_parameter_axis_the_points_controller_does_not_declare_is_refused_naming_it(grid, message,
+                                                                                          monkeypatch):
+    monkeypatch.syspath_prepend(str(EXAMPLE_LAWS))
+    with pytest.raises(SpecError) as error:
+        load_study(text=f"grid: {grid}\n")
+    assert message in str(error.value)
+
+
 def test_the_summary_gives_each_groups_mean_deviation_and_t_interval_over_seeds():
     rows = []
     values = {"pd": [1.0, 2.0, 4.0], "computed_torque": [0.1, 0.3]}

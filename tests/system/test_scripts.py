@@ -36,15 +36,48 @@ def test_test_sh_passes_paths_node_ids_and_options_through_and_fast_runs_the_uni
 
 
 @pytest.mark.slow
-def test_the_setup_counts_the_packages_pip_collects_without_a_total_it_cannot_know():
-    """Issue 35: the set-up printed '[setup] pip 230/229', the total counting only the pinned lines. It counts
-    what pip collects and says the pinned number once, as what it is."""
+def test_the_setup_counts_the_pinned_packages_pip_collects_against_their_total_and_names_the_others():
+    """The set-up printed '[setup] pip 230/229' (a total of the pinned lines, a count of everything collected),
+    then 'pip: 230 packages pinned' followed by 'pip 231: ...' (a build dependency counted on). It counts each
+    pinned package once against the pinned total, whatever the spelling pip gives it (case, '.', '_', extras),
+    and names a package it does not pin as such, uncounted."""
     script = (ROOT / "scripts" / "setup.sh").read_text()
-    program = re.search(r"awk '\n(.*?)'\n", script, re.DOTALL).group(1)
-    pip = "".join(f"Collecting package{i}==1.0\n" for i in range(230)) + "Successfully installed ...\n"
-    shown = subprocess.run(["awk", program], input=pip, capture_output=True, text=True, timeout=30).stdout
+    program = re.search(r"awk -v total=\"\$TOTAL\" -v pinned=\"\$PINNED\" '\n(.*?)'\n", script, re.DOTALL).group(1)
+    pinned = " ".join(f"package-{i}" for i in range(230))
+    pip = ("".join(f"Collecting package_{i}==1.0\n" for i in range(229)) + "Collecting setuptools>=40.8.0\n"
+           + "Collecting Package.229[extra]==1.0 (from -r requirements.txt (line 9))\n"
+           + "Collecting package_3==1.0\n" + "Successfully installed ...\n")
+    shown = subprocess.run(["awk", "-v", "total=230", "-v", f"pinned={pinned}", program], input=pip,
+                           capture_output=True, text=True, timeout=30).stdout
     lines = shown.splitlines()
-    assert lines[0] == "[setup] pip 1: package0==1.0" and lines[229] == "[setup] pip 230: package229==1.0"
-    assert lines[-1] == "[setup] pip: installed" and not re.search(r"pip \d+/\d+", shown)
+    assert lines[0] == "[setup] pip 1/230: package_0==1.0" and lines[228] == "[setup] pip 229/230: package_228==1.0"
+    assert lines[229] == "[setup] pip: setuptools>=40.8.0 (a dependency not pinned in constraints.txt)"
+    assert lines[230] == "[setup] pip 230/230: Package.229[extra]==1.0"
+    assert lines[231] == "[setup] pip 230/230: package_3==1.0"  # collected again: not counted twice
+    assert lines[-1] == "[setup] pip: installed"
+    assert max(int(count) for count, _ in re.findall(r"pip (\d+)/(\d+)", shown)) == 230
     pinned = sum(1 for line in (ROOT / "constraints.txt").read_text().splitlines() if "==" in line)
-    assert 'log "pip: $TOTAL packages pinned in constraints.txt' in script and pinned > 100
+    assert 'log "pip: $TOTAL packages pinned in constraints.txt"' in script and pinned > 100
+
+
+def test_every_package_pip_installed_is_pinned_in_constraints_at_its_version():
+    """constraints.txt says it holds every package of .venv/: each distribution pip installed there (a
+    ``*.dist-info`` of site-packages; pip itself, which the venv brings, aside) is pinned at the version installed,
+    so that the set-up's count of the pinned packages is the count of what it installs."""
+    import glob
+    import sys
+
+    def normal(name: str) -> str:
+        return re.sub(r"[-_.]+", "-", name).lower()
+
+    pins = dict(line.strip().split("==") for line in (ROOT / "constraints.txt").read_text().splitlines()
+                if "==" in line)
+    pins = {normal(name): version for name, version in pins.items()}
+    version = f"python{sys.version_info.major}.{sys.version_info.minor}"
+    installed = {}
+    for info in glob.glob(str(ROOT / ".venv" / "lib" / version / "site-packages" / "*.dist-info")):
+        name, _, release = Path(info).name.removesuffix(".dist-info").rpartition("-")
+        installed[normal(name)] = release
+    installed.pop("pip", None)
+    assert len(installed) > 100  # the reading found the environment
+    assert {name: release for name, release in installed.items() if pins.get(name) != release} == {}

@@ -1,11 +1,14 @@
 """pm5dof-analyze: metrics, comparisons, time series and plots of recorded runs.
 
-    pm5dof-analyze RUN [RUN ...] [--compare] [--json FILE] [--csv DIR] [--plots DIR]
+    pm5dof-analyze RUN [RUN ...] [--compare] [--window START:END] [--json FILE] [--csv DIR] [--plots DIR]
 
 RUN is a run folder (with bag/), a bag folder (with metadata.yaml) or an .mcap file. For each run: RMS and max
 tracking error per coordinate and of the position norm, FK estimate error, forces and their roughness (mean
 |dF/dt|, the jitter of Fig. 13), real-time factor, per-hop latency, realtime deadline misses. ``--compare``
-puts the runs side by side (as the paper compares controllers).
+puts the runs side by side (as the paper compares controllers), with what each run was: its laws, scenario,
+gains, the plug-in parameters changed from their defaults and every parameter that differs between the runs.
+``--window START:END`` takes every figure over that part of the simulated time alone (``1:`` from 1 s on; a study
+point's run: from the study's settle time on unless given; ``0:`` the whole run).
 """
 from __future__ import annotations
 
@@ -25,6 +28,7 @@ from .metrics import format_summary
 from .plots import PLOT_NAMES
 from .reader import BagError, bag_info, read_run
 from .streaming import summarise
+from .window import Window
 
 # what the time series (--csv) and the figures (--plots) read of a run: its columns, not the whole bag
 SERIES_FIELDS = {"reference": ["sample", "q"], "truth": ["sample", "q"], "estimate": ["sample", "q"],
@@ -80,6 +84,8 @@ def laws_text(result: dict, run) -> str:
 
 def extended_text(result: dict) -> str:
     lines = [format_summary(result)]
+    if result.get("window"):
+        lines.insert(1, f"window: {Window(*result['window']).text()} (every figure below is of this part alone)")
     if "estimation" in result:
         # the estimate is the FK of the legs as measured: on a machine with sensors (the machine scenario) it holds
         # the encoders' resolution, the noise and the delay as much as the estimator's own error
@@ -124,6 +130,55 @@ def parameters_text(run) -> str:
     return "\n".join(lines)
 
 
+def _recorded(run) -> dict:
+    """The run's effective parameters as its bag records them (node -> name -> value), {} for an earlier bag."""
+    parameters = run.custom_data.get("parameters")
+    return parameters if isinstance(parameters, dict) else {}
+
+
+def gains_text(run) -> str:
+    control = _recorded(run).get("controller", {})
+    if "kp" not in control:
+        gains = run.custom_data.get("gains")
+        control = json.loads(gains) if isinstance(gains, str) and gains.startswith("{") else {}
+    return f"kp {control['kp']:g}, kv {control['kv']:g}" if "kp" in control and "kv" in control else "?"
+
+
+def changed_text(run) -> str:
+    """The plug-in parameters the run changed from their defaults, as its header said (the bag's record)."""
+    changed = run.custom_data.get("changed_parameters")
+    if not isinstance(changed, str):
+        return "?"  # a bag of an earlier version
+    items = json.loads(changed)
+    return ", ".join(f"{node}:{name} = {json.dumps(value)}" for node, name, value in items) or "none"
+
+
+DIFFERENCES_SHOWN = 12  # rows of parameters that differ between the runs, before "and N more"
+
+
+def differing_parameters(runs) -> list[tuple[str, list[str]]]:
+    """(name, each run's value) of every parameter whose value differs between the runs: by its name where every
+    node that declares it has the same value in each run (a mechanism value), else as ``node:name``. Those a run
+    lacks show "-"."""
+    recorded = [_recorded(run) for run in runs]
+    names = sorted({name for parameters in recorded for values in parameters.values() for name in values})
+    rows = []
+    for name in names:
+        per_run = [{node: json.dumps(values[name]) for node, values in parameters.items() if name in values}
+                   for parameters in recorded]
+        shared = all(len(set(values.values())) <= 1 for values in per_run)
+        if shared:
+            cells = [next(iter(values.values()), "-") for values in per_run]
+            if len(set(cells)) > 1:
+                rows.append((name, cells))
+            continue
+        for node in sorted({node for values in per_run for node in values}):
+            cells = [values.get(node, "-") for values in per_run]
+            if len(set(cells)) > 1:
+                rows.append((f"{node}:{name}", cells))
+    return rows
+
+
 def _rms_of(coordinate: str):
     return lambda result: result["tracking"][coordinate]["rms"]
 
@@ -146,6 +201,19 @@ def compare_table(results: list[dict], labels: list[str], runs=None) -> str:
         for part in ("sensors", "actuators"):  # the machine's legs, where the bags say (pm5dof_plant.hardware)
             if any(part in run.custom_data for run in runs):
                 out.append(f"| {part} | " + " | ".join(run.custom_data.get(part, "?") for run in runs) + " |")
+        out.append("| gains | " + " | ".join(gains_text(run) for run in runs) + " |")
+        out.append("| plug-in parameters changed from their defaults | "
+                   + " | ".join(changed_text(run) for run in runs) + " |")
+        differing = differing_parameters(runs)
+        for name, cells in differing[:DIFFERENCES_SHOWN]:
+            out.append(f"| differs: {name} | " + " | ".join(cells) + " |")
+        if len(differing) > DIFFERENCES_SHOWN:
+            out.append(f"| differs: and {len(differing) - DIFFERENCES_SHOWN} more | "
+                       + " | ".join("" for _ in runs) + " |")
+    windows = {json.dumps(r.get("window")) for r in results}
+    if windows != {"null"}:
+        out.append("| window | " + " | ".join(Window(*r["window"]).text() if r.get("window") else "whole run"
+                                               for r in results) + " |")
     for name, get in rows:
         out.append(f"| {name} | " + " | ".join(f"{get(r):.4g}" for r in results) + " |")
     return "\n".join(out)
@@ -178,6 +246,22 @@ def write_csv(run, folder: Path, name: str) -> Path:
     return path
 
 
+def default_window(path: Path) -> tuple[Window | None, str]:
+    """The window a run is read over when ``--window`` is not given, and why: a study point's run (``run/`` beside
+    its ``point.json``) from the study's settle time on, as the study's settled figures are; else the whole run."""
+    point = run_folder(path).parent / "point.json"
+    if run_folder(path).name != "run" or not point.is_file():
+        return None, ""
+    try:
+        settle = json.loads(point.read_text()).get("settle")
+    except (OSError, ValueError, AttributeError):
+        return None, ""
+    if not isinstance(settle, (int, float)) or isinstance(settle, bool) or settle <= 0:
+        return None, ""
+    return Window(float(settle)), (f"a study's point: every figure from its settle time t = {settle:g} s on "
+                                   f"(--window 0: for the whole run)")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         prog="pm5dof-analyze", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -186,6 +270,9 @@ def main(argv=None) -> int:
                "  --scene BAG   the scene of a bag recorded without one (--help there: pm5dof_view.rebuild)")
     parser.add_argument("runs", nargs="*", type=Path)
     parser.add_argument("--compare", action="store_true", help="one table with the runs side by side")
+    parser.add_argument("--window", metavar="START:END", help="every figure over this part of the simulated time "
+                        "(seconds: 1: from 1 s on, :5 up to 5 s, 0: the whole run); a study point's run: from the "
+                        "study's settle time on unless given")
     parser.add_argument("--json", type=Path, help="write the metrics of every run to this file")
     parser.add_argument("--csv", type=Path, help="write each run's time series into this folder")
     parser.add_argument("--plots", type=Path, help="write PNG figures into this folder")
@@ -195,6 +282,11 @@ def main(argv=None) -> int:
     if not args.runs:
         parser.error("give one or more runs (their folders or bags); a study's table: scripts/pm5dof-analyze "
                      "--study DIR (pm5dof_study.results)")
+    try:
+        given = Window.parse(args.window) if args.window is not None else None
+    except ValueError as exc:
+        print(f"error: --window: {exc}", file=sys.stderr)
+        return 2
     results, runs = [], []
     labels = run_labels(args.runs)
     csv_names = [f"{file_name(name)}.csv" for name in labels]
@@ -209,9 +301,14 @@ def main(argv=None) -> int:
         print(f"error: {existing[0]} exists{f' (and {len(existing) - 1} more outputs)' if len(existing) > 1 else ''}"
               f"; nothing was written: choose another folder, or replace them with --overwrite", file=sys.stderr)
         return 2
+    windows = []
     for path in args.runs:
+        window, why = (given, "") if given is not None else default_window(path)
+        if why:
+            print(f"{path}: {why}", file=sys.stderr)
+        windows.append(window)
         try:  # the figures in one streaming pass; the bag's metadata alone beside them
-            result = summarise(resolve(path))
+            result = summarise(resolve(path), window)
             run = bag_info(resolve(path))
         except (BagError, KeyError, OSError) as exc:
             text = str(exc).strip("'\"")  # a KeyError's message comes quoted
@@ -229,6 +326,8 @@ def main(argv=None) -> int:
         args.json.write_text(json.dumps({"runs": labelled}, indent=2) + "\n")
     if args.csv or args.plots:  # these need the series themselves: read as columns, only those they draw
         runs = [read_run(resolve(path), fields=SERIES_FIELDS) for path in args.runs]
+        runs = [run if window is None or window.whole else window.cut_run(run)
+                for run, window in zip(runs, windows, strict=True)]
     if args.csv:
         for run, name in zip(runs, csv_names, strict=True):
             write_csv(run, args.csv, name[:-4])

@@ -26,6 +26,7 @@ from pm5dof_graph.topics import COORDINATES, DEFAULT_NAMESPACE, resolve
 from . import exact, metrics
 from .columns import Damage, McapColumns
 from .reader import BagError, end_problems, misfit_problems, open_bag, parsed_custom, read_run
+from .window import UNCUT, Window
 
 # the fields of each topic the summary reads (None: all)
 SUMMARY_FIELDS = {"truth": ["sample", "q"], "reference": ["sample", "q"], "estimate": ["sample", "q", "source"],
@@ -324,9 +325,11 @@ class _Summary:
             series.close()
 
 
-def summarise(path) -> dict:
-    """``metrics.summary(read_run(path))``, read as it streams (the module's docstring)."""
+def summarise(path, window: Window | None = None) -> dict:
+    """``metrics.summary(read_run(path))``, read as it streams (the module's docstring); ``window``: of the
+    messages in that part of the run alone (``pm5dof_bag.window``; the result says which, under ``window``)."""
     path = Path(path)
+    window = None if window is None or window.whole else window
     mcap_path, metadata, info = open_bag(path)
     custom = parsed_custom(info)
     namespace = custom.get("namespace") or DEFAULT_NAMESPACE
@@ -334,14 +337,29 @@ def summarise(path) -> dict:
     wanted = {topic: (None if SUMMARY_FIELDS[name] is None else set(SUMMARY_FIELDS[name]))
               for topic, name in names.items()}
     reader = McapColumns(mcap_path, wanted)
+    span = [None, None]  # the simulated time the truth covers, window or not (for a window that misses it)
     with tempfile.TemporaryDirectory(prefix="pm5dof-summary-") as scratch:
         consumers = _Summary(Path(scratch))
         try:
             for block in reader.blocks():
-                consumers.add(names[block.topic], block)
+                name = names[block.topic]
+                if window is not None and name not in UNCUT:
+                    if name == "truth" and len(block):
+                        span = [block.stamps.min() if span[0] is None else min(span[0], block.stamps.min()),
+                                block.stamps.max() if span[1] is None else max(span[1], block.stamps.max())]
+                    block = window.cut(block)
+                    if not len(block):
+                        continue
+                consumers.add(name, block)
         except Unordered:
             consumers.close()
-            return metrics.summary(read_run(path, fields=SUMMARY_FIELDS))
+            run = read_run(path, fields=SUMMARY_FIELDS)
+            if window is not None:
+                truth = run.by_name("truth").stamps
+                span = [truth.min(), truth.max()] if len(truth) else span
+                run = window.cut_run(run)
+                _inside(mcap_path, window, len(run.by_name("truth")), span)
+            return _windowed(metrics.summary(run), window)
         except Damage as exc:
             raise BagError(f"{mcap_path}: {exc}") from None
         state = reader.state
@@ -349,10 +367,27 @@ def summarise(path) -> dict:
         if not state.counts and problems:
             raise BagError(f"{mcap_path}: nothing readable: {problems[0]}")
         problems += end_problems(info, metadata, state.counts)
+        if window is not None and state.counts.get(resolve("truth", namespace)):
+            _inside(mcap_path, window, consumers.seen.get("truth", 0), span)
         try:
-            return consumers.finish(path, namespace, state.order, custom, bool(problems), problems)
+            return _windowed(consumers.finish(path, namespace, state.order, custom, bool(problems), problems),
+                             window)
         finally:
             consumers.close()
+
+
+def _inside(mcap_path, window: Window, count: int, span) -> None:
+    """BagError when no sample of the run lies in ``window`` (``span``: the ns of simulated time its truth covers)."""
+    if count == 0:
+        covers = f"t = {span[0] / 1e9:g} to {span[1] / 1e9:g} s" if span[0] is not None else "no time"
+        raise BagError(f"{mcap_path}: no sample lies in the window {window.text()}: the run covers {covers}; "
+                       f"give a window within it")
+
+
+def _windowed(result: dict, window: Window | None) -> dict:
+    if window is not None:
+        result["window"] = window.as_list()
+    return result
 
 
 class _Held:

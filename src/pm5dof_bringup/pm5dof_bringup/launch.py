@@ -488,6 +488,7 @@ def write_run_folder(args, plan: Plan, domain: int, scheduling: str) -> tuple[di
                 **machine, "mode": args.mode, "fk": plan.fk,
                 "seed": str(effective[PLANT]["disturbance.seed"]), "git_commit": git_commit(),
                 "gains": json.dumps({"kp": effective[CONTROLLER]["kp"], "kv": effective[CONTROLLER]["kv"]}),
+                "changed_parameters": json.dumps(changed_plugin_parameters(effective)),
                 "scheduling": scheduling,
                 "ros_domain_id": str(domain), "composed": str(args.composed).lower(), "namespace": args.namespace,
                 "arguments": args.arguments, "params_files": [str(path) for path in plan.files],

@@ -100,7 +100,8 @@ def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str
     params.write_text("# the point's choices and mismatch, after config/'s files (pm5dof-study)\n"
                       + yaml.safe_dump(sections, sort_keys=False))
     (folder / "point.json").write_text(json.dumps(
-        {"id": folder.name, **study.definition(point), "layout": layout, "study": study.name, "used": used},
+        {"id": folder.name, **study.definition(point), "layout": layout, "study": study.name, "settle": study.settle,
+         "used": used},
         indent=1) + "\n")
     started = time.monotonic()
     try:

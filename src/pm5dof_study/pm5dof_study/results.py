@@ -2,9 +2,10 @@
 the table ``scripts/pm5dof-analyze --study DIR`` prints (``main``), and its figures. Pure functions of the rows
 of ``points.csv``.
 
-A row is one point: its axes (controller, case, omega, seed, kp, kv, mismatch, fk, hardware: the values its run
-used), its status (``done`` or ``failed``), its metrics (``rms``, ``max``, ``settled_mean``, ... of the position
-error norm, ``pm5dof_study.point.error_metrics``) and, when it failed, its error.
+A row is one point: its axes (controller, case, omega, seed, kp, kv, mismatch, fk, hardware, and any law
+parameter the study varies, ``laws.<law>.<param>``: the values its run used), its status (``done`` or
+``failed``), its metrics (``rms``, ``max``, ``settled_mean``, ... of the position error norm,
+``pm5dof_study.point.error_metrics``) and, when it failed, its error.
 """
 from __future__ import annotations
 
@@ -15,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .spec import LAW_AXIS
 from .spec import POINT_AXES as AXES  # the axes of a point, as the spec names them
 
 NUMERIC_AXES = {"omega": float, "seed": int, "kp": float, "kv": float}
@@ -22,14 +24,25 @@ SUMMARISED = ("rms", "max", "settled_mean")  # the metrics whose spread over see
 CONFIDENCE = 0.95
 
 
+def axes_of(rows: list[dict]) -> list[str]:
+    """The axes of a study's rows: every point's, then the law parameters any row has (sorted)."""
+    return [*AXES, *sorted({key for row in rows for key in row if key.startswith(LAW_AXIS)})]
+
+
+def varying_axes(rows: list[dict]) -> list[str]:
+    """The axes that take more than one value over ``rows``."""
+    return [axis for axis in axes_of(rows) if len({repr(row.get(axis)) for row in rows}) > 1]
+
+
 def write_points(rows: list[dict], path: Path) -> Path:
     metric_columns = sorted({key for row in rows for key in row.get("metrics", {})})
+    axes = axes_of(rows)
     with open(path, "w", newline="") as handle:
         writer = csv.writer(handle)
-        writer.writerow(["id", "status", *AXES, *metric_columns, "error"])
+        writer.writerow(["id", "status", *axes, *metric_columns, "error"])
         for row in rows:
             metrics = row.get("metrics", {})
-            writer.writerow([row["id"], row["status"], *(row[axis] for axis in AXES),
+            writer.writerow([row["id"], row["status"], *(_cell(row.get(axis)) for axis in axes),
                              *(_cell(metrics.get(column)) for column in metric_columns), row.get("error", "")])
     return path
 
@@ -49,6 +62,9 @@ def read_points(path: Path) -> list[dict]:
             for axis in AXES:
                 value = record.pop(axis, "ideal" if axis == "hardware" else "")  # a study before that axis
                 row[axis] = NUMERIC_AXES[axis](float(value)) if axis in NUMERIC_AXES and value != "" else value
+            for axis in [key for key in record if key.startswith(LAW_AXIS)]:  # a law parameter's: as its run had it
+                value = record.pop(axis)
+                row[axis] = float(value) if _is_number(value) else value
             row["metrics"] = {key: float(value) if _is_number(value) else value
                               for key, value in record.items() if value != ""}
             rows.append(row)
@@ -83,13 +99,13 @@ def spread(values) -> dict:
 
 
 def group_key(row: dict, varying: list[str]) -> tuple:
-    return tuple(row[axis] for axis in varying if axis != "seed")
+    return tuple(row.get(axis) for axis in varying if axis != "seed")
 
 
 def summarise(rows: list[dict]) -> dict:
     """Per group of points that differ only in their seed (per controller, case, omega, and mismatch or gains where
     the study varies them): how many ran and failed, and the spread of each of SUMMARISED over the seeds."""
-    varying = [axis for axis in AXES if len({row[axis] for row in rows}) > 1]
+    varying = varying_axes(rows)
     by = [axis for axis in varying if axis != "seed"]
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
@@ -99,7 +115,7 @@ def summarise(rows: list[dict]) -> dict:
         done = [row for row in members if row["status"] == "done"]
         entry = {**dict(zip(by, key, strict=True)), "points": len(members), "done": len(done),
                  "failed": sum(row["status"] == "failed" for row in members)}
-        fixed = {axis: members[0][axis] for axis in AXES if axis not in by and axis != "seed"}
+        fixed = {axis: members[0].get(axis) for axis in axes_of(rows) if axis not in by and axis != "seed"}
         entry["fixed"] = fixed
         for metric in SUMMARISED:
             entry[metric] = spread([row["metrics"][metric] for row in done]) if done else None
@@ -133,14 +149,14 @@ def orderings(rows: list[dict], metric: str = "rms") -> list[dict]:
     and seed, the count of seeds giving each ranking (best first; equal results tied: ``ranked``), over the seeds
     where every controller ran."""
     done = [row for row in rows if row["status"] == "done"]
-    varying = [axis for axis in AXES if len({row[axis] for row in done}) > 1]
+    varying = varying_axes(done)
     if "controller" not in varying:
         return []
     by = [axis for axis in varying if axis not in ("controller", "seed")]
     controllers = list(dict.fromkeys(row["controller"] for row in done))
     groups: dict[tuple, dict] = {}
     for row in done:
-        groups.setdefault(tuple(row[axis] for axis in by), {}).setdefault(row["seed"], {})[row["controller"]] = \
+        groups.setdefault(tuple(row.get(axis) for axis in by), {}).setdefault(row["seed"], {})[row["controller"]] = \
             row["metrics"][metric]
     result = []
     for key, seeds in groups.items():
@@ -227,7 +243,7 @@ def plot_study(rows: list[dict], folder: Path, metric: str = "settled_mean") -> 
     if not done:
         return []
     folder.mkdir(parents=True, exist_ok=True)
-    varying = [axis for axis in AXES if len({row[axis] for row in done}) > 1]
+    varying = varying_axes(done)
     cases = sorted({row["case"] for row in done})
     controllers = list(dict.fromkeys(row["controller"] for row in done))  # the spec's order
     written = []

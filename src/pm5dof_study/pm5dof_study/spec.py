@@ -16,6 +16,8 @@
       mismatch: [none, heavy_tool]
       hardware: [ideal, machine]  # the legs' sensors and drives (pm5dof_plant.hardware), by name
       fk: [dnn]                   # the forward-kinematics estimator
+      laws.pid.ki: [1.0e5, 2.0e5] # a law's own parameter (the controller's laws.<law>.<param>), for the laws
+                                  # the study's controllers name
     points:                       # and/or single points, each a mapping of the same axes
       - {controller: pd, case: case1}
     defaults: {case: case2}       # values of the axes that the grid and the points leave out
@@ -25,6 +27,11 @@
       friction_unmodelled: {controller: {friction_compensation: false}}
     hardware:                     # what each hardware name of the grid means: the plant's sensors.* and actuators.*
       machine: {sensors.resolution: 1.0e-6, sensors.delay: 1, actuators.bandwidth: 200.0}
+
+A law's parameter is an axis by its name on the controller (``laws.<law>.<param>``, as a params file or
+``scripts/run.sh -p`` gives it), checked by the law's own rule; every point's controller must declare it (a
+registered law declares every registered law's parameters; a ``package.module:Class`` law only its own, when it
+is the point's controller).
 
 A mismatch gives a node (``plant``: the real machine differs from the model; ``controller``: the controller's
 model differs from the machine; ``fk``) parameter values as ``{scale: x}``, ``{add: x}`` of the value that node
@@ -54,6 +61,7 @@ from pm5dof_loop.graph import CONTROLLER, ESTIMATOR, GRAPH, PLANT, TRAJECTORY, l
 from pm5dof_plant.scenario import DEFAULT_SCENARIO
 
 AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "hardware", "fk")
+LAW_AXIS = "laws."  # an axis of a law's own parameter: laws.<law>.<param>, the controller's name of it
 STUDY_KEYS = {"name", "description", "duration", "settle", "layout"}
 STUDY_DURATION = 5.0  # s a point runs unless the spec says (shorter than a run's default: a study has many)
 TOP_KEYS = {"study", "defaults", "grid", "points", "mismatches", "hardware"}
@@ -81,9 +89,18 @@ class Point:
     mismatch: str = NO_MISMATCH
     fk: str | None = None
     hardware: str = IDEAL
+    law_parameters: tuple[tuple[str, Any], ...] = ()  # (laws.<law>.<param>, value), sorted by name
 
     def as_dict(self) -> dict[str, Any]:
-        return {axis: getattr(self, axis) for axis in POINT_AXES}
+        """The point's axes, its law parameters' among them (only those it sets: a point's id is what it was
+        before law parameters were axes)."""
+        return {**{axis: getattr(self, axis) for axis in POINT_AXES}, **dict(self.law_parameters)}
+
+    def axis(self, name: str):
+        """The value of axis ``name`` (a law parameter's: None where the point leaves it to config/)."""
+        if name.startswith(LAW_AXIS):
+            return dict(self.law_parameters).get(name)
+        return getattr(self, name)
 
 
 POINT_AXES = ("controller", "case", "omega", "seed", "kp", "kv", "mismatch", "fk", "hardware")
@@ -102,6 +119,7 @@ class Study:
     hardware: dict[str, dict[str, dict[str, Any]]] = field(default_factory=lambda: {IDEAL: {}})  # as mismatches
     settle_given: bool = True  # False: the spec gives no settle, so settle is min(1 s, duration / 2)
     varying: tuple[str, ...] = field(default=())       # the axes that take more than one value
+    law_axes: tuple[str, ...] = field(default=())      # the law parameters any point sets (laws.<law>.<param>)
     used: dict[str, dict] = field(default_factory=dict)  # point id -> the axes' values its run uses (load_study)
 
     def point_id(self, point: Point) -> str:
@@ -109,9 +127,11 @@ class Study:
         on (so the same id is always the same run, and a changed spec never reuses another run's result)."""
         words = []
         for axis in self.varying:
-            value = getattr(point, axis)
+            value = point.axis(axis)
             if value is None:  # config/'s value
                 continue
+            if axis.startswith(LAW_AXIS):
+                axis = axis.rsplit(".", 1)[1]  # the parameter's own name: a folder name stays short
             words.append(f"{axis}{value:g}" if isinstance(value, float) else
                          f"{axis}{value}" if axis == "seed" else str(value))
         definition = self.definition(point)
@@ -151,8 +171,19 @@ def _number(value, where: str) -> float:
     return float(value)
 
 
-def check_value(axis: str, value, where: str):
-    """``value`` of ``axis`` converted and checked, or SpecError naming ``where``."""
+def check_value(axis: str, value, where: str, laws: dict[str, Param] | None = None):
+    """``value`` of ``axis`` converted and checked, or SpecError naming ``where``; ``laws``: the law parameters
+    the study's controllers declare (``law_table``), for a ``laws.<law>.<param>`` axis."""
+    if axis.startswith(LAW_AXIS):
+        param = (laws or {}).get(axis)
+        if param is None:
+            known = sorted(laws or {})
+            raise SpecError(f"{where}: no law the study's controllers name has a parameter "
+                            f"'{axis.removeprefix(LAW_AXIS)}'{did_you_mean(axis, known)} (their parameters: "
+                            f"{', '.join(known) or 'none'})")
+        if param.kind is float and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        return _checked(param, value, where)
     if axis == "controller":
         from pm5dof_control.laws import LAWS
 
@@ -206,7 +237,7 @@ def _unknown(keys, known, where: str) -> None:
             raise SpecError(f"{where}{key}: unknown key{hint} (known: {', '.join(sorted(known))})")
 
 
-def _axis_values(axis: str, raw, where: str) -> list:
+def _axis_values(axis: str, raw, where: str, laws: dict[str, Param]) -> list:
     """The values of one grid axis: a list, a single value, or (seeds) ``{from: a, count: n}``."""
     if isinstance(raw, dict):
         if axis != "seed":
@@ -218,7 +249,7 @@ def _axis_values(axis: str, raw, where: str) -> list:
         check_value("seed", start, f"{where}.from")
         raw = list(range(start, start + count))
     values = raw if isinstance(raw, list) else [raw]
-    checked = [check_value(axis, value, f"{where}[{i}]" if isinstance(raw, list) else where)
+    checked = [check_value(axis, value, f"{where}[{i}]" if isinstance(raw, list) else where, laws)
                for i, value in enumerate(values)]
     if not checked:
         raise SpecError(f"{where}: no values: the grid is empty")
@@ -335,6 +366,9 @@ def _nest(flat: dict[str, Any]) -> dict:
 # ----------------------------------------------------------------------------- the spec
 def _point_from(values: dict, where: str) -> Point:
     values = dict(values)
+    law_parameters = tuple(sorted((name, values.pop(name)) for name in list(values) if name.startswith(LAW_AXIS)))
+    if law_parameters:
+        values["law_parameters"] = law_parameters
     if "frequency" in values:
         if "omega" in values:
             raise SpecError(f"{where}: give omega or frequency, not both")
@@ -347,10 +381,48 @@ def _axes_mapping(raw, where: str) -> dict:
         return {}
     if not isinstance(raw, dict):
         raise SpecError(f"{where}: expected a mapping of axes ({', '.join(AXES)}) to values")
-    _unknown(raw, set(AXES), f"{where}.")
+    _unknown([key for key in raw if not str(key).startswith(LAW_AXIS)], {*AXES, f"{LAW_AXIS}<law>.<param>"},
+             f"{where}.")
     if "omega" in raw and "frequency" in raw:
         raise SpecError(f"{where}: give omega or frequency, not both")
     return raw
+
+
+def law_table(raw: dict) -> dict[str, Param]:
+    """The law parameters (``laws.<law>.<param>`` -> Param) the controller declares for any controller the spec
+    names (in its defaults, grids and points) or config/'s: the axes a study may give of them. A controller that
+    is no law is left to its own check (``check_value``)."""
+    from pm5dof_control.laws import law_parameters
+    from pm5dof_graph.plugins import PluginError
+
+    grids = raw.get("grid") if isinstance(raw.get("grid"), list) else [raw.get("grid")]
+    named = {None}
+    for mapping in [raw.get("defaults"), *grids, *(raw.get("points") or [])]:
+        value = mapping.get("controller") if isinstance(mapping, dict) else None
+        named.update(value if isinstance(value, list) else [value])
+    table: dict[str, Param] = {}
+    for controller in named:
+        if controller is not None and not isinstance(controller, str):
+            continue
+        try:
+            table.update((param.name, param) for param in law_parameters({"controller": controller}))
+        except PluginError:
+            continue
+    return table
+
+
+def _declared_by_its_controller(point: Point, where: str) -> None:
+    """Each law parameter a point sets is one its controller declares (SpecError naming ``where`` if not)."""
+    from pm5dof_control.laws import law_parameters
+
+    if not point.law_parameters:
+        return
+    declared = {param.name for param in law_parameters({"controller": point.controller})}
+    for name, _ in point.law_parameters:
+        if name not in declared:
+            raise SpecError(f"{where}.{name}: the point's controller {point.controller or 'config/s'!r} does not "
+                            f"declare it (a package.module:Class law's parameters go with that law: give them in "
+                            f"a grid or point whose controller is that law)")
 
 
 def load_study(path: str | os.PathLike | None = None, text: str | None = None, layout: str | None = None) -> Study:
@@ -379,8 +451,9 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
         raise SpecError(f"study.layout: {layout!r} is not one of {', '.join(LAYOUTS)}")
     mismatches = check_mismatches(raw.get("mismatches"))
     hardware = check_hardware(raw.get("hardware"))
+    laws = law_table(raw)
 
-    defaults = {axis: check_value(axis, value, f"defaults.{axis}")
+    defaults = {axis: check_value(axis, value, f"defaults.{axis}", laws)
                 for axis, value in _axes_mapping(raw.get("defaults"), "defaults").items()}
     raw_grids = raw.get("grid")
     many = isinstance(raw_grids, list)  # a list of grids: their union
@@ -398,7 +471,7 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
             if many:
                 raise SpecError(f"{where}: an empty grid")
             continue
-        axes = {axis: _axis_values(axis, values, f"{where}.{axis}") for axis, values in grid.items()}
+        axes = {axis: _axis_values(axis, values, f"{where}.{axis}", laws) for axis, values in grid.items()}
         names = list(axes)
         base = {axis: value for axis, value in defaults.items()
                 if axis not in names and not ({axis, *names} >= {"omega", "frequency"})}
@@ -410,12 +483,13 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
         entry = _axes_mapping(entry, where) if isinstance(entry, dict) else None
         if not entry:
             raise SpecError(f"{where}: expected a mapping of axes ({', '.join(AXES)}) to values")
-        checked = {axis: check_value(axis, value, f"{where}.{axis}") for axis, value in entry.items()}
+        checked = {axis: check_value(axis, value, f"{where}.{axis}", laws) for axis, value in entry.items()}
         base = {axis: value for axis, value in defaults.items()
                 if axis not in checked and not ({axis, *checked} >= {"omega", "frequency"})}
         points.append(_point_from({**base, **checked}, where))
         sources.append((where, set(checked)))
     for point, (origin, given) in zip(points, sources, strict=True):
+        _declared_by_its_controller(point, origin)
         if point.mismatch not in mismatches:
             where = f"{origin if 'mismatch' in given else 'defaults'}.mismatch"
             raise SpecError(f"{where}: {point.mismatch!r} is not defined under mismatches "
@@ -428,11 +502,12 @@ def load_study(path: str | os.PathLike | None = None, text: str | None = None, l
     if len(set(keys)) != len(keys):
         twice = next(key for key in keys if keys.count(key) > 1)
         raise SpecError(f"points: the same point twice: {twice}")
-    varying = tuple(axis for axis in POINT_AXES if len({getattr(point, axis) for point in points}) > 1)
+    law_axes = tuple(sorted({name for point in points for name, _ in point.law_parameters}))
+    varying = tuple(axis for axis in (*POINT_AXES, *law_axes) if len({repr(point.axis(axis)) for point in points}) > 1)
     name = settings.get("name") or (source.stem if source else "study")
     study = Study(name=str(name), path=source, duration=duration, settle=settle, layout=layout, points=points,
                   mismatches=mismatches, description=str(settings.get("description", "")), varying=varying,
-                  settle_given="settle" in settings, hardware=hardware)
+                  settle_given="settle" in settings, hardware=hardware, law_axes=law_axes)
     for point in points:  # every mismatch's values in every scenario it meets, before any run
         study.used[study.point_id(point)] = point_files(study, point)[1]
     return study
@@ -447,6 +522,9 @@ def point_sections(study: Study, point: Point, files) -> dict:
                          fk=point.fk)
     sections = {section: {"ros__parameters": dict(body["ros__parameters"])}
                 for section, body in choices.sections().items()}
+    if point.law_parameters:
+        laws = sections.setdefault(f"/**/{CONTROLLER}", {"ros__parameters": {}})["ros__parameters"]
+        _merge(laws, _nest(dict(point.law_parameters)))
     mismatch = mismatch_sections(study.mismatches[point.mismatch], files, f"mismatches.{point.mismatch}")
     machine = mismatch_sections(study.hardware[point.hardware], files, f"hardware.{point.hardware}",
                                 node_in_keys=False)
@@ -485,5 +563,5 @@ def point_files(study: Study, point: Point) -> tuple[dict, dict, dict]:
     used = {"controller": control["controller"], "case": point.case,
             "omega": effective[TRAJECTORY].get("signal.omega"), "seed": effective[PLANT]["disturbance.seed"],
             "kp": control["kp"], "kv": control["kv"], "mismatch": point.mismatch, "fk": effective[ESTIMATOR]["method"],
-            "hardware": point.hardware}
+            "hardware": point.hardware, **{name: control.get(name) for name in study.law_axes}}
     return sections, used, effective
