@@ -512,6 +512,61 @@ def test_a_study_runs_on_an_existing_scheduler_and_its_workers(tmp_path):
                 process.kill()
 
 
+@pytest.mark.slow
+def test_a_study_reaches_a_tls_scheduler_with_its_certificates_and_refuses_half_a_tls_setting(tmp_path):
+    """--scheduler tls://... with --tls-ca/--tls-cert/--tls-key: a scheduler and a worker that speak only TLS run
+    the points (the numbers of a LocalCluster); a tls:// address without the three, the three without a tls://
+    address or a file that is not PEM are refused in one line, exit 2, nothing run."""
+    import socket
+
+    if subprocess.run(["which", "openssl"], capture_output=True).returncode != 0:
+        pytest.skip("no openssl to make a certificate")
+    cert, key = tmp_path / "cert.pem", tmp_path / "key.pem"
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(key), "-out",
+                    str(cert), "-days", "2", "-subj", "/CN=127.0.0.1", "-addext", "subjectAltName=IP:127.0.0.1"],
+                   check=True, capture_output=True, timeout=60)
+    tls = ["--tls-ca", cert, "--tls-cert", cert, "--tls-key", key]
+    spec = write(tmp_path, "study: {duration: 0.2, settle: 0.1}\ngrid: {controller: [pd, feedforward]}\n")
+    for arguments, message in (
+            (["--scheduler", "tls://127.0.0.1:1"], "a scheduler at a tls:// address needs --tls-ca, --tls-cert, "
+                                                   "--tls-key; missing: --tls-ca, --tls-cert, --tls-key"),
+            (["--scheduler", "tls://127.0.0.1:1", "--tls-ca", cert], "missing: --tls-cert, --tls-key"),
+            (["--scheduler", "tcp://127.0.0.1:1", *tls], "are for a scheduler at a tls:// address"),
+            (tls, "are for a scheduler at a tls:// address"),
+            (["--scheduler", "tls://127.0.0.1:1", "--tls-ca", spec, "--tls-cert", cert, "--tls-key", key],
+             f"--tls-ca {spec}: not a PEM file"),
+            (["--scheduler", "tls://127.0.0.1:1", "--tls-ca", tmp_path / "none.pem", "--tls-cert", cert,
+              "--tls-key", key], f"--tls-ca {tmp_path / 'none.pem'}: cannot be read (No such file or directory)")):
+        refused = study_command(spec, "--out", tmp_path / "refused", *arguments)
+        assert refused.returncode == 2 and message in refused.stderr, (arguments, refused.stderr)
+        assert not (tmp_path / "refused").exists()
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    address = f"tls://127.0.0.1:{port}"
+    files = ["--tls-ca-file", str(cert), "--tls-cert", str(cert), "--tls-key", str(key)]
+    dask = str(Path(sys.executable).with_name("dask"))
+    scheduler = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard",
+                                  "--protocol", "tls", *files], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--no-dashboard", *files],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        remote = study_command(spec, "--out", tmp_path / "remote", "--scheduler", address, *tls)
+        assert remote.returncode == 0, remote.stderr
+        assert f"dask: 1 workers ({address})" in remote.stderr
+        local = study_command(spec, "--out", tmp_path / "local", "--workers", "1", "--quiet")
+        assert local.returncode == 0, local.stderr
+        assert [r["metrics"]["rms"] for r in read_csv(tmp_path / "remote")] == \
+            [r["metrics"]["rms"] for r in read_csv(tmp_path / "local")]
+    finally:
+        for process in (worker, scheduler):
+            process.terminate()
+            try:
+                process.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                process.kill()
+
+
 def test_a_study_without_settle_says_where_its_settled_errors_start():
     """Issue 35: a spec without settle used min(1 s, duration / 2) silently; the study's output and
     pm5dof-analyze --study say it (from summary.json's settle and settle_given)."""

@@ -232,6 +232,9 @@ def test_live_switch_with_pm5dof_param(tmp_path):
         while not (out / "param.sock").exists():  # the run's parameter daemon, started at sample 0
             assert time.monotonic() < deadline and process.poll() is None, "no parameter daemon"
             time.sleep(0.1)
+        import stat
+
+        assert stat.S_IMODE((out / "param.sock").stat().st_mode) == 0o600  # the owner's alone: it sets the law
         run = ("--run", str(out))
         listed = param_command("list", "controller", *run)
         assert listed.returncode == 0 and listed.stdout.startswith("/pm5dof/controller:\n"), listed

@@ -29,8 +29,11 @@ def stalled_client(url: str, timeout: float = 30.0):
 
 
 class FoxgloveClient:
-    def __init__(self, url: str, timeout: float = 30.0):
-        self.socket = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout, max_size=None, legacy=True)
+    def __init__(self, url: str, timeout: float = 30.0, ssl=None):
+        """``ssl``: the ``ssl.SSLContext`` of a wss:// server (the certificate it trusts)."""
+        options = {"ssl": ssl} if ssl is not None else {}
+        self.socket = connect(url, subprotocols=[SUBPROTOCOL], open_timeout=timeout, max_size=None, legacy=True,
+                              **options)
         self.server_info, self.channels, self.statuses = None, {}, []
         self.subscriptions = {}  # subscription id -> channel
         self.parameter_answers = {}

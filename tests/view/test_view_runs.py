@@ -192,7 +192,8 @@ def test_view_options_are_refused_clearly(tmp_path):
     """--view-port without --view, a port in use: refused before any node starts, saying what to do."""
     alone = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--view-port", "9000", "--out",
                             str(tmp_path / "a")], capture_output=True, text=True, timeout=120)
-    assert alone.returncode == 2 and "--view-host, --view-port and --view-allow-set go with --view" in alone.stderr
+    assert alone.returncode == 2
+    assert "--view-allow-set and --view-tls-cert/--view-tls-key go with --view" in alone.stderr
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))
         busy.listen()
@@ -243,3 +244,81 @@ def test_on_a_network_address_the_live_view_is_read_only_unless_allowed(tmp_path
     assert "read-only on this address" in output
     laws = read_run(out / "bag")["/pm5dof/command"].fields["controller"]
     assert set(laws) == {"pd"}
+
+
+def pem(tmp_path, name: str, marker: str) -> str:
+    path = tmp_path / name
+    path.write_text(f"-----BEGIN {marker}-----\nMIIB\n-----END {marker}-----\n")
+    return str(path)
+
+
+def test_the_live_views_tls_files_are_refused_naming_the_file_and_what_is_wrong(tmp_path):
+    """Both or neither; each a PEM file of its kind; a key not in PKCS#8 gets the command that converts it."""
+    from pm5dof_view.bridge_parameters import tls_material
+
+    cert, key = pem(tmp_path, "cert.pem", "CERTIFICATE"), pem(tmp_path, "key.pem", "PRIVATE KEY")
+    assert tls_material("", "") is None
+    assert tls_material(cert, key) == (open(cert, "rb").read(), open(key, "rb").read())
+    rsa, binary = pem(tmp_path, "rsa.pem", "RSA PRIVATE KEY"), tmp_path / "binary.pem"
+    binary.write_bytes(bytes(range(256)))
+    for given, message in (((cert, ""), "a certificate was given, no key"),
+                           (("", key), "a key was given, no certificate"),
+                           ((str(tmp_path / "none.pem"), key), f"TLS certificate {tmp_path / 'none.pem'}: cannot be "
+                                                               f"read (No such file or directory)"),
+                           ((str(tmp_path), key), f"TLS certificate {tmp_path}: a directory, not a PEM file"),
+                           ((key, key), f"TLS certificate {key}: not a PEM certificate"),
+                           ((str(binary), key), f"TLS certificate {binary}: not a PEM certificate"),
+                           ((cert, cert), f"TLS key {cert}: not a PEM private key"),
+                           ((cert, rsa), f"TLS key {rsa}: not an unencrypted PKCS#8 key, which the view takes; "
+                                         f"convert it with: openssl pkcs8 -topk8 -nocrypt -in {rsa}")):
+        with pytest.raises(ValueError) as error:
+            tls_material(*given)
+        assert message in str(error.value), given
+
+
+def self_signed(folder, name: str = "") -> tuple:
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout",
+                    str(folder / f"key{name}.pem"), "-out", str(folder / f"cert{name}.pem"), "-days", "2",
+                    "-subj", "/CN=127.0.0.1", "-addext", "subjectAltName=IP:127.0.0.1"],
+                   check=True, capture_output=True, timeout=60)
+    return folder / f"cert{name}.pem", folder / f"key{name}.pem"
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_the_live_view_serves_tls_with_a_certificate_and_refuses_a_key_of_another(tmp_path):
+    """``--view-tls-cert/--view-tls-key``: the header and the bridge say wss://; a client that trusts the
+    certificate gets the channels over TLS, a plain ws:// one gets nothing; a key of another certificate is
+    refused before any node starts."""
+    import ssl
+
+    if subprocess.run(["which", "openssl"], capture_output=True).returncode != 0:
+        pytest.skip("no openssl to make a certificate")
+    cert, key = self_signed(tmp_path)
+    _, other_key = self_signed(tmp_path, "2")
+    port, out, domain = free_port(), tmp_path / "run", free_domain()
+    mismatched = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--view", "--view-tls-cert", str(cert),
+                                 "--view-tls-key", str(other_key), "--duration", "1", "--out", str(tmp_path / "bad")],
+                                capture_output=True, text=True, timeout=120)
+    assert mismatched.returncode == 2 and "keys may not be consistent" in mismatched.stderr, mismatched.stderr
+    assert f"TLS certificate {cert} and key {other_key} cannot serve" in mismatched.stderr
+    assert not (tmp_path / "bad" / "logs").exists()
+    process = start(out, "--duration", "60", "--controller", "pd", "--view", "--view-port", str(port),
+                    "--view-tls-cert", str(cert), "--view-tls-key", str(key), domain=domain)
+    try:
+        served = wait_for_line(out / "logs" / "bridge.log", "bridge: serving", process)
+        assert f"serving wss://127.0.0.1:{port}" in served
+        context = ssl.create_default_context(cafile=str(cert))
+        client = FoxgloveClient(f"wss://127.0.0.1:{port}", ssl=context)
+        client.until(lambda: len(client.channels) == len(TOPICS))
+        assert client.server_info["name"] == "pm5dof /pm5dof"
+        client.close()
+        with pytest.raises(Exception):  # noqa: B017 - a plain client: the TLS server does not speak to it
+            FoxgloveClient(f"ws://127.0.0.1:{port}", timeout=5).until(lambda: False, timeout=5)
+        process.send_signal(signal.SIGINT)
+        output, _ = finish(process, timeout=120)
+    finally:
+        if process.poll() is None:
+            process.terminate()
+    assert process.returncode == 130, output
+    assert f"view: open wss://127.0.0.1:{port}" in output

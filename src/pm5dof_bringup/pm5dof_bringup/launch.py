@@ -187,13 +187,18 @@ def parse_args(argv):
                         help="--view on an address other than 127.0.0.1: let its clients set the controller's "
                              "parameters too (without it the view is read-only there: anyone who reaches the port "
                              "could switch the law of the running machine)")
+    parser.add_argument("--view-tls-cert", type=Path, default=None, metavar="FILE",
+                        help="--view over TLS (wss://): the server's PEM certificate (with --view-tls-key)")
+    parser.add_argument("--view-tls-key", type=Path, default=None, metavar="FILE",
+                        help="--view over TLS: the certificate's PEM private key (PKCS#8, unencrypted)")
     parser.add_argument("--no-scene", action="store_true",
                         help="no scene node: the bag holds no 3D scene (pm5dof-analyze --scene draws one afterwards); "
                              "the loop does not share the machine with it")
     parser.add_argument("--quiet", action="store_true", help="no progress line")
     args = parser.parse_args(glued(argv, ("--switch", "--omega")))
-    if (args.view_host is not None or args.view_port is not None or args.view_allow_set) and not args.view:
-        parser.error("--view-host, --view-port and --view-allow-set go with --view")
+    if (args.view_host is not None or args.view_port is not None or args.view_allow_set
+            or args.view_tls_cert is not None or args.view_tls_key is not None) and not args.view:
+        parser.error("--view-host, --view-port, --view-allow-set and --view-tls-cert/--view-tls-key go with --view")
     problem = check_namespace(args.namespace)
     if problem:
         parser.error(problem)
@@ -276,8 +281,11 @@ def launcher_sections(args) -> dict:
     """The sections of the run's params that only the launcher's options write: the bridge's address (--view),
     a run without the scene node (--no-scene), one-off values (-p)."""
     sections = {}
+    tls = (("tls_cert", args.view_tls_cert), ("tls_key", args.view_tls_key))
     chosen = {key: value for key, value in (("host", args.view_host), ("port", args.view_port),
-                                            ("allow_set", True if args.view_allow_set else None)) if value is not None}
+                                            ("allow_set", True if args.view_allow_set else None),
+                                            *((key, str(path.resolve()) if path else None) for key, path in tls))
+              if value is not None}
     if chosen:
         sections["/**/bridge"] = {"ros__parameters": chosen}
     if args.no_scene:
@@ -454,6 +462,11 @@ def plan_run(args, scratch: Path) -> Plan:
         problem = port_problem(*view)
         if problem:
             raise Refused(f"will not run: {problem}")
+        from pm5dof_view.bridge_parameters import tls_problem
+
+        problem = tls_problem(effective[BRIDGE]["tls_cert"], effective[BRIDGE]["tls_key"])
+        if problem:
+            raise Refused(f"will not run: --view: {problem}")
     return Plan(files, effective, signal, control, LAWS.name_of(control.controller),
                 ESTIMATORS.name_of(effective[ESTIMATOR]["method"]), effective[TRAJECTORY].get("signal.omega"),
                 out, view)
@@ -535,7 +548,8 @@ def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling:
 
         host, port = plan.view
         read_only = not settable(host, plan.effective[BRIDGE]["allow_set"])
-        print(f"view: open ws://{host}:{port} in Foxglove (Open connection, Foxglove WebSocket), "
+        scheme = "wss" if plan.effective[BRIDGE]["tls_cert"] else "ws"
+        print(f"view: open {scheme}://{host}:{port} in Foxglove (Open connection, Foxglove WebSocket), "
               f"layout config/foxglove/pm5dof.json"
               + ("; read-only on this address: any client that reaches it sees the run, none may set a parameter "
                  "(--view-allow-set lets them)" if read_only else ""), file=sys.stderr)

@@ -51,11 +51,13 @@ def prepare(study: Study, out: Path) -> None:
         (out / "spec.yaml").write_text(study.path.read_text())
 
 
-def make_client(workers: int | None, scheduler: str | None):
+def make_client(workers: int | None, scheduler: str | None, security=None):
+    """A client of the scheduler at ``scheduler`` (``security``: Dask's TLS settings for a tls:// address), else
+    of a LocalCluster of ``workers`` processes (and the cluster)."""
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler), None
+        return (Client(scheduler, security=security) if security is not None else Client(scheduler)), None
     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=40)
     return Client(cluster), cluster
@@ -99,7 +101,7 @@ class Progress:
 
 
 def run_study(study: Study, out: Path, workers: int | None = None, scheduler: str | None = None,
-              composed: bool = False, quiet: bool = False, bags: bool = False) -> Outcome:
+              composed: bool = False, quiet: bool = False, bags: bool = False, security=None) -> Outcome:
     """Run the points of ``study`` that ``out`` does not hold yet, then write its tables and figures."""
     from dask.distributed import as_completed
 
@@ -114,7 +116,7 @@ def run_study(study: Study, out: Path, workers: int | None = None, scheduler: st
               + "\n" + results.settle_text(study.settle, study.duration, study.settle_given),
               file=sys.stderr, flush=True)
     if todo:
-        client, cluster = make_client(workers, scheduler)
+        client, cluster = make_client(workers, scheduler, security)
         progress = Progress(len(todo), quiet)
         futures = {}
         try:

@@ -28,7 +28,7 @@ from pm5dof_graph.parameter_client import ParameterClient, ValueTypeError, nativ
 from pm5dof_graph.tap import Tap, best_effort
 from pm5dof_graph.topics import PER_SAMPLE
 
-from .bridge_parameters import settable
+from .bridge_parameters import settable, tls_material
 
 SERVED_TOPIC = "command"  # the view shows and sets the parameters of its publisher's node (the controller)
 SERVICE_TIMEOUT = 3.0  # s a parameter call to the controller may take
@@ -70,14 +70,24 @@ class BridgeNode(GraphNode):
         self.offsets = {entry: codec.stamp_offset(topics.type_name(entry)) for entry in self.row.subscribes}
         self.parameters = ParameterClient(self, f"{self.namespace.rstrip('/')}/{self.served}")
         try:
+            tls = tls_material(p["tls_cert"], p["tls_key"])
+        except ValueError as exc:
+            raise ParameterError(f"{name}: {exc}") from None
+        try:
             self.server = foxglove.start_server(
                 name=f"pm5dof {self.namespace}", host=p["host"], port=p["port"],
                 capabilities=[Capability.Parameters], server_listener=Listener(self),
-                supported_encodings=["cdr"], message_backlog_size=p["message_backlog"])
+                supported_encodings=["cdr"], message_backlog_size=p["message_backlog"],
+                **({"tls_cert": tls[0], "tls_key": tls[1]} if tls else {}))
         except Exception as exc:  # noqa: BLE001 - the SDK raises its own error types for a port in use
+            if tls:
+                raise ParameterError(f"{name}: cannot serve TLS on {p['host']}:{p['port']} with "
+                                     f"{p['tls_cert']} and {p['tls_key']} ({exc}): are they a certificate and its "
+                                     f"key? or choose another --view-port") from exc
             raise ParameterError(f"{name}: cannot serve on {p['host']}:{p['port']} ({exc}); choose another "
                                  f"--view-port") from exc
-        print(f"{name}: serving ws://{p['host']}:{self.server.port} (Foxglove: Open connection, Foxglove "
+        scheme = "wss" if tls else "ws"
+        print(f"{name}: serving {scheme}://{p['host']}:{self.server.port} (Foxglove: Open connection, Foxglove "
               f"WebSocket){'' if self.settable else '; read-only: its clients cannot set parameters'}", flush=True)
         self.create_timer(1.0 / p["stream_rate"], self.forward)
         self.reader("diagnostics", self.on_diagnostics)
