@@ -19,19 +19,23 @@ def damage(exc: Exception) -> str:
 
 def count_problems(info: dict, topics: dict) -> list[str]:
     complete = str((info.get("custom_data") or {}).get("complete")) == "true"
-    differ = []
+    differ, named = [], set()
     for entry in info.get("topics_with_message_count") or []:
         try:
             topic, listed = entry["topic_metadata"]["name"], int(entry["message_count"])
         except (KeyError, TypeError, ValueError):
             continue
+        named.add(topic)
         held = len(topics[topic]) if topic in topics else 0
         if held < listed or (complete and held > listed):
             differ.append(f"{topic} {held} of {listed}")
+    unlisted = sorted(topic for topic in topics if len(topics[topic]) and topic not in named)
+    extra = [f"metadata.yaml does not list {len(unlisted)} topic(s) the file holds ({', '.join(unlisted)}): "
+             f"damaged, cut, or written for another file"] if info.get("topics_with_message_count") and unlisted else []
     if not differ:
-        return []
+        return extra
     return [f"metadata.yaml's message counts disagree with the file on {len(differ)} topic(s) (held of listed: "
-            f"{', '.join(differ)})"]
+            f"{', '.join(differ)})", *extra]
 
 
 def read_run(path, keep_raw: bool = False) -> Run:
@@ -107,7 +111,7 @@ def read_run(path, keep_raw: bool = False) -> Run:
     if custom.get("complete") == "false":
         problems.append("the bag's metadata marks it incomplete (status: " + custom.get("status", "unknown") + ")")
     if not metadata:
-        problems.append("no metadata.yaml beside the MCAP file")
+        problems.append("no metadata.yaml beside the MCAP file, or an empty one")
     for key in ("parameters", "run"):
         if isinstance(custom.get(key), str):
             try:

@@ -212,7 +212,8 @@ def test_one_off_values_go_as_a_params_file_would_and_are_checked_as_one():
                            "declares no parameter 'mechanism.m33'; did you mean 'mechanism.m3'?")):
         with pytest.raises(argparse.ArgumentTypeError, match=re.escape(message)):
             one_value(text)
-    args = Namespace(view_host=None, view_port=None, view_allow_set=False, no_scene=False,
+    args = Namespace(view_host=None, view_port=None, view_allow_set=False, view_tls_cert=None, view_tls_key=None,
+                     no_scene=False,
                      values=[one_value("mechanism.m3:=18.0"), one_value("controller:kp:=15000.0"),
                              one_value("trajectory:signal.omega:=3.0")])
     sections = RunChoices(controller="pd", omega=2.0, duration=0.5).sections(extra=launcher_sections(args))
@@ -220,7 +221,8 @@ def test_one_off_values_go_as_a_params_file_would_and_are_checked_as_one():
     config = RunConfig.of_scenario("case2", [sections])
     assert config.mechanism("plant").parameters.m3 == 18.0 and config.node("controller")["kp"] == 15000.0
     assert config.control.controller == "pd" and config.signal.omega == 3.0
-    wrong = Namespace(view_host=None, view_port=None, view_allow_set=False, no_scene=False,
+    wrong = Namespace(view_host=None, view_port=None, view_allow_set=False, view_tls_cert=None, view_tls_key=None,
+                     no_scene=False,
                       values=[one_value("controller:kp:=abc")])
     with pytest.raises(ConfigError, match="node 'controller': kp: expected a number, got 'abc'"):
         RunConfig.of_scenario("case2", [RunChoices().sections(extra=launcher_sections(wrong))])

@@ -16,7 +16,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from pm5dof_graph import codec
 from pm5dof_graph.topics import DEFAULT_NAMESPACE, resolve
@@ -75,12 +74,24 @@ class Run:
 def _metadata(path: Path) -> dict:
     if not path.exists():
         return {}
+    from pm5dof_graph.text_files import read_yaml
+
+    alone = "read the .mcap file alone by naming it"
     try:
-        metadata = yaml.safe_load(path.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise BagError(f"{path}: not valid YAML ({str(exc).splitlines()[0]}); read the .mcap file alone by "
-                       f"naming it") from None
-    return metadata if isinstance(metadata, dict) else {}
+        metadata = read_yaml(path, "a bag's metadata.yaml", BagError)
+    except BagError as exc:
+        raise BagError(f"{exc}; {alone}") from None
+    if metadata is None:
+        return {}
+    info = metadata.get("rosbag2_bagfile_information") if isinstance(metadata, dict) else None
+    if not isinstance(info, dict):
+        raise BagError(f"{path}: not a rosbag2 metadata.yaml (no rosbag2_bagfile_information mapping); {alone}")
+    for key, kind, what in (("custom_data", dict, "a mapping"), ("topics_with_message_count", list, "a list"),
+                            ("files", list, "a list")):
+        if info.get(key) is not None and not isinstance(info[key], kind):
+            raise BagError(f"{path}: rosbag2_bagfile_information.{key} is not {what} "
+                           f"({type(info[key]).__name__} {str(info[key])[:40]!r}); {alone}")
+    return metadata
 
 
 def _mcap_file(path: Path) -> tuple[Path, dict]:
@@ -155,21 +166,29 @@ def _object_array(values: list) -> np.ndarray:
 
 def count_problems(info: dict, counts: dict) -> list[str]:
     """Where metadata.yaml's message counts disagree with the file: fewer held than listed (a file cut after its
-    metadata was written, or metadata that lies), or more held than a bag marked complete lists."""
+    metadata was written, or metadata that lies), or more held than a bag marked complete lists; and the topics the
+    file holds that a metadata.yaml listing topics leaves out (a metadata.yaml cut mid-way, or written for
+    another file)."""
     complete = str((info.get("custom_data") or {}).get("complete")) == "true"
-    differ = []
+    differ, listed_topics = [], set()
     for entry in info.get("topics_with_message_count") or []:
         try:
             topic, listed = entry["topic_metadata"]["name"], int(entry["message_count"])
         except (KeyError, TypeError, ValueError):
             continue
+        listed_topics.add(topic)
         held = counts.get(topic, 0)
         if held < listed or (complete and held > listed):
             differ.append(f"{topic} {held} of {listed}")
-    if not differ:
-        return []
-    return [f"metadata.yaml's message counts disagree with the file on {len(differ)} topic(s) (held of listed: "
-            f"{', '.join(differ)})"]
+    problems = []
+    if differ:
+        problems.append(f"metadata.yaml's message counts disagree with the file on {len(differ)} topic(s) (held of "
+                        f"listed: {', '.join(differ)})")
+    unlisted = sorted(topic for topic, held in counts.items() if held and topic not in listed_topics)
+    if info.get("topics_with_message_count") and unlisted:
+        problems.append(f"metadata.yaml does not list {len(unlisted)} topic(s) the file holds ({', '.join(unlisted)}): "
+                        f"damaged, cut, or written for another file")
+    return problems
 
 
 def open_bag(path) -> tuple[Path, dict, dict]:
@@ -207,7 +226,7 @@ def end_problems(info: dict, metadata: dict, counts: dict) -> list[str]:
     if custom.get("complete") == "false":
         problems.append("the bag's metadata marks it incomplete (status: " + custom.get("status", "unknown") + ")")
     if not metadata:
-        problems.append("no metadata.yaml beside the MCAP file")
+        problems.append("no metadata.yaml beside the MCAP file, or an empty one")
     return problems
 
 

@@ -22,17 +22,23 @@ from .writer import BagWriter
 
 
 def recover(source, destination) -> tuple[int, str | None]:
-    """Copy what is readable; return (messages copied, the problem that ended the read, if any)."""
+    """Copy what is readable; return (messages copied, the problem that ended the read, if any). BagError, and
+    nothing written, when not one message is readable (not an MCAP file, or damaged from its start)."""
     mcap_path, metadata = _mcap_file(Path(source))
     info = metadata.get("rosbag2_bagfile_information", {}) if isinstance(metadata, dict) else {}
-    writer = BagWriter(destination)
-    writer.custom_data.update({k: str(v) for k, v in (info.get("custom_data") or {}).items()})
-    writer.custom_data["recovered_from"] = str(mcap_path)
+    destination = Path(destination)
+    if destination.exists() and (not destination.is_dir() or any(destination.iterdir())):
+        raise FileExistsError(f"{destination} exists and is not an empty folder: choose a new output folder")
+    writer = None
     copied, problem = 0, None
     with open(mcap_path, "rb") as stream:
         try:
             reader = NonSeekingReader(stream, validate_crcs=True)
             for schema, channel, message in reader.iter_messages(log_time_order=False):
+                if writer is None:  # the first readable message: only now is there a bag to write
+                    writer = BagWriter(destination)
+                    writer.custom_data.update({k: str(v) for k, v in (info.get("custom_data") or {}).items()})
+                    writer.custom_data["recovered_from"] = str(mcap_path)
                 if channel.topic not in writer.topics:
                     qos = yaml.safe_load(channel.metadata.get("offered_qos_profiles", "") or "[]") or []
                     writer.add_topic(channel.topic, schema.name, qos)
@@ -40,6 +46,9 @@ def recover(source, destination) -> tuple[int, str | None]:
                 copied += 1
         except (McapError, EOFError, ValueError, OSError) as exc:
             problem = f"{type(exc).__name__}: {exc}"
+    if writer is None:
+        raise BagError(f"{mcap_path}: not one message is readable ({problem or 'the file holds none'}); nothing "
+                       f"was written")
     writer.custom_data["status"] = writer.custom_data.get("status", "unknown") + "; recovered"
     writer.close(complete=False)
     return copied, problem

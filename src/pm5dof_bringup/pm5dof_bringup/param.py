@@ -45,7 +45,11 @@ def the_graph():
 
 
 class ParamError(RuntimeError):
-    """What went wrong, said for the user; the command exits 1 with it."""
+    """What went wrong, said for the user; the command exits 1 with it (``code``: 2 for a damaged file)."""
+
+    def __init__(self, message: str, code: int = 1):
+        super().__init__(message)
+        self.code = code
 
 
 # ----------------------------------------------------------------------------- the run
@@ -59,15 +63,24 @@ def newest_run(runs: Path) -> Path:
 
 def run_address(folder: Path) -> dict:
     """The run's ROS domain, namespace and launcher process, from its run.json."""
+    from pm5dof_graph.text_files import read_text
+
     path = folder / "run.json"
+    if not path.exists():
+        raise ParamError(f"{folder} is not a run folder (no run.json): name one of runs/ with --run")
+    damaged = "the run's record, written by scripts/run.sh (name another run with --run)"
     try:
-        info = json.loads(path.read_text())
+        info = json.loads(read_text(path, damaged))
+    except ValueError as exc:
+        text = str(exc)
+        raise ParamError(text if text.startswith(str(path)) else f"{path}: not JSON ({text}): {damaged}",
+                         code=2) from None
+    try:
         return {"folder": folder, "domain": int(info["ros_domain_id"]),
-                "namespace": info.get("namespace", DEFAULT_NAMESPACE), "pid": info.get("launcher_pid")}
-    except FileNotFoundError:
-        raise ParamError(f"{folder} is not a run folder (no run.json): name one of runs/ with --run") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise ParamError(f"{path}: cannot read the run's ROS domain ({exc})") from None
+                "namespace": str(info.get("namespace", DEFAULT_NAMESPACE)), "pid": info.get("launcher_pid")}
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        what = f"no {exc}" if isinstance(exc, KeyError) else f"a ros_domain_id that is not a number ({exc})"
+        raise ParamError(f"{path}: {what}: {damaged}", code=2) from None
 
 
 def wait_for_run_file(folder: Path, timeout: float) -> None:
@@ -343,7 +356,7 @@ def main(argv=None) -> int:
         return run_command(args, graph)
     except ParamError as exc:
         print(str(exc), file=sys.stderr)
-        return 1
+        return exc.code
     except KeyboardInterrupt:
         return 130
     finally:

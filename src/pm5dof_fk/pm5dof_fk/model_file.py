@@ -54,9 +54,12 @@ def load_model(path=None, mechanism=None) -> tuple[NumpyNetwork, dict]:
     if not path.exists():
         raise ModelFileError(f"{path}: no forward-kinematics model here; train one with "
                              "`python -m pm5dof_fk_training.training --out <file>` or use the shipped one")
+    from pm5dof_graph.text_files import read_text
+
+    text = read_text(path, "a forward-kinematics model file (JSON)", ModelFileError)
     try:
-        body = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+        body = json.loads(text)
+    except ValueError as exc:
         raise ModelFileError(f"{path}: not a readable model file ({str(exc).splitlines()[0]})") from None
     if not isinstance(body, dict) or body.get("format") != FORMAT:
         raise ModelFileError(f"{path}: format {body.get('format') if isinstance(body, dict) else None!r}, "

@@ -32,7 +32,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-import yaml
+from .text_files import read_yaml
 
 
 def did_you_mean(name: str, known) -> str:
@@ -290,17 +290,7 @@ def read_params_file(path: str | os.PathLike | Sections) -> dict[str, dict[str, 
 @lru_cache(maxsize=64)
 def _parsed(name: str, _mtime_ns: int, _size: int) -> dict[str, dict[str, Any]]:
     path = Path(name)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the params file ({exc.strerror})") from exc
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        raise ConfigError(f"{path}: not valid YAML{where}: {getattr(exc, 'problem', None) or exc}") from None
-    return _sections(document, str(path))
+    return _sections(read_yaml(path, "a params file", ConfigError), str(path))
 
 
 def _sections(document, path: str) -> dict[str, dict[str, Any]]:

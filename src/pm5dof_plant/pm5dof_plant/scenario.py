@@ -81,6 +81,8 @@ def signal_files(name: str) -> list[Path]:
     A path is relative to the current directory."""
     if name.endswith(TOOL_PATH_SUFFIXES):
         path = Path(name).expanduser().resolve()
+        if path.is_dir():
+            raise ConfigError(f"signal {name!r}: {path} is a directory, not a tool path or a signal's params file")
         if not path.is_file():
             raise ConfigError(f"signal {name!r}: no such file ({path})")
         document = _yaml_document(path) if path.suffix.lower() != ".csv" else None
@@ -95,12 +97,9 @@ def signal_files(name: str) -> list[Path]:
 
 
 def _yaml_document(path: Path):
-    import yaml
+    from pm5dof_graph.text_files import read_yaml
 
-    try:
-        return yaml.safe_load(path.read_text())
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise ConfigError(f"{path}: cannot read it as YAML ({exc})") from None
+    return read_yaml(path, "a tool path or a signal's params file", ConfigError)
 
 
 def _relative_tool_path(document) -> str | None:

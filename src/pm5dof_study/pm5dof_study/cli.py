@@ -130,7 +130,9 @@ def main(argv=None) -> int:
     try:
         study = load_study(args.spec, layout=args.layout)
     except (SpecError, ConfigError) as exc:
-        print(f"error: {args.spec}: {exc}; nothing was run", file=sys.stderr)
+        text = str(exc)  # a problem of the file itself names it already
+        print(f"error: {text if text.startswith(str(args.spec)) else f'{args.spec}: {text}'}; nothing was run",
+              file=sys.stderr)
         return 2
     out = args.out or Path("runs") / "studies" / study.name
     problem = claim_output(out, args.resume, args.overwrite)

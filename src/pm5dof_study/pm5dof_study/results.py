@@ -53,22 +53,51 @@ def _cell(value):
     return repr(value) if isinstance(value, float) else value
 
 
+class StudyFolderError(ValueError):
+    """A study's output folder that cannot be read: which file, and what is wrong with it."""
+
+
+REWRITE = "pm5dof-study SPEC --out DIR --resume writes it again from the points"
+
+
 def read_points(path: Path) -> list[dict]:
-    """The rows of a ``points.csv`` (axes and metrics converted back to numbers)."""
+    """The rows of a ``points.csv`` (axes and metrics converted back to numbers); StudyFolderError naming the file
+    and what is wrong when it is damaged."""
+    import io
+
+    from pm5dof_graph.text_files import read_text
+
+    text = read_text(path, "a study's points.csv", StudyFolderError)
     rows = []
-    with open(path, newline="") as handle:
-        for record in csv.DictReader(handle):
-            row = {"id": record.pop("id"), "status": record.pop("status"), "error": record.pop("error")}
-            for axis in AXES:
-                value = record.pop(axis, "ideal" if axis == "hardware" else "")  # a study before that axis
-                row[axis] = NUMERIC_AXES[axis](float(value)) if axis in NUMERIC_AXES and value != "" else value
-            for axis in [key for key in record if key.startswith(LAW_AXIS)]:  # a law parameter's: as its run had it
-                value = record.pop(axis)
-                row[axis] = float(value) if _is_number(value) else value
-            row["metrics"] = {key: float(value) if _is_number(value) else value
-                              for key, value in record.items() if value != ""}
-            rows.append(row)
+    reader = csv.DictReader(io.StringIO(text, newline=""))
+    missing = [column for column in ("id", "status", "error") if column not in (reader.fieldnames or [])]
+    if missing:
+        raise StudyFolderError(f"{path}: not a study's points.csv (no {', '.join(missing)} column); {REWRITE}")
+    for number, record in enumerate(reader, 2):
+        if None in record or any(value is None for value in record.values()):
+            raise StudyFolderError(f"{path}, line {number}: not as many values as columns; {REWRITE}")
+        try:
+            row = _row(record)
+        except ValueError as exc:
+            raise StudyFolderError(f"{path}, line {number}: {exc}; {REWRITE}") from None
+        rows.append(row)
     return rows
+
+
+def _row(record: dict) -> dict:
+    """One record of points.csv as a row: its axes and metrics as numbers (ValueError for an axis that is not)."""
+    row = {"id": record.pop("id"), "status": record.pop("status"), "error": record.pop("error")}
+    for axis in AXES:
+        value = record.pop(axis, "ideal" if axis == "hardware" else "")  # a study before that axis
+        try:
+            row[axis] = NUMERIC_AXES[axis](float(value)) if axis in NUMERIC_AXES and value != "" else value
+        except ValueError:
+            raise ValueError(f"{axis} = {value!r} is not a number") from None
+    for axis in [key for key in record if key.startswith(LAW_AXIS)]:  # a law parameter's: as its run had it
+        value = record.pop(axis)
+        row[axis] = float(value) if _is_number(value) else value
+    row["metrics"] = {key: float(value) if _is_number(value) else value for key, value in record.items() if value != ""}
+    return row
 
 
 def _is_number(text: str) -> bool:
@@ -203,9 +232,37 @@ def settle_text(settle, duration, given: bool = True) -> str:
     return f"settled errors (settled_mean, settled_max) from t = {settle:g} s on{why}"
 
 
+SUMMARY_KEYS = ("points", "done", "failed", "groups", "by")  # what the table needs of summary.json
+
+
+def read_summary(folder: Path) -> dict:
+    """A study's ``summary.json``, or StudyFolderError naming the file and what is wrong."""
+    from pm5dof_graph.text_files import read_text
+
+    path = folder / "summary.json"
+    if not folder.is_dir() or not path.exists():
+        raise StudyFolderError(f"{folder}: not a study's output folder (no summary.json): give the folder "
+                               f"pm5dof-study wrote (runs/studies/<name>)")
+    text = read_text(path, "a study's summary.json", StudyFolderError)
+    try:
+        summary = json.loads(text)
+    except ValueError as exc:
+        raise StudyFolderError(f"{path}: not JSON ({exc}); {REWRITE}") from None
+    if not isinstance(summary, dict):
+        raise StudyFolderError(f"{path}: not a study's summary (a JSON object); {REWRITE}")
+    missing = [key for key in SUMMARY_KEYS if key not in summary]
+    wrong = [key for key in ("points", "done", "failed") if key in summary
+             and (isinstance(summary[key], bool) or not isinstance(summary[key], int))]
+    if missing or wrong or not isinstance(summary.get("groups"), list):
+        what = f"no {', '.join(missing)}" if missing else (f"{wrong[0]} = {summary[wrong[0]]!r} is not a count"
+                                                            if wrong else "groups is not a list")
+        raise StudyFolderError(f"{path}: not a study's summary ({what}); {REWRITE}")
+    return summary
+
+
 def study_text(folder: Path) -> str:
     """What ``pm5dof-analyze --study DIR`` prints: the study's points, failures and its table."""
-    summary = json.loads((folder / "summary.json").read_text())
+    summary = read_summary(folder)
     failed = [row for row in read_points(folder / "points.csv") if row["status"] != "done"]
     lines = [f"study {summary.get('name', folder.name)}: {summary['points']} points, {summary['done']} done, "
              f"{summary['failed']} failed "
@@ -325,6 +382,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         print(study_text(args.study))
+    except StudyFolderError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     except (OSError, ValueError, KeyError) as exc:
         print(f"error: {args.study}: not a study's output folder with points.csv and summary.json ({exc})",
               file=sys.stderr)

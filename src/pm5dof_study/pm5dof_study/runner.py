@@ -38,7 +38,7 @@ def point_done(folder: Path, layout: str, bags: bool = False) -> bool:
     """Whether the point in ``folder`` ran in ``layout`` (and, ``bags``, has its bag)."""
     try:
         ran = json.loads((folder / METRICS).read_text()).get("layout") == layout
-    except (OSError, ValueError):
+    except (OSError, ValueError, AttributeError):  # none, or damaged (not JSON, not an object): run it again
         return False
     return ran and (not bags or layout == "graph" or (folder / "bag" / "metadata.yaml").exists())
 

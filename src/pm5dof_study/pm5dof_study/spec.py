@@ -426,16 +426,25 @@ def _declared_by_its_controller(point: Point, where: str) -> None:
 
 
 def load_study(path: str | os.PathLike | None = None, text: str | None = None, layout: str | None = None) -> Study:
-    """The study of a spec file (or its ``text``), every point checked; ``layout`` replaces the spec's."""
-    source = Path(path) if path is not None else None
+    """The study of a spec file (or its ``text``), every point checked; ``layout`` replaces the spec's. A
+    SpecError names the file (when read from one) and the key."""
     try:
-        raw = yaml.safe_load(text if text is not None else source.read_text())
-    except OSError as exc:
-        raise SpecError(f"{path}: cannot read the spec ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        raise SpecError(f"{path or 'spec'}: not YAML ({exc})") from None
+        return _load_study(path, text, layout)
+    except SpecError as exc:
+        message = str(exc)
+        if path is None or message.startswith(str(path)):
+            raise
+        raise SpecError(f"{path}: {message}") from None
+
+
+def _load_study(path, text, layout) -> Study:
+    from pm5dof_graph.text_files import read_yaml
+
+    source = Path(path) if path is not None else None
+    raw = read_yaml(source or "spec", "a study spec", SpecError, text)
     if not isinstance(raw, dict):
-        raise SpecError(f"{path or 'spec'}: expected a mapping with {', '.join(sorted(TOP_KEYS))}")
+        raise SpecError(f"expected a mapping with {', '.join(sorted(TOP_KEYS))}"
+                        + ("" if raw is None else f", got {type(raw).__name__} {str(raw)[:40]!r}"))
     _unknown(raw, TOP_KEYS, "")
     settings = raw.get("study") or {}
     if not isinstance(settings, dict):

@@ -28,7 +28,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from pm5dof_graph.params import ConfigError, Param, config_dir
 from pm5dof_plant.model import COORDINATES
@@ -66,23 +65,22 @@ def resolve(path: str) -> Path:
 def read_waypoints(path: Path) -> list[Waypoint]:
     """The rows of a CSV (a header line naming the columns; lines starting with # are comments) or YAML file
     (``waypoints:``, a list of mappings with the same keys)."""
-    if not path.is_file():
+    from pm5dof_graph.text_files import read_text, read_yaml
+
+    if not path.exists():
         raise ToolPathError(f"tool path {path}: no such file (a relative signal.path is looked for in "
                             f"{config_dir() / 'signals'} and the current directory)")
     if path.suffix.lower() in (".yaml", ".yml"):
-        try:
-            document = yaml.safe_load(path.read_text())
-        except yaml.YAMLError as exc:
-            raise ToolPathError(f"tool path {path}: not valid YAML: {exc}") from None
+        document = read_yaml(path, "a tool path", ToolPathError)
         entries = document.get("waypoints") if isinstance(document, dict) else None
         if not isinstance(entries, list) or not entries:
             raise ToolPathError(f"tool path {path}: expected 'waypoints:', a list of mappings with keys "
                                 f"{', '.join(COLUMNS)} (and t for timed poses)")
         rows = [(entry, 0) for entry in entries]
     elif path.suffix.lower() == ".csv":
-        with open(path, newline="") as handle:
-            lines = [(number, line) for number, line in enumerate(handle, 1)
-                     if line.strip() and not line.lstrip().startswith("#")]
+        lines = [(number, line) for number, line in enumerate(read_text(path, "a tool path", ToolPathError)
+                                                              .splitlines(), 1)
+                 if line.strip() and not line.lstrip().startswith("#")]
         if not lines:
             raise ToolPathError(f"tool path {path}: empty")
         header_line, header = lines[0]
