@@ -12,6 +12,7 @@
       force_limit: 20000.0      # |F_i| above this is refused by the plant, and by the pre-flight check (N)
 /**/plant:
   ros__parameters:
+    plant: lagrangian           # the physics (scripts/run.sh --plant): lagrangian, the paper's model; mujoco
     disturbance:
       # Eq. 35: N = [U(-a, a), U(-a, a), U(-a, a), 0, 0], drawn anew every sample and held
       amplitude: [500.0, 500.0, 500.0, 0.0, 0.0]   # N, N, N, N m, N m

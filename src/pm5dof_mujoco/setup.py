@@ -21,5 +21,8 @@ setup(
             "validate = pm5dof_mujoco.validation:main",
             "mjcf = pm5dof_mujoco.mjcf:main",
         ],
+        "pm5dof.plants": [
+            "mujoco = pm5dof_mujoco.plant:MujocoPhysics",  # the mechanism in MuJoCo, in the loop
+        ],
     },
 )

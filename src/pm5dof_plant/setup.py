@@ -20,5 +20,9 @@ setup(
         "console_scripts": [
             "build_model = pm5dof_plant.compiled:main",
         ],
+        # the paper's plant, registered as a user's is (pm5dof_plant.physics, pm5dof_graph.plugins)
+        "pm5dof.plants": [
+            "lagrangian = pm5dof_plant.plant:Plant",
+        ],
     },
 )

@@ -25,10 +25,11 @@ def test_each_topic_has_one_publisher_and_the_recorder_reads_them_all():
 
 def test_the_gate_counts_each_present_reader_of_a_stream_and_the_publisher_of_each_stream_read():
     everyone = GRAPH.present({})
-    # the plant publishes leg_state to the fk node, the controller and the recorder; truth to the scene too
+    # the plant publishes leg_state to the fk node, the controller and the recorder; truth to the scene too; the
+    # latched diagnostics need no gate
     publishers, subscribers = GRAPH.gate("plant", everyone)
     assert publishers == {"command": 1}
-    assert subscribers == {"leg_state": 3, "truth": 2, "plant_input": 1, "clock": 1}  # diagnostics: latched, none
+    assert subscribers == {"leg_state": 3, "truth": 2, "plant_input": 1, "joint_states": 1, "clock": 1}
     without_scene = GRAPH.present({"with_scene": False})
     assert "scene" not in without_scene and without_scene == tuple(n for n in GRAPH.always if n != "scene")
     assert GRAPH.gate("plant", without_scene)[1]["truth"] == 1

@@ -247,6 +247,42 @@ def test_a_law_parameter_is_an_axis_given_to_the_controller_alone_and_its_run_us
     assert "| laws.pid.ki |" in studies.format_table(summary)
 
 
+def test_the_plant_is_an_axis_and_a_point_on_configs_plant_keeps_its_id():
+    text = "study: {duration: 0.2, settle: 0.1}\ngrid: {controller: [pd], seed: [2], plant: [lagrangian, mujoco]}\n"
+    study = load_study(text=text)
+    assert study.varying == ("plant",) and [p.plant for p in study.points] == ["lagrangian", "mujoco"]
+    sections, used, effective = point_files(study, study.points[1])
+    assert sections["/**/plant"]["ros__parameters"]["plant"] == "mujoco" and used["plant"] == "mujoco"
+    assert effective["plant"]["physics.timestep"] == 1e-4  # the chosen plant's own parameters, declared
+    plain = load_study(text=text.replace(", plant: [lagrangian, mujoco]", ""))
+    assert plain.points[0].plant is None and point_files(plain, plain.points[0])[1]["plant"] == "lagrangian"
+    # a point that leaves the plant to config/ has the id it had before the axis existed (its definition without
+    # it): the hash of the definition the earlier code wrote
+    import hashlib
+
+    definition = {axis: getattr(plain.points[0], axis) for axis in
+                  ("controller", "case", "omega", "seed", "kp", "kv", "mismatch", "fk")}
+    definition.update(mismatch_changes={}, duration=0.2)
+    digest = hashlib.sha256(json.dumps(definition, sort_keys=True).encode()).hexdigest()[:8]
+    assert plain.point_id(plain.points[0]) == digest
+    with pytest.raises(SpecError, match=r"grid.plant\[0\]: unknown plant 'mujoko'.*did you mean 'mujoco'"):
+        load_study(text=text.replace("[lagrangian, mujoco]", "[mujoko]"))
+
+
+@pytest.mark.slow  # MuJoCo in this process (its import runs glfw's version check in a process)
+def test_a_point_on_mujoco_is_the_plain_loops_run_on_mujoco(tmp_path):
+    from pm5dof_study.point import run_point
+
+    study = load_study(text="study: {duration: 0.2, settle: 0.1}\ngrid: {controller: [pd], seed: [2], "
+                            "plant: [lagrangian, mujoco]}\n")
+    metrics = {point.plant: run_point(study, point, tmp_path / point.plant) for point in study.points}
+    for plant in ("lagrangian", "mujoco"):
+        alone = simulate_scenario("case2", "pd", duration=0.2, seed=2, plant=plant)
+        assert metrics[plant]["rms"] == error_metrics(alone.time, alone.position_error, 0.1)["rms"]
+    assert metrics["lagrangian"]["rms"] != metrics["mujoco"]["rms"]
+    assert abs(metrics["mujoco"]["rms"] - metrics["lagrangian"]["rms"]) < 1e-3 * metrics["lagrangian"]["rms"]
+
+
 @pytest.mark.parametrize("grid, message", [
     ("{controller: [pd], laws.pid.ki: [1.0]}", "grid.laws.pid.ki[0]: no law the study's controllers name has a "
                                                "parameter 'pid.ki' (their parameters: none)"),
@@ -451,7 +487,7 @@ mismatches:
         drawn = {"/pm5dof/scene", "/pm5dof/tracking_error"}  # the scene node's, at a display rate of wall time
         assert drawn <= set(graph_bag) and all(graph_bag[topic] for topic in drawn)
         graph_bag = {topic: by_stamp for topic, by_stamp in graph_bag.items() if topic not in drawn}
-        assert sorted(graph_bag) == sorted(plain_bag) and len(graph_bag) == 8  # every topic of the loop
+        assert sorted(graph_bag) == sorted(plain_bag) and len(graph_bag) == 9  # every topic of the loop
         for topic, by_stamp in graph_bag.items():  # the same messages, byte for byte, diagnostics too
             assert by_stamp == plain_bag[topic], topic
         assert len(graph_bag["/pm5dof/command"]) == 300

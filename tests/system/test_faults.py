@@ -353,7 +353,7 @@ def message(type_name: str, k: int, **values) -> bytes:
     from pm5dof_graph import codec
 
     defaults = {"header": (k * 1_000_000, "base"), "f64x5": [0.0] * 5, "f64": 0.0, "string": "test", "bool": True,
-                "time": k * 1_000_000}
+                "time": k * 1_000_000, "string[]": ("leg1", "leg2", "leg3", "leg4", "leg5"), "f64[]": [0.0] * 5}
     fields = {name: k if name == "sample" else defaults.get(kind, 0) for name, kind in codec.layout(type_name)}
     return codec.encode(type_name, {**fields, **values})
 

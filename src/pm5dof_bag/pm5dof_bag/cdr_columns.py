@@ -39,6 +39,9 @@ class ColumnDecoder:
     def __init__(self, type_name: str, schema_text: str):
         self.type_name = type_name
         self.layout = codec.layout_from_schema(schema_text)
+        sequences = [name for name, kind in self.layout if kind in codec.SEQUENCES]
+        if sequences:  # a sequence's size varies: no columns; the topic is decoded message by message
+            raise codec.UnsupportedType(f"{type_name}: the sequence {sequences[0]} has no column layout")
         self.fields = [name for name, _ in self.layout]
 
     def decode(self, buf: np.ndarray, start: np.ndarray, length: np.ndarray, wanted) -> tuple[dict, np.ndarray]:

@@ -58,6 +58,7 @@ class LoopRecorder:
         self.rejected += bool(applied["rejected"])
         self.write("plant_input", stamp, messages.plant_input(k, period_ns, applied["force"], applied["friction"],
                                                               applied["disturbance"], applied["rejected"]))
+        self.write("joint_states", stamp, messages.joint_states(k, period_ns, lengths, rates, applied["force"]))
         if k % messages.DIAGNOSTICS_EVERY == 0:
             self.diagnostics(k, period_ns, status.RUNNING, "")
 

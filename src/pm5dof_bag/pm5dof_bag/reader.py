@@ -133,6 +133,18 @@ def decoder_for(schema) -> _Decoder:
     return _Decoder(schema)
 
 
+def _stacked(decode: _Decoder, raw: list) -> dict:
+    """The fields of messages the codec decodes one by one (a layout with a sequence), stacked as the columns of
+    any other topic are: a header as its stamps, a sequence as a row per message (ValueError when they differ in
+    length)."""
+    messages = [decode(data) for data in raw]
+    columns = {}
+    for name in decode.fields:
+        values = [message[name] for message in messages]
+        columns[name] = np.array([value[0] for value in values] if name == "header" else values)
+    return columns
+
+
 class LazyFields(Mapping):
     """The fields of a topic decoded by mcap_ros2 (a nested type: the scene's MarkerArray), decoded when first
     asked for: reading a bag for its metrics does not pay for its 3D scene."""
@@ -277,7 +289,14 @@ def read_run(path, keep_raw: bool = False, fields: dict | None = None) -> Run:
         raw = [data for b in blocks for data in (b.raw or [])]
         if reader.is_raw(topic):
             decode = decoder_for(reader.schema_of(topic))
-            columns = LazyFields(decode, raw, decode.fields)
+            if decode.fast:  # the codec's layout, with a sequence (joint_states): no columns, decoded one by one
+                try:
+                    columns = _stacked(decode, raw)
+                except ValueError as exc:  # sequences of different lengths do not stack
+                    problems.append(f"{topic}: skipped, its messages do not fit its schema ({exc})")
+                    continue
+            else:
+                columns = LazyFields(decode, raw, decode.fields)
             raw = raw if keep_raw else []
         else:
             columns = {name: np.concatenate([b.fields[name] for b in blocks]) for name in blocks[0].fields}

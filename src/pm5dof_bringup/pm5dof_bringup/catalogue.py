@@ -20,6 +20,7 @@ def catalogue_text() -> str:
     names them), or the one-line reason one cannot be loaded."""
     from pm5dof_control.laws import LAWS
     from pm5dof_fk.estimators import ESTIMATORS
+    from pm5dof_plant.physics import PLANTS
     from pm5dof_trajectory.signals import SIGNALS
 
     parts = []
@@ -27,7 +28,9 @@ def catalogue_text() -> str:
                        "given to every law, kp and kv settable live)"),
                 (ESTIMATORS, "forward-kinematics estimators (--fk; fk's tolerance, fallback, mirror and model are "
                              "given to every estimator)"),
-                (SIGNALS, "signal kinds (signal.kind in a signal's params file)"))
+                (SIGNALS, "signal kinds (signal.kind in a signal's params file)"),
+                (PLANTS, "plants (--plant; the plant node's sensors, drives, disturbance, guard and end stops act on "
+                         "every plant alike)"))
     for kind, heading in headings:
         parts.append(f"{heading}:")
         for name, registration in kind.registered().items():

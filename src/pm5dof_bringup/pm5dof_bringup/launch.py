@@ -60,6 +60,7 @@ from pm5dof_loop.graph import CONTROLLER, ESTIMATOR, GRAPH, PLANT, TRAJECTORY
 from pm5dof_loop.run import RunConfig
 from pm5dof_plant import WorkspaceError, hardware
 from pm5dof_plant.parameters import PLANT_ONLY
+from pm5dof_plant.physics import PLANTS
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
 from pm5dof_trajectory import check_trajectory
 from pm5dof_trajectory.signals import Signal, SinusoidalSignal
@@ -149,6 +150,10 @@ def parse_args(argv):
                         help="forward-kinematics estimator (default: config/fk.yaml's, dnn: the paper's network, "
                              "Newton answering the samples it flags); newton and hybrid are the exact baselines; "
                              "or a plug-in's (--list-laws)")
+    parser.add_argument("--plant", type=plugin(PLANTS), metavar="PLANT",
+                        help="the plant's physics: a registered one (--list-laws; default config/plant.yaml's, "
+                             "lagrangian: the paper's model; mujoco: the same mechanism in MuJoCo, the friction and "
+                             "disturbance applied as the paper's) or package.module:Class")
     parser.add_argument("--fk-one-pass", action="store_true",
                         help="dnn, hybrid: evaluate the network once, as the paper does (default: averaged over the "
                              "mechanism's mirror symmetry)")
@@ -224,6 +229,7 @@ def run_choices(args) -> dict:
     """The options of this run as a params file's sections (the last file every node gets)."""
     return RunChoices(controller=args.controller, signal=args.signal, switches=tuple(args.switches) or None, fk=args.fk,
                       mirror=False if args.fk_one_pass else None, seed=args.seed, omega=args.omega, feed=args.feed,
+                      plant=args.plant,
                       mode=args.mode,
                       duration=args.duration, start_timeout=args.start_timeout,
                       # preflight() checks the signal over the whole run before any node starts (or it is refused)
@@ -331,9 +337,16 @@ def preflight(args, files) -> RunConfig:
 
 
 def build_plugins(config: RunConfig) -> None:
-    """Build the estimator and the laws the run names as their nodes will, each on its node's mechanism (a network
-    must fit it, a plug-in's parameters must suit it), so that a plug-in that cannot start fails here, before any
-    process."""
+    """Build the plant, the estimator and the laws the run names as their nodes will, each on its node's mechanism
+    (a network must fit it, a plug-in's parameters must suit it), so that a plug-in that cannot start fails here,
+    before any process."""
+    plant = config.node(PLANT)["plant"]
+    try:
+        config.machine()
+    except ConfigError:
+        raise
+    except Exception as exc:  # a plant's own constructor (MuJoCo's refuses a timestep that does not divide T)
+        raise ConfigError(f"plant {plant!r} could not be built: {type(exc).__name__}: {exc}") from exc
     method = config.node(ESTIMATOR)["method"]
     try:
         config.estimator()
@@ -498,7 +511,7 @@ def write_run_folder(args, plan: Plan, domain: int, scheduling: str) -> tuple[di
                 "switches": ", ".join(f"{time:g} s: {law}" for time, law in plan.control.switches) or "none",
                 "duration": str(args.duration),
                 "omega": "" if plan.omega is None else str(plan.omega), "signal": plan.signal.title(),
-                **machine, "mode": args.mode, "fk": plan.fk,
+                **machine, "mode": args.mode, "fk": plan.fk, "plant": PLANTS.name_of(effective[PLANT]["plant"]),
                 "seed": str(effective[PLANT]["disturbance.seed"]), "git_commit": git_commit(),
                 "gains": json.dumps({"kp": effective[CONTROLLER]["kp"], "kv": effective[CONTROLLER]["kv"]}),
                 "changed_parameters": json.dumps(changed_plugin_parameters(effective)),
@@ -531,8 +544,10 @@ def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling:
     played = f"omega {plan.omega:.4g} rad/s" if plan.omega is not None else plan.signal.title()
     control = plan.effective[CONTROLLER]
     gains = f" (kp {control['kp']:g}, kv {control['kv']:g})"
+    physics = PLANTS.name_of(plan.effective[PLANT]["plant"])
     print(f"pm5dof run: {plan.controller}{gains}{scheduled}, {args.scenario}, {args.duration:g} s, {played}, "
           f"{args.mode}{' at ' + scheduling if priority else ''}, fk {plan.fk}"
+          f"{'' if physics == 'lagrangian' else ', plant ' + physics}"
           f"{', composed' if args.composed else ''}; ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {plan.out}",
           file=sys.stderr)

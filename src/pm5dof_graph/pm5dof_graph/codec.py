@@ -11,9 +11,11 @@ within a process it is not): so a message is recorded with the same bytes whiche
 A message's layout is a tuple of (field, kind), read from the generated message class
 (``get_fields_and_field_types()``: no hand copy of a ``.msg``) or, for a bag, from its ``ros2msg`` schema text
 (``layout_from_schema``). Kinds: ``header``, ``time``, ``string``, ``bool``, the integers ``u8`` ... ``i64``,
-``f32``, ``f64`` and fixed arrays of doubles ``f64xN``. A type with any other field (a nested message other than
-Header and Time, a sequence) has no layout here (``UnsupportedType``). Values are a dict; ``header`` takes
-``(stamp_ns, frame_id)``, ``time`` an integer of nanoseconds, ``f64xN`` N numbers (decoded as numpy arrays).
+``f32``, ``f64``, fixed arrays of doubles ``f64xN`` and the sequences ``string[]`` and ``f64[]`` (JointState's). A
+type with any other field (a nested message other than Header and Time, another sequence) has no layout here
+(``UnsupportedType``). Values are a dict; ``header`` takes ``(stamp_ns, frame_id)``, ``time`` an integer of
+nanoseconds, ``f64xN`` N numbers, ``f64[]`` any number of them (both decoded as numpy arrays), ``string[]`` a
+sequence of strings (decoded as a tuple).
 """
 from __future__ import annotations
 
@@ -34,7 +36,10 @@ _TYPE_KINDS = {  # the primitive names of the generated classes and of .msg text
     "float": "f32", "float32": "f32", "double": "f64", "float64": "f64", "string": "string",
     "std_msgs/Header": "header", "std_msgs/msg/Header": "header", "Header": "header",
     "builtin_interfaces/Time": "time", "builtin_interfaces/msg/Time": "time", "time": "time",
+    "sequence<string>": "string[]", "string[]": "string[]",
+    "sequence<double>": "f64[]", "double[]": "f64[]", "float64[]": "f64[]",
 }
+SEQUENCES = ("string[]", "f64[]")  # the kinds whose size varies from message to message
 _ARRAY = re.compile(r"^(double|float64)\[(\d+)\]$")
 
 
@@ -145,6 +150,15 @@ def encode_with(layout_: tuple, values: dict, type_name: str = "message") -> byt
             put_string(value)
         elif kind.startswith("f64x"):
             put(_check_array(type_name, field, value, _array_length(kind)).tobytes(), 8)
+        elif kind == "string[]":
+            put(struct.pack("<I", len(value)), 4)
+            for text in value:
+                put_string(text)
+        elif kind == "f64[]":
+            array = np.asarray(value, dtype="<f8").ravel()
+            put(struct.pack("<I", len(array)), 4)
+            if len(array):
+                put(array.tobytes(), 8)
         else:
             code, size = _SCALARS[kind]
             put(struct.pack("<" + code, value), size)
@@ -189,6 +203,12 @@ def decode_with(layout_: tuple, data: bytes, type_name: str = "message") -> dict
         elif kind.startswith("f64x"):
             length = _array_length(kind)
             values[field] = np.frombuffer(take(8 * length, 8), dtype="<f8").copy()
+        elif kind == "string[]":
+            (count,) = struct.unpack("<I", take(4, 4))
+            values[field] = tuple(take_string() for _ in range(count))
+        elif kind == "f64[]":
+            (count,) = struct.unpack("<I", take(4, 4))
+            values[field] = np.frombuffer(take(8 * count, 8), dtype="<f8").copy() if count else np.zeros(0)
         else:
             code, size = _SCALARS[kind]
             (values[field],) = struct.unpack("<" + code, take(size, size))
@@ -219,6 +239,12 @@ def stamp_of(data: bytes, offset: int = 4) -> int:
 # precompiled struct reads or writes them all. The rest (strings and what follows them) goes field by field.
 # Plans are cached per (layout, payload offset after the header).
 _PLANS: dict = {}
+
+
+@lru_cache(maxsize=None)
+def _sequenced(layout_: tuple) -> bool:
+    """Whether a layout has a sequence (no fixed offsets after it: the field-by-field path)."""
+    return any(kind in SEQUENCES for _, kind in layout_)
 
 
 def _plan(layout_: tuple, offset: int):
@@ -268,7 +294,7 @@ def _tail_encode(out: bytearray, offset: int, tail, values, type_name: str) -> N
 def encode(type_name: str, values: dict) -> bytes:
     """The CDR bytes of one message of ``type_name`` with the given field values."""
     layout_ = layout(type_name)
-    if layout_[0][1] != "header":
+    if layout_[0][1] != "header" or _sequenced(layout_):
         return encode_with(layout_, values, type_name)
     stamp_ns, frame_id = values["header"]
     seconds, nanoseconds = divmod(int(stamp_ns), 1_000_000_000)
@@ -298,7 +324,7 @@ def decode(type_name: str, data: bytes, layout_: tuple | None = None) -> dict:
     """The field values of one CDR-encoded message (``header`` as ``(stamp_ns, frame_id)``); ``layout_`` if
     given (a bag's own schema), else the generated class's."""
     layout_ = layout_ or layout(type_name)
-    if layout_[0][1] != "header" or len(data) < 16 or data[:2] != b"\x00\x01":
+    if layout_[0][1] != "header" or len(data) < 16 or data[:2] != b"\x00\x01" or _sequenced(layout_):
         return decode_with(layout_, data, type_name)
     seconds, nanoseconds, length = struct.unpack_from("<iII", data, 4)
     offset = 12 + length

@@ -48,6 +48,16 @@ def plant_input(k: int, period_ns: int, force, friction, disturbance, rejected: 
                 command_rejected=bool(rejected))
 
 
+LEGS = ("leg1", "leg2", "leg3", "leg4", "leg5")  # the joint names of joint_states
+
+
+def joint_states(k: int, period_ns: int, lengths, rates, force) -> dict:
+    """sensor_msgs/JointState of sample k, as ros2_control's joint state broadcaster publishes a robot's joints:
+    the legs as the sensors reported them at t_k (position: length, m; velocity: rate, m/s) and the force applied
+    over the sample after the drives (effort, N)."""
+    return dict(header=header(k, period_ns), name=LEGS, position=lengths, velocity=rates, effort=force)
+
+
 def diagnostics(samples: int, period_ns: int, mode: str, late: int, missing: int, rejected: int, status: int,
                 reason: str) -> dict:
     """The plant's report after ``samples`` samples (stamped with the next one's time)."""

@@ -23,10 +23,14 @@ TOPICS = {
     "clock": ("/clock", "rosgraph_msgs/msg/Clock"),
     "scene": ("scene", "visualization_msgs/msg/MarkerArray"),  # the machine in 3D, at the display rate
     "tracking_error": ("tracking_error", "pm5dof_msgs/msg/TrackingError"),  # at the display rate
+    # the legs as every ROS tool knows them (ros2_control's joint state broadcaster): leg1..leg5, position the
+    # measured length, velocity the measured rate, effort the force applied over the sample
+    "joint_states": ("joint_states", "sensor_msgs/msg/JointState"),
 }
 READY = ("ready", "std_msgs/msg/String")  # the start handshake (pm5dof_graph.handshake)
 RECORDED = tuple(TOPICS)  # the recorder writes every topic of the graph
-PER_SAMPLE = ("reference", "leg_state", "estimate", "truth", "command", "plant_input", "clock")  # one per sample
+PER_SAMPLE = ("reference", "leg_state", "estimate", "truth", "command", "plant_input", "clock",
+              "joint_states")  # one per sample
 LATCHED = frozenset({"diagnostics"})  # transient local: a late joiner gets the last reports (every other: volatile)
 
 

@@ -32,6 +32,7 @@ class RunChoices:
     fk: str | None = None                  # fk: method
     mirror: bool | None = None             # fk: mirror (False: --fk-one-pass)
     seed: int | None = None                # plant: disturbance.seed
+    plant: str | None = None               # plant: plant (the physics: pm5dof_plant.physics)
     omega: float | None = None             # trajectory: signal.omega (a sinusoid's)
     feed: float | None = None              # trajectory: signal.feed (a tool path's)
     mode: str | None = None                # every node: mode
@@ -65,6 +66,8 @@ class RunChoices:
             by_node[controller]["kv"] = float(self.kv)
         if self.seed is not None:
             by_node[plant]["disturbance"] = {"seed": int(self.seed)}
+        if self.plant is not None:
+            by_node[plant]["plant"] = self.plant
         if self.omega is not None:
             by_node[trajectory].setdefault("signal", {})["omega"] = float(self.omega)
         if self.feed is not None:

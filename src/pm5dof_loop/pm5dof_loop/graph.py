@@ -20,6 +20,7 @@ from pm5dof_graph import params
 from pm5dof_graph.nodes import BACKGROUND, LOOP, Graph, NodeRow
 from pm5dof_graph.topics import RECORDED
 from pm5dof_plant.node_parameters import PARAMETERS as PLANT
+from pm5dof_plant.physics import plant_parameters
 from pm5dof_trajectory.node_parameters import PARAMETERS as TRAJECTORY
 from pm5dof_trajectory.signals import signal_parameters
 from pm5dof_view.bridge_parameters import PARAMETERS as BRIDGE
@@ -28,8 +29,9 @@ from pm5dof_view.node_parameters import PARAMETERS as SCENE
 GRAPH = Graph((  # in start order: the recorder first, so that it is subscribed before anything flows
     NodeRow("recorder", "pm5dof_bag.recorder:RecorderNode", RECORDER, BACKGROUND, publishes=(), subscribes=RECORDED),
     NodeRow("plant", "pm5dof_plant.node:PlantNode", PLANT, LOOP,
-            publishes=("leg_state", "truth", "plant_input", "diagnostics", "clock"), subscribes=("command",),
-            starts_run=True),
+            publishes=("leg_state", "truth", "plant_input", "joint_states", "diagnostics", "clock"),
+            subscribes=("command",),
+            starts_run=True, plugin_parameters=plant_parameters),
     NodeRow("fk", "pm5dof_fk.node:FkNode", FK, LOOP, publishes=("estimate",), subscribes=("leg_state", "diagnostics"),
             plugin_parameters=estimator_parameters),
     NodeRow("controller", "pm5dof_control.node:ControllerNode", CONTROLLER, LOOP,

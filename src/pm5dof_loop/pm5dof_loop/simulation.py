@@ -118,7 +118,8 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
                       omega: float | None = None, fk_method: str | None = None, seed: int | None = None,
                       substeps: int | None = None, mechanism: Mechanism | None = None,
                       params_files: Sequence[str | os.PathLike] = (),
-                      switches: Sequence[tuple[float, str]] | None = None, recorder=None) -> SimulationResult:
+                      switches: Sequence[tuple[float, str]] | None = None, recorder=None,
+                      plant: str | None = None) -> SimulationResult:
     """A scenario of config/scenarios/ under one controller: the same params files a run of the graph reads
     (``pm5dof_plant.scenario.run_files``, then ``params_files``), then the arguments as scripts/run.sh's options
     are (``choices.RunChoices``), read once into a ``RunConfig``; each part is assembled from its own node's values
@@ -126,8 +127,9 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
     ``signal_from_values``).
 
     So a params file for one node alone (``/**/controller``: a model mismatch) acts on that part only, as in the
-    graph. ``mechanism`` replaces all three parts' mechanism; ``substeps`` the plant's RK4 steps per sample."""
-    choices = RunChoices(controller=controller, fk=fk_method, seed=seed, omega=omega, duration=duration,
+    graph. ``mechanism`` replaces all three parts' mechanism; ``substeps`` the plant's RK4 steps per sample;
+    ``plant`` the plant's physics (``--plant``: lagrangian, mujoco or a plug-in's)."""
+    choices = RunChoices(controller=controller, fk=fk_method, seed=seed, omega=omega, duration=duration, plant=plant,
                          switches=None if switches is None else tuple(f"{time!r}:{law}" for time, law in switches))
     config = RunConfig.of_scenario(scenario_name, params_files, choices)
     machine = config.machine(mechanism, substeps)

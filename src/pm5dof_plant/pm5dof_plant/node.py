@@ -58,6 +58,7 @@ class PlantNode(GraphNode):
         self.latest = None                # realtime: (sample, force) of the newest command received
         self.counts = dict(late=0, missing=0)  # realtime; the refused commands: self.guard.rejected
         self.status, self.reason = status.STARTING, ""
+        self.measured = None  # (L, Ldot) of the current sample as reported: its joint_states goes out after its step
         self.wall_start = 0.0
 
     # ------------------------------------------------------------------ publishing one sample
@@ -65,6 +66,7 @@ class PlantNode(GraphNode):
         """/pm5dof/leg_state of the current sample: the critical path, published first."""
         k = self.plant.k
         lengths, rates = self.step.measured()  # once per sample, in order
+        self.measured = (lengths, rates)  # sample k's, for its joint_states after the step
         self.send(self.pub["leg_state"], "leg_state", messages.leg_state(k, self.period_ns, lengths, rates))
         self.waiting_since = time.monotonic()
 
@@ -91,6 +93,7 @@ class PlantNode(GraphNode):
     def advance(self, force: np.ndarray, rejected: bool) -> None:
         """Integrate sample k with ``force`` held, publish sample k+1's measurement and k's plant input."""
         k = self.plant.k
+        measured = self.measured
         started = self.probe.start()
         done = self.step.advance(force, rejected)
         problem = done.problem
@@ -100,6 +103,8 @@ class PlantNode(GraphNode):
             self.publish_measurement()
         applied = messages.plant_input(k, self.period_ns, done.force, done.friction, done.disturbance, rejected)
         self.send(self.pub["plant_input"], "plant_input", applied)
+        self.send(self.pub["joint_states"], "joint_states",
+                  messages.joint_states(k, self.period_ns, *measured, done.force), sample=k)
         if problem:
             self.finish(status.STOPPED, problem, exits.FAILED)
             return

@@ -6,9 +6,11 @@ from pm5dof_graph.params import DURATION, START_TIMEOUT, WITH_SCENE, Param, mode
 
 from .hardware import HARDWARE
 from .parameters import PLANT_ONLY, SHARED
+from .physics import PLANT
 from .scenario import SCENARIO
 
 PARAMETERS = SHARED + PLANT_ONLY + HARDWARE + SCENARIO + (
+    PLANT,
     mode_param("lockstep: wait for each command (sim time); realtime: wall-clock 1 kHz"),
     DURATION,
     Param("command_timeout", default=5.0, minimum=0.01, maximum=600.0,

@@ -11,12 +11,20 @@ import numpy as np
 from . import compiled
 from .model import Mechanism
 from .parameters import FrictionParameters, IntegratorParameters
+from .physics import Physics, PlantContext
 
 NO_FRICTION = FrictionParameters(coulomb=0.0, viscous=0.0, smoothing_velocity=1.0)
 
 
-class Plant:
-    """State (q, qd) at sample k of one simulated mechanism."""
+class Plant(Physics):
+    """The paper's Lagrangian plant (eqs. 24-31, compiled): state (q, qd) at sample k of one simulated mechanism,
+    integrated by ``substeps`` RK4 steps a sample. Registered as the plant ``lagrangian`` (``physics``)."""
+
+    name = "lagrangian"
+
+    @classmethod
+    def build(cls, context: PlantContext, params) -> "Plant":
+        return cls(context.mechanism, context.integrator, context.friction, context.initial_pose)
 
     def __init__(self, mechanism: Mechanism, integrator: IntegratorParameters, friction: FrictionParameters | None,
                  q0, qd0=None, substeps: int | None = None):
@@ -41,10 +49,6 @@ class Plant:
         self._fp = self.friction.vector()
         self._h = np.array([self.sample_period / self.substeps])
         self._fast = isinstance(self._step, compiled.CompiledFunction)
-
-    @property
-    def time(self) -> float:
-        return self.k * self.sample_period
 
     def measure(self) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
         """(L, Ldot, gamma, friction) at the current state, in one generated-C call."""

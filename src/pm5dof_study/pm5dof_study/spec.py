@@ -16,6 +16,7 @@
       mismatch: [none, heavy_tool]
       hardware: [ideal, machine]  # the legs' sensors and drives (pm5dof_plant.hardware), by name
       fk: [dnn]                   # the forward-kinematics estimator
+      plant: [lagrangian, mujoco] # the plant's physics (scripts/run.sh --plant)
       laws.pid.ki: [1.0e5, 2.0e5] # a law's own parameter (the controller's laws.<law>.<param>), for the laws
                                   # the study's controllers name
     points:                       # and/or single points, each a mapping of the same axes
@@ -60,7 +61,7 @@ from pm5dof_graph.params import DURATION, ConfigError, Param, did_you_mean, name
 from pm5dof_loop.graph import CONTROLLER, ESTIMATOR, GRAPH, PLANT, TRAJECTORY, load_config
 from pm5dof_plant.scenario import DEFAULT_SCENARIO
 
-AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "hardware", "fk")
+AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "hardware", "fk", "plant")
 LAW_AXIS = "laws."  # an axis of a law's own parameter: laws.<law>.<param>, the controller's name of it
 STUDY_KEYS = {"name", "description", "duration", "settle", "layout"}
 STUDY_DURATION = 5.0  # s a point runs unless the spec says (shorter than a run's default: a study has many)
@@ -89,6 +90,7 @@ class Point:
     mismatch: str = NO_MISMATCH
     fk: str | None = None
     hardware: str = IDEAL
+    plant: str | None = None  # the plant's physics (None: config/'s)
     law_parameters: tuple[tuple[str, Any], ...] = ()  # (laws.<law>.<param>, value), sorted by name
 
     def as_dict(self) -> dict[str, Any]:
@@ -103,7 +105,7 @@ class Point:
         return getattr(self, name)
 
 
-POINT_AXES = ("controller", "case", "omega", "seed", "kp", "kv", "mismatch", "fk", "hardware")
+POINT_AXES = ("controller", "case", "omega", "seed", "kp", "kv", "mismatch", "fk", "hardware", "plant")
 
 
 @dataclass
@@ -145,6 +147,8 @@ class Study:
                       "duration": self.duration}
         if point.hardware == IDEAL:
             definition.pop("hardware")
+        if point.plant is None:  # config/'s plant: the id it had before the axis existed
+            definition.pop("plant")
         else:
             definition["hardware_changes"] = self.hardware[point.hardware]
         return definition
@@ -199,6 +203,10 @@ def check_value(axis: str, value, where: str, laws: dict[str, Param] | None = No
         from pm5dof_fk.estimators import ESTIMATORS
 
         return _plugin(ESTIMATORS, value, where)
+    if axis == "plant":
+        from pm5dof_plant.physics import PLANTS
+
+        return _plugin(PLANTS, value, where)
     if axis in ("omega", "frequency"):
         number = _number(value, where)
         if number < 0:
@@ -528,7 +536,7 @@ def point_sections(study: Study, point: Point, files) -> dict:
     from pm5dof_loop.choices import RunChoices
 
     choices = RunChoices(controller=point.controller, kp=point.kp, kv=point.kv, seed=point.seed, omega=point.omega,
-                         fk=point.fk)
+                         fk=point.fk, plant=point.plant)
     sections = {section: {"ros__parameters": dict(body["ros__parameters"])}
                 for section, body in choices.sections().items()}
     if point.law_parameters:
@@ -572,5 +580,6 @@ def point_files(study: Study, point: Point) -> tuple[dict, dict, dict]:
     used = {"controller": control["controller"], "case": point.case,
             "omega": effective[TRAJECTORY].get("signal.omega"), "seed": effective[PLANT]["disturbance.seed"],
             "kp": control["kp"], "kv": control["kv"], "mismatch": point.mismatch, "fk": effective[ESTIMATOR]["method"],
-            "hardware": point.hardware, **{name: control.get(name) for name in study.law_axes}}
+            "hardware": point.hardware, "plant": effective[PLANT]["plant"],
+            **{name: control.get(name) for name in study.law_axes}}
     return sections, used, effective

@@ -1,0 +1,192 @@
+"""The plant door (``pm5dof_plant.physics``): the paper's Lagrangian plant and MuJoCo's through the same door, the
+contract each keeps, and the graph and the plain loop on each; the legs on ``joint_states``."""
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import mujoco  # noqa: F401 - here, at collection: importing it runs glfw's version check in a process
+import numpy as np
+import pytest
+
+from graph_helpers import free_domain, launch
+from pm5dof_bag.reader import read_run
+from pm5dof_graph.params import ConfigError
+from pm5dof_loop.run import RunConfig
+from pm5dof_loop.simulation import simulate_scenario
+from pm5dof_plant import Mechanism
+from pm5dof_plant.assembly import SimulatedPlant
+from pm5dof_plant.physics import PLANTS, PlantContext
+from pm5dof_plant.plant import Plant
+
+
+@pytest.fixture(scope="module")
+def config():
+    return RunConfig.of_scenario("case2", [], None)
+
+
+def machine_values(config, **changes):
+    return {**config.node("plant"), **changes}
+
+
+def forces(mechanism: Mechanism, q0, samples: int) -> np.ndarray:
+    """Open-loop leg forces: the holding forces at q0 and a sinusoid of 200 N on each leg, a different phase each."""
+    hold = mechanism.holding_forces(q0)
+    t = np.arange(samples)[:, None] * 1e-3
+    return hold + 200.0 * np.sin(2 * np.pi * 3.0 * t + np.arange(5))
+
+
+def test_both_plants_are_registered_and_the_lagrangian_one_is_the_default():
+    assert set(PLANTS.names()) >= {"lagrangian", "mujoco"}
+    assert PLANTS.load("lagrangian") is Plant and PLANTS.name_of("lagrangian") == "lagrangian"
+    config = RunConfig.of_scenario("case2", [], None)
+    assert config.node("plant")["plant"] == "lagrangian"  # config/plant.yaml's
+    assert isinstance(config.machine().plant, Plant)
+
+
+def test_the_lagrangian_plant_through_the_door_is_the_plant_built_by_hand_bit_for_bit(config):
+    machine = SimulatedPlant.from_values(config.node("plant"))
+    by_hand = Plant(machine.mechanism, machine.integrator, machine.plant.friction, machine.scenario.initial_pose)
+    for force in forces(machine.mechanism, machine.scenario.initial_pose, 50):
+        noise = np.array([100.0, -50.0, 30.0, 0.0, 0.0])
+        machine.plant.step(force, noise)
+        by_hand.step(force, noise)
+    assert np.array_equal(machine.plant.q, by_hand.q) and np.array_equal(machine.plant.qd, by_hand.qd)
+    assert machine.plant.k == by_hand.k == 50
+
+
+def test_an_unknown_or_broken_plant_is_refused_naming_it(config, tmp_path):
+    params = tmp_path / "p.yaml"
+    params.write_text("/**/plant:\n  ros__parameters:\n    plant: mujoko\n")
+    with pytest.raises(ConfigError, match=r"unknown plant 'mujoko'.*did you mean 'mujoco'\?"):
+        RunConfig.of_scenario("case2", [params], None)
+    params.write_text("/**/plant:\n  ros__parameters:\n    plant: 'pm5dof_plant.parameters:FrictionParameters'\n")
+    with pytest.raises(ConfigError, match="plant pm5dof_plant.parameters:FrictionParameters"):
+        RunConfig.of_scenario("case2", [params], None)
+    params.write_text("/**/plant:\n  ros__parameters:\n    plant: mujoco\n    physics:\n      timestep: 0.0003\n")
+    wrong = RunConfig.of_scenario("case2", [params], None)  # a timestep that does not divide the sample
+    with pytest.raises(ValueError, match="not a whole number of engine steps"):
+        wrong.machine()
+
+
+# ----------------------------------------------------------------------------- MuJoCo's plant
+def mujoco_plant(config, amplitude=None):
+    values = machine_values(config, plant="mujoco")
+    machine = SimulatedPlant.from_values(values)
+    context = PlantContext(machine.mechanism, machine.integrator, machine.plant.friction,
+                           np.asarray(machine.scenario.initial_pose), np.asarray(
+                               amplitude if amplitude is not None else [500.0, 500.0, 500.0, 0.0, 0.0]))
+    return machine, PLANTS.build("mujoco", context, values)
+
+
+def test_the_mujoco_plant_starts_where_the_lagrangian_one_does_and_keeps_the_contract(config):
+    machine, engine = mujoco_plant(config)
+    ours = machine.plant
+    assert engine.k == 0 and engine.time == 0.0 and engine.sample_period == ours.sample_period
+    assert np.allclose(engine.q, ours.q, atol=1e-12) and np.array_equal(engine.qd, np.zeros(5))
+    theirs, mine = engine.measure(), ours.measure()
+    assert np.allclose(theirs[0], mine[0], atol=1e-12) and abs(theirs[2] - mine[2]) < 1e-12
+    assert np.array_equal(theirs[3], mine[3])  # the friction at rest: zero on both
+    steps = forces(machine.mechanism, ours.q, 300)
+    disturbance = np.random.default_rng(4).uniform(-500, 500, size=(300, 5)) * [1, 1, 1, 0, 0]
+    poses, rates = [engine.q.copy()], [engine.qd.copy()]
+    for force, noise in zip(steps, disturbance, strict=True):
+        engine.step(force, noise)
+        ours.step(force, noise)
+        poses.append(engine.q.copy())
+        rates.append(engine.qd.copy())
+    assert engine.k == 300 and engine.time == pytest.approx(0.3)
+    # the same motion by two engines (MuJoCo's constraints are soft: 1e-5 m is what they give here)
+    assert np.max(np.abs(engine.q - ours.q)) < 2e-5 and np.max(np.abs(engine.qd - ours.qd)) < 2e-3
+    # its rates (the Euler rates solved from the free body's angular velocity) are those of its poses: the
+    # trapezoid of its rates over each sample is its step in q (the disturbance jumps every sample, so to its
+    # acceleration's step: 0.5 a T^2 with a ~ 35 m/s^2)
+    poses, rates = np.array(poses), np.array(rates)
+    trapezoid = 0.5 * (rates[1:] + rates[:-1]) * engine.sample_period
+    assert np.max(np.abs(np.diff(poses, axis=0) - trapezoid)) < 5e-5 * np.max(np.abs(np.diff(poses, axis=0))) + 1e-6
+    assert np.max(np.abs(rates[:, 3:])) > 1.0  # alpha and beta turned: the solve was exercised
+    lengths, leg_rates, _, friction = engine.measure()
+    assert np.allclose(lengths, machine.mechanism.leg_lengths(engine.q), atol=1e-6)
+    from pm5dof_plant.friction import limb_friction
+
+    assert np.array_equal(friction, limb_friction(leg_rates, machine.plant.friction))
+
+
+def test_the_mujoco_plant_applies_the_disturbance_and_friction_as_the_paper_does(config):
+    """Against the Lagrangian plant under the same forces: with the disturbance and friction applied as the
+    paper's the two agree to MuJoCo's softness; the disturbance with the wrong sign, or no friction, is 1000 times
+    further off (what these checks catch)."""
+    def run(flip: float = 1.0, friction: bool = True) -> float:
+        machine, engine = mujoco_plant(config)
+        if not friction:
+            engine.friction = None
+        ours = machine.plant
+        noise = np.random.default_rng(7).uniform(-500, 500, size=(200, 5)) * [1, 1, 1, 0, 0]
+        for force, n in zip(forces(machine.mechanism, ours.q, 200), noise, strict=True):
+            engine.step(force, flip * n)
+            ours.step(force, n)
+        return float(np.max(np.abs(engine.q - ours.q)))
+
+    agreed = run()
+    assert agreed < 2e-5
+    assert run(flip=-1.0) > 100 * agreed and run(friction=False) > 100 * agreed
+
+
+def test_the_mujoco_plant_refuses_a_disturbance_with_moments(config):
+    with pytest.raises(ValueError, match=r"the cutting disturbance's moments \(amplitude \[10.0, 0.0\] about alpha, "
+                                         r"beta\) are not applied by the MuJoCo plant"):
+        mujoco_plant(config, amplitude=[500.0, 500.0, 500.0, 10.0, 0.0])
+
+
+@pytest.mark.slow  # three closed loops on MuJoCo in this process (about 4 s)
+@pytest.mark.parametrize("law", ["pd", "feedforward", "computed_torque"])
+def test_each_law_tracks_on_mujoco_as_on_the_paper_plant(law):
+    """The plain loop on each plant, the same reference and seed: RMS position errors within 0.1 %, the poses
+    within 5e-5 m (pinned from docs/results.md's measurement: 1.9e-5, 3.1e-5, 3.6e-6 m)."""
+    ours = simulate_scenario("case2", law, duration=1.0, seed=3)
+    theirs = simulate_scenario("case2", law, duration=1.0, seed=3, plant="mujoco")
+    rms = [float(np.sqrt(np.mean(np.sum(r.position_error[:, :3] ** 2, axis=1)))) for r in (ours, theirs)]
+    assert abs(rms[1] - rms[0]) < 1e-3 * rms[0], rms
+    assert np.max(np.abs(ours.truth - theirs.truth)) < 5e-5
+
+
+# ----------------------------------------------------------------------------- in the graph
+@pytest.mark.ros
+def test_the_graph_runs_on_mujoco_and_its_joint_states_are_its_legs_sample_by_sample(tmp_path):
+    """``--plant mujoco`` on the machine scenario (sensors with a count, noise and a delay, drives with a lag: what
+    the legs report differs from the truth): the header and the run's record name the plant; every sample's
+    joint_states holds the legs as leg_state reported them and the force plant_input says was applied."""
+    out = tmp_path / "run"
+    result = launch(out, "--plant", "mujoco", "--scenario", "machine", "--duration", "0.5", domain=free_domain())
+    assert result.returncode == 0, result.stderr
+    assert ", plant mujoco;" in result.stderr
+    assert json.loads((out / "run.json").read_text())["plant"] == "mujoco"
+    run = read_run(out / "bag")
+    joints, legs, applied = run.by_name("joint_states"), run.by_name("leg_state"), run.by_name("plant_input")
+    assert len(joints) == len(legs) == len(applied) == 500
+    by_sample = {int(k): i for i, k in enumerate(legs.fields["sample"])}
+    applied_at = {int(k): i for i, k in enumerate(applied.fields["sample"])}
+    for row in range(len(joints)):
+        stamp = int(joints.stamps[row])
+        k = stamp // 1_000_000
+        assert tuple(joints.fields["name"][row]) == ("leg1", "leg2", "leg3", "leg4", "leg5")
+        assert np.array_equal(joints.fields["position"][row], legs.fields["length"][by_sample[k]])
+        assert np.array_equal(joints.fields["velocity"][row], legs.fields["velocity"][by_sample[k]])
+        assert np.array_equal(joints.fields["effort"][row], applied.fields["force"][applied_at[k]])
+    truth = run.by_name("truth").fields["q"]
+    assert not np.array_equal(legs.fields["length"][:10], legs.fields["length"][:1].repeat(10, 0))  # it moved
+    assert np.all(np.isfinite(truth))
+
+
+def test_the_loop_bags_joint_states_are_the_graphs_messages():
+    """The plain loop writes the same joint_states (``messages.joint_states``) as the plant node: a field
+    check here; the byte-for-byte check of every topic is the graph tests' (tests/system/test_graph.py)."""
+    from pm5dof_graph import codec, messages
+
+    lengths, rates, force = np.arange(5.0), -np.arange(5.0), np.full(5, 3.5)
+    values = messages.joint_states(7, 1_000_000, lengths, rates, force)
+    decoded = codec.decode("sensor_msgs/msg/JointState", codec.encode("sensor_msgs/msg/JointState", values))
+    assert decoded["header"] == (7_000_000, "base") and decoded["name"] == messages.LEGS
+    for field, expected in (("position", lengths), ("velocity", rates), ("effort", force)):
+        assert np.array_equal(decoded[field], expected)
+    assert dataclasses.is_dataclass(PlantContext)
