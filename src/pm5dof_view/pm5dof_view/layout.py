@@ -42,6 +42,8 @@ def layout(namespace: str = DEFAULT_NAMESPACE):
         paths=series(f"{topic('tracking_error')}.error", [f"{c} error" for c in COORDINATES]), show_legend=True))
     forces = fl.PlotPanel(title="leg forces applied (N)", config=fl.PlotConfig(
         paths=series(f"{topic('plant_input')}.force", [f"F{i + 1}" for i in range(5)]), show_legend=True))
+    legs = fl.PlotPanel(title="leg lengths as reported, joint_states (m)", config=fl.PlotConfig(
+        paths=series(f"{topic('joint_states')}.position", [f"L{i + 1}" for i in range(5)]), show_legend=True))
     law = fl.RawMessagesPanel(title="law in use", config=fl.RawMessagesConfig(
         topic_path=f"{topic('command')}.controller", font_size=16))
     plant = fl.IndicatorPanel(title="plant", config=fl.IndicatorConfig(
@@ -55,7 +57,7 @@ def layout(namespace: str = DEFAULT_NAMESPACE):
     def column(*items):
         return fl.SplitContainer(direction="column", items=[fl.SplitItem(proportion=p, content=c) for c, p in items])
 
-    right = column((error, 3), (forces, 3),
+    right = column((error, 3), (forces, 3), (legs, 3),
                    (fl.SplitContainer(direction="row", items=[fl.SplitItem(proportion=1, content=law),
                                                               fl.SplitItem(proportion=1, content=plant)]), 1),
                    (report, 2), (parameters, 2))
