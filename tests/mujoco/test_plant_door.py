@@ -190,3 +190,60 @@ def test_the_loop_bags_joint_states_are_the_graphs_messages():
     for field, expected in (("position", lengths), ("velocity", rates), ("effort", force)):
         assert np.array_equal(decoded[field], expected)
     assert dataclasses.is_dataclass(PlantContext)
+
+
+# ----------------------------------------------------------------------------- a plant outside the launcher
+@pytest.mark.ros
+def test_an_external_plant_started_by_hand_runs_the_graph_to_a_complete_bag(tmp_path):
+    """``--plant external``: every node but the plant, waiting; the header says for what and where the run
+    folder's external_plant.sh is; that script, run by hand as another process in an empty environment with a
+    params file choosing MuJoCo, is the plant: the run finishes, its bag is complete and is MuJoCo's motion."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    launcher = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.launch", "--plant", "external", "--duration",
+                                 "0.5", "--start-timeout", "60", "--quiet", "--out", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
+    try:
+        script = out / "external_plant.sh"
+        deadline = time.monotonic() + 120
+        while not script.exists():
+            assert launcher.poll() is None and time.monotonic() < deadline, launcher.communicate()
+            time.sleep(0.1)
+        time.sleep(0.2)  # written whole before the header is printed
+        choice = tmp_path / "mujoco.yaml"
+        choice.write_text("/**/plant:\n  ros__parameters:\n    plant: mujoco\n")
+        plant = subprocess.run([str(script), "--params-file", str(choice)], capture_output=True, text=True,
+                               timeout=180, env={"HOME": os.environ["HOME"], "PATH": "/usr/bin:/bin"})
+        output, errors = launcher.communicate(timeout=120)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+    assert plant.returncode == 0, plant.stdout[-2000:] + plant.stderr[-2000:]
+    assert '"plant": "mujoco"' in plant.stdout  # the plant's parameters line: the physics it ran
+    assert launcher.returncode == 0, errors
+    assert ", plant external;" in errors and "plant: external: the nodes wait up to 60 s for a plant on ROS " \
+        "domain" in errors and f"{script} [--params-file FILE.yaml]" in errors
+    assert json.loads((out / "run.json").read_text())["plant"] == "external"
+    run = read_run(out / "bag")
+    assert not run.partial, run.problems
+    assert len(run.by_name("leg_state")) == len(run.by_name("joint_states")) == 500
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["samples"] == 500 and summary["startup_seconds"] > 0
+    alone = simulate_scenario("case2", None, duration=0.5, plant="mujoco")  # config/'s law, seed and signal
+    assert np.max(np.abs(run.by_name("truth").fields["q"] - alone.truth)) < 1e-12  # MuJoCo's, bit for bit
+
+
+@pytest.mark.ros
+def test_a_run_whose_external_plant_never_comes_says_what_it_waited_for(tmp_path):
+    out = tmp_path / "run"
+    result = launch(out, "--plant", "external", "--duration", "0.5", "--start-timeout", "3", domain=free_domain())
+    assert result.returncode == 1
+    lines = [line for line in result.stderr.splitlines() if line.startswith("error: ")]
+    assert len(lines) == 1 and "no plant answered within" in lines[0], result.stderr
+    assert "for a plant on ROS domain" in lines[0] and "namespace /pm5dof" in lines[0]
+    assert (out / "bag").exists()  # what the recorder holds, kept

@@ -14,7 +14,7 @@ import sys
 import time
 from pathlib import Path
 
-from pm5dof_graph import codec, exits, handshake, spin, status, topics
+from pm5dof_graph import codec, exits, handshake, lines, spin, status, topics
 from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_graph.topics import PER_SAMPLE
 
@@ -68,6 +68,7 @@ class RecorderNode(GraphNode):
         self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.finish_timeout = p["finish_timeout"]
         self.expected = None
+        self.heard = False  # the plant's first measurement: the recorder's own start line (an external plant's run)
         self.realtime = False
         self.finish_deadline = None
         self.status, self.reason = status.STARTING, ""
@@ -88,6 +89,9 @@ class RecorderNode(GraphNode):
                 return
             self.last_write = time.monotonic()
             self.probe.stop("write", name, -1, started)
+            if name == "leg_state" and not self.heard:  # the run has started: said for a plant with no log here
+                self.heard = True
+                print(lines.started(self.get_name()), flush=True)
             if name == "scene":
                 self.scene_stamp = stamp if self.scene_stamp is None else max(self.scene_stamp, stamp)
             elif name == "truth":

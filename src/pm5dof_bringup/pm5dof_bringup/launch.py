@@ -93,9 +93,12 @@ def option(param: Param, convert=float):
     return parse
 
 
-def plugin(kind: plugins.Kind):
-    """An argparse ``type``: a plug-in's name (or ``package.module:Class``), refused with the registered ones."""
+def plugin(kind: plugins.Kind, also=()):
+    """An argparse ``type``: a plug-in's name (or ``package.module:Class``, or one of ``also``), refused with the
+    registered ones."""
     def parse(text: str):
+        if text in also:
+            return text
         problem = kind.problem(text)
         if problem:
             raise argparse.ArgumentTypeError(problem)
@@ -150,10 +153,12 @@ def parse_args(argv):
                         help="forward-kinematics estimator (default: config/fk.yaml's, dnn: the paper's network, "
                              "Newton answering the samples it flags); newton and hybrid are the exact baselines; "
                              "or a plug-in's (--list-laws)")
-    parser.add_argument("--plant", type=plugin(PLANTS), metavar="PLANT",
+    parser.add_argument("--plant", type=plugin(PLANTS, also=(EXTERNAL,)), metavar="PLANT",
                         help="the plant's physics: a registered one (--list-laws; default config/plant.yaml's, "
                              "lagrangian: the paper's model; mujoco: the same mechanism in MuJoCo, the friction and "
-                             "disturbance applied as the paper's) or package.module:Class")
+                             "disturbance applied as the paper's) or package.module:Class; external: every node but "
+                             "the plant, which another process provides (a machine's driver; the run folder's "
+                             "external_plant.sh starts this workbench's own)")
     parser.add_argument("--fk-one-pass", action="store_true",
                         help="dnn, hybrid: evaluate the network once, as the paper does (default: averaged over the "
                              "mechanism's mirror symmetry)")
@@ -229,7 +234,7 @@ def run_choices(args) -> dict:
     """The options of this run as a params file's sections (the last file every node gets)."""
     return RunChoices(controller=args.controller, signal=args.signal, switches=tuple(args.switches) or None, fk=args.fk,
                       mirror=False if args.fk_one_pass else None, seed=args.seed, omega=args.omega, feed=args.feed,
-                      plant=args.plant,
+                      plant=None if args.plant == EXTERNAL else args.plant,
                       mode=args.mode,
                       duration=args.duration, start_timeout=args.start_timeout,
                       # preflight() checks the signal over the whole run before any node starts (or it is refused)
@@ -511,7 +516,8 @@ def write_run_folder(args, plan: Plan, domain: int, scheduling: str) -> tuple[di
                 "switches": ", ".join(f"{time:g} s: {law}" for time, law in plan.control.switches) or "none",
                 "duration": str(args.duration),
                 "omega": "" if plan.omega is None else str(plan.omega), "signal": plan.signal.title(),
-                **machine, "mode": args.mode, "fk": plan.fk, "plant": PLANTS.name_of(effective[PLANT]["plant"]),
+                **machine, "mode": args.mode, "fk": plan.fk,
+                "plant": EXTERNAL if args.plant == EXTERNAL else PLANTS.name_of(effective[PLANT]["plant"]),
                 "seed": str(effective[PLANT]["disturbance.seed"]), "git_commit": git_commit(),
                 "gains": json.dumps({"kp": effective[CONTROLLER]["kp"], "kv": effective[CONTROLLER]["kv"]}),
                 "changed_parameters": json.dumps(changed_plugin_parameters(effective)),
@@ -544,7 +550,7 @@ def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling:
     played = f"omega {plan.omega:.4g} rad/s" if plan.omega is not None else plan.signal.title()
     control = plan.effective[CONTROLLER]
     gains = f" (kp {control['kp']:g}, kv {control['kv']:g})"
-    physics = PLANTS.name_of(plan.effective[PLANT]["plant"])
+    physics = EXTERNAL if args.plant == EXTERNAL else PLANTS.name_of(plan.effective[PLANT]["plant"])
     print(f"pm5dof run: {plan.controller}{gains}{scheduled}, {args.scenario}, {args.duration:g} s, {played}, "
           f"{args.mode}{' at ' + scheduling if priority else ''}, fk {plan.fk}"
           f"{'' if physics == 'lagrangian' else ', plant ' + physics}"
@@ -570,6 +576,33 @@ def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling:
                  "(--view-allow-set lets them)" if read_only else ""), file=sys.stderr)
 
 
+EXTERNAL = "external"  # --plant external: the plant is another process's (a machine's driver)
+
+
+def external_plant(args, plan: Plan, domain: int, ros: list) -> str:
+    """What a run with an external plant waits for, in words, and the run folder's ``external_plant.sh``: this
+    workbench's own plant node on the run's ROS domain, namespace and params files (a machine's driver would take
+    its place), in the set-up's environment, extra ROS arguments passed on (``--params-file mujoco.yaml`` after the
+    run's own: it wins)."""
+    import shlex
+
+    from ament_index_python.packages import get_package_prefix
+
+    script = plan.out / "external_plant.sh"
+    command = [*executable("pm5dof_bringup", "node"), PLANT, *ros]
+    environment = Path(get_package_prefix("pm5dof_bringup")).parent / ".pm5dof-env"  # the set-up's (setup.sh)
+    enter = f"source {shlex.quote(str(environment))}\n" if environment.is_file() else ""
+    script.write_text("#!/usr/bin/env bash\n# the plant of this run, as another process: pm5dof's own plant node; "
+                      "add ROS arguments, e.g. --params-file mujoco.yaml (/**/plant: ros__parameters: plant: mujoco)\n"
+                      f"{enter}ROS_DOMAIN_ID={domain} exec {shlex.join(command)} \"$@\"\n")
+    script.chmod(0o755)
+    start_timeout = plan.effective[PLANT]["start_timeout"]
+    return (f"the nodes wait up to {start_timeout:g} s for a plant on ROS domain {domain}, namespace "
+            f"{args.namespace}, that reads command and publishes {', '.join(GRAPH.row(PLANT).publishes)} (the "
+            f"plant door's contract, docs/architecture.md); this workbench's own: {script} [--params-file "
+            f"FILE.yaml]")
+
+
 def orchestrate(args, supervisor: Supervisor, ros: list, priority: int | None, out: Path,
                 environment: dict) -> tuple[int, str, float | None]:
     """Start the run's processes (the table's rows, or the composed process and the optional ones), watch them
@@ -578,6 +611,8 @@ def orchestrate(args, supervisor: Supervisor, ros: list, priority: int | None, o
     try:
         chosen = {"view": args.view}  # the launcher's options that start an optional node
         running = GRAPH.present({"with_scene": not args.no_scene})
+        if args.plant == EXTERNAL:  # another process is the plant: every node but it, waiting for it
+            running = tuple(name for name in running if name != PLANT)
         if args.composed:
             without = [word for name in GRAPH.always if name not in running for word in ("--without", name)]
             supervisor.start(COMPOSED, executable("pm5dof_bringup", "composed") + without + ros, priority=priority)
@@ -611,11 +646,14 @@ def main(argv=None) -> int:
     domain, lock = reserve_domain()
     environment = {**os.environ, "ROS_DOMAIN_ID": str(domain)}
     run_info, recorder = write_run_folder(args, plan, domain, scheduling)
-    supervisor = Supervisor(plan.out, environment, args.quiet, args.start_timeout)
-    announce(args, plan, run_info, priority, scheduling, domain)
     ros = ["--ros-args", "-r", f"__ns:={args.namespace}"]
     for path in [*plan.files, recorder]:
         ros += ["--params-file", str(path)]
+    external = external_plant(args, plan, domain, ros) if args.plant == EXTERNAL else ""
+    supervisor = Supervisor(plan.out, environment, args.quiet, args.start_timeout, external=external)
+    announce(args, plan, run_info, priority, scheduling, domain)
+    if external:
+        print(f"plant: external: {external}", file=sys.stderr)
     wall = time.monotonic()
     try:
         code, message, startup = orchestrate(args, supervisor, ros, priority, plan.out, environment)

@@ -70,10 +70,14 @@ def executable(package: str, name: str) -> list[str]:
 
 
 class Supervisor:
-    def __init__(self, out: Path, environment: dict, quiet: bool, start_timeout: float | None = None):
+    def __init__(self, out: Path, environment: dict, quiet: bool, start_timeout: float | None = None,
+                 external: str = ""):
         """``start_timeout``: the nodes' own (they give up waiting for the graph after it, naming what they
-        waited for); a run that has not started ``START_GRACE`` s after it is ended here all the same."""
+        waited for); a run that has not started ``START_GRACE`` s after it is ended here all the same.
+        ``external``: the run's plant is not one of its processes (``--plant external``): what it waits for, said
+        when none came."""
         self.out, self.environment, self.quiet = out, environment, quiet
+        self.external = external
         self.start_timeout, self.began = start_timeout, None
         self.processes: dict[str, subprocess.Popen] = {}
         self.logs: dict[str, Path] = {}
@@ -181,6 +185,8 @@ class Supervisor:
                   if not any(lines.said_ready(name, text) for text in logs.values())] or list(self.logs)
         detail = "; ".join(f"{name}: {self.tail(name if name in self.logs else 'graph', 3)!r}"
                            for name in silent if name in self.logs or "graph" in self.logs)
+        if self.external:
+            return f"no plant answered within {waited:.0f} s (start_timeout {self.start_timeout:g} s): {self.external}"
         return (f"the run did not start within {waited:.0f} s (start_timeout {self.start_timeout:g} s): "
                 f"not ready: {', '.join(silent)}; their last log lines: {detail}")
 
@@ -194,13 +200,16 @@ class Supervisor:
         return lines.last_error(self.tail(name, 20, width=1000))
 
     def progress(self) -> str:
+        if self.external:  # the plant's progress lines are in its own log, not here
+            return "running (the external plant's progress is in its own output)" \
+                if self.started_wall() is not None else "waiting for the external plant"
         return lines.last_progress(self.tail(GRAPH.starter if GRAPH.starter in self.logs else COMPOSED, 5)) \
             or "starting"
 
     def started_wall(self) -> float | None:
-        """The wall clock of the run's sample 0 (the starting node's, or the composed process's, start line), or
-        None before it."""
-        for name in (GRAPH.starter, COMPOSED):
+        """The wall clock of the run's sample 0 (the starting node's, or the composed process's, start line; with an
+        external plant, the recorder's on its first measurement), or None before it."""
+        for name in (GRAPH.starter, COMPOSED, GRAPH.recorder):
             wall = lines.started_at(self.read_log(name)) if name in self.logs else None
             if wall is not None:
                 return wall
@@ -239,6 +248,9 @@ class Supervisor:
                     name = failed[0]
                     self.stop_all()
                     said = self.error_line(name)
+                    if self.external and self.started_wall() is None:  # they gave up waiting for the plant
+                        waited = time.monotonic() - self.began
+                        return 1, f"no plant answered within {waited:.0f} s: {self.external} ({name}: {said})"
                     if said:  # the node said what went wrong in one line; the detail stays in its log
                         return 1, (f"node '{name}' failed (exit {codes[name]}); stopped the others: {said} "
                                    f"(its log: {self.logs[name]})")
