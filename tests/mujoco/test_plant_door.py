@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 
 import mujoco  # noqa: F401 - here, at collection: importing it runs glfw's version check in a process
 import numpy as np
@@ -247,3 +248,79 @@ def test_a_run_whose_external_plant_never_comes_says_what_it_waited_for(tmp_path
     assert len(lines) == 1 and "no plant answered within" in lines[0], result.stderr
     assert "for a plant on ROS domain" in lines[0] and "namespace /pm5dof" in lines[0]
     assert (out / "bag").exists()  # what the recorder holds, kept
+
+
+# ----------------------------------------------------------------------------- the door at its bad inputs
+class _Broken(Plant):
+    """The Lagrangian plant, broken on purpose: ``how`` says what its measure() gives from sample ``after`` on."""
+
+    name = "broken"
+    how, after = "nan", 0
+
+    def measure(self):
+        lengths, rates, gamma, friction = super().measure()
+        if self.k >= self.after:
+            if self.how == "nan":
+                lengths = np.full(5, np.nan)
+            elif self.how == "shape":
+                lengths = lengths[:4]
+            elif self.how == "blown":
+                self.q = np.full(5, np.nan)
+        return lengths, rates, gamma, friction
+
+
+@pytest.mark.parametrize("how, after, message", [
+    ("shape", 0, "plant 'broken': its L must be five numbers, got shape (4,) at its start"),
+    ("nan", 0, "plant 'broken': its L at sample 0 is not finite"),
+])
+def test_a_plant_that_breaks_its_contract_at_the_start_is_refused_naming_it(config, monkeypatch, how, after, message):
+    from pm5dof_plant.step import PlantStep
+
+    monkeypatch.setattr(_Broken, "how", how)
+    monkeypatch.setattr(_Broken, "after", after)
+    machine = SimulatedPlant.from_values(config.node("plant"))
+    broken = _Broken(machine.mechanism, machine.integrator, machine.plant.friction, machine.scenario.initial_pose)
+    machine.plant = broken
+    machine.guard.plant = broken
+    with pytest.raises(ValueError, match=re.escape(message)):
+        PlantStep.of(machine)
+
+
+@pytest.mark.parametrize("how, message", [
+    ("nan", "plant 'broken': its L at sample 3 is not finite"),
+    ("shape", "plant 'broken': its L must be five numbers, got shape (4,)"),
+    ("blown", "integration blew up before t = 0.003 s (state not finite)"),  # the guard's own words
+])
+def test_a_plant_that_breaks_its_contract_mid_run_stops_it_naming_it(config, monkeypatch, how, message):
+    from pm5dof_plant.step import PlantStep
+
+    monkeypatch.setattr(_Broken, "how", how)
+    monkeypatch.setattr(_Broken, "after", 3)
+    machine = SimulatedPlant.from_values(config.node("plant"))
+    broken = _Broken(machine.mechanism, machine.integrator, machine.plant.friction, machine.scenario.initial_pose)
+    machine.plant = broken
+    machine.guard.plant = broken
+    step = PlantStep.of(machine)
+    hold = machine.mechanism.holding_forces(broken.q)
+    problems = [step.advance(hold).problem for _ in range(3)]
+    assert problems[:2] == [None, None] and problems[2] is not None and message in problems[2], problems
+
+
+@pytest.mark.slow
+def test_the_launcher_refuses_an_unknown_plant_or_one_that_cannot_be_built_before_any_node(tmp_path):
+    import subprocess
+    import sys
+
+    def launcher(*arguments):
+        return subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--duration", "0.5", *arguments],
+                              capture_output=True, text=True, timeout=120)
+
+    unknown = launcher("--plant", "mujoko", "--out", str(tmp_path / "a"))
+    assert unknown.returncode == 2 and "unknown plant 'mujoko'" in unknown.stderr
+    assert "did you mean 'mujoco'?" in unknown.stderr
+    unbuilt = launcher("--plant", "mujoco", "-p", "plant:physics.timestep:=0.0003", "--out", str(tmp_path / "b"))
+    errors = [line for line in unbuilt.stderr.splitlines() if line.startswith("error: ")]
+    assert unbuilt.returncode == 2 and len(errors) == 1, unbuilt.stderr
+    assert "plant 'mujoco' could not be built: ValueError: the sample period 0.001 s is not a whole number of " \
+           "engine steps of 0.0003 s" in errors[0]
+    assert not (tmp_path / "b" / "logs").exists()

@@ -62,8 +62,9 @@ from pm5dof_plant import WorkspaceError, hardware
 from pm5dof_plant.parameters import PLANT_ONLY
 from pm5dof_plant.physics import PLANTS
 from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
+from pm5dof_plant.step import PlantStep
 from pm5dof_trajectory import check_trajectory
-from pm5dof_trajectory.signals import Signal, SinusoidalSignal
+from pm5dof_trajectory.signals import SIGNALS, Signal, SinusoidalSignal
 from pm5dof_trajectory.tool_path import ToolPathSignal
 from pm5dof_view.bridge_parameters import PARAMETERS as BRIDGE_PARAMETERS
 
@@ -260,7 +261,8 @@ def speed_refused(args, files) -> None:
 
 def one_value(text: str) -> tuple[str, str, object]:
     """An argparse ``type``: ``[NODE:]NAME:=VALUE`` as (node or "", name, value read as YAML), the node one of the
-    graph's and the name one it declares (any node's without NODE)."""
+    graph's and the name one it declares (any node's without NODE), or a plug-in's (``laws.``, ``estimators.``,
+    ``signal.``, ``physics.``: checked with the run's files)."""
     head, assign, raw = text.partition(":=")
     node, _, name = head.rpartition(":")
     if not assign or not name:
@@ -269,7 +271,10 @@ def one_value(text: str) -> tuple[str, str, object]:
         raise argparse.ArgumentTypeError(f"{text!r}: no node {node!r} in the graph ({', '.join(GRAPH.names)})")
     tables = GRAPH.parameter_tables()
     known = {param.name for table in ([tables[node]] if node else tables.values()) for param in table}
-    if name not in known:
+    # a plug-in's own parameter (a law's, an estimator's, a signal's, a plant's) is declared by the plug-in the run
+    # chooses, which is not known yet: the run's check of its files (as a params file's) says whether it is one
+    chosen_later = name.startswith(tuple(kind.prefix for kind in (LAWS, ESTIMATORS, SIGNALS, PLANTS)))
+    if name not in known and not chosen_later:
         from pm5dof_graph.params import did_you_mean
 
         raise argparse.ArgumentTypeError(f"{text!r}: {'node ' + repr(node) if node else 'no node'} declares no "
@@ -347,7 +352,7 @@ def build_plugins(config: RunConfig) -> None:
     before any process."""
     plant = config.node(PLANT)["plant"]
     try:
-        config.machine()
+        PlantStep.of(config.machine())  # the plant as its node steps it: held to its contract at its start
     except ConfigError:
         raise
     except Exception as exc:  # a plant's own constructor (MuJoCo's refuses a timestep that does not divide T)

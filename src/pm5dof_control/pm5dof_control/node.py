@@ -17,6 +17,7 @@ from __future__ import annotations
 import sys
 import traceback
 
+import numpy as np
 from rclpy.parameter import Parameter
 
 from pm5dof_graph import exits, handshake, lines, messages, status
@@ -107,6 +108,9 @@ class ControllerNode(GraphNode):
                 break
             reference, legs = self.references.pop(k), self.legs.pop(k)
             estimate = self.estimates.pop(k, None)
+            if not (np.all(np.isfinite(legs["length"])) and np.all(np.isfinite(legs["velocity"]))):
+                self.plant_broken(k, legs)
+                return
             started = self.probe.start()
             try:
                 force, problem = self.step.compute(k, (reference["q"], reference["qd"], reference["qdd"]),
@@ -133,6 +137,15 @@ class ControllerNode(GraphNode):
         """A law raised: its traceback to this node's log, the reason as the error line, the run ends (exit 3)."""
         traceback.print_exception(exc.__cause__ or exc, file=sys.stderr)
         print(lines.error(f"{exc} (its traceback: logs/{self.get_name()}.log)"), file=sys.stderr, flush=True)
+        self.exit_code, self.done = exits.FAILED, True
+        self.legs.clear()
+
+    def plant_broken(self, k: int, legs: dict) -> None:
+        """The plant reported legs that are not numbers (an external plant's fault; this workbench's guards its
+        own): no command can answer them. One line naming the sample and the values; the run ends (exit 3)."""
+        print(lines.error(f"leg_state of sample {k} from the plant is not finite (lengths {legs['length'].tolist()}, "
+                          f"rates {legs['velocity'].tolist()}): no command answers it; is the plant broken?"),
+              file=sys.stderr, flush=True)
         self.exit_code, self.done = exits.FAILED, True
         self.legs.clear()
 

@@ -35,15 +35,48 @@ class Advanced:
     problem: str | None         # an end stop or a state that is not finite at t_k+1: why the plant stops
 
 
+def contract_problem(plant, measured, finite: bool = True) -> str | None:
+    """What a plant gives that its contract (``physics``) does not allow, or None: ``measured`` (``measure()``'s
+    L, Ldot, gamma, friction) and its ``q``, ``qd``, five numbers each (gamma one), and with ``finite`` numbers at
+    all. Said naming the plant: a plug-in's fault, not the run's. (One concatenation when all is well: it runs
+    every sample.)"""
+    try:
+        lengths, rates, gamma, friction = measured
+        stacked = np.concatenate((plant.q, plant.qd, lengths, rates, friction))
+        if stacked.shape == (25,) and np.ndim(gamma) == 0 and (
+                not finite or (np.isfinite(stacked).all() and np.isfinite(gamma))):
+            return None
+    except (TypeError, ValueError):
+        pass
+    name = getattr(plant, "name", "") or type(plant).__name__
+    try:
+        lengths, rates, gamma, friction = measured
+    except (TypeError, ValueError):
+        return f"plant {name!r}: measure() must give (L, Ldot, gamma, friction), got {str(measured)[:80]}"
+    for what, value in (("q", plant.q), ("qd", plant.qd), ("L", lengths), ("Ldot", rates), ("friction", friction)):
+        if np.shape(value) != (5,):
+            return f"plant {name!r}: its {what} must be five numbers, got shape {np.shape(value)}"
+        if finite and not np.all(np.isfinite(np.asarray(value, dtype=float))):
+            return f"plant {name!r}: its {what} at sample {plant.k} is not finite ({np.asarray(value).tolist()})"
+    if np.ndim(gamma):
+        return f"plant {name!r}: its gamma must be one number, got shape {np.shape(gamma)}"
+    return f"plant {name!r}: its gamma at sample {plant.k} is not finite ({gamma!r})" if finite else None
+
+
 class PlantStep:
-    """The plant (``Plant``), its guard, its legs' sensors and drives (None: ideal) and its disturbance (None:
-    none, zeros), stepped a sample at a time."""
+    """The plant (``Plant``, or any plant of the plant door: ``physics``), its guard, its legs' sensors and drives
+    (None: ideal) and its disturbance (None: none, zeros), stepped a sample at a time. What the plant gives is held
+    to its contract (``contract_problem``): a plant that breaks it at the start is refused (ValueError), during the
+    run it stops the run as an end stop does, naming the plant."""
 
     def __init__(self, plant: Plant, guard: Guard, sensors: LegSensors | None = None,
                  drives: LegDrives | None = None, disturbance: CuttingDisturbance | None = None):
         self.plant, self.guard = plant, guard
         self.sensors, self.drives, self.disturbance = sensors, drives, disturbance
         self.current = plant.measure()  # (L, Ldot, gamma, friction) at t_k
+        problem = contract_problem(plant, self.current)
+        if problem:
+            raise ValueError(f"{problem} at its start")
 
     @classmethod
     def of(cls, machine, disturbance: bool = True) -> "PlantStep":
@@ -77,4 +110,10 @@ class PlantStep:
         acting = force if self.drives is None else self.drives.apply(force)  # once per sample, in order
         self.plant.step(acting, noise)
         self.current = self.plant.measure()
-        return Advanced(k, acting, friction, noise, rejected, self.guard.state_problem(self.current[0]))
+        problem = contract_problem(self.plant, self.current)
+        if problem is None:
+            problem = self.guard.state_problem(self.current[0])  # the end stops
+        elif contract_problem(self.plant, self.current, finite=False) is None and not (
+                np.isfinite(self.plant.q).all() and np.isfinite(self.plant.qd).all()):
+            problem = self.guard.state_problem(self.current[0]) or problem  # a state that blew up: the guard says
+        return Advanced(k, acting, friction, noise, rejected, problem)
