@@ -324,3 +324,32 @@ def test_the_launcher_refuses_an_unknown_plant_or_one_that_cannot_be_built_befor
     assert "plant 'mujoco' could not be built: ValueError: the sample period 0.001 s is not a whole number of " \
            "engine steps of 0.0003 s" in errors[0]
     assert not (tmp_path / "b" / "logs").exists()
+
+
+def test_the_paper_plant_through_the_door_gives_the_bags_of_the_tree_before_it(tmp_path):
+    """Five plain-loop runs (the graph's lockstep computation, its bags the graph's bytes: tests/system) give, on
+    every topic the tree before the door recorded, the same messages to the byte (tests/data/README.md)."""
+    import hashlib
+    from pathlib import Path
+
+    from pm5dof_bag.loop_bag import LoopRecorder
+
+    stored = json.loads((Path(__file__).resolve().parents[1] / "data" / "plant_door_digests.json").read_text())
+    cases = {"case1_pd_plain": ("case1", "pd", None), "case2_computed_torque_plain": ("case2", "computed_torque", None),
+             "case2_pd_sw": ("case2", "pd", [(0.3, "feedforward"), (0.6, "computed_torque")]),
+             "machine_computed_torque_plain": ("machine", "computed_torque", None),
+             "pocket_feedforward_plain": ("pocket", "feedforward", None)}
+    assert set(cases) == set(stored)
+    for name, (case, law, switches) in cases.items():
+        folder = tmp_path / name
+        simulate_scenario(case, law, duration=1.0, seed=3, switches=switches,
+                          recorder=LoopRecorder(folder, {"scenario": case}))
+        run = read_run(folder, keep_raw=True)
+        for topic, (count, digest) in stored[name].items():
+            data = run[topic]
+            h = hashlib.sha256()
+            for raw, stamp in zip(data.raw, data.stamps, strict=True):
+                h.update(int(stamp).to_bytes(8, "little", signed=True))
+                h.update(bytes(raw))
+            assert (len(data), h.hexdigest()) == (count, digest), (name, topic)
+        assert len(run["/pm5dof/joint_states"]) == 1000  # and the topic the door added
