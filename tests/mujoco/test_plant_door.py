@@ -353,3 +353,103 @@ def test_the_paper_plant_through_the_door_gives_the_bags_of_the_tree_before_it(t
                 h.update(bytes(raw))
             assert (len(data), h.hexdigest()) == (count, digest), (name, topic)
         assert len(run["/pm5dof/joint_states"]) == 1000  # and the topic the door added
+
+
+@pytest.mark.ros
+def test_an_external_plant_whose_legs_are_not_finite_stops_the_controller_in_one_line(tmp_path):
+    """The test process is the external plant (a machine's driver that breaks): three good samples, then legs that
+    are not numbers. The controller refuses to answer them, in one line naming the sample; the run stops naming
+    the controller; the bag is kept."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from pm5dof_graph import codec, messages, topics
+
+    domain = free_domain()
+    out = tmp_path / "run"
+    launcher = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.launch", "--plant", "external", "--duration",
+                                 "1", "--controller", "pd", "--start-timeout", "60", "--quiet", "--out", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env={**os.environ, "ROS_DOMAIN_ID": domain})
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(domain))
+    commands = []
+    try:
+        node = rclpy.create_node("plant", namespace=topics.DEFAULT_NAMESPACE, context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        publish = {name: node.create_publisher(topics.message_class(topics.type_name(name)), topics.topic_name(name),
+                                               topics.qos_for(name))
+                   for name in ("leg_state", "truth", "plant_input", "joint_states", "diagnostics", "clock")}
+        node.create_subscription(topics.message_class(topics.type_name("command")), topics.topic_name("command"),
+                                 lambda data: commands.append(codec.decode(topics.type_name("command"), data)),
+                                 topics.qos_for("command"), raw=True)
+        mechanism = Mechanism.from_config()
+        q0 = np.array([0.0, 0.1, -0.55, 0.0, 0.0])  # case 2's initial pose
+        lengths = mechanism.leg_lengths(q0)
+        deadline = time.monotonic() + 120
+        while node.count_subscribers(publish["leg_state"].topic_name) < 3:  # the fk node, the controller, the recorder
+            assert launcher.poll() is None and time.monotonic() < deadline, launcher.communicate()
+            executor.spin_once(timeout_sec=0.05)
+        time.sleep(1.0)  # the other gates: the subscriptions of each node to the others
+        for k in range(4):
+            legs = lengths if k < 3 else np.full(5, np.nan)
+            publish["leg_state"].publish(codec.encode(topics.type_name("leg_state"),
+                                                      messages.leg_state(k, 1_000_000, legs, np.zeros(5))))
+            publish["clock"].publish(codec.encode(topics.type_name("clock"), messages.clock(k, 1_000_000)))
+            publish["truth"].publish(codec.encode(topics.type_name("truth"),
+                                                  messages.truth(k, 1_000_000, q0, np.zeros(5), 0.0)))
+            while len(commands) <= k and launcher.poll() is None and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+        output, errors = launcher.communicate(timeout=120)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+        rclpy.shutdown(context=context)
+    assert [command["sample"] for command in commands] == [0, 1, 2]  # the good samples answered, the bad one not
+    assert launcher.returncode == 1, errors
+    failure = [line for line in errors.splitlines() if line.startswith("error: ")]
+    assert len(failure) == 1 and "node 'controller' failed" in failure[0], errors
+    assert "leg_state of sample 3 from the plant is not finite" in failure[0]
+    assert (out / "bag").exists()
+
+
+@pytest.mark.ros
+def test_an_external_plant_on_another_namespace_is_a_plant_that_never_answered(tmp_path):
+    """external_plant.sh's plant on another namespace: the run's nodes never see it; the run stops in one line
+    naming the namespace they waited on; the stray plant gives up by its own start timeout."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    launcher = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.launch", "--plant", "external", "--duration",
+                                 "0.5", "--start-timeout", "8", "--quiet", "--out", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
+    try:
+        script = out / "external_plant.sh"
+        deadline = time.monotonic() + 120
+        while not script.exists():
+            assert launcher.poll() is None and time.monotonic() < deadline, launcher.communicate()
+            time.sleep(0.1)
+        time.sleep(0.2)
+        elsewhere = tmp_path / "elsewhere.sh"  # the same plant, its namespace remapped (rcl keeps a first remap)
+        elsewhere.write_text(script.read_text().replace("__ns:=/pm5dof", "__ns:=/elsewhere"))
+        elsewhere.chmod(0o755)
+        stray = subprocess.run([str(elsewhere)], capture_output=True, text=True, timeout=120,
+                               env={"HOME": os.environ["HOME"], "PATH": "/usr/bin:/bin"})
+        output, errors = launcher.communicate(timeout=120)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+    assert launcher.returncode == 1
+    failure = [line for line in errors.splitlines() if line.startswith("error: ")]
+    assert len(failure) == 1 and "no plant answered within" in failure[0] and "namespace /pm5dof" in failure[0]
+    assert stray.returncode != 0 and "still waiting for" in stray.stdout + stray.stderr  # it heard no graph either
