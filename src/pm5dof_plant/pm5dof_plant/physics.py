@@ -18,6 +18,16 @@ The contract, in one place (``docs/architecture.md``, "The plant door", says the
 Everything around the physics is the plant node's and the same for every plant (``step.PlantStep``): the command
 guard, the legs' sensors and drives (``hardware``), the disturbance's samples, the end stops, the diagnostics,
 the clock, the truth topic (``q``, ``qd`` and gamma of the plant's own state). So a plug-in is only the physics.
+
+A plant outside the workbench (``--plant external``: a machine's driver) keeps the same contract on the topics
+instead, in the run's namespace and ROS domain: it reads ``command`` (LegForce, sample k stamped t_k) and
+publishes, per sample k stamped t_k = k T, ``leg_state`` (the legs as measured), ``truth`` (its pose: a
+simulator's own state; a machine with no truth publishes its best estimate there, with ``source`` naming what
+it is, and every error the analysis reports is then against that), ``plant_input`` (the force applied), ``joint_states``
+(the legs as ros2_control's joint state broadcaster has them), ``clock``, and ``diagnostics`` (latched: a report at
+least every 100 samples, the last one with the status that ends the run and the samples run). In lockstep it
+publishes sample k's leg_state, waits for command k, applies it over [t_k, t_k+1) and publishes k's plant_input
+and joint_states and k+1's leg_state; in realtime it steps on the wall clock at 1/T with the newest command.
 The paper's Lagrangian plant (``Plant`` of ``pm5dof_plant.plant``, registered as ``lagrangian``) comes through this
 door as any other.
 """
