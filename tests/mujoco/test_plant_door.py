@@ -194,6 +194,27 @@ def test_the_loop_bags_joint_states_are_the_graphs_messages():
 
 
 # ----------------------------------------------------------------------------- a plant outside the launcher
+def external_run(out, start_timeout: str):
+    """``--plant external`` in the background and its external_plant.sh, once written: (the launcher, the
+    script)."""
+    import os
+    import subprocess
+    import sys
+    import time
+
+    launcher = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.launch", "--plant", "external", "--duration",
+                                 "0.5", "--start-timeout", start_timeout, "--quiet", "--out", str(out)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
+    script = out / "external_plant.sh"
+    deadline = time.monotonic() + 120
+    while not script.exists():
+        if launcher.poll() is not None or time.monotonic() > deadline:
+            launcher.kill()
+            raise AssertionError(f"no external_plant.sh: {launcher.communicate()}")
+        time.sleep(0.1)
+    time.sleep(0.2)  # written whole before the header is printed
+    return launcher, script
 @pytest.mark.ros
 def test_an_external_plant_started_by_hand_runs_the_graph_to_a_complete_bag(tmp_path):
     """``--plant external``: every node but the plant, waiting; the header says for what and where the run
@@ -201,21 +222,10 @@ def test_an_external_plant_started_by_hand_runs_the_graph_to_a_complete_bag(tmp_
     params file choosing MuJoCo, is the plant: the run finishes, its bag is complete and is MuJoCo's motion."""
     import os
     import subprocess
-    import sys
-    import time
 
     out = tmp_path / "run"
-    launcher = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.launch", "--plant", "external", "--duration",
-                                 "0.5", "--start-timeout", "60", "--quiet", "--out", str(out)],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
+    launcher, script = external_run(out, "60")
     try:
-        script = out / "external_plant.sh"
-        deadline = time.monotonic() + 120
-        while not script.exists():
-            assert launcher.poll() is None and time.monotonic() < deadline, launcher.communicate()
-            time.sleep(0.1)
-        time.sleep(0.2)  # written whole before the header is printed
         choice = tmp_path / "mujoco.yaml"
         choice.write_text("/**/plant:\n  ros__parameters:\n    plant: mujoco\n")
         plant = subprocess.run([str(script), "--params-file", str(choice)], capture_output=True, text=True,
@@ -425,21 +435,10 @@ def test_an_external_plant_on_another_namespace_is_a_plant_that_never_answered(t
     naming the namespace they waited on; the stray plant gives up by its own start timeout."""
     import os
     import subprocess
-    import sys
-    import time
 
     out = tmp_path / "run"
-    launcher = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.launch", "--plant", "external", "--duration",
-                                 "0.5", "--start-timeout", "8", "--quiet", "--out", str(out)],
-                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
+    launcher, script = external_run(out, "8")
     try:
-        script = out / "external_plant.sh"
-        deadline = time.monotonic() + 120
-        while not script.exists():
-            assert launcher.poll() is None and time.monotonic() < deadline, launcher.communicate()
-            time.sleep(0.1)
-        time.sleep(0.2)
         elsewhere = tmp_path / "elsewhere.sh"  # the same plant, its namespace remapped (rcl keeps a first remap)
         elsewhere.write_text(script.read_text().replace("__ns:=/pm5dof", "__ns:=/elsewhere"))
         elsewhere.chmod(0o755)

@@ -38,6 +38,16 @@ def write(tmp_path: Path, text: str, name: str = "spec.yaml") -> Path:
     return path
 
 
+def stop(*processes) -> None:
+    """Terminate a scheduler's and its workers' processes (killed if they linger)."""
+    for process in processes:
+        process.terminate()
+        try:
+            process.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            process.kill()
+
+
 def study_command(*arguments, **kwargs):
     return subprocess.run([sys.executable, "-m", "pm5dof_study.cli", *map(str, arguments)], capture_output=True,
                           text=True, timeout=600, **kwargs)
@@ -540,12 +550,7 @@ def test_a_study_runs_on_an_existing_scheduler_and_its_workers(tmp_path):
         nobody = study_command(spec, "--out", tmp_path / "nobody", "--scheduler", "tcp://127.0.0.1:1")
         assert nobody.returncode == 2 and "error: Timed out trying to connect to tcp://127.0.0.1:1" in nobody.stderr
     finally:
-        for process in (worker, scheduler):
-            process.terminate()
-            try:
-                process.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                process.kill()
+        stop(worker, scheduler)
 
 
 @pytest.mark.slow
@@ -595,12 +600,7 @@ def test_a_study_reaches_a_tls_scheduler_with_its_certificates_and_refuses_half_
         assert [r["metrics"]["rms"] for r in read_csv(tmp_path / "remote")] == \
             [r["metrics"]["rms"] for r in read_csv(tmp_path / "local")]
     finally:
-        for process in (worker, scheduler):
-            process.terminate()
-            try:
-                process.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                process.kill()
+        stop(worker, scheduler)
 
 
 def test_a_study_without_settle_says_where_its_settled_errors_start():
