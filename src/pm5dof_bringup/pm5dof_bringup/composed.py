@@ -4,7 +4,8 @@
 launcher starts one per node). ``composed [--without NAME ...] --ros-args ...`` runs the nodes of every run (an
 optional one, the live view's bridge, runs in its own process), but those named, as separate Node objects on one
 executor: the same nodes, topics and messages as the default, for speed (no process hops on the lockstep loop).
-Parameters go per node: ``--ros-args -p plant:duration:=5 -p controller:controller:=pd``.
+Parameters go per node in a params file's ``/**/<node>`` section, as the launcher writes them (rcl ranks a file's
+node rule above a ``-p`` for every node, and its ``-p node:name`` form does not take a node in a namespace).
 """
 from __future__ import annotations
 
