@@ -206,6 +206,11 @@ def test_a_hardware_axis_reaches_the_plant_alone_and_leaves_the_ideal_points_ids
     before = load_study(text=text.replace(", hardware: [ideal, late]", "").replace(
         "hardware: {late: {sensors.delay: 2, actuators.bandwidth: {add: 100.0}}}\n", ""))
     assert study.point_id(ideal).split("_")[-1] == before.point_id(before.points[0]).split("_")[-1]
+    # what a hardware name means is part of its point's run: another meaning, another id
+    assert study.definition(late)["hardware_changes"] == {"plant": {"sensors.delay": 2,
+                                                                    "actuators.bandwidth": {"add": 100.0}}}
+    other = load_study(text=text.replace("sensors.delay: 2", "sensors.delay: 3"))
+    assert other.point_id(other.points[1]) != study.point_id(late)
     metrics = run_point(study, late, tmp_path / "late")
     params = tmp_path / "late.yaml"
     params.write_text(yaml.safe_dump({"/**/plant": {"ros__parameters": {"sensors": {"delay": 2},

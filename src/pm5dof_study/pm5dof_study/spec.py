@@ -147,10 +147,10 @@ class Study:
                       "duration": self.duration}
         if point.hardware == IDEAL:
             definition.pop("hardware")
-        if point.plant is None:  # config/'s plant: the id it had before the axis existed
-            definition.pop("plant")
         else:
             definition["hardware_changes"] = self.hardware[point.hardware]
+        if point.plant is None:  # config/'s plant: the id it had before the axis existed
+            definition.pop("plant")
         return definition
 
 
