@@ -166,9 +166,7 @@ class CompiledFunction:
     CasADi outputs (matrices are column-major in CasADi, returned as normal numpy matrices).
     """
 
-    def __init__(self, library: ctypes.CDLL, signature: Signature | ca.Function):
-        if not isinstance(signature, Signature):
-            signature = Signature.of(signature)
+    def __init__(self, library: ctypes.CDLL, signature: Signature):
         self.name = signature.name
         entry = getattr(library, self.name)
         entry.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
