@@ -18,7 +18,7 @@ from mcap.exceptions import McapError
 from mcap.reader import NonSeekingReader
 
 from .reader import BagError, _mcap_file
-from .writer import BagWriter
+from .writer import BagWriter, check_new_folder
 
 
 def recover(source, destination) -> tuple[int, str | None]:
@@ -27,8 +27,7 @@ def recover(source, destination) -> tuple[int, str | None]:
     mcap_path, metadata = _mcap_file(Path(source))
     info = metadata.get("rosbag2_bagfile_information", {}) if isinstance(metadata, dict) else {}
     destination = Path(destination)
-    if destination.exists() and (not destination.is_dir() or any(destination.iterdir())):
-        raise FileExistsError(f"{destination} exists and is not an empty folder: choose a new output folder")
+    check_new_folder(destination)  # before the read: a folder in use is said first, whatever the bag holds
     writer = None
     copied, problem = 0, None
     with open(mcap_path, "rb") as stream:

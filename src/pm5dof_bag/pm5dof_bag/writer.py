@@ -34,13 +34,18 @@ def qos_yaml(reliability: str, durability: str, depth: int) -> list[dict]:
 # 1 kHz, docs/robustness.md); a recorder killed mid-run leaves its bag readable to the last complete chunk.
 CHUNK_SIZE = 768 * 1024
 
+def check_new_folder(folder: Path) -> None:
+    """FileExistsError unless ``folder`` is free for a new bag: not there, or an empty folder."""
+    if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
+        raise FileExistsError(f"{folder} exists and is not empty: choose a new output folder")
+
+
 class BagWriter:
     """A rosbag2-layout MCAP bag being written. ``add_topic`` then ``write``; ``close`` finalises."""
 
     def __init__(self, folder: str | os.PathLike, chunk_size: int = CHUNK_SIZE):
         self.folder = Path(folder)
-        if self.folder.exists() and any(self.folder.iterdir()):
-            raise FileExistsError(f"{self.folder} exists and is not empty: choose a new output folder")
+        check_new_folder(self.folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.file_name = f"{self.folder.name}_0.mcap"
         self._stream = open(self.folder / self.file_name, "wb")
