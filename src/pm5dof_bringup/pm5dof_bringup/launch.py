@@ -555,14 +555,14 @@ def announce(args, plan: Plan, run_info: dict, priority: int | None, scheduling:
     played = f"omega {plan.omega:.4g} rad/s" if plan.omega is not None else plan.signal.title()
     control = plan.effective[CONTROLLER]
     gains = f" (kp {control['kp']:g}, kv {control['kv']:g})"
-    physics = EXTERNAL if args.plant == EXTERNAL else PLANTS.name_of(plan.effective[PLANT]["plant"])
+    physics = run_info["plant"]
     print(f"pm5dof run: {plan.controller}{gains}{scheduled}, {args.scenario}, {args.duration:g} s, {played}, "
           f"{args.mode}{' at ' + scheduling if priority else ''}, fk {plan.fk}"
           f"{'' if physics == 'lagrangian' else ', plant ' + physics}"
           f"{', composed' if args.composed else ''}; ROS domain {domain}"
           f"{'' if args.namespace == DEFAULT_NAMESPACE else ', namespace ' + args.namespace}; output {plan.out}",
           file=sys.stderr)
-    changed = changed_plugin_parameters(plan.effective)
+    changed = json.loads(run_info["changed_parameters"])  # the record's: computed once, for the bag and here
     if changed:
         print("plug-in parameters changed from their defaults: "
               + ", ".join(f"{node}:{name} = {value!r}" for node, name, value in changed), file=sys.stderr)
