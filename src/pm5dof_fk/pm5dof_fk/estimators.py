@@ -187,9 +187,12 @@ class Estimator:
 
     def solve(self, lengths) -> np.ndarray:
         """The answer's pose (the research tools' form); ``valid``, ``iterations`` and ``source`` describe it."""
-        solution = self.answer(lengths)
+        return self._described(self.answer(lengths)).q
+
+    def _described(self, solution: Solution) -> Solution:
+        """``solution``, its trust, iterations and method kept as the attributes that describe the last answer."""
         self.valid, self.iterations, self.source = solution.valid, solution.iterations, solution.source
-        return solution.q
+        return solution
 
     def solve_batch(self, lengths) -> np.ndarray:
         lengths = np.atleast_2d(np.asarray(lengths, dtype=float))
@@ -213,8 +216,7 @@ class Estimator:
             self.valid, self.iterations = False, self.max_iterations
             return Estimate(self.last.copy(), np.full(5, np.nan), float("nan"), self.source, False,
                             int(self.max_iterations), str(exc))
-        self.last = np.array(solution.q, dtype=float)
-        self.valid, self.iterations, self.source = solution.valid, solution.iterations, solution.source
+        self.last = np.array(self._described(solution).q, dtype=float)
         return Estimate(solution.q, qd, gamma, solution.source, bool(solution.valid), int(solution.iterations))
 
 
