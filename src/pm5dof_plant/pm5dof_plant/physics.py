@@ -93,12 +93,17 @@ PLANT = Param("plant", kind=str, validate=lambda name: PLANTS.problem(name),
                           "paper's model, mujoco: the same mechanism in MuJoCo) or package.module:Class")
 
 
+def plant_name(values: Mapping) -> str:
+    """The plant the plant node's values name (the paper's when they name none)."""
+    name = values.get("plant")
+    return name if isinstance(name, str) and name else DEFAULT_PLANT
+
+
 def plant_parameters(values: Mapping) -> tuple[Param, ...]:
     """The parameters of the plant the plant node's ``plant`` names (``physics.<param>``)."""
-    name = values.get("plant")
-    return PLANTS.node_parameters([name if isinstance(name, str) and name else DEFAULT_PLANT])
+    return PLANTS.node_parameters([plant_name(values)])
 
 
 def build_physics(values: Mapping, context: PlantContext) -> Physics:
     """The plant the plant node's values name, built through the door (the node and the plain loop alike)."""
-    return PLANTS.build(values.get("plant") or DEFAULT_PLANT, context, values)
+    return PLANTS.build(plant_name(values), context, values)
