@@ -249,8 +249,9 @@ def write_csv(run, folder: Path, name: str) -> Path:
 def default_window(path: Path) -> tuple[Window | None, str]:
     """The window a run is read over when ``--window`` is not given, and why: a study point's run (``run/`` beside
     its ``point.json``) from the study's settle time on, as the study's settled figures are; else the whole run."""
-    point = run_folder(path).parent / "point.json"
-    if run_folder(path).name != "run" or not point.is_file():
+    folder = run_folder(path)
+    point = folder.parent / "point.json"
+    if folder.name != "run" or not point.is_file():
         return None, ""
     try:
         settle = json.loads(point.read_text()).get("settle")

@@ -428,7 +428,8 @@ def _declared_by_its_controller(point: Point, where: str) -> None:
     declared = {param.name for param in law_parameters({"controller": point.controller})}
     for name, _ in point.law_parameters:
         if name not in declared:
-            raise SpecError(f"{where}.{name}: the point's controller {point.controller or 'config/s'!r} does not "
+            controller = repr(point.controller) if point.controller else "config/'s"
+            raise SpecError(f"{where}.{name}: the point's controller {controller} does not "
                             f"declare it (a package.module:Class law's parameters go with that law: give them in "
                             f"a grid or point whose controller is that law)")
 
