@@ -13,6 +13,8 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- toppra (the feed planner's TOPP-RA) is not a rosdep key: pip, requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -21,6 +21,7 @@ setup(
         "pm5dof.signals": [
             "sinusoid = pm5dof_trajectory.signals:SinusoidalSignal",   # the paper's leading signals
             "tool_path = pm5dof_trajectory.tool_path:ToolPathSignal",  # a path from a file (CSV or YAML)
+            "part_program = pm5dof_trajectory.part_program:PartProgramSignal",  # G-code, its feed planned
         ],
     },
 )

@@ -350,9 +350,13 @@ def test_the_paper_plant_through_the_door_gives_the_bags_of_the_tree_before_it(t
              "machine_computed_torque_plain": ("machine", "computed_torque", None),
              "pocket_feedforward_plain": ("pocket", "feedforward", None)}
     assert set(cases) == set(stored)
+    # the tree before the door timed the pocket's waypoints at the constant feed (signal.timing's feed since)
+    constant_feed = tmp_path / "constant_feed.yaml"
+    constant_feed.write_text("/**:\n  ros__parameters:\n    signal:\n      timing: feed\n")
     for name, (case, law, switches) in cases.items():
         folder = tmp_path / name
         simulate_scenario(case, law, duration=1.0, seed=3, switches=switches,
+                          params_files=[constant_feed] if case == "pocket" else (),
                           recorder=LoopRecorder(folder, {"scenario": case}))
         run = read_run(folder, keep_raw=True)
         for topic, (count, digest) in stored[name].items():

@@ -251,7 +251,7 @@ POCKET = run_files("pocket")
 def pocket():
     return signal_class("tool_path").build(SignalContext("pocket", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
                                            {"path": "pocket.csv", "feed": 0.05, "angular_feed": 0.5,
-                                            "spacing": 0.002})
+                                            "spacing": 0.002, "timing": "feed"})  # the constant feed's spline
 
 
 def test_the_tool_paths_derivatives_are_those_of_its_pose_and_continuous():
@@ -326,7 +326,8 @@ def test_the_pre_flight_refusal_names_the_first_time_and_the_waypoint_that_fails
     path.write_text("x,y,z,alpha,beta\n0,0,-0.62,0,0\n0.1,0,-0.62,0,0\n0.1,0.1,-0.62,0,0\n0.2,0.1,-0.62,0,0\n"
                     "0,0,-0.62,0,0\n")
     signal = signal_class("tool_path").build(SignalContext("reach", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
-                                             {"path": str(path), "feed": 0.05, "angular_feed": 0.5, "spacing": 0.002})
+                                             {"path": str(path), "feed": 0.05, "angular_feed": 0.5, "spacing": 0.002,
+                                              "timing": "feed"})
     crossing = signal.times[np.argmax(signal.poses[:, 0] > 0.15)]  # the knot past the region's x bound
     with pytest.raises(WorkspaceError) as error:
         check_trajectory(signal, MECHANISM, 20.0, 0.001)

@@ -342,6 +342,8 @@ def preflight(args, files) -> RunConfig:
     print(f"pre-flight: {int(round(args.duration / integrator.sample_period)) + 1} samples of signal "
           f"'{signal.name}' checked in {time.monotonic() - started:.2f} s (force limit "
           f"{integrator.force_limit:g} N, sample period {integrator.sample_period:g} s)", file=sys.stderr)
+    for line in signal.report():  # a planned feed: its cycle time and where a limit holds it below the feed
+        print(f"pre-flight: {line}", file=sys.stderr)
     build_plugins(config)
     return config
 

@@ -65,6 +65,7 @@ def scenario_file(name: str) -> Path:
 
 
 TOOL_PATH_SUFFIXES = (".csv", ".yaml", ".yml")
+PART_PROGRAM_SUFFIXES = (".ngc", ".nc", ".gcode", ".tap")  # pm5dof_trajectory.part_program's
 
 
 def signal_files(name: str) -> list[Path]:
@@ -78,7 +79,15 @@ def signal_files(name: str) -> list[Path]:
       relative and names a file next to it, a params file that names that file absolutely (a path is looked for
       beside the file that names it first).
 
+    - a part program (G-code: ``part.ngc``, ``.nc``, ``.gcode``, ``.tap``): a params file made for it
+      (``signal.kind: part_program``), its feed planned.
+
     A path is relative to the current directory."""
+    if name.lower().endswith(PART_PROGRAM_SUFFIXES):
+        path = Path(name).expanduser().resolve()
+        if not path.is_file():
+            raise ConfigError(f"signal {name!r}: no such file ({path})")
+        return [_made_signal_file(path, {"name": path.stem, "kind": "part_program", "path": str(path)})]
     if name.endswith(TOOL_PATH_SUFFIXES):
         path = Path(name).expanduser().resolve()
         if path.is_dir():

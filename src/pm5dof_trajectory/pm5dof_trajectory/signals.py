@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Sequence
 
 import numpy as np
@@ -29,11 +29,29 @@ PREFIX = "signal."
 
 @dataclass(frozen=True)
 class SignalContext:
-    """What the trajectory node gives the signal it builds: its name and where the machine starts (the
-    scenario's initial pose, at rest; None when no scenario is read)."""
+    """What the trajectory node gives the signal it builds: its name, where the machine starts (the scenario's
+    initial pose, at rest; None when no scenario is read) and the node's values, for a signal planned on the
+    machine's model (``mechanism()``, ``force_limit()``)."""
 
     name: str
     initial_pose: np.ndarray | None = None
+    values: Mapping | None = field(default=None, compare=False, repr=False)
+
+    def mechanism(self):
+        """The mechanism the trajectory node models (its values'; config/'s when the values have none)."""
+        from pm5dof_plant.model import Mechanism
+
+        if self.values is not None and "mechanism.l_total" in self.values:
+            return Mechanism.from_values(self.values)
+        return Mechanism.from_config()
+
+    def force_limit(self) -> float:
+        """``integrator.force_limit`` of the values (config/plant.yaml's when they have none)."""
+        if self.values is not None and "integrator.force_limit" in self.values:
+            return self.values["integrator.force_limit"]
+        from pm5dof_plant.parameters import INTEGRATOR
+
+        return load_values(INTEGRATOR, [config_dir() / "plant.yaml"], node="trajectory")["integrator.force_limit"]
 
 
 class Signal:
@@ -76,6 +94,10 @@ class Signal:
     def locate(self, t: float) -> str:
         """Where on the signal time ``t`` lies, for an error (a tool path's waypoints), or ""."""
         return ""
+
+    def report(self) -> list[str]:
+        """What the pre-flight check says of the signal besides its samples (a planned feed's cycle time), or []."""
+        return []
 
 
 @dataclass(frozen=True)
@@ -154,7 +176,8 @@ def signal_from_values(values: Mapping) -> Signal:
     initial pose where the values have it): the trajectory node, the launcher's pre-flight check and the plain
     loop all build theirs here."""
     initial = values.get("scenario.initial_pose")
-    context = SignalContext(values["signal.name"], None if initial is None else np.array(initial, dtype=float))
+    context = SignalContext(values["signal.name"], None if initial is None else np.array(initial, dtype=float),
+                            values)
     return SIGNALS.build(values.get("signal.kind", DEFAULT_KIND), context, values)
 
 

@@ -1,23 +1,30 @@
 """A tool path from a file: the signal kind ``tool_path``.
 
 The file (``signal.path``: CSV or YAML) holds either timed poses (columns ``t, x, y, z, alpha, beta``: s, m, m, m,
-rad, rad) or waypoints without times (``x, y, z, alpha, beta``), timed here at the feed: each stretch takes
-``max(distance / signal.feed, turn / signal.angular_feed)``. A stretch of waypoints longer than
-``signal.spacing`` is divided evenly first, so that a straight line of the file stays a straight line (at the
-default 2 mm the speed mid-way along a side of the example pocket is the feed to within 0.1 %, as
-``tests/plugins/test_plugins.py`` checks; at a sharp corner the spline rounds it within a few millimetres and the
-speed swings there: a constant feed cannot turn a corner without an acceleration, and the pre-flight check says
-whether the legs can give it).
+rad, rad) or waypoints without times (``x, y, z, alpha, beta``). Waypoints are timed one of two ways
+(``signal.timing``):
+
+- ``planned`` (the default): straight moves from waypoint to waypoint, the tool stopping at each (or each corner
+  blended within ``signal.corner_tolerance``), the feed planned within the programmed feed and the machine's
+  limits (``feed_planner.py``: the tool's acceleration and jerk, the legs' speed and force through the dynamic
+  model); the pre-flight check says the cycle time and where a limit holds the feed below ``signal.feed``;
+- ``feed``: the constant feed, each stretch taking ``max(distance / signal.feed, turn / signal.angular_feed)``. A
+  stretch of waypoints longer than ``signal.spacing`` is divided evenly first, so that a straight line of the file
+  stays a straight line (at the default 2 mm the speed mid-way along a side of the example pocket is the feed to
+  within 0.1 %, as ``tests/plugins/test_plugins.py`` checks; at a sharp corner the spline rounds it within a few
+  millimetres and the speed swings there: a constant feed cannot turn a corner without an acceleration, which is
+  why ``planned`` is the default).
 
 The path starts where the machine is: the scenario's initial pose is its first point at t = 0, at rest, and the
 file's first pose is reached from it without a jump (at the feed; for timed poses, at the first row's time, which
 then must be > 0, or the first row must be the initial pose). After the last point the pose is held.
 
-Interpolation: a quintic B-spline through every point (``scipy.interpolate.make_interp_spline``, k = 5) with the
-velocity and the acceleration zero at both ends. It is C4, so q_d, qd_d and qdd_d are continuous everywhere,
-including where the path starts from rest and where it stops to hold (a clamped cubic spline is C2 inside but
-starts and ends with an acceleration step; Akima and PCHIP are only C1: the computed-torque law would feed an
-acceleration step forward as a force step). It passes exactly through every waypoint.
+Interpolation (timed poses, and waypoints at ``timing: feed``): a quintic B-spline through every point
+(``scipy.interpolate.make_interp_spline``, k = 5) with the velocity and the acceleration zero at both ends. It is
+C4, so q_d, qd_d and qdd_d are continuous everywhere, including where the path starts from rest and where it stops
+to hold (a clamped cubic spline is C2 inside but starts and ends with an acceleration step; Akima and PCHIP are
+only C1: the computed-torque law would feed an acceleration step forward as a force step). It passes exactly
+through every waypoint.
 """
 from __future__ import annotations
 
@@ -29,12 +36,15 @@ from pathlib import Path
 
 import numpy as np
 
+from pm5dof_graph import plugins
 from pm5dof_graph.params import ConfigError, Param, config_dir
 from pm5dof_plant.model import COORDINATES
 
+from .feed_planner import PARAMETERS as PLANNER_PARAMETERS
 from .signals import Signal, SignalContext
 
 COLUMNS = COORDINATES  # x, y, z, alpha, beta
+TIMINGS = ("planned", "feed")
 
 
 class ToolPathError(ConfigError):
@@ -135,20 +145,33 @@ class ToolPathSignal(Signal):
         Param("angular_feed", default=0.5, positive=True, maximum=20.0,
               description="waypoints without times: the fastest turn of alpha or beta (rad/s)"),
         Param("spacing", default=0.002, minimum=0.0, maximum=1.0,
-              description="waypoints without times: a stretch longer than this is divided evenly, so that it "
-                          "stays straight (m; 0: not divided)"),
-    )
+              description="timing feed: a stretch longer than this is divided evenly, so that it stays straight "
+                          "(m; 0: not divided)"),
+        Param("timing", kind=str, default="planned", validate=lambda value: None if value in TIMINGS else
+              f"expected one of {', '.join(TIMINGS)}",
+              description="waypoints without times: planned (straight moves, the feed planned within the limits "
+                          "below: feed_planner.py) or feed (the constant feed, a quintic spline through them)"),
+        Param("corner_tolerance", default=0.0, minimum=0.0, maximum=0.01,
+              description="timing planned: each corner between waypoints blended within this (m; 0: the tool "
+                          "stops at every waypoint)"),
+    ) + PLANNER_PARAMETERS
 
     def __init__(self, context: SignalContext, params: Mapping):
         from scipy.interpolate import make_interp_spline
 
+        params = plugins.own_values(type(self), params, f"signal kind {self.kind!r}")  # defaults filled
         self.name, self.path = context.name, resolve(params["path"])
         self.feed, self.angular_feed, self.spacing = params["feed"], params["angular_feed"], params["spacing"]
         rows = read_waypoints(self.path)
+        self.rows = rows
         timed = [row.time is not None for row in rows]
         if any(timed) and not all(timed):
             first = rows[timed.index(False) if timed[0] else timed.index(True)]
             raise ToolPathError(f"{self.where(first)}: give t on every row or on none (timed poses or waypoints)")
+        self.planned = None
+        if not all(timed) and params["timing"] == "planned":
+            self._plan(rows, context, params)
+            return
         times, poses, owners = self._timed(rows, context.initial_pose) if all(timed) else \
             self._at_feed(rows, context.initial_pose)
         self.times, self.poses, self.owners = times, poses, owners  # owners: the file's row of each point
@@ -158,9 +181,33 @@ class ToolPathSignal(Signal):
         self.spline = make_interp_spline(times, poses, k=5, bc_type=([(1, zero), (2, zero)], [(1, zero), (2, zero)]))
         self.rate, self.acceleration = self.spline.derivative(1), self.spline.derivative(2)
         self.end = float(times[-1])
-        self.rows = rows
 
     # ------------------------------------------------------------------ timing
+    def _plan(self, rows: list[Waypoint], context: SignalContext, params: Mapping) -> None:
+        """The waypoints as straight moves at the feed, planned (feed_planner.py), from the initial pose."""
+        from .feed_planner import Limits, PlanError
+        from .path_geometry import Move, PathError
+        from .planned_path import PlannedPath
+
+        start = rows[0].pose if context.initial_pose is None else np.asarray(context.initial_pose, dtype=float)
+        for previous, row in zip(rows, rows[1:], strict=False):
+            if np.array_equal(previous.pose, row.pose):
+                raise ToolPathError(f"{self.where(row)}: the waypoint repeats the one before it (a pause is a "
+                                    f"timed path: give t on every row)")
+        moves = [Move(row.pose, self.feed, params["corner_tolerance"] == 0, params["corner_tolerance"],
+                      self._row_words(row.number)) for row in rows]
+        if np.allclose(rows[0].pose, start, rtol=0, atol=1e-9):
+            moves = moves[1:]
+        if not moves:
+            raise ToolPathError(f"tool path {self.path}: every waypoint is the initial pose; nothing to move")
+        try:
+            limits = Limits.of(params, self.angular_feed, context.force_limit())
+            self.planned = PlannedPath(start, moves, context.mechanism(), limits)
+        except (PlanError, PathError) as exc:
+            raise ToolPathError(f"tool path {self.path}, {exc}") from None
+        self.times = self.poses = self.owners = None
+        self.end = self.planned.duration
+
     def where(self, row: Waypoint) -> str:
         return f"tool path {self.path}, " + (f"line {row.line}" if row.line else f"waypoint {row.number}")
 
@@ -209,6 +256,8 @@ class ToolPathSignal(Signal):
     # ------------------------------------------------------------------ the signal
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_d, qd_d, qdd_d) at time t: at rest on the first point until t = 0, the last pose held after the end."""
+        if self.planned is not None:
+            return self.planned.evaluate(t)
         if t >= self.end:
             return self.poses[-1].copy(), np.zeros(5), np.zeros(5)
         if t <= 0.0:
@@ -216,6 +265,8 @@ class ToolPathSignal(Signal):
         return self.spline(t), self.rate(t), self.acceleration(t)
 
     def evaluate_many(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if self.planned is not None:
+            return self.planned.evaluate_many(times)
         times = np.asarray(times, dtype=float)
         held, resting = times >= self.end, times <= 0.0
         inside = np.clip(times, 0.0, self.end)
@@ -230,10 +281,18 @@ class ToolPathSignal(Signal):
         return self.end
 
     def title(self) -> str:
-        return f"tool path {self.name!r} ({self.path.name}, {self.end:.3f} s long)"
+        timing = ", its feed planned" if self.planned is not None else ""
+        return f"tool path {self.name!r} ({self.path.name}, {self.end:.3f} s long{timing})"
+
+    def report(self) -> list[str]:
+        return self.planned.report() if self.planned is not None else []
 
     def locate(self, t: float) -> str:
         """``, on the way to waypoint N (line L)``: the file's row the path is heading for at time ``t``."""
+        if self.planned is not None:
+            owner = self.planned.owner_at(t)
+            return f", on the way to {owner}" if owner else (", holding the last waypoint" if t > 0 else
+                                                               ", at the initial pose")
         if t >= self.end:
             return f", holding the last waypoint ({self._row_words(self.owners[-1])})"
         index = min(int(np.searchsorted(self.times, t, side="right")), len(self.owners) - 1)

@@ -1,0 +1,81 @@
+"""A tool path's moves timed by the feed planner: its stretches one after the other, at rest between them, as the
+reference q_d(t), qd_d(t), qdd_d(t) a signal gives; and what the pre-flight check says of it (the cycle time, where
+the feed falls below the programmed one and which limit binds there)."""
+from __future__ import annotations
+
+import numpy as np
+
+from pm5dof_plant.model import COORDINATES
+
+from .feed_planner import Limits, plan_stretch
+from .path_geometry import Move, PathError, stretches
+
+
+class PlannedPath:
+    """``moves`` from ``start``, planned within ``limits`` on ``mechanism`` (feed_planner.plan_stretch)."""
+
+    def __init__(self, start, moves: list[Move], mechanism, limits: Limits):
+        self.start = np.asarray(start, dtype=float)
+        self.moves = moves
+        lower, upper = mechanism.limits.lower, mechanism.limits.upper
+        for move in moves:  # the region is a box: the straight moves between targets inside it stay inside
+            outside = (move.target < lower) | (move.target > upper)
+            if outside.any():
+                i = int(np.argmax(outside))
+                raise PathError(f"{move.owner}: {COORDINATES[i]} = {move.target[i]:.6g} outside [{lower[i]:.6g}, "
+                                f"{upper[i]:.6g}] (config limits.{COORDINATES[i]})")
+        self.limits = limits
+        self.timings = [plan_stretch(stretch, mechanism, limits) for stretch in stretches(self.start, moves)]
+        self.starts = np.concatenate([[0.0], np.cumsum([timing.duration for timing in self.timings])])
+        self.duration = float(self.starts[-1])
+        self.end_pose = self.timings[-1].stretch.end_pose if self.timings else self.start
+
+    def evaluate_many(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_d, qd_d, qdd_d) at each time (n, 5): the start pose before 0, the last pose held after the end."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        q, qd, qdd = np.tile(self.start, (len(times), 1)), np.zeros((len(times), 5)), np.zeros((len(times), 5))
+        index = np.searchsorted(self.starts, times, side="right") - 1
+        q[times >= self.duration] = self.end_pose
+        for k in np.unique(index[(index >= 0) & (index < len(self.timings))]):
+            at = index == k
+            timing = self.timings[k]
+            s, rate, acceleration = timing.at(times[at] - self.starts[k])
+            stretch = timing.stretch
+            tangents, curvatures = stretch.evaluate(s, 1), stretch.evaluate(s, 2)
+            q[at] = stretch.evaluate(s, 0)
+            qd[at] = tangents * rate[:, None]
+            qdd[at] = tangents * acceleration[:, None] + curvatures * (rate ** 2)[:, None]
+        return q, qd, qdd
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, qd, qdd = self.evaluate_many([t])
+        return q[0], qd[0], qdd[0]
+
+    def owner_at(self, t: float) -> str | None:
+        """The move the tool is on at time ``t`` (its owner's words), None before the start or after the end."""
+        if t < 0 or t >= self.duration or not self.timings:
+            return None
+        k = min(int(np.searchsorted(self.starts, t, side="right")) - 1, len(self.timings) - 1)
+        timing = self.timings[k]
+        s, _, _ = timing.at([t - self.starts[k]])
+        return timing.stretch.owners(s)[0]
+
+    def report(self, most: int = 5) -> list[str]:
+        """The pre-flight's lines: the cycle time and the moves where the feed falls below the programmed one,
+        the slowest shares first."""
+        rows = [row for timing in self.timings for row in timing.binding]
+        lines = [f"planned feed: cycle time {self.duration:.3f} s over {len(self.moves)} moves in "
+                 f"{len(self.timings)} stretches from rest to rest (limits: acceleration "
+                 f"{self.limits.acceleration[0]:g} m/s^2, jerk {self.limits.jerk[0]:g} m/s^3, leg speed "
+                 f"{self.limits.leg_speed:g} m/s, leg force {self.limits.leg_force:g} N)"]
+        held = [row for row in rows if not row[3].startswith("the acceleration")]
+        if held:
+            for owner, share, lowest, limit in sorted(held, key=lambda row: -row[1])[:most]:
+                lines.append(f"  {owner}: the feed is below the programmed one over {share:.0%} of it (down to "
+                             f"{lowest * 1000:.1f} mm/s), bound by {limit}")
+            if len(held) > most:
+                lines.append(f"  ... and {len(held) - most} more moves")
+        ramps = len(rows) - len(held)
+        if ramps:
+            lines.append(f"  {ramps} moves start or stop within the acceleration and jerk limits, below the feed there")
+        return lines
