@@ -253,8 +253,11 @@ def to_time(s: np.ndarray, rates: np.ndarray, accelerations: np.ndarray):
     with np.errstate(divide="ignore", invalid="ignore"):
         durations = np.where(speeds > 0, 2 * steps / np.where(speeds > 0, speeds, 1.0), 0.0)
     durations = np.where(durations > 0, durations, np.sqrt(2 * steps / np.maximum(np.abs(accelerations), 1e-300)))
+    # slowed by at most FINE in its duration so that it ends on a sample: the last sample is the rest it stops at
+    count = int(math.ceil(float(np.sum(durations)) / FINE - 1e-9)) + 1
+    slower = (count - 1) * FINE / float(np.sum(durations))
+    durations, rates = durations * slower, rates / slower
     starts = np.concatenate([[0.0], np.cumsum(durations)])
-    count = int(math.ceil(starts[-1] / FINE)) + 1
     times = np.minimum(np.arange(count) * FINE, starts[-1])
     k = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(steps) - 1)
     local = times - starts[k]
@@ -265,28 +268,25 @@ def to_time(s: np.ndarray, rates: np.ndarray, accelerations: np.ndarray):
     return position, rate, acceleration
 
 
-def average(samples: np.ndarray, window: int, before: float, after: float) -> np.ndarray:
-    """The causal moving average over ``window`` samples, the signal ``before`` its start and ``after`` its end:
-    ``window - 1`` samples longer than the input."""
-    if window <= 1:
-        return samples.copy()
-    padded = np.concatenate([np.full(window - 1, before), samples, np.full(window - 1, after)])
-    sums = np.cumsum(np.concatenate([[0.0], padded]))
-    return (sums[window:] - sums[:-window]) / window
-
-
 def smooth(s, rate, acceleration, window_seconds: float):
-    """Step 2: (s, s_d, s_dd) averaged over the window (s_dd: the averaged speed's own difference quotient)."""
+    """Step 2: (s, s_d, s_dd) averaged over the window, each exactly as the derivative of the one before: the
+    average of s_d over [t - tau, t] is (s(t) - s(t - tau)) / tau, its rate (s_d(t) - s_d(t - tau)) / tau, and
+    the average of s the same difference of its integral (a cubic's quadrature between samples). Each result is
+    ``window`` samples longer than its input: at rest on s[-1] at its end."""
     window = max(1, int(round(window_seconds / FINE)))
-    smoothed = average(s, window, 0.0, s[-1])
-    smoothed_rate = average(rate, window, 0.0, 0.0)
-    if window > 1:
-        # the average of s_d over [t - tau, t] changes at (s_d(t) - s_d(t - tau)) / tau
-        padded = np.concatenate([np.zeros(window), rate, np.zeros(window - 1)])
-        smoothed_acceleration = (padded[window:] - padded[:-window]) / (window * FINE)
-    else:
-        smoothed_acceleration = acceleration.copy()
-    return smoothed, smoothed_rate, smoothed_acceleration
+    if window <= 1:
+        return s.copy(), rate.copy(), acceleration.copy()
+    tau = window * FINE
+    s_ = np.concatenate([s, np.full(window, s[-1])])
+    rate_ = np.concatenate([rate, np.zeros(window)])
+    integral = np.concatenate([[0.0], np.cumsum(FINE * (s_[:-1] + s_[1:]) / 2
+                                                  - FINE ** 2 * (rate_[1:] - rate_[:-1]) / 12)])
+
+    def delayed(values, before):
+        return np.concatenate([np.full(window, before), values[:-window]])
+
+    return ((integral - delayed(integral, 0.0)) / tau, (s_ - delayed(s_, 0.0)) / tau,
+            (rate_ - delayed(rate_, 0.0)) / tau)
 
 
 @dataclass(frozen=True)
@@ -299,8 +299,10 @@ class Excess:
     jerk: float
     jerk_on_blend: bool = False  # the worst jerk is on a blended corner (else on a line)
 
-    def within(self, slack: float = 1e-6) -> bool:
-        return max(self.speed, self.acceleration, self.force, self.jerk) <= 1.0 + slack
+    def within(self) -> bool:
+        """Every ratio at most 1 - 1e-4 (the signal interpolates between the samples checked), the speeds at most
+        1 + 1e-6 (the time-optimal step holds them exactly)."""
+        return self.speed <= 1 + 1e-6 and max(self.acceleration, self.force, self.jerk) <= 1 - 1e-4
 
 
 def sampled(timing: StretchTiming, period: float = CHECK):
@@ -316,32 +318,44 @@ def sampled(timing: StretchTiming, period: float = CHECK):
     return times, poses, rates, accelerations
 
 
-def excess(timing: StretchTiming, mechanism, limits: Limits, period: float = CHECK) -> Excess:
-    """Each limit's worst ratio over the timing sampled every ``period`` (the jerk: the acceleration's difference
-    quotient over one period)."""
-    times, poses, rates, accelerations = sampled(timing, period)
+def excess(timing: StretchTiming, mechanism, limits: Limits) -> Excess:
+    """Each limit's worst ratio over the timing: the speeds, accelerations and jerk (the accelerations' difference
+    quotient) every FINE seconds, so that any sampling of the run at 1 ms sees no more; the legs' forces every
+    CHECK seconds."""
+    times, poses, rates, accelerations = sampled(timing, FINE)
     s, _, _ = timing.at(times)
-    _, jacobians, forces = mechanism.path_terms(poses, rates, accelerations)
-    legs = np.abs(np.einsum("nij,nj->ni", jacobians, rates))
+    coarse = slice(None, None, int(round(CHECK / FINE)))
+    _, jacobians, forces = mechanism.path_terms(poses[coarse], rates[coarse], accelerations[coarse])
+    legs = np.abs(np.einsum("nij,nj->ni", jacobians, rates[coarse]))
     speed = max(float(np.max(np.linalg.norm(rates[:, :3], axis=1) / timing.stretch.feeds(s))),
                 float(np.max(np.abs(rates[:, 3:]))) / limits.angular_feed,
                 float(np.max(legs)) / limits.leg_speed)
     acceleration = float(np.max(np.abs(accelerations) / limits.acceleration))
+    force = float(np.max(np.abs(forces))) / limits.leg_force
     jerk = np.max(np.abs(np.diff(accelerations, axis=0)) / np.diff(times)[:, None] / limits.jerk, axis=1)
     if not len(jerk):
-        return Excess(speed, acceleration, float(np.max(np.abs(forces))) / limits.leg_force, 0.0)
+        return Excess(speed, acceleration, force, 0.0)
     worst = int(np.argmax(jerk))
     pieces = timing.stretch.pieces
     on_blend = pieces[int(timing.stretch.piece_index(s[worst]))].blend or \
         pieces[int(timing.stretch.piece_index(s[worst + 1]))].blend
-    return Excess(speed, acceleration, float(np.max(np.abs(forces))) / limits.leg_force, float(jerk[worst]),
-                  bool(on_blend))
+    return Excess(speed, acceleration, force, float(jerk[worst]), bool(on_blend))
 
 
 def plan_stretch(stretch: Stretch, mechanism, limits: Limits) -> StretchTiming:
     """The stretch timed within every limit (steps 1-3 of the module's docstring)."""
     margins = Margins()
     s, rates, accelerations, which = time_optimal(stretch, mechanism, limits, margins)
+    # a stretch too slow to reach its acceleration within the jerk limit (v < a^2 / j) is quickest at the
+    # acceleration sqrt(v j) and a window sqrt(v / j) (the jerk-limited rest-to-rest optimum, L / v + 2 sqrt(v / j))
+    peaks = np.max(np.abs(stretch.evaluate(s, 1)) * rates[:, None], axis=0)
+    moving = peaks > 1e-12
+    if moving.any():
+        reachable = np.sqrt(peaks[moving] * limits.jerk[moving]) / limits.acceleration[moving]
+        share = float(min(1.0, np.max(reachable)))
+        if share < 1.0:
+            margins = replace(margins, acceleration=share)
+            s, rates, accelerations, which = time_optimal(stretch, mechanism, limits, margins)
     fine = to_time(s, rates, accelerations)
     # the window the jerk limit asks of the time-optimal profile's acceleration
     steps = np.abs(stretch.evaluate(fine[0], 1) * fine[2][:, None])
@@ -355,9 +369,9 @@ def plan_stretch(stretch: Stretch, mechanism, limits: Limits) -> StretchTiming:
         if found.within():
             timing.binding = binding(stretch, s, rates, which, mechanism, limits, margins)
             return timing
-        over_jerk = found.jerk > 1
-        margins = Margins(
-            speed=margins.speed * min(1.0, 0.995 / found.speed) if found.speed > 1 else margins.speed,
+        over_jerk = found.jerk > 1 - 1e-4
+        margins = replace(
+            margins, speed=margins.speed * min(1.0, 0.995 / found.speed) if found.speed > 1 else margins.speed,
             acceleration=margins.acceleration * (0.98 / found.acceleration if found.acceleration > 1 else 1.0),
             force=margins.force * (0.98 / found.force if found.force > 1 else 1.0),
             curving=margins.curving * (0.9 / found.jerk if over_jerk and found.jerk_on_blend else 1.0),
@@ -392,6 +406,6 @@ def binding(stretch: Stretch, s, rates, which, mechanism, limits: Limits, margin
         if at_bound.sum() * 2 >= slow.sum():
             limit = LIMIT_NAMES[int(np.bincount(which[at_bound]).argmax())]
         else:
-            limit = "the acceleration and jerk (starting and stopping)"
+            limit = "the acceleration and jerk (speeding up and slowing down)"
         rows.append((owner, share, float(speed[slow].min()), limit))
     return rows

@@ -1,0 +1,213 @@
+"""The feed planner (``pm5dof_trajectory.feed_planner``, ``path_geometry``, ``planned_path``) and the signals it
+times (``tool_path``'s waypoints, ``part_program``): every limit held on the planned timing sampled at 1 ms, computed
+here from the signal alone; the cycle time against the jerk-limited optimum in closed form and against toppra's own
+time-optimal bound; exact stops met at rest, blends within their tolerance; the refusals."""
+import math
+
+import numpy as np
+import pytest
+
+from pm5dof_graph.params import ConfigError
+from pm5dof_loop.run import RunConfig
+from pm5dof_plant.model import Mechanism
+from pm5dof_trajectory.feed_planner import PARAMETERS, Limits
+from pm5dof_trajectory.path_geometry import Move, distance_to_polyline, stretches
+from pm5dof_trajectory.planned_path import PlannedPath
+from pm5dof_trajectory.signals import SignalContext, signal_class
+from pm5dof_trajectory.validation import check_trajectory
+
+MECHANISM = Mechanism.from_config()
+DEFAULTS = {param.name: param.default for param in PARAMETERS}
+START = np.array([0.0, 0.0, -0.6, 0.0, 0.0])
+
+
+def limits(**changes) -> Limits:
+    return Limits.of({**DEFAULTS, **changes}, 0.5, 20000.0)
+
+
+def sampled(signal, period=1e-3, end=None):
+    end = signal.duration + 0.05 if end is None else end
+    times = np.arange(int(round(end / period)) + 1) * period
+    return (times, *signal.evaluate_many(times))
+
+
+def assert_within(signal, limit: Limits, feed: float, period=1e-3):
+    """Every limit on the signal sampled every ``period``, computed here: the tool's speed, each coordinate's
+    acceleration and jerk (the difference quotient of the accelerations), each leg's speed and force."""
+    times, q, qd, qdd = sampled(signal, period)
+    slack = 1 + 1e-6
+    assert np.max(np.linalg.norm(qd[:, :3], axis=1)) <= feed * slack
+    assert np.max(np.abs(qd[:, 3:])) <= limit.angular_feed * slack
+    assert np.all(np.max(np.abs(qdd), axis=0) <= limit.acceleration * slack)
+    jerk = np.abs(np.diff(qdd, axis=0)) / period
+    assert np.all(np.max(jerk, axis=0) <= limit.jerk * slack)
+    _, jacobians, forces = MECHANISM.path_terms(q, qd, qdd)
+    assert np.max(np.abs(np.einsum("nij,nj->ni", jacobians, qd))) <= limit.leg_speed * slack
+    assert np.max(np.abs(forces)) <= limit.leg_force * slack
+    return times, q, qd, qdd
+
+
+def test_the_planned_pocket_holds_every_limit_and_its_derivatives_are_its_poses():
+    """The example pocket's waypoints, planned (the default timing): within every limit at 1 ms; qd_d and qdd_d
+    the central differences of q_d and qd_d; at rest at the start and at the end, the last waypoint held."""
+    signal = RunConfig.of_scenario("pocket").signal
+    assert signal.planned is not None and "its feed planned" in signal.title()
+    times, q, qd, qdd = assert_within(signal, signal.planned.limits, feed=0.05)
+    step = 1e-6
+    inside = (times > step) & (times < signal.duration - step)
+    q0, qd0, _ = signal.evaluate_many(times[inside] - step)
+    q1, qd1, _ = signal.evaluate_many(times[inside] + step)
+    assert np.allclose((q1 - q0) / (2 * step), qd[inside], rtol=0, atol=1e-8)
+    assert np.allclose((qd1 - qd0) / (2 * step), qdd[inside], rtol=0, atol=1e-4)
+    assert np.array_equal(q[0], START) and not qd[0].any() and not qdd[0].any()
+    waypoints = np.loadtxt(signal.path, delimiter=",", comments="#", skiprows=3)
+    assert np.allclose(q[-1], waypoints[-1], rtol=0, atol=1e-15) and not qd[-1].any() and not qdd[-1].any()
+    # the tool reaches the feed mid-way along the outer loop's long side (60 mm), and no more
+    speed = np.linalg.norm(qd[:, :3], axis=1)
+    assert abs(np.max(speed) - 0.05) < 1e-6
+
+
+def test_every_exact_stop_is_met_at_rest_on_its_programmed_point():
+    signal = RunConfig.of_scenario("pocket").signal
+    plan = signal.planned
+    waypoints = np.loadtxt(signal.path, delimiter=",", comments="#", skiprows=3)
+    q, qd, qdd = plan.evaluate_many(plan.starts[1:])  # the end of each stretch
+    assert len(plan.timings) == len(waypoints) - 1 + 1  # the approach, then a stretch per waypoint after the first
+    assert np.allclose(q, waypoints, rtol=0, atol=1e-12)
+    assert np.max(np.abs(qd)) < 1e-12 and np.max(np.abs(qdd)) < 1e-9
+
+
+def jerk_limited_optimum(length, feed, acceleration, jerk):
+    """The least time of a rest-to-rest move of ``length`` within the three limits (the seven-phase S-curve)."""
+    if feed * jerk >= acceleration ** 2:  # the acceleration is reached on the way to the feed
+        ramp_time, ramp_length = feed / acceleration + acceleration / jerk, feed * (feed / acceleration
+                                                                                     + acceleration / jerk)
+    else:
+        ramp_time, ramp_length = 2 * math.sqrt(feed / jerk), 2 * feed * math.sqrt(feed / jerk)
+    if length >= ramp_length:
+        return length / feed + ramp_time
+    raise ValueError("the move is too short to reach the feed")
+
+
+@pytest.mark.parametrize("feed, jerk", [(0.05, 24.0), (0.3, 400.0)])
+def test_a_straight_move_takes_the_jerk_limited_optimum_and_no_less_than_toppras_bound(feed, jerk):
+    """A 60 mm move along x from rest to rest: the planned time equals the S-curve's closed form within 1 %
+    (with the acceleration reached and not: the two cases of the optimum), never below it, and above the
+    time-optimal time without a jerk limit that toppra computes with its own stock constraints."""
+    import toppra
+    from toppra.constraint import JointAccelerationConstraint, JointVelocityConstraint
+
+    length, limit = 0.06, limits(jerk=jerk)
+    target = START + np.array([length, 0, 0, 0, 0])
+    plan = PlannedPath(START, [Move(target, feed, True, 0.0, "the move")], MECHANISM, limit)
+    optimum = jerk_limited_optimum(length, feed, limit.acceleration[0], jerk)
+    assert optimum - 1e-4 <= plan.duration <= optimum * 1.01
+    path = toppra.SplineInterpolator([0.0, 1.0], np.array([START, target]), bc_type="clamped")
+    velocity = JointVelocityConstraint(np.array([feed, 1, 1, 1, 1]))
+    acceleration = JointAccelerationConstraint(np.concatenate([limit.acceleration]))
+    unlimited = toppra.algorithm.TOPPRA([velocity, acceleration], path, gridpoints=np.linspace(0, 1, 2001),
+                                        solver_wrapper="seidel").compute_trajectory(0, 0).duration
+    bang_bang = length / feed + feed / limit.acceleration[0]
+    assert abs(unlimited - bang_bang) < 1e-2 * bang_bang  # toppra's own bound is the trapezoid's (its grid's)
+    assert plan.duration > unlimited
+    assert_within(plan_signal(plan), limit, feed)
+
+
+def plan_signal(plan):
+    class Planned:
+        duration = plan.duration
+        evaluate_many = staticmethod(plan.evaluate_many)
+    return Planned()
+
+
+def test_the_leg_force_limit_binds_through_the_dynamic_model():
+    """With a leg-force limit a little above what holding the tool still needs, a fast move is held back by the
+    force (the forces along it reach the limit, within it), and the plan takes longer than without the limit."""
+    target = START + np.array([0.1, 0.0, -0.1, 0.0, 0.0])
+    _, _, holding = MECHANISM.path_terms(np.array([START, target]), np.zeros((2, 5)), np.zeros((2, 5)))
+    force = float(np.max(np.abs(holding))) * 1.02
+    free = PlannedPath(START, [Move(target, 0.5, True, 0.0, "m")], MECHANISM, limits(jerk=1000.0,
+                                                                                    acceleration=50.0))
+    held = PlannedPath(START, [Move(target, 0.5, True, 0.0, "m")], MECHANISM, limits(jerk=1000.0,
+                                                                                    acceleration=50.0,
+                                                                                    leg_force=force))
+    assert held.duration > free.duration * 1.05
+    _, q, qd, qdd = sampled(plan_signal(held), 1e-3)
+    peak = float(np.max(np.abs(MECHANISM.path_terms(q, qd, qdd)[2])))
+    assert force * 0.98 < peak <= force * (1 + 1e-6)
+
+
+def test_a_blend_stays_within_its_tolerance_and_uses_it():
+    """The part program's pocket corners (G64 P0.5): every sample at 0.1 ms within 0.5 mm of the programmed moves,
+    and the corners rounded (the largest distance above half the tolerance); the tool does not stop there."""
+    signal = RunConfig.of_scenario("part").signal
+    blended = [timing for timing in signal.planned.timings if any(piece.blend for piece in timing.stretch.pieces)]
+    assert len(blended) == 1
+    stretch = blended[0].stretch
+    corners = np.array([stretch.start_pose] + [move.target for move in stretch.moves])
+    assert len(stretch.moves) == 5  # the plunge's end, then the four sides
+    s = blended[0].at(np.arange(0, blended[0].duration, 1e-4))[0]
+    positions = stretch.evaluate(s)[:, :3]
+    distance = distance_to_polyline(positions, corners[:, :3])
+    assert np.max(distance) <= 0.0005 * (1 + 1e-9) and np.max(distance) > 0.00025
+    rates = np.linalg.norm(blended[0].at(np.arange(0.2, blended[0].duration - 0.2, 1e-3))[1][:, None] *
+                           stretch.evaluate(s[0:1], 1)[:, :3], axis=1)
+    assert np.min(rates) > 0.0
+
+
+def test_the_part_program_passes_the_pre_flight_check_by_construction_and_says_its_cycle_time(capsys):
+    config = RunConfig.of_scenario("part")
+    signal = config.signal
+    check_trajectory(signal, config.mechanism("trajectory"), signal.duration + 0.5, 0.001,
+                     config.integrator.force_limit)
+    report = signal.report()
+    assert report[0].startswith(f"planned feed: cycle time {signal.duration:.3f} s over 11 moves")
+    # the retract that stands the tool upright (line 18) is held by the angular feed, not by the feed
+    assert any("line 18 of part.ngc" in line and "bound by the angular feed" in line for line in report)
+    assert_within(signal, signal.planned.limits, feed=0.1)  # the rapids' feed is the program's fastest
+    # the planned run follows the programmed feed where no limit binds: the pocket's sides at 50 mm/s
+    speeds = np.linalg.norm(sampled(signal)[2][:, :3], axis=1)
+    assert abs(np.max(speeds[(speeds < 0.0501)]) - 0.05) < 1e-3
+
+
+def test_a_part_program_is_a_signal_by_its_file(tmp_path):
+    """``--signal part.ngc``: the kind part_program on that file; a wrong word refused naming the file and line."""
+    from pm5dof_loop.choices import RunChoices
+
+    program = tmp_path / "slot.ngc"
+    program.write_text("G21 G90\nG0 X0 Y0 Z-620\nG1 Z-630 F300\nG1 X15 F1200\nG0 Z-620\nM30\n")
+    signal = RunConfig.of_scenario("pocket", choices=RunChoices(signal=str(program), duration=1.0)).signal
+    assert signal.kind == "part_program" and signal.name == "slot"
+    assert np.allclose(signal.evaluate(signal.duration + 1)[0], [0.015, 0.0, -0.62, 0.0, 0.0], atol=1e-15)
+    program.write_text("G21 G90\nG0 X0 Y0 Z-620\nG2 X10 Y0 I5\n")
+    with pytest.raises(ConfigError, match=r"slot.ngc, line 3: 'G2' is not supported"):
+        RunConfig.of_scenario("pocket", choices=RunChoices(signal=str(program), duration=1.0)).signal  # noqa: B018
+
+
+@pytest.mark.parametrize("text, message", [
+    ("G0 X200 Y0 Z-620\n", r"line 1 of p.ngc: x = 0.2 outside \[-0.15, 0.15\] \(config limits.x\)"),
+    ("G0 X0 Y0 Z-600\n", "line 1 of p.ngc: the move goes nowhere"),
+    ("G21\n", "no move"),
+])
+def test_a_program_the_planner_cannot_take_is_refused_naming_its_line(tmp_path, text, message):
+    program = tmp_path / "p.ngc"
+    program.write_text(text)
+    with pytest.raises(ConfigError, match=message):
+        signal_class("part_program").build(SignalContext("p", START), {"path": str(program)})
+
+
+def test_a_leg_force_limit_below_holding_the_tool_is_refused_naming_the_stretch(tmp_path):
+    program = tmp_path / "p.ngc"
+    program.write_text("G0 X10 Y0 Z-620\n")
+    with pytest.raises(ConfigError, match=r"p.ngc, line 1 of p.ngc: no timing within the limits"):
+        signal_class("part_program").build(SignalContext("p", START), {"path": str(program), "leg_force": 10.0})
+
+
+def test_waypoints_blended_at_a_corner_tolerance_are_quicker_than_a_dwell_free_straight_line_cannot_be():
+    """signal.corner_tolerance blends the waypoints' corners; 0 stops at each: the stops' stretches are the
+    waypoints', the blended path one stretch."""
+    moves = [Move(START + np.array([0.02, 0, 0, 0, 0]), 0.05, False, 0.001, "a"),
+             Move(START + np.array([0.02, 0.02, 0, 0, 0]), 0.05, True, 0.0, "b")]
+    assert len(stretches(START, moves)) == 1
+    stops = [Move(move.target, move.feed, True, 0.0, move.owner) for move in moves]
+    assert len(stretches(START, stops)) == 2
