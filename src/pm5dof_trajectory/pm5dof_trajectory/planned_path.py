@@ -77,5 +77,6 @@ class PlannedPath:
                 lines.append(f"  ... and {len(held) - most} more moves")
         ramps = len(rows) - len(held)
         if ramps:
-            lines.append(f"  {ramps} moves speed up or slow down within the acceleration and jerk limits, below the feed there")
+            lines.append(f"  {ramps} moves speed up or slow down within the acceleration and jerk limits, below the "
+                         f"feed there")
         return lines
