@@ -211,3 +211,10 @@ def test_waypoints_blended_at_a_corner_tolerance_are_quicker_than_a_dwell_free_s
     assert len(stretches(START, moves)) == 1
     stops = [Move(move.target, move.feed, True, 0.0, move.owner) for move in moves]
     assert len(stretches(START, stops)) == 2
+
+
+@pytest.mark.parametrize("kind", ["tool_path", "part_program"])
+def test_each_planned_kind_declares_each_parameter_once(kind):
+    """The planner's limits join each kind's own parameters: a name declared twice would stop the node at start."""
+    names = [param.name for param in signal_class(kind).parameters]
+    assert len(names) == len(set(names)) and {"acceleration", "jerk", "leg_speed", "leg_force"} <= set(names)

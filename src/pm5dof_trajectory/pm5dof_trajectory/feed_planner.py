@@ -57,9 +57,6 @@ PARAMETERS = (
     Param("leg_force", default=0.0, minimum=0.0,
           description="each leg's force limit for the planned feed (N; 0: integrator.force_limit, the force the "
                       "plant refuses beyond)"),
-    Param("blend_tolerance", default=0.0001, minimum=0.0, maximum=0.01,
-          description="a blended corner's largest distance from the programmed moves where the path does not "
-                      "give its own (G64 without P; m; the angles within it / 0.1 m per rad)"),
 )
 
 

@@ -45,7 +45,8 @@ class PartProgramSignal(Signal):
         Param("angular_feed", default=0.5, positive=True, maximum=20.0,
               description="the fastest turn of alpha or beta (rad/s)"),
         Param("blend_tolerance", default=0.0001, minimum=0.0, maximum=0.01,
-              description="G64 without P: a blended corner's largest distance from the programmed moves (m)"),
+              description="G64 without P: a blended corner's largest distance from the programmed moves (m; the "
+                          "angles within it / 0.1 m per rad)"),
     ) + PLANNER_PARAMETERS
 
     def __init__(self, context: SignalContext, params: Mapping):

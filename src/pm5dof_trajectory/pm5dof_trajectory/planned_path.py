@@ -3,6 +3,8 @@ reference q_d(t), qd_d(t), qdd_d(t) a signal gives; and what the pre-flight chec
 the feed falls below the programmed one and which limit binds there)."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from pm5dof_plant.model import COORDINATES
@@ -25,7 +27,19 @@ class PlannedPath:
                 raise PathError(f"{move.owner}: {COORDINATES[i]} = {move.target[i]:.6g} outside [{lower[i]:.6g}, "
                                 f"{upper[i]:.6g}] (config limits.{COORDINATES[i]})")
         self.limits = limits
-        self.timings = [plan_stretch(stretch, mechanism, limits) for stretch in stretches(self.start, moves)]
+        self.timings, self.stopped = [], 0
+        for stretch in stretches(self.start, moves):
+            timing = plan_stretch(stretch, mechanism, limits)
+            if any(piece.blend for piece in stretch.pieces):
+                # blending is meant to be quicker than stopping: where it is not (a tolerance too tight for the
+                # jerk limit to round the corners faster than a stop), the tool stops at those corners instead
+                stops = [replace(move, stop=True) for move in stretch.moves]
+                stopping = [plan_stretch(part, mechanism, limits) for part in stretches(stretch.start_pose, stops)]
+                if sum(part.duration for part in stopping) < timing.duration:
+                    self.timings.extend(stopping)
+                    self.stopped += 1
+                    continue
+            self.timings.append(timing)
         self.starts = np.concatenate([[0.0], np.cumsum([timing.duration for timing in self.timings])])
         self.duration = float(self.starts[-1])
         self.end_pose = self.timings[-1].stretch.end_pose if self.timings else self.start
@@ -75,6 +89,9 @@ class PlannedPath:
                              f"{lowest * 1000:.1f} mm/s), bound by {limit}")
             if len(held) > most:
                 lines.append(f"  ... and {len(held) - most} more moves")
+        if self.stopped:
+            lines.append(f"  {self.stopped} blended stretches stop at their corners instead: quicker within the "
+                         f"limits (the tolerance is too tight to round them faster)")
         ramps = len(rows) - len(held)
         if ramps:
             lines.append(f"  {ramps} moves speed up or slow down within the acceleration and jerk limits, below the "
