@@ -22,6 +22,7 @@ setup(
             "composed = pm5dof_bringup.composed:main",
             "node = pm5dof_bringup.composed:node",
             "pm5dof-param = pm5dof_bringup.param:main",
+            "pm5dof-job = pm5dof_bringup.job:main",
         ],
     },
 )

@@ -4,13 +4,14 @@ project(pm5dof_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 # Building against the PyPI wheels of ROS 2 Jazzy (see README, "Set-up"): their exported
 # *__rosidl_generator_py targets carry the include path of the machine that built the wheels.
 # Where that path does not exist, point those targets at this machine's Python and NumPy headers.
 # On a stock /opt/ros/jazzy install the paths exist and nothing here changes.
 find_package(Python3 COMPONENTS Interpreter Development.Module NumPy)
-foreach(_dep builtin_interfaces std_msgs)
+foreach(_dep builtin_interfaces std_msgs action_msgs unique_identifier_msgs service_msgs)
   set(_target "${_dep}::${_dep}__rosidl_generator_py")
   if(TARGET ${_target})
     get_target_property(_dirs ${_target} INTERFACE_INCLUDE_DIRECTORIES)
@@ -35,7 +36,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PlantInput.msg"
   "msg/PlantDiagnostics.msg"
   "msg/TrackingError.msg"
-  DEPENDENCIES std_msgs
+  "msg/JobEvent.msg"
+  "action/Job.action"
+  DEPENDENCIES std_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -3,7 +3,7 @@
 <package format="3">
   <name>pm5dof_msgs</name>
   <version>0.1.0</version>
-  <description>Messages of the pm5dof workbench: task-space references and states, leg measurements, commands and plant inputs of the 5-DoF SPR-4SPU parallel mechanism.</description>
+  <description>Messages of the pm5dof workbench: task-space references and states, leg measurements, commands and plant inputs, and the job action of the 5-DoF SPR-4SPU parallel mechanism.</description>
   <maintainer email="maintainers@pm5dof.org">pm5dof maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,6 +11,7 @@
   <buildtool_depend>rosidl_default_generators</buildtool_depend>
 
   <depend>std_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

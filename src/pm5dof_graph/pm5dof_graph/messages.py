@@ -63,3 +63,9 @@ def diagnostics(samples: int, period_ns: int, mode: str, late: int, missing: int
     """The plant's report after ``samples`` samples (stamped with the next one's time)."""
     return dict(header=header(samples, period_ns), sample=samples, mode=mode, samples=samples, late_commands=late,
                 missing_commands=missing, rejected_commands=rejected, status=status, reason=reason)
+
+
+def job_event(k: int, period_ns: int, job: str, event: str, source: str = "", program: str = "",
+              cycle_time: float = 0.0, rms_error: float = 0.0, max_error: float = 0.0, message: str = "") -> dict:
+    return dict(header=header(k, period_ns), sample=k, job=job, event=event, source=source, program=program,
+                cycle_time=cycle_time, rms_error=rms_error, max_error=max_error, message=message)

@@ -84,7 +84,7 @@ class GraphNode(Node):
         """A subscription to the topic table's entry ``name``, one of those this node's row reads, its messages
         handed to ``callback`` as CDR bytes (``self.decode``); with the QoS of the table, or with ``newest`` (a
         realtime reader of a stream) only the newest message kept."""
-        if name not in self.row.subscribes:
+        if name not in self.row.subscribes and name not in self.row.listens:
             raise ValueError(f"node {self.row.name} reads {', '.join(self.row.subscribes) or 'nothing'}, "
                              f"not {name!r} (the graph's table, pm5dof_loop.graph)")
         qos = newest_qos() if newest and name not in LATCHED else qos_for(name)

@@ -37,7 +37,9 @@ class NodeRow:
     switch: a boolean parameter that leaves the node out of a run when false (``with_scene``), or "";
     optional: the launcher's option that starts it (``view``: ``scripts/run.sh --view``), or "" for a node of every
     run. An optional node is nobody's gate: the run neither waits for it nor counts it as a reader, it runs in its
-    own process (also ``--composed``) and joins the graph whenever it comes.
+    own process (also ``--composed``) and joins the graph whenever it comes;
+    listens: topics the node reads only in some runs, nobody's gate (the trajectory node reads ``estimate`` only in
+    a run that takes jobs, for a job's tracking error): no publisher waits for it and it waits for none.
     """
 
     name: str
@@ -50,6 +52,7 @@ class NodeRow:
     plugin_parameters: Callable[[Mapping[str, Any]], Sequence] | None = None
     switch: str = ""
     optional: str = ""
+    listens: tuple[str, ...] = ()
 
 
 class Graph:
@@ -77,7 +80,7 @@ class Graph:
         if len(set(names)) != len(names):
             raise ValueError(f"node table: a name is given twice: {names}")
         for row in self.rows:
-            unknown = [topic for topic in (*row.publishes, *row.subscribes) if topic not in TOPICS]
+            unknown = [topic for topic in (*row.publishes, *row.subscribes, *row.listens) if topic not in TOPICS]
             if unknown:
                 raise ValueError(f"node table: {row.name} names unknown topics {unknown}")
             if row.role not in (LOOP, BACKGROUND):

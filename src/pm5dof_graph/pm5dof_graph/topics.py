@@ -26,7 +26,10 @@ TOPICS = {
     # the legs as every ROS tool knows them (ros2_control's joint state broadcaster): leg1..leg5, position the
     # measured length, velocity the measured rate, effort the force applied over the sample
     "joint_states": ("joint_states", "sensor_msgs/msg/JointState"),
+    # a run that takes jobs (--signal hold): each job's events, its program with them (pm5dof_trajectory.jobs)
+    "jobs": ("jobs", "pm5dof_msgs/msg/JobEvent"),
 }
+JOB_ACTION = ("job", "pm5dof_msgs/action/Job")  # the trajectory node's action server, in the run's namespace
 READY = ("ready", "std_msgs/msg/String")  # the start handshake (pm5dof_graph.handshake)
 RECORDED = tuple(TOPICS)  # the recorder writes every topic of the graph
 PER_SAMPLE = ("reference", "leg_state", "estimate", "truth", "command", "plant_input", "clock",

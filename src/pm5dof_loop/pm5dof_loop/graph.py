@@ -38,7 +38,8 @@ GRAPH = Graph((  # in start order: the recorder first, so that it is subscribed 
             publishes=("command",), subscribes=("reference", "leg_state", "estimate", "diagnostics"),
             plugin_parameters=law_parameters),
     NodeRow("trajectory", "pm5dof_trajectory.node:TrajectoryNode", TRAJECTORY, BACKGROUND,
-            publishes=("reference",), subscribes=("diagnostics",), plugin_parameters=signal_parameters),
+            publishes=("reference", "jobs"), subscribes=("diagnostics",), plugin_parameters=signal_parameters,
+            listens=("estimate",)),  # a run that takes jobs: each job's tracking error, as the machine measures it
     NodeRow("scene", "pm5dof_view.node:SceneNode", SCENE, BACKGROUND, publishes=("scene", "tracking_error"),
             subscribes=("truth", "estimate", "command", "diagnostics"), switch="with_scene"),
     NodeRow("bridge", "pm5dof_view.bridge_node:BridgeNode", BRIDGE, BACKGROUND, publishes=(), subscribes=RECORDED,

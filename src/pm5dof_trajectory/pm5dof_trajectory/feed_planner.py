@@ -406,3 +406,58 @@ def binding(stretch: Stretch, s, rates, which, mechanism, limits: Limits, margin
             limit = "the acceleration and jerk (speeding up and slowing down)"
         rows.append((owner, share, float(speed[slow].min()), limit))
     return rows
+
+
+def brake(timing: StretchTiming, at: float, mechanism, limits: Limits) -> StretchTiming | None:
+    """The stretch stopped at rest on its path from time ``at`` (s from its start), within the limits: the path
+    speed brought to 0 by a jerk-limited S-curve (jerk down to the braking deceleration, held, jerk back to 0),
+    each limit taken on the path's steepest coordinate at half its value and halved again until the stop is within
+    every limit; None where the stretch's own plan stops sooner (it is at rest by ``at``, or its end is nearer)."""
+    stretch = timing.stretch
+    s0, v0, a0 = (float(value[0]) for value in timing.at([at]))
+    if v0 <= 1e-12 and abs(a0) <= 1e-9:
+        return None
+    steepest = np.max(np.abs(stretch.evaluate(np.linspace(0.0, stretch.length, 400), 1)), axis=0)
+    moving = steepest > 1e-12
+    deceleration = 0.5 * float(np.min(limits.acceleration[moving] / steepest[moving]))
+    jerk = 0.5 * float(np.min(limits.jerk[moving] / steepest[moving]))
+    for _ in range(8):
+        stop = _s_curve_stop(s0, v0, a0, deceleration, jerk)
+        if stop is None or stop[0][-1] >= stretch.length:
+            return None
+        stopped = StretchTiming(stretch, *stop, timing.margins)
+        if excess(stopped, mechanism, limits).within():
+            return stopped
+        deceleration, jerk = deceleration / 2, jerk / 2
+    return None
+
+
+def _s_curve_stop(s0: float, v0: float, a0: float, deceleration: float, jerk: float):
+    """(s, s_d, s_dd) every FINE seconds from (s0, v0, a0) to rest: jerk -J to -a_b, -a_b held, jerk +J to 0."""
+    peak = math.sqrt(max(jerk * v0 + a0 ** 2 / 2, 0.0))
+    hold = 0.0
+    if peak > deceleration:
+        peak = deceleration
+        hold = max((v0 + a0 ** 2 / (2 * jerk) - peak ** 2 / jerk) / peak, 0.0)
+    peak = max(peak, -a0)
+    phases = [((a0 + peak) / jerk, -jerk), (hold, 0.0), (peak / jerk, jerk)]
+    total = sum(duration for duration, _ in phases)
+    count = int(math.ceil(total / FINE - 1e-9)) + 1
+    times = np.arange(count) * FINE  # the last at or after the stop: at rest there
+    s, v, a = np.full(count, s0), np.full(count, v0), np.full(count, a0)
+    start, state = 0.0, (s0, v0, a0)
+    for duration, phase_jerk in phases:
+        inside = (times >= start) & (times <= start + duration)
+        local = times[inside] - start
+        position, rate, acceleration = state
+        s[inside] = position + rate * local + acceleration * local ** 2 / 2 + phase_jerk * local ** 3 / 6
+        v[inside] = rate + acceleration * local + phase_jerk * local ** 2 / 2
+        a[inside] = acceleration + phase_jerk * local
+        state = (position + rate * duration + acceleration * duration ** 2 / 2 + phase_jerk * duration ** 3 / 6,
+                 rate + acceleration * duration + phase_jerk * duration ** 2 / 2, acceleration + phase_jerk * duration)
+        start += duration
+    after = times > total
+    s[after], v[after], a[after] = state[0], 0.0, 0.0
+    if np.any(v < -1e-9):
+        return None
+    return np.maximum.accumulate(s), np.maximum(v, 0.0), a

@@ -13,6 +13,7 @@ from pm5dof_graph.node import GraphNode, ParameterError
 from pm5dof_plant.model import Mechanism, WorkspaceError
 from pm5dof_plant.parameters import IntegratorParameters
 
+from .hold import HoldSignal
 from .signals import signal_from_values
 from .validation import check_trajectory
 
@@ -36,19 +37,28 @@ class TrajectoryNode(GraphNode):
         self.lead = p["lead"]
         self.references = self.publisher("reference")
         self.reader("diagnostics", self.on_diagnostics)
-        self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.published = 0
+        self.jobs = None
+        if isinstance(self.signal, HoldSignal):  # a run that takes jobs: the action server (job_server.py)
+            from .job_server import JobServer
+
+            self.jobs = JobServer(self, self.signal.pose)
+            self.linger = 1.0  # the results of the jobs the run's end aborts reach their clients
+        self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
 
     def publish_until(self, end: int) -> None:
         while self.published < min(end, self.samples):
             k = self.published
-            q, qd, qdd = self.signal.evaluate(k * self.sample_period)  # t_k exactly as the plant computes it
+            t = k * self.sample_period  # t_k exactly as the plant computes it
+            q, qd, qdd = self.signal.evaluate(t) if self.jobs is None else self.jobs.reference(t)
             self.send(self.references, "reference", messages.reference(k, self.period_ns, q, qd, qdd))
             self.published += 1
 
     def on_diagnostics(self, data: bytes) -> None:
         report = self.decode("diagnostics", data)
         if status.ended(report["status"]):
+            if self.jobs is not None:
+                self.jobs.abort_all(f"the run ended ({report['reason'] or 'its duration'}) before the job did")
             self.done = True
         elif self.published:
             self.publish_until(report["sample"] + self.lead)

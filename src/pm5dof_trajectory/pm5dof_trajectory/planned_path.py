@@ -19,6 +19,7 @@ class PlannedPath:
     def __init__(self, start, moves: list[Move], mechanism, limits: Limits):
         self.start = np.asarray(start, dtype=float)
         self.moves = moves
+        self.mechanism = mechanism
         lower, upper = mechanism.limits.lower, mechanism.limits.upper
         for move in moves:  # the region is a box: the straight moves between targets inside it stay inside
             outside = (move.target < lower) | (move.target > upper)
@@ -27,7 +28,7 @@ class PlannedPath:
                 raise PathError(f"{move.owner}: {COORDINATES[i]} = {move.target[i]:.6g} outside [{lower[i]:.6g}, "
                                 f"{upper[i]:.6g}] (config limits.{COORDINATES[i]})")
         self.limits = limits
-        self.timings, self.stopped = [], 0
+        self.timings, self.stopped_blends = [], 0
         for stretch in stretches(self.start, moves):
             timing = plan_stretch(stretch, mechanism, limits)
             if any(piece.blend for piece in stretch.pieces):
@@ -37,12 +38,40 @@ class PlannedPath:
                 stopping = [plan_stretch(part, mechanism, limits) for part in stretches(stretch.start_pose, stops)]
                 if sum(part.duration for part in stopping) < timing.duration:
                     self.timings.extend(stopping)
-                    self.stopped += 1
+                    self.stopped_blends += 1
                     continue
             self.timings.append(timing)
         self.starts = np.concatenate([[0.0], np.cumsum([timing.duration for timing in self.timings])])
         self.duration = float(self.starts[-1])
         self.end_pose = self.timings[-1].stretch.end_pose if self.timings else self.start
+
+    def _timed(self, timings: list) -> None:
+        self.timings = timings
+        self.starts = np.concatenate([[0.0], np.cumsum([timing.duration for timing in timings])])
+        self.duration = float(self.starts[-1])
+        self.end_pose = timings[-1].stretch.evaluate([timings[-1].s[-1]])[0] if timings else self.start
+
+    def stopped(self, t: float) -> "PlannedPath":
+        """This path brought to rest on itself from time ``t`` within the limits (``feed_planner.brake``), the rest
+        of it dropped: a copy; this one where it is at rest by ``t`` or its own stop comes sooner."""
+        import copy
+
+        from .feed_planner import FINE, StretchTiming, brake
+
+        if t >= self.duration:
+            return self
+        k = max(int(np.searchsorted(self.starts, t, side="right")) - 1, 0)
+        timing = self.timings[k]
+        index = int(round((t - self.starts[k]) / FINE))
+        stop = brake(timing, index * FINE, self.mechanism, self.limits)
+        stopped = copy.copy(self)
+        if stop is None:  # at rest already, or its own end nearer: the stretch as planned, the later ones dropped
+            stopped._timed(self.timings[:k + 1])
+            return stopped
+        spliced = StretchTiming(timing.stretch, *(np.concatenate([old[:index], new]) for old, new in (
+            (timing.s, stop.s), (timing.rate, stop.rate), (timing.acceleration, stop.acceleration))), timing.margins)
+        stopped._timed(self.timings[:k] + [spliced])
+        return stopped
 
     def evaluate_many(self, times) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_d, qd_d, qdd_d) at each time (n, 5): the start pose before 0, the last pose held after the end."""
@@ -89,9 +118,9 @@ class PlannedPath:
                              f"{lowest * 1000:.1f} mm/s), bound by {limit}")
             if len(held) > most:
                 lines.append(f"  ... and {len(held) - most} more moves")
-        if self.stopped:
-            lines.append(f"  {self.stopped} blended stretches stop at their corners instead: quicker within the "
-                         f"limits (the tolerance is too tight to round them faster)")
+        if self.stopped_blends:
+            lines.append(f"  {self.stopped_blends} blended stretches stop at their corners instead: quicker within "
+                         f"the limits (the tolerance is too tight to round them faster)")
         ramps = len(rows) - len(held)
         if ramps:
             lines.append(f"  {ramps} moves speed up or slow down within the acceleration and jerk limits, below the "
