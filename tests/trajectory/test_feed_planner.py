@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from limits_helpers import assert_within, sampled
 
 from pm5dof_graph.params import ConfigError
 from pm5dof_loop.run import RunConfig
@@ -23,28 +24,6 @@ START = np.array([0.0, 0.0, -0.6, 0.0, 0.0])
 
 def limits(**changes) -> Limits:
     return Limits.of({**DEFAULTS, **changes}, 0.5, 20000.0)
-
-
-def sampled(signal, period=1e-3, end=None):
-    end = signal.duration + 0.05 if end is None else end
-    times = np.arange(int(round(end / period)) + 1) * period
-    return (times, *signal.evaluate_many(times))
-
-
-def assert_within(signal, limit: Limits, feed: float, period=1e-3):
-    """Every limit on the signal sampled every ``period``, computed here: the tool's speed, each coordinate's
-    acceleration and jerk (the difference quotient of the accelerations), each leg's speed and force."""
-    times, q, qd, qdd = sampled(signal, period)
-    slack = 1 + 1e-6
-    assert np.max(np.linalg.norm(qd[:, :3], axis=1)) <= feed * slack
-    assert np.max(np.abs(qd[:, 3:])) <= limit.angular_feed * slack
-    assert np.all(np.max(np.abs(qdd), axis=0) <= limit.acceleration * slack)
-    jerk = np.abs(np.diff(qdd, axis=0)) / period
-    assert np.all(np.max(jerk, axis=0) <= limit.jerk * slack)
-    _, jacobians, forces = MECHANISM.path_terms(q, qd, qdd)
-    assert np.max(np.abs(np.einsum("nij,nj->ni", jacobians, qd))) <= limit.leg_speed * slack
-    assert np.max(np.abs(forces)) <= limit.leg_force * slack
-    return times, q, qd, qdd
 
 
 def test_the_planned_pocket_holds_every_limit_and_its_derivatives_are_its_poses():

@@ -1,0 +1,141 @@
+"""Jobs on a running machine without ROS (``pm5dof_trajectory.jobs``): the queue's order and each job's start, the
+reference each makes (its planned path from where the machine is, exactly), a refusal that changes nothing, a
+cancel that brings the tool to rest on its path within every limit, the jobs behind a canceled one planned again
+from where it stopped, and the errors measured per job."""
+import numpy as np
+import pytest
+from limits_helpers import assert_within
+
+from pm5dof_loop.run import RunConfig
+from pm5dof_plant.model import Mechanism
+from pm5dof_trajectory.jobs import CANCELED, COMPLETED, QUEUED, REFUSED, RUNNING, JobBook, JobError, JobRequest
+from pm5dof_trajectory.path_geometry import distance_to_polyline
+
+MECHANISM = Mechanism.from_config()
+HOLD = np.array([0.0, 0.0, -0.6, 0.0, 0.0])
+LINE = "G21 G90\nG1 X20 Y0 Z-600 F3000\nM30\n"           # 20 mm along x at 50 mm/s
+SLOW = "G21 G90\nG1 X-60 Y0 Z-600 F600\nM30\n"           # 60 mm at 10 mm/s: 6 s
+
+
+@pytest.fixture
+def book(tmp_path):
+    values = RunConfig.of_scenario("pocket").values["trajectory"]
+    return JobBook(HOLD, values, 0.001, tmp_path / "jobs")
+
+
+def published(book, start, end, period=0.001):
+    """The references the trajectory node would publish from sample ``start`` to ``end``, advancing the book."""
+    rows = []
+    for k in range(start, end):
+        book.advance(k * period)
+        rows.append(book.reference(k * period))
+    return tuple(np.array([row[i] for row in rows]) for i in range(3))
+
+
+def test_jobs_run_in_order_each_from_where_the_last_left_the_machine(book):
+    first = book.submit(JobRequest("first", LINE.replace("X20", "X40"), "gcode"))
+    second = book.submit(JobRequest("second", "G21 G90\nG1 X40 Y20 Z-600 F3000\n", "gcode"))
+    assert first.state == second.state == QUEUED and np.allclose(second.start_pose, [0.04, 0, -0.6, 0, 0])
+    q, _, _ = published(book, 0, 100)  # the first starts at the first sample not yet published
+    assert first.start == 0.0 and book.running is first and first.plan.duration > 0.4
+    assert np.array_equal(q[0], HOLD) and np.array_equal(q[-1], first.plan.evaluate(0.099)[0])
+    end = int(round(first.end / 0.001))
+    published(book, 100, 500)
+    q, qd, _ = published(book, 500, end + 5)  # from sample 500 on
+    # the second starts at the first sample at or after the first's end, from rest at its end
+    assert second.start == pytest.approx(np.ceil(first.end / 0.001 - 1e-9) * 0.001, abs=1e-12)
+    at = int(round(second.start / 0.001)) - 500
+    assert np.allclose(q[at], [0.04, 0.0, -0.6, 0.0, 0.0], rtol=0, atol=1e-12) and not np.any(np.abs(qd[at]) > 1e-9)
+    # every reference is the running job's plan at its own time, exactly
+    for k in (0, 100, at - 1):
+        t = (500 + k) * 0.001
+        assert np.array_equal(q[k], first.plan.evaluate(t - first.start)[0])
+    assert np.array_equal(q[at + 3], second.plan.evaluate((500 + at + 3) * 0.001 - second.start)[0])
+
+
+def test_a_job_that_fails_its_check_is_refused_with_its_reason_and_changes_nothing(book):
+    book.submit(JobRequest("good", LINE, "gcode"))
+    before = published(book, 0, 50)
+    for request, words in [
+        (JobRequest("far", "G0 X200\n", "gcode", source="/parts/far.ngc"),
+         r"job 'far': part program /parts/far.ngc, line 1 of far.ngc: x = 0.2 outside \[-0.15, 0.15\]"),
+        (JobRequest("bad", "G2 X1\n", "gcode"), r"line 1: 'G2' is not supported"),
+        (JobRequest("typo", LINE, "gcode", settings="{fed: 1}"), "has no parameter 'fed'"),
+        (JobRequest("notyaml", LINE, "gcode", settings="{feed: [1"), "its settings are not YAML"),
+        (JobRequest("timed", "t,x,y,z,alpha,beta\n1,0.0,0.0,-0.6,0,0\n2,0.01,0,-0.6,0,0\n", "csv"),
+         "a job's tool path is planned: waypoints without t"),
+        (JobRequest("weak", LINE.replace("X20", "X-20"), "gcode", settings="{leg_force: 10.0}"),
+         "no timing within the limits"),
+    ]:
+        with pytest.raises(JobError, match=words):
+            book.submit(request)
+    assert [job.request.name for job in book.timeline] == ["good"] and not book.queue
+    again = published(book, 50, 100)
+    fresh = JobBook(HOLD, book.values, 0.001, book.folder.parent / "fresh")
+    fresh.submit(JobRequest("good", LINE, "gcode"))
+    assert np.array_equal(np.vstack([before[0], again[0]]), published(fresh, 0, 100)[0])
+
+
+def test_cancel_brings_the_tool_to_rest_on_its_path_within_every_limit(book):
+    job = book.submit(JobRequest("slow", SLOW, "gcode"))
+    behind = book.submit(JobRequest("behind", LINE, "gcode"))
+    published(book, 0, 3000)  # 3 s in, at the feed
+    assert book.cancel(job.number, 3.0) is job and job.state == CANCELED
+    assert "canceled at t = 3.000 s: at rest on its path" in job.message
+    stop = job.plan.end_pose
+    assert -0.06 < stop[0] < -0.025 and np.allclose(stop[1:], HOLD[1:], atol=1e-12)  # on the line, short of its end
+    # the stop itself: within every limit at 1 ms, on the programmed line, ending at rest
+    limits = job.plan.limits
+
+    class Reference:
+        duration = job.plan.duration
+        evaluate_many = staticmethod(job.plan.evaluate_many)
+
+    times, q, qd, _ = assert_within(Reference, limits, feed=0.01)
+    assert np.max(distance_to_polyline(q[:, :3], np.array([HOLD[:3], [-0.06, 0.0, -0.6]]))) < 1e-12
+    assert job.end < 3.2 and not np.any(np.abs(job.plan.evaluate(job.plan.duration)[1]) > 1e-12)
+    # before the cancel the path is what was published
+    assert np.array_equal(job.plan.evaluate(2.999)[0], published_plan_value(book, job, 2.999))
+    # the job behind it starts after the stop, planned again from where the tool stopped
+    published(book, 3000, int(np.ceil(job.end / 0.001)) + 2)
+    assert behind.state == RUNNING and np.allclose(behind.start_pose, stop, atol=0)
+    assert np.allclose(behind.plan.end_pose, [0.02, 0, -0.6, 0, 0], atol=1e-12)
+
+
+def published_plan_value(book, job, t):
+    return book.reference(job.start + t)[0]
+
+
+def test_cancel_of_a_queued_job_drops_it_and_of_a_finished_one_is_refused(book):
+    first = book.submit(JobRequest("first", LINE, "gcode"))
+    second = book.submit(JobRequest("second", LINE.replace("X20", "X-20"), "gcode"))
+    assert book.cancel(second.number, 0.0) is second and second.state == CANCELED and list(book.queue) == [first]
+    published(book, 0, 1)
+    published(book, 1, int(np.ceil(first.end / 0.001)) + 10)
+    assert book.cancel(first.number, first.end + 0.005) is None  # its path is over: nothing to cancel
+    assert book.cancel(99, 0.0) is None
+
+
+def test_each_job_is_measured_by_its_own_samples_and_reported_once(book):
+    first = book.submit(JobRequest("first", LINE, "gcode"))
+    published(book, 0, 1)
+    published(book, 1, int(np.ceil(first.end / 0.001)) + 1)
+    offset = np.array([0.0, 0.0, 0.001, 0.0, 0.0])  # an estimate 1 mm above the reference
+    for k in range(int(np.ceil(first.end / 0.001)) + 1):
+        t = k * 0.001
+        assert book.measure(t, book.reference(t)[0] + offset) is (first if t <= first.end else None)
+    assert first.count == int(np.floor(first.end / 0.001 + 1e-9)) + 1
+    assert first.rms == pytest.approx(0.001, rel=1e-12) and first.largest == pytest.approx(0.001, rel=1e-12)
+    assert book.done_by(first.end - 0.002) == []
+    assert book.done_by(first.end) == [first] and first.state == COMPLETED and book.done_by(first.end + 1) == []
+
+
+def test_a_job_from_a_file_names_its_moves_by_the_file(tmp_path, book):
+    program = tmp_path / "bracket.ngc"
+    program.write_text(LINE)
+    job = book.submit(JobRequest.of_file(program))
+    assert job.request.name == "bracket" and job.request.format == "gcode"
+    assert job.plan.owner_at(0.1) == "line 2 of bracket.ngc"
+    with pytest.raises(JobError, match="a job is a part program"):
+        JobRequest.of_file(tmp_path / "bracket.txt")
+    assert REFUSED == "refused"
