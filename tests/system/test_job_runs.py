@@ -73,7 +73,7 @@ def test_jobs_are_queued_refused_and_canceled_and_every_one_is_in_the_bag(tmp_pa
     assert sorted(said) == sorted([("far", "refused"), ("first", "queued"), ("first", "started"),
                                    ("first", "completed"), ("second", "queued"), ("second", "started"),
                                    ("second", "completed"), ("slow", "queued"), ("slow", "started"),
-                                   ("slow", "canceled")])
+                                   ("slow", "stopping"), ("slow", "canceled")])
     index = {(events.fields["job"][i], events.fields["event"][i]): i for i in range(len(events))}
     assert events.fields["program"][index["first", "queued"]] == FIRST
     assert events.fields["program"][index["second", "queued"]] == SECOND
@@ -86,28 +86,54 @@ def test_jobs_are_queued_refused_and_canceled_and_every_one_is_in_the_bag(tmp_pa
     earlier, later = sorted(("first", "second"), key=start_of.get)
     assert said.index((later, "queued")) < said.index((earlier, "completed"))
     assert start_of[later] >= end_of[earlier]
-    # the references of each job's samples, replayed from the program the bag holds: the same to the bit
-    from pm5dof_trajectory.jobs import JobBook, JobRequest
+    # every reference of the run, replayed from the jobs' events the bag holds (the canceled job's stop too): the
+    # same to the bit
+    from pm5dof_trajectory.jobs import JobReplay
 
     reference = bag["/pm5dof/reference"]
     samples = np.asarray(reference.fields["sample"])
     poses = np.asarray(reference.fields["q"])
     values = RunConfig.of_scenario("pocket").values["trajectory"]
-    book = JobBook(poses[0], values, 0.001, tmp_path / "replay")
-    settings = {"first": "", "second": "{acceleration: 2.0}"}
-    for name in (earlier, later):
-        program = events.fields["program"][index[name, "queued"]]
-        job = book.submit(JobRequest(name, program, "gcode", str(programs[name]), settings[name]))
-        book.advance(start_of[name] * 0.001)
-        inside = (samples >= start_of[name]) & (samples <= end_of[name])
-        replayed = np.array([book.reference(k * 0.001)[0] for k in samples[inside]])
-        assert np.array_equal(replayed, poses[inside]), name
-        assert job.plan.duration == pytest.approx((end_of[name] - start_of[name]) * 0.001, abs=1.5e-3)
+    replay = JobReplay(poses[0], values, 0.001, tmp_path / "replay")
+    for i in range(len(events)):
+        replay.apply({name: events.fields[name][i] for name in events.fields})
+    assert len(replay.started) == 3
+    replayed, replayed_rates, _ = replay.evaluate_many(samples * 0.001)
+    assert np.array_equal(replayed, poses) and np.array_equal(replayed_rates, np.asarray(reference.fields["qd"]))
+    for name in ("first", "second"):
+        number = int(events.fields["number"][index[name, "started"]])
+        plan = replay.started[replay.numbers.index(number)][1]
+        assert plan.duration == pytest.approx((end_of[name] - start_of[name]) * 0.001, abs=1.5e-3)
+    # the scene drew each job's path ahead from the same events: a frame in the middle of the earlier job
+    from rclpy.serialization import deserialize_message
+    from visualization_msgs.msg import MarkerArray
+
+    scene = read_run(out / "bag", keep_raw=True)["/pm5dof/scene"]
+    middle = (start_of[earlier] + end_of[earlier]) // 2
+    frame = int(np.argmin(np.abs(np.asarray(scene.stamps) - middle * 1_000_000)))
+    markers = deserialize_message(bytes(scene.raw[frame]), MarkerArray).markers
+    ahead = np.array([(p.x, p.y, p.z) for p in next(m for m in markers if m.ns == "path_ahead").points])
+    t = int(scene.stamps[frame]) / 1e9
+    assert ahead.shape[0] > 2 and np.ptp(ahead, axis=0).max() > 1e-3  # it moves: the job's path, not the hold
+    on_path, _, _ = replay.evaluate_many(np.linspace(t, t + (len(ahead) - 1) * (ahead_span(len(ahead))), len(ahead)))
+    assert np.allclose(ahead, on_path[:, :3], rtol=0, atol=1e-12)
     between = (samples > end_of[earlier]) & (samples < start_of[later])
-    assert np.all(poses[between] == book.timeline[0].plan.end_pose)  # (none when it came before the end's
-    assert not np.any(np.asarray(reference.fields["qd"])[between])       # reference was published)
+    assert np.all(poses[between] == poses[between][:1])  # (none when it came before the end's reference was
+    assert not np.any(np.asarray(reference.fields["qd"])[between])  # published)
     # the canceled job: at rest on its path (the line from where it started towards y = -40 mm) from its stop on
     stop = end_of["slow"]
     held = poses[samples >= stop]
     assert np.all(np.abs(held - held[0]) < 1e-12) and -0.04 < held[0][1] < poses[samples == start_of["slow"]][0][1]
     assert np.max(np.abs(np.asarray(reference.fields["qd"])[samples >= stop])) < 1e-9
+
+
+def ahead_span(points: int) -> float:
+    """The time between the path ahead's points: the scene's ``ahead`` seconds over ``path_points`` points
+    (config/view.yaml)."""
+    from pm5dof_graph.params import config_dir, load_values
+    from pm5dof_view.node_parameters import PARAMETERS
+
+    values = load_values(PARAMETERS, [config_dir() / "view.yaml", config_dir() / "mechanism.yaml",
+                                      config_dir() / "plant.yaml"], node="scene")
+    assert values["path_points"] == points
+    return values["ahead"] / (points - 1)

@@ -65,7 +65,9 @@ def diagnostics(samples: int, period_ns: int, mode: str, late: int, missing: int
                 missing_commands=missing, rejected_commands=rejected, status=status, reason=reason)
 
 
-def job_event(k: int, period_ns: int, job: str, event: str, source: str = "", program: str = "",
+def job_event(k: int, period_ns: int, number: int, job: str, event: str, source: str = "", program: str = "",
+              format: str = "", settings: str = "", start_pose=(0.0,) * 5, time: float = 0.0,
               cycle_time: float = 0.0, rms_error: float = 0.0, max_error: float = 0.0, message: str = "") -> dict:
-    return dict(header=header(k, period_ns), sample=k, job=job, event=event, source=source, program=program,
+    return dict(header=header(k, period_ns), sample=k, number=number, job=job, event=event, source=source,
+                program=program, format=format, settings=settings, start_pose=start_pose, time=time,
                 cycle_time=cycle_time, rms_error=rms_error, max_error=max_error, message=message)

@@ -41,7 +41,8 @@ GRAPH = Graph((  # in start order: the recorder first, so that it is subscribed 
             publishes=("reference", "jobs"), subscribes=("diagnostics",), plugin_parameters=signal_parameters,
             listens=("estimate",)),  # a run that takes jobs: each job's tracking error, as the machine measures it
     NodeRow("scene", "pm5dof_view.node:SceneNode", SCENE, BACKGROUND, publishes=("scene", "tracking_error"),
-            subscribes=("truth", "estimate", "command", "diagnostics"), switch="with_scene"),
+            subscribes=("truth", "estimate", "command", "diagnostics"), switch="with_scene",
+            listens=("jobs",)),  # a run that takes jobs: the path ahead of each
     NodeRow("bridge", "pm5dof_view.bridge_node:BridgeNode", BRIDGE, BACKGROUND, publishes=(), subscribes=RECORDED,
             optional="view"),
 ))

@@ -32,7 +32,7 @@ class JobServer:
 
         self.node, self.Job = node, Job
         self.book = JobBook(hold_pose, node.params, node.sample_period, tempfile.mkdtemp(prefix="pm5dof_jobs_"))
-        self.events = node.publisher("jobs")
+        self.events = node.job_events
         self.waiting: dict[int, tuple[Future, object]] = {}  # job number: (its result's future, its goal handle)
         self.by_goal: dict[bytes, int] = {}
         node.reader("estimate", self.on_estimate)
@@ -79,6 +79,8 @@ class JobServer:
             return CancelResponse.REJECT
         if job.start is None:  # it was queued: over now
             self.finish(job)
+        else:  # its stop begins at the first sample not yet published (a replay of the bag stops it there too)
+            self.event(job, "stopping", message=job.message)
         return CancelResponse.ACCEPT
 
     # ------------------------------------------------------------------ measuring
@@ -132,14 +134,22 @@ class JobServer:
             self.finish(job)
 
     def event(self, job, event: str, program: str = "", message: str = "") -> None:
-        sample = int(round((job.start if job.start is not None and event != "queued" else
-                            self.node.published * self.node.sample_period) / self.node.sample_period))
+        period = self.node.sample_period
         if event in ("completed", "canceled"):
-            sample = int(round(job.end / self.node.sample_period))
+            sample = int(round(job.end / period))
+        elif event in ("started", "stopping") and job.start is not None:
+            sample = int(round((job.start if event == "started" else self.node.published * period) / period))
+        else:
+            sample = self.node.published
+        request = job.request
+        queued = event == "queued"
         self.node.send(self.events, "jobs", messages.job_event(
-            sample, self.node.period_ns, job.request.name, event, job.request.source, program, job.plan.duration,
-            job.rms, job.largest, message))
+            sample, self.node.period_ns, job.number, request.name, event, request.source, program,
+            request.format if queued else "", request.settings if queued else "",
+            job.start_pose if event == "started" else (0.0,) * 5,
+            {"started": job.start or 0.0, "stopping": self.node.published * period}.get(event, 0.0),
+            job.plan.duration, job.rms, job.largest, message))
 
     def event_words(self, name: str, event: str, source: str, message: str) -> None:
         self.node.send(self.events, "jobs", messages.job_event(
-            self.node.published, self.node.period_ns, name, event, source, message=message))
+            self.node.published, self.node.period_ns, 0, name, event, source, message=message))

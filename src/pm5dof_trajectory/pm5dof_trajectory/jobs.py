@@ -257,3 +257,55 @@ class JobBook:
                 job.reported = True
                 out.append(job)
         return out
+
+
+class JobReplay:
+    """A run's jobs planned again from their events (``/pm5dof/jobs``: what each was, where it started, where its
+    stop began), as a signal: ``evaluate_many`` gives the reference the trajectory node published, to the bit (the
+    planning is deterministic). The scene node draws the path ahead and the tracking error from it; a bag's jobs
+    replay from it."""
+
+    def __init__(self, hold_pose, values: Mapping, sample_period: float, folder):
+        self.book = JobBook(hold_pose, values, sample_period, folder)
+        self.requests: dict[int, JobRequest] = {}
+        self.started: list[tuple[float, object]] = []  # (start time, plan), in order
+        self.numbers: list[int] = []
+        self.name, self.kind, self.duration = "jobs", "hold", None
+
+    def apply(self, event: Mapping) -> None:
+        """Take one event (a decoded JobEvent: ``number``, ``event``, ``job``, ``program``, ``format``,
+        ``settings``, ``start_pose``, ``time``)."""
+        number, kind = int(event["number"]), event["event"]
+        if kind == "queued":
+            self.requests[number] = JobRequest(event["job"], event["program"], event["format"], event["source"],
+                                               event["settings"])
+        elif kind == "started" and number in self.requests:
+            plan = self.book.plan(self.requests[number], np.asarray(event["start_pose"], dtype=float))
+            self.started.append((float(event["time"]), plan))
+            self.numbers.append(number)
+        elif kind == "stopping" and number in self.numbers:
+            i = self.numbers.index(number)
+            start, plan = self.started[i]
+            self.started[i] = (start, plan.stopped(float(event["time"]) - start))
+
+    def evaluate(self, t: float):
+        q, qd, qdd = self.evaluate_many([t])
+        return q[0], qd[0], qdd[0]
+
+    def evaluate_many(self, times):
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        q = np.tile(self.book.hold_pose, (len(times), 1))
+        qd, qdd = np.zeros((len(times), 5)), np.zeros((len(times), 5))
+        for start, plan in self.started:  # in order: a later job's times overwrite what an earlier one left
+            after = times >= start
+            q[after], qd[after], qdd[after] = plan.end_pose, 0.0, 0.0
+            inside = after & (times < start + plan.duration)
+            if inside.any():
+                q[inside], qd[inside], qdd[inside] = plan.evaluate_many(times[inside] - start)
+        return q, qd, qdd
+
+    def title(self) -> str:
+        return f"the jobs of the run ({len(self.started)} started)"
+
+    def locate(self, t: float) -> str:
+        return ""

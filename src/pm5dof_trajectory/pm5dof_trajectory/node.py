@@ -36,6 +36,7 @@ class TrajectoryNode(GraphNode):
                 raise ParameterError(f"trajectory refused: {exc}") from exc
         self.lead = p["lead"]
         self.references = self.publisher("reference")
+        self.job_events = self.publisher("jobs")  # in every run: the recorder's gate waits for each stream's publisher
         self.reader("diagnostics", self.on_diagnostics)
         self.published = 0
         self.jobs = None

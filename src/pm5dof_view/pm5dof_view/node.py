@@ -21,6 +21,7 @@ from pm5dof_graph.parameter_client import ParameterClient, native_value
 from pm5dof_graph.tap import Tap, best_effort
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import IntegratorParameters
+from pm5dof_trajectory.hold import HoldSignal
 from pm5dof_trajectory.signals import signal_from_values
 
 from .frames import Frames
@@ -73,8 +74,19 @@ class SceneNode(GraphNode):
         except (ValueError, KeyError) as exc:
             raise ParameterError(f"{self.get_name()}: cannot build the trajectory node's signal ({exc})") from exc
         p = self.params
+        if isinstance(signal, HoldSignal):  # a run that takes jobs: each job's path, planned again from its events
+            import tempfile
+
+            from pm5dof_trajectory.jobs import JobReplay
+
+            signal = JobReplay(signal.pose, p, self.period, tempfile.mkdtemp(prefix="pm5dof_scene_jobs_"))
+            self.reader("jobs", self.on_job)
         self.frames = Frames(self.mechanism, signal, self.period, p["ahead"], p["path_points"],
                              int(round(p["trail"] * p["display_rate"])) + 1, p["duration"])
+
+    def on_job(self, data: bytes) -> None:
+        """A job's event: its path joins the replay the path ahead and the tracking error are drawn from."""
+        self.frames.signal.apply(self.decode("jobs", data))
 
     def poll(self) -> None:
         if self.frames is None:
