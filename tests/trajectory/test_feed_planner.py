@@ -197,3 +197,21 @@ def test_each_planned_kind_declares_each_parameter_once(kind):
     """The planner's limits join each kind's own parameters: a name declared twice would stop the node at start."""
     names = [param.name for param in signal_class(kind).parameters]
     assert len(names) == len(set(names)) and {"acceleration", "jerk", "leg_speed", "leg_force"} <= set(names)
+
+
+def test_a_part_programs_work_offset_moves_every_programmed_pose_by_it(tmp_path):
+    """signal.work_offset: the part's frame in the machine's. The same program with an offset ends at its last
+    programmed pose plus the offset, and passes through each exact stop shifted by it; the zeros of the default
+    leave the program's poses as written."""
+    program = tmp_path / "square.ngc"
+    program.write_text("G21 G90 G61\nG0 X0 Y0 Z-620 A0 B0\nG1 X10 F1200\nG1 Y10\nM30\n")
+    offset = [0.02, -0.01, -0.005, 0.0, math.radians(5)]
+    plain = signal_class("part_program").build(SignalContext("p", START), {"path": str(program)})
+    moved = signal_class("part_program").build(SignalContext("p", START), {"path": str(program),
+                                                                          "work_offset": offset})
+    assert np.allclose(plain.evaluate(plain.duration + 1)[0], [0.01, 0.01, -0.62, 0.0, 0.0], rtol=0, atol=1e-15)
+    assert np.allclose(moved.evaluate(moved.duration + 1)[0], np.array([0.01, 0.01, -0.62, 0.0, 0.0]) + offset,
+                       rtol=0, atol=1e-15)
+    stops = moved.planned.evaluate_many(moved.planned.starts[1:])[0]
+    expected = np.array([[0.0, 0.0, -0.62, 0, 0], [0.01, 0.0, -0.62, 0, 0], [0.01, 0.01, -0.62, 0, 0]]) + offset
+    assert np.allclose(stops, expected, rtol=0, atol=1e-12)

@@ -147,7 +147,8 @@ def test_a_live_client_gets_the_bags_bytes_switches_the_law_and_a_stalled_client
         for field, value in ours.items():
             if field != "header" and field in recorded.fields:
                 assert np.array_equal(np.asarray(recorded.fields[field][row]), np.asarray(value)), (topic, field)
-    assert set(got) == {resolve(name) for name in TOPICS}, got
+    # every topic with messages in this run: all but the jobs, which a run takes only when its signal is hold
+    assert set(got) == {resolve(name) for name in TOPICS if name != "jobs"}, got
     assert got[truth] >= 20 and got[resolve("scene")] >= 20
     # the law switched from the set on, as pm5dof-param set switches it
     commands = run.by_name("command").fields["controller"]
