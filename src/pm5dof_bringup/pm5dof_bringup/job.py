@@ -119,6 +119,8 @@ def send(args) -> int:
             print(f"job {request.name}: refused: {result.message}", file=sys.stderr, flush=True)
         else:
             print(f"job {request.name}: {outcome}: {result.message}", flush=True)
+            if result.samples == 0:  # it never ran (aborted while queued)
+                return EXIT.get(result.outcome, 1)
             print(f"job {request.name}: cycle time {result.cycle_time:.3f} s planned, from sample "
                   f"{result.start_sample}; RMS error {result.rms_error * 1e3:.4f} mm, max {result.max_error * 1e3:.4f}"
                   f" mm over {result.samples} samples", flush=True)
