@@ -51,6 +51,13 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
                    "tests/control/test_control.py tests/fk/test_estimators.py tests/fk/test_dnn.py "
                    "tests/fk/test_training.py::"
                    "test_a_training_margin_widens_the_data_but_not_the_scaling_or_the_evaluation"),
+    # the part programs, the feed planner and jobs
+    "gcode": ("src/pm5dof_trajectory/pm5dof_trajectory/gcode.py", "tests/trajectory/test_gcode.py"),
+    "path_geometry": ("src/pm5dof_trajectory/pm5dof_trajectory/path_geometry.py",
+                      "tests/trajectory/test_feed_planner.py"),
+    "feed_planner": ("src/pm5dof_trajectory/pm5dof_trajectory/feed_planner.py",
+                     "tests/trajectory/test_feed_planner.py tests/trajectory/test_jobs.py"),
+    "jobs": ("src/pm5dof_trajectory/pm5dof_trajectory/jobs.py", "tests/trajectory/test_jobs.py"),
 }
 KILLED = ("ok_killed", "bad_timeout")
 # mutmut ends a mutant's tests after baseline x multiplier + base seconds and counts it killed (a mutant that
