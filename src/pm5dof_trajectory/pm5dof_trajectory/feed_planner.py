@@ -52,8 +52,8 @@ PARAMETERS = (
           description="each of x, y, z: the jerk limit (m/s^3; section 5.3's peak, 0.1 m (2 pi/s)^3 = 24.8)"),
     Param("angular_jerk", default=75.0, positive=True, maximum=100000.0,
           description="alpha, beta: the jerk limit (rad/s^3; section 5.3's peak, pi/10 (2 pi/s)^3 = 77.9)"),
-    Param("leg_speed", default=0.5, positive=True, maximum=10.0,
-          description="each leg's speed limit (m/s; section 5.3's signal asks up to 0.52 from the legs)"),
+    Param("leg_speed", default=1.3, positive=True, maximum=10.0,
+          description="each leg's speed limit (m/s; section 5.3's signal asks up to 1.33 of the legs)"),
     Param("leg_force", default=0.0, minimum=0.0,
           description="each leg's force limit for the planned feed (N; 0: integrator.force_limit, the force the "
                       "plant refuses beyond)"),
