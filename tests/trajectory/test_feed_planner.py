@@ -3,6 +3,7 @@ times (``tool_path``'s waypoints, ``part_program``): every limit held on the pla
 here from the signal alone; the cycle time against the jerk-limited optimum in closed form and against toppra's own
 time-optimal bound; exact stops met at rest, blends within their tolerance; the refusals."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -215,3 +216,17 @@ def test_a_part_programs_work_offset_moves_every_programmed_pose_by_it(tmp_path)
     stops = moved.planned.evaluate_many(moved.planned.starts[1:])[0]
     expected = np.array([[0.0, 0.0, -0.62, 0, 0], [0.01, 0.0, -0.62, 0, 0], [0.01, 0.01, -0.62, 0, 0]]) + offset
     assert np.allclose(stops, expected, rtol=0, atol=1e-12)
+
+
+def test_a_leg_speed_limit_holds_the_feed_back_and_the_report_names_the_leg():
+    """signal.leg_speed below what the feed asks of the legs: the legs' speeds reach the limit and stay within it
+    (through W, computed here), the tool below its feed there, and the report names the leg that binds."""
+    target = START + np.array([0.06, 0.0, -0.04, 0.0, 0.0])
+    limit = limits(leg_speed=0.02)
+    plan = PlannedPath(START, [Move(target, 0.05, True, 0.0, "line 7 of p.ngc")], MECHANISM, limit)
+    times, q, qd, _ = assert_within(plan_signal(plan), limit, 0.05)
+    legs = np.abs(np.einsum("nij,nj->ni", MECHANISM.path_terms(q, qd, np.zeros_like(qd))[1], qd))
+    assert 0.02 * 0.99 < np.max(legs) <= 0.02 * (1 + 1e-6)
+    assert np.max(np.linalg.norm(qd[:, :3], axis=1)) < 0.05 * 0.9
+    binding = [line for line in plan.report() if "line 7 of p.ngc" in line]
+    assert len(binding) == 1 and re.search(r"bound by leg [1-5]'s speed$", binding[0]), plan.report()
