@@ -230,3 +230,27 @@ def test_a_leg_speed_limit_holds_the_feed_back_and_the_report_names_the_leg():
     assert np.max(np.linalg.norm(qd[:, :3], axis=1)) < 0.05 * 0.9
     binding = [line for line in plan.report() if "line 7 of p.ngc" in line]
     assert len(binding) == 1 and re.search(r"bound by leg [1-5]'s speed$", binding[0]), plan.report()
+
+
+def test_a_plan_is_kept_once_and_loaded_the_same_to_the_bit_and_a_damaged_one_is_planned_again(tmp_path,
+                                                                                                  monkeypatch):
+    """The pre-flight, the trajectory node and the scene each build a planned signal: the first plans it, the others
+    load the plan from the cache folder (PM5DOF_CACHE_DIR); a change of a limit is another plan; a damaged entry is
+    planned again, not an error."""
+    monkeypatch.setenv("PM5DOF_CACHE_DIR", str(tmp_path))
+    moves = [Move(START + np.array([0.03, 0.01, -0.02, 0.05, 0.0]), 0.05, True, 0.0, "m")]
+    times = np.arange(0, 1.5, 1e-3)
+    from pm5dof_trajectory.planned_path import plan_path
+
+    first = plan_path(START, moves, MECHANISM, limits())
+    (entry,) = (tmp_path / "plans").iterdir()
+    again = plan_path(START, moves, MECHANISM, limits())
+    assert again is not first and again.mechanism is MECHANISM
+    assert all(np.array_equal(a, b) for a, b in zip(first.evaluate_many(times), again.evaluate_many(times),
+                                                    strict=True))
+    other = plan_path(START, moves, MECHANISM, limits(acceleration=0.2))
+    assert len(list((tmp_path / "plans").iterdir())) == 2 and other.duration > first.duration
+    entry.write_bytes(b"not a plan")
+    damaged = plan_path(START, moves, MECHANISM, limits())
+    assert np.array_equal(damaged.evaluate_many(times)[0], first.evaluate_many(times)[0])
+    assert entry.read_bytes() != b"not a plan"  # planned again and kept

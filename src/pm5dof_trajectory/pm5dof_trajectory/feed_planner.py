@@ -368,9 +368,9 @@ def plan_stretch(stretch: Stretch, mechanism, limits: Limits) -> StretchTiming:
             return timing
         over_jerk = found.jerk > 1 - 1e-4
         margins = replace(
-            margins, speed=margins.speed * min(1.0, 0.995 / found.speed) if found.speed > 1 else margins.speed,
-            acceleration=margins.acceleration * (0.98 / found.acceleration if found.acceleration > 1 else 1.0),
-            force=margins.force * (0.98 / found.force if found.force > 1 else 1.0),
+            margins, speed=margins.speed * (0.995 / found.speed if found.speed > 1 + 1e-6 else 1.0),
+            acceleration=margins.acceleration * (0.98 / found.acceleration if found.acceleration > 1 - 1e-4 else 1.0),
+            force=margins.force * (0.98 / found.force if found.force > 1 - 1e-4 else 1.0),
             curving=margins.curving * (0.9 / found.jerk if over_jerk and found.jerk_on_blend else 1.0),
             window=margins.window * (1.05 * found.jerk if over_jerk and not found.jerk_on_blend else 1.0))
     raise PlanError(f"{stretch.moves[0].owner}: the planned feed still exceeds a limit after {ATTEMPTS} attempts "

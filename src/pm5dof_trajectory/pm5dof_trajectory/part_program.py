@@ -53,7 +53,7 @@ class PartProgramSignal(Signal):
         from .feed_planner import Limits, PlanError
         from .gcode import GcodeError, read_program_file
         from .path_geometry import Move, PathError
-        from .planned_path import PlannedPath
+        from .planned_path import plan_path
 
         params = plugins.own_values(type(self), params, f"signal kind {self.kind!r}")  # defaults filled
         self.name, self.path = context.name, resolve(params["path"])
@@ -78,7 +78,7 @@ class PartProgramSignal(Signal):
         self.program = program
         try:
             limits = Limits.of(params, params["angular_feed"], context.force_limit())
-            self.planned = PlannedPath(start, moves, mechanism, limits)
+            self.planned = plan_path(start, moves, mechanism, limits)
         except (PlanError, PathError) as exc:
             raise PartProgramError(f"part program {self.path}, {exc}") from None
 

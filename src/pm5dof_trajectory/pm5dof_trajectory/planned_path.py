@@ -4,6 +4,7 @@ the feed falls below the programmed one and which limit binds there)."""
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -126,3 +127,46 @@ class PlannedPath:
             lines.append(f"  {ramps} moves speed up or slow down within the acceleration and jerk limits, below the "
                          f"feed there")
         return lines
+
+
+def plan_path(start, moves: list[Move], mechanism, limits: Limits) -> PlannedPath:
+    """``PlannedPath(start, moves, mechanism, limits)``, kept in the cache folder (``PM5DOF_CACHE_DIR``, else
+    ~/.cache/pm5dof/plans) under a digest of everything it depends on: the moves, the limits, the mechanism's
+    parameters and region, the model's and the planner's own source. The launcher's pre-flight, the trajectory
+    node and the scene each build the signal; the first plans it (about a second for the example part), the
+    others load the same plan, the same to the bit."""
+    import hashlib
+    import os
+    import pickle
+    import tempfile
+
+    from pm5dof_plant.codegen import cache_dir
+    from pm5dof_plant.compiled import source_hash
+
+    digest = hashlib.sha256()
+    for module in ("feed_planner.py", "path_geometry.py", "planned_path.py"):
+        digest.update((Path(__file__).parent / module).read_bytes())
+    digest.update(pickle.dumps((np.asarray(start, dtype=float), moves, limits), protocol=5))
+    digest.update(pickle.dumps((mechanism.parameters, mechanism.limits), protocol=5))
+    digest.update(source_hash().encode())  # the dynamic model's own (its generated library's name)
+    folder = cache_dir() / "plans"
+    path = folder / f"{digest.hexdigest()[:24]}.pickle"
+    try:
+        with open(path, "rb") as file:
+            plan = pickle.load(file)
+        plan.mechanism = mechanism
+        return plan
+    except (OSError, EOFError, pickle.UnpicklingError, AttributeError, ImportError, TypeError):
+        pass  # not planned yet (or a damaged entry): plan it
+    plan = PlannedPath(start, moves, mechanism, limits)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        plan.mechanism = None
+        with tempfile.NamedTemporaryFile(dir=folder, delete=False, suffix=".part") as file:
+            pickle.dump(plan, file, protocol=5)
+        os.replace(file.name, path)  # whole or not at all, when several processes plan at once
+    except OSError:
+        pass  # a read-only cache: plan each time
+    finally:
+        plan.mechanism = mechanism
+    return plan

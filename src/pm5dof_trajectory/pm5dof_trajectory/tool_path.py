@@ -187,7 +187,7 @@ class ToolPathSignal(Signal):
         """The waypoints as straight moves at the feed, planned (feed_planner.py), from the initial pose."""
         from .feed_planner import Limits, PlanError
         from .path_geometry import Move, PathError
-        from .planned_path import PlannedPath
+        from .planned_path import plan_path
 
         start = rows[0].pose if context.initial_pose is None else np.asarray(context.initial_pose, dtype=float)
         for previous, row in zip(rows, rows[1:], strict=False):
@@ -202,7 +202,7 @@ class ToolPathSignal(Signal):
             raise ToolPathError(f"tool path {self.path}: every waypoint is the initial pose; nothing to move")
         try:
             limits = Limits.of(params, self.angular_feed, context.force_limit())
-            self.planned = PlannedPath(start, moves, context.mechanism(), limits)
+            self.planned = plan_path(start, moves, context.mechanism(), limits)
         except (PlanError, PathError) as exc:
             raise ToolPathError(f"tool path {self.path}, {exc}") from None
         self.times = self.poses = self.owners = None
