@@ -10,8 +10,9 @@ feed_planner.py); the example part program (config/signals/part.ngc) is planned 
 timing). Each run is the scenario's (friction and the cutting disturbance of section 5.3) in the plain closed loop
 (pm5dof_loop.simulation, which the node graph reproduces bit for bit), from its initial pose to 0.5 s after the
 path's end; the errors are the truth against the reference over the whole run. The peaks are the reference's,
-sampled at 1 ms (the jerk: the acceleration's difference quotient over one sample). The planning's wall time is
-printed beside the pre-flight check's of the same signal, a ratio measured in the same run.
+sampled at 1 ms (the jerk: the acceleration's difference quotient over one sample). The planning's wall time (a
+fresh plan) and the time to load the plan kept in the cache folder are printed beside the pre-flight check's of
+the same signal, a ratio measured in the same run.
 """
 import argparse
 import tempfile
@@ -23,6 +24,7 @@ import numpy as np
 from pm5dof_bag.metrics import position_norm, position_rms
 from pm5dof_loop.run import RunConfig
 from pm5dof_loop.simulation import simulate_scenario
+from pm5dof_trajectory.planned_path import PlannedPath, plan_path
 from pm5dof_trajectory.validation import check_trajectory
 
 
@@ -75,10 +77,21 @@ def main():
             error = result.position_error
             print(f"| {scenario} | {timing or 'planned (G-code)'} | {law} | {position_rms(error) * 1e3:.4f} | "
                   f"{position_norm(error).max() * 1e3:.4f} | {np.abs(error[:, 3:]).max() * 1e3:.4f} |", flush=True)
-    print("\n| path | timing | building the signal (s) | its pre-flight check (s) | ratio |")
-    print("|---|---|---:|---:|---:|")
-    for (scenario, timing), (_, built, checked) in signals.items():
-        print(f"| {scenario} | {timing or 'planned (G-code)'} | {built:.3f} | {checked:.3f} | {built / checked:.1f} |")
+    print("\n| path | timing | planning it (s) | loading the kept plan (s) | its pre-flight check (s) | "
+          "planning / check |")
+    print("|---|---|---:|---:|---:|---:|")
+    for (scenario, timing), (signal, _, checked) in signals.items():
+        plan = getattr(signal, "planned", None)
+        if plan is None:
+            continue
+        started = time.perf_counter()
+        PlannedPath(plan.start, plan.moves, plan.mechanism, plan.limits)
+        planning = time.perf_counter() - started
+        started = time.perf_counter()
+        plan_path(plan.start, plan.moves, plan.mechanism, plan.limits)
+        loading = time.perf_counter() - started
+        print(f"| {scenario} | {timing or 'planned (G-code)'} | {planning:.3f} | {loading:.4f} | {checked:.3f} | "
+              f"{planning / checked:.1f} |")
 
 
 if __name__ == "__main__":

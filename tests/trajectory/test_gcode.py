@@ -1,6 +1,7 @@
 """The part-program reader (``pm5dof_trajectory.gcode``): every supported word, the modal state across lines, the
 units and the work offset, and each refusal naming its line and word."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -75,7 +76,8 @@ def test_letters_in_either_case_and_words_without_spaces():
     ("G0 X1 (unclosed", "line 1: a comment '(' not closed on its line"),
     ("G0 X1 )", "line 1: ')' without its '('"),
     ("G0 X", "line 1: 'X' is not a word (a letter and a number)"),
-    ("G0 X1\nM2\nG0 X2", "line 3: 'G0 X2' after the program's end (M2 at line 2)"),
+    ("G0 X1\nG0 X3\nM2\nG0 X2", "line 4: 'G0 X2' after the program's end (M2 at line 3)"),
+    ("#G0 X1", "line 1: '#' is not a word (a letter and a number)"),  # before the first word too
     ("G1.5 X1", "line 1: 'G1.5' is not supported"),
 ])
 def test_anything_else_is_refused_naming_the_line_and_the_word(text, message):
@@ -96,3 +98,22 @@ def test_a_damaged_or_missing_file_is_refused_in_one_line(tmp_path):
     assert len(read_program_file(good, START).moves) == 1
     with pytest.raises(GcodeError, match="the work offset must be five finite numbers"):
         read_program("G0 X1", START, work_offset=[0.0, 0.0])
+
+
+def test_each_mode_alone_and_back_exact_stop_by_default_and_each_boundary():
+    """Each modal setting alone and switched back (G20 then G21, G91 then G90), exact stop when the program says
+    nothing, the boundaries of a feed (any F > 0, however small) and of G64's P (0 is a tolerance)."""
+    program = read_program("G0 X0 Y0 Z-600\nG1 X1 F600\nG20 X1\nG21 X2\nG91 X1\nG90 X5\n", START)
+    assert [m.exact_stop for m in program.moves] == [True] * 6 and program.moves[0].tolerance is None
+    assert np.allclose(targets(program)[:, 0], [0.0, 0.001, 0.0254, 0.002, 0.003, 0.005], rtol=0, atol=1e-15)
+    slow = read_program("G1 X1 F0.5", START).moves[0]
+    assert slow.feed == pytest.approx(0.5 * 0.001 / 60.0, rel=1e-15)
+    blended = read_program("G64 P0\nG1 X1 F60\nG64\nG1 X2\nG61\nG1 X3", START).moves
+    assert [(m.exact_stop, m.tolerance) for m in blended] == [(False, 0.0), (False, None), (True, None)]
+
+
+def test_a_refusal_names_the_file_it_read_or_says_part_program():
+    with pytest.raises(GcodeError, match=r"^/parts/bracket.ngc, line 1: 'G2' is not supported"):
+        read_program("G2 X1", START, path=Path("/parts/bracket.ngc"))
+    with pytest.raises(GcodeError, match=r"^part program, line 1: 'G2' is not supported"):
+        read_program("G2 X1", START)
