@@ -146,8 +146,16 @@ def plan_path(start, moves: list[Move], mechanism, limits: Limits) -> PlannedPat
     digest = hashlib.sha256()
     for module in ("feed_planner.py", "path_geometry.py", "planned_path.py"):
         digest.update((Path(__file__).parent / module).read_bytes())
-    digest.update(pickle.dumps((np.asarray(start, dtype=float), moves, limits), protocol=5))
-    digest.update(pickle.dumps((mechanism.parameters, mechanism.limits), protocol=5))
+    # a canonical key (pickle's bytes depend on which objects are shared, not only on their values)
+    parts = [np.asarray(start, dtype=float), limits.acceleration, limits.jerk,
+             np.array([limits.angular_feed, limits.leg_speed, limits.leg_force]), mechanism._p,
+             np.asarray(mechanism.limits.lower, dtype=float), np.asarray(mechanism.limits.upper, dtype=float)]
+    for move in moves:
+        parts.append(np.asarray(move.target, dtype=float))
+        digest.update(repr((float(move.feed), bool(move.stop), float(move.tolerance), move.owner)).encode())
+    for part in parts:
+        digest.update(np.ascontiguousarray(part, dtype=float).tobytes())
+    digest.update(repr(mechanism.limits).encode())
     digest.update(source_hash().encode())  # the dynamic model's own (its generated library's name)
     folder = cache_dir() / "plans"
     path = folder / f"{digest.hexdigest()[:24]}.pickle"
