@@ -59,7 +59,7 @@ def test_jobs_are_queued_refused_and_canceled_and_every_one_is_in_the_bag(tmp_pa
         slow_out, slow_errors = finish(slow, 120)
         assert slow.returncode == 1, slow_errors
         assert "job slow: canceling" in slow_out and "job slow: canceled: canceled at t = " in slow_out
-        assert "at rest on its path" in slow_out
+        assert "at rest on its path" in slow_out and "s planned, ran " in slow_out
         output, _ = finish(run, 240)
         assert run.returncode == 0, output
     finally:

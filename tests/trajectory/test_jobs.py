@@ -80,7 +80,9 @@ def test_cancel_brings_the_tool_to_rest_on_its_path_within_every_limit(book):
     job = book.submit(JobRequest("slow", SLOW, "gcode"))
     behind = book.submit(JobRequest("behind", LINE, "gcode"))
     published(book, 0, 3000)  # 3 s in, at the feed
+    whole = job.plan.duration
     assert book.cancel(job.number, 3.0) is job and job.state == CANCELED
+    assert job.cycle_time == whole and job.plan.duration < whole - 2.5  # as planned; what runs ends at the stop
     assert "canceled at t = 3.000 s: at rest on its path" in job.message
     stop = job.plan.end_pose
     assert -0.06 < stop[0] < -0.025 and np.allclose(stop[1:], HOLD[1:], atol=1e-12)  # on the line, short of its end

@@ -121,7 +121,8 @@ def send(args) -> int:
             print(f"job {request.name}: {outcome}: {result.message}", flush=True)
             if result.samples == 0:  # it never ran (aborted while queued)
                 return EXIT.get(result.outcome, 1)
-            print(f"job {request.name}: cycle time {result.cycle_time:.3f} s planned, from sample "
+            ran = "" if abs(result.elapsed - result.cycle_time) < 5e-4 else f", ran {result.elapsed:.3f} s"
+            print(f"job {request.name}: cycle time {result.cycle_time:.3f} s planned{ran}, from sample "
                   f"{result.start_sample}; RMS error {result.rms_error * 1e3:.4f} mm, max {result.max_error * 1e3:.4f}"
                   f" mm over {result.samples} samples", flush=True)
         return EXIT.get(result.outcome, 1)

@@ -108,7 +108,7 @@ class JobServer:
         result = self.Job.Result()
         result.outcome, result.message = OUTCOMES[state], message
         if job is not None:
-            result.cycle_time = float(job.plan.duration if state != CANCELED else job.plan.duration)
+            result.cycle_time = float(job.cycle_time)  # as planned; elapsed is what ran (to the stop, canceled)
             result.elapsed = float(job.plan.duration) if job.start is not None else 0.0
             result.start_sample = int(round(job.start / self.node.sample_period)) if job.start is not None else 0
             result.samples, result.rms_error, result.max_error = job.count, job.rms, job.largest
@@ -148,7 +148,7 @@ class JobServer:
             request.format if queued else "", request.settings if queued else "",
             job.start_pose if event == "started" else (0.0,) * 5,
             {"started": job.start or 0.0, "stopping": self.node.published * period}.get(event, 0.0),
-            job.plan.duration, job.rms, job.largest, message))
+            job.cycle_time, job.rms, job.largest, message))
 
     def event_words(self, name: str, event: str, source: str, message: str) -> None:
         self.node.send(self.events, "jobs", messages.job_event(

@@ -79,6 +79,12 @@ class Job:
     last_time: float = 0.0
     report: list = field(default_factory=list)
     reported: bool = False            # its result has been given
+    planned_duration: float | None = None  # the whole path's, kept when a cancel shortens the plan
+
+    @property
+    def cycle_time(self) -> float:
+        """s: as planned (a canceled job's plan ends at its stop; this stays the whole path's)."""
+        return self.planned_duration if self.planned_duration is not None else self.plan.duration
 
     @property
     def end(self) -> float | None:
@@ -226,6 +232,7 @@ class JobBook:
         job = next((job for job in self.timeline if job.number == number), None)
         if job is None or job.state != RUNNING or t >= job.end:
             return None
+        job.planned_duration = job.plan.duration
         job.plan = job.plan.stopped(max(t - job.start, 0.0))
         job.state = CANCELED
         job.message = (f"canceled at t = {t:.3f} s: at rest on its path at {np.round(job.plan.end_pose, 6).tolist()}"
