@@ -3,8 +3,8 @@ pose (``--signal hold``), wired to a ``jobs.JobBook``, which does the work.
 
 A goal is planned and checked when it comes: one that cannot run is refused (the result's outcome REFUSED, its
 message the reason; the goal aborted) and changes nothing; one that can is queued (a ``queued`` event on
-``jobs``, with its program) and runs when the jobs before it are over. Feedback comes with the plant's progress
-reports (every 100 samples): the share of the cycle time passed, the tracking error as the machine measures it
+``jobs``, with its program) and runs when the jobs before it are over. Feedback comes at every 100th sample the
+FK node estimates: the share of the cycle time passed, the tracking error as the machine measures it
 (its FK estimate against the reference), the move. A cancel is taken at the first sample not yet published: the
 tool comes to rest on its path within the limits. Each job's end (completed, canceled, refused, aborted by the
 run's end) is an event on ``jobs`` too, so the bag holds every job.
