@@ -141,3 +141,33 @@ def test_a_job_from_a_file_names_its_moves_by_the_file(tmp_path, book):
     with pytest.raises(JobError, match="a job is a part program"):
         JobRequest.of_file(tmp_path / "bracket.txt")
     assert REFUSED == "refused"
+
+
+def test_a_jobs_progress_number_and_running_state_are_what_its_feedback_says(book):
+    """What the job server's feedback reports: the share of the planned cycle time passed (0 before the start, 1
+    after the end, the fraction between), the job's number in the run (from 1), the running job until its result,
+    an RMS of 0 before any sample."""
+    first = book.submit(JobRequest("first", LINE, "gcode"))
+    second = book.submit(JobRequest("second", LINE.replace("X20", "X-20"), "gcode"))
+    assert (first.number, second.number) == (1, 2) and first.rms == 0.0 and first.progress(0.0) == 0.0
+    assert book.running is None
+    published(book, 0, 1)
+    assert book.running is first and first.progress(-1.0) == 0.0
+    assert first.progress(first.plan.duration / 4) == pytest.approx(0.25, abs=1e-12)
+    assert first.progress(first.end + 5.0) == 1.0
+    published(book, 1, int(np.ceil(first.end / 0.001)) + 2)
+    assert book.running is second  # the first's references are all out; the second's are being published
+    assert book.done_by(first.end) == [first] and book.running is second
+
+
+def test_each_job_reads_its_own_copy_of_its_program(book):
+    """Two jobs of one name: each keeps its own program (a job planned again when it starts, after a cancel
+    before it, reads its own)."""
+    first = book.submit(JobRequest("part", LINE, "gcode"))
+    second = book.submit(JobRequest("part", LINE.replace("X20", "X-20"), "gcode"))
+    copies = sorted(book.folder.rglob("part.ngc"))
+    assert [path.read_text() for path in copies] == [LINE, LINE.replace("X20", "X-20")]
+    published(book, 0, 100)
+    book.cancel(first.number, 0.1)  # the second now starts from where the first stopped: planned again
+    published(book, 100, int(np.ceil(first.end / 0.001)) + 2)
+    assert book.running is second and np.allclose(second.plan.end_pose, [-0.02, 0, -0.6, 0, 0], atol=1e-12)
