@@ -171,3 +171,37 @@ def test_each_job_reads_its_own_copy_of_its_program(book):
     book.cancel(first.number, 0.1)  # the second now starts from where the first stopped: planned again
     published(book, 100, int(np.ceil(first.end / 0.001)) + 2)
     assert book.running is second and np.allclose(second.plan.end_pose, [-0.02, 0, -0.6, 0, 0], atol=1e-12)
+
+
+def test_a_queued_job_that_cannot_run_from_where_a_cancel_left_the_machine_is_refused_then(book):
+    """Planned from the end of the job before it, a job is planned again from where that one stopped; one that
+    cannot run from there (here its increment leaves the region) is refused with the reason when its turn comes,
+    and the machine stays at rest where the canceled job stopped."""
+    first = book.submit(JobRequest("first", SLOW, "gcode"))                            # to x = -0.06
+    second = book.submit(JobRequest("second", "G21 G91\nG1 X200 F3000\n", "gcode"))  # +0.2: to x = 0.14
+    assert second.state == QUEUED and second.report[0].startswith("planned feed: cycle time")
+    published(book, 0, 1000)
+    book.cancel(first.number, 1.0)
+    changed = book.advance(first.end + 0.001)
+    assert changed == [second] and second.state == REFUSED and book.refused == [second]
+    assert "x = 0.1" in second.message and "outside [-0.15, 0.15] (config limits.x)" in second.message
+    assert second.start is None and book.timeline == [first]
+    q, qd, _ = book.reference(first.end + 0.5)
+    assert np.array_equal(q, first.plan.end_pose) and not qd.any()
+
+
+def test_before_any_job_the_machine_holds_its_pose_at_rest(book):
+    q, qd, qdd = book.reference(3.0)
+    assert np.array_equal(q, HOLD) and q is not book.hold_pose and qd.shape == qdd.shape == (5,)
+    assert not qd.any() and not qdd.any() and book.job_at(3.0) is None and book.measure(3.0, HOLD) is None
+
+
+def test_a_later_jobs_errors_are_measured_against_its_own_time(book):
+    """The second job starts after the first: its samples are measured against its own plan at t - its start."""
+    first = book.submit(JobRequest("first", LINE, "gcode"))
+    second = book.submit(JobRequest("second", LINE.replace("X20", "X-20"), "gcode"))
+    published(book, 0, 1)
+    published(book, 1, int(np.ceil(first.end / 0.001)) + 400)
+    t = second.start + 0.2
+    assert book.measure(t, book.reference(t)[0] + np.array([0.0, 0.002, 0.0, 0.0, 0.0])) is second
+    assert second.rms == pytest.approx(0.002, rel=1e-12) and first.count == 0
