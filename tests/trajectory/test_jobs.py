@@ -205,3 +205,44 @@ def test_a_later_jobs_errors_are_measured_against_its_own_time(book):
     t = second.start + 0.2
     assert book.measure(t, book.reference(t)[0] + np.array([0.0, 0.002, 0.0, 0.0, 0.0])) is second
     assert second.rms == pytest.approx(0.002, rel=1e-12) and first.count == 0
+
+
+def test_a_replay_of_the_jobs_events_gives_the_references_to_the_bit(book, tmp_path):
+    """JobReplay (the scene's path ahead, a bag's replay): the events the job server sends (queued with the
+    program and settings, started with the start pose and time, stopping with the cancel's time) give the
+    reference the book gave, exactly, at every sample: the hold before, each job, the rest between, the stop."""
+    from pm5dof_trajectory.jobs import JobReplay
+
+    events = []
+    first = book.submit(JobRequest("first", LINE, "gcode", settings="{acceleration: 2.0}"))
+    second = book.submit(JobRequest("second", SLOW, "gcode"))
+    for job in (first, second):
+        events.append({"number": job.number, "event": "queued", "job": job.request.name,
+                       "program": job.request.program, "format": job.request.format,
+                       "source": job.request.source, "settings": job.request.settings,
+                       "start_pose": np.zeros(5), "time": 0.0})
+    references = []
+    for k in range(4000):
+        t = k * 0.001
+        for job in book.advance(t):
+            events.append({"number": job.number, "event": "started", "job": job.request.name, "program": "",
+                           "format": "", "source": "", "settings": "", "start_pose": job.start_pose,
+                           "time": job.start})
+        if k == 2500:
+            book.cancel(second.number, t)
+            events.append({"number": second.number, "event": "stopping", "job": "second", "program": "",
+                           "format": "", "source": "", "settings": "", "start_pose": np.zeros(5), "time": t})
+        references.append(book.reference(t))
+    replay = JobReplay(HOLD, book.values, 0.001, tmp_path / "replay")
+    for event in events:
+        replay.apply(event)
+    assert replay.numbers == [1, 2] and len(replay.started) == 2
+    times = np.arange(4000) * 0.001
+    q, qd, qdd = replay.evaluate_many(times)
+    for i, expected in enumerate(zip(*references, strict=True)):
+        assert np.array_equal((q, qd, qdd)[i], np.array(expected)), i
+    assert np.array_equal(replay.evaluate(1.234)[0], q[1234])
+    # before the first job's start the hold pose; between the jobs the first's end pose at rest
+    assert np.array_equal(q[0], HOLD) and second.start > first.end
+    between = (times > first.end) & (times < second.start)
+    assert np.all(q[between] == first.plan.end_pose) and not qd[between].any()
