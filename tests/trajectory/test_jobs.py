@@ -138,7 +138,8 @@ def test_a_job_from_a_file_names_its_moves_by_the_file(tmp_path, book):
     job = book.submit(JobRequest.of_file(program))
     assert job.request.name == "bracket" and job.request.format == "gcode"
     assert job.plan.owner_at(0.1) == "line 2 of bracket.ngc"
-    with pytest.raises(JobError, match="a job is a part program"):
+    with pytest.raises(JobError, match=r"bracket.txt: a job is a part program \(.ngc, .nc, .gcode, .tap\) or a tool "
+                                       r"path \(.csv, .yaml\)"):
         JobRequest.of_file(tmp_path / "bracket.txt")
     assert REFUSED == "refused"
 
