@@ -84,6 +84,7 @@ def test_cancel_brings_the_tool_to_rest_on_its_path_within_every_limit(book):
     assert book.cancel(job.number, 3.0) is job and job.state == CANCELED
     assert job.cycle_time == whole and job.plan.duration < whole - 2.5  # as planned; what runs ends at the stop
     assert "canceled at t = 3.000 s: at rest on its path" in job.message
+    assert f"at {np.round(job.plan.end_pose, 6).tolist()}, t = {job.end:.3f} s" in job.message
     stop = job.plan.end_pose
     assert -0.06 < stop[0] < -0.025 and np.allclose(stop[1:], HOLD[1:], atol=1e-12)  # on the line, short of its end
     # the stop itself: within every limit at 1 ms, on the programmed line, ending at rest
@@ -159,6 +160,9 @@ def test_a_jobs_progress_number_and_running_state_are_what_its_feedback_says(boo
     published(book, 1, int(np.ceil(first.end / 0.001)) + 2)
     assert book.running is second  # the first's references are all out; the second's are being published
     assert book.done_by(first.end) == [first] and book.running is second
+    assert second.start > 0.4 and second.progress(second.start + second.plan.duration / 2) == pytest.approx(0.5)
+    published(book, int(np.ceil(first.end / 0.001)) + 2, int(np.ceil(second.end / 0.001)) + 2)
+    assert book.done_by(second.end) == [second] and book.running is None  # reported: no job runs
 
 
 def test_each_job_reads_its_own_copy_of_its_program(book):
@@ -170,6 +174,7 @@ def test_each_job_reads_its_own_copy_of_its_program(book):
     assert [path.read_text() for path in copies] == [LINE, LINE.replace("X20", "X-20")]
     published(book, 0, 100)
     book.cancel(first.number, 0.1)  # the second now starts from where the first stopped: planned again
+    assert 0.1 < first.end < 0.25  # the stop begins at the cancel's time
     published(book, 100, int(np.ceil(first.end / 0.001)) + 2)
     assert book.running is second and np.allclose(second.plan.end_pose, [-0.02, 0, -0.6, 0, 0], atol=1e-12)
 
@@ -180,14 +185,17 @@ def test_a_queued_job_that_cannot_run_from_where_a_cancel_left_the_machine_is_re
     and the machine stays at rest where the canceled job stopped."""
     first = book.submit(JobRequest("first", SLOW, "gcode"))                            # to x = -0.06
     second = book.submit(JobRequest("second", "G21 G91\nG1 X200 F3000\n", "gcode"))  # +0.2: to x = 0.14
+    third = book.submit(JobRequest("third", "G21 G90\nG1 X0 Y0 Z-600 F3000\n", "gcode"))
     assert second.state == QUEUED and second.report[0].startswith("planned feed: cycle time")
     published(book, 0, 1000)
     book.cancel(first.number, 1.0)
     changed = book.advance(first.end + 0.001)
-    assert changed == [second] and second.state == REFUSED and book.refused == [second]
+    assert changed == [second, third] and second.state == REFUSED and book.refused == [second]
+    assert third.start == first.end + 0.001  # the job behind the refused one starts at once, from the stop
+    assert np.array_equal(third.start_pose, first.plan.end_pose)
     assert "x = 0.1" in second.message and "outside [-0.15, 0.15] (config limits.x)" in second.message
-    assert second.start is None and book.timeline == [first]
-    q, qd, _ = book.reference(first.end + 0.5)
+    assert second.start is None and book.timeline == [first, third]
+    q, qd, _ = book.reference(first.end + 0.0005)  # at rest where the first stopped, until the third starts
     assert np.array_equal(q, first.plan.end_pose) and not qd.any()
 
 
@@ -247,3 +255,19 @@ def test_a_replay_of_the_jobs_events_gives_the_references_to_the_bit(book, tmp_p
     assert np.array_equal(q[0], HOLD) and second.start > first.end
     between = (times > first.end) & (times < second.start)
     assert np.all(q[between] == first.plan.end_pose) and not qd[between].any()
+
+
+
+def test_a_job_behind_a_cancel_near_its_end_is_planned_from_the_stop_however_close(book):
+    """A cancel close to a job's end stops it a little short: the job behind it starts from that stop, not from
+    where its plan began."""
+    first = book.submit(JobRequest("first", SLOW, "gcode"))
+    behind = book.submit(JobRequest("behind", "G21 G90\nG1 X0 Y0 Z-600 F3000\n", "gcode"))
+    published(book, 0, 1)
+    near = int(round((first.end - 0.05) / 0.001))
+    published(book, 1, near)
+    book.cancel(first.number, near * 0.001)
+    stop = first.plan.end_pose
+    assert 0 < abs(stop[0] - (-0.06)) < 0.002
+    published(book, near, int(np.ceil(first.end / 0.001)) + 2)
+    assert np.array_equal(behind.start_pose, stop)
