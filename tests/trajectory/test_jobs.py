@@ -242,6 +242,10 @@ def test_a_replay_of_the_jobs_events_gives_the_references_to_the_bit(book, tmp_p
             events.append({"number": second.number, "event": "stopping", "job": "second", "program": "",
                            "format": "", "source": "", "settings": "", "start_pose": np.zeros(5), "time": t})
         references.append(book.reference(t))
+        for job in book.done_by(t):  # as the server sends them: each job's end too, which changes nothing
+            events.append({"number": job.number, "event": job.state, "job": job.request.name, "program": "",
+                           "format": "", "source": "", "settings": "", "start_pose": np.zeros(5), "time": 0.0})
+    assert [event["event"] for event in events][-2:] == ["stopping", "canceled"]
     replay = JobReplay(HOLD, book.values, 0.001, tmp_path / "replay")
     for event in events:
         replay.apply(event)
