@@ -102,6 +102,7 @@ def test_cancel_brings_the_tool_to_rest_on_its_path_within_every_limit(book):
     # the job behind it starts after the stop, planned again from where the tool stopped
     published(book, 3000, int(np.ceil(job.end / 0.001)) + 2)
     assert behind.state == RUNNING and np.allclose(behind.start_pose, stop, atol=0)
+    assert book.done_by(job.end) == [job] and book.running is behind  # the canceled one, reported, runs no more
     assert np.allclose(behind.plan.end_pose, [0.02, 0, -0.6, 0, 0], atol=1e-12)
 
 
@@ -163,6 +164,7 @@ def test_a_jobs_progress_number_and_running_state_are_what_its_feedback_says(boo
     assert second.start > 0.4 and second.progress(second.start + second.plan.duration / 2) == pytest.approx(0.5)
     published(book, int(np.ceil(first.end / 0.001)) + 2, int(np.ceil(second.end / 0.001)) + 2)
     assert book.done_by(second.end) == [second] and book.running is None  # reported: no job runs
+    assert first.cycle_time == first.plan.duration and second.cycle_time == second.plan.duration
 
 
 def test_each_job_reads_its_own_copy_of_its_program(book):
@@ -223,8 +225,9 @@ def test_a_replay_of_the_jobs_events_gives_the_references_to_the_bit(book, tmp_p
     from pm5dof_trajectory.jobs import JobReplay
 
     events = []
-    first = book.submit(JobRequest("first", LINE, "gcode", settings="{acceleration: 2.0}"))
+    first = book.submit(JobRequest("first", LINE.replace("M30", "G1 Y10"), "gcode", settings="{acceleration: 2.0}"))
     second = book.submit(JobRequest("second", SLOW, "gcode"))
+    assert len(first.plan.timings) == 2  # two exact stops: an end event that cut a plan would show
     for job in (first, second):
         events.append({"number": job.number, "event": "queued", "job": job.request.name,
                        "program": job.request.program, "format": job.request.format,
