@@ -23,12 +23,13 @@ import numpy as np
 from pm5dof_graph.params import ConfigError
 from pm5dof_plant.model import WorkspaceError
 
+from .part_program import SUFFIXES as PROGRAM_SUFFIXES
 from .signals import SignalContext, signal_class
 from .validation import check_trajectory
 
 FORMATS = {"gcode": (".ngc", "part_program"), "csv": (".csv", "tool_path"), "yaml": (".yaml", "tool_path")}
-SUFFIXES = {".ngc": "gcode", ".nc": "gcode", ".gcode": "gcode", ".tap": "gcode", ".csv": "csv", ".yaml": "yaml",
-            ".yml": "yaml"}
+# a job's file by its suffix: part_program's G-code suffixes, tool_path's CSV and YAML
+SUFFIXES = {**dict.fromkeys(PROGRAM_SUFFIXES, "gcode"), ".csv": "csv", ".yaml": "yaml", ".yml": "yaml"}
 QUEUED, RUNNING, COMPLETED, CANCELED, REFUSED, ABORTED = "queued", "running", "completed", "canceled", "refused", \
     "aborted"
 
