@@ -24,6 +24,34 @@ N_COORDINATES = 5
 PATH_BATCH = 1000  # samples per call of pm5dof_path_batch (the pre-flight check of a whole trajectory)
 
 
+# The parameters the Lagrangian of eqs. 16-23 is linear in (the "standard" inertial parameters of identification):
+# name: (what it is, its expression in Table 1's symbols). The limbs share theirs; the sleeve's mass alone acts
+# nowhere (it turns about B_i, which lies in the base plane), only its first and second moments do.
+STANDARD_DEFINITIONS = {
+    "m1e1": ("the sleeve's first moment about B_i (kg m)", "m1 e1"),
+    "J1": ("the sleeve's inertia about B_i, across the limb (kg m^2)", "Jc1 + m1 e1^2"),
+    "m2": ("the screw's mass (kg)", "m2"),
+    "m2e2": ("the screw's first moment about P_i (kg m)", "m2 e2"),
+    "J2": ("the screw's inertia about P_i, across the limb (kg m^2)", "Jc2 + m2 e2^2"),
+    "m3": ("the end-effector's mass (kg)", "m3"),
+    "MZ3": ("the end-effector's first moment about o', along its axis (kg m)", "m3 e3 H"),
+    "XX3": ("the end-effector's inertia about o', body x (kg m^2)", "Ixx + m3 (e3 H)^2"),
+    "YY3": ("the end-effector's inertia about o', body y (kg m^2)", "Iyy + m3 (e3 H)^2"),
+    "ZZ3": ("the end-effector's inertia about o', body z (kg m^2)", "Izz"),
+}
+STANDARD_PARAMETERS = tuple(STANDARD_DEFINITIONS)
+
+
+def standard_parameters(par: dict) -> dict:
+    """The standard inertial parameters (``STANDARD_DEFINITIONS``) of Table 1's values ``par`` (numbers or
+    symbols)."""
+    offset = par["e3"] * par["H"]
+    return {"m1e1": par["m1"] * par["e1"], "J1": par["Jc1"] + par["m1"] * par["e1"] ** 2, "m2": par["m2"],
+            "m2e2": par["m2"] * par["e2"], "J2": par["Jc2"] + par["m2"] * par["e2"] ** 2, "m3": par["m3"],
+            "MZ3": par["m3"] * offset, "XX3": par["Ixx"] + par["m3"] * offset ** 2,
+            "YY3": par["Iyy"] + par["m3"] * offset ** 2, "ZZ3": par["Izz"]}
+
+
 def _params(p):
     return {name: p[i] for i, name in enumerate(PARAMETER_ORDER)}
 
@@ -71,8 +99,9 @@ class Expressions:
     joint P_i and ``|v_Pi|^2 = Ldot_i^2 + L_i^2 |w_i|^2`` (eqs. 10-12), each limb's
     ``T1 + T2 = 1/2 I_i |w_i|^2 + 1/2 m2 Ldot_i^2`` with ``I_i = Jc1 + m1 e1^2 + Jc2 + m2 (L_i - e2)^2`` is
     ``1/2 (I_i / L_i^2) |v_Pi|^2 + 1/2 (m2 - I_i / L_i^2) Ldot_i^2``. So T is a sum of terms
-    ``1/2 mu(q) |J_f(q) qd|^2`` over velocities of positions f(q) (P_i, L_i, the end-effector CoM),
-    plus the rotation ``1/2 w_b^T Ic w_b`` with ``w_b = E_b(q) qd``.
+    ``1/2 mu(q) |J_f(q) qd|^2`` over velocities of positions f(q) (P_i, L_i, and o' and p' for the
+    end-effector), plus the rotation ``1/2 w_b^T I w_b`` with ``w_b = E_b(q) qd``. Every mu and I is linear in
+    the standard inertial parameters (``STANDARD_DEFINITIONS``), and so are M, C qd and G.
 
     * ``M = d2T/dqd2 = sum mu J_f^T J_f + E_b^T Ic E_b`` (Algorithm A1, exactly, since T is quadratic in qd).
     * ``C qd = d/dt(dT/dqd) - dT/dq`` at ``qdd = 0`` (the Christoffel form of Algorithm A2 contracted
@@ -85,7 +114,9 @@ class Expressions:
     for the skew-symmetry check; it is not on any fast path.
     """
 
-    def __init__(self):
+    def __init__(self, standard=None):
+        """``standard``: an SX vector of the inertial parameters (``STANDARD_PARAMETERS``) the dynamics are then
+        written in (the identification's regressor); by default they are Table 1's, from ``p``."""
         self.q = q = ca.SX.sym("q", N_COORDINATES)
         self.qd = qd = ca.SX.sym("qd", N_COORDINATES)
         self.p = p = ca.SX.sym("p", len(PARAMETER_ORDER))
@@ -98,6 +129,9 @@ class Expressions:
         # Body angular velocity w_b = vee(R^T Rdot) = E_b qd, column j = vee(R^T dR/dq_j) (eq. 9 erratum)
         body_rate = ca.horzcat(*[_vee(R.T @ ca.reshape(ca.jacobian(ca.vec(R), q[j]), 3, 3)) for j in range(n)])
 
+        # the parameters the Lagrangian is linear in (Table 1's values, or the symbols of ``standard``)
+        inertial = standard_parameters(par) if standard is None else {
+            name: standard[i] for i, name in enumerate(STANDARD_PARAMETERS)}
         # (mu, position expression) pairs of the kinetic energy; see the class docstring
         terms = []
         legs, potential, bases, tips = [], 0, [], []
@@ -106,18 +140,26 @@ class Expressions:
             leg = tip - b                               # eq. 8: l_i u_i = P_i - B_i
             length = ca.norm_2(leg)
             unit = leg / length
-            swing_inertia = par["Jc1"] + par["m1"] * par["e1"] ** 2 + par["Jc2"] + par["m2"] * (length - par["e2"]) ** 2
+            # Jc1 + m1 e1^2 + Jc2 + m2 (L - e2)^2, expanded in L
+            swing_inertia = (inertial["J1"] + inertial["J2"] - 2 * inertial["m2e2"] * length
+                             + inertial["m2"] * length ** 2)
             terms.append((swing_inertia / length ** 2, tip))
-            terms.append((par["m2"] - swing_inertia / length ** 2, length))
-            sleeve_com_z = b[2] - par["e1"] * unit[2]                 # eq. 21, C_i1
-            screw_com_z = b[2] + (length - par["e2"]) * unit[2]       # eq. 21, C_i2
-            potential += par["g"] * (par["m1"] * sleeve_com_z + par["m2"] * screw_com_z)  # eq. 22 (erratum)
+            terms.append((inertial["m2"] - swing_inertia / length ** 2, length))
+            # eqs. 21-22 (erratum): g (m1 z_Ci1 + m2 z_Ci2), C_i1 = B_i - e1 u_i, C_i2 = B_i + (L - e2) u_i; the
+            # B_i lie in the base plane (eq. A1), so it is g (m2 L u_z - (m1 e1 + m2 e2) u_z)
+            potential += par["g"] * (inertial["m2"] * leg[2] - (inertial["m1e1"] + inertial["m2e2"]) * unit[2])
             legs.append(length)
             bases.append(b)
             tips.append(tip)
-        com = position + par["e3"] * (R @ ca.vertcat(0, 0, par["H"]))  # eq. 21, C_3
-        terms.append((par["m3"], com))
-        potential += par["g"] * par["m3"] * com[2]
+        # The end-effector, CoM C = T + e3 R [0, 0, H] (eq. 21, C_3): 1/2 m3 |Tdot|^2 + MZ3 Tdot . d(R e_z)/dt
+        # + 1/2 w_b^T diag(XX3, YY3, ZZ3) w_b with MZ3 = m3 e3 H and the inertias about o'; the middle term as
+        # 1/2 (MZ3 / H) (|v_top|^2 - |Tdot|^2 - H^2 |d(R e_z)/dt|^2) with top = T + R [0, 0, H], so that every
+        # term is linear in the parameters, and |d(R e_z)/dt|^2 = w_bx^2 + w_by^2
+        top = position + R @ ca.vertcat(0, 0, par["H"])
+        moment_per_height = inertial["MZ3"] / par["H"]
+        terms.append((inertial["m3"] - moment_per_height, position))
+        terms.append((moment_per_height, top))
+        potential += par["g"] * (inertial["m3"] * position[2] + inertial["MZ3"] * R[2, 2])
 
         mass_matrix = ca.SX.zeros(n, n)
         coriolis = ca.SX.zeros(n, 1)
@@ -129,7 +171,8 @@ class Expressions:
             mass_matrix += mu * (f_jacobian.T @ f_jacobian)
             coriolis += (mu * (f_jacobian.T @ bias) + ca.dot(mu_gradient, qd) * (f_jacobian.T @ v)
                          - 0.5 * ca.dot(v, v) * mu_gradient)
-        inertia = ca.diag(ca.vertcat(par["Ixx"], par["Iyy"], par["Izz"]))
+        inertia = ca.diag(ca.vertcat(inertial["XX3"] - inertial["MZ3"] * par["H"],
+                                     inertial["YY3"] - inertial["MZ3"] * par["H"], inertial["ZZ3"]))
         omega_body = body_rate @ qd
         mass_matrix += body_rate.T @ inertia @ body_rate                      # eq. 18, rotation
         coriolis += body_rate.T @ (inertia @ ca.jtimes(omega_body, q, qd) + ca.cross(omega_body, inertia @ omega_body))
@@ -137,7 +180,7 @@ class Expressions:
         self.leg_lengths = ca.vertcat(*legs)
         self.base_points = ca.horzcat(*bases).T                               # B_i, rows (eq. A1)
         self.platform_points = ca.horzcat(*tips).T                            # P_i = R P_i' + T, rows (eq. 6)
-        self.platform_top = position + R @ ca.vertcat(0, 0, par["H"])       # p', H above o' on the platform axis
+        self.platform_top = top                                               # p', H above o' on the platform axis
         self.jacobian = ca.jacobian(self.leg_lengths, q)                      # W = dL/dq, eqs. 13-14
         self.mass_matrix = mass_matrix                                        # d2T/dqd2, Algorithm A1
         self.coriolis = coriolis                                              # C(q, qd) qd

@@ -1,0 +1,1 @@
+"""Dynamic identification from recordings: the regressor (regressor), the base parameters (base)."""

@@ -1,0 +1,99 @@
+"""The identification's regressor and base parameters against the model the plant integrates."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from pm5dof_ident.base import base_parameters, random_states, reduce
+from pm5dof_ident.regressor import INERTIAL, PARAMETERS, Regressor, standard_values
+from pm5dof_plant.friction import limb_friction
+from pm5dof_plant.model import Mechanism
+from pm5dof_plant.parameters import FrictionParameters
+
+FRICTION = FrictionParameters(coulomb=30.0, viscous=200.0, smoothing_velocity=0.01)
+
+
+@pytest.fixture(scope="module")
+def mechanism():
+    return Mechanism.from_config()
+
+
+def _offset(mechanism, **changes):
+    return Mechanism(dataclasses.replace(mechanism.parameters, **changes), mechanism.limits)
+
+
+def _model_forces(mechanism, friction, poses, rates, accelerations):
+    return np.array([np.ravel(mechanism.inverse_dynamics(q, qd, qdd))
+                     + limb_friction(np.ravel(mechanism.leg_state(q, qd)[1]), friction)
+                     for q, qd, qdd in zip(poses, rates, accelerations, strict=True)])
+
+
+@pytest.mark.parametrize("changes", [{}, {"e3": 0.4, "m3": 22.0, "Ixx": 0.6}, {"m2": 7.0, "e2": 0.6, "Jc1": 0.3}])
+def test_the_regressor_times_the_parameters_is_the_inverse_dynamics_with_friction(mechanism, changes):
+    machine = _offset(mechanism, **changes)
+    friction = FrictionParameters(45.0, 150.0, 0.02)
+    states = random_states(machine, 300, seed=3)
+    rows = Regressor(machine, friction.smoothing_velocity).leg_forces(*states)
+    expected = _model_forces(machine, friction, *states)
+    assert np.abs(rows @ standard_values(machine, friction) - expected).max() < 1e-9 * np.abs(expected).max()
+
+
+def test_each_legs_friction_acts_on_that_leg_alone(mechanism):
+    """The friction columns: Fc_i and Fv_i move leg i's force by tanh(Ldot_i / vs) and Ldot_i, no other leg's."""
+    states = random_states(mechanism, 50, seed=4)
+    rows = Regressor(mechanism, 0.01).leg_forces(*states)
+    rates = np.array([np.ravel(mechanism.leg_state(q, qd)[1]) for q, qd in zip(states[0], states[1], strict=True)])
+    for leg in range(5):
+        coulomb = rows[:, :, PARAMETERS.index(f"Fc{leg + 1}")]
+        viscous = rows[:, :, PARAMETERS.index(f"Fv{leg + 1}")]
+        np.testing.assert_allclose(coulomb[:, leg], np.tanh(rates[:, leg] / 0.01), atol=1e-12)
+        np.testing.assert_allclose(viscous[:, leg], rates[:, leg], atol=1e-12)
+        others = [i for i in range(5) if i != leg]
+        assert not coulomb[:, others].any() and not viscous[:, others].any()
+
+
+def test_the_base_parameters_are_nineteen_with_the_limbs_inertias_as_one_sum(mechanism):
+    base = base_parameters(mechanism, 0.01)
+    assert len(base.kept) == 19
+    assert base.unresolved == ("J2",)
+    assert "J1 + J2" in base.names
+    assert "(Jc1 + m1 e1^2) + (Jc2 + m2 e2^2)" in base.expressions
+    # the rank test's gap: every kept column is far from the span before it, the one folded lies in it
+    kept = base.distances[list(base.kept)]
+    assert kept.min() > 1e-2 and base.distances[PARAMETERS.index("J2")] < 1e-12
+
+
+def test_the_base_regressor_gives_the_same_forces_and_changing_a_folded_parameter_changes_none(mechanism):
+    base = base_parameters(mechanism, 0.01)
+    states = random_states(mechanism, 200, seed=5)
+    rows = Regressor(mechanism, 0.01).leg_forces(*states)
+    standard = standard_values(mechanism, FRICTION)
+    forces = rows @ standard
+    np.testing.assert_allclose(base.columns(rows) @ base.of(standard), forces, rtol=0, atol=1e-9)
+    # moving inertia from the screw to the sleeve (J1 + J2 kept) moves no force: it is not identifiable
+    moved = standard.copy()
+    moved[INERTIAL.index("J1")] += 0.3
+    moved[INERTIAL.index("J2")] -= 0.3
+    np.testing.assert_allclose(rows @ moved, forces, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(base.of(moved), base.of(standard), rtol=0, atol=1e-12)
+    # a base parameter changed does move them
+    heavier = standard.copy()
+    heavier[INERTIAL.index("m3")] += 1.0
+    assert np.abs(rows @ heavier - forces).max() > 1.0
+
+
+def test_the_reduction_finds_a_dependent_column_and_its_coefficient():
+    """A made-up regressor: column 2 is 2.5 x column 0, column 3 is column 0 - column 1."""
+    rng = np.random.default_rng(0)
+    rows = np.zeros((100, len(PARAMETERS)))
+    rows[:, :2] = rng.normal(size=(100, 2))
+    rows[:, 2] = 2.5 * rows[:, 0]
+    rows[:, 3] = rows[:, 0] - rows[:, 1]
+    rows[:, 4:] = rng.normal(size=(100, len(PARAMETERS) - 4))
+    base = reduce(rows)
+    assert base.unresolved == (PARAMETERS[2], PARAMETERS[3])
+    assert base.combination[0, 2] == 2.5 and base.combination[0, 3] == 1.0 and base.combination[1, 3] == -1.0
+    assert base.names[0] == f"{PARAMETERS[0]} + 2.5 {PARAMETERS[2]} + {PARAMETERS[3]}"
+    assert base.names[1] == f"{PARAMETERS[1]} - {PARAMETERS[3]}"
