@@ -23,6 +23,7 @@ setup(
             "tool_path = pm5dof_trajectory.tool_path:ToolPathSignal",  # a path from a file (CSV or YAML)
             "part_program = pm5dof_trajectory.part_program:PartProgramSignal",  # G-code, its feed planned
             "hold = pm5dof_trajectory.hold:HoldSignal",  # hold a pose and take jobs
+            "fourier = pm5dof_trajectory.fourier:FourierSignal",  # a Fourier series: identification's excitation
         ],
     },
 )

@@ -61,7 +61,7 @@ from pm5dof_loop.run import RunConfig
 from pm5dof_plant import WorkspaceError, hardware
 from pm5dof_plant.parameters import PLANT_ONLY
 from pm5dof_plant.physics import PLANTS
-from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files
+from pm5dof_plant.scenario import DEFAULT_SCENARIO, run_files, scenario_duration
 from pm5dof_plant.step import PlantStep
 from pm5dof_trajectory import check_trajectory
 from pm5dof_trajectory.signals import SIGNALS, Signal, SinusoidalSignal
@@ -137,8 +137,9 @@ def parse_args(argv):
     parser.add_argument("--case", type=int, choices=(1, 2), default=int(DEFAULT_SCENARIO.removeprefix("case")),
                         help="1: friction; 2: friction and the cutting disturbance (section 5.3)")
     parser.add_argument("--scenario", help="a scenario of config/scenarios/ instead of --case")
-    parser.add_argument("--duration", type=option(DURATION), default=DURATION.default,
-                        help=f"simulated seconds (default {DURATION.default:g}, at most {DURATION.maximum:g})")
+    parser.add_argument("--duration", type=option(DURATION), default=None,
+                        help=f"simulated seconds (default: the scenario's scenario.duration, else "
+                             f"{DURATION.default:g}; at most {DURATION.maximum:g})")
     parser.add_argument("--signal", metavar="NAME|FILE",
                         help="the signal to play instead of the scenario's: a name of config/signals/ (pocket) or a "
                              "tool path itself (a CSV or YAML file of waypoints: ../paths/hexagon.csv, timed at --feed)"
@@ -213,6 +214,12 @@ def parse_args(argv):
     problem = check_namespace(args.namespace)
     if problem:
         parser.error(problem)
+    args.scenario = args.scenario or f"case{args.case}"
+    if args.duration is None:
+        try:
+            args.duration = scenario_duration(args.scenario) or DURATION.default
+        except ConfigError:  # no such scenario: the pre-flight check says so, naming the scenarios there are
+            args.duration = DURATION.default
     try:
         switches = parse_switches(",".join(args.switches))
     except ValueError as exc:
@@ -221,7 +228,6 @@ def parse_args(argv):
     if late:
         parser.error(f"--switch at {', '.join(late)} s: after the run's end ({args.duration:g} s); "
                      f"choose a time below --duration")
-    args.scenario = args.scenario or f"case{args.case}"
     args.params_files = [path.resolve() for path in args.params_files]
     if args.signal is not None and args.signal.endswith((".yaml", ".yml")):
         args.signal = str(Path(args.signal).expanduser().resolve())  # the nodes do not share the launcher's folder

@@ -9,16 +9,21 @@ the smoothing velocity ``vs`` held at its configured value. So for each sample
 
     F = W^-T dM/dpi_I (...) pi_I + diag(tanh(Ldot / vs)) Fc + diag(Ldot) Fv,
 
-``PARAMETERS`` the order of pi: the ten inertial ones, then ``Fc1 .. Fc5``, ``Fv1 .. Fv5``. Evaluated in CasADi's
-virtual machine, mapped over batches of samples (``BATCH``).
+``PARAMETERS`` the order of pi: the ten inertial ones, then ``Fc1 .. Fc5``, ``Fv1 .. Fv5``. Evaluated in batches
+of ``BATCH`` samples by generated C, compiled once into the cache as the model's library is
+(``pm5dof_plant.codegen``; CasADi's virtual machine where there is no compiler: same numbers, slower).
 """
 from __future__ import annotations
 
+import logging
 from functools import lru_cache
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
+from pm5dof_plant import codegen, parameters, symbolic
+from pm5dof_plant.codegen import CompiledFunction, VirtualMachineFunction, generated_code_key
 from pm5dof_plant.model import Mechanism
 from pm5dof_plant.parameters import FrictionParameters
 from pm5dof_plant.symbolic import STANDARD_DEFINITIONS, STANDARD_PARAMETERS, Expressions, _params, standard_parameters
@@ -30,18 +35,46 @@ PARAMETERS = INERTIAL + FRICTION
 DEFINITIONS = {**STANDARD_DEFINITIONS,
                **{f"Fc{leg}": (f"leg {leg}'s Coulomb friction (N)", "friction.coulomb") for leg in range(1, 6)},
                **{f"Fv{leg}": (f"leg {leg}'s viscous friction (N s/m)", "friction.viscous") for leg in range(1, 6)}}
-BATCH = 500
+BATCH = 100
+_log = logging.getLogger("pm5dof_ident.regressor")
 
 
-@lru_cache(maxsize=1)
 def _generalized_regressor() -> ca.Function:
     """(q, qd, qdd, p) -> (d(M qdd + C qd + G)/d pi_I (5, 10), W (5, 5)), mapped over BATCH samples."""
     standard = ca.SX.sym("pi", len(INERTIAL))
     e = Expressions(standard=standard)
     qdd = ca.SX.sym("qdd", 5)
     generalized = e.mass_matrix @ qdd + e.coriolis + e.gravity
-    function = ca.Function("regressor", [e.q, e.qd, qdd, e.p], [ca.jacobian(generalized, standard), e.jacobian])
-    return function.map(BATCH, "serial")
+    function = ca.Function("pm5dof_regressor", [e.q, e.qd, qdd, e.p],
+                           [ca.densify(ca.jacobian(generalized, standard)), ca.densify(e.jacobian)])
+    return function.map("pm5dof_regressor_batch", "serial", BATCH, [3], [])
+
+
+def library_path() -> Path:
+    """The compiled regressor in the cache, named by its generator's source (the model's and this module's)."""
+    key = generated_code_key((symbolic.__file__, parameters.__file__, __file__, codegen.__file__))[:16]
+    return codegen.cache_dir() / f"pm5dof_regressor_{key}.so"
+
+
+def build_library(force: bool = False) -> Path:
+    """Generate and compile the regressor's library if it is not in the cache (the set-up script does)."""
+    return codegen.compile_functions(lambda: [_generalized_regressor()], library_path(), force)
+
+
+@lru_cache(maxsize=1)
+def _shared():
+    """The loaded library and its signature, or the CasADi function where it cannot be compiled."""
+    try:
+        library, signatures = codegen.load_compiled(lambda: [_generalized_regressor()], library_path())
+        return library, signatures[0]
+    except (RuntimeError, OSError) as exc:
+        _log.warning("the regressor runs in CasADi's virtual machine (slower): %s", exc)
+        return None, _generalized_regressor()
+
+
+def _batch_function():
+    library, entry = _shared()
+    return VirtualMachineFunction(entry) if library is None else CompiledFunction(library, entry)
 
 
 def standard_values(mechanism: Mechanism, friction: FrictionParameters) -> np.ndarray:
@@ -61,6 +94,7 @@ class Regressor:
         self.mechanism = mechanism
         self.smoothing_velocity = float(smoothing_velocity)
         self._p = mechanism.parameters.vector()
+        self._function = _batch_function()  # buffers of its own
 
     def leg_forces(self, poses, rates, accelerations) -> np.ndarray:
         """Y of each sample, shape (n, 5, len(PARAMETERS)): F[k] = Y[k] @ pi."""
@@ -71,7 +105,7 @@ class Regressor:
             raise ValueError(f"poses, rates and accelerations must be (n, 5) alike, got {poses.shape}, "
                              f"{rates.shape}, {accelerations.shape}")
         result = np.zeros((count, LEGS, len(PARAMETERS)))
-        function = _generalized_regressor()
+        function = self._function
         for start in range(0, count, BATCH):
             stop = min(start + BATCH, count)
             chunk = []

@@ -35,7 +35,10 @@ SCENARIO = group(
                                            "signal's params file of your own, by its path (ending in .yaml)"),
     friction=Param("", kind=bool, description="limb friction acts (and the laws compensate it)"),
     disturbance=Param("", kind=bool, description="the cutting disturbance of eq. 35 acts"),
-    initial_pose=Param("", kind=FLOATS, length=5, description="where the plant starts, at rest (m, m, m, rad, rad)"))
+    initial_pose=Param("", kind=FLOATS, length=5, description="where the plant starts, at rest (m, m, m, rad, rad)"),
+    duration=Param("", default=0.0, minimum=0.0, maximum=3600.0,
+                   description="the simulated seconds a run of it lasts when the run does not say (scripts/run.sh "
+                               "--duration); 0: the run's default"))
 
 
 @dataclass(frozen=True)
@@ -45,11 +48,13 @@ class Scenario:
     friction: bool
     disturbance: bool
     initial_pose: np.ndarray
+    duration: float = 0.0
 
     @classmethod
     def from_values(cls, values: dict) -> "Scenario":
         return cls(values["scenario.name"], values["scenario.signal"], values["scenario.friction"],
-                   values["scenario.disturbance"], np.array(values["scenario.initial_pose"], dtype=float))
+                   values["scenario.disturbance"], np.array(values["scenario.initial_pose"], dtype=float),
+                   values.get("scenario.duration", 0.0))
 
 
 def scenario_names() -> list[str]:
@@ -166,6 +171,12 @@ def run_files(name: str, extra: Sequence[str | os.PathLike] = ()) -> list[Path]:
     if not isinstance(signal, str):
         raise ConfigError(f"{scenario_file(name)}: scenario.signal must name a signal of config/signals/")
     return [*first, *signal_files(signal), *(item if isinstance(item, Sections) else Path(item) for item in extra)]
+
+
+def scenario_duration(name: str) -> float:
+    """``scenario.duration`` of ``config/scenarios/<name>.yaml`` (0.0: it says none; ConfigError: no such
+    scenario)."""
+    return load_values([named(SCENARIO, "scenario.duration")], [scenario_file(name)])["scenario.duration"]
 
 
 def load_scenario(name: str, extra: Sequence[str | os.PathLike] = ()) -> Scenario:
