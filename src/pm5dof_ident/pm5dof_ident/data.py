@@ -20,11 +20,12 @@ Then the standard pipeline:
    kept (the samples are then closer to independent, and fewer).
 
 The force a sample applies acts over [t_k, t_k+1): it is taken at t_k as the mean of the two samples about it,
-(F_k-1 + F_k) / 2 (a zero-order hold's half-sample delay).
+(F_k-1 + F_k) / 2 (a zero-order hold's half-sample delay). A machine reports its motion some samples after the forces that caused it (its sensors' and
+drives' delays, the fieldbus cycle): ``best_delay`` finds that latency as the shift that leaves the least residual.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +39,7 @@ CUTOFF = 10.0      # Hz: well above the excitation's harmonics (1.25 Hz), below 
 DECIMATION = 10    # 1 kHz -> 100 Hz, the new Nyquist frequency 5 x the cut-off
 EDGE = 3.0         # cut-off periods dropped at each end
 FORCES = ("applied", "command")
+MAX_DELAY = 5      # samples: the largest latency between the forces and the measured motion looked for
 
 
 @dataclass(frozen=True)
@@ -56,8 +58,20 @@ class Samples:
     cutoff: float
     decimation: int
 
+    delay: int = 0  # samples by which the measured motion was shifted back against the forces
+
     def __len__(self) -> int:
         return len(self.times)
+
+    def shifted(self, delay: int) -> "Samples":
+        """The motion measured ``delay`` samples after the forces it answers paired with them: a machine's
+        latency between its drives and its position reports (sensor and actuator delays, a fieldbus cycle)."""
+        if delay == 0:
+            return self
+        count = len(self) - delay
+        return replace(self, times=self.times[:count], poses=self.poses[delay:], rates=self.rates[delay:],
+                       accelerations=self.accelerations[delay:], forces=self.forces[:count],
+                       reference=tuple(state[:count] for state in self.reference), delay=self.delay + delay)
 
 
 class DataError(ValueError):
@@ -147,6 +161,19 @@ def read_samples(path, mechanism: Mechanism, forces: str = "applied", cutoff: fl
     accelerations = np.gradient(rates, sample_period, axis=0)
     return Samples(str(path), times, filtered_poses, rates, accelerations, held, reference_states, sample_period,
                    float(cutoff), int(decimation))
+
+
+def best_delay(samples: Samples, leg_rows, names, largest: int = MAX_DELAY) -> tuple[Samples, dict]:
+    """The samples shifted by the delay (0 .. ``largest`` samples) whose least-squares fit leaves the smallest
+    residual, and each delay's residual RMS (N)."""
+    from .estimate import residual_rms
+
+    residuals = {}
+    for delay in range(largest + 1):
+        rows, forces, _ = stacked(samples.shifted(delay), leg_rows)
+        residuals[delay] = residual_rms(rows, forces)
+    chosen = min(residuals, key=residuals.get)
+    return samples.shifted(chosen), residuals
 
 
 def low_pass(values: np.ndarray, cutoff: float, sample_period: float) -> np.ndarray:

@@ -88,6 +88,12 @@ def check_excitation(rows: np.ndarray, names) -> float:
     return condition
 
 
+def residual_rms(rows: np.ndarray, forces: np.ndarray) -> float:
+    """The RMS residual (N) of the ordinary least-squares fit."""
+    values, *_ = np.linalg.lstsq(rows, forces, rcond=None)
+    return float(np.sqrt(np.mean((forces - rows @ values) ** 2)))
+
+
 def _leg_weights(residuals: np.ndarray) -> np.ndarray:
     """1 / each leg's residual standard deviation, per stacked row (rows are sample-major, leg-minor)."""
     std = residuals.reshape(-1, 5).std(axis=0)
