@@ -96,7 +96,8 @@ def params_text(realised: Realised, result: estimate.Estimate, identification: I
     lines = [
         "# The machine's model, identified from its recordings by",
         f"#   {command}",
-        f"# on {datetime.date.today().isoformat()}: estimator {result.estimator}, friction {identification.friction_mode}, "
+        f"# on {datetime.date.today().isoformat()}: estimator {result.estimator}, "
+        f"friction {identification.friction_mode}, "
         f"{result.rows // 5} samples, condition number {result.condition:.4g}.",
         "# Runs fitted (each with the latency found between its forces and its motion): "
         + ", ".join(f"{run} ({delay} samples)" for run, delay in runs),
@@ -111,8 +112,8 @@ def params_text(realised: Realised, result: estimate.Estimate, identification: I
         lines.append(f"# On {validation['run']} (not fitted), relative RMS force error per leg: identified "
                      + ", ".join(f"{v:.3g}" for v in validation["identified"]) + "; nominal "
                      + ", ".join(f"{v:.3g}" for v in validation["nominal"]))
-    lines.append("# Not identifiable from forces, kept at the nominal model's: e1 (m1 follows from m1 e1), the split of "
-                 "J1 + J2 (Jc1 kept), the geometry.")
+    lines.append("# Not identifiable from forces, kept at the nominal model's: e1 (m1 follows from m1 e1), the split "
+                 "of J1 + J2 (Jc1 kept), the geometry.")
     lines += ["/**/controller:", "  ros__parameters:", "    mechanism:"]
     for name, value in realised.mechanism.items():
         lines.append(f"      {name}: {float(value)!r}   # +- {realised.std[name]:.2g}")

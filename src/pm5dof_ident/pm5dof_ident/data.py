@@ -20,8 +20,9 @@ Then the standard pipeline:
    kept (the samples are then closer to independent, and fewer).
 
 The force a sample applies acts over [t_k, t_k+1): it is taken at t_k as the mean of the two samples about it,
-(F_k-1 + F_k) / 2 (a zero-order hold's half-sample delay). A machine reports its motion some samples after the forces that caused it (its sensors' and
-drives' delays, the fieldbus cycle): ``best_delay`` finds that latency as the shift that leaves the least residual.
+(F_k-1 + F_k) / 2 (a zero-order hold's half-sample delay). A machine reports its motion some samples after the
+forces that caused it (its sensors' and drives' delays, the fieldbus cycle): ``best_delay`` finds that latency as
+the shift that leaves the least residual.
 """
 from __future__ import annotations
 

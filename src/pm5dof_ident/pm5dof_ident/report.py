@@ -22,11 +22,11 @@ def write_report(folder: Path, result, realised, identification, nominal, fricti
     nominal_values = identification.values_of(nominal, friction)
     nominal_table1 = {name: getattr(nominal.parameters, name) for name in realised.mechanism}
     nominal_table1.update(coulomb=friction.coulomb, viscous=friction.viscous)
+    expressions = dict(zip(identification.base.names, identification.base.expressions, strict=True))
     summary = {
         "command": command, "estimator": result.estimator, "friction": identification.friction_mode,
         "samples": result.rows // 5, "condition_number": result.condition, "constrained": list(result.constrained),
-        "base_parameters": [{"name": n, "expression": identification.base.expressions[identification.base.names.index(n)]
-                             if n in identification.base.names else n, "value": float(v), "std": float(s),
+        "base_parameters": [{"name": n, "expression": expressions.get(n, n), "value": float(v), "std": float(s),
                              "nominal": float(t)}
                             for n, v, s, t in zip(result.names, result.values, result.std, nominal_values,
                                                   strict=True)],
