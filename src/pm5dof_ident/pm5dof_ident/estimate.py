@@ -166,7 +166,9 @@ def consistent(estimate: Estimate, rows: np.ndarray, forces: np.ndarray, e1: flo
     broken = [what for what, g in constraints if g(estimate.values) < 0]
     if not broken:
         return estimate
-    weights = np.tile(1.0 / np.maximum(estimate.leg_residual_std, 1e-12), len(forces) // 5)
+    std = estimate.leg_residual_std
+    leg_weights = 1.0 / np.maximum(std, 1e-9 * max(float(std.max()), 1e-300)) if std.max() > 0 else np.ones(5)
+    weights = np.tile(leg_weights / leg_weights.mean(), len(forces) // 5)   # mean 1: the objective's scale is N^2
     weighted_rows, weighted_forces = rows * weights[:, None], forces * weights
     scale = np.maximum(np.abs(estimate.values), 1e-6)
 
@@ -182,6 +184,9 @@ def consistent(estimate: Estimate, rows: np.ndarray, forces: np.ndarray, e1: flo
                       constraints=[{"type": "ineq", "fun": lambda s, g=g: g(s * scale)} for _, g in constraints],
                       options={"maxiter": 500, "ftol": 1e-12})
     values = result.x * scale
+    if min(g(values) for _, g in constraints) < -1e-6 * np.abs(estimate.values).max() ** 2:
+        raise ExcitationError(f"no physically consistent parameters near the estimate (SLSQP: {result.message}); "
+                              f"the estimate breaks {'; '.join(broken)}")
     active = tuple(what for what, g in constraints if g(values) < 1e-9 * max(1.0, abs(g(estimate.values))))
     residuals = forces - rows @ values
     return replace(estimate, values=values, constrained=active or tuple(broken),

@@ -1,0 +1,157 @@
+"""The estimators, the physical consistency, the realisation as Table 1 values and the params file, on samples of
+the model itself (exact states and forces), where the truth is known."""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import yaml
+
+from pm5dof_graph.params import load_values
+from pm5dof_ident import estimate
+from pm5dof_ident.cli import params_text
+from pm5dof_ident.identify import Identification
+from pm5dof_plant.friction import limb_friction
+from pm5dof_plant.model import Mechanism
+from pm5dof_plant.parameters import FRICTION, FrictionParameters, mechanism_from_values
+from pm5dof_trajectory.signals import load_signal
+
+TRUE_FRICTION = FrictionParameters(45.0, 260.0, 0.01)
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return Mechanism.from_config()
+
+
+@pytest.fixture(scope="module")
+def machine(nominal):
+    """A machine that is not Table 1: a heavier tool, its CoM higher, a heavier screw."""
+    return Mechanism(dataclasses.replace(nominal.parameters, m3=21.0, e3=0.2, Ixx=0.55, Iyy=0.12, m2=6.3, e2=0.7),
+                     nominal.limits)
+
+
+@pytest.fixture(scope="module")
+def identification(nominal):
+    return Identification(nominal, 0.01)
+
+
+@pytest.fixture(scope="module")
+def exact(machine, identification):
+    """Exact states of the shipped excitation (two periods at 100 Hz) and the machine's forces."""
+    signal = load_signal("identification")
+    poses, rates, accelerations = signal.evaluate_many(np.arange(0.0, 2 * signal.period, 0.01))
+    forces = np.array([np.ravel(machine.inverse_dynamics(q, qd, qdd))
+                       + limb_friction(np.ravel(machine.leg_state(q, qd)[1]), TRUE_FRICTION)
+                       for q, qd, qdd in zip(poses, rates, accelerations, strict=True)])
+    return identification.rows(poses, rates, accelerations), forces.ravel()
+
+
+@pytest.mark.parametrize("estimator", estimate.ESTIMATORS)
+def test_noise_free_samples_give_the_base_parameters_to_round_off(exact, machine, identification, estimator):
+    rows, forces = exact
+    result = estimate.solve(rows, forces, identification.names, estimator, instruments=rows)
+    truth = identification.values_of(machine, TRUE_FRICTION)
+    np.testing.assert_allclose(result.values, truth, rtol=1e-9, atol=1e-9)
+    assert result.leg_residual_std.max() < 1e-8
+
+
+def test_the_realised_values_are_the_machines_where_forces_tell_them(exact, machine, identification):
+    rows, forces = exact
+    result = estimate.solve(rows, forces, identification.names, "ols")
+    realised = identification.realise(result.values, result.covariance)
+    for name in ("m2", "e2", "m3", "e3", "Ixx", "Iyy", "Izz"):
+        assert realised.mechanism[name] == pytest.approx(getattr(machine.parameters, name), rel=1e-8), name
+    assert realised.friction["coulomb"] == pytest.approx(45.0, rel=1e-9)
+    assert realised.friction["viscous"] == pytest.approx(260.0, rel=1e-9)
+    # m1 e1 and Jc1 + m1 e1^2 + Jc2 + m2 e2^2 are what the forces tell: realised with e1 and Jc1 kept
+    p = machine.parameters
+    assert realised.mechanism["m1"] * p.e1 == pytest.approx(p.m1 * p.e1, rel=1e-8)
+    assert realised.mechanism["Jc1"] == p.Jc1 and realised.mechanism["Jc2"] == pytest.approx(p.Jc2, rel=1e-7)
+
+
+def test_with_white_noise_the_errors_fall_within_the_stated_standard_deviations(exact, machine, identification):
+    rows, forces = exact
+    truth = identification.values_of(machine, TRUE_FRICTION)
+    rng = np.random.default_rng(7)
+    leg_noise = np.tile([2.0, 5.0, 3.0, 1.0, 4.0], len(forces) // 5)  # N, each leg its own
+    scores = {estimator: [] for estimator in estimate.ESTIMATORS}
+    for _ in range(60):
+        noisy = forces + leg_noise * rng.standard_normal(len(forces))
+        for estimator in estimate.ESTIMATORS:
+            result = estimate.solve(rows, noisy, identification.names, estimator, instruments=rows)
+            scores[estimator].append((result.values - truth) / result.std)
+    for estimator, values in scores.items():
+        z = np.abs(np.array(values))
+        # Gaussian: 95.4 % within 2 sigma, 68 % within 1; both, over 60 seeds x 11 parameters, with some slack
+        assert (z < 2).mean() > 0.92, estimator
+        assert 0.58 < (z < 1).mean() < 0.78, estimator
+
+
+def test_weighted_least_squares_is_more_precise_than_ordinary_where_the_legs_noise_differs(exact, identification):
+    rows, forces = exact
+    noise = np.tile([0.5, 10.0, 0.5, 10.0, 0.5], len(forces) // 5)
+    noisy = forces + noise * np.random.default_rng(3).standard_normal(len(forces))
+    ols = estimate.solve(rows, noisy, identification.names, "ols")
+    wls = estimate.solve(rows, noisy, identification.names, "wls")
+    assert (wls.std < ols.std).all()
+    np.testing.assert_allclose(wls.leg_residual_std, [0.5, 10, 0.5, 10, 0.5], rtol=0.15)
+
+
+def test_an_inconsistent_estimate_is_brought_to_the_nearest_consistent_one(exact, identification, nominal):
+    rows, forces = exact
+    names = identification.names
+    result = estimate.solve(rows, forces, names, "ols")
+    # a made-up estimate whose tool inertia is less than its first moment needs (Ixx < 0)
+    broken = result.values.copy()
+    broken[names.index("XX3")] = 0.5 * broken[names.index("MZ3")] ** 2 / broken[names.index("m3")]
+    bent = dataclasses.replace(result, values=broken)
+    assert estimate.consistent(result, rows, forces, nominal.parameters.e1) is result  # consistent: unchanged
+    fixed = estimate.consistent(bent, rows + 0.0, rows @ broken, nominal.parameters.e1)
+    for what, check in estimate.consistency_constraints(names, nominal.parameters.e1):
+        assert check(fixed.values) >= -1e-9, what
+    assert "XX3 m3 >= MZ3^2" in fixed.constrained
+    # the nearest: no other consistent point fits the forces better than it (nor the broken one's neighbours)
+    residual = np.linalg.norm(rows @ fixed.values - rows @ broken)
+    assert residual < np.linalg.norm(rows @ result.values - rows @ broken) + 1e-9
+
+
+def test_samples_without_motion_are_refused_naming_what_they_cannot_resolve(nominal, identification):
+    pose = np.array([0.0, 0.0, -0.65, 0.0, 0.0])
+    poses = np.tile(pose, (200, 1))
+    rows = identification.rows(poses, np.zeros((200, 5)), np.zeros((200, 5)))
+    forces = np.tile(np.ravel(nominal.holding_forces(pose)), 200)
+    with pytest.raises(estimate.ExcitationError, match=r"rank \d+ of 11, condition number .*not resolved: .*J1 \+ J2"):
+        estimate.solve(rows, forces, identification.names, "ols")
+
+
+def test_the_params_file_gives_the_controller_the_identified_model_and_no_other_node(exact, identification,
+                                                                                       nominal, tmp_path):
+    rows, forces = exact
+    result = estimate.solve(rows, forces, identification.names, "iv", instruments=rows)
+    realised = identification.realise(result.values, result.covariance)
+    path = tmp_path / "identified.yaml"
+    path.write_text(params_text(realised, result, identification, "scripts/pm5dof-identify RUN --out x.yaml",
+                                [("RUN", 2)], None))
+    document = yaml.safe_load(path.read_text())
+    assert list(document) == ["/**/controller"]
+    text = path.read_text()
+    assert "# +- " in text and "RUN (2 samples)" in text and "m3       = 21" in text
+    from pm5dof_plant.parameters import MECHANISM, LIMITS
+
+    controller = load_values(MECHANISM + LIMITS + FRICTION, [*_defaults(), path], node="controller")
+    plant = load_values(MECHANISM + LIMITS + FRICTION, [*_defaults(), path], node="plant")
+    parameters, _ = mechanism_from_values(controller)
+    assert parameters.m3 == pytest.approx(21.0, rel=1e-9) and controller["friction.coulomb"] == pytest.approx(45.0)
+    assert plant["mechanism.m3"] == nominal.parameters.m3 and plant["friction.coulomb"] == 30.0
+    # the model the file describes has the base parameters that were fitted
+    described = Mechanism(parameters, nominal.limits)
+    friction = FrictionParameters(controller["friction.coulomb"], controller["friction.viscous"], 0.01)
+    np.testing.assert_allclose(identification.values_of(described, friction), result.values, rtol=1e-12)
+
+
+def _defaults():
+    from pm5dof_graph.params import default_files
+
+    return default_files()
