@@ -138,7 +138,7 @@ def test_the_params_file_gives_the_controller_the_identified_model_and_no_other_
     assert list(document) == ["/**/controller"]
     text = path.read_text()
     assert "# +- " in text and "RUN (2 samples)" in text and "m3       = 21" in text
-    from pm5dof_plant.parameters import MECHANISM, LIMITS
+    from pm5dof_plant.parameters import LIMITS, MECHANISM
 
     controller = load_values(MECHANISM + LIMITS + FRICTION, [*_defaults(), path], node="controller")
     plant = load_values(MECHANISM + LIMITS + FRICTION, [*_defaults(), path], node="plant")
