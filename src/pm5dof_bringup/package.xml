@@ -16,6 +16,7 @@
   <exec_depend>pm5dof_control</exec_depend>
   <exec_depend>pm5dof_trajectory</exec_depend>
   <exec_depend>pm5dof_bag</exec_depend>
+  <exec_depend>pm5dof_ident</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -5,6 +5,7 @@
     python -m pm5dof_bringup.experiments sweep        # Fig. 14: error against omega, feedforward vs computed torque
     python -m pm5dof_bringup.experiments fk           # section 5.1: Table 3 accuracy and Fig. 8 timing
     python -m pm5dof_bringup.experiments mujoco       # section 4's ADAMS check with MuJoCo (pm5dof_mujoco.validation)
+    python -m pm5dof_bringup.experiments identification  # a machine that is not Table 1 identified, the loop closed
     python -m pm5dof_bringup.experiments all
 Options: --out DIR (default results/), --duration S, --separate (one process per node; default: the composed
 graph, which gives the same messages in lockstep and is faster). Each experiment writes
@@ -280,7 +281,84 @@ def _tool_output(command: list[str], name: str) -> str:
     return result.stdout
 
 
-EXPERIMENTS = {"validation": validation, "control": control, "sweep": sweep, "fk": fk, "mujoco": mujoco}
+def settled_rms(run_, after: float = 1.0) -> float:
+    """RMS of the position error norm from ``after`` seconds on (past the start-up transient)."""
+    samples, q, q_d = aligned(run_, "truth", "q", "reference", "q")
+    keep = samples * run_.custom_data["parameters"][PLANT]["integrator.sample_period"] >= after
+    return float(np.sqrt(np.mean(np.sum((q - q_d)[keep, :3] ** 2, axis=1))))
+
+
+IDENTIFICATION_MACHINES = {  # name: (the plant's files, the identification run's controller, the loop's scenario)
+    "ideal": (("machine.yaml",), "computed_torque", "case2"),
+    "sensors": (("machine.yaml", "sensors.yaml"), "pd", "machine"),
+}
+
+
+def identification(args) -> str:
+    """A machine that is not Table 1 (examples/identification/machine.yaml), with ideal sensors and with the machine
+    scenario's: its identification run, the model identified from it (checked on a run it did not see), and
+    computed torque with Table 1's model, the identified one and the true one."""
+    from pm5dof_graph.params import config_dir
+    from pm5dof_ident import cli
+
+    folder = args.out / "identification"
+    examples = config_dir().parent / "examples" / "identification"
+    truth = folder / "true_model.yaml"
+    truth.write_text("# The machine's true values, for the controller (examples/identification/machine.yaml's)\n"
+                     + (examples / "machine.yaml").read_text().replace("/**/plant:", "/**/controller:"))
+    rows, metrics = [], {}
+    for machine, (files, controller, scenario) in IDENTIFICATION_MACHINES.items():
+        plant = [argument for name in files for argument in ("--params-file", str(examples / name))]
+        fit = folder / "runs" / f"{machine}_fit"
+        check = folder / "runs" / f"{machine}_check"
+        run(fit, args, "--scenario", "identification", "--controller", controller, *plant)
+        run(check, args, "--scenario", "case1", "--controller", controller, "--duration", "10.0", *plant)
+        identified = folder / f"identified_{machine}.yaml"
+        code = cli.main([str(fit), "--out", str(identified), "--validate", str(check),
+                         "--report", str(folder / f"report_{machine}")])
+        if code != 0:
+            raise RuntimeError(f"pm5dof-identify failed on {fit}")
+        report = json.loads((folder / f"report_{machine}" / "report.json").read_text())
+        errors = {}
+        for model, extra in (("Table 1", []), ("identified", ["--params-file", str(identified)]),
+                             ("true", ["--params-file", str(truth)])):
+            try:
+                errors[model] = settled_rms(run(folder / "runs" / f"{machine}_{model.replace(' ', '')}", args,
+                                                "--scenario", scenario, "--controller", "computed_torque",
+                                                "--duration", str(args.duration or 10.0), *plant, *extra))
+            except RuntimeError as exc:  # the plant stopped (an end stop): no error to state
+                errors[model] = None
+                print(f"{machine}, {model}: the run stopped: {str(exc)[-300:]}", file=sys.stderr)
+        metrics[machine] = {"errors": errors, "validation": report["validation"],
+                            "mechanism": report["mechanism"], "condition_number": report["condition_number"]}
+        ratio = errors["identified"] / errors["true"] if errors["identified"] and errors["true"] else None
+        rows.append(f"| {machine} | {scenario} | " + " | ".join(
+            "stopped (end stop)" if errors[m] is None else f"{errors[m]:.4e}" for m in ("Table 1", "identified",
+                                                                                         "true"))
+                    + f" | {'-' if ratio is None else f'{ratio:.4f}'} | "
+                    + f"{max(report['validation']['identified']):.4f} / {min(report['validation']['nominal']):.3f} |")
+    text = ("# Identifying a machine that is not Table 1, and the loop closed with the result\n\n"
+            f"Command: `{command_line('identification', args)}`\n\n"
+            "The machine: `examples/identification/machine.yaml` (tool 21 kg, not 15; its CoM 6 cm above o'; "
+            "friction 45 N and 260 N s/m, not 30 and 200), with ideal sensors, and with the machine scenario's "
+            "(`examples/identification/sensors.yaml`: 1 um encoders, noise, rates by difference, a sample's delay "
+            "each way, 200 Hz drives). Each is identified from its run of `--scenario identification` (40 s; under "
+            "computed torque with Table 1's model, and under joint PD with the sensors, where computed torque with "
+            "Table 1's model stops at an end stop) by `scripts/pm5dof-identify RUN --validate CHECK` (IV, friction "
+            "shared), checked on a case 1 run it did not see, then computed torque runs 10 s of the scenario with "
+            "the controller's model Table 1's, the identified one and the true one (`true_model.yaml`).\n\n"
+            "| machine | scenario | Table 1: RMS position error after 1 s (m) | identified | true | identified / "
+            "true | validation force error: identified (worst leg) / Table 1 (best leg) |\n"
+            "|---|---|---:|---:|---:|---:|---|\n" + "\n".join(rows) + "\n\n"
+            "The reports (parameters against Table 1 with their standard deviations, the forces predicted on the "
+            "check run, plots): `report_ideal/`, `report_sensors/`; the params files: `identified_*.yaml`.\n")
+    (folder / "README.md").write_text(text)
+    (folder / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    return text
+
+
+EXPERIMENTS = {"validation": validation, "control": control, "sweep": sweep, "fk": fk, "mujoco": mujoco,
+               "identification": identification}
 
 
 def main(argv=None) -> int:
