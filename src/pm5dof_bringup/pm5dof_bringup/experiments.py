@@ -306,7 +306,7 @@ def identification(args) -> str:
     truth = folder / "true_model.yaml"
     truth.write_text("# The machine's true values, for the controller (examples/identification/machine.yaml's)\n"
                      + (examples / "machine.yaml").read_text().replace("/**/plant:", "/**/controller:"))
-    rows, metrics = [], {}
+    rows, metrics, fitted = [], {}, {}
     for machine, (files, controller, scenario) in IDENTIFICATION_MACHINES.items():
         plant = [argument for name in files for argument in ("--params-file", str(examples / name))]
         fit = folder / "runs" / f"{machine}_fit"
@@ -329,6 +329,7 @@ def identification(args) -> str:
             except RuntimeError as exc:  # the plant stopped (an end stop): no error to state
                 errors[model] = None
                 print(f"{machine}, {model}: the run stopped: {str(exc)[-300:]}", file=sys.stderr)
+        fitted[machine] = report["base_parameters"]
         metrics[machine] = {"errors": errors, "validation": report["validation"],
                             "mechanism": report["mechanism"], "condition_number": report["condition_number"]}
         ratio = errors["identified"] / errors["true"] if errors["identified"] and errors["true"] else None
@@ -337,6 +338,14 @@ def identification(args) -> str:
                                                                                          "true"))
                     + f" | {'-' if ratio is None else f'{ratio:.4f}'} | "
                     + f"{max(report['validation']['identified']):.4f} / {min(report['validation']['nominal']):.3f} |")
+    true_values = _true_base_parameters(examples / "machine.yaml", [row["name"] for row in fitted["ideal"]])
+    parameters = ["| base parameter | Table 1 | true | identified, ideal sensors | identified, machine sensors |",
+                  "|---|---:|---:|---:|---:|"]
+    for i, row in enumerate(fitted["ideal"]):
+        cells = [f"{fitted[m][i]['value']:.5g} ± {fitted[m][i]['std']:.2g}" for m in IDENTIFICATION_MACHINES]
+        parameters.append(f"| {row['name']} | {row['nominal']:.5g} | {true_values[i]:.5g} | "
+                          + " | ".join(cells) + " |")
+    metrics["true_base_parameters"] = dict(zip([row["name"] for row in fitted["ideal"]], true_values, strict=True))
     text = ("# Identifying a machine that is not Table 1, and the loop closed with the result\n\n"
             f"Command: `{command_line('identification', args)}`\n\n"
             "The machine: `examples/identification/machine.yaml` (tool 21 kg, not 15; its CoM 6 cm above o'; "
@@ -350,11 +359,28 @@ def identification(args) -> str:
             "| machine | scenario | Table 1: RMS position error after 1 s (m) | identified | true | identified / "
             "true | validation force error: identified (worst leg) / Table 1 (best leg) |\n"
             "|---|---|---:|---:|---:|---:|---|\n" + "\n".join(rows) + "\n\n"
+            "The base parameters found (± one standard deviation), against Table 1's and the machine's true ones:"
+            "\n\n" + "\n".join(parameters) + "\n\n"
             "The reports (parameters against Table 1 with their standard deviations, the forces predicted on the "
             "check run, plots): `report_ideal/`, `report_sensors/`; the params files: `identified_*.yaml`.\n")
     (folder / "README.md").write_text(text)
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     return text
+
+
+def _true_base_parameters(machine_file: Path, names) -> list[float]:
+    """The base parameters of the plant a params file describes (config/'s with its plant section)."""
+    from pm5dof_graph.params import default_files, load_values
+    from pm5dof_ident.identify import Identification
+    from pm5dof_plant import Mechanism
+    from pm5dof_plant.parameters import FRICTION, LIMITS, MECHANISM, FrictionParameters, mechanism_from_values
+
+    values = load_values(MECHANISM + LIMITS + FRICTION, [*default_files(), machine_file], node="plant")
+    friction = FrictionParameters(values["friction.coulomb"], values["friction.viscous"],
+                                  values["friction.smoothing_velocity"])
+    identification = Identification(Mechanism.from_config(), friction.smoothing_velocity)
+    assert list(identification.names) == list(names)
+    return identification.values_of(Mechanism(*mechanism_from_values(values)), friction).tolist()
 
 
 EXPERIMENTS = {"validation": validation, "control": control, "sweep": sweep, "fk": fk, "mujoco": mujoco,

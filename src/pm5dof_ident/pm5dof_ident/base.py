@@ -133,3 +133,34 @@ def base_parameters(mechanism: Mechanism, smoothing_velocity: float, samples: in
     """The base parameters of the mechanism's regressor over ``samples`` random states of its region."""
     regressor = Regressor(mechanism, smoothing_velocity)
     return reduce(regressor.leg_forces(*random_states(mechanism, samples, seed)))
+
+
+def main(argv=None) -> int:
+    """``python -m pm5dof_ident.base``: the base parameters of config/'s mechanism, with the rank test's numbers."""
+    import argparse
+
+    from pm5dof_plant.parameters import load_plant
+
+    parser = argparse.ArgumentParser(prog="python -m pm5dof_ident.base", description=main.__doc__)
+    parser.add_argument("--samples", type=int, default=SAMPLES)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    mechanism = Mechanism.from_config()
+    friction, _, _ = load_plant()
+    base = base_parameters(mechanism, friction.smoothing_velocity, args.samples, args.seed)
+    print(f"{len(base.kept)} base parameters of {len(PARAMETERS)} standard ones, over {args.samples} random states "
+          f"(seed {args.seed}); threshold {THRESHOLD:g}")
+    print(f"{'column':8s} {'distance':>10s}  base parameter (in Table 1's symbols)")
+    for j, name in enumerate(PARAMETERS):
+        if j in base.kept:
+            row = base.kept.index(j)
+            print(f"{name:8s} {base.distances[j]:10.3e}  {base.names[row]} = {base.expressions[row]}")
+        else:
+            print(f"{name:8s} {base.distances[j]:10.3e}  folded")
+    return 0
+
+
+if __name__ == "__main__":
+    import sys
+
+    sys.exit(main())
