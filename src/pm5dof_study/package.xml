@@ -15,6 +15,7 @@
   <exec_depend>pm5dof_control</exec_depend>
   <exec_depend>pm5dof_bag</exec_depend>
   <exec_depend>pm5dof_bringup</exec_depend>
+  <exec_depend>pm5dof_ident</exec_depend>
   <exec_depend>python3-dask</exec_depend>
   <exec_depend>python3-distributed</exec_depend>
 

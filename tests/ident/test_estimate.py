@@ -155,3 +155,38 @@ def _defaults():
     from pm5dof_graph.params import default_files
 
     return default_files()
+
+
+def test_friction_per_leg_recovers_each_legs_coefficients(machine, nominal):
+    """Per leg, the 19 base parameters: a machine whose legs rub differently is told apart leg by leg."""
+    per_leg = Identification(nominal, 0.01, "per-leg")
+    assert len(per_leg.names) == 19 and per_leg.names[-10:] == tuple(f"Fc{i}" for i in range(1, 6)) + tuple(
+        f"Fv{i}" for i in range(1, 6))
+    signal = load_signal("identification")
+    poses, rates, accelerations = signal.evaluate_many(np.arange(0.0, signal.period, 0.01))
+    coulomb, viscous = np.array([30.0, 40.0, 50.0, 35.0, 45.0]), np.array([200.0, 180.0, 260.0, 220.0, 240.0])
+    forces = []
+    for q, qd, qdd in zip(poses, rates, accelerations, strict=True):
+        leg_rates = np.ravel(machine.leg_state(q, qd)[1])
+        forces.append(np.ravel(machine.inverse_dynamics(q, qd, qdd)) + coulomb * np.tanh(leg_rates / 0.01)
+                      + viscous * leg_rates)
+    rows = per_leg.rows(poses, rates, accelerations)
+    result = estimate.solve(rows, np.ravel(forces), per_leg.names, "wls")
+    np.testing.assert_allclose(result.values[-10:-5], coulomb, rtol=1e-8)
+    np.testing.assert_allclose(result.values[-5:], viscous, rtol=1e-8)
+    realised = per_leg.realise(result.values, result.covariance)
+    assert realised.friction["coulomb3"] == pytest.approx(50.0, rel=1e-8)
+    text = params_text(realised, result, per_leg, "scripts/pm5dof-identify RUN --friction per-leg", [("RUN", 0)],
+                       None)
+    controller = load_values(FRICTION, [*_defaults(), _written(text)], node="controller")
+    assert controller["friction.coulomb"] == pytest.approx(coulomb.mean(), rel=1e-8)  # the legs' mean
+    assert "per leg 30 +- " in text and ", 50 +- " in text
+
+
+def _written(text: str):
+    import tempfile
+    from pathlib import Path
+
+    path = Path(tempfile.mkdtemp()) / "per_leg.yaml"
+    path.write_text(text)
+    return path

@@ -147,3 +147,37 @@ def test_a_bag_without_the_topics_it_needs_gets_one_line_naming_them(tmp_path, c
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "has no /pm5dof/estimate" in lines[0]
     assert "needs /pm5dof/joint_states, /pm5dof/estimate, /pm5dof/reference" in lines[0]
+
+
+def test_the_commanded_forces_give_the_applied_ones_fit_where_the_drives_are_ideal(runs, tmp_path):
+    identification = Identification(Mechanism.from_config(), 0.01)
+    fits = {}
+    for forces in ("applied", "command"):
+        samples = data.read_samples(runs["fit"], identification.mechanism, forces=forces)
+        rows, measured, instruments = data.stacked(samples, identification.leg_rows)
+        fits[forces] = estimate.solve(rows, measured, identification.names, "iv", instruments).values
+    np.testing.assert_allclose(fits["command"], fits["applied"], rtol=1e-12)
+
+
+def test_the_design_command_writes_a_signal_and_a_scenario_that_run(tmp_path):
+    import subprocess
+    import sys
+
+    signal, scenario = tmp_path / "excite.yaml", tmp_path / "excite_scenario.yaml"
+    result = subprocess.run([sys.executable, "-m", "pm5dof_ident.cli", "design", "--period", "3", "--harmonics", "3",
+                             "--starts", "1", "--iterations", "4", "--periods", "2", "--signal-out", str(signal),
+                             "--scenario-out", str(scenario)], capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr
+    assert "condition number of the base regressor over a period:" in result.stdout
+    assert "the paper's control signal:" in result.stdout
+    written = yaml.safe_load(signal.read_text())["/**"]["ros__parameters"]["signal"]
+    assert written["kind"] == "fourier" and len(written["sine"]) == 15
+    settings = yaml.safe_load(scenario.read_text())["/**"]["ros__parameters"]["scenario"]
+    assert settings["duration"] == 6.0
+    from pm5dof_ident.excitation import make_signal
+
+    series = make_signal(written["period"], written["offset"], written["sine"], written["cosine"])
+    np.testing.assert_allclose(settings["initial_pose"], series.start(), atol=1e-12)
+    bad = subprocess.run([sys.executable, "-m", "pm5dof_ident.cli", "design", "--harmonics", "1",
+                          "--signal-out", str(signal)], capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "at least 2 harmonics" in bad.stderr

@@ -108,7 +108,16 @@ def run_point(study: Study, point: Point, folder: str | os.PathLike, layout: str
         if layout == "graph":
             metrics = _graph(study, point, folder, params, composed)
         else:
-            metrics = _plain(study, point, params, folder / "bag" if bags else None, used, effective)
+            metrics = _plain(study, point, params, folder / "bag" if bags or study.identify else None, used,
+                             effective)
+            if study.identify is not None:
+                from .identification import identification_metrics
+
+                metrics.update(identification_metrics(study.identify, point, params, folder / "bag", effective))
+                if not bags:  # the bag was for the identification only
+                    import shutil
+
+                    shutil.rmtree(folder / "bag", ignore_errors=True)
     except Exception as exc:  # the point fails; the study goes on (its error is kept and reported)
         text = str(exc) if isinstance(exc, PointError) else f"{type(exc).__name__}: {exc}"
         write_atomically(folder / ERROR, text + "\n")

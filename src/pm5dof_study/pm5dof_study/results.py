@@ -139,6 +139,7 @@ def summarise(rows: list[dict]) -> dict:
     groups: dict[tuple, list[dict]] = {}
     for row in rows:
         groups.setdefault(group_key(row, varying), []).append(row)
+    metrics = summarised_metrics(rows)
     summary = []
     for key, members in groups.items():
         done = [row for row in members if row["status"] == "done"]
@@ -146,11 +147,22 @@ def summarise(rows: list[dict]) -> dict:
                  "failed": sum(row["status"] == "failed" for row in members)}
         fixed = {axis: members[0].get(axis) for axis in axes_of(rows) if axis not in by and axis != "seed"}
         entry["fixed"] = fixed
-        for metric in SUMMARISED:
+        for metric in metrics:
             entry[metric] = spread([row["metrics"][metric] for row in done]) if done else None
         summary.append(entry)
     return {"by": by, "varying": varying, "points": len(rows), "done": sum(row["status"] == "done" for row in rows),
-            "failed": sum(row["status"] == "failed" for row in rows), "groups": summary}
+            "failed": sum(row["status"] == "failed" for row in rows), "groups": summary, "metrics": metrics}
+
+
+def summarised_metrics(rows: list[dict]) -> list[str]:
+    """SUMMARISED, and an identification study's metrics where every point that ran has them
+    (``pm5dof_study.identification``)."""
+    from .identification import METRIC_SUFFIXES
+
+    done = [row for row in rows if row["status"] == "done"]
+    extra = [name for name in (done[0]["metrics"] if done else {})
+             if name.endswith(METRIC_SUFFIXES) and all(name in row["metrics"] for row in done)]
+    return [*SUMMARISED, *extra]
 
 
 TIE = dict(rel_tol=1e-9, abs_tol=1e-15)  # results this close are equal: float rounding, not a difference (m)
@@ -203,12 +215,14 @@ def orderings(rows: list[dict], metric: str = "rms") -> list[dict]:
 def format_table(summary: dict) -> str:
     """The summary as a markdown table: a row per group, mean +- std and the 95 % interval of each metric."""
     by = summary["by"]
-    header = [*by, "done", "failed", *(f"{metric} (m): mean ± std [95 % CI]" for metric in SUMMARISED)]
+    metrics = summary.get("metrics", SUMMARISED)
+    header = [*by, "done", "failed", *(f"{metric}{' (m)' if metric in SUMMARISED else ''}: mean ± std [95 % CI]"
+                                        for metric in metrics)]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(by) + "---:|" * (len(header) - len(by))]
     for group in summary["groups"]:
         cells = [_axis_text(axis, group[axis]) for axis in by]
         cells += [f"{group['done']}/{group['points']}", str(group["failed"])]
-        for metric in SUMMARISED:
+        for metric in metrics:
             s = group[metric]
             low = f"0 (clipped: n = {s['n']}, too few seeds)" if s and s.get("clipped") else \
                 f"{s['ci95'][0]:.3e}" if s and s["ci95"] else ""

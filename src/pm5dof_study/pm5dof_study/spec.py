@@ -5,6 +5,7 @@
       duration: 5.0               # simulated seconds per point
       settle: 1.0                 # the settled error from this time on (s; default 1 s, at most duration / 2)
       layout: plain               # plain (the closed loop without ROS) | graph (the recorded node graph)
+      identify: {validate: case1} # each point's run identified (pm5dof_study.identification; plain layout)
     grid:                         # every combination of these axes; a single value fixes the axis (a list of
                                   # such mappings: the union of their grids)
       controller: [pd, feedforward, computed_torque]
@@ -63,7 +64,7 @@ from pm5dof_plant.scenario import DEFAULT_SCENARIO
 
 AXES = ("controller", "case", "omega", "frequency", "seed", "kp", "kv", "mismatch", "hardware", "fk", "plant")
 LAW_AXIS = "laws."  # an axis of a law's own parameter: laws.<law>.<param>, the controller's name of it
-STUDY_KEYS = {"name", "description", "duration", "settle", "layout"}
+STUDY_KEYS = {"name", "description", "duration", "settle", "layout", "identify"}
 STUDY_DURATION = 5.0  # s a point runs unless the spec says (shorter than a run's default: a study has many)
 TOP_KEYS = {"study", "defaults", "grid", "points", "mismatches", "hardware"}
 LAYOUTS = ("plain", "graph")
@@ -123,6 +124,7 @@ class Study:
     varying: tuple[str, ...] = field(default=())       # the axes that take more than one value
     law_axes: tuple[str, ...] = field(default=())      # the law parameters any point sets (laws.<law>.<param>)
     used: dict[str, dict] = field(default_factory=dict)  # point id -> the axes' values its run uses (load_study)
+    identify: dict | None = None  # study.identify: each point's run identified (pm5dof_study.identification)
 
     def point_id(self, point: Point) -> str:
         """A folder name: the varying axes' values, readable, and a hash of everything the point's run depends
@@ -151,6 +153,8 @@ class Study:
             definition["hardware_changes"] = self.hardware[point.hardware]
         if point.plant is None:  # config/'s plant: the id it had before the axis existed
             definition.pop("plant")
+        if self.identify is not None:
+            definition["identify"] = self.identify
         return definition
 
 
@@ -467,6 +471,9 @@ def _load_study(path, text, layout) -> Study:
     layout = layout or settings.get("layout", "plain")
     if layout not in LAYOUTS:
         raise SpecError(f"study.layout: {layout!r} is not one of {', '.join(LAYOUTS)}")
+    from .identification import check_identify
+
+    identify = check_identify(settings.get("identify"), layout, SpecError)
     mismatches = check_mismatches(raw.get("mismatches"))
     hardware = check_hardware(raw.get("hardware"))
     laws = law_table(raw)
@@ -525,7 +532,7 @@ def _load_study(path, text, layout) -> Study:
     name = settings.get("name") or (source.stem if source else "study")
     study = Study(name=str(name), path=source, duration=duration, settle=settle, layout=layout, points=points,
                   mismatches=mismatches, description=str(settings.get("description", "")), varying=varying,
-                  settle_given="settle" in settings, hardware=hardware, law_axes=law_axes)
+                  settle_given="settle" in settings, hardware=hardware, law_axes=law_axes, identify=identify)
     for point in points:  # every mismatch's values in every scenario it meets, before any run
         study.used[study.point_id(point)] = point_files(study, point)[1]
     return study
