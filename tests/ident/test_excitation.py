@@ -108,3 +108,15 @@ def test_the_shipped_identification_scenario_plays_the_shipped_series_from_its_s
     shipped = problem.condition(signal.evaluate_many(times))
     paper = problem.condition(load_signal("control").evaluate_many(times))
     assert shipped < 0.7 * paper
+
+
+def test_a_run_of_the_scenario_lasts_its_duration_unless_the_run_says_otherwise():
+    from pm5dof_bringup.launch import parse_args
+    from pm5dof_plant.scenario import scenario_duration
+
+    assert scenario_duration("identification") == 40.0 and scenario_duration("case2") == 0.0
+    assert parse_args(["--scenario", "identification"]).duration == 40.0
+    assert parse_args(["--scenario", "identification", "--duration", "3"]).duration == 3.0
+    assert parse_args([]).duration == 10.0 and parse_args(["--scenario", "case1"]).duration == 10.0
+    # an unknown scenario is the pre-flight's to refuse, naming the scenarios there are
+    assert parse_args(["--scenario", "nosuch"]).duration == 10.0

@@ -20,6 +20,7 @@ from pm5dof_plant import CuttingDisturbance, Mechanism, Plant
 from pm5dof_plant.hardware import LegDrives, LegSensors
 from pm5dof_plant.parameters import sample_period_ns
 from pm5dof_plant.plant import Guard, PlantStopped
+from pm5dof_plant.scenario import scenario_duration
 from pm5dof_plant.step import PlantStep
 from pm5dof_trajectory.signals import Signal
 
@@ -114,7 +115,7 @@ def simulate(plant: Plant, signal: Signal, law: ControlLaw, duration: float,
     return SimulationResult(time=times, **arrays, rejected=guard.rejected)
 
 
-def simulate_scenario(scenario_name: str, controller: str | None = None, duration: float = DURATION.default,
+def simulate_scenario(scenario_name: str, controller: str | None = None, duration: float | None = None,
                       omega: float | None = None, fk_method: str | None = None, seed: int | None = None,
                       substeps: int | None = None, mechanism: Mechanism | None = None,
                       params_files: Sequence[str | os.PathLike] = (),
@@ -128,7 +129,10 @@ def simulate_scenario(scenario_name: str, controller: str | None = None, duratio
 
     So a params file for one node alone (``/**/controller``: a model mismatch) acts on that part only, as in the
     graph. ``mechanism`` replaces all three parts' mechanism; ``substeps`` the plant's RK4 steps per sample;
-    ``plant`` the plant's physics (``--plant``: lagrangian, mujoco or a plug-in's)."""
+    ``plant`` the plant's physics (``--plant``: lagrangian, mujoco or a plug-in's); ``duration`` None: the
+    scenario's ``scenario.duration``, else 10 s, as a run without ``--duration``."""
+    if duration is None:  # as scripts/run.sh without --duration: the scenario's, else the default
+        duration = scenario_duration(scenario_name) or DURATION.default
     choices = RunChoices(controller=controller, fk=fk_method, seed=seed, omega=omega, duration=duration, plant=plant,
                          switches=None if switches is None else tuple(f"{time!r}:{law}" for time, law in switches))
     config = RunConfig.of_scenario(scenario_name, params_files, choices)
