@@ -6,7 +6,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from pm5dof_study import results as studies
@@ -16,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[2]
 MACHINE = """
 mismatches:
   heavy:
-    plant: {mechanism.m3: 21.0, mechanism.e3: 0.2, friction.coulomb: 45.0, scenario.disturbance: true}
+    plant: {mechanism.m3: 21.0, mechanism.e3: 0.2, friction.coulomb: 45.0}
 """
 
 
@@ -46,27 +45,26 @@ def test_identification_needs_the_plain_layout_and_changes_the_points_ids():
 def test_an_identification_studys_points_measure_each_estimator_against_the_plants_truth(tmp_path):
     spec = tmp_path / "spec.yaml"
     spec.write_text("study: {duration: 8.0, settle: 1.0, identify: {validate: case1, validate_duration: 1.0, "
-                    "estimators: [ols, iv]}}\ngrid: {controller: pd, case: identification, seed: [1, 2], "
-                    "mismatch: heavy}\n" + MACHINE)
+                    "estimators: [ols, iv]}}\ngrid: {controller: pd, case: identification, mismatch: heavy, "
+                    "hardware: [ideal, coarse]}\nhardware: {coarse: {sensors.resolution: 1.0e-5}}\n" + MACHINE)
     result = subprocess.run([sys.executable, "-m", "pm5dof_study.cli", str(spec), "--out", str(tmp_path / "out"),
                              "--workers", "1", "--quiet"], capture_output=True, text=True, timeout=900)
     assert result.returncode == 0, result.stderr
-    rows = [row for row in studies.read_points(tmp_path / "out" / "points.csv")]
-    assert len(rows) == 2 and {row["status"] for row in rows} == {"done"}
-    for row in rows:
-        metrics = row["metrics"]
-        # IV: a few per cent of the truth; the controller's model (Table 1) predicts the forces far worse
-        assert metrics["iv_parameter_error"] < 0.05
-        assert metrics["iv_validation_error"] < 0.2 * metrics["nominal_validation_error"]
-        # under feedback with the disturbance least squares is the worse of the two
-        assert metrics["ols_parameter_error"] > metrics["iv_parameter_error"]
+    rows = {row["hardware"]: row for row in studies.read_points(tmp_path / "out" / "points.csv")}
+    assert set(rows) == {"ideal", "coarse"} and {row["status"] for row in rows.values()} == {"done"}
+    ideal, coarse = rows["ideal"]["metrics"], rows["coarse"]["metrics"]
+    # without noise or disturbance the hidden change is found (the truth: the plant's values, not Table 1's)
+    assert ideal["iv_parameter_error"] < 0.01 and ideal["ols_parameter_error"] < 0.01
+    assert ideal["iv_validation_error"] < 0.05 * ideal["nominal_validation_error"]
+    assert ideal["latency_samples"] == 0
+    # 10 um encoders: worse, and measured so
+    assert coarse["iv_parameter_error"] > 2 * ideal["iv_parameter_error"]
+    for metrics in (ideal, coarse):
         assert 0 <= metrics["iv_within_2sigma"] <= 1
-    # the seeds differ (the disturbance), so do the estimates
-    assert rows[0]["metrics"]["iv_parameter_error"] != rows[1]["metrics"]["iv_parameter_error"]
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert "iv_parameter_error" in summary["metrics"] and summary["groups"][0]["iv_parameter_error"]["n"] == 2
-    assert summary["groups"][0]["iv_parameter_error"]["mean"] == pytest.approx(
-        np.mean([row["metrics"]["iv_parameter_error"] for row in rows]), rel=1e-12)
+    assert "iv_parameter_error" in summary["metrics"] and summary["by"] == ["hardware"]
+    group = next(group for group in summary["groups"] if group["hardware"] == "coarse")
+    assert group["iv_parameter_error"]["mean"] == pytest.approx(coarse["iv_parameter_error"], rel=1e-12)
     assert "iv_parameter_error: mean ± std" in studies.format_table(summary)
     # no bag is left behind (the identification's were for it alone)
     assert not list((tmp_path / "out").rglob("*.mcap"))

@@ -49,11 +49,13 @@ LAYERS = {
     "pm5dof_bag": {"pm5dof_graph"},
     "pm5dof_mujoco": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control"},
     "pm5dof_fk_training": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk"},
+    # identification: the model's regressor, the excitation signal, the bags it reads
+    "pm5dof_ident": {"pm5dof_graph", "pm5dof_plant", "pm5dof_trajectory", "pm5dof_bag"},
     "pm5dof_study": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control",
-                     "pm5dof_loop", "pm5dof_bag"},
+                     "pm5dof_loop", "pm5dof_bag", "pm5dof_ident"},
     "pm5dof_view": {"pm5dof_graph", "pm5dof_plant", "pm5dof_trajectory", "pm5dof_bag"},
     "pm5dof_bringup": {"pm5dof_graph", "pm5dof_plant", "pm5dof_fk", "pm5dof_trajectory", "pm5dof_control",
-                       "pm5dof_loop", "pm5dof_bag", "pm5dof_mujoco", "pm5dof_view"},
+                       "pm5dof_loop", "pm5dof_bag", "pm5dof_mujoco", "pm5dof_view", "pm5dof_ident"},
 }
 
 

@@ -22,7 +22,7 @@ Then the standard pipeline:
 The force a sample applies acts over [t_k, t_k+1): it is taken at t_k as the mean of the two samples about it,
 (F_k-1 + F_k) / 2 (a zero-order hold's half-sample delay). A machine reports its motion some samples after the
 forces that caused it (its sensors' and drives' delays, the fieldbus cycle): ``best_delay`` finds that latency as
-the shift that leaves the least residual.
+the shift whose instrumental-variable fit leaves the least residual.
 """
 from __future__ import annotations
 
@@ -41,6 +41,7 @@ DECIMATION = 10    # 1 kHz -> 100 Hz, the new Nyquist frequency 5 x the cut-off
 EDGE = 3.0         # cut-off periods dropped at each end
 FORCES = ("applied", "command")
 MAX_DELAY = 5      # samples: the largest latency between the forces and the measured motion looked for
+LATENCY_GAIN = 0.02  # a latency is taken where its fit's residual is at least 2 % below no shift's
 
 
 @dataclass(frozen=True)
@@ -165,15 +166,21 @@ def read_samples(path, mechanism: Mechanism, forces: str = "applied", cutoff: fl
 
 
 def best_delay(samples: Samples, leg_rows, names, largest: int = MAX_DELAY) -> tuple[Samples, dict]:
-    """The samples shifted by the delay (0 .. ``largest`` samples) whose least-squares fit leaves the smallest
-    residual, and each delay's residual RMS (N)."""
+    """The samples shifted by the machine's latency, and each delay's residual RMS (N): the delay (0 .. ``largest``
+    samples) whose instrumental-variable fit leaves the least residual, where that minimum is a true one, below the
+    largest delay tried and ``LATENCY_GAIN`` below no shift's; else no shift. Under feedback with a disturbance the
+    motion that follows a force answers that sample's disturbance too, and every later shift fits the disturbance a
+    little better (the residual falls to the largest delay tried): there the latency is not found, and ``--delay N``
+    gives it."""
     from .estimate import residual_rms
 
     residuals = {}
     for delay in range(largest + 1):
-        rows, forces, _ = stacked(samples.shifted(delay), leg_rows)
-        residuals[delay] = residual_rms(rows, forces)
+        rows, forces, instruments = stacked(samples.shifted(delay), leg_rows)
+        residuals[delay] = residual_rms(rows, forces, instruments)
     chosen = min(residuals, key=residuals.get)
+    if chosen == largest or residuals[chosen] > (1 - LATENCY_GAIN) * residuals[0]:
+        chosen = 0
     return samples.shifted(chosen), residuals
 
 

@@ -88,9 +88,13 @@ def check_excitation(rows: np.ndarray, names) -> float:
     return condition
 
 
-def residual_rms(rows: np.ndarray, forces: np.ndarray) -> float:
-    """The RMS residual (N) of the ordinary least-squares fit."""
-    values, *_ = np.linalg.lstsq(rows, forces, rcond=None)
+def residual_rms(rows: np.ndarray, forces: np.ndarray, instruments: np.ndarray | None = None) -> float:
+    """The RMS residual (N) of the instrumental-variable fit (of the ordinary least-squares one without
+    instruments)."""
+    if instruments is None:
+        values, *_ = np.linalg.lstsq(rows, forces, rcond=None)
+    else:
+        values = np.linalg.lstsq(instruments.T @ rows, instruments.T @ forces, rcond=None)[0]
     return float(np.sqrt(np.mean((forces - rows @ values) ** 2)))
 
 

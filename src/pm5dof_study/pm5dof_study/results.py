@@ -233,6 +233,8 @@ def format_table(summary: dict) -> str:
 
 
 def _axis_text(axis: str, value) -> str:
+    if value is None:  # the run has none (a signal without omega: a tool path, a Fourier series)
+        return "-"
     if axis == "omega":
         return f"{value:.4g} (2π × {value / (2 * math.pi):.3g})"
     return f"{value:g}" if isinstance(value, float) else str(value)
