@@ -114,7 +114,8 @@ def test_the_latency_of_a_machine_with_the_sensors_delays_is_found(tmp_path):
     identification = Identification(Mechanism.from_config(), 0.01)
     samples = data.read_samples(run, identification.mechanism)
     shifted, residuals = data.best_delay(samples, identification.leg_rows, identification.names)
-    assert shifted.delay == 2 and residuals[2] < 0.9 * residuals[0]
+    # the lengths are reported a sample late (sensors.delay: 1); the effort is the force after the drives
+    assert shifted.delay == 1 and residuals[1] < 0.5 * residuals[0]
 
 
 def test_a_run_without_motion_is_refused_naming_the_parameters_it_cannot_resolve(tmp_path, capsys):

@@ -53,6 +53,7 @@ def test_an_identification_studys_points_measure_each_estimator_against_the_plan
     rows = {row["hardware"]: row for row in studies.read_points(tmp_path / "out" / "points.csv")}
     assert set(rows) == {"ideal", "coarse"} and {row["status"] for row in rows.values()} == {"done"}
     ideal, coarse = rows["ideal"]["metrics"], rows["coarse"]["metrics"]
+    print({k: (ideal[k], coarse[k]) for k in ideal if "error" in k or "sigma" in k or "latency" in k})
     # without noise or disturbance the hidden change is found (the truth: the plant's values, not Table 1's)
     assert ideal["iv_parameter_error"] < 0.01 and ideal["ols_parameter_error"] < 0.01
     assert ideal["iv_validation_error"] < 0.05 * ideal["nominal_validation_error"]

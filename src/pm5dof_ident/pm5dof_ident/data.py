@@ -39,6 +39,7 @@ ORDER = 4
 CUTOFF = 10.0      # Hz: well above the excitation's harmonics (1.25 Hz), below the noise
 DECIMATION = 10    # 1 kHz -> 100 Hz, the new Nyquist frequency 5 x the cut-off
 EDGE = 3.0         # cut-off periods dropped at each end
+STATE_FACTOR = 4.0  # the poses are filtered at this multiple of the cut-off before they are differentiated
 FORCES = ("applied", "command")
 MAX_DELAY = 5      # samples: the largest latency between the forces and the measured motion looked for
 LATENCY_GAIN = 0.02  # a latency is taken where its fit's residual is at least 2 % below no shift's
@@ -158,7 +159,7 @@ def read_samples(path, mechanism: Mechanism, forces: str = "applied", cutoff: fl
     held = applied.copy()
     held[1:] = 0.5 * (applied[1:] + applied[:-1])   # F over [t_k-1, t_k) and [t_k, t_k+1): the force at t_k
 
-    filtered_poses = low_pass(poses, cutoff, sample_period)
+    filtered_poses = low_pass(poses, min(STATE_FACTOR * cutoff, 0.4 / sample_period), sample_period)
     rates = np.gradient(filtered_poses, sample_period, axis=0)
     accelerations = np.gradient(rates, sample_period, axis=0)
     return Samples(str(path), times, filtered_poses, rates, accelerations, held, reference_states, sample_period,
