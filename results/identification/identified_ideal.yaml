@@ -4,32 +4,32 @@
 # Runs fitted (each with the latency found between its forces and its motion): results/identification/runs/ideal_fit (0 samples)
 # For the controller's model only (scripts/run.sh --params-file THIS_FILE: the plant stays the machine).
 # The base parameters fitted (value +- one standard deviation):
-#   m1e1     = 2.16923 +- 0.00031
-#   J1 + J2  = 4.5981 +- 0.00049
-#   m2       = 5.75961 +- 0.0004
-#   m2e2     = 4.31712 +- 0.00036
-#   m3       = 20.9799 +- 0.0021
-#   MZ3      = 1.25792 +- 0.00026
-#   XX3      = 0.624868 +- 0.00011
-#   YY3      = 0.194947 +- 0.0001
-#   ZZ3      = 0.418765 +- 7.5e-05
-#   Fc       = 44.9871 +- 0.0011
-#   Fv       = 260.022 +- 0.0027
-# On results/identification/runs/ideal_check (not fitted), relative RMS force error per leg: identified 0.000331, 0.000585, 0.000703, 0.000495, 0.000396; nominal 0.255, 0.273, 0.255, 0.235, 0.227
+#   m1e1     = 2.17007 +- 3.4e-05
+#   J1 + J2  = 4.59862 +- 4.9e-05
+#   m2       = 5.75595 +- 3.8e-05
+#   m2e2     = 4.31708 +- 3.6e-05
+#   m3       = 21.0012 +- 0.00018
+#   MZ3      = 1.26014 +- 2.1e-05
+#   XX3      = 0.625662 +- 8.5e-06
+#   YY3      = 0.195747 +- 8.8e-06
+#   ZZ3      = 0.419005 +- 6.9e-06
+#   Fc       = 44.9971 +- 9e-05
+#   Fv       = 260.007 +- 0.00034
+# On results/identification/runs/ideal_check (not fitted), relative RMS force error per leg: identified 9.37e-05, 0.000252, 0.000304, 0.000308, 0.00017; nominal 0.255, 0.273, 0.256, 0.235, 0.227
 # Not identifiable from forces, kept at the nominal model's: e1 (m1 follows from m1 e1), the split of J1 + J2 (Jc1 kept), the geometry.
 /**/controller:
   ros__parameters:
     mechanism:
-      m1: 34.432254813717705   # +- 0.005
-      m2: 5.759605291540879   # +- 0.0004
-      e2: 0.7495509212792667   # +- 7.9e-05
+      m1: 34.44557352829463   # +- 0.00053
+      m2: 5.755951349885133   # +- 3.8e-05
+      e2: 0.7500205819158986   # +- 7.3e-06
       Jc1: 0.145   # +- 0
-      Jc2: 1.0805369404118879   # +- 0.00024
-      m3: 20.9798889896239   # +- 0.0021
-      e3: 0.19986185492942293   # +- 2.3e-05
-      Ixx: 0.5494442723186883   # +- 9.8e-05
-      Iyy: 0.11952376627723413   # +- 8.2e-05
-      Izz: 0.4187648038015659   # +- 7.5e-05
+      Jc2: 1.0790093145177013   # +- 2.2e-05
+      m3: 21.00123078372806   # +- 0.00018
+      e3: 0.2000109892945642   # +- 1.8e-06
+      Ixx: 0.5500493101457714   # +- 7.3e-06
+      Iyy: 0.12013389255623874   # +- 7.6e-06
+      Izz: 0.41900522195211753   # +- 6.9e-06
     friction:
-      coulomb: 44.9871157082259   # +- 0.0011
-      viscous: 260.02208391509635   # +- 0.0027
+      coulomb: 44.99705595070458   # +- 9e-05
+      viscous: 260.0071415666296   # +- 0.00034

@@ -16,6 +16,8 @@ MACHINE = """
 mismatches:
   heavy:
     plant: {mechanism.m3: 21.0, mechanism.e3: 0.2, friction.coulomb: 45.0}
+  heavy_cutting:
+    plant: {mechanism.m3: 21.0, mechanism.e3: 0.2, friction.coulomb: 45.0, scenario.disturbance: true}
 """
 
 
@@ -45,27 +47,27 @@ def test_identification_needs_the_plain_layout_and_changes_the_points_ids():
 def test_an_identification_studys_points_measure_each_estimator_against_the_plants_truth(tmp_path):
     spec = tmp_path / "spec.yaml"
     spec.write_text("study: {duration: 8.0, settle: 1.0, identify: {validate: case1, validate_duration: 1.0, "
-                    "estimators: [ols, iv]}}\ngrid: {controller: pd, case: identification, mismatch: heavy, "
-                    "hardware: [ideal, coarse]}\nhardware: {coarse: {sensors.resolution: 1.0e-5}}\n" + MACHINE)
+                    "estimators: [ols, iv]}}\ngrid: {controller: pd, case: identification, "
+                    "mismatch: [heavy, heavy_cutting]}\n" + MACHINE)
     result = subprocess.run([sys.executable, "-m", "pm5dof_study.cli", str(spec), "--out", str(tmp_path / "out"),
                              "--workers", "1", "--quiet"], capture_output=True, text=True, timeout=900)
     assert result.returncode == 0, result.stderr
-    rows = {row["hardware"]: row for row in studies.read_points(tmp_path / "out" / "points.csv")}
-    assert set(rows) == {"ideal", "coarse"} and {row["status"] for row in rows.values()} == {"done"}
-    ideal, coarse = rows["ideal"]["metrics"], rows["coarse"]["metrics"]
-    print({k: (ideal[k], coarse[k]) for k in ideal if "error" in k or "sigma" in k or "latency" in k})
+    rows = {row["mismatch"]: row for row in studies.read_points(tmp_path / "out" / "points.csv")}
+    assert set(rows) == {"heavy", "heavy_cutting"} and {row["status"] for row in rows.values()} == {"done"}
+    ideal, cutting = rows["heavy"]["metrics"], rows["heavy_cutting"]["metrics"]
     # without noise or disturbance the hidden change is found (the truth: the plant's values, not Table 1's)
     assert ideal["iv_parameter_error"] < 0.01 and ideal["ols_parameter_error"] < 0.01
     assert ideal["iv_validation_error"] < 0.05 * ideal["nominal_validation_error"]
     assert ideal["latency_samples"] == 0
-    # 10 um encoders: worse, and measured so
-    assert coarse["iv_parameter_error"] > 2 * ideal["iv_parameter_error"]
-    for metrics in (ideal, coarse):
+    # the cutting disturbance under feedback: far worse, and least squares the worse of the two
+    assert cutting["iv_parameter_error"] > 10 * ideal["iv_parameter_error"]
+    assert cutting["ols_parameter_error"] > cutting["iv_parameter_error"]
+    for metrics in (ideal, cutting):
         assert 0 <= metrics["iv_within_2sigma"] <= 1
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert "iv_parameter_error" in summary["metrics"] and summary["by"] == ["hardware"]
-    group = next(group for group in summary["groups"] if group["hardware"] == "coarse")
-    assert group["iv_parameter_error"]["mean"] == pytest.approx(coarse["iv_parameter_error"], rel=1e-12)
+    assert "iv_parameter_error" in summary["metrics"] and summary["by"] == ["mismatch"]
+    group = next(group for group in summary["groups"] if group["mismatch"] == "heavy_cutting")
+    assert group["iv_parameter_error"]["mean"] == pytest.approx(cutting["iv_parameter_error"], rel=1e-12)
     assert "iv_parameter_error: mean ± std" in studies.format_table(summary)
     # no bag is left behind (the identification's were for it alone)
     assert not list((tmp_path / "out").rglob("*.mcap"))
