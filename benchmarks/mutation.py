@@ -58,6 +58,13 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
     "feed_planner": ("src/pm5dof_trajectory/pm5dof_trajectory/feed_planner.py",
                      "tests/trajectory/test_feed_planner.py tests/trajectory/test_jobs.py"),
     "jobs": ("src/pm5dof_trajectory/pm5dof_trajectory/jobs.py", "tests/trajectory/test_jobs.py"),
+    # identification: the unit tier's tests of each module (the recorded runs' are slow, and cover data.py)
+    "fourier": ("src/pm5dof_trajectory/pm5dof_trajectory/fourier.py", "tests/ident/test_excitation.py"),
+    "ident_regressor": ("src/pm5dof_ident/pm5dof_ident/regressor.py",
+                        "tests/ident/test_regressor.py tests/ident/test_estimate.py"),
+    "ident_base": ("src/pm5dof_ident/pm5dof_ident/base.py", "tests/ident/test_regressor.py"),
+    "ident_estimate": ("src/pm5dof_ident/pm5dof_ident/estimate.py", "tests/ident/test_estimate.py"),
+    "ident_identify": ("src/pm5dof_ident/pm5dof_ident/identify.py", "tests/ident/test_estimate.py"),
 }
 KILLED = ("ok_killed", "bad_timeout")
 # mutmut ends a mutant's tests after baseline x multiplier + base seconds and counts it killed (a mutant that
