@@ -97,3 +97,9 @@ def test_the_reduction_finds_a_dependent_column_and_its_coefficient():
     assert base.combination[0, 2] == 2.5 and base.combination[0, 3] == 1.0 and base.combination[1, 3] == -1.0
     assert base.names[0] == f"{PARAMETERS[0]} + 2.5 {PARAMETERS[2]} + {PARAMETERS[3]}"
     assert base.names[1] == f"{PARAMETERS[1]} - {PARAMETERS[3]}"
+
+
+def test_a_region_whose_limits_refuse_every_pose_is_refused_naming_them(mechanism):
+    tight = Mechanism(mechanism.parameters, dataclasses.replace(mechanism.limits, max_condition=1.0))
+    with pytest.raises(ValueError, match=r"only 0 of 2001 random poses .* \(config limits\.\*\)"):
+        random_states(tight, 20)
