@@ -60,6 +60,10 @@ def test_the_base_parameters_are_nineteen_with_the_limbs_inertias_as_one_sum(mec
     assert base.unresolved == ("J2",)
     assert "J1 + J2" in base.names
     assert "(Jc1 + m1 e1^2) + (Jc2 + m2 e2^2)" in base.expressions
+    # a base parameter that is one standard parameter is named by it alone, without parentheses
+    named = dict(zip(base.names, base.expressions, strict=True))
+    assert named["m1e1"] == "m1 e1" and named["MZ3"] == "m3 e3 H" and named["m3"] == "m3"
+    assert named["Fc3"] == "friction.coulomb"
     # the rank test's gap: every kept column is far from the span before it, the one folded lies in it
     kept = base.distances[list(base.kept)]
     assert kept.min() > 1e-2 and base.distances[PARAMETERS.index("J2")] < 1e-12
@@ -97,6 +101,11 @@ def test_the_reduction_finds_a_dependent_column_and_its_coefficient():
     assert base.combination[0, 2] == 2.5 and base.combination[0, 3] == 1.0 and base.combination[1, 3] == -1.0
     assert base.names[0] == f"{PARAMETERS[0]} + 2.5 {PARAMETERS[2]} + {PARAMETERS[3]}"
     assert base.names[1] == f"{PARAMETERS[1]} - {PARAMETERS[3]}"
+    # a column no state moves (here the sixth) is not a base parameter, and folds into none
+    rows[:, 5] = 0.0
+    silent = reduce(rows)
+    assert 5 not in silent.kept and PARAMETERS[5] in silent.unresolved and not silent.combination[:, 5].any()
+    assert len(silent.kept) == len(base.kept) - 1
 
 
 def test_a_region_whose_limits_refuse_every_pose_is_refused_naming_them(mechanism):
