@@ -27,10 +27,13 @@ import time
 from pathlib import Path
 
 ROOT = Path.cwd()
+# A mutant that makes the tests loop for ever (a loop's counter mutated) is ended by coreutils' timeout after
+# HANG_SECONDS and counts as killed (it hangs the tests): mutmut's own timeout ends the shell, not the tests in it.
+HANG_SECONDS = 300
 # Each run first drops the repository's compiled bytecode: a mutant of the same length written within the same
 # second as the original (``*`` -> ``/``, ``[-1]`` -> ``[-2]``) would otherwise run from the stale .pyc and "survive".
 FAST = ("bash -c \"find build src -name __pycache__ -type d -prune -exec rm -rf {} + ; "
-        "python -m pytest -x -q -p no:cacheprovider -m 'not ros' ")
+        f"timeout {HANG_SECONDS} python -m pytest -x -q -p no:cacheprovider -m 'not ros' ")
 MODULES = {  # name: (file, the tests that cover it, fastest first)
     "friction": ("src/pm5dof_plant/pm5dof_plant/friction.py",
                  "tests/plant/test_plant.py tests/control/test_control.py"),
