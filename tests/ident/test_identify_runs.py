@@ -113,7 +113,7 @@ def test_the_latency_of_a_machine_with_the_sensors_delays_is_found(tmp_path):
     run = _record(tmp_path / "sensors", "identification", "pd", 12.0, [MACHINE, SENSORS])
     identification = Identification(Mechanism.from_config(), 0.01)
     samples = data.read_samples(run, identification.mechanism)
-    shifted, residuals = data.best_delay(samples, identification.leg_rows, identification.names)
+    shifted, residuals = data.best_delay(samples, identification.leg_rows)
     # the lengths are reported a sample late (sensors.delay: 1); the effort is the force after the drives
     assert shifted.delay == 1 and residuals[1] < 0.5 * residuals[0]
 

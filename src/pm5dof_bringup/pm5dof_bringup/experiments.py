@@ -370,17 +370,14 @@ def identification(args) -> str:
 
 def _true_base_parameters(machine_file: Path, names) -> list[float]:
     """The base parameters of the plant a params file describes (config/'s with its plant section)."""
-    from pm5dof_graph.params import default_files, load_values
-    from pm5dof_ident.identify import Identification
+    from pm5dof_graph.params import default_files
+    from pm5dof_ident.identify import Identification, node_model
     from pm5dof_plant import Mechanism
-    from pm5dof_plant.parameters import FRICTION, LIMITS, MECHANISM, FrictionParameters, mechanism_from_values
 
-    values = load_values(MECHANISM + LIMITS + FRICTION, [*default_files(), machine_file], node="plant")
-    friction = FrictionParameters(values["friction.coulomb"], values["friction.viscous"],
-                                  values["friction.smoothing_velocity"])
+    machine, friction = node_model([*default_files(), machine_file], "plant")
     identification = Identification(Mechanism.from_config(), friction.smoothing_velocity)
     assert list(identification.names) == list(names)
-    return identification.values_of(Mechanism(*mechanism_from_values(values)), friction).tolist()
+    return identification.values_of(machine, friction).tolist()
 
 
 EXPERIMENTS = {"validation": validation, "control": control, "sweep": sweep, "fk": fk, "mujoco": mujoco,

@@ -26,11 +26,10 @@ from pathlib import Path
 import numpy as np
 
 from pm5dof_graph.params import ConfigError, default_files
-from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import load_mechanism, load_plant
 
 from . import data, estimate
-from .identify import FRICTION_MODES, Identification, Realised
+from .estimate import relative_rms
+from .identify import FRICTION_MODES, Identification, Realised, node_model
 
 
 def _arguments(argv):
@@ -67,10 +66,10 @@ def _arguments(argv):
 
 def _samples(identification: Identification, run, args):
     """A run's samples, shifted by its latency (``--delay``: found, or given)."""
-    samples = data.read_samples(run, identification.mechanism, args.forces, args.cutoff, args.decimation)
-    if args.delay == "auto":
-        return data.best_delay(samples, identification.leg_rows, identification.names)[0]
-    return samples.shifted(int(args.delay))
+    print(f"reading {run} ...", flush=True)
+    samples = identification.samples(run, args.forces, args.cutoff, args.decimation, args.delay)
+    print(f"  {len(samples)} samples ({samples.times[-1]:.1f} s), latency {samples.delay} samples", flush=True)
+    return samples
 
 
 def _fit_inputs(identification: Identification, runs, args):
@@ -82,12 +81,6 @@ def _fit_inputs(identification: Identification, runs, args):
     forces = np.concatenate([part[1][1] for part in parts])
     instruments = np.concatenate([part[1][2] for part in parts])
     return parts, rows, forces, instruments
-
-
-def relative_rms(measured: np.ndarray, predicted: np.ndarray) -> np.ndarray:
-    """Per leg: RMS(measured - predicted) / RMS(measured), of stacked (5 n,) forces."""
-    measured, predicted = measured.reshape(-1, 5), predicted.reshape(-1, 5)
-    return np.sqrt(((measured - predicted) ** 2).mean(axis=0) / (measured ** 2).mean(axis=0))
 
 
 def params_text(realised: Realised, result: estimate.Estimate, identification: Identification, command: str,
@@ -138,8 +131,7 @@ def main(argv=None) -> int:
     args = _arguments(argv)
     files = [*default_files(), *args.params_files]
     try:
-        nominal = Mechanism(*load_mechanism(files))
-        friction, _, _ = load_plant(files)
+        nominal, friction = node_model(files, "controller")  # the model the controller has now
         identification = Identification(nominal, friction.smoothing_velocity, args.friction)
         parts, rows, forces, instruments = _fit_inputs(identification, args.runs, args)
         result = estimate.solve(rows, forces, identification.names, args.estimator, instruments)

@@ -166,7 +166,7 @@ def read_samples(path, mechanism: Mechanism, forces: str = "applied", cutoff: fl
                    float(cutoff), int(decimation))
 
 
-def best_delay(samples: Samples, leg_rows, names, largest: int = MAX_DELAY) -> tuple[Samples, dict]:
+def best_delay(samples: Samples, leg_rows, largest: int = MAX_DELAY) -> tuple[Samples, dict]:
     """The samples shifted by the machine's latency, and each delay's residual RMS (N): the delay (0 .. ``largest``
     samples) whose instrumental-variable fit leaves the least residual, where that minimum is a true one, below the
     largest delay tried and ``LATENCY_GAIN`` below no shift's; else no shift. Under feedback with a disturbance the

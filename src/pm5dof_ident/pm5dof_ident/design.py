@@ -99,11 +99,12 @@ def main(argv=None) -> int:
     except (ConfigError, ValueError, OSError) as exc:
         print(f"pm5dof-identify design: {exc}", file=sys.stderr)
         return 2
-    command = "scripts/pm5dof-identify design " + shlex.join(
-        [a for a in (argv if argv is not None else sys.argv[1:])])
+    command = "scripts/pm5dof-identify design " + shlex.join(argv if argv is not None else sys.argv[1:])
     print(f"designing: {args.starts} starts x {args.iterations} SLSQP iterations, {args.harmonics} harmonics of "
           f"{args.period:g} s ...", flush=True)
-    design = problem.design(starts=args.starts, iterations=args.iterations, seed=args.seed)
+    design = problem.design(starts=args.starts, iterations=args.iterations, seed=args.seed,
+                            progress=lambda number, starts, condition: print(
+                                f"  start {number} of {starts}: condition number {condition:.4g}", flush=True))
     reference = reference_condition(problem)
     signal_out = args.signal_out or config_dir() / "signals" / "identification.yaml"
     scenario_out = args.scenario_out or config_dir() / "scenarios" / "identification.yaml"

@@ -88,6 +88,12 @@ def check_excitation(rows: np.ndarray, names) -> float:
     return condition
 
 
+def relative_rms(measured: np.ndarray, predicted: np.ndarray) -> np.ndarray:
+    """Per leg: RMS(measured - predicted) / RMS(measured), of stacked (5 n,) forces."""
+    measured, predicted = measured.reshape(-1, 5), predicted.reshape(-1, 5)
+    return np.sqrt(((measured - predicted) ** 2).mean(axis=0) / (measured ** 2).mean(axis=0))
+
+
 def residual_rms(rows: np.ndarray, forces: np.ndarray, instruments: np.ndarray | None = None) -> float:
     """The RMS residual (N) of the instrumental-variable fit (of the ordinary least-squares one without
     instruments)."""
@@ -101,7 +107,7 @@ def residual_rms(rows: np.ndarray, forces: np.ndarray, instruments: np.ndarray |
 def _leg_weights(residuals: np.ndarray) -> np.ndarray:
     """1 / each leg's residual standard deviation, per stacked row (rows are sample-major, leg-minor)."""
     std = residuals.reshape(-1, 5).std(axis=0)
-    return np.tile(1.0 / np.maximum(std, 1e-12), len(residuals) // 5), std
+    return np.tile(1.0 / np.maximum(std, 1e-12), len(residuals) // 5)
 
 
 def solve(rows: np.ndarray, forces: np.ndarray, names, estimator: str = "iv",
@@ -119,7 +125,7 @@ def solve(rows: np.ndarray, forces: np.ndarray, names, estimator: str = "iv",
         covariance = variance * np.linalg.inv(rows.T @ rows)
         return Estimate(names, values, covariance, estimator, residuals.reshape(-1, 5).std(axis=0), condition,
                         len(forces))
-    weights, _ = _leg_weights(residuals)
+    weights = _leg_weights(residuals)
     weighted_rows, weighted_forces = rows * weights[:, None], forces * weights
     if estimator == "wls":
         values, *_ = np.linalg.lstsq(weighted_rows, weighted_forces, rcond=None)

@@ -27,7 +27,7 @@ from pm5dof_trajectory.fourier import FourierSignal
 from pm5dof_trajectory.signals import SignalContext
 
 from .base import BaseParameters, base_parameters
-from .regressor import Regressor, standard_values
+from .regressor import Regressor
 
 SAMPLES = 100  # instants of a period the objective and the constraints are evaluated at
 
@@ -90,7 +90,6 @@ class ExcitationProblem:
         self.offset = 0.5 * (self.lower + self.upper) if offset is None else np.asarray(offset, dtype=float)
         self.regressor = Regressor(mechanism, friction.smoothing_velocity)
         self.base = base or base_parameters(mechanism, friction.smoothing_velocity)
-        self.standard = standard_values(mechanism, friction)
         self.times = np.arange(SAMPLES) * self.period / SAMPLES
         half = margins.region * 0.5 * (self.upper - self.lower)
         centre = 0.5 * (self.upper + self.lower)
@@ -137,13 +136,14 @@ class ExcitationProblem:
             variables = variables * factor
         return variables
 
-    def design(self, starts: int = 4, iterations: int = 60, seed: int = 0, scale: float = 0.05) -> Design:
+    def design(self, starts: int = 4, iterations: int = 60, seed: int = 0, scale: float = 0.05,
+               progress=None) -> Design:
         """The best of ``starts`` SLSQP runs from random feasible coefficients (velocity amplitudes of about
-        ``scale`` m/s, rad/s, shrunk until feasible)."""
+        ``scale`` m/s, rad/s, shrunk until feasible); ``progress(start, starts, condition)`` after each."""
         rng = np.random.default_rng(seed)
         size = 2 * 5 * (self.harmonics - 1)
         best = None
-        for _ in range(starts):
+        for number in range(1, starts + 1):
             start = self._feasible(rng.normal(0.0, scale, size), 0.7)
             start_condition = self.condition(self.states(start))
 
@@ -157,6 +157,8 @@ class ExcitationProblem:
             condition = self.condition(self.states(variables))
             if best is None or condition < best[0]:
                 best = (condition, start_condition, variables, int(result.nit))
+            if progress is not None:
+                progress(number, starts, condition)
         condition, start_condition, variables, count = best
         _, peaks = self.constraints(self.states(variables))
         return Design(self.signal(variables), condition, start_condition, count, peaks["force"], peaks["leg_speed"])

@@ -16,13 +16,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import FrictionParameters
+from pm5dof_plant.parameters import FRICTION, LIMITS, MECHANISM, FrictionParameters
 
+from . import data
 from .base import BaseParameters, base_parameters
 from .regressor import INERTIAL, LEGS, PARAMETERS, Regressor, standard_values
 
 FRICTION_MODES = ("shared", "per-leg")
 MECHANISM_VALUES = ("m1", "m2", "e2", "Jc1", "Jc2", "m3", "e3", "Ixx", "Iyy", "Izz")
+
+
+def node_model(files, node: str) -> tuple[Mechanism, FrictionParameters]:
+    """The mechanism and the friction model that ``node`` (``controller``: the model it controls with; ``plant``: the
+    machine) sees in the params files ``files``."""
+    from pm5dof_graph.params import load_values
+
+    values = load_values(MECHANISM + LIMITS + FRICTION, files, node=node)
+    return Mechanism.from_values(values), FrictionParameters.from_values(values)
 
 
 @dataclass(frozen=True)
@@ -48,6 +58,15 @@ class Identification:
         inertial_names = tuple(self.base.names[i] for i in inertial_rows)
         friction_names = ("Fc", "Fv") if friction_mode == "shared" else PARAMETERS[len(INERTIAL):]
         self.names = inertial_names + friction_names
+
+    def samples(self, run, forces: str = "applied", cutoff: float = data.CUTOFF, decimation: int = data.DECIMATION,
+                delay="auto") -> "data.Samples":
+        """A recorded run's samples (``data.read_samples``), shifted by its latency: ``delay`` samples, or with
+        ``auto`` the one ``data.best_delay`` finds."""
+        samples = data.read_samples(run, self.mechanism, forces, cutoff, decimation)
+        if delay == "auto":
+            return data.best_delay(samples, self.leg_rows)[0]
+        return samples.shifted(int(delay))
 
     def rows(self, poses, rates, accelerations) -> np.ndarray:
         """The stacked base regressor (5 n, len(names)), sample-major, leg-minor."""

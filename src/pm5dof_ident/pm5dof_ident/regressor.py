@@ -25,8 +25,8 @@ import numpy as np
 from pm5dof_plant import codegen, parameters, symbolic
 from pm5dof_plant.codegen import CompiledFunction, VirtualMachineFunction, generated_code_key
 from pm5dof_plant.model import Mechanism
-from pm5dof_plant.parameters import FrictionParameters
-from pm5dof_plant.symbolic import STANDARD_DEFINITIONS, STANDARD_PARAMETERS, Expressions, _params, standard_parameters
+from pm5dof_plant.parameters import FrictionParameters, as_dict
+from pm5dof_plant.symbolic import STANDARD_DEFINITIONS, STANDARD_PARAMETERS, Expressions, standard_parameters
 
 LEGS = 5
 INERTIAL = STANDARD_PARAMETERS
@@ -79,7 +79,7 @@ def _batch_function():
 
 def standard_values(mechanism: Mechanism, friction: FrictionParameters) -> np.ndarray:
     """pi of a mechanism's Table 1 values and a shared friction model, in ``PARAMETERS`` order."""
-    inertial = standard_parameters(_params(mechanism.parameters.vector()))
+    inertial = standard_parameters(as_dict(mechanism.parameters))
     return np.array([float(inertial[name]) for name in INERTIAL] + [friction.coulomb] * LEGS
                     + [friction.viscous] * LEGS)
 

@@ -52,15 +52,12 @@ def check_identify(settings, layout: str, error) -> dict | None:
     return {"validate": validate, "validate_duration": float(duration), "estimators": list(estimators)}
 
 
-def metric_names(identify: dict) -> list[str]:
-    return [f"{estimator}_{suffix}" for estimator in identify["estimators"] for suffix in METRIC_SUFFIXES] + \
-        ["nominal_validation_error"]
-
-
 def identification_metrics(identify: dict, point, params: Path, bag: Path, effective: dict) -> dict:
-    """The identification metrics of a point whose run is recorded in ``bag`` (removed after)."""
+    """The identification metrics of a point whose run is recorded in ``bag`` (its check run's bag is removed
+    after)."""
     from pm5dof_bag.loop_bag import LoopRecorder
     from pm5dof_ident import data, estimate
+    from pm5dof_ident.estimate import relative_rms
     from pm5dof_ident.identify import Identification
     from pm5dof_loop.graph import CONTROLLER, PLANT
     from pm5dof_loop.simulation import simulate_scenario
@@ -76,18 +73,15 @@ def identification_metrics(identify: dict, point, params: Path, bag: Path, effec
     expected = identification.values_of(truth, true_friction)
     check = bag.parent / "validate_bag"
     try:
-        samples, _ = data.best_delay(data.read_samples(bag.parent, nominal), identification.leg_rows,
-                                     identification.names)
+        samples = identification.samples(bag.parent)
         rows, forces, instruments = data.stacked(samples, identification.leg_rows)
         shutil.rmtree(check, ignore_errors=True)
         simulate_scenario(identify["validate"], controller=point.controller, duration=identify["validate_duration"],
                           params_files=[params], recorder=LoopRecorder(check, {"scenario": identify["validate"]}))
-        check_samples = data.read_samples(check, nominal).shifted(samples.delay)
+        check_samples = identification.samples(check, delay=samples.delay)
         check_rows, check_forces, _ = data.stacked(check_samples, identification.leg_rows)
     finally:
         shutil.rmtree(check, ignore_errors=True)
-    from pm5dof_ident.cli import relative_rms
-
     metrics = {"latency_samples": samples.delay}
     known = expected != 0
     for estimator in identify["estimators"]:

@@ -148,7 +148,7 @@ def plan_path(start, moves: list[Move], mechanism, limits: Limits) -> PlannedPat
         digest.update((Path(__file__).parent / module).read_bytes())
     # a canonical key (pickle's bytes depend on which objects are shared, not only on their values)
     parts = [np.asarray(start, dtype=float), limits.acceleration, limits.jerk,
-             np.array([limits.angular_feed, limits.leg_speed, limits.leg_force]), mechanism._p,
+             np.array([limits.angular_feed, limits.leg_speed, limits.leg_force]), mechanism.parameters.vector(),
              np.asarray(mechanism.limits.lower, dtype=float), np.asarray(mechanism.limits.upper, dtype=float)]
     for move in moves:
         parts.append(np.asarray(move.target, dtype=float))
