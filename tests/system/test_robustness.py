@@ -366,6 +366,13 @@ def test_the_realtime_plant_counts_late_and_missing_commands_exactly():
     assert np.allclose(applied[11], holding + 0.001 * 10)  # the late command of sample 10, at the next tick
 
 
+# A realtime run at normal priority on a loaded machine may miss every deadline: the plant then holds the last
+# command (or none), the loop runs open, and seen in CI, a 0.3 s run fell to an end stop at 0.258 s. The tests of
+# its scheduling run 0.1 s, where the open fall stays centimetres from any stop (measured under load: 0.84 m legs,
+# limit 1.5 m).
+NORMAL_PRIORITY_RUN = 0.1
+
+
 def test_a_realtime_run_puts_its_loop_at_sched_fifo_and_says_so(tmp_path):
     """The loop's three processes run at SCHED_FIFO 50 once the run has started (read from the kernel at its first
     sample; their imports and start-up wait at normal priority), the recorder and the trajectory at normal
@@ -398,7 +405,8 @@ def test_a_realtime_run_puts_its_loop_at_sched_fifo_and_says_so(tmp_path):
                                  "realtime"), ([], "lockstep")):
         out = tmp_path / expected
         code = subprocess.run([sys.executable, "-m", "pm5dof_bringup.launch", "--quiet", "--out", str(out),
-                               "--controller", "pd", "--duration", "0.2", *arguments], capture_output=True,
+                               "--controller", "pd", "--duration", str(NORMAL_PRIORITY_RUN), *arguments],
+                              capture_output=True,
                               text=True, timeout=120, env={**os.environ, "ROS_DOMAIN_ID": free_domain()}).returncode
         assert code == 0 and json.loads((out / "run.json").read_text())["scheduling"] == "normal"
         assert f"plant: {expected}, scheduling normal (nice 0)\n" in (out / "logs" / "plant.log").read_text()
@@ -416,7 +424,7 @@ def test_realtime_scheduling_the_system_refuses_is_said_and_the_run_goes_on_at_n
     patient.write_text("/**/plant:\n  ros__parameters: {max_missed_share: 1.0, max_lag: 30.0}\n")
     out = tmp_path / "run"
     command = (f"ulimit -r 0; exec {sys.executable} -m pm5dof_bringup.launch --quiet --out {out} --mode realtime "
-               f"--controller pd --duration 0.3 --params-file {patient}")
+               f"--controller pd --duration {NORMAL_PRIORITY_RUN} --params-file {patient}")
     process = subprocess.run(["capsh", "--drop=cap_sys_nice", "--", "-c", command], capture_output=True, text=True,
                              timeout=120, env={**os.environ, "ROS_DOMAIN_ID": free_domain()})
     assert process.returncode == 0, process.stderr

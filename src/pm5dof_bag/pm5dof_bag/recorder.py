@@ -22,6 +22,8 @@ from .writer import BagWriter, qos_yaml
 
 # In realtime mode the FK and the controller answer only the newest sample: fewer messages, by design.
 ANSWERS = ("estimate", "command")
+# The scene node's topics: each frame is published on both, and the last frame is waited for on both
+FRAME_TOPICS = ("scene", "tracking_error")
 # After Ctrl-C: the bag is finalised once nothing has come for DRAIN_QUIET s, or DRAIN_LIMIT s on (within the
 # supervisor's 10 s grace before it kills a node)
 DRAIN_QUIET, DRAIN_LIMIT = 0.3, 8.0
@@ -64,7 +66,8 @@ class RecorderNode(GraphNode):
                 handle.write(b"\0" * RESERVE_BYTES)
         except OSError:
             self.release_reserve()  # a disk that cannot spare it: the pre-flight's estimate said it fits
-        self.scene_stamp = self.truth_stamp = None  # the newest of each: the scene's last frame is waited for too
+        # the newest stamp of truth and of each of the scene node's topics: its last frame is waited for too
+        self.truth_stamp, self.frame_stamps = None, {name: None for name in FRAME_TOPICS}
         self.gate = handshake.StartGate(self, p, timeout=p["start_timeout"])
         self.finish_timeout = p["finish_timeout"]
         self.expected = None
@@ -92,8 +95,9 @@ class RecorderNode(GraphNode):
             if name == "leg_state" and not self.heard:  # the run has started: said for a plant with no log here
                 self.heard = True
                 print(lines.started(self.get_name()), flush=True)
-            if name == "scene":
-                self.scene_stamp = stamp if self.scene_stamp is None else max(self.scene_stamp, stamp)
+            if name in FRAME_TOPICS:
+                newest = self.frame_stamps[name]
+                self.frame_stamps[name] = stamp if newest is None else max(newest, stamp)
             elif name == "truth":
                 self.truth_stamp = stamp if self.truth_stamp is None else max(self.truth_stamp, stamp)
             if name == "diagnostics":
@@ -109,10 +113,13 @@ class RecorderNode(GraphNode):
         return {name: self.bag.topics[self.recorded[name]]["count"] for name in PER_SAMPLE}
 
     def scene_drawn(self) -> bool:
-        """True once the scene node's frame of the last truth sample is in, or when no scene node runs (the scene
-        is drawn at a display rate, not per sample: its last frame, of the last sample, is the one waited for)."""
-        drawn = self.scene_stamp is not None and self.truth_stamp is not None and self.scene_stamp >= self.truth_stamp
-        return drawn or "scene" not in self.recorded or self.count_publishers(self.recorded["scene"]) == 0
+        """True once the scene node's frame of the last truth sample is in, on each of its topics (the scene and
+        the tracking error come on two topics, in either order), or when no scene node runs (a frame is drawn at
+        a display rate, not per sample: its last frame, of the last sample, is the one waited for)."""
+        if "scene" not in self.recorded or self.count_publishers(self.recorded["scene"]) == 0:
+            return True
+        return self.truth_stamp is not None and all(
+            stamp is not None and stamp >= self.truth_stamp for stamp in self.frame_stamps.values())
 
     def poll(self) -> None:
         self.gate.poll()
