@@ -19,6 +19,19 @@ import pytest
 PROCESS_MARKERS = ("slow", "ros")
 
 
+def pytest_sessionstart(session):
+    """matplotlib lists the system's fonts with ``fc-list`` (a process) the first time it is imported on a
+    machine, then caches them: done here, before any test's guard, so that on a fresh machine the first unit test
+    that draws a figure does not fail as a test that starts a process."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from matplotlib import font_manager  # noqa: F401  (its import builds the font cache)
+    except ImportError:  # a tree without matplotlib: nothing draws
+        pass
+
+
 def pytest_collection_modifyitems(items):
     for item in items:
         if not any(item.get_closest_marker(name) for name in PROCESS_MARKERS):
