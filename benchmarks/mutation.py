@@ -68,6 +68,21 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
     "ident_base": ("src/pm5dof_ident/pm5dof_ident/base.py", "tests/ident/test_regressor.py"),
     "ident_estimate": ("src/pm5dof_ident/pm5dof_ident/estimate.py", "tests/ident/test_estimate.py"),
     "ident_identify": ("src/pm5dof_ident/pm5dof_ident/identify.py", "tests/ident/test_estimate.py"),
+    # the open box: plug-ins, tool paths, sensors and drives, the live view's pure parts, the parameter values
+    "plugins": ("src/pm5dof_graph/pm5dof_graph/plugins.py", "tests/plugins/test_plugins.py"),
+    "tool_path": ("src/pm5dof_trajectory/pm5dof_trajectory/tool_path.py",
+                  "tests/trajectory/test_feed_planner.py tests/plugins/test_plugins.py tests/graph/test_config.py"),
+    "hardware": ("src/pm5dof_plant/pm5dof_plant/hardware.py", "tests/plant/test_hardware.py"),
+    "scene": ("src/pm5dof_view/pm5dof_view/scene.py", "tests/view/test_scene.py"),
+    "frames": ("src/pm5dof_view/pm5dof_view/frames.py", "tests/view/test_scene.py"),
+    "view_messages": ("src/pm5dof_view/pm5dof_view/messages.py", "tests/view/test_scene.py"),
+    "bridge_parameters": ("src/pm5dof_view/pm5dof_view/bridge_parameters.py",
+                          "tests/view/test_view_runs.py::test_the_settable_rule_of_the_live_view "
+                          "tests/view/test_view_runs.py::"
+                          "test_the_live_views_tls_files_are_refused_naming_the_file_and_what_is_wrong"),
+    "parameter_client": ("src/pm5dof_graph/pm5dof_graph/parameter_client.py", "tests/graph/test_parameter_client.py"),
+    "window": ("src/pm5dof_bag/pm5dof_bag/window.py", "tests/bag/test_analysis.py"),
+    "streaming": ("src/pm5dof_bag/pm5dof_bag/streaming.py", "tests/bag/test_columns.py tests/bag/test_analysis.py"),
 }
 KILLED = ("ok_killed", "bad_timeout")
 # mutmut ends a mutant's tests after baseline x multiplier + base seconds and counts it killed (a mutant that
