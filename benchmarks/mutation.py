@@ -10,8 +10,9 @@ compiled model's generator (pm5dof_plant.symbolic, .compiled) is left out: each 
 C library (25 s); its tests against reference values, MuJoCo and the numeric model stand for it. Strings are not
 mutated (SKIPPED below says why). Prints each
 module's mutants, killed (timeouts count as killed: the mutant hangs the tests) and survivors, and the kill rate;
-with --out, writes them and each survivor's diff. A mutmut that makes no progress for ten minutes is killed and
-started again (it resumes from its cache), as is one that ends with mutants untested, at most three times.
+with --out, writes them and each survivor's diff. A mutmut that makes no progress for ten minutes, or runs no test
+for 30 s (its hang between two mutants), is killed and started again (it resumes from its cache), as is one that
+ends with mutants untested, at most 20 times.
 """
 from __future__ import annotations
 
@@ -72,7 +73,9 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
     "plugins": ("src/pm5dof_graph/pm5dof_graph/plugins.py", "tests/plugins/test_plugins.py"),
     "tool_path": ("src/pm5dof_trajectory/pm5dof_trajectory/tool_path.py",
                   "tests/trajectory/test_feed_planner.py tests/plugins/test_plugins.py tests/graph/test_config.py"),
-    "hardware": ("src/pm5dof_plant/pm5dof_plant/hardware.py", "tests/plant/test_hardware.py"),
+    "hardware": ("src/pm5dof_plant/pm5dof_plant/hardware.py",
+                 "tests/plant/test_hardware.py tests/graph/test_config.py::"
+                 "test_a_default_the_config_files_state_is_the_declared_one"),
     "scene": ("src/pm5dof_view/pm5dof_view/scene.py", "tests/view/test_scene.py"),
     "frames": ("src/pm5dof_view/pm5dof_view/frames.py", "tests/view/test_scene.py"),
     "view_messages": ("src/pm5dof_view/pm5dof_view/messages.py", "tests/view/test_scene.py"),
@@ -93,8 +96,9 @@ TIME_MULTIPLIER, TIME_BASE = 4.0, 10.0
 # first and last words; the tests check the messages a user sees by their content (substrings), which such a
 # mutant keeps, so every string would survive without saying anything about the code's behaviour.
 SKIPPED = "string,fstring"
-# A mutant's tests take under a minute and its timeout is 4x that + 10 s; ten minutes without a new status is a hang
-STALL_SECONDS, MAX_RESTARTS = 600, 3
+# A mutant's tests take under a minute and its timeout is 4x that + 10 s; ten minutes without a new status is a hang,
+# and so is mutmut alone for IDLE_SECONDS with no test process under it (its hang between two mutants)
+STALL_SECONDS, IDLE_SECONDS, MAX_RESTARTS = 600, 30, 20
 
 
 def run_module(name: str, resume: bool = False) -> dict:
@@ -127,7 +131,7 @@ def run_module(name: str, resume: bool = False) -> dict:
         # keeps every result so far: put the module back and start it again, and it goes on with the untested.
         restarts += 1
         subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
-        why = f"made no progress for {STALL_SECONDS} s" if stalled else f"ended with {untested} mutants untested"
+        why = "made no progress" if stalled else f"ended with {untested} mutants untested"
         print(f"{name}: mutmut {why}; restarted it ({restarts})", flush=True)
         if restarts > MAX_RESTARTS:
             raise RuntimeError(f"mutmut stopped short {restarts} times on {path}; its cache is {cache}")
@@ -152,22 +156,38 @@ def mutant_statuses(cache: Path) -> list:
 
 
 def run_watched(command: list, cache: Path) -> tuple:
-    """Runs mutmut, watching its cache: returns (True, output) when no mutant's status changed for STALL_SECONDS
-    (the process group is then killed), else (False, output) when it ended."""
+    """Runs mutmut, watching its cache and its processes: returns (True, output) when no mutant's status changed
+    for STALL_SECONDS or mutmut ran no test for IDLE_SECONDS (the process group is then killed), else
+    (False, output) when it ended."""
     with tempfile.TemporaryFile(mode="w+") as log:
         process = subprocess.Popen(command, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-        last, changed, stalled = None, time.monotonic(), False
+        last, changed, busy, stalled = None, time.monotonic(), time.monotonic(), False
         while process.poll() is None:
-            time.sleep(10)
+            time.sleep(2)
             state = mutant_statuses(cache)
+            now = time.monotonic()
             if state != last:
-                last, changed = state, time.monotonic()
-            elif time.monotonic() - changed > STALL_SECONDS:
+                last, changed = state, now
+            if group_size(process.pid) > 1:  # a mutant's tests are running
+                busy = now
+            if now - changed > STALL_SECONDS or now - busy > IDLE_SECONDS:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.wait()
                 stalled = True
         log.seek(0)
         return stalled, log.read()
+
+
+def group_size(group: int) -> int:
+    """The processes of process group ``group`` (mutmut and what it runs), from /proc."""
+    count = 0
+    for entry in Path("/proc").iterdir():
+        try:
+            if entry.name.isdigit() and os.getpgid(int(entry.name)) == group:
+                count += 1
+        except (ProcessLookupError, PermissionError):
+            continue
+    return count
 
 
 def main(argv=None) -> int:

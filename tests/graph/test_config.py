@@ -235,3 +235,27 @@ def test_the_run_header_names_each_plug_in_parameter_that_differs_from_its_defau
     assert changed_plugin_parameters(RunConfig.of_scenario("case2").values) == []
     pocket = changed_plugin_parameters(RunConfig.of_scenario("pocket").values)
     assert ("trajectory", "signal.feed", 0.05) in pocket  # config/signals/pocket.yaml's, the kind's is 0.02
+
+
+def test_a_default_the_config_files_state_is_the_declared_one():
+    """One source of truth: a parameter with a declared default that ``config/`` also sets has the same value in
+    both (the files are what a run reads; the declaration is what a params file that leaves the key out gets, and
+    what the run header compares plug-in values against). Every node's parameters, each file's section for it."""
+    from pm5dof_graph.params import REQUIRED, merge, section_applies
+    from pm5dof_loop.graph import GRAPH
+
+    merged = merge(default_files())
+    compared = 0
+    for row in GRAPH.rows:
+        stated = {}
+        for section, entries in merged.items():
+            if section_applies(section, row.name):
+                stated.update(entries)
+        for param in GRAPH.parameters(row.name):
+            if param.default is REQUIRED or param.name not in stated:
+                continue
+            value, source = stated[param.name]
+            default = list(param.default) if isinstance(param.default, tuple) else param.default
+            assert value == default and type(value) is type(default), (row.name, param.name, value, default, source)
+            compared += 1
+    assert compared >= 17  # the sensors and drives, the scene, the live view

@@ -141,6 +141,34 @@ def test_the_sections_are_checked_like_every_key_and_off_by_default(tmp_path):
     assert ideal.drives.apply(force) is force
 
 
+# each setting's range as the docs give it: (lowest accepted, highest accepted; None: unbounded), and a step past
+BOUNDS = {"sensors.resolution": (0.0, 1e-3), "sensors.noise": (0.0, 1e-3), "sensors.rate_noise": (0.0, 1.0),
+          "sensors.rate_filter": (0.0, 1e5), "sensors.delay": (0, 100), "sensors.seed": (0, None),
+          "actuators.delay": (0, 100), "actuators.bandwidth": (0.0, 1e6)}
+
+
+def _section(name: str, value) -> dict:
+    group, key = name.split(".")
+    return {group: {key: value}}
+
+
+@pytest.mark.parametrize("name", sorted(BOUNDS))
+def test_each_setting_is_accepted_at_its_bounds_and_refused_past_them(tmp_path, name):
+    """Each sensor and drive setting alone: its lowest and highest values load and reach the plant's parameters
+    as given; a step below the lowest or above the highest is refused naming the setting and its bound."""
+    low, high = BOUNDS[name]
+    integer = isinstance(low, int)
+    for value in (low, high) if high is not None else (low, 2**40):
+        plant = load_config(_files(tmp_path, _section(name, value)))["plant"]
+        assert plant[name] == value and type(plant[name]) is type(value), (name, value)
+    step = 1 if integer else (high or 1.0) * 0.5
+    with pytest.raises(ConfigError, match=rf"{name}: must be >= {low}, got {low - step}"):
+        load_config(_files(tmp_path, _section(name, low - step)))
+    if high is not None:
+        with pytest.raises(ConfigError, match=rf"{name}: must be <= {high}, got {high + step}"):
+            load_config(_files(tmp_path, _section(name, high + step)))
+
+
 def test_a_noise_seed_changes_the_reported_legs_and_nothing_of_the_truth_at_the_first_sample(tmp_path):
     machines = [SimulatedPlant.from_values(load_config(_files(tmp_path, {"sensors": {"noise": 1e-6, "seed": seed}}))
                                            ["plant"]) for seed in (1, 2)]
