@@ -30,7 +30,7 @@ from pathlib import Path
 ROOT = Path.cwd()
 # A mutant that makes the tests loop for ever (a loop's counter mutated) is ended by coreutils' timeout after
 # HANG_SECONDS and counts as killed (it hangs the tests): mutmut's own timeout ends the shell, not the tests in it.
-HANG_SECONDS = 300
+HANG_SECONDS = 120
 # Each run first drops the repository's compiled bytecode: a mutant of the same length written within the same
 # second as the original (``*`` -> ``/``, ``[-1]`` -> ``[-2]``) would otherwise run from the stale .pyc and "survive".
 FAST = ("bash -c \"find build src -name __pycache__ -type d -prune -exec rm -rf {} + ; "
@@ -168,7 +168,7 @@ def run_watched(command: list, cache: Path) -> tuple:
             now = time.monotonic()
             if state != last:
                 last, changed = state, now
-            if group_size(process.pid) > 1:  # a mutant's tests are running
+            if tests_running(process.pid):
                 busy = now
             if now - changed > STALL_SECONDS or now - busy > IDLE_SECONDS:
                 os.killpg(process.pid, signal.SIGKILL)
@@ -178,16 +178,18 @@ def run_watched(command: list, cache: Path) -> tuple:
         return stalled, log.read()
 
 
-def group_size(group: int) -> int:
-    """The processes of process group ``group`` (mutmut and what it runs), from /proc."""
-    count = 0
+def tests_running(group: int) -> bool:
+    """Whether a mutant's tests run in process group ``group`` (mutmut's): a process of it other than mutmut and
+    multiprocessing's resource tracker, from /proc."""
     for entry in Path("/proc").iterdir():
         try:
-            if entry.name.isdigit() and os.getpgid(int(entry.name)) == group:
-                count += 1
-        except (ProcessLookupError, PermissionError):
+            if not entry.name.isdigit() or int(entry.name) == group or os.getpgid(int(entry.name)) != group:
+                continue
+            if b"resource_tracker" not in (entry / "cmdline").read_bytes():
+                return True
+        except (OSError, ProcessLookupError):  # gone since listed
             continue
-    return count
+    return False
 
 
 def main(argv=None) -> int:

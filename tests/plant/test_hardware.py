@@ -12,15 +12,26 @@ import yaml
 from pm5dof_graph.params import ConfigError
 from pm5dof_loop.graph import load_config
 from pm5dof_plant.assembly import SimulatedPlant
-from pm5dof_plant.hardware import ActuatorParameters, LegDrives, LegSensors, SensorParameters
+from pm5dof_plant.hardware import HARDWARE, ActuatorParameters, LegDrives, LegSensors, SensorParameters
 from pm5dof_plant.scenario import run_files
 
 T = 0.001
 TRUE_LENGTHS = np.array([0.81234567, 0.90000049, 1.00000051, 0.72345678, 0.6543210987])
 
 
+DECLARED = {param.name: param.default for param in HARDWARE}  # every setting off
+
+
+def sensor_parameters(**values) -> SensorParameters:
+    return SensorParameters.from_values({**DECLARED, **{f"sensors.{name}": v for name, v in values.items()}})
+
+
+def actuator_parameters(**values) -> ActuatorParameters:
+    return ActuatorParameters.from_values({**DECLARED, **{f"actuators.{name}": v for name, v in values.items()}})
+
+
 def sensors(**values) -> LegSensors:
-    return LegSensors(SensorParameters(**values), T)
+    return LegSensors(sensor_parameters(**values), T)
 
 
 def motion(count: int):
@@ -72,11 +83,51 @@ def test_a_differenced_rate_is_the_derivative_at_the_half_sample_to_second_order
     assert np.allclose(first_order, -T / 2 * accelerations[1:], rtol=0, atol=4 * second_order * 1.01)  # T^2 / 6
     # the low-pass: a constant rate is reached as 1 - (1 - a)^n, a = 1 - exp(-2 pi f T)
     ramp = TRUE_LENGTHS + 0.02 * np.arange(400)[:, None] * T
-    filtered = sensors(rate="difference", rate_filter=100.0)
-    out = np.array([filtered.measure(L, np.zeros(5))[1] for L in ramp])
-    a = 1 - math.exp(-2 * math.pi * 100.0 * T)
-    n = np.arange(400)[1:]
-    assert np.allclose(out[1:, 0], 0.02 * (1 - (1 - a) ** n), rtol=1e-9, atol=1e-12)
+    for cutoff in (0.5, 100.0):  # below 1 Hz too
+        filtered = sensors(rate="difference", rate_filter=cutoff)
+        out = np.array([filtered.measure(L, np.zeros(5))[1] for L in ramp])
+        a = 1 - math.exp(-2 * math.pi * cutoff * T)
+        n = np.arange(400)[1:]
+        assert np.allclose(out[1:, 0], 0.02 * (1 - (1 - a) ** n), rtol=1e-9, atol=1e-12), cutoff
+
+
+@pytest.mark.parametrize("setting", [dict(resolution=1e-6), dict(noise=1e-6), dict(delay=2),
+                                     dict(resolution=1e-6, rate="exact", rate_noise=1e-3)])
+def test_exact_rates_are_the_true_rates_whatever_the_lengths_setting(setting):
+    """``sensors.rate: exact`` with a length setting on: the rates reported are the true ones (of the reading's
+    sample), the rate noise unused."""
+    lengths, rates, _, _ = motion(50)
+    machine = sensors(**setting)
+    reported = [machine.measure(L, Ld)[1] for L, Ld in zip(lengths, rates, strict=True)]
+    delay = setting.get("delay", 0)
+    for k, rate in enumerate(reported):
+        assert np.array_equal(rate, rates[max(k - delay, 0)]), (setting, k)
+
+
+@pytest.mark.parametrize("setting, words", [
+    (dict(), "ideal (exact lengths and rates)"),
+    (dict(resolution=1e-6), "encoder 1 um, rates exact"),
+    (dict(noise=2e-6), "lengths exact, noise 2 um, rates exact, seed 11"),
+    (dict(rate="sensor", rate_noise=3e-3), "lengths exact, rate sensor, noise 3 mm/s, seed 11"),
+    (dict(rate="sensor"), "lengths exact, rate sensor, noise 0 mm/s"),
+    (dict(rate="difference"), "lengths exact, rates by difference"),
+    (dict(rate="difference", rate_filter=150.0), "lengths exact, rates by difference, 150 Hz low-pass"),
+    (dict(rate_noise=3e-3, resolution=1e-6), "encoder 1 um, rates exact"),  # the rate noise of no rate sensor
+    (dict(delay=1), "lengths exact, rates exact, delay 1 sample"),
+    (dict(delay=2), "lengths exact, rates exact, delay 2 samples"),
+    (dict(noise=1e-6, seed=4), "lengths exact, noise 1 um, rates exact, seed 4"),
+])
+def test_each_sensor_setting_alone_is_said_in_words(setting, words):
+    """What run.json, the bag and the summary say of the sensors: each setting alone, the plural at 2."""
+    assert sensor_parameters(**setting).describe() == words
+
+
+@pytest.mark.parametrize("setting, words", [
+    (dict(), "ideal (the force acts at once)"), (dict(delay=1), "delay 1 sample"), (dict(delay=2), "delay 2 samples"),
+    (dict(bandwidth=40.0), "first-order lag 40 Hz"), (dict(delay=3, bandwidth=0.5), "delay 3 samples, first-order "
+                                                                                  "lag 0.5 Hz")])
+def test_each_drive_setting_alone_is_said_in_words(setting, words):
+    assert actuator_parameters(**setting).describe() == words
 
 
 @pytest.mark.parametrize("delay", [1, 3])
@@ -94,7 +145,7 @@ def test_a_measurement_delay_of_d_samples_shifts_the_report_by_exactly_d(delay):
 def test_a_drive_of_bandwidth_f_reaches_63_percent_of_a_step_in_one_over_2_pi_f():
     for bandwidth in (20.0, 50.0, 200.0):
         holding = np.full(5, 100.0)
-        drives = LegDrives(ActuatorParameters(bandwidth=bandwidth), T, holding)
+        drives = LegDrives(actuator_parameters(bandwidth=bandwidth), T, holding)
         step = np.full(5, 1100.0)
         applied = np.array([drives.apply(step) for _ in range(2000)])
         tau = 1 / (2 * math.pi * bandwidth)
@@ -110,7 +161,7 @@ def test_a_drive_of_bandwidth_f_reaches_63_percent_of_a_step_in_one_over_2_pi_f(
 
 def test_an_actuator_delay_shifts_the_force_by_whole_samples_from_the_holding_force():
     holding = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
-    drives = LegDrives(ActuatorParameters(delay=2), T, holding)
+    drives = LegDrives(actuator_parameters(delay=2), T, holding)
     commands = [np.full(5, float(k)) for k in range(10)]
     applied = [drives.apply(command) for command in commands]
     assert np.array_equal(applied[0], holding) and np.array_equal(applied[1], holding)

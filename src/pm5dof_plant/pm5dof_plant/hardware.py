@@ -73,13 +73,14 @@ HARDWARE = SENSORS + ACTUATORS  # the plant node's parameters (config/plant.yaml
 
 @dataclass(frozen=True)
 class SensorParameters:
-    resolution: float = 0.0
-    noise: float = 0.0
-    rate: str = "exact"
-    rate_noise: float = 0.0
-    rate_filter: float = 0.0
-    delay: int = 0
-    seed: int = 11
+    """The ``sensors.*`` values (their defaults: ``SENSORS``, the one place they are stated)."""
+    resolution: float
+    noise: float
+    rate: str
+    rate_noise: float
+    rate_filter: float
+    delay: int
+    seed: int
 
     @classmethod
     def from_values(cls, values: dict) -> "SensorParameters":
@@ -109,8 +110,9 @@ class SensorParameters:
 
 @dataclass(frozen=True)
 class ActuatorParameters:
-    delay: int = 0
-    bandwidth: float = 0.0
+    """The ``actuators.*`` values (their defaults: ``ACTUATORS``)."""
+    delay: int
+    bandwidth: float
 
     @classmethod
     def from_values(cls, values: dict) -> "ActuatorParameters":
