@@ -117,21 +117,31 @@ def run_module(name: str, resume: bool = False) -> dict:
     command = ["mutmut", "run", "--paths-to-mutate", path, "--runner", runner, "--no-progress",
                "--disable-mutation-types", SKIPPED, "--test-time-multiplier", str(TIME_MULTIPLIER),
                "--test-time-base", str(TIME_BASE)]
-    restarts = 0
+    restarts, before = 0, None
     while True:
         stalled, output = run_watched(command, cache)
         rows = mutant_statuses(cache)
         if not rows:  # mutmut stops before any mutant when the tests fail on the unmutated code
             raise RuntimeError(f"mutmut ran no mutant of {path}:\n{output[-3000:]}")
-        untested = sum(status == "untested" for _, status in rows)
+        untested = [mutant for mutant, status in rows if status == "untested"]
         if not stalled and not untested:
             break
+        if not stalled and untested == before:
+            # the same ones left again (seen: the last few, every time): mutmut runs one it is given by its id
+            for mutant in untested:
+                subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
+                run_watched([*command[:2], str(mutant), *command[2:]], cache)
+            subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
+            rows = mutant_statuses(cache)
+            if not any(status == "untested" for _, status in rows):
+                break
+        before = untested
         # mutmut 2.5.1 has been seen to hang between two mutants (no test running, for over ten minutes) and to end
         # with mutants untested: the race between its worker and its results loop of boxed/mutmut#183. Its cache
         # keeps every result so far: put the module back and start it again, and it goes on with the untested.
         restarts += 1
         subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
-        why = "made no progress" if stalled else f"ended with {untested} mutants untested"
+        why = "made no progress" if stalled else f"ended with {len(untested)} mutants untested"
         print(f"{name}: mutmut {why}; restarted it ({restarts})", flush=True)
         if restarts > MAX_RESTARTS:
             raise RuntimeError(f"mutmut stopped short {restarts} times on {path}; its cache is {cache}")

@@ -143,7 +143,7 @@ def test_a_measurement_delay_of_d_samples_shifts_the_report_by_exactly_d(delay):
 
 
 def test_a_drive_of_bandwidth_f_reaches_63_percent_of_a_step_in_one_over_2_pi_f():
-    for bandwidth in (20.0, 50.0, 200.0):
+    for bandwidth in (0.5, 20.0, 50.0, 200.0):  # below 1 Hz too
         holding = np.full(5, 100.0)
         drives = LegDrives(actuator_parameters(bandwidth=bandwidth), T, holding)
         step = np.full(5, 1100.0)
