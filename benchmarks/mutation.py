@@ -34,8 +34,8 @@ HANG_SECONDS = 120
 # Each run first drops the repository's compiled bytecode: a mutant of the same length written within the same
 # second as the original (``*`` -> ``/``, ``[-1]`` -> ``[-2]``) would otherwise run from the stale .pyc and "survive".
 FAST = ("bash -c \"find build src -name __pycache__ -type d -prune -exec rm -rf {} + ; "
-        f"timeout {HANG_SECONDS} python -m pytest -x -q -p no:cacheprovider -m 'not ros' ")
-MODULES = {  # name: (file, the tests that cover it, fastest first)
+        f"timeout {HANG_SECONDS} python -m pytest -x -q -p no:cacheprovider ")
+MODULES = {  # name: (file, the tests that cover it, fastest first[, their marker: 'not ros' unless given])
     "friction": ("src/pm5dof_plant/pm5dof_plant/friction.py",
                  "tests/plant/test_plant.py tests/control/test_control.py"),
     "disturbance": ("src/pm5dof_plant/pm5dof_plant/disturbance.py",
@@ -84,6 +84,8 @@ MODULES = {  # name: (file, the tests that cover it, fastest first)
                           "tests/view/test_view_runs.py::"
                           "test_the_live_views_tls_files_are_refused_naming_the_file_and_what_is_wrong"),
     "parameter_client": ("src/pm5dof_graph/pm5dof_graph/parameter_client.py", "tests/graph/test_parameter_client.py"),
+    # a thin rclpy wrapper: its test opens a context in the test's process (no other process)
+    "tap": ("src/pm5dof_graph/pm5dof_graph/tap.py", "tests/graph/test_tap.py", "ros"),
     "window": ("src/pm5dof_bag/pm5dof_bag/window.py", "tests/bag/test_analysis.py"),
     "streaming": ("src/pm5dof_bag/pm5dof_bag/streaming.py", "tests/bag/test_columns.py tests/bag/test_analysis.py"),
 }
@@ -102,7 +104,7 @@ STALL_SECONDS, IDLE_SECONDS, MAX_RESTARTS = 600, 30, 20
 
 
 def run_module(name: str, resume: bool = False) -> dict:
-    path, tests = MODULES[name]
+    path, tests, *marker = MODULES[name]
     # mutmut writes each mutant into the file itself: a run killed mid-mutant leaves that mutant there, and the
     # next run's baseline fails on it (0 mutants). Start only from the committed file.
     if subprocess.run(["git", "diff", "--quiet", "--", path], cwd=ROOT).returncode != 0:
@@ -113,7 +115,7 @@ def run_module(name: str, resume: bool = False) -> dict:
     started = time.monotonic()
     # "|| exit 1": mutmut counts only exit code 1 as failing tests, so a mutant that is not valid Python (pytest
     # exits 2: collection error) would count as a survivor
-    runner = FAST + tests + ' || exit 1"'
+    runner = FAST + f"-m '{marker[0] if marker else 'not ros'}' " + tests + ' || exit 1"'
     command = ["mutmut", "run", "--paths-to-mutate", path, "--runner", runner, "--no-progress",
                "--disable-mutation-types", SKIPPED, "--test-time-multiplier", str(TIME_MULTIPLIER),
                "--test-time-base", str(TIME_BASE)]
