@@ -176,3 +176,77 @@ def test_a_protocol_parameter_name_is_the_node_and_its_parameter():
     assert split_parameter_name("/cell2/", "/cell2/controller.kp") == ("controller", "kp")
     assert split_parameter_name("/pm5dof", "/other/controller.kp") is None
     assert split_parameter_name("/pm5dof", "/pm5dof/controller") is None
+
+
+def test_the_marker_types_are_visualization_msgs_own():
+    from visualization_msgs.msg import Marker as RosMarker
+
+    assert (scene_module.CYLINDER, scene_module.LINE_STRIP, scene_module.LINE_LIST, scene_module.SPHERE_LIST,
+            scene_module.SPHERE, scene_module.TEXT) == (RosMarker.CYLINDER, RosMarker.LINE_STRIP, RosMarker.LINE_LIST,
+                                                        RosMarker.SPHERE_LIST, RosMarker.SPHERE,
+                                                        RosMarker.TEXT_VIEW_FACING)
+
+
+def test_every_marker_of_a_frame_is_its_part_of_the_machine_at_the_machines_scale():
+    """Each marker a user sees in a frame, against the model and against the others: the base plate under the
+    base joints at B_i, the legs B_i to P_i (the SPR limb apart in colour), the platform o' to p' with its joints
+    at P_i on its rim, the tool under o' along the platform's axis, the estimate's ghost around truth's platform,
+    the paths, the label over the base; thinner parts than the platform, lines thinner than the legs, colours
+    that are colours and tell the parts apart. Nothing else, nothing twice."""
+    from pm5dof_view.scene import LINE_LIST, LINE_STRIP, SPHERE_LIST, TEXT
+
+    scene = Scene(MECHANISM, trail_frames=4)
+    q, ahead = poses(1)[0], poses(3, seed=5)
+    estimate = q + np.array([0.003, 0.0, 0.0, 0.0, 0.0])
+    markers = scene.frame(1.5, q, estimate, True, "pd", ahead)
+    by = {(m.ns, m.id): m for m in markers}
+    assert len(by) == len(markers) and sorted(by) == sorted(
+        [("base", 0), ("base_joints", 0), *(("legs", i) for i in range(1, 6)), ("platform", 0),
+         ("platform_joints", 0), ("tool", 0), ("estimate", 0), ("estimate", 1), ("path_ahead", 0),
+         ("path_travelled", 0), ("label", 0)])
+    kinds = {"base": CYLINDER, "base_joints": SPHERE_LIST, "legs": CYLINDER, "platform": CYLINDER,
+             "platform_joints": SPHERE_LIST, "tool": CYLINDER, "path_ahead": LINE_STRIP, "path_travelled": LINE_STRIP,
+             "label": TEXT}
+    for (ns, id_), marker in by.items():
+        assert marker.type == kinds.get(ns, LINE_LIST if id_ == 1 else CYLINDER), (ns, id_)
+        assert all(0.0 <= channel <= 1.0 for channel in marker.color) and marker.color[3] > 0, (ns, marker.color)
+    p = MECHANISM.parameters
+    base, platform, top, rotation = MECHANISM.attachment_points(q)
+    plate_start, plate_end = cylinder_ends(by["base", 0])
+    assert np.allclose(plate_start, 0) and 0 < plate_end[2] <= 0.05 and np.allclose(plate_end[:2], 0)
+    assert 2 * p.R1 < by["base", 0].scale[0] == by["base", 0].scale[1] < 3 * p.R1  # B_i on the plate
+    assert np.allclose(by["base_joints", 0].points, base) and np.allclose(by["platform_joints", 0].points, platform)
+    start, end = cylinder_ends(by["platform", 0])
+    assert np.allclose(start, q[:3]) and np.allclose(end, top)
+    assert by["platform", 0].scale[0] == by["platform", 0].scale[1] == 2 * p.R2  # P_i on its rim
+    tool_start, tool_end = cylinder_ends(by["tool", 0])
+    assert np.allclose(tool_end, q[:3]) and np.allclose(tool_end - tool_start, rotation[:, 2] * by["tool", 0].scale[2])
+    assert 0 < by["tool", 0].scale[2] < p.H
+    leg_width = by["legs", 1].scale[0]
+    joint_width = by["base_joints", 0].scale[0]
+    assert {m.scale[0] for ns_id, m in by.items() if ns_id[0] == "legs"} == {leg_width}
+    assert 0 < leg_width < joint_width < 2 * p.R2 and 0 < by["platform_joints", 0].scale[0] < 2 * p.R2
+    assert 0 < by["tool", 0].scale[0] < 2 * p.R2
+    colours = {i: by["legs", i].color for i in range(1, 6)}
+    assert colours[1] != colours[2] and len({colours[i] for i in range(2, 6)}) == 1  # the SPR limb apart
+    assert len({by[part].color for part in (("base", 0), ("platform", 0), ("tool", 0), ("legs", 1), ("legs", 2),
+                                             ("path_ahead", 0), ("path_travelled", 0))}) == 7
+    ghost_start, ghost_end = cylinder_ends(by["estimate", 0])
+    estimated = MECHANISM.attachment_points(estimate)
+    assert np.allclose(ghost_start, estimate[:3]) and np.allclose(ghost_end, estimated[2])
+    assert 2 * p.R2 < by["estimate", 0].scale[0] < 2 * p.R2 + 0.05  # around truth's platform, so both show
+    for line in (by["estimate", 1], by["path_ahead", 0], by["path_travelled", 0]):
+        assert 0 < line.scale[0] < leg_width, line.ns
+    assert np.allclose(by["path_ahead", 0].points, ahead[:, :3])
+    assert np.allclose(by["path_travelled", 0].points, [q[:3]])
+    label = by["label", 0]
+    assert label.text == "t = 1.500 s   pd" and 0 < label.scale[2] < p.R1
+    assert np.linalg.norm(label.position[:2]) < p.R1 and 0 < label.position[2] < p.R1  # over the base
+
+
+def test_the_path_travelled_is_a_line_of_two_points_at_least():
+    scene = Scene(MECHANISM, trail_frames=1)
+    for q in poses(4):
+        markers = scene.frame(0.0, q)
+    travelled = next(m for m in markers if m.ns == "path_travelled")
+    assert np.allclose(np.array(travelled.points), poses(4)[-2:, :3])
