@@ -45,3 +45,63 @@ def test_get_prints_as_ros2_param_get_does():
 
     assert format_value(ParameterValue()) == "Parameter not set."
     assert native_value(ParameterValue()) is None
+
+
+@pytest.mark.ros
+def test_the_client_lists_gets_describes_and_sets_a_real_nodes_parameters():
+    """Against a node's own parameter services over DDS in this process: the names sorted and by prefix, the values
+    of the declared names only, each declared type (0 for an undeclared name), a set accepted and read back, a set
+    refused with the node's reason and the value kept."""
+    import rclpy
+    from rcl_interfaces.msg import SetParametersResult
+    from rclpy.executors import SingleThreadedExecutor
+
+    from graph_helpers import free_domain
+    from pm5dof_graph.parameter_client import ParameterClient
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(free_domain()))
+    try:
+        target = rclpy.create_node("target", namespace="/probe", context=context)
+        target.declare_parameter("kp", 2.0)
+        target.declare_parameter("law", "pd")
+        target.declare_parameter("gains.kv", [1.0, 2.0])
+        target.declare_parameter("steps", 3)
+        target.add_on_set_parameters_callback(lambda parameters: SetParametersResult(
+            successful=all(p.name != "law" or p.value != "bad" for p in parameters), reason="law 'bad' is unknown"))
+        caller = rclpy.create_node("caller", context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(target)
+        executor.add_node(caller)
+        client = ParameterClient(caller, "/probe/target")
+
+        def answer(future):
+            executor.spin_until_future_complete(future, timeout_sec=30)
+            assert future.done(), "no answer within 30 s"
+            return future.result()
+
+        deadline = 0
+        while not client.ready() and deadline < 600:
+            executor.spin_once(timeout_sec=0.05)
+            deadline += 1
+        assert client.ready() and client.wait_ready(5.0)
+        names = answer(client.list())
+        assert [n for n in names if n != "use_sim_time" and not n.startswith("start_type")] == [
+            "gains.kv", "kp", "law", "steps"]
+        assert answer(client.list(["gains"])) == ["gains.kv"]
+        values = answer(client.get(["kp", "law", "nonesuch", "gains.kv"]))
+        assert {name: native_value(value) for name, value in values.items()} == {
+            "kp": 2.0, "law": "pd", "gains.kv": [1.0, 2.0]}
+        assert [answer(client.describe(name)) for name in ("kp", "law", "steps", "gains.kv", "nonesuch")] == [
+            ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_INTEGER,
+            ParameterType.PARAMETER_DOUBLE_ARRAY, ParameterType.PARAMETER_NOT_SET]
+        assert answer(client.set("kp", to_parameter_value(5, ParameterType.PARAMETER_DOUBLE))) == (True, "")
+        assert target.get_parameter("kp").value == 5.0
+        assert answer(client.set("law", to_parameter_value("bad", ParameterType.PARAMETER_STRING))) == (
+            False, "law 'bad' is unknown")
+        assert target.get_parameter("law").value == "pd"
+        executor.shutdown()
+        caller.destroy_node()
+        target.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)

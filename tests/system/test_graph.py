@@ -250,16 +250,19 @@ def test_live_switch_with_pm5dof_param(tmp_path):
             read_only
         missing = param_command("get", "controller", "gain", *run)
         assert missing.returncode == 1 and "has no parameter 'gain'" in missing.stderr, missing
+        unknown = param_command("set", "controller", "gain", "1.0", *run)
+        assert unknown.returncode == 1 and ("Set parameter failed: /pm5dof/controller has no parameter 'gain'"
+                                            in unknown.stderr), unknown
         gain = param_command("set", "controller", "kp", "15000.0", *run)
         assert (gain.returncode, gain.stdout) == (0, "Set parameter successful\n"), gain
         progress_lines(out, process, progress_lines(out, process, 0) + 2)  # over a simulated second at the new gain
         accepted = param_command("set", "controller", "controller", "feedforward", *run)
         assert (accepted.returncode, accepted.stdout) == (0, "Set parameter successful\n"), accepted
         assert param_command("get", "controller", "controller", *run).stdout == "String value is: feedforward\n"
-        # the run's daemon answered all seven (pm5dof_bringup.param_daemon); without it, the same answer
+        # the run's daemon answered all eight (pm5dof_bringup.param_daemon); without it, the same answer
         served = (out / "logs" / "param_daemon.log").read_text()
-        assert served.count("\npm5dof-param daemon: ") == 8 and "set controller controller lqr" in served
-        assert "get controller gain --run" in served and served.count("-> exit 1") == 3, served
+        assert served.count("\npm5dof-param daemon: ") == 9 and "set controller controller lqr" in served
+        assert "get controller gain --run" in served and served.count("-> exit 1") == 4, served
         (out / "param.sock").rename(out / "hidden.sock")
         direct = param_command("get", "controller", "controller", *run)
         (out / "hidden.sock").rename(out / "param.sock")

@@ -82,18 +82,37 @@ class ParameterClient:
         return _then(self.client.list_parameters(list(prefixes or [])), lambda answer: sorted(answer.result.names))
 
     def get(self, names):
-        """Future -> {name: ParameterValue} of those of ``names`` the node declares (rclpy leaves out the others
-        or answers them not set)."""
-        names = list(names)
+        """Future -> {name: ParameterValue} of those of ``names`` the node declares. rclpy's service answers no
+        value at all when one name is not declared: then the node's names are listed and the declared ones asked
+        again."""
+        from rclpy.task import Future
 
-        def values(answer):
-            return {name: value for name, value in zip(names, answer.values, strict=False) if value.type != 0}
+        names, result = list(names), Future()
 
-        return _then(self.client.get_parameters(names), values)
+        def values(asked, answer) -> dict:
+            return {name: value for name, value in zip(asked, answer.values, strict=True) if value.type != 0}
+
+        def first(answer) -> None:
+            if len(answer.values) == len(names):
+                result.set_result(values(names, answer))
+                return
+            _on(self.client.list_parameters([]), declared, result)
+
+        def declared(listing) -> None:
+            known = [name for name in names if name in set(listing.result.names)]
+            if not known:
+                result.set_result({})
+                return
+            _on(self.client.get_parameters(known), lambda answer: result.set_result(values(known, answer)), result)
+
+        _on(self.client.get_parameters(names), first, result)
+        return result
 
     def describe(self, name: str):
-        """Future -> the declared type of ``name`` (0, not set, when the node does not declare it)."""
-        return _then(self.client.describe_parameters([name]), lambda answer: answer.descriptors[0].type)
+        """Future -> the declared type of ``name`` (0, not set, when the node does not declare it: rclpy's
+        service answers no descriptor then)."""
+        return _then(self.client.describe_parameters([name]),
+                     lambda answer: answer.descriptors[0].type if answer.descriptors else 0)
 
     def set(self, name: str, value):
         """Future -> (successful, reason) of setting ``name`` to ``value`` (a ParameterValue:
@@ -112,12 +131,18 @@ def _then(future, convert):
     from rclpy.task import Future
 
     converted = Future()
+    _on(future, lambda answer: converted.set_result(convert(answer)), converted)
+    return converted
+
+
+def _on(future, step, result) -> None:
+    """``step(answer)`` when ``future`` is done; what fails, in the service or in ``step``, goes to ``result``
+    (the Future the caller waits for)."""
 
     def done(source):
         try:
-            converted.set_result(convert(source.result()))
+            step(source.result())
         except Exception as exc:  # noqa: BLE001 - handed to whoever waits for the answer
-            converted.set_exception(exc)
+            result.set_exception(exc)
 
     future.add_done_callback(done)
-    return converted
