@@ -209,7 +209,13 @@ def test_every_marker_of_a_frame_is_its_part_of_the_machine_at_the_machines_scal
              "label": TEXT}
     for (ns, id_), marker in by.items():
         assert marker.type == kinds.get(ns, LINE_LIST if id_ == 1 else CYLINDER), (ns, id_)
-        assert all(0.0 <= channel <= 1.0 for channel in marker.color) and marker.color[3] > 0, (ns, marker.color)
+        if marker.points:  # drawn in the base frame: the marker's own pose is the identity
+            assert marker.position == (0.0, 0.0, 0.0) and marker.orientation == (0.0, 0.0, 0.0, 1.0), ns
+    flagged = scene.frame(1.5, q, estimate, False, "pd", ahead)
+    for marker in [*markers, *flagged]:
+        assert all(0.0 <= channel <= 1.0 for channel in marker.color) and marker.color[3] > 0, (marker.ns,
+                                                                                                marker.color)
+    assert {m.color for m in flagged if m.ns == "estimate"}.isdisjoint(m.color for m in markers if m.ns != "label")
     p = MECHANISM.parameters
     base, platform, top, rotation = MECHANISM.attachment_points(q)
     plate_start, plate_end = cylinder_ends(by["base", 0])
