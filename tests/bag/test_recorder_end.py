@@ -63,7 +63,7 @@ def test_the_bag_closes_only_once_the_last_frame_is_in_on_both_of_the_scene_node
             assert time.monotonic() < deadline, "the scene publisher was never seen"
             time.sleep(0.05)
         write = {name: node.writer_for(name, topic) for name, topic in node.recorded.items()}
-        frames = Frames(mechanism, load_signal("control"), PERIOD / 1e9, duration=SAMPLES * PERIOD / 1e9)
+        frames = Frames(mechanism, load_signal("control"), PERIOD / 1e9, 1.0, 10, 5, SAMPLES * PERIOD / 1e9)
         for k in range(SAMPLES):
             for name, data in sample_messages(k, mechanism).items():
                 write[name](data)

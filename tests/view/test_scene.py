@@ -19,6 +19,7 @@ from pm5dof_view.messages import marker_array_bytes
 from pm5dof_view.scene import CYLINDER, Scene, cylinder_ends, quaternion_z_to, rotate_z
 
 MECHANISM = Mechanism.from_config()
+TRAIL = 91  # frames of the path travelled: config/view.yaml's 3 s at 30 Hz, and one
 
 
 def poses(count, seed=3):
@@ -34,7 +35,7 @@ def legs(markers, ns="legs"):
 def test_the_leg_cylinders_run_between_the_models_attachment_points_and_are_as_long_as_the_legs():
     """Each leg cylinder's two ends are B_i and P_i of the model's inverse kinematics (eqs. A1, A2, 6), its length
     is L_i = |P_i - B_i| of ``leg_lengths``: the drawing has no geometry of its own."""
-    scene = Scene(MECHANISM)
+    scene = Scene(MECHANISM, TRAIL)
     for q in poses(25):
         base, platform, top, rotation = MECHANISM.attachment_points(q)
         drawn = legs(scene.frame(0.0, q))
@@ -59,7 +60,7 @@ def test_a_cylinders_quaternion_turns_z_onto_its_axis():
 
 
 def test_the_estimate_is_drawn_beside_truth_and_red_when_flagged():
-    scene = Scene(MECHANISM)
+    scene = Scene(MECHANISM, TRAIL)
     q = poses(1)[0]
     off = q + np.array([0.002, 0, 0, 0, 0])
     markers = scene.frame(0.0, q, off, True)
@@ -132,7 +133,7 @@ def test_a_frames_tracking_error_is_the_reference_minus_truth_and_its_path_ahead
     the reference message of sample k), the path ahead the signal's o' over the next second, ending at the run's
     end."""
     signal = load_signal("control")
-    frames = Frames(MECHANISM, signal, 0.001, ahead=1.0, path_points=11, duration=2.5)
+    frames = Frames(MECHANISM, signal, 0.001, ahead=1.0, path_points=11, trail_frames=TRAIL, duration=2.5)
     q = poses(1)[0]
     frame = frames.make(1234, 1_234_000_000, q, None, True, "feedforward")
     reference, _, _ = signal.evaluate(1234 * 0.001)

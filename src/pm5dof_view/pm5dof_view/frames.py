@@ -26,8 +26,10 @@ class Frame:
 class Frames:
     """Frames of one run: ``make(...)`` for each moment drawn, in time order (the path travelled is theirs)."""
 
-    def __init__(self, mechanism, signal, sample_period: float, ahead: float = 1.0, path_points: int = 60,
-                 trail_frames: int = 90, duration: float | None = None):
+    def __init__(self, mechanism, signal, sample_period: float, ahead: float, path_points: int, trail_frames: int,
+                 duration: float | None = None):
+        """``ahead`` (s), ``path_points`` and ``trail_frames``: the scene node's ``ahead``, ``path_points`` and
+        ``trail`` (in frames), config/view.yaml; ``duration``: the run's, where the path ahead ends."""
         self.scene = Scene(mechanism, trail_frames)
         self.signal, self.sample_period = signal, sample_period
         self.ahead, self.path_points, self.duration = ahead, path_points, duration

@@ -43,10 +43,10 @@ class Marker:
     ns: str
     id: int
     type: int
-    position: tuple = (0.0, 0.0, 0.0)
+    scale: tuple  # its size, as each type reads it (a line's width in x, a text's height in z)
+    color: tuple  # r, g, b, a
+    position: tuple = (0.0, 0.0, 0.0)  # the identity pose: a marker of points draws them in the base frame
     orientation: tuple = (0.0, 0.0, 0.0, 1.0)  # x, y, z, w
-    scale: tuple = (1.0, 1.0, 1.0)
-    color: tuple = (1.0, 1.0, 1.0, 1.0)
     points: list = field(default_factory=list)  # (x, y, z) each
     text: str = ""
 
@@ -74,8 +74,8 @@ def cylinder(ns: str, id_: int, start, end, diameter: float, color) -> Marker:
     apart (Marker CYLINDER: scale.z is its height)."""
     start, end = np.asarray(start, dtype=float), np.asarray(end, dtype=float)
     axis = end - start
-    return Marker(ns, id_, CYLINDER, tuple(float(v) for v in (start + end) / 2), quaternion_z_to(axis),
-                  (diameter, diameter, float(np.linalg.norm(axis))), color)
+    return Marker(ns, id_, CYLINDER, (diameter, diameter, float(np.linalg.norm(axis))), color,
+                  position=tuple(float(v) for v in (start + end) / 2), orientation=quaternion_z_to(axis))
 
 
 def cylinder_ends(marker: Marker) -> tuple[np.ndarray, np.ndarray]:
@@ -93,7 +93,7 @@ class Scene:
     """The display frames of one run: the mechanism and the path travelled so far (the frames' own: a scene
     rebuilt from a bag equals the live one at the same frames). ``trail_frames``: how many frames it keeps."""
 
-    def __init__(self, mechanism, trail_frames: int = 90):
+    def __init__(self, mechanism, trail_frames: int):
         self.mechanism = mechanism
         self.travelled: deque = deque(maxlen=max(2, trail_frames))
         self.base = self._base()
