@@ -83,7 +83,8 @@ MODULES = {  # name: (file, the tests that cover it, fastest first[, their marke
                           "tests/view/test_view_runs.py::test_the_settable_rule_of_the_live_view "
                           "tests/view/test_view_runs.py::"
                           "test_the_live_views_tls_files_are_refused_naming_the_file_and_what_is_wrong"),
-    "parameter_client": ("src/pm5dof_graph/pm5dof_graph/parameter_client.py", "tests/graph/test_parameter_client.py"),
+    "parameter_client": ("src/pm5dof_graph/pm5dof_graph/parameter_client.py", "tests/graph/test_parameter_client.py",
+                         "ros or not ros"),
     # a thin rclpy wrapper: its test opens a context in the test's process (no other process)
     "tap": ("src/pm5dof_graph/pm5dof_graph/tap.py", "tests/graph/test_tap.py", "ros"),
     "window": ("src/pm5dof_bag/pm5dof_bag/window.py", "tests/bag/test_analysis.py"),

@@ -149,6 +149,15 @@ def test_a_frames_tracking_error_is_the_reference_minus_truth_and_its_path_ahead
     assert label.text == "t = 1.234 s   feedforward"
 
 
+def test_without_the_runs_duration_the_path_ahead_is_the_next_seconds():
+    signal = load_signal("control")
+    frames = Frames(MECHANISM, signal, 0.001, ahead=0.5, path_points=6, trail_frames=TRAIL)
+    frame = frames.make(7000, 7_000_000_000, poses(1)[0])
+    ahead = next(m for m in frame.markers if m.ns == "path_ahead")
+    expected, _, _ = signal.evaluate_many(np.linspace(7.0, 7.5, 6))
+    assert np.allclose(np.array(ahead.points), expected[:, :3], atol=0)
+
+
 def test_the_path_travelled_keeps_the_last_frames_only():
     scene = Scene(MECHANISM, trail_frames=3)
     for q in poses(5):
@@ -232,10 +241,11 @@ def test_every_marker_of_a_frame_is_its_part_of_the_machine_at_the_machines_scal
     leg_width = by["legs", 1].scale[0]
     joint_width = by["base_joints", 0].scale[0]
     assert {m.scale[0] for ns_id, m in by.items() if ns_id[0] == "legs"} == {leg_width}
-    assert 0 < leg_width < joint_width < 2 * p.R2 and 0 < by["platform_joints", 0].scale[0] < 2 * p.R2
+    assert 0 < leg_width < joint_width < 2 * p.R2 and 0 < by["platform_joints", 0].scale[0] < joint_width
     assert 0 < by["tool", 0].scale[0] < 2 * p.R2
     colours = {i: by["legs", i].color for i in range(1, 6)}
-    assert colours[1] != colours[2] and len({colours[i] for i in range(2, 6)}) == 1  # the SPR limb apart
+    assert colours[1] == scene_module.COLOURS["spr"] and {colours[i] for i in range(2, 6)} == {
+        scene_module.COLOURS["spu"]} and colours[1] != colours[2]  # the SPR limb (leg 1) apart
     assert len({by[part].color for part in (("base", 0), ("platform", 0), ("tool", 0), ("legs", 1), ("legs", 2),
                                              ("path_ahead", 0), ("path_travelled", 0))}) == 7
     ghost_start, ghost_end = cylinder_ends(by["estimate", 0])
