@@ -267,3 +267,17 @@ def test_the_path_travelled_is_a_line_of_two_points_at_least():
         markers = scene.frame(0.0, q)
     travelled = next(m for m in markers if m.ns == "path_travelled")
     assert np.allclose(np.array(travelled.points), poses(4)[-2:, :3])
+
+
+def test_a_frames_tracking_error_message_is_rclpys_and_holds_the_frame():
+    """The TrackingError bytes deserialise with rclpy into the frame's sample, stamp, error, position error and
+    law, in the scene's frame."""
+    from pm5dof_msgs.msg import TrackingError
+    from pm5dof_view.messages import FRAME, tracking_error_bytes
+
+    frames = Frames(MECHANISM, load_signal("control"), 0.001, ahead=1.0, path_points=5, trail_frames=TRAIL)
+    frame = frames.make(4321, 4_321_000_007, poses(1)[0], None, True, "computed_torque")
+    message = deserialize_message(tracking_error_bytes(frame), TrackingError)
+    assert (message.header.stamp.sec, message.header.stamp.nanosec, message.header.frame_id) == (4, 321_000_007, FRAME)
+    assert message.sample == 4321 and message.controller == "computed_torque"
+    assert np.array_equal(np.array(message.error), frame.error) and message.position_error == frame.position_error
