@@ -80,9 +80,8 @@ MODULES = {  # name: (file, the tests that cover it, fastest first[, their marke
     "frames": ("src/pm5dof_view/pm5dof_view/frames.py", "tests/view/test_scene.py"),
     "view_messages": ("src/pm5dof_view/pm5dof_view/messages.py", "tests/view/test_scene.py"),
     "bridge_parameters": ("src/pm5dof_view/pm5dof_view/bridge_parameters.py",
-                          "tests/view/test_view_runs.py::test_the_settable_rule_of_the_live_view "
-                          "tests/view/test_view_runs.py::"
-                          "test_the_live_views_tls_files_are_refused_naming_the_file_and_what_is_wrong"),
+                          "tests/view/test_bridge_parameters.py tests/graph/test_config.py::"
+                          "test_a_default_the_config_files_state_is_the_declared_one"),
     "parameter_client": ("src/pm5dof_graph/pm5dof_graph/parameter_client.py", "tests/graph/test_parameter_client.py",
                          "ros or not ros"),
     # a thin rclpy wrapper: its test opens a context in the test's process (no other process)

@@ -9,6 +9,8 @@
 /**/bridge:
   ros__parameters:
     host: 127.0.0.1           # the WebSocket server's address (scripts/run.sh --view-host)
-    port: 8765                # and port (--view-port; 0: any free one, printed)
+    port: 8765                # and port, 1-65535 (--view-port)
     stream_rate: 50.0         # Hz: each 1 kHz topic is sent to the browser at most this often (its newest)
     message_backlog: 1024     # messages queued per client; a client that lags loses the oldest, never the run
+    linger: 1.0               # seconds it keeps serving after the run's end
+    allow_set: false          # let clients set the controller's parameters off 127.0.0.1 (--view-allow-set)

@@ -207,17 +207,6 @@ def test_view_options_are_refused_clearly(tmp_path):
     assert not (tmp_path / "b" / "logs").exists()
 
 
-def test_the_settable_rule_of_the_live_view():
-    """Clients may set parameters on a loopback address, elsewhere only when allowed (a name is not known to be
-    this machine's alone)."""
-    from pm5dof_view.bridge_parameters import settable
-
-    for host in ("127.0.0.1", "127.0.0.2", "::1", "localhost"):
-        assert settable(host, False), host
-    for host in ("0.0.0.0", "192.168.1.20", "::", "machine.local"):
-        assert not settable(host, False) and settable(host, True), host
-
-
 @pytest.mark.slow
 def test_on_a_network_address_the_live_view_is_read_only_unless_allowed(tmp_path):
     """``--view --view-host 0.0.0.0``: the header and the bridge say read-only; a client's set is refused with a
@@ -245,36 +234,6 @@ def test_on_a_network_address_the_live_view_is_read_only_unless_allowed(tmp_path
     assert "read-only on this address" in output
     laws = read_run(out / "bag")["/pm5dof/command"].fields["controller"]
     assert set(laws) == {"pd"}
-
-
-def pem(tmp_path, name: str, marker: str) -> str:
-    path = tmp_path / name
-    path.write_text(f"-----BEGIN {marker}-----\nMIIB\n-----END {marker}-----\n")
-    return str(path)
-
-
-def test_the_live_views_tls_files_are_refused_naming_the_file_and_what_is_wrong(tmp_path):
-    """Both or neither; each a PEM file of its kind; a key not in PKCS#8 gets the command that converts it."""
-    from pm5dof_view.bridge_parameters import tls_material
-
-    cert, key = pem(tmp_path, "cert.pem", "CERTIFICATE"), pem(tmp_path, "key.pem", "PRIVATE KEY")
-    assert tls_material("", "") is None
-    assert tls_material(cert, key) == (open(cert, "rb").read(), open(key, "rb").read())
-    rsa, binary = pem(tmp_path, "rsa.pem", "RSA PRIVATE KEY"), tmp_path / "binary.pem"
-    binary.write_bytes(bytes(range(256)))
-    for given, message in (((cert, ""), "a certificate was given, no key"),
-                           (("", key), "a key was given, no certificate"),
-                           ((str(tmp_path / "none.pem"), key), f"TLS certificate {tmp_path / 'none.pem'}: cannot be "
-                                                               f"read (No such file or directory)"),
-                           ((str(tmp_path), key), f"TLS certificate {tmp_path}: a directory, not a PEM file"),
-                           ((key, key), f"TLS certificate {key}: not a PEM certificate"),
-                           ((str(binary), key), f"TLS certificate {binary}: not a PEM certificate"),
-                           ((cert, cert), f"TLS key {cert}: not a PEM private key"),
-                           ((cert, rsa), f"TLS key {rsa}: not an unencrypted PKCS#8 key, which the view takes; "
-                                         f"convert it with: openssl pkcs8 -topk8 -nocrypt -in {rsa}")):
-        with pytest.raises(ValueError) as error:
-            tls_material(*given)
-        assert message in str(error.value), given
 
 
 def self_signed(folder, name: str = "") -> tuple:
