@@ -32,10 +32,28 @@ def test_a_value_goes_as_the_declared_type_and_comes_back_the_same(value, declar
     (2.5, ParameterType.PARAMETER_INTEGER, "expected an integer, got 2.5"),
     ([1, True], ParameterType.PARAMETER_INTEGER_ARRAY, "expected a list of integers, got [1, True]"),
     ("x", ParameterType.PARAMETER_BOOL, "expected true or false, got 'x'"),
+    ([True, 2.0], ParameterType.PARAMETER_DOUBLE_ARRAY, "expected a list of numbers [1.0, 2.0], got [True, 2.0]"),
+    (["a", 2], ParameterType.PARAMETER_DOUBLE_ARRAY, "expected a list of numbers [1.0, 2.0], got ['a', 2.0]"),
 ])
 def test_a_value_of_another_type_is_refused_saying_what_is_needed(value, declared, message):
     with pytest.raises(ValueTypeError, match=f"^{message.replace('[', '.').replace(']', '.')}$"):
         to_parameter_value(value, declared)
+
+
+@pytest.mark.parametrize("value, declared, line", [
+    (True, ParameterType.PARAMETER_BOOL, "Boolean value is: True"),
+    (3, ParameterType.PARAMETER_INTEGER, "Integer value is: 3"),
+    (2.5, ParameterType.PARAMETER_DOUBLE, "Double value is: 2.5"),
+    ("pd", ParameterType.PARAMETER_STRING, "String value is: pd"),
+    ([b"a"], ParameterType.PARAMETER_BYTE_ARRAY, "Byte values are: [b'a']"),
+    ([True, False], ParameterType.PARAMETER_BOOL_ARRAY, "Boolean values are: [True, False]"),
+    ([1, 2], ParameterType.PARAMETER_INTEGER_ARRAY, "Integer values are: [1, 2]"),
+    ([1.0, 2.0], ParameterType.PARAMETER_DOUBLE_ARRAY, "Double values are: [1.0, 2.0]"),
+    (["a", "b"], ParameterType.PARAMETER_STRING_ARRAY, "String values are: ['a', 'b']"),
+])
+def test_each_type_is_labelled_as_ros2_param_get_labels_it(value, declared, line):
+    """ros2 param get's label of each type (its arrays printed as lists)."""
+    assert format_value(to_parameter_value(value, declared)) == line
 
 
 def test_get_prints_as_ros2_param_get_does():
@@ -67,6 +85,7 @@ def test_the_client_lists_gets_describes_and_sets_a_real_nodes_parameters():
         target.declare_parameter("law", "pd")
         target.declare_parameter("gains.kv", [1.0, 2.0])
         target.declare_parameter("steps", 3)
+        target.declare_parameter("enabled", False)
         target.add_on_set_parameters_callback(lambda parameters: SetParametersResult(
             successful=all(p.name != "law" or p.value != "bad" for p in parameters), reason="law 'bad' is unknown"))
         caller = rclpy.create_node("caller", context=context)
@@ -87,11 +106,13 @@ def test_the_client_lists_gets_describes_and_sets_a_real_nodes_parameters():
         assert client.ready() and client.wait_ready(5.0)
         names = answer(client.list())
         assert [n for n in names if n != "use_sim_time" and not n.startswith("start_type")] == [
-            "gains.kv", "kp", "law", "steps"]
+            "enabled", "gains.kv", "kp", "law", "steps"]
         assert answer(client.list(["gains"])) == ["gains.kv"]
-        values = answer(client.get(["kp", "law", "nonesuch", "gains.kv"]))
+        values = answer(client.get(["kp", "law", "nonesuch", "gains.kv", "enabled"]))
         assert {name: native_value(value) for name, value in values.items()} == {
-            "kp": 2.0, "law": "pd", "gains.kv": [1.0, 2.0]}
+            "kp": 2.0, "law": "pd", "gains.kv": [1.0, 2.0], "enabled": False}
+        assert {name: native_value(value) for name, value in answer(client.get(["steps", "enabled"])).items()} == {
+            "steps": 3, "enabled": False}  # all declared: one call
         assert [answer(client.describe(name)) for name in ("kp", "law", "steps", "gains.kv", "nonesuch")] == [
             ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_STRING, ParameterType.PARAMETER_INTEGER,
             ParameterType.PARAMETER_DOUBLE_ARRAY, ParameterType.PARAMETER_NOT_SET]
