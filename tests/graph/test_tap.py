@@ -11,7 +11,8 @@ from pm5dof_graph import codec, messages, topics
 @pytest.mark.ros
 def test_a_tap_keeps_the_newest_of_each_topic_oldest_first_and_lets_go_of_one():
     """Eight leg states published before any take: a reader of depth 5 returns the last five, oldest first, then
-    nothing; one of depth 1 the newest alone; each taken as the bytes published. A topic let go of is no longer
+    nothing; one of depth 1 the newest alone; each taken as the bytes published; the tap's node serves and
+    publishes nothing. A topic let go of is no longer
     read (its writer sees one reader fewer) and the other goes on; closed, it reads none."""
     import rclpy
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, ReliabilityPolicy
@@ -43,6 +44,10 @@ def test_a_tap_keeps_the_newest_of_each_topic_oldest_first_and_lets_go_of_one():
                 writers[name].publish(data)
                 sent[name].append(data)
         time.sleep(1.0)  # delivered in this process within milliseconds
+        # a reader only: no parameter or type-description services, no /rosout (a second node costs nothing more)
+        assert tap.node.get_service_names_and_types_by_node("probe_tap", topics.DEFAULT_NAMESPACE) == []
+        published = tap.node.get_publisher_names_and_types_by_node("probe_tap", topics.DEFAULT_NAMESPACE)
+        assert [topic for topic, _ in published] == ["/parameter_events"]  # what every rclpy node has
         assert tap.take("leg_state") == sent["leg_state"][3:]
         assert tap.take("clock") == sent["clock"][7:]
         assert tap.take("leg_state") == [] and tap.take("clock") == []
