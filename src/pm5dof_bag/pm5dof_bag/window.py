@@ -20,7 +20,7 @@ UNCUT = ("diagnostics",)  # the topics whose every message counts, whatever the 
 class Window:
     """[start, end] seconds of a run's simulated time; ``end`` None: to the end."""
 
-    start: float = 0.0
+    start: float
     end: float | None = None
 
     def __post_init__(self):
