@@ -450,3 +450,25 @@ def test_the_help_names_every_door_of_the_command(capsys):
     assert exit_info.value.code == 0
     for option in ("--compare", "--json", "--csv", "--plots", "--overwrite", "--study DIR", "--scene BAG"):
         assert option in text, option
+
+
+def test_a_window_cuts_a_runs_raw_messages_with_their_stamps(tmp_path):
+    """A run read with its raw bytes (as the live view's and the scene's checks read it): each topic cut to the
+    window keeps the bytes of the messages in it, in the bag's order, and its stamps and fields with them; the
+    plant's diagnostics are not cut."""
+    from pm5dof_bag.reader import read_run
+    from pm5dof_bag.window import Window
+
+    run = read_run(synthetic_bag(tmp_path / "bag", in_order=False), keep_raw=True)
+    window = Window(0.001, 0.002)
+    cut = window.cut_run(run)
+    for topic, data in run.topics.items():
+        if topic == run.topic("diagnostics"):
+            assert cut[topic] is data
+            continue
+        inside = (data.stamps >= 1_000_000) & (data.stamps <= 2_000_000)
+        assert inside.any() and not inside.all(), topic
+        assert cut[topic].raw == [raw for raw, keep in zip(data.raw, inside, strict=True) if keep], topic
+        assert np.array_equal(cut[topic].stamps, data.stamps[inside])
+        for name, values in data.fields.items():
+            assert np.array_equal(cut[topic].fields[name], values[inside]), (topic, name)
