@@ -84,6 +84,11 @@ MODULES = {  # name: (file, the tests that cover it, fastest first[, their marke
                           "test_a_default_the_config_files_state_is_the_declared_one"),
     "parameter_client": ("src/pm5dof_graph/pm5dof_graph/parameter_client.py", "tests/graph/test_parameter_client.py",
                          "ros or not ros"),
+    # pm5dof-param and its run's daemon, against stand-ins for a run's nodes over DDS in the test's process
+    "param_command": ("src/pm5dof_bringup/pm5dof_bringup/param.py", "tests/system/test_param_command.py",
+                      "ros or not ros"),
+    "param_daemon": ("src/pm5dof_bringup/pm5dof_bringup/param_daemon.py", "tests/system/test_param_command.py",
+                     "ros or not ros"),
     # a thin rclpy wrapper: its test opens a context in the test's process (no other process)
     "tap": ("src/pm5dof_graph/pm5dof_graph/tap.py", "tests/graph/test_tap.py", "ros"),
     "window": ("src/pm5dof_bag/pm5dof_bag/window.py", "tests/bag/test_analysis.py"),

@@ -1,0 +1,176 @@
+"""``scripts/pm5dof-param`` and its run's daemon in the test's process (pm5dof_bringup.param, .param_daemon): the
+command's verbs, its output and exit codes against stand-ins for a run's nodes with their own parameter services
+over real DDS; the run's folder read and refused; the values read as ``ros2 param set`` reads them."""
+from __future__ import annotations
+
+import json
+import os
+import threading
+
+import pytest
+
+from graph_helpers import free_domain
+from pm5dof_bringup import param
+
+
+def run_folder(tmp_path, domain, **info):
+    folder = tmp_path / "run"
+    folder.mkdir(exist_ok=True)
+    (folder / "run.json").write_text(json.dumps({"ros_domain_id": domain, "namespace": "/cell", **info}))
+    return folder
+
+
+@pytest.mark.parametrize("text, value", [("true", True), ("2", 2), ("2.0", 2.0), ("[1.0, 2.0]", [1.0, 2.0]),
+                                         ("pd", "pd"), ("", ""), ("a: b", "a: b"), ("[1, 2", "[1, 2"),
+                                         ("null", "null")])
+def test_a_value_is_read_as_ros2_param_set_reads_it(text, value):
+    assert param.parse_value(text) == value and type(param.parse_value(text)) is type(value)
+
+
+def test_a_run_folder_is_read_and_a_damaged_one_refused_saying_what_to_do(tmp_path):
+    folder = run_folder(tmp_path, 17, launcher_pid=4)
+    assert param.run_address(folder) == {"folder": folder, "domain": 17, "namespace": "/cell", "pid": 4}
+    (folder / "run.json").write_text(json.dumps({"ros_domain_id": "18"}))
+    assert param.run_address(folder) == {"folder": folder, "domain": 18, "namespace": "/pm5dof", "pid": None}
+    for text, message, code in (('{"namespace": "/x"}', "no 'ros_domain_id'", 2),
+                                ('{"ros_domain_id": "many"}', "a ros_domain_id that is not a number", 2),
+                                ("{", "not JSON", 2)):
+        (folder / "run.json").write_text(text)
+        with pytest.raises(param.ParamError, match=message) as error:
+            param.run_address(folder)
+        assert error.value.code == code and str(folder / "run.json") in str(error.value)
+    with pytest.raises(param.ParamError, match="is not a run folder .no run.json.: name one of runs/ with --run"):
+        param.run_address(tmp_path / "elsewhere")
+    with pytest.raises(param.ParamError, match="no run folder with a run.json in") as error:
+        param.newest_run(tmp_path / "runs")
+    assert error.value.code == 1
+
+
+def test_the_newest_run_is_the_one_whose_record_was_written_last(tmp_path):
+    runs = tmp_path / "runs"
+    for name, when in (("b", 100), ("a", 300), ("c", 200)):
+        (runs / name).mkdir(parents=True)
+        (runs / name / "run.json").write_text("{}")
+        os.utime(runs / name / "run.json", (when, when))
+    (runs / "d").mkdir()  # no record: not a run
+    assert param.newest_run(runs) == runs / "a"
+
+
+def test_a_run_that_ended_is_said_not_running_and_why(tmp_path):
+    folder = run_folder(tmp_path, 3)
+    address = param.run_address(folder)
+    assert param.not_running(address) == (f"run {folder} is not running: its launcher has exited; start one with "
+                                          f"scripts/run.sh")
+    (folder / "summary.json").write_text("{}")
+    assert "it finished (summary.json)" in param.not_running(address)
+    assert param.launcher_alive(None) is None and param.launcher_alive(2**22 + 12345) is False
+    assert param.launcher_alive(os.getpid()) is False  # a process that is no run's launcher
+
+
+@pytest.fixture
+def stand_in_run(tmp_path):
+    """Nodes named as a run's, in the namespace /cell of a ROS domain of their own, each with parameter services:
+    the controller declares a law (refusing any but pd and feedforward), a gain and a read-only flag; the fk node
+    one parameter; the recorder none of its own; no bridge (a run without --view). Spun in a thread."""
+    import rclpy
+    from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+    from rclpy.executors import MultiThreadedExecutor
+
+    domain = int(free_domain())
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    nodes = {name: rclpy.create_node(name, namespace="/cell", context=context)
+             for name in ("controller", "fk", "recorder", "plant", "trajectory", "scene")}
+    controller = nodes["controller"]
+    controller.declare_parameter("controller", "pd")
+    controller.declare_parameter("kp", 20000.0)
+    controller.declare_parameter("friction_compensation", True, ParameterDescriptor(read_only=True))
+    controller.add_on_set_parameters_callback(lambda parameters: SetParametersResult(
+        successful=all(p.name != "controller" or p.value in ("pd", "feedforward") for p in parameters),
+        reason="unknown control law"))
+    nodes["fk"].declare_parameter("method", "dnn")
+    executor = MultiThreadedExecutor(num_threads=2, context=context)
+    for node in nodes.values():
+        executor.add_node(node)
+    spinning = threading.Thread(target=executor.spin, daemon=True)
+    spinning.start()
+    try:
+        yield run_folder(tmp_path, domain), nodes
+    finally:
+        executor.shutdown()
+        for node in nodes.values():
+            node.destroy_node()
+        rclpy.shutdown(context=context)
+        spinning.join(timeout=10)
+
+
+def command(folder, *argv) -> tuple[int, str, str]:
+    """The command in this process (no daemon answers: the run folder has no socket), its exit code and output."""
+    import contextlib
+    import io
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = param.main(["--run", str(folder), "--timeout", "20", *argv])
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.ros
+def test_the_command_lists_gets_and_sets_as_ros2_param_does(stand_in_run):
+    """Each verb's output and exit code: list (every node of the run with its names, the nodes a run may not
+    have left out when absent; one node by its name or its full name), get (the value with its type's label, an
+    undeclared name refused), set (accepted, refused with the node's reason, read-only, undeclared, a value of
+    another type), an unknown node named with the run's nodes."""
+    folder, nodes = stand_in_run
+    code, out, err = command(folder, "list")
+    assert code == 0, err
+    listed = [line for line in out.splitlines() if not line.startswith("  ")]
+    assert listed == ["/cell/recorder:", "/cell/plant:", "/cell/fk:", "/cell/controller:", "/cell/trajectory:",
+                      "/cell/scene:"]  # the graph's order; no bridge in this run
+    assert "  controller\n  friction_compensation\n  kp\n" in out and "  method\n" in out
+    for name in ("controller", "/cell/controller"):
+        code, out, _ = command(folder, "list", name)
+        assert code == 0 and out.startswith("/cell/controller:\n  controller\n")
+    assert command(folder, "get", "controller", "controller")[:2] == (0, "String value is: pd\n")
+    assert command(folder, "get", "/cell/controller", "kp")[:2] == (0, "Double value is: 20000.0\n")
+    code, _, err = command(folder, "get", "controller", "gain")
+    assert code == 1 and err == ("Parameter not set: /cell/controller has no parameter 'gain' (list them: "
+                                 "scripts/pm5dof-param list controller)\n")
+    assert command(folder, "set", "controller", "kp", "15000")[:2] == (0, "Set parameter successful\n")
+    assert nodes["controller"].get_parameter("kp").value == 15000.0  # an integer for a double: as a double
+    assert command(folder, "set", "controller", "controller", "feedforward")[:2] == (0, "Set parameter successful\n")
+    code, _, err = command(folder, "set", "controller", "controller", "lqr")
+    assert (code, err) == (1, "Set parameter failed: unknown control law\n")
+    assert nodes["controller"].get_parameter("controller").value == "feedforward"
+    code, _, err = command(folder, "set", "controller", "friction_compensation", "false")
+    assert code == 1 and "read-only" in err and nodes["controller"].get_parameter("friction_compensation").value
+    code, _, err = command(folder, "set", "controller", "gain", "1.0")
+    assert code == 1 and err == ("Set parameter failed: /cell/controller has no parameter 'gain' (list them: "
+                                 "scripts/pm5dof-param list controller)\n")
+    code, _, err = command(folder, "set", "controller", "kp", "fast")
+    assert (code, err) == (1, "Set parameter failed: expected a number, got 'fast'\n")
+    code, _, err = command(folder, "get", "planner", "x")
+    assert code == 1 and err.startswith("Node not found: /cell/planner; the run's nodes are /cell/recorder, ")
+
+
+@pytest.mark.ros
+def test_the_daemon_answers_as_the_command_and_refuses_a_bad_request(stand_in_run):
+    """The daemon's answer to a request is what the command prints and its exit code; a request that is not the
+    command's arguments is refused with exit 2, the daemon going on."""
+    from pm5dof_bringup.param_daemon import answer
+
+    folder, _ = stand_in_run
+    graph = param.GraphParameters(param.run_address(folder), 20.0)
+    try:
+        request = json.dumps({"argv": ["get", "controller", "controller"]}).encode()
+        assert answer(request, graph) == {"stdout": "String value is: pd\n", "stderr": "", "code": 0}
+        refused = answer(json.dumps({"argv": ["get", "controller", "gain"]}).encode(), graph)
+        assert refused["code"] == 1 and refused["stdout"] == "" and "has no parameter 'gain'" in refused["stderr"]
+        assert answer(json.dumps({"argv": ["sett", "controller"]}).encode(), graph)["code"] == 2  # argparse's
+        bad = answer(b'{"args": []}', graph)
+        assert bad["code"] == 2 and bad["stderr"].startswith("pm5dof-param daemon: a bad request")
+        assert answer(b"not json", graph)["code"] == 2
+        assert answer(json.dumps({"argv": ["set", "controller", "kp", "3"]}).encode(), graph) == {
+            "stdout": "Set parameter successful\n", "stderr": "", "code": 0}
+    finally:
+        graph.close()
