@@ -95,6 +95,49 @@ def test_a_plug_in_that_fails_to_import_is_one_line_naming_its_module_and_except
         law_class("not_a_law:Missing")
 
 
+def test_a_plug_in_without_a_name_is_refused_and_so_is_a_class_that_gives_none(user_module):
+    """An empty name (or none) asks for one, listing the registered ones; a class named by its module whose name
+    attribute is empty, or not a string, names no plug-in."""
+    for name in ("", None):
+        with pytest.raises(plugins.PluginError) as error:
+            LAWS.load(name)
+        assert str(error.value) == "a control law needs a name; the registered ones are: computed_torque, " \
+                                   "feedforward, pd"
+    user_module("nameless_laws", """
+        from pm5dof_control.laws import ControlLaw
+
+        class Empty(ControlLaw):
+            name = ""
+
+        class Numbered(ControlLaw):
+            name = 7
+        """)
+    for reference in ("nameless_laws:Empty", "nameless_laws:Numbered"):
+        with pytest.raises(plugins.PluginError) as error:
+            law_class(reference)
+        assert str(error.value) == (f"control law {reference}: the class has no 'name' (a plug-in names itself "
+                                    f"in it)")
+
+
+def test_a_module_beside_the_user_comes_before_one_of_the_same_name_on_the_path(tmp_path, monkeypatch,
+                                                                                 user_module):
+    """``package.module:Class`` is imported from the current directory first, as uvicorn's --app-dir: a module of
+    the same name elsewhere on the path is not the one loaded."""
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (elsewhere / "twin_law.py").write_text("from pm5dof_control.laws import ControlLaw\n\n\n"
+                                           "class Law(ControlLaw):\n    name = 'the_other'\n")
+    monkeypatch.syspath_prepend(str(elsewhere))
+    user_module("twin_law", """
+        from pm5dof_control.laws import ControlLaw
+
+        class Law(ControlLaw):
+            name = "beside_the_user"
+        """)
+    assert law_class("twin_law:Law").name == "beside_the_user"
+    assert sys.path[0] == str(tmp_path)
+
+
 def _distribution(folder, name: str, group: str, entries: dict[str, str]) -> None:
     """An installed distribution as pip leaves one: a dist-info folder with its entry points."""
     info = folder / f"{name}-1.0.dist-info"

@@ -50,8 +50,8 @@ class Kind:
     noun: str
     base: type
     prefix: str
-    per_name: bool = True
-    need_default: bool = True
+    per_name: bool
+    need_default: bool
 
     def registered(self) -> dict[str, "Registration"]:
         return registered(self)
