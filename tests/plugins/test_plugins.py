@@ -197,6 +197,56 @@ GAINED = """
     """
 
 
+def test_a_node_declares_every_registered_plug_ins_parameters_and_leaves_out_one_that_fails_unless_named(
+        tmp_path, monkeypatch, user_module):
+    """The controller's law parameters: every registered law's, and a ``package.module:Class``'s when its values
+    name it; names that are no name (empty, None, a number) are passed over; a registered law whose module fails
+    to import is left out, unless the values name it: then its error is the node's."""
+    user_module("gained_law", GAINED)
+    user_module("broken_registered", "raise RuntimeError('broken on import')\n")
+    _distribution(tmp_path, "gained_dist", "pm5dof.laws", {"gained": "gained_law:Gained",
+                                                          "broken": "broken_registered:Law"})
+    monkeypatch.syspath_prepend(str(tmp_path))
+    declared = {param.name: param for param in LAWS.node_parameters(["pd", "", None, 3])}
+    assert set(declared) == {"laws.gained.gain"} and declared["laws.gained.gain"].default == 2.0
+    with pytest.raises(plugins.PluginError, match="failed to import: RuntimeError: broken on import"):
+        LAWS.node_parameters(["broken"])
+    user_module("other_gained", GAINED.replace('name = "gained"', 'name = "gained_too"'))
+    named = {param.name for param in LAWS.node_parameters(["other_gained:Gained"])}
+    assert named == {"laws.gained.gain", "laws.gained_too.gain"}
+
+
+def test_a_plug_ins_own_values_refuse_a_name_it_does_not_declare_naming_its_parameters(user_module):
+    user_module("gained_law", GAINED)
+    cls = law_class("gained_law:Gained")
+    assert plugins.own_values(cls, {"gain": 4.0}, "control law 'gained'") == {"gain": 4.0}
+    assert plugins.own_values(cls, None, "control law 'gained'") == {"gain": 2.0}  # its default
+    with pytest.raises(plugins.PluginError) as error:
+        plugins.own_values(cls, {"zeta": 1.0, "gian": 1.0}, "control law 'gained'")
+    assert str(error.value) == ("control law 'gained' has no parameter 'gian', 'zeta'; its parameters: gain; did you "
+                                "mean 'gain'?")
+    with pytest.raises(plugins.PluginError) as error:
+        plugins.own_values(JointPD, {"gain": 1.0}, "control law 'pd'")
+    assert str(error.value) == "control law 'pd' has no parameter 'gain'; its parameters: none"
+
+
+def test_a_plug_ins_summary_is_its_description_or_its_docstrings_first_line():
+    class Described:
+        description = "What it does.\nMore."
+        """Not this."""
+
+    class Documented:
+        """First line.
+
+        The rest."""
+
+    class Silent:
+        pass
+
+    Silent.__doc__ = None
+    assert [plugins.summary(cls) for cls in (Described, Documented, Silent)] == ["What it does.", "First line.", ""]
+
+
 def _params_file(tmp_path, controller: dict):
     path = tmp_path / "extra.yaml"
     path.write_text(yaml.safe_dump({"/**/controller": {"ros__parameters": controller}}))
