@@ -99,3 +99,19 @@ def test_a_certificate_and_its_key_serve_and_a_key_of_another_is_refused_by_the_
     assert problem.endswith("are they a certificate and its key?")
     assert tls_problem(str(cert), "") == ("the live view's TLS needs a certificate and its key: a certificate was "
                                           "given, no key (--view-tls-cert FILE --view-tls-key FILE)")
+
+
+def test_the_pair_is_checked_on_a_free_port_of_its_own():
+    """The server the check starts takes a free port, whatever else listens: with port 1 taken (where this account
+    may bind it; elsewhere no check could), a good pair still passes."""
+    import socket
+
+    from pm5dof_view.bridge_parameters import tls_problem
+
+    with socket.socket() as low:
+        try:
+            low.bind(("127.0.0.1", 1))
+            low.listen()
+        except OSError:  # not root: port 1 is this account's no more than the check's
+            pass
+        assert tls_problem(str(TLS / "cert.pem"), str(TLS / "key.pem")) is None
