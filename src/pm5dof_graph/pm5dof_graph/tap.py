@@ -18,6 +18,10 @@ def best_effort(depth: int) -> QoSProfile:
                       durability=DurabilityPolicy.VOLATILE)
 
 
+def _never_called(_message) -> None:
+    raise AssertionError("the tap's node is never spun")
+
+
 class Tap:
     """Raw subscriptions to topics of the table on the node ``<owner>_tap`` (in the owner's namespace, remapped
     as every node of the process is); ``take(name)`` returns the CDR bytes waiting on one, oldest first."""
@@ -29,9 +33,11 @@ class Tap:
         self.subscriptions = {}
 
     def subscribe(self, name: str, qos) -> None:
+        """A reader of ``name``: no executor spins the tap's node, so its callback is never called (``take`` reads
+        the bytes itself)."""
         type_name = topics.type_name(name)
         self.subscriptions[name] = self.node.create_subscription(
-            topics.message_class(type_name), topics.topic_name(name), lambda _data: None, qos, raw=True)
+            topics.message_class(type_name), topics.topic_name(name), _never_called, qos)
 
     def unsubscribe(self, name: str) -> None:
         self.node.destroy_subscription(self.subscriptions.pop(name))
