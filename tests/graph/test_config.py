@@ -179,6 +179,20 @@ def test_a_relative_tool_path_is_looked_for_beside_the_file_that_names_it(tmp_pa
     assert signal.path == (mine / "hexagon.csv").resolve() and (signal.name, signal.feed) == ("mine", 0.04)
 
 
+def test_a_tool_path_is_looked_for_in_config_signals_then_beside_the_user_and_a_missing_one_named_there(
+        tmp_path, monkeypatch):
+    from pm5dof_trajectory.tool_path import resolve
+
+    monkeypatch.chdir(tmp_path)
+    shipped = next(path for path in (config_dir() / "signals").iterdir() if path.suffix == ".csv")
+    (tmp_path / shipped.name).write_text("x, y, z, alpha, beta\n")  # the same name beside the user: not taken
+    assert resolve(shipped.name) == config_dir() / "signals" / shipped.name
+    (tmp_path / "mine.csv").write_text("x, y, z, alpha, beta\n")
+    assert resolve("mine.csv") == tmp_path / "mine.csv"
+    assert resolve("nowhere/missing.csv") == config_dir() / "signals" / "nowhere" / "missing.csv"
+    assert resolve(str(tmp_path / "absent.csv")) == tmp_path / "absent.csv"  # absolute: as given
+
+
 def test_a_speed_option_for_another_kind_of_signal_is_refused_naming_the_kind():
     from argparse import Namespace
 
