@@ -414,6 +414,86 @@ def test_a_wrong_tool_path_file_is_refused_naming_its_line(tmp_path, text, messa
     assert f"tool path {path}, {message}" in str(error.value)
 
 
+@pytest.mark.parametrize("text, message", [
+    ("waypoints: []\n", "expected 'waypoints:', a list of mappings with keys x, y, z, alpha, beta"),
+    ("waypoints: {x: 0}\n", "expected 'waypoints:', a list of mappings"),
+    ("points: [{x: 0}]\n", "expected 'waypoints:', a list of mappings"),
+    ("waypoints: [{x: 0, y: 0, z: -0.62, alpha: 0, beta: 0, gamma: 0}]\n",
+     "waypoint 1: the columns are t (optional), x, y, z, alpha, beta; unknown: gamma"),
+    ("waypoints: [{x: 0, y: 0, z: -0.62, alpha: 0, beta: 0}, 7]\n",
+     "waypoint 2: expected a mapping with keys x, y, z, alpha, beta"),
+])
+def test_a_wrong_yaml_tool_path_is_refused_naming_its_waypoint(tmp_path, text, message):
+    path = tmp_path / "path.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as error:
+        signal_class("tool_path").build(SignalContext("bad", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
+                                        {"path": str(path), "feed": 0.02, "angular_feed": 0.5, "spacing": 0.002})
+    assert str(error.value).startswith(f"tool path {path}") and message in str(error.value), str(error.value)
+
+
+# the tool path's own settings: (lowest accepted, highest accepted, lowest refused, highest refused)
+TOOL_PATH_BOUNDS = {"feed": (1e-9, 2.0, 0.0, 2.5), "angular_feed": (1e-9, 20.0, 0.0, 25.0),
+                    "spacing": (0.0, 1.0, -0.5, 1.5), "corner_tolerance": (0.0, 0.01, -0.005, 0.015)}
+
+
+@pytest.mark.parametrize("name", sorted(TOOL_PATH_BOUNDS))
+def test_each_tool_path_setting_is_accepted_at_its_bounds_and_refused_past_them(name):
+    from pm5dof_trajectory.tool_path import ToolPathSignal
+
+    low, high, below, above = TOOL_PATH_BOUNDS[name]
+    for value in (low, high):
+        assert plugins.own_values(ToolPathSignal, {"path": "p.csv", name: value}, "tool path")[name] == value
+    for value, rule in ((below, f"must be > 0, got {below}" if low == 1e-9 else f"must be >= {low}, got {below}"),
+                        (above, f"must be <= {high}, got {above}")):
+        with pytest.raises(ConfigError) as error:
+            plugins.own_values(ToolPathSignal, {"path": "p.csv", name: value}, "tool path")
+        assert str(error.value) == f"tool path: {name}: {rule}", name
+
+
+def test_a_tool_path_that_names_only_its_file_gets_the_documented_settings():
+    """What a user's path file gets for the settings it leaves out: 20 mm/s along the path, 0.5 rad/s of turn,
+    planned at the machine's limits with a stop at every waypoint, stretches of 2 mm at a constant feed; a timing
+    that is neither is refused naming both."""
+    from pm5dof_trajectory.tool_path import ToolPathSignal
+
+    values = plugins.own_values(ToolPathSignal, {"path": "p.csv"}, "tool path")
+    assert {name: values[name] for name in ("feed", "angular_feed", "timing", "corner_tolerance", "spacing")} == {
+        "feed": 0.02, "angular_feed": 0.5, "timing": "planned", "corner_tolerance": 0.0, "spacing": 0.002}
+    with pytest.raises(ConfigError, match="tool path: timing: expected one of planned, feed"):
+        plugins.own_values(ToolPathSignal, {"path": "p.csv", "timing": "fast"}, "tool path")
+    with pytest.raises(plugins.PluginError, match="parameter 'path' needs a value"):
+        plugins.own_values(ToolPathSignal, {}, "tool path")
+
+
+def test_a_missing_tool_path_says_where_it_was_looked_for(tmp_path):
+    from pm5dof_graph.params import config_dir
+
+    with pytest.raises(ConfigError) as error:
+        signal_class("tool_path").build(SignalContext("bad", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
+                                        {"path": str(tmp_path / "gone.csv"), "feed": 0.02, "angular_feed": 0.5,
+                                         "spacing": 0.002})
+    assert str(error.value) == (f"tool path {tmp_path / 'gone.csv'}: no such file (a relative signal.path is looked "
+                                f"for in {config_dir() / 'signals'} and the current directory)")
+
+
+def test_the_tool_path_kind_says_what_it_is_and_a_path_beyond_the_force_limit_how_to_slow_it(tmp_path):
+    from pm5dof_graph.plugins import summary
+    from pm5dof_trajectory.tool_path import ToolPathSignal
+
+    assert summary(ToolPathSignal) == ("a tool path from a file (CSV or YAML: timed poses, or waypoints at a feed), "
+                                       "a C4 quintic spline")
+    path = tmp_path / "short.csv"
+    path.write_text("x,y,z,alpha,beta\n0,0,-0.62,0,0\n0.02,0,-0.62,0,0\n")
+    signal = signal_class("tool_path").build(SignalContext("short", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
+                                             {"path": str(path), "feed": 0.02, "angular_feed": 0.5, "spacing": 0.002})
+    with pytest.raises(WorkspaceError) as error:
+        check_trajectory(signal, MECHANISM, signal.duration, 0.001, force_limit=10.0)  # less than holding it takes
+    message = str(error.value)
+    assert "beyond the force limit of 10 N" in message
+    assert message.endswith("; lower signal.feed (or space the timed poses further apart)")
+
+
 def test_the_pre_flight_refusal_names_the_first_time_and_the_waypoint_that_fails(tmp_path):
     path = tmp_path / "reach.csv"
     path.write_text("x,y,z,alpha,beta\n0,0,-0.62,0,0\n0.1,0,-0.62,0,0\n0.1,0.1,-0.62,0,0\n0.2,0.1,-0.62,0,0\n"
