@@ -195,17 +195,27 @@ def run_watched(command: list, cache: Path) -> tuple:
         return stalled, log.read()
 
 
-def tests_running(group: int) -> bool:
-    """Whether a mutant's tests run in process group ``group`` (mutmut's): a process of it other than mutmut and
-    multiprocessing's resource tracker, from /proc."""
+def tests_running(mutmut: int) -> bool:
+    """Whether a mutant's tests run under mutmut (pid ``mutmut``): a descendant of it other than multiprocessing's
+    resource tracker, from /proc (by parent, not by process group: coreutils' timeout takes a group of its own)."""
+    parents = {}
     for entry in Path("/proc").iterdir():
-        try:
-            if not entry.name.isdigit() or int(entry.name) == group or os.getpgid(int(entry.name)) != group:
-                continue
-            if b"resource_tracker" not in (entry / "cmdline").read_bytes():
-                return True
-        except (OSError, ProcessLookupError):  # gone since listed
+        if not entry.name.isdigit():
             continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            parents[int(entry.name)] = (int(fields[1]), b"resource_tracker" in (entry / "cmdline").read_bytes())
+        except (OSError, IndexError, ValueError):  # gone since listed
+            continue
+    for parent, tracker in parents.values():
+        if tracker:
+            continue
+        seen = set()
+        while parent not in (0, 1) and parent not in seen:
+            if parent == mutmut:
+                return True
+            seen.add(parent)
+            parent = parents.get(parent, (0, False))[0]
     return False
 
 
