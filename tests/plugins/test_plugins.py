@@ -414,6 +414,70 @@ def test_a_wrong_tool_path_file_is_refused_naming_its_line(tmp_path, text, messa
     assert f"tool path {path}, {message}" in str(error.value)
 
 
+def _tool_path(tmp_path, text: str, initial=(0.0, 0.0, -0.6, 0.0, 0.0), **settings):
+    path = tmp_path / "path.csv"
+    path.write_text(text)
+    values = {"path": str(path), "feed": 0.02, "angular_feed": 0.5, "spacing": 0.002, **settings}
+    return signal_class("tool_path").build(SignalContext("p", None if initial is None else np.array(initial)),
+                                           values), path
+
+
+@pytest.mark.parametrize("entries, number", [
+    ("[{t: 1, x: 0, y: 0, z: -0.62, alpha: 0, beta: 0}, {x: 0.01, y: 0, z: -0.62, alpha: 0, beta: 0}]", 2),
+    ("[{x: 0, y: 0, z: -0.62, alpha: 0, beta: 0}, {t: 1, x: 0.01, y: 0, z: -0.62, alpha: 0, beta: 0}]", 2),
+    ("[{t: 1, x: 0, y: 0, z: -0.62, alpha: 0, beta: 0}, {t: 2, x: 0.01, y: 0, z: -0.62, alpha: 0, beta: 0},"
+     " {x: 0.02, y: 0, z: -0.62, alpha: 0, beta: 0}]", 3)])
+def test_times_on_some_rows_only_are_refused_naming_the_first_row_that_differs(tmp_path, entries, number):
+    path = tmp_path / "path.yaml"
+    path.write_text(f"waypoints: {entries}\n")
+    with pytest.raises(ConfigError) as error:
+        signal_class("tool_path").build(SignalContext("p", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
+                                        {"path": str(path), "feed": 0.02, "angular_feed": 0.5, "spacing": 0.002})
+    assert str(error.value) == (f"tool path {path}, waypoint {number}: give t on every row or on none (timed poses "
+                                f"or waypoints)")
+
+
+def test_a_timed_path_from_the_initial_pose_holds_it_until_its_first_time_and_refuses_a_time_before_zero(tmp_path):
+    """A first row at the initial pose: at t = 0 it is the path's start (nothing added); at t = 0.5 the path is at
+    the initial pose at 0 and at 0.5, at rest at 0; at t = -1 it is refused naming its line. One row alone: the pose
+    held for the second it lasts."""
+    start = (0.0, 0.0, -0.6, 0.0, 0.0)
+    row = "0,0,-0.6,0,0"
+    at_zero, _ = _tool_path(tmp_path, f"t,x,y,z,alpha,beta\n0,{row}\n1,0.01,0,-0.6,0,0\n")
+    assert list(at_zero.times) == [0.0, 1.0] and np.allclose(at_zero.evaluate(1.0)[0], [0.01, 0, -0.6, 0, 0])
+    later, _ = _tool_path(tmp_path, f"t,x,y,z,alpha,beta\n0.5,{row}\n1.5,0.01,0,-0.6,0,0\n")
+    assert list(later.times) == [0.0, 0.5, 1.5] and later.owners == [0, 1, 2]
+    assert np.allclose(later.evaluate(0.0)[0], start, rtol=0, atol=1e-12) and not later.evaluate(0.0)[1].any()
+    assert np.allclose(later.evaluate(0.5)[0], start, rtol=0, atol=1e-12)
+    with pytest.raises(ConfigError) as error:
+        _tool_path(tmp_path, f"t,x,y,z,alpha,beta\n-1,{row}\n1,0.01,0,-0.6,0,0\n")
+    assert str(error.value) == f"tool path {tmp_path / 'path.csv'}, line 2: t = -1 s is before the run's start"
+    alone, _ = _tool_path(tmp_path, f"t,x,y,z,alpha,beta\n0,{row}\n")
+    assert alone.duration == 1.0
+    for t in (0.0, 0.5, 1.0, 3.0):
+        q, qd, qdd = alone.evaluate(t)
+        assert np.allclose(q, start, atol=1e-12) and not qd.any() and np.allclose(qdd, 0, atol=1e-9), t
+
+
+def test_a_planned_path_passes_every_waypoint_from_where_the_machine_is_or_from_its_first(tmp_path):
+    """Planned (stopping at each waypoint): the path passes through every waypoint, a first one 1 mm from the
+    initial pose included (approached), and one at the initial pose is where it starts; with no initial pose it
+    starts at its first waypoint."""
+    rows = "x,y,z,alpha,beta\n0.001,0,-0.6,0,0\n0.02,0,-0.6,0,0\n0.02,0.02,-0.6,0,0\n"
+    waypoints = np.array([[0.001, 0, -0.6, 0, 0], [0.02, 0, -0.6, 0, 0], [0.02, 0.02, -0.6, 0, 0]])
+    for initial, first in (((0.0, 0.0, -0.6, 0.0, 0.0), (0.0, 0.0, -0.6, 0.0, 0.0)), (None, waypoints[0]),
+                           ((0.001, 0.0, -0.6, 0.0, 0.0), waypoints[0])):
+        signal, _ = _tool_path(tmp_path, rows, initial=initial)
+        times = np.linspace(0.0, signal.duration, 20001)
+        q, _, _ = signal.evaluate_many(times)
+        assert np.allclose(q[0], first, rtol=0, atol=1e-12), initial
+        for waypoint in waypoints:
+            assert np.min(np.linalg.norm(q - waypoint, axis=1)) < 1e-6, (initial, waypoint)
+    approached, _ = _tool_path(tmp_path, rows)
+    at_first, _ = _tool_path(tmp_path, rows, initial=waypoints[0])
+    assert approached.duration > at_first.duration  # the approach of 1 mm is a move of its own
+
+
 @pytest.mark.parametrize("text, message", [
     ("waypoints: []\n", "expected 'waypoints:', a list of mappings with keys x, y, z, alpha, beta"),
     ("waypoints: {x: 0}\n", "expected 'waypoints:', a list of mappings"),
