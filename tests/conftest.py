@@ -28,8 +28,8 @@ def pytest_sessionstart(session):
 
         matplotlib.use("Agg")
         from matplotlib import font_manager  # noqa: F401  (its import builds the font cache)
-    except ImportError:  # a tree without matplotlib: nothing draws
-        pass
+    except Exception:  # noqa: BLE001 - no matplotlib, or its cache being written by another session: the test
+        pass             # that draws first builds it then
 
 
 def pytest_collection_modifyitems(items):
