@@ -459,6 +459,25 @@ def test_a_timed_path_from_the_initial_pose_holds_it_until_its_first_time_and_re
         assert np.allclose(q, start, atol=1e-12) and not qd.any() and np.allclose(qdd, 0, atol=1e-9), t
 
 
+def test_at_a_constant_feed_each_stretch_takes_its_distance_or_its_turn_and_the_approach_is_one(tmp_path):
+    """``timing: feed``: a stretch takes max(distance / feed, turn / angular_feed) (the turn the larger change of
+    alpha and beta); the approach from the initial pose is a stretch of its own, owned by no row (0), and none is
+    added when the first waypoint is the initial pose; a waypoint repeating the one before is refused."""
+    start = (0.0, 0.0, -0.6, 0.1, 0.05)
+    rows = "x,y,z,alpha,beta\n0,0,-0.6,0.1,0.05\n0,0,-0.6,0.35,0.1\n0.01,0,-0.6,0.35,0.1\n"
+    at_start, _ = _tool_path(tmp_path, rows, initial=start, timing="feed", spacing=0.0)
+    assert np.allclose(at_start.times, [0.0, 0.25 / 0.5, 0.5 + 0.01 / 0.02], rtol=0, atol=1e-12)
+    assert at_start.owners == [1, 2, 3]
+    assert np.allclose(at_start.evaluate(0.5)[0], [0, 0, -0.6, 0.35, 0.1], atol=1e-12)
+    elsewhere, _ = _tool_path(tmp_path, rows, initial=(0.0, 0.0, -0.61, 0.1, 0.05), timing="feed", spacing=0.0)
+    assert np.allclose(elsewhere.times, [0.0, 0.5, 1.0, 1.5], rtol=0, atol=1e-12)  # 1 cm down at 20 mm/s first
+    assert elsewhere.owners == [0, 1, 2, 3]
+    with pytest.raises(ConfigError) as error:
+        _tool_path(tmp_path, rows + "0.01,0,-0.6,0.35,0.1\n", initial=start, timing="feed")
+    assert str(error.value).startswith(f"tool path {tmp_path / 'path.csv'}, line 5: the waypoint repeats the one "
+                                       f"before it")
+
+
 def test_a_planned_path_passes_every_waypoint_from_where_the_machine_is_or_from_its_first(tmp_path):
     """Planned (stopping at each waypoint): the path passes through every waypoint, a first one 1 mm from the
     initial pose included (approached), and one at the initial pose is where it starts; with no initial pose it
