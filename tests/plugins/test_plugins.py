@@ -472,6 +472,12 @@ def test_at_a_constant_feed_each_stretch_takes_its_distance_or_its_turn_and_the_
     elsewhere, _ = _tool_path(tmp_path, rows, initial=(0.0, 0.0, -0.61, 0.1, 0.05), timing="feed", spacing=0.0)
     assert np.allclose(elsewhere.times, [0.0, 0.5, 1.0, 1.5], rtol=0, atol=1e-12)  # 1 cm down at 20 mm/s first
     assert elsewhere.owners == [0, 1, 2, 3]
+    # divided every 2 mm: the 10 mm line in five equal pieces, the turn on the spot in one
+    divided, _ = _tool_path(tmp_path, rows, initial=start, timing="feed", spacing=0.002)
+    assert np.allclose(divided.times, [0.0, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0], rtol=0, atol=1e-12)
+    assert divided.owners == [1, 2, 3, 3, 3, 3, 3]
+    q, qd, qdd = divided.evaluate(divided.duration)  # at its end exactly: the last waypoint, at rest
+    assert np.array_equal(q, [0.01, 0, -0.6, 0.35, 0.1]) and not qd.any() and not qdd.any()
     with pytest.raises(ConfigError) as error:
         _tool_path(tmp_path, rows + "0.01,0,-0.6,0.35,0.1\n", initial=start, timing="feed")
     assert str(error.value).startswith(f"tool path {tmp_path / 'path.csv'}, line 5: the waypoint repeats the one "
