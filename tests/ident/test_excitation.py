@@ -79,6 +79,50 @@ def test_a_series_that_does_not_start_at_rest_is_refused_saying_so():
         make_signal(2.0, np.zeros(5), np.zeros(7), np.zeros(7))
 
 
+def test_at_rest_is_within_a_billionth_and_the_refusal_gives_the_rates_to_nine_places():
+    """qd(0) and qdd(0) up to 1e-9 (m/s, rad/s; and m/s^2) are at rest, past it not; the refusal quotes them to nine
+    decimal places. With a period of 2 pi, w = 1: qdd(0) is sum_l l b_l itself."""
+    period = 2 * np.pi
+    for index in (0, 1):  # sine, cosine
+        for value, refused in ((1e-9, False), (1.5e-9, True)):
+            arrays = [np.zeros((5, 2)), np.zeros((5, 2))]
+            arrays[index][1, 0] = value
+            if refused:
+                with pytest.raises(ValueError, match="must start at rest"):
+                    make_signal(period, np.zeros(5), *arrays)
+            else:
+                make_signal(period, np.zeros(5), *arrays)
+    sine = np.zeros((5, 2))
+    sine[0, 0] = 1.23456789012e-3
+    with pytest.raises(ValueError) as error:
+        make_signal(period, np.zeros(5), sine, np.zeros((5, 2)))
+    assert "at t = 0 qd = [0.001234568, 0.0, 0.0, 0.0, 0.0] and qdd = [0.0, 0.0, 0.0, 0.0, 0.0]" in str(error.value)
+
+
+@pytest.mark.parametrize("sine, cosine", [(np.zeros(0), np.zeros(0)), (np.zeros(5), np.zeros(10)),
+                                          (np.zeros(10), np.zeros(5))])
+def test_an_empty_or_mismatched_series_is_refused(sine, cosine):
+    with pytest.raises(ValueError, match=f"sine and cosine must have the same length, 5 x the number of harmonics "
+                                         f"\\(x's first\\), got {len(sine)} and {len(cosine)}"):
+        make_signal(2.0, np.zeros(5), sine, cosine)
+
+
+def test_the_fourier_kind_says_what_it_is_refuses_a_period_of_zero_and_says_how_to_slow_it(mechanism):
+    from pm5dof_graph import plugins
+    from pm5dof_graph.params import ConfigError
+    from pm5dof_plant.model import WorkspaceError
+    from pm5dof_trajectory.fourier import FourierSignal
+
+    assert plugins.summary(FourierSignal) == ("a finite Fourier series per coordinate, at rest at t = 0 "
+                                              "(identification's excitation)")
+    values = {"offset": [0.0, 0.0, -0.65, 0.0, 0.0], "sine": [0.0] * 5, "cosine": [0.0] * 5}
+    with pytest.raises(ConfigError, match="period: must be > 0, got 0.0"):
+        plugins.own_values(FourierSignal, {**values, "period": 0.0}, "signal")
+    with pytest.raises(WorkspaceError) as error:
+        check_trajectory(_random_series(), mechanism, 3.0, 0.001, force_limit=10.0)
+    assert str(error.value).endswith("; lower the coefficients or lengthen the period")
+
+
 def test_the_design_lowers_the_condition_number_and_keeps_every_limit(mechanism):
     problem = ExcitationProblem(mechanism, FRICTION, 20000.0, period=3.0, harmonics=3, margins=Margins())
     design = problem.design(starts=1, iterations=8, seed=2)

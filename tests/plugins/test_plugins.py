@@ -501,6 +501,29 @@ def test_a_planned_path_passes_every_waypoint_from_where_the_machine_is_or_from_
     approached, _ = _tool_path(tmp_path, rows)
     at_first, _ = _tool_path(tmp_path, rows, initial=waypoints[0])
     assert approached.duration > at_first.duration  # the approach of 1 mm is a move of its own
+    # 1 mm off a start away from the origin is no closer (the test is absolute, to 1e-9 m)
+    far, _ = _tool_path(tmp_path, "x,y,z,alpha,beta\n0.011,0,-0.6,0,0\n0.02,0,-0.6,0,0\n",
+                        initial=(0.01, 0.0, -0.6, 0.0, 0.0))
+    q, _, _ = far.evaluate_many(np.linspace(0.0, far.duration, 20001))
+    assert np.min(np.linalg.norm(q - [0.011, 0, -0.6, 0, 0], axis=1)) < 1e-6
+    assert far.report() and approached.report()  # the planner's lines: each move, where a limit holds the feed
+    assert far.locate(0.0) == ", on the way to waypoint 1 (line 2 of path.csv)"
+    assert far.locate(far.duration + 1.0) == ", holding the last waypoint"
+
+
+def test_a_constant_feed_path_says_where_it_is_and_is_at_rest_before_its_start_and_after_its_end(tmp_path):
+    rows = "x,y,z,alpha,beta\n0,0,-0.6,0,0\n0.01,0,-0.6,0,0\n0.01,0.01,-0.6,0,0\n"
+    signal, _ = _tool_path(tmp_path, rows, initial=(0.0, 0.0, -0.61, 0.0, 0.0), timing="feed", spacing=0.0)
+    assert list(signal.owners) == [0, 1, 2, 3] and signal.report() == []
+    assert signal.locate(0.1) == ", on the approach from the initial pose to waypoint 1 (line 2 of path.csv)"
+    assert signal.locate(0.75) == ", on the way to waypoint 2 (line 3 of path.csv)"
+    assert signal.locate(1.2) == ", on the way to waypoint 3 (line 4 of path.csv)"
+    for t in (signal.duration, signal.duration + 2.0):
+        assert signal.locate(t) == ", holding the last waypoint (waypoint 3 (line 4 of path.csv))"
+    q, qd, qdd = signal.evaluate_many(np.array([-1.0, 0.0, signal.duration, signal.duration + 1.0]))
+    assert np.array_equal(q[:2], [[0.0, 0.0, -0.61, 0.0, 0.0]] * 2) and np.array_equal(q[2:], [[0.01, 0.01, -0.6,
+                                                                                                  0.0, 0.0]] * 2)
+    assert not qd.any() and not qdd.any()
 
 
 @pytest.mark.parametrize("text, message", [
