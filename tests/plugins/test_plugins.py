@@ -508,7 +508,9 @@ def test_a_planned_path_passes_every_waypoint_from_where_the_machine_is_or_from_
     assert np.min(np.linalg.norm(q - [0.011, 0, -0.6, 0, 0], axis=1)) < 1e-6
     assert far.report() and approached.report()  # the planner's lines: each move, where a limit holds the feed
     assert far.locate(0.0) == ", on the way to waypoint 1 (line 2 of path.csv)"
-    assert far.locate(far.duration + 1.0) == ", holding the last waypoint"
+    assert far.duration < 1.0  # a path shorter than a second: held from its end on
+    for t in (far.duration, far.duration + 0.001, far.duration + 1.0):
+        assert far.locate(t) == ", holding the last waypoint", t
 
 
 def test_a_constant_feed_path_says_where_it_is_and_is_at_rest_before_its_start_and_after_its_end(tmp_path):
