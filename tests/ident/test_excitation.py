@@ -97,6 +97,11 @@ def test_at_rest_is_within_a_billionth_and_the_refusal_gives_the_rates_to_nine_p
     with pytest.raises(ValueError) as error:
         make_signal(period, np.zeros(5), sine, np.zeros((5, 2)))
     assert "at t = 0 qd = [0.001234568, 0.0, 0.0, 0.0, 0.0] and qdd = [0.0, 0.0, 0.0, 0.0, 0.0]" in str(error.value)
+    cosine = np.zeros((5, 2))
+    cosine[1, 0] = 1.23456789012e-3
+    with pytest.raises(ValueError) as error:
+        make_signal(period, np.zeros(5), np.zeros((5, 2)), cosine)
+    assert "and qdd = [0.0, 0.001234568, 0.0, 0.0, 0.0]; " in str(error.value)
 
 
 @pytest.mark.parametrize("sine, cosine", [(np.zeros(0), np.zeros(0)), (np.zeros(5), np.zeros(10)),
