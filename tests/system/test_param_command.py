@@ -174,3 +174,57 @@ def test_the_daemon_answers_as_the_command_and_refuses_a_bad_request(stand_in_ru
             "stdout": "Set parameter successful\n", "stderr": "", "code": 0}
     finally:
         graph.close()
+
+
+@pytest.mark.ros
+def test_the_daemon_serves_its_run_on_a_socket_of_the_owners_alone_and_goes_when_told(stand_in_run):
+    """``serve`` in this process (its signal handlers are the main thread's): the socket is created mode 0600 in the
+    run's folder; a client's request is answered as the command answers it, a client that goes away mid-request
+    stops nothing, the next is answered; SIGTERM ends it, exit 0, the socket removed; its log lines say each."""
+    import contextlib
+    import io
+    import signal
+    import socket
+    import stat
+    import time
+
+    from pm5dof_bringup.param_daemon import serve
+
+    folder, _ = stand_in_run
+    path = param.socket_path(folder)
+    answers = {}
+
+    def client():
+        deadline = time.monotonic() + 60
+        while not path.exists():
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.05)
+        answers["mode"] = stat.S_IMODE(os.stat(path).st_mode)
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as gone:  # a client that goes away mid-request
+            gone.connect(str(path))
+            gone.sendall(b'{"argv": ["get", "cont')
+        answers["get"] = param.ask(folder, ["get", "controller", "kp"], 20.0)
+        answers["missing"] = param.ask(folder, ["get", "controller", "gain"], 20.0)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    handlers = {number: signal.getsignal(number) for number in (signal.SIGTERM, signal.SIGINT)}
+    asking = threading.Thread(target=client, daemon=True)
+    log = io.StringIO()
+    try:
+        asking.start()
+        with contextlib.redirect_stdout(log):
+            code = serve(folder, timeout=20.0)
+    finally:
+        for number, handler in handlers.items():
+            signal.signal(number, handler)
+        asking.join(timeout=30)
+    assert code == 0 and not path.exists()
+    assert answers["mode"] == 0o600
+    assert answers["get"] == {"stdout": "Double value is: 20000.0\n", "stderr": "", "code": 0}
+    assert answers["missing"]["code"] == 1 and "has no parameter 'gain'" in answers["missing"]["stderr"]
+    lines = log.getvalue().splitlines()
+    assert lines[0] == f"pm5dof-param daemon: listening on {path} (ROS domain {param.run_address(folder)['domain']})"
+    assert lines[1].startswith("pm5dof-param daemon: a client went away (")
+    assert lines[2:] == ["pm5dof-param daemon: get controller kp -> exit 0",
+                         "pm5dof-param daemon: get controller gain -> exit 1"]
