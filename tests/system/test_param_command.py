@@ -108,10 +108,15 @@ def command(folder, *argv) -> tuple[int, str, str]:
     """The command in this process (no daemon answers: the run folder has no socket), its exit code and output."""
     import contextlib
     import io
+    import signal
 
     out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = param.main(["--run", str(folder), "--timeout", "20", *argv])
+    pipe = signal.getsignal(signal.SIGPIPE)  # the command takes the default (a closed pipe ends it): not this process
+    try:
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = param.main(["--run", str(folder), "--timeout", "20", *argv])
+    finally:
+        signal.signal(signal.SIGPIPE, pipe)
     return code, out.getvalue(), err.getvalue()
 
 
