@@ -187,12 +187,34 @@ def run_watched(command: list, cache: Path) -> tuple:
                 last, changed = state, now
             if tests_running(process.pid):
                 busy = now
+            end_orphans()
             if now - changed > STALL_SECONDS or now - busy > IDLE_SECONDS:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.wait()
                 stalled = True
+        end_orphans()
         log.seek(0)
         return stalled, log.read()
+
+
+def end_orphans() -> None:
+    """End the tests of a mutant mutmut gave up on: its timeout kills the runner's shell, which had exec'd
+    coreutils' timeout, and the tests under it run on, orphaned, beside the next mutants (with this tree's files
+    changing under them). Such a timeout is a child of init, in a process group of its own, working here."""
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            command = (entry / "cmdline").read_bytes().split(b"\0")
+            parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            here = Path(os.readlink(entry / "cwd")) == ROOT
+        except (OSError, IndexError, ValueError):  # gone since listed, or not ours to read
+            continue
+        if parent == 1 and here and command[:2] == [b"timeout", str(HANG_SECONDS).encode()] and b"pytest" in command:
+            try:
+                os.killpg(int(entry.name), signal.SIGKILL)
+            except OSError:
+                pass
 
 
 def tests_running(mutmut: int) -> bool:
