@@ -185,59 +185,59 @@ def run_watched(command: list, cache: Path) -> tuple:
             now = time.monotonic()
             if state != last:
                 last, changed = state, now
-            if tests_running(process.pid):
+            table = processes()
+            if tests_running(process.pid, table):
                 busy = now
-            end_orphans()
+            end_orphans(table)
             if now - changed > STALL_SECONDS or now - busy > IDLE_SECONDS:
                 os.killpg(process.pid, signal.SIGKILL)
                 process.wait()
                 stalled = True
-        end_orphans()
+        end_orphans(processes())
         log.seek(0)
         return stalled, log.read()
 
 
-def end_orphans() -> None:
+def processes() -> dict[int, tuple[int, list[bytes]]]:
+    """Every process here: pid -> (its parent's pid, its command line), from /proc."""
+    table = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            table[int(entry.name)] = (parent, (entry / "cmdline").read_bytes().split(b"\0"))
+        except (OSError, IndexError, ValueError):  # gone since listed
+            continue
+    return table
+
+
+def end_orphans(table: dict) -> None:
     """End the tests of a mutant mutmut gave up on: its timeout kills the runner's shell, which had exec'd
     coreutils' timeout, and the tests under it run on, orphaned, beside the next mutants (with this tree's files
     changing under them). Such a timeout is a child of init, in a process group of its own, working here."""
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
+    for pid, (parent, command) in table.items():
+        if parent != 1 or command[:2] != [b"timeout", str(HANG_SECONDS).encode()] or b"pytest" not in command:
             continue
         try:
-            command = (entry / "cmdline").read_bytes().split(b"\0")
-            parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            here = Path(os.readlink(entry / "cwd")) == ROOT
-        except (OSError, IndexError, ValueError):  # gone since listed, or not ours to read
-            continue
-        if parent == 1 and here and command[:2] == [b"timeout", str(HANG_SECONDS).encode()] and b"pytest" in command:
-            try:
-                os.killpg(int(entry.name), signal.SIGKILL)
-            except OSError:
-                pass
+            if Path(os.readlink(f"/proc/{pid}/cwd")) == ROOT:
+                os.killpg(pid, signal.SIGKILL)
+        except OSError:  # gone since listed, or not ours
+            pass
 
 
-def tests_running(mutmut: int) -> bool:
+def tests_running(mutmut: int, table: dict) -> bool:
     """Whether a mutant's tests run under mutmut (pid ``mutmut``): a descendant of it other than multiprocessing's
-    resource tracker, from /proc (by parent, not by process group: coreutils' timeout takes a group of its own)."""
-    parents = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            parents[int(entry.name)] = (int(fields[1]), b"resource_tracker" in (entry / "cmdline").read_bytes())
-        except (OSError, IndexError, ValueError):  # gone since listed
-            continue
-    for parent, tracker in parents.values():
-        if tracker:
+    resource tracker (by parent, not by process group: coreutils' timeout takes a group of its own)."""
+    for parent, command in table.values():
+        if any(b"resource_tracker" in part for part in command):
             continue
         seen = set()
         while parent not in (0, 1) and parent not in seen:
             if parent == mutmut:
                 return True
             seen.add(parent)
-            parent = parents.get(parent, (0, False))[0]
+            parent = table.get(parent, (0, []))[0]
     return False
 
 
