@@ -99,11 +99,7 @@ def test_the_client_lists_gets_describes_and_sets_a_real_nodes_parameters():
             assert future.done(), "no answer within 30 s"
             return future.result()
 
-        deadline = 0
-        while not client.ready() and deadline < 600:
-            executor.spin_once(timeout_sec=0.05)
-            deadline += 1
-        assert client.ready() and client.wait_ready(5.0)
+        assert client.wait_ready(30.0) and client.ready()  # discovery runs in DDS's threads: no spin needed
         names = answer(client.list())
         assert [n for n in names if n != "use_sim_time" and not n.startswith("start_type")] == [
             "enabled", "gains.kv", "kp", "law", "steps"]

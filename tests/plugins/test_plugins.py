@@ -395,6 +395,17 @@ def test_timed_poses_are_met_at_their_times_and_approached_from_the_initial_pose
     assert signal.locate(0.5) == ", on the approach from the initial pose to waypoint 1"
 
 
+def _tool_path(tmp_path, text: str | None, initial=(0.0, 0.0, -0.6, 0.0, 0.0), name: str = "path.csv",
+               **settings):
+    """The tool path of a file ``name`` holding ``text`` (None: no file), from ``initial``, and the file."""
+    path = tmp_path / name
+    if text is not None:
+        path.write_text(text)
+    values = {"path": str(path), "feed": 0.02, "angular_feed": 0.5, "spacing": 0.002, **settings}
+    return signal_class("tool_path").build(SignalContext("p", None if initial is None else np.array(initial)),
+                                           values), path
+
+
 @pytest.mark.parametrize("text, message", [
     ("x,y,z,alpha,beta\n0,0,-0.62,0,0\n0.01,0,-0.62,0,oops\n", "line 3: beta = 'oops' is not a number"),
     ("t,x,y,z,alpha,beta\n1,0,0,-0.62,0,0\n1,0.01,0,-0.62,0,0\n",
@@ -406,20 +417,9 @@ def test_timed_poses_are_met_at_their_times_and_approached_from_the_initial_pose
     ("x,y,z,alpha,beta\n0,0,-0.62,0\n", "line 2: 4 values for the 5 columns of line 1"),
 ])
 def test_a_wrong_tool_path_file_is_refused_naming_its_line(tmp_path, text, message):
-    path = tmp_path / "path.csv"
-    path.write_text(text)
     with pytest.raises(ConfigError) as error:
-        signal_class("tool_path").build(SignalContext("bad", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
-                                        {"path": str(path), "feed": 0.02, "angular_feed": 0.5, "spacing": 0.002})
-    assert f"tool path {path}, {message}" in str(error.value)
-
-
-def _tool_path(tmp_path, text: str, initial=(0.0, 0.0, -0.6, 0.0, 0.0), **settings):
-    path = tmp_path / "path.csv"
-    path.write_text(text)
-    values = {"path": str(path), "feed": 0.02, "angular_feed": 0.5, "spacing": 0.002, **settings}
-    return signal_class("tool_path").build(SignalContext("p", None if initial is None else np.array(initial)),
-                                           values), path
+        _tool_path(tmp_path, text)
+    assert f"tool path {tmp_path / 'path.csv'}, {message}" in str(error.value)
 
 
 @pytest.mark.parametrize("entries, number", [
@@ -429,10 +429,8 @@ def _tool_path(tmp_path, text: str, initial=(0.0, 0.0, -0.6, 0.0, 0.0), **settin
      " {x: 0.02, y: 0, z: -0.62, alpha: 0, beta: 0}]", 3)])
 def test_times_on_some_rows_only_are_refused_naming_the_first_row_that_differs(tmp_path, entries, number):
     path = tmp_path / "path.yaml"
-    path.write_text(f"waypoints: {entries}\n")
     with pytest.raises(ConfigError) as error:
-        signal_class("tool_path").build(SignalContext("p", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
-                                        {"path": str(path), "feed": 0.02, "angular_feed": 0.5, "spacing": 0.002})
+        _tool_path(tmp_path, f"waypoints: {entries}\n", name=path.name)
     assert str(error.value) == (f"tool path {path}, waypoint {number}: give t on every row or on none (timed poses "
                                 f"or waypoints)")
 
@@ -539,10 +537,8 @@ def test_a_constant_feed_path_says_where_it_is_and_is_at_rest_before_its_start_a
 ])
 def test_a_wrong_yaml_tool_path_is_refused_naming_its_waypoint(tmp_path, text, message):
     path = tmp_path / "path.yaml"
-    path.write_text(text)
     with pytest.raises(ConfigError) as error:
-        signal_class("tool_path").build(SignalContext("bad", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
-                                        {"path": str(path), "feed": 0.02, "angular_feed": 0.5, "spacing": 0.002})
+        _tool_path(tmp_path, text, name=path.name)
     assert str(error.value).startswith(f"tool path {path}") and message in str(error.value), str(error.value)
 
 
@@ -584,9 +580,7 @@ def test_a_missing_tool_path_says_where_it_was_looked_for(tmp_path):
     from pm5dof_graph.params import config_dir
 
     with pytest.raises(ConfigError) as error:
-        signal_class("tool_path").build(SignalContext("bad", np.array([0.0, 0.0, -0.6, 0.0, 0.0])),
-                                        {"path": str(tmp_path / "gone.csv"), "feed": 0.02, "angular_feed": 0.5,
-                                         "spacing": 0.002})
+        _tool_path(tmp_path, None, name="gone.csv")
     assert str(error.value) == (f"tool path {tmp_path / 'gone.csv'}: no such file (a relative signal.path is looked "
                                 f"for in {config_dir() / 'signals'} and the current directory)")
 

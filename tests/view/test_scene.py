@@ -158,12 +158,13 @@ def test_without_the_runs_duration_the_path_ahead_is_the_next_seconds():
     assert np.allclose(np.array(ahead.points), expected[:, :3], atol=0)
 
 
-def test_the_path_travelled_keeps_the_last_frames_only():
-    scene = Scene(MECHANISM, trail_frames=3)
+@pytest.mark.parametrize("trail_frames, kept", [(3, 3), (1, 2)])  # a line of two points at least
+def test_the_path_travelled_keeps_the_last_frames_only(trail_frames, kept):
+    scene = Scene(MECHANISM, trail_frames=trail_frames)
     for q in poses(5):
         markers = scene.frame(0.0, q)
     travelled = next(m for m in markers if m.ns == "path_travelled")
-    assert np.allclose(np.array(travelled.points), poses(5)[-3:, :3])
+    assert np.allclose(np.array(travelled.points), poses(5)[-kept:, :3])
 
 
 def test_the_shipped_layout_is_what_the_layout_module_writes_and_names_the_graphs_topics():
@@ -259,14 +260,6 @@ def test_every_marker_of_a_frame_is_its_part_of_the_machine_at_the_machines_scal
     label = by["label", 0]
     assert label.text == "t = 1.500 s   pd" and 0 < label.scale[2] < p.R1
     assert np.linalg.norm(label.position[:2]) < p.R1 and 0 < label.position[2] < p.R1  # over the base
-
-
-def test_the_path_travelled_is_a_line_of_two_points_at_least():
-    scene = Scene(MECHANISM, trail_frames=1)
-    for q in poses(4):
-        markers = scene.frame(0.0, q)
-    travelled = next(m for m in markers if m.ns == "path_travelled")
-    assert np.allclose(np.array(travelled.points), poses(4)[-2:, :3])
 
 
 def test_a_frames_tracking_error_message_is_rclpys_and_holds_the_frame():
