@@ -191,6 +191,11 @@ def test_waypoints_blended_at_a_corner_tolerance_are_quicker_than_a_dwell_free_s
     assert len(stretches(START, moves)) == 1
     stops = [Move(move.target, move.feed, True, 0.0, move.owner) for move in moves]
     assert len(stretches(START, stops)) == 2
+    # a zero tolerance at a corner stops there too (no blend to turn within); not on a straight continuation
+    unblended = [Move(move.target, move.feed, False, 0.0, move.owner) for move in moves]
+    assert [len(stretch.moves) for stretch in stretches(START, unblended)] == [1, 1]
+    straight = [Move(START + np.array([0.01, 0, 0, 0, 0]), 0.05, False, 0.0, "a"), moves[0]]
+    assert [len(stretch.moves) for stretch in stretches(START, straight)] == [2]
 
 
 @pytest.mark.parametrize("kind", ["tool_path", "part_program"])
@@ -254,3 +259,126 @@ def test_a_plan_is_kept_once_and_loaded_the_same_to_the_bit_and_a_damaged_one_is
     damaged = plan_path(START, moves, MECHANISM, limits())
     assert np.array_equal(damaged.evaluate_many(times)[0], first.evaluate_many(times)[0])
     assert entry.read_bytes() != b"not a plan"  # planned again and kept
+
+
+X_MOVE, ALPHA_MOVE = np.array([0.06, 0.0, 0.0, 0.0, 0.0]), np.array([0.0, 0.0, 0.0, 0.3, 0.0])
+# each of the planner's limits lowered alone: (its lowered value, a move it binds, the move's feed, the coordinate
+# and the quantity it limits (2: acceleration, 3: jerk), a move of the other coordinates it leaves alone)
+ALONE = {"acceleration": (0.5, X_MOVE, 0.1, 0, 2, ALPHA_MOVE),
+         "jerk": (2.0, X_MOVE, 0.1, 0, 3, ALPHA_MOVE),
+         "angular_acceleration": (1.0, ALPHA_MOVE, 0.05, 3, 2, X_MOVE),
+         "angular_jerk": (5.0, ALPHA_MOVE, 0.05, 3, 3, X_MOVE)}
+
+
+@pytest.mark.parametrize("name", sorted(ALONE))
+def test_each_limit_alone_binds_its_own_coordinates_and_leaves_the_others_as_they_were(name):
+    """signal.<limit> lowered alone: on a move of its coordinates the quantity it limits (computed here from the
+    samples at 1 ms) reaches it and stays within it, every other limit held, and the move takes longer; a move of
+    the other coordinates (the angles for a linear limit, x for an angular one) is planned as with the defaults."""
+    value, move, feed, coordinate, quantity, other = ALONE[name]
+    lowered = limits(**{name: value})
+    plan = PlannedPath(START, [Move(START + move, feed, True, 0.0, "m")], MECHANISM, lowered)
+    _, _, _, qdd = assert_within(plan_signal(plan), lowered, feed)
+    measured = qdd if quantity == 2 else np.diff(qdd, axis=0) / 1e-3
+    assert 0.9 * value < np.max(np.abs(measured[:, coordinate])) <= value * (1 + 1e-6)
+    default = PlannedPath(START, [Move(START + move, feed, True, 0.0, "m")], MECHANISM, limits())
+    assert plan.duration > default.duration * 1.1
+    times = np.arange(0, 2.0, 1e-3)
+    untouched = [PlannedPath(START, [Move(START + other, feed, True, 0.0, "m")], MECHANISM, limit)
+                 for limit in (lowered, limits())]
+    assert untouched[0].duration == untouched[1].duration
+    assert np.array_equal(untouched[0].evaluate_many(times)[0], untouched[1].evaluate_many(times)[0])
+
+
+def _program(tmp_path, text, **settings):
+    program = tmp_path / "p.ngc"
+    program.write_text(text)
+    return signal_class("part_program").build(SignalContext("p", START), {"path": str(program), **settings})
+
+
+def _speeds_by_stretch(signal):
+    times, _, qd, _ = sampled(signal)
+    speeds = np.linalg.norm(qd[:, :3], axis=1)
+    starts = signal.planned.starts
+    return [float(np.max(speeds[(times >= begin) & (times <= end)])) for begin, end in zip(starts[:-1], starts[1:],
+                                                                                            strict=True)]
+
+
+@pytest.mark.parametrize("rapid_feed", [None, 0.05])
+def test_a_part_programs_rapid_feed_sets_g0s_speed_and_leaves_g1s_feed(tmp_path, rapid_feed):
+    """signal.rapid_feed (default 0.1 m/s): a G0 goes at it, the G1 after it at its own F (1200 mm/min)."""
+    settings = {} if rapid_feed is None else {"rapid_feed": rapid_feed}
+    signal = _program(tmp_path, "G21 G90 G61\nG0 X20\nG1 X40 F1200\nM30\n", **settings)
+    rapid, cut = _speeds_by_stretch(signal)
+    assert abs(rapid - (rapid_feed or 0.1)) < 1e-4 and abs(cut - 0.02) < 1e-4
+
+
+@pytest.mark.parametrize("angular_feed", [None, 0.2])
+def test_a_part_programs_angular_feed_sets_the_fastest_turn(tmp_path, angular_feed):
+    """signal.angular_feed (default 0.5 rad/s): a G1 of A alone turns at most at it, and reaches it; it ends on
+    the programmed angle (A in degrees)."""
+    settings = {} if angular_feed is None else {"angular_feed": angular_feed}
+    signal = _program(tmp_path, "G21 G90 G61\nG1 A10 F1200\nM30\n", **settings)
+    _, q, qd, _ = sampled(signal)
+    assert abs(np.max(np.abs(qd[:, 3])) - (angular_feed or 0.5)) < 1e-3 * (angular_feed or 0.5)
+    assert np.max(np.abs(qd[:, 3])) <= (angular_feed or 0.5) * (1 + 1e-6)
+    assert np.allclose(q[-1], START + [0, 0, 0, math.radians(10), 0], rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("tolerance", [None, 0.0005, 0.0])
+def test_a_part_programs_blend_tolerance_bounds_g64s_corners_without_p(tmp_path, tolerance):
+    """signal.blend_tolerance (default 0.1 mm), for a G64 without P: the tool passes every corner within it of the
+    programmed moves and uses more than half of it; 0 keeps it on the moves (it comes to rest at each corner)."""
+    settings = {} if tolerance is None else {"blend_tolerance": tolerance}
+    signal = _program(tmp_path, "G21 G90 G64\nG1 X20 F1200\nG1 Y20\nG1 X0\nM30\n", **settings)
+    corners = START + np.array([[0, 0, 0, 0, 0], [0.02, 0, 0, 0, 0], [0.02, 0.02, 0, 0, 0], [0, 0.02, 0, 0, 0]])
+    _, q, qd, _ = sampled(signal, 1e-4)
+    distance = np.max(distance_to_polyline(q[:, :3], corners[:, :3]))
+    tolerance = 0.0001 if tolerance is None else tolerance
+    if tolerance:
+        assert tolerance / 2 < distance <= tolerance * (1 + 1e-9)
+    else:
+        assert distance < 1e-12
+        for corner in corners[1:3]:  # the tool at rest where it passes each corner
+            nearest = np.argmin(np.linalg.norm(q[:, :3] - corner[:3], axis=1))
+            assert np.linalg.norm(q[nearest, :3] - corner[:3]) < 1e-9 and np.linalg.norm(qd[nearest]) < 1e-5
+
+
+# the part program's own settings and the planner's limits: (lowest accepted, highest accepted, lowest refused,
+# highest refused or None where there is no maximum)
+PART_PROGRAM_BOUNDS = {"rapid_feed": (1e-9, 2.0, 0.0, 2.5), "angular_feed": (1e-9, 20.0, 0.0, 25.0),
+                       "blend_tolerance": (0.0, 0.01, -0.005, 0.015), "acceleration": (1e-9, 100.0, 0.0, 150.0),
+                       "angular_acceleration": (1e-9, 1000.0, 0.0, 1500.0), "jerk": (1e-9, 1e4, 0.0, 1.5e4),
+                       "angular_jerk": (1e-9, 1e5, 0.0, 1.5e5), "leg_speed": (1e-9, 10.0, 0.0, 15.0),
+                       "leg_force": (0.0, 1e9, -1.0, None)}
+
+
+@pytest.mark.parametrize("name", sorted(PART_PROGRAM_BOUNDS))
+def test_each_part_program_setting_is_accepted_at_its_bounds_and_refused_past_them(name):
+    from pm5dof_graph import plugins
+    from pm5dof_trajectory.part_program import PartProgramSignal
+
+    low, high, below, above = PART_PROGRAM_BOUNDS[name]
+    for value in (low, high):
+        assert plugins.own_values(PartProgramSignal, {"path": "p.ngc", name: value}, "part program")[name] == value
+    refusals = [(below, f"must be > 0, got {below}" if low == 1e-9 else f"must be >= {low}, got {below}")]
+    refusals += [] if above is None else [(above, f"must be <= {high}, got {above}")]
+    for value, rule in refusals:
+        with pytest.raises(ConfigError) as error:
+            plugins.own_values(PartProgramSignal, {"path": "p.ngc", name: value}, "part program")
+        assert str(error.value) == f"part program: {name}: {rule}", name
+
+
+def test_a_part_program_that_names_only_its_file_gets_the_documented_settings():
+    """What a program gets for the settings it leaves out: no work offset, G0 at 0.1 m/s, 0.5 rad/s of turn, G64's
+    corners within 0.1 mm, and the planner's limits of the paper's section 5.3 signal (its peaks rounded down),
+    the legs' force limit the plant's."""
+    from pm5dof_graph import plugins
+    from pm5dof_trajectory.part_program import PartProgramSignal
+
+    values = plugins.own_values(PartProgramSignal, {"path": "p.ngc"}, "part program")
+    del values["path"]
+    assert values == {"work_offset": [0.0] * 5, "rapid_feed": 0.1, "angular_feed": 0.5, "blend_tolerance": 0.0001,
+                      "acceleration": 3.9, "angular_acceleration": 12.0, "jerk": 24.0, "angular_jerk": 75.0,
+                      "leg_speed": 1.3, "leg_force": 0.0}
+    assert Limits.of(values, 0.5, 20000.0).leg_force == 20000.0

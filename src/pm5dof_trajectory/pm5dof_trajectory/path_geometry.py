@@ -27,6 +27,7 @@ _HERMITE = np.array([
     [0, 0, 0, -4, 7, -3],     # v1
 ], dtype=float)
 _REVERSAL = -0.99  # a corner sharper than this (cos of the turn) stops instead of blending
+_STRAIGHT = 1 - 1e-12  # a corner flatter than this (cos of the turn) is a straight continuation: no blend needed
 _MINIMUM_MOVE = 1e-9  # m (scaled): a move shorter than this is no move
 
 
@@ -146,7 +147,7 @@ def _blend_half_length(incoming, outgoing, tolerance: float, length_in: float, l
     two moves within ``tolerance`` (m, and tolerance / ANGLE_LENGTH rad), at most half of either move; 0: no blend
     (a straight continuation, a zero tolerance or a reversal, where the tool stops)."""
     cosine = float(incoming @ outgoing)
-    if tolerance <= 0 or cosine > 1 - 1e-12 or cosine < _REVERSAL:
+    if tolerance <= 0 or cosine > _STRAIGHT or cosine < _REVERSAL:
         return 0.0
     deviation = unit_blend_deviation(incoming, outgoing)
     limit = min(0.5 * length_in, 0.5 * length_out)
@@ -182,7 +183,8 @@ def distance_to_polyline(points, corners) -> np.ndarray:
 
 
 def stretches(start, moves: list[Move]) -> list[Stretch]:
-    """The path of ``moves`` from ``start`` cut at its exact stops (and at reversals) into stretches."""
+    """The path of ``moves`` from ``start`` cut into stretches at its exact stops, at reversals and at the corners
+    of a zero tolerance (G64 P0): the tool stops at each, as it must where the direction changes with no blend."""
     out, current, position = [], [], np.asarray(start, dtype=float)
     for i, move in enumerate(moves):
         current.append(move)
@@ -192,7 +194,10 @@ def stretches(start, moves: list[Move]) -> list[Stretch]:
             a = (move.target - (current[-2].target if len(current) > 1 else position)) * _SCALE
             b = (following.target - move.target) * _SCALE
             na, nb = np.linalg.norm(a), np.linalg.norm(b)
-            stop = na > 0 and nb > 0 and float(a @ b) / (na * nb) < _REVERSAL
+            if na > 0 and nb > 0:  # (a move that goes nowhere is refused by its stretch)
+                cosine = float(a @ b) / (na * nb)
+                # a corner the tool cannot pass moving: a reversal, or a turn with no tolerance to blend it within
+                stop = cosine < _REVERSAL or (move.tolerance <= 0 and cosine <= _STRAIGHT)
         if stop:
             out.append(Stretch(position, current))
             position, current = np.asarray(move.target, dtype=float), []
