@@ -382,3 +382,15 @@ def test_a_part_program_that_names_only_its_file_gets_the_documented_settings():
                       "acceleration": 3.9, "angular_acceleration": 12.0, "jerk": 24.0, "angular_jerk": 75.0,
                       "leg_speed": 1.3, "leg_force": 0.0}
     assert Limits.of(values, 0.5, 20000.0).leg_force == 20000.0
+
+
+def test_a_blend_holds_the_angles_within_the_tolerance_at_0_1_m_per_rad(tmp_path):
+    """G64 P0.5 at a corner of the angles alone (A then B, the position straight on): alpha and beta pass the
+    corner within 0.5 mm / (0.1 m per rad) = 5 mrad of the programmed turns and use more than half of it; the
+    position stays on its line."""
+    signal = _program(tmp_path, "G21 G90 G64 P0.5\nG1 X20 A10 F1200\nG1 X40 B10\nM30\n")
+    _, q, _, _ = sampled(signal, 1e-4)
+    turn = math.radians(10)
+    angles = np.max(distance_to_polyline(q[:, 3:], np.array([[0.0, 0.0], [turn, 0.0], [turn, turn]])))
+    assert 0.0025 < angles <= 0.005 * (1 + 1e-9)
+    assert np.max(distance_to_polyline(q[:, :3], np.array([START[:3], START[:3] + [0.04, 0, 0]]))) < 1e-12

@@ -8,8 +8,8 @@ incoming move to one on the outgoing move, as far from the corner as the toleran
 either move; so the tool's speed, acceleration and direction stay continuous through it.
 
 The parameter s measures the pose change: ds^2 = |dp|^2 + (ANGLE_LENGTH da)^2 (p the position in m, a alpha and
-beta in rad), so a turn in place has a length too. Any such measure gives the same timing: it only spaces the
-planner's grid.
+beta in rad), so a turn in place has a length too. The measure spaces the planner's grid, and it sets how far a
+blend may turn the angles from the programmed moves: the tolerance / ANGLE_LENGTH (rad).
 """
 from __future__ import annotations
 
@@ -39,7 +39,8 @@ class PathError(ValueError):
 class Move:
     """One straight move of a tool path, to ``target`` (x, y, z in m, alpha, beta in rad).
 
-    ``feed`` is the most speed along it (m/s; for a turn in place, the turn's measure in s per second);
+    ``feed`` is the most speed of the tool's position along it (m/s; the angles' turn is held by the angular
+    feed alone, so a turn in place goes at that);
     ``stop``: the tool stops at the target (exact stop); otherwise the corner after it is blended within
     ``tolerance`` (m). ``owner``: what an error or a report names it by (its line, its waypoint)."""
 
