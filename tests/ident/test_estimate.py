@@ -71,24 +71,6 @@ def test_the_realised_values_are_the_machines_where_forces_tell_them(exact, mach
     assert realised.mechanism["Jc1"] == p.Jc1 and realised.mechanism["Jc2"] == pytest.approx(p.Jc2, rel=1e-7)
 
 
-def test_with_white_noise_the_errors_fall_within_the_stated_standard_deviations(exact, machine, identification):
-    rows, forces = exact
-    truth = identification.values_of(machine, TRUE_FRICTION)
-    rng = np.random.default_rng(7)
-    leg_noise = np.tile([2.0, 5.0, 3.0, 1.0, 4.0], len(forces) // 5)  # N, each leg its own
-    scores = {estimator: [] for estimator in estimate.ESTIMATORS}
-    for _ in range(60):
-        noisy = forces + leg_noise * rng.standard_normal(len(forces))
-        for estimator in estimate.ESTIMATORS:
-            result = estimate.solve(rows, noisy, identification.names, estimator, instruments=rows)
-            scores[estimator].append((result.values - truth) / result.std)
-    for estimator, values in scores.items():
-        z = np.abs(np.array(values))
-        # Gaussian: 95.4 % within 2 sigma, 68 % within 1; both, over 60 seeds x 11 parameters, with some slack
-        assert (z < 2).mean() > 0.92, estimator
-        assert 0.58 < (z < 1).mean() < 0.78, estimator
-
-
 def test_weighted_least_squares_is_more_precise_than_ordinary_where_the_legs_noise_differs(exact, identification):
     rows, forces = exact
     noise = np.tile([0.5, 10.0, 0.5, 10.0, 0.5], len(forces) // 5)
@@ -190,3 +172,22 @@ def _written(text: str):
     path = Path(tempfile.mkdtemp()) / "per_leg.yaml"
     path.write_text(text)
     return path
+
+
+# last in the file: the mutation driver's runs stop at the first failing test, and this one takes the longest
+def test_with_white_noise_the_errors_fall_within_the_stated_standard_deviations(exact, machine, identification):
+    rows, forces = exact
+    truth = identification.values_of(machine, TRUE_FRICTION)
+    rng = np.random.default_rng(7)
+    leg_noise = np.tile([2.0, 5.0, 3.0, 1.0, 4.0], len(forces) // 5)  # N, each leg its own
+    scores = {estimator: [] for estimator in estimate.ESTIMATORS}
+    for _ in range(60):
+        noisy = forces + leg_noise * rng.standard_normal(len(forces))
+        for estimator in estimate.ESTIMATORS:
+            result = estimate.solve(rows, noisy, identification.names, estimator, instruments=rows)
+            scores[estimator].append((result.values - truth) / result.std)
+    for estimator, values in scores.items():
+        z = np.abs(np.array(values))
+        # Gaussian: 95.4 % within 2 sigma, 68 % within 1; both, over 60 seeds x 11 parameters, with some slack
+        assert (z < 2).mean() > 0.92, estimator
+        assert 0.58 < (z < 1).mean() < 0.78, estimator
