@@ -91,6 +91,9 @@ MODULES = {  # name: (file, the tests that cover it, fastest first[, their marke
                      "ros or not ros"),
     # a thin rclpy wrapper: its test opens a context in the test's process (no other process)
     "tap": ("src/pm5dof_graph/pm5dof_graph/tap.py", "tests/graph/test_tap.py", "ros"),
+    # the plant door: its contract and the MuJoCo plant through it (the graph's runs on it are the ros tier's)
+    "physics": ("src/pm5dof_plant/pm5dof_plant/physics.py", "tests/mujoco/test_plant_door.py"),
+    "mujoco_plant": ("src/pm5dof_mujoco/pm5dof_mujoco/plant.py", "tests/mujoco/test_plant_door.py"),
     "window": ("src/pm5dof_bag/pm5dof_bag/window.py", "tests/bag/test_analysis.py"),
     "streaming": ("src/pm5dof_bag/pm5dof_bag/streaming.py", "tests/bag/test_columns.py tests/bag/test_analysis.py"),
 }
