@@ -58,7 +58,7 @@ MODULES = {  # name: (file, the tests that cover it, fastest first[, their marke
     # the part programs, the feed planner and jobs
     "gcode": ("src/pm5dof_trajectory/pm5dof_trajectory/gcode.py", "tests/trajectory/test_gcode.py"),
     "path_geometry": ("src/pm5dof_trajectory/pm5dof_trajectory/path_geometry.py",
-                      "tests/trajectory/test_feed_planner.py"),
+                      "tests/trajectory/test_path_geometry.py tests/trajectory/test_feed_planner.py"),
     "feed_planner": ("src/pm5dof_trajectory/pm5dof_trajectory/feed_planner.py",
                      "tests/trajectory/test_feed_planner.py tests/trajectory/test_jobs.py"),
     "jobs": ("src/pm5dof_trajectory/pm5dof_trajectory/jobs.py", "tests/trajectory/test_jobs.py"),

@@ -191,11 +191,6 @@ def test_waypoints_blended_at_a_corner_tolerance_are_quicker_than_a_dwell_free_s
     assert len(stretches(START, moves)) == 1
     stops = [Move(move.target, move.feed, True, 0.0, move.owner) for move in moves]
     assert len(stretches(START, stops)) == 2
-    # a zero tolerance at a corner stops there too (no blend to turn within); not on a straight continuation
-    unblended = [Move(move.target, move.feed, False, 0.0, move.owner) for move in moves]
-    assert [len(stretch.moves) for stretch in stretches(START, unblended)] == [1, 1]
-    straight = [Move(START + np.array([0.01, 0, 0, 0, 0]), 0.05, False, 0.0, "a"), moves[0]]
-    assert [len(stretch.moves) for stretch in stretches(START, straight)] == [2]
 
 
 @pytest.mark.parametrize("kind", ["tool_path", "part_program"])

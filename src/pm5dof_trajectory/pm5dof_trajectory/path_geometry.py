@@ -159,15 +159,28 @@ def _blend_half_length(incoming, outgoing, tolerance: float, length_in: float, l
 
 def unit_blend_deviation(incoming, outgoing, samples: int = 201) -> float:
     """The blend's largest distance from the two moves (position in m, or angles in rad times ANGLE_LENGTH: the
-    larger) for a half-length of 1: the deviation scales with the half-length."""
+    larger) for a half-length of 1: the deviation scales with the half-length. Sampled, then refined about the
+    farthest sample: the farthest point is where the nearer of the two lines changes, a kink the samples step over
+    (at 201 samples a corner's deviation came out up to 1 % short)."""
+    from scipy.optimize import minimize_scalar
+
     ends = (-incoming, 2.0 * incoming, outgoing, 2.0 * outgoing)
     coefficients = np.einsum("bk,bj->kj", _HERMITE, np.array(ends))
     sigma = np.linspace(0.0, 1.0, samples)
-    curve = (sigma[:, None] ** np.arange(6)) @ coefficients
     worst = 0.0
     for part in (slice(0, 3), slice(3, 5)):
-        worst = max(worst, float(np.max(distance_to_polyline(curve[:, part], np.array(
-            [-incoming[part], np.zeros(len(incoming[part])), outgoing[part]])))))
+        lines = np.array([-incoming[part], np.zeros(len(incoming[part])), outgoing[part]])
+
+        def deviation(at, part=part, lines=lines):
+            curve = (np.atleast_1d(at)[:, None] ** np.arange(6)) @ coefficients[:, part]
+            return distance_to_polyline(curve, lines)
+
+        values = deviation(sigma)
+        best = int(np.argmax(values))
+        refined = minimize_scalar(lambda at, deviation=deviation: -deviation(at)[0], method="bounded",
+                                  bounds=(sigma[max(best - 1, 0)], sigma[min(best + 1, samples - 1)]),
+                                  options={"xatol": 1e-12})
+        worst = max(worst, float(values[best]), -float(refined.fun))
     return worst
 
 
