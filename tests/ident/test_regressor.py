@@ -108,7 +108,35 @@ def test_the_reduction_finds_a_dependent_column_and_its_coefficient():
     assert len(silent.kept) == len(base.kept) - 1
 
 
-def test_a_region_whose_limits_refuse_every_pose_is_refused_naming_them(mechanism):
+def test_a_region_whose_limits_refuse_every_pose_is_refused_naming_them(mechanism, monkeypatch):
+    """After 100 draws a state wanted, every one refused: the message says how many were drawn (counted here)."""
     tight = Mechanism(mechanism.parameters, dataclasses.replace(mechanism.limits, max_condition=1.0))
-    with pytest.raises(ValueError, match=r"only 0 of 2001 random poses .* \(config limits\.\*\)"):
+    drawn = []
+    check = Mechanism.check_pose
+    monkeypatch.setattr(Mechanism, "check_pose", lambda self, q: (drawn.append(q), check(self, q)))
+    with pytest.raises(ValueError, match=r"^only 0 of 2000 random poses .* \(config limits\.\*\)"):
         random_states(tight, 20)
+    assert len(drawn) == 2000
+
+
+def test_a_base_parameters_name_says_each_folded_coefficient_with_its_sign():
+    """A made-up regressor: J2's column is -2 x m1e1's, m3's 0.25 x m2's. The names say the coefficients and their
+    signs; in Table 1's symbols a definition of several symbols is parenthesised, a single symbol is not."""
+    rng = np.random.default_rng(1)
+    rows = rng.normal(size=(100, len(PARAMETERS)))
+    rows[:, PARAMETERS.index("J2")] = -2.0 * rows[:, PARAMETERS.index("m1e1")]
+    rows[:, PARAMETERS.index("m3")] = 0.25 * rows[:, PARAMETERS.index("m2")]
+    base = reduce(rows)
+    named = dict(zip(base.names, base.expressions, strict=True))
+    assert named["m1e1 - 2 J2"] == "(m1 e1) - 2 (Jc2 + m2 e2^2)"
+    assert named["m2 + 0.25 m3"] == "m2 + 0.25 m3"
+    assert named["Fc1"] == "friction.coulomb" and named["J1"] == "Jc1 + m1 e1^2"
+
+
+def test_the_base_parameters_are_the_same_over_other_random_states(mechanism):
+    """The reduction's random states (their seed, their count) choose no base parameter: another seed and half the
+    states give the same ones, folded the same way."""
+    base = base_parameters(mechanism, 0.01)
+    other = base_parameters(mechanism, 0.01, samples=200, seed=1)
+    assert other.kept == base.kept and other.names == base.names
+    np.testing.assert_allclose(other.combination, base.combination, rtol=0, atol=1e-9)

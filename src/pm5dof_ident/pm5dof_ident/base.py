@@ -89,10 +89,10 @@ def random_states(mechanism: Mechanism, count: int, seed: int = 0) -> tuple[np.n
     lower, upper = np.asarray(mechanism.limits.lower), np.asarray(mechanism.limits.upper)
     poses, tries = [], 0
     while len(poses) < count:
-        tries += 1
-        if tries > 100 * count:  # the region's own checks refuse nearly all of it: a configuration to fix
+        if tries == 100 * count:  # the region's own checks refuse nearly all of it: a configuration to fix
             raise ValueError(f"only {len(poses)} of {tries} random poses of the configured region pass its stroke "
                              "and conditioning limits (config limits.*); widen them or the region")
+        tries += 1
         q = rng.uniform(lower, upper)
         try:
             mechanism.check_pose(q)
