@@ -138,8 +138,8 @@ def test_a_move_that_goes_nowhere_is_refused_naming_it():
                         Move(START + np.array([0.01, 0, 0, 0, 0]), 0.05, True, 0.0, "line 4 of p.ngc")])
     with pytest.raises(PathError, match="the move goes nowhere"):
         Stretch(START, [Move(START + np.array([5e-10, 0, 0, 0, 0]), 0.05, True, 0.0, "m")])
-    assert Stretch(START, [Move(START + np.array([2e-9, 0, 0, 0, 0]), 0.05, True, 0.0, "m")]).length == \
-        pytest.approx(2e-9, rel=1e-6)
+    assert Stretch(START, [Move(START + np.array([1.5e-9, 0, 0, 0, 0]), 0.05, True, 0.0, "m")]).length == \
+        pytest.approx(1.5e-9, rel=1e-6)
 
 
 def test_a_points_distance_to_a_polyline_by_hand():

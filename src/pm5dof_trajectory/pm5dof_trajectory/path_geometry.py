@@ -46,9 +46,9 @@ class Move:
 
     target: np.ndarray
     feed: float
-    stop: bool = True
-    tolerance: float = 0.0
-    owner: str = ""
+    stop: bool
+    tolerance: float
+    owner: str
 
 
 @dataclass(frozen=True)
