@@ -140,3 +140,35 @@ def test_the_base_parameters_are_the_same_over_other_random_states(mechanism):
     other = base_parameters(mechanism, 0.01, samples=200, seed=1)
     assert other.kept == base.kept and other.names == base.names
     np.testing.assert_allclose(other.combination, base.combination, rtol=0, atol=1e-9)
+
+
+def test_the_rank_test_is_relative_to_each_columns_scale_and_a_column_no_state_moves_is_none():
+    """A parameter whose column is 1e-12 of the others' (another unit) keeps its place: the distance is taken of
+    the normalised column; a first column no state moves is no base parameter either."""
+    rng = np.random.default_rng(2)
+    rows = rng.normal(size=(100, len(PARAMETERS)))
+    rows[:, 5] *= 1e-12
+    assert reduce(rows).kept == tuple(range(len(PARAMETERS)))
+    rows[:, 0] = 0.0
+    silent = reduce(rows)
+    assert silent.kept == tuple(range(1, len(PARAMETERS))) and silent.unresolved == (PARAMETERS[0],)
+
+
+def test_the_base_parameters_command_prints_the_rank_test_column_by_column(capsys):
+    """``python -m pm5dof_ident.base``: the count, the states and the threshold, then each standard parameter's
+    distance from the span before it and its base parameter, or folded."""
+    from pm5dof_ident.base import main
+
+    assert main(["--samples", "200"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == (f"19 base parameters of {len(PARAMETERS)} standard ones, over 200 random states (seed 0); "
+                        "threshold 1e-08")
+    assert lines[1].split() == ["column", "distance", "base", "parameter", "(in", "Table", "1's", "symbols)"]
+    rows = {line.split()[0]: line for line in lines[2:]}
+    assert list(rows) == list(PARAMETERS)
+    assert rows["m1e1"].split() == ["m1e1", "1.000e+00", "m1e1", "=", "m1", "e1"]
+    assert rows["J1"].endswith("J1 + J2 = (Jc1 + m1 e1^2) + (Jc2 + m2 e2^2)")
+    assert rows["J2"].split()[2:] == ["folded"] and float(rows["J2"].split()[1]) < 1e-12
+    assert rows["Fv5"].endswith("Fv5 = friction.viscous")
+    main(["--samples", "200", "--seed", "3"])
+    assert "(seed 3)" in capsys.readouterr().out.splitlines()[0]
