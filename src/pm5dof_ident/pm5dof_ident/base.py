@@ -165,6 +165,8 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
+    import signal
     import sys
 
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # a closed pipe (| head) ends it quietly, as any Unix tool
     sys.exit(main())
