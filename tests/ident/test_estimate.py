@@ -174,6 +174,52 @@ def _written(text: str):
     return path
 
 
+
+def test_the_condition_number_is_numpys_of_the_column_scaled_regressor(exact):
+    """The condition number an estimate reports: numpy's 2-norm condition of the regressor with each column scaled
+    to unit length (an independent computation); a column no sample moves makes it infinite."""
+    rows, _ = exact
+    assert estimate.scaled_condition(rows) == pytest.approx(np.linalg.cond(rows / np.linalg.norm(rows, axis=0)),
+                                                            rel=1e-9)
+    assert estimate.solve(rows, exact[1], [f"p{j}" for j in range(rows.shape[1])], "ols").condition == \
+        estimate.scaled_condition(rows)
+    silent = rows.copy()
+    silent[:, 2] = 0.0
+    assert estimate.scaled_condition(silent) == np.inf
+
+
+def _two_columns(condition: float) -> np.ndarray:
+    """Two unit columns whose condition number is ``condition``: cos of their angle (K^2 - 1) / (K^2 + 1)."""
+    cosine = (condition ** 2 - 1) / (condition ** 2 + 1)
+    rows = np.zeros((10, 2))
+    rows[0, 0], rows[0, 1], rows[1, 1] = 1.0, cosine, np.sqrt(1 - cosine ** 2)
+    return rows * [3.0, 0.002]
+
+
+def test_the_excitation_check_takes_a_condition_number_up_to_ten_thousand_and_no_more():
+    assert estimate.check_excitation(_two_columns(1e4 * (1 - 1e-6)), ["a", "b"]) == pytest.approx(1e4, rel=1e-5)
+    with pytest.raises(estimate.ExcitationError, match=r"rank 2 of 2, condition number 1e\+04 \(at most 1e\+04\)"):
+        estimate.check_excitation(_two_columns(1e4 * (1 + 1e-5)), ["a", "b"])
+
+
+def test_the_parameters_not_resolved_are_those_within_a_thousandth_of_the_others_span_at_any_scale():
+    """Column d is 1000 x column a, within 1e-5 of it (relative): both are named; b, of a millionth of the others'
+    scale, and c are resolved."""
+    rng = np.random.default_rng(3)
+    rows = rng.normal(size=(60, 4))
+    rows[:, 1] *= 1e-6
+    rows[:, 3] = 1000.0 * rows[:, 0] + 1e-5 * 1000.0 * rng.normal(size=60)
+    assert estimate.unresolved(rows, ["a", "b", "c", "d"]) == ["a", "d"]
+    rows[:, 2] = 0.0
+    assert estimate.unresolved(rows, ["a", "b", "c", "d"]) == ["a", "c", "d"]
+
+
+def test_an_estimate_that_breaks_no_constraint_says_none_was_held(exact, identification, nominal):
+    rows, forces = exact
+    result = estimate.solve(rows, forces, identification.names, "ols")
+    assert result.constrained == ()
+    assert estimate.consistent(result, rows, forces, nominal.parameters.e1) is result
+
 # last in the file: the mutation driver's runs stop at the first failing test, and this one takes the longest
 def test_with_white_noise_the_errors_fall_within_the_stated_standard_deviations(exact, machine, identification):
     rows, forces = exact
