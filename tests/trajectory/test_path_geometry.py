@@ -149,3 +149,32 @@ def test_a_points_distance_to_a_polyline_by_hand():
     assert distance_to_polyline(points, corners_) == pytest.approx(expected, rel=0, abs=1e-15)
     # a segment of no length is its point
     assert distance_to_polyline([[3.0, 4.0]], [[0.0, 0.0], [0.0, 0.0]]) == pytest.approx([5.0], rel=1e-15)
+
+
+def test_each_corner_is_blended_within_the_tolerance_of_the_move_into_it():
+    """A tolerance that changes along the path (G64 P0.2, then P0.5): the first corner within 0.2 mm, the second
+    within 0.5 mm, each using it."""
+    moves = [Move(target, feed, i == 2, tolerance, f"move {i + 1}")
+             for i, (target, feed, tolerance) in enumerate(zip(TARGETS, FEEDS, (0.0002, 0.0005, 0.0), strict=True))]
+    stretch = Stretch(START, moves)
+    programmed = np.array([START] + TARGETS)
+    for piece, tolerance in zip([piece for piece in stretch.pieces if piece.blend], (0.0002, 0.0005), strict=True):
+        q = stretch.evaluate(np.linspace(piece.start, piece.end, 20001))
+        deviation = max(np.max(distance_to_polyline(q[:, :3], programmed[:, :3])),
+                        0.1 * np.max(distance_to_polyline(q[:, 3:], programmed[:, 3:])))
+        assert tolerance * 0.999 < deviation <= tolerance * (1 + 1e-9)
+
+
+def test_a_straight_continuation_needs_no_blend_whatever_its_tolerance():
+    """Three waypoints on one line, blended within 1 mm: the stretch is its two lines, no blend between them, and
+    q(s) is the line itself, from a start whose angles are not zero."""
+    start = START + np.array([0.0, 0.0, 0.0, 0.1, -0.05])
+    step = np.array([0.01, 0.005, 0.0, 0.02, 0.01])
+    stretch = Stretch(start, [Move(start + step, 0.05, False, 0.001, "a"),
+                              Move(start + 3 * step, 0.05, True, 0.0, "b")])
+    assert [piece.blend for piece in stretch.pieces] == [False, False]
+    assert np.allclose(stretch.start_pose, start, rtol=0, atol=1e-15)
+    assert np.allclose(stretch.end_pose, start + 3 * step, rtol=0, atol=1e-15)
+    s = np.linspace(0.0, stretch.length, 101)
+    along = s[:, None] / np.linalg.norm(step * SCALE) * step
+    assert np.allclose(stretch.evaluate(s), start + along, rtol=0, atol=1e-15)
