@@ -130,6 +130,11 @@ def test_a_path_is_cut_at_its_stops_its_reversals_and_its_corners_of_no_toleranc
     assert cut((x, False, 0.001), (x + blunt, False, 0.001)) == [2]
     assert cut((x, False, 0.001), (x + y, False, 0.001), (x + 2 * y, True, 0.0), (2 * x + 2 * y, False, 0.0)) \
         == [3, 1]
+    # each corner's turn is of the move into it, not of the stretch so far: y then back along -y is a reversal
+    assert cut((x, False, 0.001), (x + y, False, 0.001), (x, False, 0.001)) == [2, 1]
+    # and in the path's measure (0.1 m per rad): 10 mm along x and back with 1 mrad of alpha each way is a reversal
+    tilt = np.array([0.0, 0.0, 0.0, 0.001, 0.0])
+    assert cut((x + tilt, False, 0.001), (2 * tilt, False, 0.001)) == [1, 1]
 
 
 def test_a_move_that_goes_nowhere_is_refused_naming_it():
