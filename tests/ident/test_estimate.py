@@ -3,6 +3,7 @@ the model itself (exact states and forces), where the truth is known."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -193,7 +194,7 @@ def _two_columns(condition: float) -> np.ndarray:
     cosine = (condition ** 2 - 1) / (condition ** 2 + 1)
     rows = np.zeros((10, 2))
     rows[0, 0], rows[0, 1], rows[1, 1] = 1.0, cosine, np.sqrt(1 - cosine ** 2)
-    return rows * [3.0, 0.002]
+    return rows * [1e6, 1e-6]  # scales twelve orders apart: the check scales each column to unit length first
 
 
 def test_the_excitation_check_takes_a_condition_number_up_to_ten_thousand_and_no_more():
@@ -219,6 +220,32 @@ def test_an_estimate_that_breaks_no_constraint_says_none_was_held(exact, identif
     result = estimate.solve(rows, forces, identification.names, "ols")
     assert result.constrained == ()
     assert estimate.consistent(result, rows, forces, nominal.parameters.e1) is result
+
+
+def test_the_relative_rms_force_error_of_each_leg_by_hand():
+    """RMS(F - F_predicted) / RMS(F), each leg over its own samples: stacked forces sample-major, leg-minor."""
+    measured = np.array([[1.0, 2.0, -3.0, 4.0, 5.0], [3.0, -2.0, 1.0, 0.0, 5.0], [1.0, 2.0, 3.0, 4.0, -5.0]])
+    predicted = measured + np.array([[0.5, 0.0, 1.0, 2.0, 0.0], [-0.5, 1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 1.0, 5.0]])
+    expected = [math.sqrt((0.25 + 0.25) / 3) / math.sqrt((1 + 9 + 1) / 3), math.sqrt(2 / 3) / math.sqrt(12 / 3),
+                math.sqrt(1 / 3) / math.sqrt(19 / 3), math.sqrt(5 / 3) / math.sqrt(32 / 3),
+                math.sqrt(25 / 3) / math.sqrt(75 / 3)]
+    assert estimate.relative_rms(measured.ravel(), predicted.ravel()) == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_residual_rms_is_the_part_of_the_forces_no_fit_explains():
+    """Forces = Y beta + e with e orthogonal to Y's columns: the least-squares fit leaves e (its RMS, computed here);
+    the instrumental-variable fit with instruments Z leaves F - Y (Z^T Y)^-1 Z^T F (solved here), more than e."""
+    rng = np.random.default_rng(4)
+    rows = rng.normal(size=(50, 3))
+    noise = rng.normal(size=50)
+    noise -= rows @ np.linalg.solve(rows.T @ rows, rows.T @ noise)  # orthogonal to every column
+    forces = rows @ np.array([2.0, -1.0, 0.5]) + noise
+    assert estimate.residual_rms(rows, forces) == pytest.approx(math.sqrt(np.mean(noise ** 2)), rel=1e-12)
+    instruments = rows + 0.3 * rng.normal(size=rows.shape)
+    values = np.linalg.solve(instruments.T @ rows, instruments.T @ forces)
+    iv = math.sqrt(np.mean((forces - rows @ values) ** 2))
+    assert estimate.residual_rms(rows, forces, instruments) == pytest.approx(iv, rel=1e-10)
+    assert iv > math.sqrt(np.mean(noise ** 2)) * 1.001
 
 # last in the file: the mutation driver's runs stop at the first failing test, and this one takes the longest
 def test_with_white_noise_the_errors_fall_within_the_stated_standard_deviations(exact, machine, identification):
