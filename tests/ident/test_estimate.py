@@ -247,6 +247,45 @@ def test_the_residual_rms_is_the_part_of_the_forces_no_fit_explains():
     assert estimate.residual_rms(rows, forces, instruments) == pytest.approx(iv, rel=1e-10)
     assert iv > math.sqrt(np.mean(noise ** 2)) * 1.001
 
+
+def test_each_realised_values_deviation_is_its_base_parameters_through_the_realisation(identification, nominal):
+    """With independent base parameters (a diagonal covariance), a realised value's standard deviation is what
+    first-order propagation gives by hand: m2 and Izz are base parameters themselves, m1 = m1e1 / e1,
+    e2 = m2e2 / m2, e3 = MZ3 / (m3 H); the friction coefficients as estimated."""
+    truth = identification.values_of(nominal, FrictionParameters(30.0, 200.0, 0.01))
+    sigma = 0.01 * np.abs(truth) + 1e-4
+    realised = identification.realise(truth, np.diag(sigma ** 2))
+    p, at = nominal.parameters, dict(zip(identification.names, range(len(truth)), strict=True))
+    std, value = realised.std, dict(zip(identification.names, truth, strict=True))
+    assert std["m2"] == pytest.approx(sigma[at["m2"]], rel=1e-6)
+    assert std["Izz"] == pytest.approx(sigma[at["ZZ3"]], rel=1e-6)
+    assert std["m1"] == pytest.approx(sigma[at["m1e1"]] / p.e1, rel=1e-6)
+    assert std["e2"] == pytest.approx(math.hypot(sigma[at["m2e2"]] / value["m2"],
+                                                 value["m2e2"] * sigma[at["m2"]] / value["m2"] ** 2), rel=1e-6)
+    assert std["e3"] == pytest.approx(math.hypot(sigma[at["MZ3"]] / value["m3"],
+                                                 value["MZ3"] * sigma[at["m3"]] / value["m3"] ** 2) / p.H, rel=1e-6)
+    assert std["coulomb"] == pytest.approx(sigma[at["Fc"]], rel=1e-6)
+    assert std["viscous"] == pytest.approx(sigma[at["Fv"]], rel=1e-6)
+    assert realised.mechanism["m2"] == pytest.approx(p.m2, rel=1e-12) and realised.friction["coulomb"] == 30.0
+
+
+def test_limbs_inertia_below_table_1s_sleeve_alone_is_split_as_table_1_splits_it(identification, nominal):
+    """Where J1 + J2 leaves less for Jc1 + Jc2 than Table 1's Jc1, both are scaled down in Table 1's ratio; above
+    it, Jc1 is Table 1's and Jc2 takes the rest."""
+    p = nominal.parameters
+    truth = identification.values_of(nominal, FrictionParameters(30.0, 200.0, 0.01))
+    index = identification.names.index("J1 + J2")
+    covariance = np.eye(len(truth)) * 1e-12
+    for rest in (0.5 * p.Jc1, p.Jc1 + 0.3 * p.Jc2):
+        beta = truth.copy()
+        beta[index] += rest - (p.Jc1 + p.Jc2)
+        realised = identification.realise(beta, covariance).mechanism
+        assert realised["Jc1"] + realised["Jc2"] == pytest.approx(rest, rel=1e-9)
+        if rest < p.Jc1:
+            assert realised["Jc1"] / realised["Jc2"] == pytest.approx(p.Jc1 / p.Jc2, rel=1e-9)
+        else:
+            assert realised["Jc1"] == p.Jc1
+
 # last in the file: the mutation driver's runs stop at the first failing test, and this one takes the longest
 def test_with_white_noise_the_errors_fall_within_the_stated_standard_deviations(exact, machine, identification):
     rows, forces = exact
