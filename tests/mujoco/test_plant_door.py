@@ -45,6 +45,20 @@ def test_both_plants_are_registered_and_the_lagrangian_one_is_the_default():
     assert isinstance(config.machine().plant, Plant)
 
 
+def test_a_plant_node_naming_no_plant_gets_the_papers_and_each_plant_its_own_parameters():
+    """``plant`` unset or empty: the paper's Lagrangian plant, which has no parameters of its own; MuJoCo's are
+    declared under ``physics.`` with its defaults."""
+    from pm5dof_mujoco.plant import MujocoPhysics
+    from pm5dof_plant.physics import plant_name, plant_parameters
+
+    assert plant_name({}) == plant_name({"plant": ""}) == "lagrangian"
+    assert plant_name({"plant": "mujoco"}) == "mujoco"
+    assert plant_parameters({}) == plant_parameters({"plant": "lagrangian"}) == ()
+    assert [(param.name, param.default) for param in plant_parameters({"plant": "mujoco"})] == [
+        (f"physics.{param.name}", param.default) for param in MujocoPhysics.parameters]
+    assert [param.name for param in MujocoPhysics.parameters] == ["timestep", "iterations"]
+
+
 def test_the_lagrangian_plant_through_the_door_is_the_plant_built_by_hand_bit_for_bit(config):
     machine = SimulatedPlant.from_values(config.node("plant"))
     by_hand = Plant(machine.mechanism, machine.integrator, machine.plant.friction, machine.scenario.initial_pose)
@@ -54,6 +68,7 @@ def test_the_lagrangian_plant_through_the_door_is_the_plant_built_by_hand_bit_fo
         by_hand.step(force, noise)
     assert np.array_equal(machine.plant.q, by_hand.q) and np.array_equal(machine.plant.qd, by_hand.qd)
     assert machine.plant.k == by_hand.k == 50
+    assert machine.plant.time == 50 * machine.integrator.sample_period
 
 
 def test_an_unknown_or_broken_plant_is_refused_naming_it(config, tmp_path):
