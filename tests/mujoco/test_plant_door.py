@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import re
 
 import mujoco  # noqa: F401 - here, at collection: importing it runs glfw's version check in a process
@@ -471,3 +472,23 @@ def test_an_external_plant_on_another_namespace_is_a_plant_that_never_answered(t
     failure = [line for line in errors.splitlines() if line.startswith("error: ")]
     assert len(failure) == 1 and "no plant answered within" in failure[0] and "namespace /pm5dof" in failure[0]
     assert stray.returncode != 0 and "still waiting for" in stray.stdout + stray.stderr  # it heard no graph either
+
+
+def test_the_euler_rates_from_an_angular_velocity_are_those_that_turn_the_rotation_so():
+    """R = Rz(beta) Ry(gamma) Rx(alpha) turning at given rates: its angular velocity in the world frame from the
+    difference quotient of R (vee of dR/dt R^T), and the MuJoCo plant's solution gives the rates back."""
+    from pm5dof_mujoco.plant import euler_rates
+
+    def rotation(alpha, beta, gamma):
+        ca, sa, cb, sb, cg, sg = (f(angle) for angle in (alpha, beta, gamma) for f in (math.cos, math.sin))
+        about_z = np.array([[cb, -sb, 0], [sb, cb, 0], [0, 0, 1]])
+        about_y = np.array([[cg, 0, sg], [0, 1, 0], [-sg, 0, cg]])
+        about_x = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+        return about_z @ about_y @ about_x
+
+    angles, rates, step = np.array([0.3, -0.2, 0.15]), np.array([0.7, -1.1, 0.4]), 1e-6
+    turning = (rotation(*(angles + step * rates)) - rotation(*(angles - step * rates))) / (2 * step)
+    skew = turning @ rotation(*angles).T
+    omega = np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
+    alpha_dot, beta_dot = euler_rates(rotation(*angles), *angles, omega)
+    assert alpha_dot == pytest.approx(0.7, abs=1e-8) and beta_dot == pytest.approx(-1.1, abs=1e-8)
