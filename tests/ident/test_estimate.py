@@ -286,6 +286,47 @@ def test_limbs_inertia_below_table_1s_sleeve_alone_is_split_as_table_1_splits_it
         else:
             assert realised["Jc1"] == p.Jc1
 
+
+def _few_noisy_samples(samples=8, columns=11, seed=5):
+    """A made-up regressor of few samples (the degrees of freedom matter) and forces with each leg's own noise."""
+    rng = np.random.default_rng(seed)
+    rows = rng.normal(size=(5 * samples, columns))
+    noise = np.tile([1.0, 5.0, 2.0, 0.5, 3.0], samples) * rng.normal(size=5 * samples)
+    return rows, rows @ np.linspace(1.0, 3.0, columns) + noise
+
+
+@pytest.mark.parametrize("samples, columns", [(8, 11), (3, 14)])
+def test_the_least_squares_covariance_is_the_residual_variance_over_the_degrees_of_freedom(samples, columns):
+    """OLS: s^2 (A^T A)^-1 with s^2 = |r|^2 / (rows - parameters), down to one degree of freedom."""
+    rows, forces = _few_noisy_samples(samples, columns)
+    result = estimate.solve(rows, forces, [f"p{j}" for j in range(columns)], "ols")
+    residual = forces - rows @ np.linalg.pinv(rows) @ forces
+    expected = residual @ residual / (len(forces) - columns) * np.linalg.pinv(rows.T @ rows)
+    np.testing.assert_allclose(result.covariance, expected, rtol=1e-9)
+    assert result.rows == len(forces)
+
+
+def test_instrumental_variables_with_the_rows_as_instruments_are_weighted_least_squares():
+    """IV with Z = A is WLS: the same values and the same covariance (both weighted by each leg's residual
+    deviation, both scaled by the weighted residuals' variance, which with 29 degrees of freedom is not 1)."""
+    rows, forces = _few_noisy_samples()
+    names = [f"p{j}" for j in range(rows.shape[1])]
+    weighted = estimate.solve(rows, forces, names, "wls")
+    instrumental = estimate.solve(rows, forces, names, "iv", instruments=rows)
+    ordinary = estimate.solve(rows, forces, names, "ols")
+    np.testing.assert_allclose(instrumental.values, weighted.values, rtol=1e-9)
+    np.testing.assert_allclose(instrumental.covariance, weighted.covariance, rtol=1e-8)
+    assert np.abs(weighted.values - ordinary.values).max() > 1e-3  # the weights do weigh
+    for instruments in (None, rows[:, 1:]):
+        with pytest.raises(ValueError, match="^the iv estimate needs instruments shaped as the rows$"):
+            estimate.solve(rows, forces, names, "iv", instruments=instruments)
+    weights = np.tile(1.0 / (forces - rows @ ordinary.values).reshape(-1, 5).std(axis=0), len(forces) // 5)
+    residual = (forces - rows @ weighted.values) * weights
+    variance = residual @ residual / (len(forces) - len(names))
+    assert abs(variance - 1.0) > 0.1
+    np.testing.assert_allclose(weighted.covariance, variance * np.linalg.inv((rows * weights[:, None]).T
+                                                                             @ (rows * weights[:, None])), rtol=1e-8)
+
 # last in the file: the mutation driver's runs stop at the first failing test, and this one takes the longest
 def test_with_white_noise_the_errors_fall_within_the_stated_standard_deviations(exact, machine, identification):
     rows, forces = exact
