@@ -3,6 +3,7 @@ each module one at a time (an operator flipped, a constant changed, a line dropp
 against each; a mutant the tests do not notice "survives". Not run by CI (it takes long): run it by hand.
 
     python benchmarks/mutation.py [--modules friction disturbance ...] [--out results/mutation.json]
+    python benchmarks/mutation.py --modules NAME --survivors EARLIER.json --out LATER.json  # survivors, new tests
 
 mutmut changes the files in place (and puts each back), so run it in a tree where nothing else runs: a worktree
 (`git worktree add ../mut HEAD`, then `colcon build --symlink-install` there) keeps the working tree free. The
@@ -165,6 +166,32 @@ def run_module(name: str, resume: bool = False) -> dict:
             "minutes": (time.monotonic() - started) / 60, "restarts": restarts}
 
 
+def rerun_survivors(name: str, earlier: dict) -> dict:
+    """The survivors of an earlier run of ``name`` (its entry in that run's --out file) against the tests as they
+    are now, the module unchanged since: each survivor's diff applied in turn (patch), the module's tests run as
+    mutmut ran them, the module put back. The entry comes back with the survivors the tests now kill counted
+    killed, and the commit of the tests."""
+    path, tests, *marker = MODULES[name]
+    if subprocess.run(["git", "diff", "--quiet", "--", path], cwd=ROOT).returncode != 0:
+        raise RuntimeError(f"{path} differs from the commit: git checkout {path}")
+    runner = FAST + f"-m '{marker[0] if marker else 'not ros'}' " + tests + ' || exit 1"'
+    entry, still = dict(earlier[name]), {}
+    for mutant, diff in entry["survivors"].items():
+        subprocess.run(["patch", "-p0", "--quiet"], input=diff, text=True, cwd=ROOT, check=True)
+        try:
+            survived = subprocess.run(runner, shell=True, cwd=ROOT, capture_output=True).returncode == 0
+        finally:
+            subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
+        if survived:
+            still[mutant] = diff
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                            text=True).stdout.strip()
+    entry.update(killed=entry["killed"] + len(entry["survivors"]) - len(still), survivors=still,
+                 kill_rate=(entry["killed"] + len(entry["survivors"]) - len(still)) / entry["mutants"],
+                 survivors_rerun_at=commit)
+    return entry
+
+
 def mutant_statuses(cache: Path) -> list:
     if not cache.exists():
         return []
@@ -248,13 +275,17 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--modules", nargs="+", choices=sorted(MODULES), default=list(MODULES))
     parser.add_argument("--out", type=Path)
+    parser.add_argument("--survivors", type=Path, metavar="EARLIER",
+                        help="run only the survivors in EARLIER (an earlier run's --out file, the module unchanged "
+                             "since) against the tests as they are now")
     parser.add_argument("--resume", action="store_true",
                         help="keep mutmut's cache of the last run (one module, the same commit of it): its killed "
                              "mutants stay killed, the others run against the tests as they are now")
     args = parser.parse_args(argv)
     results = json.loads(args.out.read_text()) if args.out and args.out.exists() else {}
+    earlier = json.loads(args.survivors.read_text()) if args.survivors else None
     for name in args.modules:
-        results[name] = run_module(name, args.resume)
+        results[name] = rerun_survivors(name, earlier) if earlier else run_module(name, args.resume)
         r = results[name]
         print(f"{name:<12} {r['mutants']:>4} mutants, {r['killed']:>4} killed ({r['timeouts']} by a timeout), "
               f"{len(r['survivors']):>3} survived: kill rate {r['kill_rate']:.1%} ({r['minutes']:.1f} min)",
