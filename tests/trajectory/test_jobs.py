@@ -278,3 +278,23 @@ def test_a_job_behind_a_cancel_near_its_end_is_planned_from_the_stop_however_clo
     assert 0 < abs(stop[0] - (-0.06)) < 0.002
     published(book, near, int(np.ceil(first.end / 0.001)) + 2)
     assert np.array_equal(behind.start_pose, stop)
+
+
+def test_a_cancel_where_the_tool_is_at_rest_stops_it_there_at_once(book):
+    """A cancel at the job's first sample (not yet published: the tool has not moved) ends the job where it is,
+    at once, the machine holding that pose; a path stopped at an exact stop between two moves ends there, the next
+    move dropped (a tool at rest needs no braking, and must not run the move it is about to start)."""
+    job = book.submit(JobRequest("line", LINE, "gcode"))
+    book.advance(0.0)
+    assert book.cancel(job.number, 0.0) is job and job.state == CANCELED
+    assert job.plan.duration == 0.0 and np.array_equal(job.plan.end_pose, HOLD) and job.cycle_time > 0.4
+    assert job.message == "canceled at t = 0.000 s: at rest on its path at [0.0, 0.0, -0.6, 0.0, 0.0], t = 0.000 s"
+    assert book.done_by(0.0) == [job]
+    q, qd, _ = published(book, 0, 50)
+    assert np.array_equal(q, np.tile(HOLD, (50, 1))) and not qd.any()
+    square = book.submit(JobRequest("corner", "G21 G90 G61\nG1 X20 Y0 Z-600 F3000\nG1 Y20\nM30\n", "gcode"))
+    at_stop = square.plan.starts[1]
+    stopped = square.plan.stopped(at_stop)
+    assert stopped.duration == pytest.approx(at_stop, abs=1e-12) and len(stopped.timings) == 1
+    assert np.allclose(stopped.end_pose, [0.02, 0.0, -0.6, 0.0, 0.0], rtol=0, atol=1e-12)
+    assert square.plan.duration > at_stop + 0.4  # the plan itself is left whole

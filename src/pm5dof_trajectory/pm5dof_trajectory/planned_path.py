@@ -66,8 +66,14 @@ class PlannedPath:
         index = int(round((t - self.starts[k]) / FINE))
         stop = brake(timing, index * FINE, self.mechanism, self.limits)
         stopped = copy.copy(self)
-        if stop is None:  # at rest already, or its own end nearer: the stretch as planned, the later ones dropped
-            stopped._timed(self.timings[:k + 1])
+        if stop is None:
+            _, rate, acceleration = (float(value[0]) for value in timing.at([index * FINE]))
+            if rate <= 1e-12 and abs(acceleration) <= 1e-9:  # at rest there (a stretch's start): it stays there
+                kept = [StretchTiming(timing.stretch, timing.s[:index + 1], timing.rate[:index + 1],
+                                      timing.acceleration[:index + 1], timing.margins)] if index > 0 else []
+                stopped._timed(self.timings[:k] + kept)
+            else:  # its own end nearer than a stop: the stretch as planned, the later ones dropped
+                stopped._timed(self.timings[:k + 1])
             return stopped
         spliced = StretchTiming(timing.stretch, *(np.concatenate([old[:index], new]) for old, new in (
             (timing.s, stop.s), (timing.rate, stop.rate), (timing.acceleration, stop.acceleration))), timing.margins)
