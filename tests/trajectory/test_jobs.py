@@ -298,3 +298,15 @@ def test_a_cancel_where_the_tool_is_at_rest_stops_it_there_at_once(book):
     assert stopped.duration == pytest.approx(at_stop, abs=1e-12) and len(stopped.timings) == 1
     assert np.allclose(stopped.end_pose, [0.02, 0.0, -0.6, 0.0, 0.0], rtol=0, atol=1e-12)
     assert square.plan.duration > at_stop + 0.4  # the plan itself is left whole
+
+
+def test_a_jobs_end_time_is_its_own_the_next_starts_there_and_a_cancel_there_is_too_late(book):
+    """At exactly a job's end: a measurement there is the job's (after it, none's), the queued job starts there, and
+    a cancel there finds the job over (it completes)."""
+    first = book.submit(JobRequest("first", LINE, "gcode"))
+    second = book.submit(JobRequest("second", LINE.replace("X20", "X0"), "gcode"))
+    book.advance(0.0)
+    assert book.job_at(first.end) is first and book.job_at(first.end + 1e-6) is None
+    assert book.cancel(first.number, first.end) is None and first.state == RUNNING
+    assert book.advance(first.end) == [second] and second.start == first.end
+    assert book.done_by(first.end) == [first] and first.state == COMPLETED
