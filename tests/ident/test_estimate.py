@@ -327,6 +327,21 @@ def test_instrumental_variables_with_the_rows_as_instruments_are_weighted_least_
     np.testing.assert_allclose(weighted.covariance, variance * np.linalg.inv((rows * weights[:, None]).T
                                                                              @ (rows * weights[:, None])), rtol=1e-8)
 
+
+def test_a_nodes_model_is_its_own_mechanism_limits_and_friction_in_the_params_files():
+    """What the controller controls with and what the plant is, from the same files: a file giving the controller
+    a heavier tool, a tighter region and more friction changes the controller's model and not the plant's."""
+    from pm5dof_ident.identify import node_model
+
+    files = [*_defaults(), _written("controller:\n  ros__parameters:\n    mechanism:\n      m3: 20.0\n"
+                                    "    limits:\n      max_condition: 150.0\n    friction:\n      coulomb: 41.0\n")]
+    controller, controller_friction = node_model(files, "controller")
+    plant, plant_friction = node_model(files, "plant")
+    assert (controller.parameters.m3, controller.limits.max_condition, controller_friction.coulomb) == \
+        (20.0, 150.0, 41.0)
+    assert (plant.parameters.m3, plant.limits.max_condition, plant_friction.coulomb) == (15.0, 200.0, 30.0)
+    assert controller_friction.viscous == plant_friction.viscous == 200.0
+
 # last in the file: the mutation driver's runs stop at the first failing test, and this one takes the longest
 def test_with_white_noise_the_errors_fall_within_the_stated_standard_deviations(exact, machine, identification):
     rows, forces = exact
