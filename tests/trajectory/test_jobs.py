@@ -289,7 +289,7 @@ def test_a_cancel_where_the_tool_is_at_rest_stops_it_there_at_once(book):
     assert book.cancel(job.number, 0.0) is job and job.state == CANCELED
     assert job.plan.duration == 0.0 and np.array_equal(job.plan.end_pose, HOLD) and job.cycle_time > 0.4
     assert job.message == "canceled at t = 0.000 s: at rest on its path at [0.0, 0.0, -0.6, 0.0, 0.0], t = 0.000 s"
-    assert book.done_by(0.0) == [job]
+    assert book.done_by(0.0) == [job] and job.progress(0.0) == 0.0  # a path of no length: nothing done of it
     q, qd, _ = published(book, 0, 50)
     assert np.array_equal(q, np.tile(HOLD, (50, 1))) and not qd.any()
     square = book.submit(JobRequest("corner", "G21 G90 G61\nG1 X20 Y0 Z-600 F3000\nG1 Y20\nM30\n", "gcode"))

@@ -77,7 +77,6 @@ class Job:
     largest: float = 0.0
     count: int = 0
     last_error: float = 0.0
-    last_time: float = 0.0
     report: list = field(default_factory=list)
     reported: bool = False            # its result has been given
     planned_duration: float | None = None  # the whole path's, kept when a cancel shortens the plan
@@ -251,7 +250,7 @@ class JobBook:
         job.squares += error ** 2
         job.largest = max(job.largest, error)
         job.count += 1
-        job.last_error, job.last_time = error, t
+        job.last_error = error
         return job
 
     def done_by(self, t: float) -> list[Job]:
