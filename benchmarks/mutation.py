@@ -170,13 +170,17 @@ def rerun_survivors(name: str, earlier: dict) -> dict:
     """The survivors of an earlier run of ``name`` (its entry in that run's --out file) against the tests as they
     are now, the module unchanged since: each survivor's diff applied in turn (patch), the module's tests run as
     mutmut ran them, the module put back. The entry comes back with the survivors the tests now kill counted
-    killed, and the commit of the tests."""
+    killed, those whose lines changed since left out of the count (``gone_since``), and the commit of the tests."""
     path, tests, *marker = MODULES[name]
     if subprocess.run(["git", "diff", "--quiet", "--", path], cwd=ROOT).returncode != 0:
         raise RuntimeError(f"{path} differs from the commit: git checkout {path}")
     runner = FAST + f"-m '{marker[0] if marker else 'not ros'}' " + tests + ' || exit 1"'
-    entry, still = dict(earlier[name]), {}
+    entry, still, gone = dict(earlier[name]), {}, []
     for mutant, diff in entry["survivors"].items():
+        if subprocess.run(["patch", "-p0", "--quiet", "--dry-run"], input=diff, text=True, cwd=ROOT,
+                          capture_output=True).returncode != 0:
+            gone.append(mutant)  # its line changed since (e.g. a field that went): no longer a mutant of it
+            continue
         subprocess.run(["patch", "-p0", "--quiet"], input=diff, text=True, cwd=ROOT, check=True)
         try:
             survived = subprocess.run(runner, shell=True, cwd=ROOT, capture_output=True).returncode == 0
@@ -186,9 +190,10 @@ def rerun_survivors(name: str, earlier: dict) -> dict:
             still[mutant] = diff
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip()
-    entry.update(killed=entry["killed"] + len(entry["survivors"]) - len(still), survivors=still,
-                 kill_rate=(entry["killed"] + len(entry["survivors"]) - len(still)) / entry["mutants"],
-                 survivors_rerun_at=commit)
+    mutants = entry["mutants"] - len(gone)
+    killed = mutants - len(still)
+    entry.update(mutants=mutants, killed=killed, survivors=still, kill_rate=killed / mutants,
+                 survivors_rerun_at=commit, gone_since=gone)
     return entry
 
 
