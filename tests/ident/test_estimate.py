@@ -285,6 +285,12 @@ def test_limbs_inertia_below_table_1s_sleeve_alone_is_split_as_table_1_splits_it
             assert realised["Jc1"] / realised["Jc2"] == pytest.approx(p.Jc1 / p.Jc2, rel=1e-9)
         else:
             assert realised["Jc1"] == p.Jc1
+    # at exactly Table 1's Jc1 (no first moments, so the sum is Jc1 + Jc2 to the bit): Jc1 kept, no Jc2
+    beta = truth.copy()
+    for name, value in (("m1e1", 0.0), ("m2e2", 0.0), ("J1 + J2", p.Jc1)):
+        beta[identification.names.index(name)] = value
+    realised = identification.realise(beta, covariance).mechanism
+    assert realised["Jc1"] == p.Jc1 and realised["Jc2"] == 0.0
 
 
 def _few_noisy_samples(samples=8, columns=11, seed=5):
