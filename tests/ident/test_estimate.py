@@ -348,6 +348,24 @@ def test_a_nodes_model_is_its_own_mechanism_limits_and_friction_in_the_params_fi
     assert (plant.parameters.m3, plant.limits.max_condition, plant_friction.coulomb) == (15.0, 200.0, 30.0)
     assert controller_friction.viscous == plant_friction.viscous == 200.0
 
+
+def test_a_recorded_runs_samples_are_shifted_by_the_latency_given_or_found(nominal, tmp_path):
+    """A second of a recorded plain-loop run (in this process): its samples as read, shifted back by a given number
+    of samples, or by the latency ``data.best_delay`` finds (``auto``, the default)."""
+    from pm5dof_bag.loop_bag import LoopRecorder
+    from pm5dof_ident import data
+    from pm5dof_loop.simulation import simulate_scenario
+
+    simulate_scenario("identification", duration=1.0, recorder=LoopRecorder(tmp_path / "bag", {}))
+    identification = Identification(nominal, 0.01)
+    read = data.read_samples(tmp_path, nominal)
+    given = identification.samples(tmp_path, delay=2)
+    assert given.delay == 2 and len(given) == len(read) - 2 and np.array_equal(given.poses, read.poses[2:])
+    assert identification.samples(tmp_path, delay="0").delay == 0
+    found, _ = data.best_delay(read, identification.leg_rows)
+    automatic = identification.samples(tmp_path)
+    assert automatic.delay == found.delay and np.array_equal(automatic.forces, found.forces)
+
 # last in the file: the mutation driver's runs stop at the first failing test, and this one takes the longest
 def test_with_white_noise_the_errors_fall_within_the_stated_standard_deviations(exact, machine, identification):
     rows, forces = exact
