@@ -168,7 +168,7 @@ def run_module(name: str, resume: bool = False) -> dict:
 
 def rerun_survivors(name: str, earlier: dict) -> dict:
     """The survivors of an earlier run of ``name`` (its entry in that run's --out file) against the tests as they
-    are now, the module unchanged since: each survivor's diff applied in turn (patch), the module's tests run as
+    are now, the module unchanged since: each survivor's diff applied in turn, the module's tests run as
     mutmut ran them, the module put back. The entry comes back with the survivors the tests now kill counted
     killed, those whose lines changed since left out of the count (``gone_since``), and the commit of the tests."""
     path, tests, *marker = MODULES[name]
@@ -177,11 +177,9 @@ def rerun_survivors(name: str, earlier: dict) -> dict:
     runner = FAST + f"-m '{marker[0] if marker else 'not ros'}' " + tests + ' || exit 1"'
     entry, still, gone = dict(earlier[name]), {}, []
     for mutant, diff in entry["survivors"].items():
-        if subprocess.run(["patch", "-p0", "--quiet", "--dry-run"], input=diff, text=True, cwd=ROOT,
-                          capture_output=True).returncode != 0:
-            gone.append(mutant)  # its line changed since (e.g. a field that went): no longer a mutant of it
+        if not apply_diff(ROOT / path, diff):
+            gone.append(mutant)  # its lines changed since (e.g. a field that went): no longer a mutant of it
             continue
-        subprocess.run(["patch", "-p0", "--quiet"], input=diff, text=True, cwd=ROOT, check=True)
         try:
             survived = subprocess.run(runner, shell=True, cwd=ROOT, capture_output=True).returncode == 0
         finally:
@@ -195,6 +193,24 @@ def rerun_survivors(name: str, earlier: dict) -> dict:
     entry.update(mutants=mutants, killed=killed, survivors=still, kill_rate=killed / mutants,
                  survivors_rerun_at=commit, gone_since=gone)
     return entry
+
+
+def apply_diff(path: Path, diff: str) -> bool:
+    """Apply mutmut's one-hunk diff of ``path`` (as ``mutmut show`` prints it) by replacing its old lines with its
+    new ones (patch refuses mutmut's diffs at a file's end); False where the old lines are not in the file."""
+    old, new = [], []
+    for line in diff.splitlines()[2:]:  # after the --- and +++ lines
+        if line.startswith("@@") or line.startswith("\\"):
+            continue
+        if line[:1] in (" ", "-"):
+            old.append(line[1:])
+        if line[:1] in (" ", "+"):
+            new.append(line[1:])
+    text, before = path.read_text(), "\n".join(old)
+    if before not in text:
+        return False
+    path.write_text(text.replace(before, "\n".join(new), 1))
+    return True
 
 
 def mutant_statuses(cache: Path) -> list:
