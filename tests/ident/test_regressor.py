@@ -115,7 +115,7 @@ def test_a_region_whose_limits_refuse_every_pose_is_refused_naming_them(mechanis
     check = Mechanism.check_pose
     monkeypatch.setattr(Mechanism, "check_pose", lambda self, q: (drawn.append(q), check(self, q)))
     with pytest.raises(ValueError, match=r"^only 0 of 2000 random poses .* \(config limits\.\*\)"):
-        random_states(tight, 20)
+        random_states(tight, 20, seed=0)
     assert len(drawn) == 2000
 
 
@@ -172,3 +172,20 @@ def test_the_base_parameters_command_prints_the_rank_test_column_by_column(capsy
     assert rows["Fv5"].endswith("Fv5 = friction.viscous")
     main(["--samples", "200", "--seed", "3"])
     assert "(seed 3)" in capsys.readouterr().out.splitlines()[0]
+
+
+def test_the_random_states_spread_as_documented_and_the_identification_uses_the_commands_base(mechanism, capsys):
+    """docs/identification.md: rates and accelerations normal about 0 with 0.3 m/s and 3 m/s^2 on x, y, z, 1 rad/s
+    and 10 rad/s^2 on alpha and beta; 400 states of seed 0 by default, the base the identification then uses is the
+    one ``python -m pm5dof_ident.base`` prints."""
+    from pm5dof_ident.base import main
+    from pm5dof_ident.identify import Identification
+
+    _, rates, accelerations = random_states(mechanism, 4000, seed=2)
+    for values, spread in ((rates, [0.3, 0.3, 0.3, 1.0, 1.0]), (accelerations, [3.0, 3.0, 3.0, 10.0, 10.0])):
+        assert np.allclose(values.std(axis=0), spread, rtol=0.05, atol=0)
+        assert np.all(np.abs(values.mean(axis=0)) < 4 * np.array(spread) / np.sqrt(4000))
+    assert main([]) == 0
+    assert capsys.readouterr().out.splitlines()[0].endswith("over 400 random states (seed 0); threshold 1e-08")
+    used = Identification(mechanism, 0.01).base
+    assert np.array_equal(used.distances, base_parameters(mechanism, 0.01, samples=400, seed=0).distances)

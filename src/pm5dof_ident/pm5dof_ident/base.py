@@ -82,7 +82,7 @@ def _parenthesised(text: str) -> str:
     return f"({text})" if " " in text.strip() and not text.startswith("friction.") else text
 
 
-def random_states(mechanism: Mechanism, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def random_states(mechanism: Mechanism, count: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``count`` states (q, qd, qdd) with q uniform in the configured region (inside its stroke and conditioning
     limits) and normal rates and accelerations (``RATE_SCALE``, ``ACCELERATION_SCALE``)."""
     rng = np.random.default_rng(seed)
