@@ -60,6 +60,31 @@ def test_a_plant_node_naming_no_plant_gets_the_papers_and_each_plant_its_own_par
     assert [param.name for param in MujocoPhysics.parameters] == ["timestep", "iterations"]
 
 
+def test_a_users_plant_may_have_a_parameter_without_a_default():
+    """A run uses the one plant it names (a law can be switched to, a plant cannot): its own parameters may be
+    required, declared under ``physics.`` as they are."""
+    from pm5dof_graph.params import REQUIRED, Param
+    from pm5dof_plant.physics import Physics
+
+    class Rig(Physics):
+        name = "rig"
+        parameters = (Param("address", kind=str, description="the rig's controller"),)
+
+    (declared,) = PLANTS.own_parameters(Rig)
+    assert declared.name == "physics.address" and declared.default is REQUIRED
+
+
+def test_the_plant_nodes_plant_parameter_refuses_an_unknown_plant_naming_the_nearest():
+    """What the plant node checks when ``plant`` is set (at its start, or live): a registered name or a class."""
+    from pm5dof_plant.physics import PLANT
+
+    assert PLANT.check_choice("mujoco") is None and PLANT.check_choice("lagrangian") is None
+    assert PLANT.check_choice("pm5dof_mujoco.plant:MujocoPhysics") is None
+    assert PLANT.check_choice("mujoko") == (
+        "parameter 'plant' = 'mujoko': unknown plant 'mujoko'; the registered ones are: lagrangian, mujoco; did you "
+        "mean 'mujoco'? (or name a class as package.module:Class)")
+
+
 def test_the_lagrangian_plant_through_the_door_is_the_plant_built_by_hand_bit_for_bit(config):
     machine = SimulatedPlant.from_values(config.node("plant"))
     by_hand = Plant(machine.mechanism, machine.integrator, machine.plant.friction, machine.scenario.initial_pose)
