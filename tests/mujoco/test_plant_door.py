@@ -112,10 +112,10 @@ def test_an_unknown_or_broken_plant_is_refused_naming_it(config, tmp_path):
 
 
 # ----------------------------------------------------------------------------- MuJoCo's plant
-def mujoco_plant(config, amplitude=None):
+def mujoco_plant(config, amplitude=None, friction=True):
     values = machine_values(config, plant="mujoco")
     machine = SimulatedPlant.from_values(values)
-    context = PlantContext(machine.mechanism, machine.integrator, machine.plant.friction,
+    context = PlantContext(machine.mechanism, machine.integrator, machine.plant.friction if friction else None,
                            np.asarray(machine.scenario.initial_pose), np.asarray(
                                amplitude if amplitude is not None else [500.0, 500.0, 500.0, 0.0, 0.0]))
     return machine, PLANTS.build("mujoco", context, values)
@@ -172,6 +172,18 @@ def test_the_mujoco_plant_applies_the_disturbance_and_friction_as_the_paper_does
     agreed = run()
     assert agreed < 2e-5
     assert run(flip=-1.0) > 100 * agreed and run(friction=False) > 100 * agreed
+
+
+def test_the_mujoco_plant_without_friction_measures_none_on_each_leg_and_moves_as_pushed(config):
+    """A scenario without limb friction: measure() gives five zeros for it, moving as at rest, and the legs' forces
+    move the machine unbraked (further than with friction, from the same pushes)."""
+    free = mujoco_plant(config, friction=False)[1]
+    rubbing = mujoco_plant(config)[1]
+    for _ in range(100):
+        for engine in (free, rubbing):
+            engine.step(engine.mechanism.holding_forces(engine.q) + 300.0, np.zeros(5))
+    assert np.array_equal(free.measure()[3], np.zeros(5)) and np.abs(rubbing.measure()[3]).min() > 1.0
+    assert np.linalg.norm(free.qd) > np.linalg.norm(rubbing.qd)
 
 
 def test_the_mujoco_plant_refuses_a_disturbance_with_moments(config):
