@@ -98,6 +98,32 @@ def test_an_inconsistent_estimate_is_brought_to_the_nearest_consistent_one(exact
     # the nearest: no other consistent point fits the forces better than it (nor the broken one's neighbours)
     residual = np.linalg.norm(rows @ fixed.values - rows @ broken)
     assert residual < np.linalg.norm(rows @ result.values - rows @ broken) + 1e-9
+    # the residuals' deviation per leg is the fixed estimate's own, computed here
+    np.testing.assert_allclose(fixed.leg_residual_std, (rows @ broken - rows @ fixed.values).reshape(-1, 5).std(axis=0),
+                               rtol=1e-9, atol=1e-12)
+
+
+def test_the_consistency_constraints_are_the_documented_ones_each_by_hand(identification, nominal):
+    """Masses, inertias and friction coefficients not negative (per leg where friction is), each body's inertia at
+    least what its first moment needs; each constraint's value at a made-up estimate, computed here."""
+    e1 = nominal.parameters.e1
+    inertia = ["XX3 m3 >= MZ3^2", "YY3 m3 >= MZ3^2", "J1 + J2 >= m1e1 e1 + m2e2^2 / m2"]
+    per_leg = Identification(nominal, 0.01, "per-leg").names
+    assert [what for what, _ in estimate.consistency_constraints(per_leg, e1)] == [
+        "m2 >= 0", "m3 >= 0", "ZZ3 >= 0", "m1e1 >= 0", *(f"Fc{i} >= 0" for i in range(1, 6)),
+        *(f"Fv{i} >= 0" for i in range(1, 6)), *inertia]
+    names = identification.names
+    constraints = estimate.consistency_constraints(names, e1)
+    assert [what for what, _ in constraints] == ["m2 >= 0", "m3 >= 0", "ZZ3 >= 0", "m1e1 >= 0", "Fc >= 0", "Fv >= 0",
+                                                 *inertia]
+    beta = np.arange(3.0, 3.0 + len(names))
+    b = dict(zip(names, beta, strict=True))
+    value = {what: check(beta) for what, check in constraints}
+    assert value["m2 >= 0"] == b["m2"] and value["Fv >= 0"] == b["Fv"]
+    assert value["XX3 m3 >= MZ3^2"] == pytest.approx(b["XX3"] * b["m3"] - b["MZ3"] ** 2, rel=1e-15)
+    assert value["YY3 m3 >= MZ3^2"] == pytest.approx(b["YY3"] * b["m3"] - b["MZ3"] ** 2, rel=1e-15)
+    assert value["J1 + J2 >= m1e1 e1 + m2e2^2 / m2"] == pytest.approx(
+        (b["J1 + J2"] - b["m1e1"] * e1) * b["m2"] - b["m2e2"] ** 2, rel=1e-15)
 
 
 def test_samples_without_motion_are_refused_naming_what_they_cannot_resolve(nominal, identification):
