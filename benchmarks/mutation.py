@@ -198,7 +198,7 @@ def rerun_survivors(name: str, earlier: dict) -> dict:
 def apply_diff(path: Path, diff: str) -> bool:
     """Apply mutmut's one-hunk diff of ``path`` (as ``mutmut show`` prints it) by replacing its old lines with its
     new ones (patch refuses mutmut's diffs at a file's end); False where the old lines are not in the file."""
-    old, new = [], []
+    old, new, removed, added = [], [], [], []
     for line in diff.splitlines()[2:]:  # after the --- and +++ lines
         if line.startswith("@@") or line.startswith("\\"):
             continue
@@ -206,11 +206,14 @@ def apply_diff(path: Path, diff: str) -> bool:
             old.append(line[1:])
         if line[:1] in (" ", "+"):
             new.append(line[1:])
-    text, before = path.read_text(), "\n".join(old)
-    if before not in text:
-        return False
-    path.write_text(text.replace(before, "\n".join(new), 1))
-    return True
+        (removed if line[:1] == "-" else added if line[:1] == "+" else []).append(line[1:])
+    text = path.read_text()
+    for before, after in (("\n".join(old), "\n".join(new)), ("\n".join(removed), "\n".join(added))):
+        # with its context; else the changed lines alone where they are in the file once (the context changed)
+        if before and (text.count(before) == 1 or before == "\n".join(old) and before in text):
+            path.write_text(text.replace(before, after, 1))
+            return True
+    return False
 
 
 def mutant_statuses(cache: Path) -> list:
