@@ -10,6 +10,7 @@ import re
 import mujoco  # noqa: F401 - here, at collection: importing it runs glfw's version check in a process
 import numpy as np
 import pytest
+from bounds_helpers import assert_bounds
 
 from graph_helpers import free_domain, launch
 from pm5dof_bag.reader import read_run
@@ -531,20 +532,12 @@ def test_the_euler_rates_from_an_angular_velocity_are_those_that_turn_the_rotati
     assert alpha_dot == pytest.approx(0.7, abs=1e-8) and beta_dot == pytest.approx(-1.1, abs=1e-8)
 
 
-# the MuJoCo plant's own settings: (lowest accepted, highest accepted, lowest refused and its rule, highest refused)
-MUJOCO_BOUNDS = {"timestep": (1e-9, 1e-3, (0.0, "must be > 0, got 0.0"), 0.0015),
-                 "iterations": (1, 10000, (0, "must be >= 1, got 0"), 10001)}
+# the MuJoCo plant's own settings: (lowest accepted, highest accepted, lowest refused, highest refused)
+MUJOCO_BOUNDS = {"timestep": (1e-9, 1e-3, 0.0, 0.0015), "iterations": (1, 10000, 0, 10001)}
 
 
 @pytest.mark.parametrize("name", sorted(MUJOCO_BOUNDS))
 def test_each_mujoco_setting_is_accepted_at_its_bounds_and_refused_past_them(name):
-    from pm5dof_graph import plugins
     from pm5dof_mujoco.plant import MujocoPhysics
 
-    low, high, (below, rule), above = MUJOCO_BOUNDS[name]
-    for value in (low, high):
-        assert plugins.own_values(MujocoPhysics, {name: value}, "plant 'mujoco'")[name] == value
-    for value, words in ((below, rule), (above, f"must be <= {high:g}, got {above}")):
-        with pytest.raises(ConfigError) as error:
-            plugins.own_values(MujocoPhysics, {name: value}, "plant 'mujoco'")
-        assert str(error.value) == f"plant 'mujoco': {name}: {words}"
+    assert_bounds(MujocoPhysics, "plant 'mujoco'", {}, name, *MUJOCO_BOUNDS[name])

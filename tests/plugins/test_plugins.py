@@ -8,6 +8,7 @@ import textwrap
 import numpy as np
 import pytest
 import yaml
+from bounds_helpers import assert_bounds
 
 from pm5dof_control.laws import LAWS, LawError, law_class
 from pm5dof_control.paper_laws import ComputedTorque, DynamicFeedforward, JointPD
@@ -551,14 +552,7 @@ TOOL_PATH_BOUNDS = {"feed": (1e-9, 2.0, 0.0, 2.5), "angular_feed": (1e-9, 20.0, 
 def test_each_tool_path_setting_is_accepted_at_its_bounds_and_refused_past_them(name):
     from pm5dof_trajectory.tool_path import ToolPathSignal
 
-    low, high, below, above = TOOL_PATH_BOUNDS[name]
-    for value in (low, high):
-        assert plugins.own_values(ToolPathSignal, {"path": "p.csv", name: value}, "tool path")[name] == value
-    for value, rule in ((below, f"must be > 0, got {below}" if low == 1e-9 else f"must be >= {low}, got {below}"),
-                        (above, f"must be <= {high}, got {above}")):
-        with pytest.raises(ConfigError) as error:
-            plugins.own_values(ToolPathSignal, {"path": "p.csv", name: value}, "tool path")
-        assert str(error.value) == f"tool path: {name}: {rule}", name
+    assert_bounds(ToolPathSignal, "tool path", {"path": "p.csv"}, name, *TOOL_PATH_BOUNDS[name])
 
 
 def test_a_tool_path_that_names_only_its_file_gets_the_documented_settings():

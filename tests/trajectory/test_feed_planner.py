@@ -7,6 +7,7 @@ import re
 
 import numpy as np
 import pytest
+from bounds_helpers import assert_bounds
 from limits_helpers import assert_within, sampled
 
 from pm5dof_graph.params import ConfigError
@@ -350,18 +351,9 @@ PART_PROGRAM_BOUNDS = {"rapid_feed": (1e-9, 2.0, 0.0, 2.5), "angular_feed": (1e-
 
 @pytest.mark.parametrize("name", sorted(PART_PROGRAM_BOUNDS))
 def test_each_part_program_setting_is_accepted_at_its_bounds_and_refused_past_them(name):
-    from pm5dof_graph import plugins
     from pm5dof_trajectory.part_program import PartProgramSignal
 
-    low, high, below, above = PART_PROGRAM_BOUNDS[name]
-    for value in (low, high):
-        assert plugins.own_values(PartProgramSignal, {"path": "p.ngc", name: value}, "part program")[name] == value
-    refusals = [(below, f"must be > 0, got {below}" if low == 1e-9 else f"must be >= {low}, got {below}")]
-    refusals += [] if above is None else [(above, f"must be <= {high}, got {above}")]
-    for value, rule in refusals:
-        with pytest.raises(ConfigError) as error:
-            plugins.own_values(PartProgramSignal, {"path": "p.ngc", name: value}, "part program")
-        assert str(error.value) == f"part program: {name}: {rule}", name
+    assert_bounds(PartProgramSignal, "part program", {"path": "p.ngc"}, name, *PART_PROGRAM_BOUNDS[name])
 
 
 def test_a_part_program_that_names_only_its_file_gets_the_documented_settings():
