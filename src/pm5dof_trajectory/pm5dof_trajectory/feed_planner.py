@@ -408,15 +408,22 @@ def binding(stretch: Stretch, s, rates, which, mechanism, limits: Limits, margin
     return rows
 
 
+def at_rest(timing: StretchTiming, at: float) -> bool:
+    """Whether the stretch's timing has the tool at rest at time ``at`` (s from its start): no speed, no
+    acceleration along the path."""
+    _, rate, acceleration = (float(value[0]) for value in timing.at([at]))
+    return rate <= 1e-12 and abs(acceleration) <= 1e-9
+
+
 def brake(timing: StretchTiming, at: float, mechanism, limits: Limits) -> StretchTiming | None:
     """The stretch stopped at rest on its path from time ``at`` (s from its start), within the limits: the path
     speed brought to 0 by a jerk-limited S-curve (jerk down to the braking deceleration, held, jerk back to 0),
     each limit taken on the path's steepest coordinate at half its value and halved again until the stop is within
     every limit; None where the stretch's own plan stops sooner (it is at rest by ``at``, or its end is nearer)."""
     stretch = timing.stretch
-    s0, v0, a0 = (float(value[0]) for value in timing.at([at]))
-    if v0 <= 1e-12 and abs(a0) <= 1e-9:
+    if at_rest(timing, at):
         return None
+    s0, v0, a0 = (float(value[0]) for value in timing.at([at]))
     steepest = np.max(np.abs(stretch.evaluate(np.linspace(0.0, stretch.length, 400), 1)), axis=0)
     moving = steepest > 1e-12
     deceleration = 0.5 * float(np.min(limits.acceleration[moving] / steepest[moving]))

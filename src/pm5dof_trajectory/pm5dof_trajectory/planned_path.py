@@ -57,7 +57,7 @@ class PlannedPath:
         of it dropped: a copy; this one where it is at rest by ``t`` or its own stop comes sooner."""
         import copy
 
-        from .feed_planner import FINE, StretchTiming, brake
+        from .feed_planner import FINE, StretchTiming, at_rest, brake
 
         if t >= self.duration:
             return self
@@ -67,8 +67,7 @@ class PlannedPath:
         stop = brake(timing, index * FINE, self.mechanism, self.limits)
         stopped = copy.copy(self)
         if stop is None:
-            _, rate, acceleration = (float(value[0]) for value in timing.at([index * FINE]))
-            if rate <= 1e-12 and abs(acceleration) <= 1e-9:  # at rest there (a stretch's start): it stays there
+            if at_rest(timing, index * FINE):  # at rest there (a stretch's start): it stays there
                 kept = [StretchTiming(timing.stretch, timing.s[:index + 1], timing.rate[:index + 1],
                                       timing.acceleration[:index + 1], timing.margins)] if index > 0 else []
                 stopped._timed(self.timings[:k] + kept)
