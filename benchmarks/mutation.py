@@ -112,19 +112,26 @@ SKIPPED = "string,fstring"
 STALL_SECONDS, IDLE_SECONDS, MAX_RESTARTS = 600, 30, 20
 
 
-def run_module(name: str, resume: bool = False) -> dict:
+def module(name: str) -> tuple[str, str]:
+    """The module's file, checked to be the committed one, and the shell command that runs its tests on a mutant.
+
+    mutmut writes each mutant into the file itself: a run killed mid-mutant leaves that mutant there, and the next
+    run's baseline fails on it (0 mutants). Start only from the committed file. "|| exit 1": mutmut counts only exit
+    code 1 as failing tests, so a mutant that is not valid Python (pytest exits 2: collection error) would count as
+    a survivor."""
     path, tests, *marker = MODULES[name]
-    # mutmut writes each mutant into the file itself: a run killed mid-mutant leaves that mutant there, and the
-    # next run's baseline fails on it (0 mutants). Start only from the committed file.
     if subprocess.run(["git", "diff", "--quiet", "--", path], cwd=ROOT).returncode != 0:
         raise RuntimeError(f"{path} differs from the commit (a mutant left by a killed run?): git checkout {path}")
+    return path, FAST + f"-m '{marker[0] if marker else 'not ros'}' " + tests + ' || exit 1"'
+
+
+def run_module(name: str, resume: bool = False) -> dict:
+    path, runner = module(name)
+    tests = MODULES[name][1]
     cache = ROOT / ".mutmut-cache"
     if not resume:
         cache.unlink(missing_ok=True)
     started = time.monotonic()
-    # "|| exit 1": mutmut counts only exit code 1 as failing tests, so a mutant that is not valid Python (pytest
-    # exits 2: collection error) would count as a survivor
-    runner = FAST + f"-m '{marker[0] if marker else 'not ros'}' " + tests + ' || exit 1"'
     command = ["mutmut", "run", "--paths-to-mutate", path, "--runner", runner, "--no-progress",
                "--disable-mutation-types", SKIPPED, "--test-time-multiplier", str(TIME_MULTIPLIER),
                "--test-time-base", str(TIME_BASE)]
@@ -171,10 +178,7 @@ def rerun_survivors(name: str, earlier: dict) -> dict:
     are now, the module unchanged since: each survivor's diff applied in turn, the module's tests run as
     mutmut ran them, the module put back. The entry comes back with the survivors the tests now kill counted
     killed, those whose lines changed since left out of the count (``gone_since``), and the commit of the tests."""
-    path, tests, *marker = MODULES[name]
-    if subprocess.run(["git", "diff", "--quiet", "--", path], cwd=ROOT).returncode != 0:
-        raise RuntimeError(f"{path} differs from the commit: git checkout {path}")
-    runner = FAST + f"-m '{marker[0] if marker else 'not ros'}' " + tests + ' || exit 1"'
+    path, runner = module(name)
     entry, still, gone = dict(earlier[name]), {}, []
     for mutant, diff in entry["survivors"].items():
         if not apply_diff(ROOT / path, diff):
@@ -198,22 +202,19 @@ def rerun_survivors(name: str, earlier: dict) -> dict:
 def apply_diff(path: Path, diff: str) -> bool:
     """Apply mutmut's one-hunk diff of ``path`` (as ``mutmut show`` prints it) by replacing its old lines with its
     new ones (patch refuses mutmut's diffs at a file's end); False where the old lines are not in the file."""
-    old, new, removed, added = [], [], [], []
-    for line in diff.splitlines()[2:]:  # after the --- and +++ lines
-        if line.startswith("@@") or line.startswith("\\"):
-            continue
-        if line[:1] in (" ", "-"):
-            old.append(line[1:])
-        if line[:1] in (" ", "+"):
-            new.append(line[1:])
-        (removed if line[:1] == "-" else added if line[:1] == "+" else []).append(line[1:])
+    lines = [line for line in diff.splitlines()[2:] if line[:1] in (" ", "-", "+")]  # after --- and +++
+    old = "\n".join(line[1:] for line in lines if line[:1] != "+")
+    new = "\n".join(line[1:] for line in lines if line[:1] != "-")
+    removed = "\n".join(line[1:] for line in lines if line[:1] == "-")
+    added = "\n".join(line[1:] for line in lines if line[:1] == "+")
     text = path.read_text()
-    for before, after in (("\n".join(old), "\n".join(new)), ("\n".join(removed), "\n".join(added))):
-        # with its context; else the changed lines alone where they are in the file once (the context changed)
-        if before and (text.count(before) == 1 or before == "\n".join(old) and before in text):
-            path.write_text(text.replace(before, after, 1))
-            return True
-    return False
+    if old in text:  # with its context
+        path.write_text(text.replace(old, new, 1))
+    elif removed and text.count(removed) == 1:  # the context changed: the changed lines alone, where they are once
+        path.write_text(text.replace(removed, added, 1))
+    else:
+        return False
+    return True
 
 
 def mutant_statuses(cache: Path) -> list:
