@@ -180,16 +180,19 @@ def rerun_survivors(name: str, earlier: dict) -> dict:
     killed, those whose lines changed since left out of the count (``gone_since``), and the commit of the tests."""
     path, runner = module(name)
     entry, still, gone = dict(earlier[name]), {}, []
-    for mutant, diff in entry["survivors"].items():
+    for number, (mutant, diff) in enumerate(entry["survivors"].items(), 1):
         if not apply_diff(ROOT / path, diff):
             gone.append(mutant)  # its lines changed since (e.g. a field that went): no longer a mutant of it
-            continue
-        try:
-            survived = subprocess.run(runner, shell=True, cwd=ROOT, capture_output=True).returncode == 0
-        finally:
-            subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
-        if survived:
-            still[mutant] = diff
+            outcome = "gone (its lines changed)"
+        else:
+            try:
+                survived = subprocess.run(runner, shell=True, cwd=ROOT, capture_output=True).returncode == 0
+            finally:
+                subprocess.run(["git", "checkout", "--", path], cwd=ROOT, check=True)
+            if survived:
+                still[mutant] = diff
+            outcome = "survives" if survived else "killed"
+        print(f"{name}: survivor {number} of {len(entry['survivors'])} (mutant {mutant}): {outcome}", flush=True)
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip()
     mutants = entry["mutants"] - len(gone)
