@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 import yaml
+from scipy.optimize import least_squares
 
 from pm5dof_graph.params import load_values
 from pm5dof_ident import estimate
@@ -124,6 +125,62 @@ def test_the_consistency_constraints_are_the_documented_ones_each_by_hand(identi
     assert value["YY3 m3 >= MZ3^2"] == pytest.approx(b["YY3"] * b["m3"] - b["MZ3"] ** 2, rel=1e-15)
     assert value["J1 + J2 >= m1e1 e1 + m2e2^2 / m2"] == pytest.approx(
         (b["J1 + J2"] - b["m1e1"] * e1) * b["m2"] - b["m2e2"] ** 2, rel=1e-15)
+
+
+def _constrained_by_elimination(rows, forces, names, weights, active, start):
+    """The weighted least squares with ``active`` (XX3 or YY3) held at MZ3^2 / m3, every other parameter free (m3
+    kept positive): the constrained fit solved another way than the estimator's (elimination, then scipy's
+    trust-region least squares), for a case where that one constraint is the only one active."""
+    free = [name for name in names if name != active]
+
+    def values(x):
+        named = dict(zip(free, x, strict=True))
+        named[active] = named["MZ3"] ** 2 / named["m3"]
+        return np.array([named[name] for name in names])
+
+    x0 = np.array([start[names.index(name)] for name in free])
+    lower = np.full(len(free), -np.inf)
+    lower[free.index("m3")] = 1e-6
+    x0[free.index("m3")] = max(abs(x0[free.index("m3")]), 1e-3)
+    fit = least_squares(lambda x: weights * (rows @ values(x) - forces), x0, bounds=(lower, np.inf),
+                        xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    return values(fit.x)
+
+
+@pytest.mark.parametrize(("bent", "leg_noise", "active"), [
+    ({"XX3": 0.3 * 1.26 ** 2 / 21.0}, [0.1, 0.6, 0.1, 0.6, 0.1], "XX3"),      # the tool's Ixx below what MZ3 needs
+    ({"m3": -0.5}, [0.1, 0.6, 0.1, 0.6, 0.1], "YY3"),                        # a negative tool mass: three broken
+    ({"XX3": 0.3 * 1.26 ** 2 / 21.0}, [0.0] * 5, "XX3"),                       # an exact fit: every leg weighs 1
+], ids=["XX3-below-its-moment", "negative-tool-mass", "exact-fit"])
+def test_the_consistent_estimate_is_the_weighted_constrained_least_squares_solved_another_way(
+        exact, machine, identification, nominal, bent, leg_noise, active):
+    """Forces of a machine whose parameters break the constraints, each leg with its own noise: the consistent
+    estimate is the least squares weighted by 1 / each leg's residual deviation (all legs alike where the fit is
+    exact) under the constraints, found here by eliminating the one constraint active there; it names that one
+    as held, not the ones the estimate broke (a negative tool mass breaks m3 >= 0 and both inertia constraints;
+    once the tool's YY3 m3 >= MZ3^2 holds, m3 is positive)."""
+    rows, _ = exact
+    names, e1 = identification.names, nominal.parameters.e1
+    beta = identification.values_of(machine, TRUE_FRICTION)
+    for name, value in bent.items():
+        beta[names.index(name)] = value
+    leg_noise = np.tile(leg_noise, len(rows) // 5)
+    forces = rows @ beta + leg_noise * np.random.default_rng(1).standard_normal(len(rows))
+    result = estimate.solve(rows, forces, names, "wls")
+    if not leg_noise.any():
+        result = dataclasses.replace(result, leg_residual_std=np.zeros(5))
+    constraints = estimate.consistency_constraints(names, e1)
+    broken = [what for what, check in constraints if check(result.values) < 0]
+    assert len(broken) == (3 if "m3" in bent else 1)
+    fixed = estimate.consistent(result, rows, forces, e1)
+    weights = np.tile(1.0 / result.leg_residual_std if leg_noise.any() else np.ones(5), len(rows) // 5)
+    expected = _constrained_by_elimination(rows, forces, names, weights, active, result.values)
+    held = {what: check(expected) for what, check in constraints}
+    assert [what for what, value in held.items() if value <= 1e-9] == [f"{active} m3 >= MZ3^2"]  # the only one
+    np.testing.assert_allclose(fixed.values, expected, rtol=1e-6)
+    assert fixed.constrained == (f"{active} m3 >= MZ3^2",)
+    np.testing.assert_allclose(fixed.leg_residual_std, (forces - rows @ expected).reshape(-1, 5).std(axis=0),
+                               rtol=1e-6)
 
 
 def test_samples_without_motion_are_refused_naming_what_they_cannot_resolve(nominal, identification):
