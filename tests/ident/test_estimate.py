@@ -305,6 +305,20 @@ def test_an_estimate_that_breaks_no_constraint_says_none_was_held(exact, identif
     assert estimate.consistent(result, rows, forces, nominal.parameters.e1) is result
 
 
+def test_each_legs_weight_is_its_inverse_deviation_with_an_exact_leg_at_a_billion_times_the_noisiest():
+    """The weights of wls, iv and the consistent fit: 1 / each leg's residual deviation per stacked row (sample-major,
+    leg-minor), scaled to a mean of 1; a leg fitted exactly weighs 1e9 times the noisiest (not infinitely); all
+    legs alike where every one is fitted exactly."""
+    weights = estimate.leg_weights(np.array([0.5, 1.0, 2.0, 4.0, 0.25]), 3)
+    expected = np.array([2.0, 1.0, 0.5, 0.25, 4.0])
+    np.testing.assert_allclose(weights, np.tile(expected / expected.mean(), 3), rtol=1e-14)
+    exact = estimate.leg_weights(np.array([0.0, 2.0, 2.0, 2.0, 2.0]), 2)
+    assert exact[0] / exact[1] == pytest.approx(1e9, rel=1e-12)
+    np.testing.assert_array_equal(exact[:5], exact[5:])
+    assert exact.mean() == pytest.approx(1.0, rel=1e-12)
+    np.testing.assert_array_equal(estimate.leg_weights(np.zeros(5), 4), np.ones(20))
+
+
 def test_the_relative_rms_force_error_of_each_leg_by_hand():
     """RMS(F - F_predicted) / RMS(F), each leg over its own samples: stacked forces sample-major, leg-minor."""
     measured = np.array([[1.0, 2.0, -3.0, 4.0, 5.0], [3.0, -2.0, 1.0, 0.0, 5.0], [1.0, 2.0, 3.0, 4.0, -5.0]])

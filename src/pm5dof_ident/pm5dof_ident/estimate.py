@@ -55,8 +55,7 @@ def scaled_condition(rows: np.ndarray) -> float:
     norms = np.linalg.norm(rows, axis=0)
     if (norms == 0).any():
         return np.inf
-    singular = np.linalg.svd(rows / norms, compute_uv=False)
-    return float(singular[0] / singular[-1]) if singular[-1] > 0 else np.inf
+    return float(np.linalg.cond(rows / norms))   # infinite where a singular value is 0
 
 
 def unresolved(rows: np.ndarray, names) -> list[str]:
@@ -90,7 +89,7 @@ def check_excitation(rows: np.ndarray, names) -> float:
 
 def relative_rms(measured: np.ndarray, predicted: np.ndarray) -> np.ndarray:
     """Per leg: RMS(measured - predicted) / RMS(measured), of stacked (5 n,) forces."""
-    measured, predicted = measured.reshape(-1, 5), predicted.reshape(-1, 5)
+    measured, predicted = per_leg(measured), per_leg(predicted)
     return np.sqrt(((measured - predicted) ** 2).mean(axis=0) / (measured ** 2).mean(axis=0))
 
 
@@ -104,10 +103,23 @@ def residual_rms(rows: np.ndarray, forces: np.ndarray, instruments: np.ndarray |
     return float(np.sqrt(np.mean((forces - rows @ values) ** 2)))
 
 
-def _leg_weights(residuals: np.ndarray) -> np.ndarray:
-    """1 / each leg's residual standard deviation, per stacked row (rows are sample-major, leg-minor)."""
-    std = residuals.reshape(-1, 5).std(axis=0)
-    return np.tile(1.0 / np.maximum(std, 1e-12), len(residuals) // 5)
+def per_leg(stacked: np.ndarray) -> np.ndarray:
+    """Stacked values (5 n,), sample-major and leg-minor, as (n, 5): a leg per column."""
+    return stacked.reshape(-1, 5)
+
+
+def leg_std(residuals: np.ndarray) -> np.ndarray:
+    """Each leg's standard deviation of stacked residuals (5,)."""
+    return per_leg(residuals).std(axis=0)
+
+
+def leg_weights(std: np.ndarray, samples: int) -> np.ndarray:
+    """Per stacked row: 1 / its leg's residual standard deviation ``std`` (a leg fitted exactly weighs 1e9 times
+    the noisiest), scaled to a mean of 1; every leg alike where all are fitted exactly."""
+    if not std.max() > 0:
+        return np.ones(5 * samples)
+    weights = 1.0 / np.maximum(std, 1e-9 * std.max())
+    return np.tile(weights / weights.mean(), samples)
 
 
 def solve(rows: np.ndarray, forces: np.ndarray, names, estimator: str = "iv",
@@ -123,9 +135,8 @@ def solve(rows: np.ndarray, forces: np.ndarray, names, estimator: str = "iv",
     if estimator == "ols":
         variance = residuals @ residuals / dof
         covariance = variance * np.linalg.inv(rows.T @ rows)
-        return Estimate(names, values, covariance, estimator, residuals.reshape(-1, 5).std(axis=0), condition,
-                        len(forces))
-    weights = _leg_weights(residuals)
+        return Estimate(names, values, covariance, estimator, leg_std(residuals), condition, len(forces))
+    weights = leg_weights(leg_std(residuals), len(forces) // 5)
     weighted_rows, weighted_forces = rows * weights[:, None], forces * weights
     if estimator == "wls":
         values, *_ = np.linalg.lstsq(weighted_rows, weighted_forces, rcond=None)
@@ -140,9 +151,7 @@ def solve(rows: np.ndarray, forces: np.ndarray, names, estimator: str = "iv",
         inverse = np.linalg.inv(cross)
         covariance = inverse @ (weighted_instruments.T @ weighted_instruments) @ inverse.T * _unit_variance(
             weighted_forces, weighted_rows, values, dof)
-    residuals = forces - rows @ values
-    return Estimate(names, values, covariance, estimator, residuals.reshape(-1, 5).std(axis=0), condition,
-                    len(forces))
+    return Estimate(names, values, covariance, estimator, leg_std(forces - rows @ values), condition, len(forces))
 
 
 def _unit_variance(weighted_forces, weighted_rows, values, dof) -> float:
@@ -176,9 +185,7 @@ def consistent(estimate: Estimate, rows: np.ndarray, forces: np.ndarray, e1: flo
     broken = [what for what, g in constraints if g(estimate.values) < 0]
     if not broken:
         return estimate
-    std = estimate.leg_residual_std
-    leg_weights = 1.0 / np.maximum(std, 1e-9 * max(float(std.max()), 1e-300)) if std.max() > 0 else np.ones(5)
-    weights = np.tile(leg_weights / leg_weights.mean(), len(forces) // 5)   # mean 1: the objective's scale is N^2
+    weights = leg_weights(estimate.leg_residual_std, len(forces) // 5)   # mean 1: the objective's scale is N^2
     weighted_rows, weighted_forces = rows * weights[:, None], forces * weights
     scale = np.maximum(np.abs(estimate.values), 1e-6)
 
@@ -198,6 +205,5 @@ def consistent(estimate: Estimate, rows: np.ndarray, forces: np.ndarray, e1: flo
         raise ExcitationError(f"no physically consistent parameters near the estimate (SLSQP: {result.message}); "
                               f"the estimate breaks {'; '.join(broken)}")
     active = tuple(what for what, g in constraints if g(values) < 1e-9 * max(1.0, abs(g(estimate.values))))
-    residuals = forces - rows @ values
     return replace(estimate, values=values, constrained=active or tuple(broken),
-                   leg_residual_std=residuals.reshape(-1, 5).std(axis=0))
+                   leg_residual_std=leg_std(forces - rows @ values))
