@@ -39,11 +39,41 @@ def test_a_run_folder_is_read_and_a_damaged_one_refused_saying_what_to_do(tmp_pa
         with pytest.raises(param.ParamError, match=message) as error:
             param.run_address(folder)
         assert error.value.code == code and str(folder / "run.json") in str(error.value)
+        assert str(error.value).endswith(": the run's record, written by scripts/run.sh (name another run with --run)")
+    (folder / "run.json").write_bytes(b"\xff\xfe{")   # not UTF-8: the reader says what the file should be
+    with pytest.raises(param.ParamError, match="the run's record, written by scripts/run.sh"):
+        param.run_address(folder)
     with pytest.raises(param.ParamError, match="is not a run folder .no run.json.: name one of runs/ with --run"):
         param.run_address(tmp_path / "elsewhere")
     with pytest.raises(param.ParamError, match="no run folder with a run.json in") as error:
         param.newest_run(tmp_path / "runs")
     assert error.value.code == 1
+
+
+@pytest.mark.parametrize("appears_after", [0.3, 1.6])
+def test_a_run_starting_in_the_background_is_waited_for_and_a_long_wait_said_once(tmp_path, capsys, appears_after):
+    """The command waits for a run's run.json (written after its pre-flight check) up to its timeout, and says
+    what it waits for once it has waited a second, not before."""
+    folder = tmp_path / "run"
+    folder.mkdir()
+    writer = threading.Timer(appears_after, run_folder, (tmp_path, 17))
+    writer.start()
+    try:
+        param.wait_for_run_file(folder, 20.0)
+        assert (folder / "run.json").exists()
+    finally:
+        writer.cancel()
+    said = capsys.readouterr().err
+    expected = [f"waiting for {folder / 'run.json'} (is the run starting?)"] if appears_after > 1 else []
+    assert said.splitlines() == expected
+
+
+def test_a_run_that_never_writes_its_record_is_waited_for_until_the_timeout(tmp_path, capsys):
+    folder = tmp_path / "run"
+    folder.mkdir()
+    param.wait_for_run_file(folder, 1.5)
+    assert not (folder / "run.json").exists()
+    assert capsys.readouterr().err.count("waiting for") == 1
 
 
 def test_the_newest_run_is_the_one_whose_record_was_written_last(tmp_path):
