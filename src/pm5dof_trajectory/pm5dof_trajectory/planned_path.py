@@ -64,15 +64,15 @@ class PlannedPath:
         k = max(int(np.searchsorted(self.starts, t, side="right")) - 1, 0)
         timing = self.timings[k]
         index = int(round((t - self.starts[k]) / FINE))
-        stop = brake(timing, index * FINE, self.mechanism, self.limits)
         stopped = copy.copy(self)
-        if stop is None:
-            if at_rest(timing, index * FINE):  # at rest there (a stretch's start): it stays there
-                kept = [StretchTiming(timing.stretch, timing.s[:index + 1], timing.rate[:index + 1],
-                                      timing.acceleration[:index + 1], timing.margins)] if index > 0 else []
-                stopped._timed(self.timings[:k] + kept)
-            else:  # its own end nearer than a stop: the stretch as planned, the later ones dropped
-                stopped._timed(self.timings[:k + 1])
+        if at_rest(timing, index * FINE):  # at rest there (a stretch's start, an exact stop): it stays there
+            kept = [StretchTiming(timing.stretch, timing.s[:index + 1], timing.rate[:index + 1],
+                                  timing.acceleration[:index + 1], timing.margins)] if index > 0 else []
+            stopped._timed(self.timings[:k] + kept)
+            return stopped
+        stop = brake(timing, index * FINE, self.mechanism, self.limits)
+        if stop is None:  # its own end nearer than a stop: the stretch as planned, the later ones dropped
+            stopped._timed(self.timings[:k + 1])
             return stopped
         spliced = StretchTiming(timing.stretch, *(np.concatenate([old[:index], new]) for old, new in (
             (timing.s, stop.s), (timing.rate, stop.rate), (timing.acceleration, stop.acceleration))), timing.margins)
