@@ -260,11 +260,13 @@ def _written(text: str):
 
 
 def test_the_condition_number_is_numpys_of_the_column_scaled_regressor(exact):
-    """The condition number an estimate reports: numpy's 2-norm condition of the regressor with each column scaled
-    to unit length (an independent computation); a column no sample moves makes it infinite."""
+    """The condition number an estimate reports: the 2-norm condition of the regressor with each column scaled
+    to unit length, the square root of the ratio of its Gram matrix's extreme eigenvalues (computed another way than
+    the module's singular values); a column no sample moves makes it infinite."""
     rows, _ = exact
-    assert estimate.scaled_condition(rows) == pytest.approx(np.linalg.cond(rows / np.linalg.norm(rows, axis=0)),
-                                                            rel=1e-9)
+    scaled = rows / np.linalg.norm(rows, axis=0)
+    eigenvalues = np.linalg.eigvalsh(scaled.T @ scaled)
+    assert estimate.scaled_condition(rows) == pytest.approx(math.sqrt(eigenvalues[-1] / eigenvalues[0]), rel=1e-9)
     assert estimate.solve(rows, exact[1], [f"p{j}" for j in range(rows.shape[1])], "ols").condition == \
         estimate.scaled_condition(rows)
     silent = rows.copy()
