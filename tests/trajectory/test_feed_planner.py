@@ -4,6 +4,7 @@ here from the signal alone; the cycle time against the jerk-limited optimum in c
 time-optimal bound; exact stops met at rest, blends within their tolerance; the refusals."""
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -381,3 +382,19 @@ def test_a_blend_holds_the_angles_within_the_tolerance_at_0_1_m_per_rad(tmp_path
     angles = np.max(distance_to_polyline(q[:, 3:], np.array([[0.0, 0.0], [turn, 0.0], [turn, turn]])))
     assert 0.0025 < angles <= 0.005 * (1 + 1e-9)
     assert np.max(distance_to_polyline(q[:, :3], np.array([START[:3], START[:3] + [0.04, 0, 0]]))) < 1e-12
+
+
+def test_the_cycle_times_the_docs_state_are_those_the_shipped_paths_get(tmp_path):
+    """docs/results.md's table of the shipped paths (benchmarks/feed_planning.py's first) and docs/machining.md's
+    pre-flight line say each path's cycle time to the millisecond: they are what the paths get as the code is (a
+    plan that changed its time, within the limits all the same, has to be measured again there)."""
+    docs = Path(__file__).resolve().parents[2] / "docs"
+    results, machining = (docs / "results.md").read_text(), (docs / "machining.md").read_text()
+    feed = tmp_path / "timing_feed.yaml"
+    feed.write_text("/**:\n  ros__parameters:\n    signal:\n      timing: feed\n")
+    for scenario, timing, params in (("pocket", "feed", [feed]), ("pocket", "planned", []),
+                                     ("part", "planned (G-code)", [])):
+        duration = RunConfig.of_scenario(scenario, params).signal.duration
+        assert f"| {scenario} | {timing} | {duration:.3f} |" in results, (scenario, timing, duration)
+    part = RunConfig.of_scenario("part").signal.duration
+    assert f"pre-flight: planned feed: cycle time {part:.3f} s over 11 moves" in machining
