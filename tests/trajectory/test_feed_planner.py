@@ -398,3 +398,39 @@ def test_the_cycle_times_the_docs_state_are_those_the_shipped_paths_get(tmp_path
         assert f"| {scenario} | {timing} | {duration:.3f} |" in results, (scenario, timing, duration)
     part = RunConfig.of_scenario("part").signal.duration
     assert f"pre-flight: planned feed: cycle time {part:.3f} s over 11 moves" in machining
+
+
+def test_between_its_samples_a_timing_is_the_quintic_through_their_positions_rates_and_accelerations():
+    """The reference between the planner's samples (every FINE s; a control period or a job's start need not fall
+    on one) is the quintic Hermite of the two samples around: a quintic timing comes back exactly, off its samples
+    and at its end, and its rate and acceleration with it."""
+    from pm5dof_trajectory.feed_planner import FINE, Margins, StretchTiming
+
+    coefficients = np.array([0.02, 0.3, -1.5, 4.0, -7.0, 9.0])   # s(t) = sum c_k t^k over 0.0 .. 0.01 s
+
+    def exact(t, derivative=0):
+        return np.polynomial.polynomial.polyval(t, np.polynomial.polynomial.polyder(coefficients, derivative))
+
+    samples = np.arange(101) * FINE
+    timing = StretchTiming(None, exact(samples), exact(samples, 1), exact(samples, 2), Margins())
+    times = np.array([0.0, 0.37 * FINE, 12.5 * FINE, 57.91 * FINE, 99.999 * FINE, 100 * FINE])
+    s, rate, acceleration = timing.at(times)
+    np.testing.assert_allclose(s, exact(times), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(rate, exact(times, 1), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(acceleration, exact(times, 2), rtol=0, atol=1e-6)
+
+
+def test_at_and_past_its_end_a_timing_is_its_last_sample():
+    """Samples no polynomial passes through (a sine of 1.2 rad a sample): at its end and after it the timing gives
+    its last sample, not the quintic of the interval before carried on."""
+    from pm5dof_trajectory.feed_planner import FINE, Margins, StretchTiming
+
+    t = np.arange(51) * FINE
+    omega = 1.2 / FINE
+    timing = StretchTiming(None, np.sin(omega * t), omega * np.cos(omega * t), -omega ** 2 * np.sin(omega * t),
+                           Margins())
+    assert timing.duration == pytest.approx(50 * FINE, rel=1e-12)
+    s, rate, acceleration = timing.at([50 * FINE, 60 * FINE])
+    np.testing.assert_allclose(s, np.sin(omega * t[-1]), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rate, omega * np.cos(omega * t[-1]), rtol=1e-9)
+    np.testing.assert_allclose(acceleration, -omega ** 2 * np.sin(omega * t[-1]), rtol=1e-9)
