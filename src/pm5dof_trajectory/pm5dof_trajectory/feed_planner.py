@@ -138,7 +138,7 @@ def grid(stretch: Stretch) -> np.ndarray:
 
 
 def speed_limit(stretch: Stretch, mechanism, limits: Limits, s: np.ndarray, share: float,
-                curving: float = 1.0) -> tuple:
+                curving: float) -> tuple:
     """The largest s_d^2 the first-order limits allow at each s and which limit sets it (an index of
     LIMIT_NAMES): the feed, the angular feed, the legs' speeds, and through a blend the jerk its turning alone
     asks at a steady speed (d3q/ds3 s_d^3, within ``curving`` of the jerk limit)."""
