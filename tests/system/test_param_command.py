@@ -189,6 +189,33 @@ def test_the_command_lists_gets_and_sets_as_ros2_param_does(stand_in_run):
 
 
 @pytest.mark.ros
+def test_a_node_the_run_has_is_found_at_the_first_look_and_one_it_lacks_is_said_absent_and_why(stand_in_run):
+    """The command's first look at the ROS graph waits for discovery, so a node of the run is found right after
+    the command starts (``list`` leaves out a node a run may lack only when it is not there); a node of the graph
+    the run lacks (no bridge here) is not found: with no launcher in the run's record, "no parameter service" and
+    what to try; with a launcher that has exited, "not running"."""
+    folder, _ = stand_in_run
+    graph = param.GraphParameters(param.run_address(folder), 1.0)
+    try:
+        assert graph.has_node("scene") is True   # the first look, right after the command's node is made
+        assert graph.has_node("bridge") is False
+        with pytest.raises(param.ParamError, match=r"^Node not found: /cell/bridge \(no parameter service within 1 s "
+                                                   r"in ROS domain \d+: is the run still starting\? try a longer "
+                                                   r"--timeout\)$"):
+            graph.names("bridge")
+    finally:
+        graph.close()
+    record = json.loads((folder / "run.json").read_text())
+    (folder / "run.json").write_text(json.dumps({**record, "launcher_pid": 2**22 + 12345}))
+    graph = param.GraphParameters(param.run_address(folder), 1.0)
+    try:
+        with pytest.raises(param.ParamError, match=f"^run {folder} is not running: its launcher has exited"):
+            graph.names("bridge")
+    finally:
+        graph.close()
+
+
+@pytest.mark.ros
 def test_the_daemon_answers_as_the_command_and_refuses_a_bad_request(stand_in_run):
     """The daemon's answer to a request is what the command prints and its exit code; a request that is not the
     command's arguments is refused with exit 2, the daemon going on."""
