@@ -76,6 +76,25 @@ def test_a_run_that_never_writes_its_record_is_waited_for_until_the_timeout(tmp_
     assert capsys.readouterr().err.count("waiting for") == 1
 
 
+def test_a_line_of_the_daemons_protocol_is_read_whole_however_it_comes_and_what_came_before_a_close():
+    """One JSON line each way: an answer longer than a read (a list of many parameters) comes back whole, sent
+    in pieces; a peer that closes before its newline gives what it sent."""
+    import socket
+
+    line = json.dumps({"stdout": "  name\n" * 40000, "stderr": "", "code": 0}).encode() + b"\n"
+    assert len(line) > 3 * 65536
+    ours, theirs = socket.socketpair()
+    with ours, theirs:
+        sending = threading.Thread(target=lambda: [theirs.sendall(line[i:i + 50000])
+                                                   for i in range(0, len(line), 50000)])
+        sending.start()
+        assert param.read_line(ours) == line
+        sending.join()
+        theirs.sendall(b'{"cut')
+        theirs.shutdown(socket.SHUT_WR)
+        assert param.read_line(ours) == b'{"cut'
+
+
 def test_the_newest_run_is_the_one_whose_record_was_written_last(tmp_path):
     runs = tmp_path / "runs"
     for name, when in (("b", 100), ("a", 300), ("c", 200)):
@@ -134,7 +153,7 @@ def stand_in_run(tmp_path):
         spinning.join(timeout=10)
 
 
-def command(folder, *argv) -> tuple[int, str, str]:
+def command(folder, *argv, timeout: float = 20.0) -> tuple[int, str, str]:
     """The command in this process (no daemon answers: the run folder has no socket), its exit code and output."""
     import contextlib
     import io
@@ -144,7 +163,7 @@ def command(folder, *argv) -> tuple[int, str, str]:
     pipe = signal.getsignal(signal.SIGPIPE)  # the command takes the default (a closed pipe ends it): not this process
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            code = param.main(["--run", str(folder), "--timeout", "20", *argv])
+            code = param.main(["--run", str(folder), "--timeout", f"{timeout:g}", *argv])
     finally:
         signal.signal(signal.SIGPIPE, pipe)
     return code, out.getvalue(), err.getvalue()
@@ -213,6 +232,15 @@ def test_a_node_the_run_has_is_found_at_the_first_look_and_one_it_lacks_is_said_
             graph.names("bridge")
     finally:
         graph.close()
+
+
+@pytest.mark.ros
+def test_listing_a_run_none_of_whose_nodes_answers_fails_saying_why(tmp_path):
+    """``list`` leaves out a node that does not answer and lists the others; where none answers (a run folder whose
+    ROS domain has no node), it fails, exit 1, with the reason of the last."""
+    code, out, err = command(run_folder(tmp_path, int(free_domain())), "list", timeout=0.5)
+    assert (code, out) == (1, "")
+    assert err.startswith("Node not found: /cell/") and "no parameter service within 0.5 s" in err
 
 
 @pytest.mark.ros
