@@ -3,6 +3,8 @@ command's verbs, its output and exit codes against stand-ins for a run's nodes w
 over real DDS; the run's folder read and refused; the values read as ``ros2 param set`` reads them."""
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import threading
@@ -13,9 +15,20 @@ from graph_helpers import free_domain
 from pm5dof_bringup import param
 
 
-def run_folder(tmp_path, domain, **info):
-    folder = tmp_path / "run"
-    folder.mkdir(exist_ok=True)
+@pytest.fixture(autouse=True)
+def pipe_signal_kept():
+    """The command takes SIGPIPE's default (a closed pipe ends it); in this process the test's handler is put back,
+    or a write to a socket a client closed would end the tests."""
+    import signal
+
+    pipe = signal.getsignal(signal.SIGPIPE)
+    yield
+    signal.signal(signal.SIGPIPE, pipe)
+
+
+def run_folder(tmp_path, domain, name="run", **info):
+    folder = tmp_path / name
+    folder.mkdir(parents=True, exist_ok=True)
     (folder / "run.json").write_text(json.dumps({"ros_domain_id": domain, "namespace": "/cell", **info}))
     return folder
 
@@ -116,28 +129,188 @@ def test_a_run_that_ended_is_said_not_running_and_why(tmp_path):
     assert param.launcher_alive(os.getpid()) is False  # a process that is no run's launcher
 
 
-@pytest.fixture
-def stand_in_run(tmp_path):
-    """Nodes named as a run's, in the namespace /cell of a ROS domain of their own, each with parameter services:
-    the controller declares a law (refusing any but pd and feedforward), a gain and a read-only flag; the fk node
-    one parameter; the recorder none of its own; no bridge (a run without --view). Spun in a thread."""
+def test_the_options_default_to_the_newest_run_and_30_s_and_a_verb_is_required(capsys):
+    """The defaults are those the help states (the newest run, 30 s); the options are taken after the verb too,
+    where they override the ones before; no verb is refused with argparse's exit code 2, saying a verb is needed."""
+    args = param.parse_args(["list"])
+    assert (args.run, args.timeout, args.node) == (None, 30.0, None)
+    with pytest.raises(SystemExit) as shown:
+        param.parse_args(["--help"])
+    assert shown.value.code == 0 and "(default 30)" in " ".join(capsys.readouterr().out.split())
+    args = param.parse_args(["--run", "runs/a", "--timeout", "2", "get", "--timeout", "5", "fk", "method"])
+    assert (str(args.run), args.timeout, args.node, args.name) == ("runs/a", 5.0, "fk", "method")
+    with pytest.raises(SystemExit) as refused:
+        param.parse_args([])
+    assert refused.value.code == 2 and "the following arguments are required: verb" in capsys.readouterr().err
+
+
+def test_laws_prints_the_catalogue_from_the_command_line_and_from_a_thread(monkeypatch, capsys):
+    """``laws`` prints what ``scripts/run.sh --list-laws`` prints, exit 0, its arguments read from the command
+    line; called from a thread other than the main one (a daemon's, a user's script) it works as well."""
+    from pm5dof_bringup.catalogue import catalogue_text
+
+    monkeypatch.setattr("sys.argv", ["scripts/pm5dof-param", "laws"])
+    assert param.main() == 0
+    assert capsys.readouterr().out == catalogue_text() + "\n"
+    codes = []
+    threaded = threading.Thread(target=lambda: codes.append(param.main(["laws"])))
+    threaded.start()
+    threaded.join(timeout=60)
+    assert codes == [0] and capsys.readouterr().out == catalogue_text() + "\n"
+
+
+@pytest.mark.slow
+def test_a_closed_pipe_ends_the_command_quietly_as_any_unix_tool():
+    """``scripts/pm5dof-param laws | head -1``: the reader gone, the command ends by SIGPIPE, with no traceback."""
+    import signal
+    import subprocess
+    import sys
+
+    command = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.param", "laws"], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE)
+    command.stdout.close()  # before it writes: its first line meets a pipe with no reader
+    _, err = command.communicate(timeout=120)
+    assert (command.returncode, err) == (-signal.SIGPIPE, b"")
+
+
+@contextlib.contextmanager
+def daemon_stand_in(folder, reply):
+    """A socket in the run's folder answering one request as the run's daemon does, with ``reply``; yields the
+    requests it got."""
+    import socket
+
+    requests = []
+    server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    server.bind(str(param.socket_path(folder)))
+    server.listen(1)
+    server.settimeout(20)
+
+    def serve():
+        try:
+            connection, _ = server.accept()
+        except OSError:
+            return
+        with connection:
+            requests.append(json.loads(param.read_line(connection)))
+            connection.sendall(json.dumps(reply).encode() + b"\n")
+
+    serving = threading.Thread(target=serve, daemon=True)
+    serving.start()
+    try:
+        yield requests
+    finally:
+        server.close()
+        serving.join(timeout=30)
+
+
+def call_main(*argv) -> tuple[int, str, str]:
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = param.main(list(argv))
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_the_runs_daemon_answers_for_the_command_even_with_a_short_timeout(tmp_path):
+    """Where the run's daemon answers, the command prints its answer and exits with its code (a timeout shorter
+    than the socket's margin included): the daemon is asked with the command's arguments as given."""
+    folder = run_folder(tmp_path, 7)
+    reply = {"stdout": "Double value is: 3.0\n", "stderr": "a warning\n", "code": 3}
+    argv = ["--run", str(folder), "--timeout", "1", "get", "controller", "kp"]
+    with daemon_stand_in(folder, reply) as requests:
+        assert call_main(*argv) == (3, reply["stdout"], reply["stderr"])
+    assert requests == [{"argv": argv}]
+
+
+def test_the_command_waits_for_a_starting_runs_record_and_takes_the_newest_run_by_default(tmp_path, monkeypatch):
+    """``--run`` names a folder whose record is written a moment later (a run starting in the background): the
+    command waits for it, then asks that run. Without ``--run`` it asks the newest run of ./runs/."""
+    folder = tmp_path / "run"
+    folder.mkdir()
+    reply = {"stdout": "String value is: pd\n", "stderr": "", "code": 0}
+    with daemon_stand_in(folder, reply) as requests:
+        writer = threading.Timer(0.3, run_folder, (tmp_path, 7))
+        writer.start()
+        try:
+            assert call_main("--run", str(folder), "get", "controller", "controller") == (0, reply["stdout"], "")
+        finally:
+            writer.cancel()
+    assert requests == [{"argv": ["--run", str(folder), "get", "controller", "controller"]}]
+    runs = tmp_path / "cell" / "runs"
+    newest = run_folder(runs, 8, "b")
+    os.utime(run_folder(runs, 9, "a") / "run.json", (100, 100))
+    monkeypatch.chdir(tmp_path / "cell")
+    with daemon_stand_in(newest, reply) as requests:
+        assert call_main("get", "controller", "controller") == (0, reply["stdout"], "")
+    assert requests == [{"argv": ["get", "controller", "controller"]}]
+
+
+def test_a_run_that_cannot_be_asked_is_refused_before_its_daemon_is_asked(tmp_path, monkeypatch):
+    """A run whose launcher has exited: exit 1, 'not running' and why, its daemon not asked (a stale socket);
+    a damaged record: exit 2 with the file and what to do; no run at all: exit 1; Ctrl-C while it waits: 130."""
+    folder = run_folder(tmp_path, 7, launcher_pid=2**22 + 12345)
+    with daemon_stand_in(folder, {"stdout": "", "stderr": "", "code": 0}) as requests:
+        code, out, err = call_main("--run", str(folder), "list")
+    assert (code, out, requests) == (1, "", [])
+    assert err == f"run {folder} is not running: its launcher has exited; start one with scripts/run.sh\n"
+    (folder / "run.json").write_text("{")
+    code, _, err = call_main("--run", str(folder), "list")
+    assert code == 2 and err.startswith(f"{folder / 'run.json'}: not JSON")
+    monkeypatch.chdir(tmp_path)
+    code, _, err = call_main("list")
+    assert code == 1 and err.startswith("no run folder with a run.json in runs/")
+
+    def interrupted(*_):
+        raise KeyboardInterrupt
+
+    run_folder(tmp_path, 7)
+    monkeypatch.setattr(param, "ask", interrupted)
+    assert call_main("--run", str(folder), "list") == (130, "", "")
+
+
+RUN_NODES = ("controller", "fk", "recorder", "plant", "trajectory", "scene")  # no bridge: a run without --view
+
+
+@contextlib.contextmanager
+def stand_ins(tmp_path, names=RUN_NODES, silent=()):
+    """Nodes named as a run's (``names``), in the namespace /cell of a ROS domain of their own, each with parameter
+    services: the controller declares a law (refusing any but pd and feedforward), a gain and a read-only flag;
+    the fk node one parameter; the others none of their own. A node of ``silent`` has its parameter services
+    there, but answers none of them within 3 s. Spun in a thread; yields the run's folder and the nodes."""
+    import time
+
     import rclpy
+    from rcl_interfaces import srv
     from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
     from rclpy.executors import MultiThreadedExecutor
 
     domain = int(free_domain())
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain)
-    nodes = {name: rclpy.create_node(name, namespace="/cell", context=context)
-             for name in ("controller", "fk", "recorder", "plant", "trajectory", "scene")}
-    controller = nodes["controller"]
-    controller.declare_parameter("controller", "pd")
-    controller.declare_parameter("kp", 20000.0)
-    controller.declare_parameter("friction_compensation", True, ParameterDescriptor(read_only=True))
-    controller.add_on_set_parameters_callback(lambda parameters: SetParametersResult(
-        successful=all(p.name != "controller" or p.value in ("pd", "feedforward") for p in parameters),
-        reason="unknown control law"))
-    nodes["fk"].declare_parameter("method", "dnn")
+    nodes = {name: rclpy.create_node(name, namespace="/cell", context=context, start_parameter_services=name
+                                     not in silent) for name in names}
+    if "controller" in nodes:
+        controller = nodes["controller"]
+        controller.declare_parameter("controller", "pd")
+        controller.declare_parameter("kp", 20000.0)
+        controller.declare_parameter("friction_compensation", True, ParameterDescriptor(read_only=True))
+        controller.add_on_set_parameters_callback(lambda parameters: SetParametersResult(
+            successful=all(p.name != "controller" or p.value in ("pd", "feedforward") for p in parameters),
+            reason="unknown control law"))
+    if "fk" in nodes:
+        nodes["fk"].declare_parameter("method", "dnn")
+
+    ending = threading.Event()
+
+    def late(_request, response):
+        ending.wait(3.0)  # or until the stand-ins end: an answer after its service is gone would be an error
+        return response
+
+    for name in silent:
+        for kind, service in ((srv.DescribeParameters, "describe_parameters"), (srv.GetParameters, "get_parameters"),
+                              (srv.GetParameterTypes, "get_parameter_types"), (srv.ListParameters, "list_parameters"),
+                              (srv.SetParameters, "set_parameters"),
+                              (srv.SetParametersAtomically, "set_parameters_atomically")):
+            nodes[name].create_service(kind, f"~/{service}", late)
     executor = MultiThreadedExecutor(num_threads=2, context=context)
     for node in nodes.values():
         executor.add_node(node)
@@ -146,6 +319,8 @@ def stand_in_run(tmp_path):
     try:
         yield run_folder(tmp_path, domain), nodes
     finally:
+        ending.set()
+        time.sleep(0.2 if silent else 0.0)
         executor.shutdown()
         for node in nodes.values():
             node.destroy_node()
@@ -153,19 +328,18 @@ def stand_in_run(tmp_path):
         spinning.join(timeout=10)
 
 
+@pytest.fixture
+def stand_in_run(tmp_path):
+    """The nodes of a run without --view (``stand_ins``)."""
+    with stand_ins(tmp_path) as run:
+        yield run
+
+
 def command(folder, *argv, timeout: float = 20.0) -> tuple[int, str, str]:
     """The command in this process (no daemon answers: the run folder has no socket), its exit code and output."""
-    import contextlib
-    import io
-    import signal
-
     out, err = io.StringIO(), io.StringIO()
-    pipe = signal.getsignal(signal.SIGPIPE)  # the command takes the default (a closed pipe ends it): not this process
-    try:
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            code = param.main(["--run", str(folder), "--timeout", f"{timeout:g}", *argv])
-    finally:
-        signal.signal(signal.SIGPIPE, pipe)
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = param.main(["--run", str(folder), "--timeout", f"{timeout:g}", *argv])
     return code, out.getvalue(), err.getvalue()
 
 
@@ -232,6 +406,82 @@ def test_a_node_the_run_has_is_found_at_the_first_look_and_one_it_lacks_is_said_
             graph.names("bridge")
     finally:
         graph.close()
+
+
+@pytest.mark.ros
+def test_list_leaves_out_the_nodes_a_run_lacks_and_says_why_one_it_should_have_did_not_answer(tmp_path):
+    """A run with the live view's bridge and without the scene (--view --no-scene) and whose plant is not there:
+    ``list`` lists every other node in the graph's order, the bridge included; it leaves out the scene, which a run
+    may lack, saying nothing, and says on stderr why the plant, which every run has, is not listed; it exits 0.
+    Asked for by name, a node the run lacks is not found (exit 1, the reason)."""
+    names = ("recorder", "fk", "controller", "trajectory", "bridge")
+    with stand_ins(tmp_path, names) as (folder, _):
+        code, out, err = command(folder, "list", timeout=3.0)
+        assert code == 0, err
+        assert [line for line in out.splitlines() if not line.startswith("  ")] == [
+            f"/cell/{name}:" for name in names]
+        assert err.splitlines() == [f"Node not found: /cell/plant (no parameter service within 3 s in ROS domain "
+                                    f"{param.run_address(folder)['domain']}: is the run still starting? try a "
+                                    f"longer --timeout)"]
+        code, out, _ = command(folder, "list", "bridge", timeout=3.0)
+        assert code == 0 and out.startswith("/cell/bridge:\n  ") and "  use_sim_time\n" in out
+        code, out, err = command(folder, "list", "scene", timeout=1.0)
+        assert (code, out) == (1, "") and err.startswith("Node not found: /cell/scene (no parameter service within")
+
+
+@pytest.mark.ros
+@pytest.mark.filterwarnings("ignore:failed to send response")  # the late answers, after the command gave up
+def test_a_node_that_does_not_answer_in_time_is_said_so_or_the_run_not_running(tmp_path):
+    """A node whose parameter services are there but answer too late: 'no answer within' the timeout; the same
+    with the run's launcher gone: the run is not running."""
+    with stand_ins(tmp_path, ("fk", "controller"), silent=("fk",)) as (folder, _):
+        graph = param.GraphParameters(param.run_address(folder), 1.0)
+        try:
+            with pytest.raises(param.ParamError, match=r"^/cell/fk: no answer within 1 s$"):
+                graph.names("fk")
+            assert graph.names("controller")[:3] == ["controller", "friction_compensation", "kp"]
+            graph.address = {**graph.address, "pid": 2**22 + 12345}
+            with pytest.raises(param.ParamError, match=f"^run {folder} is not running: its launcher has exited"):
+                graph.names("fk")
+        finally:
+            graph.close()
+
+
+@pytest.mark.ros
+def test_the_commands_node_adds_only_its_clients_to_the_runs_graph_and_leaves_the_processs_context_alone(
+        stand_in_run):
+    """The command's node in the run's ROS graph has service clients of the nodes it asks and nothing else: no
+    /rosout publisher, no parameter services of its own, only the /parameter_events publisher every rclpy node
+    has. In a
+    process whose default rclpy context is in use (a user's script), it makes its own and leaves that one up."""
+    import time
+
+    import rclpy
+    import rclpy.signals
+
+    folder, nodes = stand_in_run
+    started = not rclpy.ok()
+    if started:  # without rclpy's signal handlers, which would outlive it in this process
+        rclpy.init(domain_id=int(free_domain()), signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    try:
+        graph = param.GraphParameters(param.run_address(folder), 20.0)
+        try:
+            assert graph.names("fk")[0] == "method"
+            watcher, deadline = nodes["controller"], time.monotonic() + 20
+            while not any(name == "/cell/fk/list_parameters" for name, _ in
+                          watcher.get_client_names_and_types_by_node("pm5dof_param", "/")):
+                assert time.monotonic() < deadline, "the command's node was never discovered"
+                time.sleep(0.05)
+            assert [name for name, _ in watcher.get_publisher_names_and_types_by_node("pm5dof_param", "/")] == [
+                "/parameter_events"]  # every rclpy node's
+            assert not [name for name, _ in watcher.get_service_names_and_types_by_node("pm5dof_param", "/")
+                        if "parameter" in name]
+        finally:
+            graph.close()
+        assert rclpy.ok()
+    finally:
+        if started:
+            rclpy.shutdown()
 
 
 @pytest.mark.ros

@@ -16,7 +16,8 @@ then converted to the parameter's declared type where that loses nothing (``2`` 
 
 The output is ``ros2 param``'s (``String value is: pd``, ``Set parameter successful``); the exit code is 0 on
 success and 1 when a value is refused (the node's reason is printed), a parameter or node does not exist, or the
-run is not running.
+run is not running. ``list`` lists the nodes that answer and says why each other node of the run did not (on
+stderr); it exits 1 when none answered.
 """
 from __future__ import annotations
 
@@ -261,7 +262,7 @@ def run_command(args, graph: GraphParameters) -> int:
     from pm5dof_graph.parameter_client import format_value
 
     if args.verb == "list":
-        listed, problem = 0, None
+        listed = False
         rows = the_graph().by_name
         for node in [args.node] if args.node else graph_nodes():
             sometimes = rows[node].optional or rows[node].switch if node in rows else False
@@ -272,15 +273,13 @@ def run_command(args, graph: GraphParameters) -> int:
             except ParamError as exc:
                 if args.node:
                     raise
-                problem = exc
-                continue  # a node that is not there (the recorder can be off): list the others
+                print(exc, file=sys.stderr)  # a node that is not there (the recorder can be off): list the others
+                continue
             print(f"{graph.full_name(node)}:")
             for name in names:
                 print(f"  {name}")
-            listed += 1
-        if not listed and problem is not None:
-            raise problem
-        return 0
+            listed = True
+        return 0 if listed else 1
     if args.verb == "get":
         value = graph.get(args.node, args.name)
         if value is None or value.type == ParameterType.PARAMETER_NOT_SET:
