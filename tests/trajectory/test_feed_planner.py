@@ -434,3 +434,113 @@ def test_at_and_past_its_end_a_timing_is_its_last_sample():
     np.testing.assert_allclose(s, np.sin(omega * t[-1]), rtol=0, atol=1e-12)
     np.testing.assert_allclose(rate, omega * np.cos(omega * t[-1]), rtol=1e-9)
     np.testing.assert_allclose(acceleration, -omega ** 2 * np.sin(omega * t[-1]), rtol=1e-9)
+
+
+def test_a_profile_of_constant_accelerations_is_sampled_exactly_and_ends_at_rest_on_a_sample():
+    """Step 1's profile in time: (s, s_d) points with a constant acceleration between them, sampled every FINE s.
+    Rest to rest over 1 m, accelerating at 1 m/s^2 then braking at 1 m/s^2: exactly 2 s, 20001 samples, each the
+    closed form. A profile whose time is not a whole number of samples is slowed to end on the next one: its speeds
+    scaled by the ratio of the two times, its end at rest on the end of s."""
+    from pm5dof_trajectory.feed_planner import FINE, to_time
+
+    s, rate, acceleration = to_time(np.array([0.0, 0.5, 1.0]), np.array([0.0, 1.0, 0.0]))
+    t = np.arange(20001) * FINE
+    assert len(s) == 20001
+    braking = t > 1.0
+    np.testing.assert_allclose(s, np.where(braking, 0.5 + (t - 1) - (t - 1) ** 2 / 2, t ** 2 / 2), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rate, np.where(braking, 2.0 - t, t), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(acceleration[:-1], np.where(t >= 1.0, -1.0, 1.0)[:-1], rtol=0, atol=1e-9)
+    assert (s[-1], rate[-1]) == (1.0, 0.0)
+    peak = 1.0 + 0.3e-4 / 2   # the same moves 3e-5 s quicker: 2 s - 0.3 samples, slowed to 2 s
+    s, rate, _ = to_time(np.array([0.0, 0.5, 1.0]), np.array([0.0, peak, 0.0]))
+    assert len(s) == 20001 and (s[-1], rate[-1]) == (1.0, 0.0)
+    slower = 2.0 / (2.0 / peak)
+    np.testing.assert_allclose(rate[10000], peak / slower, rtol=1e-12)
+    np.testing.assert_allclose(s[10000], 0.5, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("samples", [0, 0.6, 1, 1.4, 2, 3, 50])
+def test_the_jerk_window_averages_over_its_whole_samples_and_one_sample_or_none_leaves_the_timing(samples):
+    """Step 2 over ``samples`` FINE-periods: a window of less than one and a half samples (rounded to one, or none)
+    is the timing itself; a window of n samples gives a timing n samples longer, at rest on the end at its end,
+    whose speed is the difference quotient of the input's s over the window and whose acceleration that of its
+    speed, starting from rest."""
+    from pm5dof_trajectory.feed_planner import FINE, smooth, to_time
+
+    s, rate, acceleration = to_time(np.array([0.0, 0.002, 0.004]), np.array([0.0, 0.2, 0.0]))
+    averaged = smooth(s, rate, acceleration, samples * FINE)
+    window = round(samples)
+    if window <= 1:
+        for result, given in zip(averaged, (s, rate, acceleration), strict=True):
+            assert np.array_equal(result, given) and result is not given
+        return
+    smoothed_s, smoothed_rate, smoothed_acceleration = averaged
+    assert len(smoothed_s) == len(s) + window
+    padded = np.concatenate([np.zeros(window), s, np.full(window, s[-1])])
+    np.testing.assert_allclose(smoothed_rate, (padded[window:] - padded[:-window])[:len(s) + window] / (window * FINE),
+                               rtol=0, atol=1e-9)
+    padded_rate = np.concatenate([np.zeros(window), rate, np.zeros(window)])
+    np.testing.assert_allclose(smoothed_acceleration, (padded_rate[window:] - padded_rate[:-window])[:len(s) + window]
+                               / (window * FINE), rtol=0, atol=1e-6)
+    assert smoothed_s[-1] == pytest.approx(s[-1], abs=1e-15) and smoothed_rate[-1] == 0.0
+    assert np.all(np.diff(smoothed_s) >= -1e-15) and smoothed_s[0] == 0.0
+
+
+def test_the_planners_grid_holds_each_pieces_ends_is_fine_on_a_short_stretch_and_bounded_on_a_long_one():
+    """The grid along s: every piece's ends among its points, at least 8 intervals a piece; at most GRID_STEP apart
+    on a stretch short enough, and on a long one at most GRID_MAX points, 1.2 times the even spacing apart at
+    most."""
+    from pm5dof_trajectory.feed_planner import GRID_MAX, GRID_STEP, grid
+
+    corner = [Move(START + np.array([0.002, 0, 0, 0, 0]), 0.05, False, 0.0005, "a"),
+              Move(START + np.array([0.002, 0.03, 0, 0, 0]), 0.05, True, 0.0, "b")]
+    for stretch, fine in ((stretches(START, corner)[0], True),
+                          (stretches(START, [Move(START + np.array([3.0, 0, 0, 0, 0]), 0.05, True, 0.0, "a")])[0],
+                           False)):
+        points = grid(stretch)
+        assert points[0] == 0.0 and points[-1] == stretch.length and np.all(np.diff(points) > 0)
+        for piece in stretch.pieces:
+            inside = np.count_nonzero((points >= piece.start) & (points <= piece.end))
+            assert piece.start in points and piece.end in points and inside >= 9
+        if fine:
+            assert np.max(np.diff(points)) <= GRID_STEP * (1 + 1e-12)
+            assert len(stretch.pieces) == 3 and len(points) > 64
+        else:
+            assert len(points) <= GRID_MAX
+            assert np.max(np.diff(points)) <= 1.2 * stretch.length / GRID_MAX * (1 + 1e-12)
+
+
+def test_a_stretch_the_legs_cannot_move_along_is_refused_near_where_it_stops_or_its_middle(monkeypatch, tmp_path):
+    """No timing at all (the legs cannot hold the tool): the refusal names the stretch's middle pose; a path through
+    a pose where the first-order limits leave no speed (a bound of 0, as a singular pose would): the first such pose,
+    not an endless plan."""
+    from pm5dof_trajectory import feed_planner
+
+    program = tmp_path / "p.ngc"
+    program.write_text("G0 X10 Y0 Z-620\n")
+    with pytest.raises(ConfigError) as refused:
+        signal_class("part_program").build(SignalContext("p", START), {"path": str(program), "leg_force": 10.0})
+    near = [float(value) for value in re.search(r"near \[([^]]*)\]", str(refused.value)).group(1).split(",")]
+    stretch = stretches(START, [Move(np.array([0.01, 0.0, -0.62, 0.0, 0.0]), 1.0, True, 0.0, "m")])[0]
+    assert near == np.round(stretch.evaluate([0.5 * stretch.length])[0], 4).tolist()
+
+    speed_limit = feed_planner.speed_limit
+    stuck = {}
+
+    def no_speed_inside(stretch, mechanism, limits, s, share, curving):
+        bound, which = speed_limit(stretch, mechanism, limits, s, share, curving)
+        stuck["at"] = s[len(s) // 3]
+        bound[len(s) // 3:len(s) // 2] = 0.0
+        return bound, which
+
+    monkeypatch.setattr(feed_planner, "speed_limit", no_speed_inside)
+    with pytest.raises(feed_planner.PlanError, match="the legs cannot move it; near") as refused:
+        PlannedPath(START, [Move(START + np.array([0.06, 0, 0, 0, 0]), 0.05, True, 0.0, "the move")], MECHANISM,
+                    limits())
+    near = [float(value) for value in re.search(r"near \[([^]]*)\]", str(refused.value)).group(1).split(",")]
+    assert str(refused.value).startswith("the move: no timing within the limits")
+    assert near == np.round(START + np.array([stuck["at"] * 0.06 / stretch_length(0.06), 0, 0, 0, 0]), 4).tolist()
+
+
+def stretch_length(x_length: float) -> float:
+    return stretches(START, [Move(START + np.array([x_length, 0, 0, 0, 0]), 0.05, True, 0.0, "m")])[0].length

@@ -157,11 +157,9 @@ def speed_limit(stretch: Stretch, mechanism, limits: Limits, s: np.ndarray, shar
     return np.min(bounds, axis=1) ** 2, which
 
 
-def erode(values: np.ndarray, s: np.ndarray, window: float, speeds: np.ndarray | None) -> np.ndarray:
+def erode(values: np.ndarray, s: np.ndarray, window: float, speeds: np.ndarray) -> np.ndarray:
     """Each bound on s_d^2 replaced by the least within the distance ``speeds`` (s_d at each s, of a timing at
     least as fast) cover in ``window`` seconds, both ways: the span of the path the averaging window looks over."""
-    if window <= 0 or speeds is None:
-        return values
     reach = window * speeds
     low = np.searchsorted(s, s - reach, side="left")
     high = np.searchsorted(s, s + reach, side="right")
@@ -182,16 +180,16 @@ def force_terms(stretch: Stretch, mechanism, s: np.ndarray):
 
 
 def time_optimal(stretch: Stretch, mechanism, limits: Limits, margins: Margins, speeds=None):
-    """Step 1: (s grid, s_d at each, s_dd on each interval, which first-order limit sets each point's bound);
+    """Step 1: (s grid, s_d at each, which first-order limit sets each point's bound);
     ``speeds``: s_d on the grid of an earlier, faster timing, whose window's reach erodes the speed bounds."""
     import toppra
-    from toppra.constraint import DiscretizationType, LinearConstraint
+    from toppra.constraint import LinearConstraint
 
     toppra.setup_logging("CRITICAL")
     s = grid(stretch)
     bound, which = speed_limit(stretch, mechanism, limits, s, margins.speed, margins.curving)
-    bound = erode(bound, s, margins.window, speeds)  # the averaging cannot carry the speed over a bound it looks across
-    bound[0] = bound[-1] = 0.0
+    if speeds is not None:  # the averaging cannot carry the speed over a bound it looks across
+        bound = erode(bound, s, margins.window, speeds)
     tangents, curvatures = stretch.evaluate(s, 1), stretch.evaluate(s, 2)
     a_force, b_force, c_force = force_terms(stretch, mechanism, s)
     acceleration = limits.acceleration * margins.acceleration
@@ -199,8 +197,7 @@ def time_optimal(stretch: Stretch, mechanism, limits: Limits, margins: Margins, 
 
     class Limited(LinearConstraint):
         def __init__(self):
-            super().__init__()
-            self.discretization_type = DiscretizationType.Collocation
+            super().__init__()  # collocated: each grid point's own bounds
             self.identical = True
 
         def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
@@ -214,13 +211,15 @@ def time_optimal(stretch: Stretch, mechanism, limits: Limits, margins: Margins, 
 
     path = _toppra_path(stretch)
     algorithm = toppra.algorithm.TOPPRA([Limited()], path, gridpoints=s, solver_wrapper="seidel")
-    accelerations, rates, _ = algorithm.compute_parameterization(0.0, 0.0)
-    if rates is None or not np.all(np.isfinite(rates)):
-        middle = stretch.evaluate([0.5 * stretch.length])[0]
+    _, rates, _ = algorithm.compute_parameterization(0.0, 0.0)
+    feasible = rates is not None and np.all(np.isfinite(rates))
+    if not feasible or np.any(rates[1:-1] <= 0):
+        # where it cannot go on: the first point it stops at, or (no timing at all) the stretch's middle
+        near = stretch.evaluate([s[1 + int(np.argmax(rates[1:-1] <= 0))] if feasible else 0.5 * stretch.length])[0]
         raise PlanError(f"{stretch.moves[0].owner}: no timing within the limits moves the tool along this stretch "
                         f"(the legs' force at rest already exceeds {force:g} N, or the path passes a pose where "
-                        f"the legs cannot move it; near {np.round(middle, 4).tolist()})")
-    return s, np.maximum(rates, 0.0), accelerations, which
+                        f"the legs cannot move it; near {np.round(near, 4).tolist()})")
+    return s, np.maximum(rates, 0.0), which
 
 
 def _toppra_path(stretch: Stretch):
@@ -243,13 +242,11 @@ def _toppra_path(stretch: Stretch):
     return Path()
 
 
-def to_time(s: np.ndarray, rates: np.ndarray, accelerations: np.ndarray):
-    """Samples every FINE seconds of (s, s_d, s_dd) of the piecewise constant-acceleration profile."""
+def to_time(s: np.ndarray, rates: np.ndarray):
+    """Samples every FINE seconds of (s, s_d, s_dd) of the profile through (s, s_d) at constant acceleration
+    between them."""
     steps = np.diff(s)
-    speeds = rates[:-1] + rates[1:]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        durations = np.where(speeds > 0, 2 * steps / np.where(speeds > 0, speeds, 1.0), 0.0)
-    durations = np.where(durations > 0, durations, np.sqrt(2 * steps / np.maximum(np.abs(accelerations), 1e-300)))
+    durations = 2 * steps / (rates[:-1] + rates[1:])  # a constant acceleration on each (time_optimal: s_d > 0 inside)
     # slowed by at most FINE in its duration so that it ends on a sample: the last sample is the rest it stops at
     count = int(math.ceil(float(np.sum(durations)) / FINE - 1e-9)) + 1
     slower = (count - 1) * FINE / float(np.sum(durations))
@@ -258,7 +255,7 @@ def to_time(s: np.ndarray, rates: np.ndarray, accelerations: np.ndarray):
     times = np.minimum(np.arange(count) * FINE, starts[-1])
     k = np.clip(np.searchsorted(starts, times, side="right") - 1, 0, len(steps) - 1)
     local = times - starts[k]
-    acceleration = (rates[k + 1] - rates[k]) / np.where(durations[k] > 0, durations[k], 1.0)
+    acceleration = (rates[k + 1] - rates[k]) / durations[k]
     position = np.minimum(s[k] + rates[k] * local + 0.5 * acceleration * local ** 2, s[k + 1])
     rate = np.maximum(rates[k] + acceleration * local, 0.0)
     position[-1], rate[-1] = s[-1], 0.0
@@ -342,7 +339,7 @@ def excess(timing: StretchTiming, mechanism, limits: Limits) -> Excess:
 def plan_stretch(stretch: Stretch, mechanism, limits: Limits) -> StretchTiming:
     """The stretch timed within every limit (steps 1-3 of the module's docstring)."""
     margins = Margins()
-    s, rates, accelerations, which = time_optimal(stretch, mechanism, limits, margins)
+    s, rates, which = time_optimal(stretch, mechanism, limits, margins)
     # a stretch too slow to reach its acceleration within the jerk limit (v < a^2 / j) is quickest at the
     # acceleration sqrt(v j) and a window sqrt(v / j) (the jerk-limited rest-to-rest optimum, L / v + 2 sqrt(v / j))
     peaks = np.max(np.abs(stretch.evaluate(s, 1)) * rates[:, None], axis=0)
@@ -352,15 +349,15 @@ def plan_stretch(stretch: Stretch, mechanism, limits: Limits) -> StretchTiming:
         share = float(min(1.0, np.max(reachable)))
         if share < 1.0:
             margins = replace(margins, acceleration=share)
-            s, rates, accelerations, which = time_optimal(stretch, mechanism, limits, margins)
-    fine = to_time(s, rates, accelerations)
+            s, rates, which = time_optimal(stretch, mechanism, limits, margins)
+    fine = to_time(s, rates)
     # the window the jerk limit asks of the time-optimal profile's acceleration
     steps = np.abs(stretch.evaluate(fine[0], 1) * fine[2][:, None])
     margins = replace(margins, window=float(np.max(np.max(steps, axis=0) / limits.jerk)))
     fastest = rates
     for _ in range(ATTEMPTS):
-        s, rates, accelerations, which = time_optimal(stretch, mechanism, limits, margins, fastest)
-        fine = to_time(s, rates, accelerations)
+        s, rates, which = time_optimal(stretch, mechanism, limits, margins, fastest)
+        fine = to_time(s, rates)
         timing = StretchTiming(stretch, *smooth(*fine, margins.window), margins)
         found = excess(timing, mechanism, limits)
         if found.within():
