@@ -544,3 +544,26 @@ def test_a_stretch_the_legs_cannot_move_along_is_refused_near_where_it_stops_or_
 
 def stretch_length(x_length: float) -> float:
     return stretches(START, [Move(START + np.array([x_length, 0, 0, 0, 0]), 0.05, True, 0.0, "m")])[0].length
+
+
+def test_the_jerk_windows_position_is_the_exact_average_of_a_cubic_timing_over_the_window():
+    """Step 2's position: the average of s over [t - tau, t], the tool at 0 before its start and at the end after
+    it. Between the samples s is the cubic through their positions and rates, whose integral the corrected
+    trapezoid gives exactly: a cubic rest-to-rest timing comes back as its exact moving average."""
+    from pm5dof_trajectory.feed_planner import FINE, smooth
+
+    P = np.polynomial.polynomial
+    duration, length, window = 100 * FINE, 0.01, 20
+    cubic = np.array([0.0, 0.0, 3 * length / duration ** 2, -2 * length / duration ** 3])  # rest to rest
+    t = np.arange(101) * FINE
+    s, rate, acceleration = (P.polyval(t, P.polyder(cubic, k)) for k in range(3))
+    averaged, _, _ = smooth(s, rate, acceleration, window * FINE)
+    antiderivative = P.polyint(cubic)
+
+    def integral(upto):  # of s from 0 (the tool at 0 before), the end held after the end
+        inside = P.polyval(np.clip(upto, 0.0, duration), antiderivative)
+        return np.where(upto > duration, inside + length * (upto - duration), inside)
+
+    times = np.arange(len(averaged)) * FINE
+    tau = window * FINE
+    np.testing.assert_allclose(averaged, (integral(times) - integral(times - tau)) / tau, rtol=0, atol=1e-14)
