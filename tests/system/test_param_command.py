@@ -506,10 +506,17 @@ def test_the_daemon_answers_as_the_command_and_refuses_a_bad_request(stand_in_ru
         assert answer(request, graph) == {"stdout": "String value is: pd\n", "stderr": "", "code": 0}
         refused = answer(json.dumps({"argv": ["get", "controller", "gain"]}).encode(), graph)
         assert refused["code"] == 1 and refused["stdout"] == "" and "has no parameter 'gain'" in refused["stderr"]
-        assert answer(json.dumps({"argv": ["sett", "controller"]}).encode(), graph)["code"] == 2  # argparse's
-        bad = answer(b'{"args": []}', graph)
-        assert bad["code"] == 2 and bad["stderr"].startswith("pm5dof-param daemon: a bad request")
-        assert answer(b"not json", graph)["code"] == 2
+        refused = answer(json.dumps({"argv": ["sett", "controller"]}).encode(), graph)  # argparse's, its reason
+        assert refused["code"] == 2 and "invalid choice: 'sett'" in refused["stderr"]
+        for request in (b'{"args": []}', b"not json", b"[]", b'"argv"', b'{"argv": 5}', b'{"argv": null}',
+                        b'{"argv": ["get", 2]}', b"\xff"):
+            bad = answer(request, graph)
+            assert bad["code"] == 2 and bad["stdout"] == "", request
+            assert bad["stderr"].startswith("pm5dof-param daemon: a bad request (") and bad["stderr"].endswith(")\n")
+        from pm5dof_bringup.catalogue import catalogue_text
+
+        assert answer(json.dumps({"argv": ["laws"]}).encode(), graph) == {"stdout": catalogue_text() + "\n",
+                                                                         "stderr": "", "code": 0}
         assert answer(json.dumps({"argv": ["set", "controller", "kp", "3"]}).encode(), graph) == {
             "stdout": "Set parameter successful\n", "stderr": "", "code": 0}
     finally:
@@ -544,6 +551,10 @@ def test_the_daemon_serves_its_run_on_a_socket_of_the_owners_alone_and_goes_when
         with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as gone:  # a client that goes away mid-request
             gone.connect(str(path))
             gone.sendall(b'{"argv": ["get", "cont')
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as bad:  # not a request: answered, the daemon goes on
+            bad.connect(str(path))
+            bad.sendall(b"[]\n")
+            answers["bad"] = json.loads(param.read_line(bad))
         answers["get"] = param.ask(folder, ["get", "controller", "kp"], 20.0)
         answers["missing"] = param.ask(folder, ["get", "controller", "gain"], 20.0)
         os.kill(os.getpid(), signal.SIGTERM)
@@ -566,5 +577,7 @@ def test_the_daemon_serves_its_run_on_a_socket_of_the_owners_alone_and_goes_when
     lines = log.getvalue().splitlines()
     assert lines[0] == f"pm5dof-param daemon: listening on {path} (ROS domain {param.run_address(folder)['domain']})"
     assert lines[1].startswith("pm5dof-param daemon: a client went away (")
-    assert lines[2:] == ["pm5dof-param daemon: get controller kp -> exit 0",
+    assert answers["bad"]["code"] == 2 and answers["bad"]["stderr"].startswith("pm5dof-param daemon: a bad request")
+    assert lines[2:] == ["pm5dof-param daemon: a bad request -> exit 2",
+                         "pm5dof-param daemon: get controller kp -> exit 0",
                          "pm5dof-param daemon: get controller gain -> exit 1"]

@@ -256,11 +256,17 @@ def ask(folder: Path, argv: list[str], timeout: float) -> dict | None:
 
 
 # ----------------------------------------------------------------------------- the command
-def run_command(args, graph: GraphParameters) -> int:
+def run_command(args, graph: GraphParameters | None) -> int:
+    """The verb of ``args`` on the run's nodes through ``graph`` (``laws`` needs none), printed; its exit code."""
     from rcl_interfaces.msg import ParameterType
 
     from pm5dof_graph.parameter_client import format_value
 
+    if args.verb == "laws":
+        from .catalogue import catalogue_text
+
+        print(catalogue_text())
+        return 0
     if args.verb == "list":
         listed = False
         rows = the_graph().by_name
@@ -331,11 +337,8 @@ def main(argv=None) -> int:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # a closed pipe (| head) ends it quietly, as any Unix tool
     args = parse_args(argv)
-    if args.verb == "laws":
-        from .catalogue import catalogue_text
-
-        print(catalogue_text())
-        return 0
+    if args.verb == "laws":  # no run needed
+        return run_command(args, None)
     graph = None
     try:
         if args.run is not None:

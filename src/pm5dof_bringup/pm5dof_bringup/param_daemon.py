@@ -22,23 +22,33 @@ from pathlib import Path
 from .param import GraphParameters, ParamError, parse_args, read_line, run_address, run_command, socket_path
 
 
-def answer(request: bytes, graph) -> dict:
-    """What the command prints for the request's arguments, and its exit code."""
-
-    out, err = io.StringIO(), io.StringIO()
+def request_words(request: bytes) -> list[str]:
+    """The command's arguments a request carries (``{"argv": [word, ...]}``), or ValueError saying what it is."""
     try:
-        args = parse_args(json.loads(request)["argv"])
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                code = run_command(args, graph)
-            except ParamError as exc:
-                print(str(exc), file=sys.stderr)
-                code = 1
-    except SystemExit as exc:  # argparse refused the arguments (the client checks them first)
-        code = exc.code if isinstance(exc.code, int) else 2
-    except (ValueError, KeyError) as exc:
-        err.write(f"pm5dof-param daemon: a bad request ({exc})\n")
-        code = 2
+        argv = json.loads(request)["argv"]
+    except (ValueError, KeyError, TypeError, IndexError) as exc:
+        raise ValueError(f'not a JSON line {{"argv": [words]}}: {exc}') from None
+    if not isinstance(argv, list) or not all(isinstance(word, str) for word in argv):
+        raise ValueError(f"argv is {argv!r}, not a list of words")
+    return argv
+
+
+def answer(request: bytes, graph) -> dict:
+    """What the command prints for the request's arguments, and its exit code (2 for a request that is not one,
+    or arguments argparse refuses, with its reason)."""
+    try:
+        argv = request_words(request)
+    except ValueError as exc:
+        return {"stdout": "", "stderr": f"pm5dof-param daemon: a bad request ({exc})\n", "code": 2}
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            code = run_command(parse_args(argv), graph)
+        except ParamError as exc:
+            print(str(exc), file=sys.stderr)
+            code = 1
+        except SystemExit as exc:  # argparse's help or refusal (the client checks them first), its reason said
+            code = exc.code
     return {"stdout": out.getvalue(), "stderr": err.getvalue(), "code": code}
 
 
@@ -76,15 +86,23 @@ def serve(folder: Path, timeout: float = 30.0) -> int:
                     request = read_line(connection)
                     reply = answer(request, graph)
                     connection.sendall(json.dumps(reply).encode() + b"\n")
-                    print(f"pm5dof-param daemon: {' '.join(json.loads(request)['argv'])} -> exit {reply['code']}",
-                          flush=True)
-                except (OSError, ValueError, KeyError) as exc:  # a client that went away: the next one is served
+                except OSError as exc:  # a client that went away: the next one is served
                     print(f"pm5dof-param daemon: a client went away ({exc})", flush=True)
+                    continue
+                print(f"pm5dof-param daemon: {said(request)} -> exit {reply['code']}", flush=True)
     finally:
         server.close()
         path.unlink(missing_ok=True)
         graph.close()
     return 0
+
+
+def said(request: bytes) -> str:
+    """A request as the log says it: the command's arguments, or that it was not a request."""
+    try:
+        return " ".join(request_words(request))
+    except ValueError:
+        return "a bad request"
 
 
 if __name__ == "__main__":
