@@ -567,3 +567,81 @@ def test_the_jerk_windows_position_is_the_exact_average_of_a_cubic_timing_over_t
     times = np.arange(len(averaged)) * FINE
     tau = window * FINE
     np.testing.assert_allclose(averaged, (integral(times) - integral(times - tau)) / tau, rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("ratios, within", [
+    ((1 + 1e-6, 1 - 1e-4, 1 - 1e-4, 1 - 1e-4), True),    # each at its boundary
+    ((1 + 1.5e-6, 0.5, 0.5, 0.5), False), ((1.5, 0.5, 0.5, 0.5), False),
+    ((1.0, 1 - 0.5e-4, 0.5, 0.5), False), ((1.0, 0.5, 1 - 0.5e-4, 0.5), False), ((1.0, 0.5, 0.5, 1 - 0.5e-4), False),
+    ((0.5, 0.5, 0.5, 0.5), True)])
+def test_a_timing_is_within_its_limits_up_to_a_millionth_over_the_speeds_and_a_ten_thousandth_under_the_rest(
+        ratios, within):
+    """The check's criterion: the speeds (held exactly by the time-optimal step) at most 1 + 1e-6 of their limits,
+    the accelerations, forces and jerk at most 1 - 1e-4 (the signal interpolates between the samples checked)."""
+    from pm5dof_trajectory.feed_planner import Excess
+
+    assert Excess(*ratios, jerk_on_blend=False).within() is within
+
+
+def quintic_timing(stretch, duration):
+    """The stretch from rest to rest in ``duration`` s along s(t) = L (10 u^3 - 15 u^4 + 6 u^5), sampled every FINE."""
+    from pm5dof_trajectory.feed_planner import FINE, Margins, StretchTiming
+
+    u = np.arange(int(round(duration / FINE)) + 1) * FINE / duration
+    length = stretch.length
+    s = length * (10 * u ** 3 - 15 * u ** 4 + 6 * u ** 5)
+    rate = length * (30 * u ** 2 - 60 * u ** 3 + 30 * u ** 4) / duration
+    acceleration = length * (60 * u - 180 * u ** 2 + 120 * u ** 3) / duration ** 2
+    return StretchTiming(stretch, s, rate, acceleration, Margins())
+
+
+@pytest.mark.parametrize("binds", ["feed", "angular feed", "leg speed"])
+def test_the_check_measures_each_limits_worst_ratio_as_the_reference_computes_it(binds):
+    """The check (``excess``) on a quintic rest-to-rest timing against the quantities computed here from the poses
+    alone: the speeds (the tool's against the move's feed, the angles' against the angular feed, each leg's from
+    the central differences of its length), each coordinate's acceleration (the second central differences of the
+    poses: through a blend the path's curvature counts), the jerk (the accelerations' difference quotient) and each
+    leg's force (the inverse dynamics at every 1 ms sample); where the worst jerk is, on a blend or a line."""
+    from pm5dof_trajectory.feed_planner import CHECK, FINE, excess
+
+    moves = {"feed": [Move(START + np.array([0.03, 0, 0, 0, 0]), 0.05, False, 0.002, "a"),
+                      Move(START + np.array([0.03, 0.03, 0, 0, 0]), 0.04, True, 0.0, "b")],
+             "angular feed": [Move(START + np.array([0, 0, 0, 0.2, 0]), 0.05, True, 0.0, "a")],
+             "leg speed": [Move(START + np.array([0.0, 0.05, 0.01, 0, 0]), 0.05, True, 0.0, "a")]}[binds]
+    stretch = stretches(START, moves)[0]
+    timing = quintic_timing(stretch, 2.0)
+    limit = Limits(0.1, np.array([0.3, 0.4, 0.5, 6.0, 7.0]), np.array([1.5, 2.0, 2.5, 30.0, 35.0]),
+                   0.01 if binds == "leg speed" else 10.0, 2000.0)
+    found = excess(timing, MECHANISM, limit)
+
+    times = np.arange(len(timing.s)) * FINE
+    h = 1e-6
+
+    def pose(at):
+        return stretch.evaluate(timing.at(np.clip(at, 0.0, timing.duration))[0], 0)
+    q = pose(times)
+    inside = slice(1, -1)
+    qd = (pose(times + h) - pose(times - h)) / (2 * h)
+    qdd = (pose(times + h) - 2 * q + pose(times - h)) / h ** 2
+    lengths = np.array([MECHANISM.leg_lengths(pose_) for pose_ in (pose(times[inside] + h))]) - np.array(
+        [MECHANISM.leg_lengths(pose_) for pose_ in (pose(times[inside] - h))])
+    feeds = stretch.feeds(timing.s)
+    speeds = {"feed": np.max(np.linalg.norm(qd[inside, :3], axis=1) / feeds[inside]),
+              "angular feed": np.max(np.abs(qd[inside, 3:])) / limit.angular_feed,
+              "leg speed": np.max(np.abs(lengths) / (2 * h)) / limit.leg_speed}
+    assert found.speed == pytest.approx(max(speeds.values()), rel=1e-4)
+    assert max(speeds, key=speeds.get) == binds
+    assert found.acceleration == pytest.approx(np.max(np.abs(qdd[inside]) / limit.acceleration), rel=1e-3)
+    exact = np.array([stretch.evaluate([s_], 1)[0] * a + stretch.evaluate([s_], 2)[0] * r ** 2
+                      for s_, r, a in zip(timing.s, timing.rate, timing.acceleration, strict=True)])
+    jerks = np.max(np.abs(np.diff(exact, axis=0)) / FINE / limit.jerk, axis=1)
+    assert found.jerk == pytest.approx(np.max(jerks), rel=1e-9)
+    worst = int(np.argmax(jerks))
+    on_blend = [piece.blend for piece in stretch.pieces
+                if piece.start <= timing.s[worst] <= piece.end or piece.start <= timing.s[worst + 1] <= piece.end]
+    assert found.jerk_on_blend is any(on_blend)
+    coarse = slice(None, None, int(round(CHECK / FINE)))
+    rates = np.array([stretch.evaluate([s_], 1)[0] * r for s_, r in zip(timing.s, timing.rate, strict=True)])
+    forces = [MECHANISM.inverse_dynamics(q_, qd_, qdd_) for q_, qd_, qdd_ in zip(q[coarse], rates[coarse],
+                                                                                  exact[coarse], strict=True)]
+    assert found.force == pytest.approx(np.max(np.abs(forces)) / limit.leg_force, rel=1e-9)

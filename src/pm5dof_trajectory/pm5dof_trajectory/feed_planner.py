@@ -291,7 +291,7 @@ class Excess:
     acceleration: float
     force: float
     jerk: float
-    jerk_on_blend: bool = False  # the worst jerk is on a blended corner (else on a line)
+    jerk_on_blend: bool  # the worst jerk is on a blended corner (else on a line)
 
     def within(self) -> bool:
         """Every ratio at most 1 - 1e-4 (the signal interpolates between the samples checked), the speeds at most
@@ -299,12 +299,10 @@ class Excess:
         return self.speed <= 1 + 1e-6 and max(self.acceleration, self.force, self.jerk) <= 1 - 1e-4
 
 
-def sampled(timing: StretchTiming, period: float = CHECK):
-    """(q, qd, qdd) of the timing every ``period`` from its start to its end."""
-    times = np.arange(int(math.floor(timing.duration / period + 1e-9)) + 1) * period
-    if times[-1] < timing.duration - 1e-12:
-        times = np.append(times, timing.duration)
-    s, rate, acceleration = timing.at(times)
+def sampled(timing: StretchTiming):
+    """(times, q, qd, qdd) of the timing at its own samples, every FINE s from its start to its end."""
+    times = np.arange(len(timing.s)) * FINE
+    s, rate, acceleration = timing.s, timing.rate, timing.acceleration
     tangents, curvatures = timing.stretch.evaluate(s, 1), timing.stretch.evaluate(s, 2)
     poses = timing.stretch.evaluate(s, 0)
     rates = tangents * rate[:, None]
@@ -316,8 +314,8 @@ def excess(timing: StretchTiming, mechanism, limits: Limits) -> Excess:
     """Each limit's worst ratio over the timing: the speeds, accelerations and jerk (the accelerations' difference
     quotient) every FINE seconds, so that any sampling of the run at 1 ms sees no more; the legs' forces every
     CHECK seconds."""
-    times, poses, rates, accelerations = sampled(timing, FINE)
-    s, _, _ = timing.at(times)
+    times, poses, rates, accelerations = sampled(timing)
+    s = timing.s
     coarse = slice(None, None, int(round(CHECK / FINE)))
     _, jacobians, forces = mechanism.path_terms(poses[coarse], rates[coarse], accelerations[coarse])
     legs = np.abs(np.einsum("nij,nj->ni", jacobians, rates[coarse]))
@@ -327,8 +325,6 @@ def excess(timing: StretchTiming, mechanism, limits: Limits) -> Excess:
     acceleration = float(np.max(np.abs(accelerations) / limits.acceleration))
     force = float(np.max(np.abs(forces))) / limits.leg_force
     jerk = np.max(np.abs(np.diff(accelerations, axis=0)) / np.diff(times)[:, None] / limits.jerk, axis=1)
-    if not len(jerk):
-        return Excess(speed, acceleration, force, 0.0)
     worst = int(np.argmax(jerk))
     pieces = timing.stretch.pieces
     on_blend = pieces[int(timing.stretch.piece_index(s[worst]))].blend or \
