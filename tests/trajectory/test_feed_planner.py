@@ -231,7 +231,8 @@ def test_a_leg_speed_limit_holds_the_feed_back_and_the_report_names_the_leg():
     assert 0.02 * 0.99 < np.max(legs) <= 0.02 * (1 + 1e-6)
     assert np.max(np.linalg.norm(qd[:, :3], axis=1)) < 0.05 * 0.9
     binding = [line for line in plan.report() if "line 7 of p.ngc" in line]
-    assert len(binding) == 1 and re.search(r"bound by leg [1-5]'s speed$", binding[0]), plan.report()
+    at_limit = int(np.argmax(np.max(legs, axis=0))) + 1  # the leg whose speed reaches the limit
+    assert len(binding) == 1 and binding[0].endswith(f"bound by leg {at_limit}'s speed"), plan.report()
 
 
 def test_a_plan_is_kept_once_and_loaded_the_same_to_the_bit_and_a_damaged_one_is_planned_again(tmp_path,
@@ -645,3 +646,64 @@ def test_the_check_measures_each_limits_worst_ratio_as_the_reference_computes_it
     forces = [MECHANISM.inverse_dynamics(q_, qd_, qdd_) for q_, qd_, qdd_ in zip(q[coarse], rates[coarse],
                                                                                   exact[coarse], strict=True)]
     assert found.force == pytest.approx(np.max(np.abs(forces)) / limit.leg_force, rel=1e-9)
+
+
+@pytest.mark.parametrize("which, name", [(1, "the angular feed"), (2, "leg 1's speed"), (3, "leg 2's speed"),
+                                         (4, "leg 3's speed"), (5, "leg 4's speed"), (6, "leg 5's speed"),
+                                         (7, "the jerk through the blended corner"),
+                                         (0, "the acceleration and jerk (speeding up and slowing down)")])
+def test_the_report_names_each_first_order_limit_that_holds_a_move_below_its_feed(which, name):
+    """Where the time-optimal speed stays at a first-order limit's bound below the feed, the report names that
+    limit, each by its own name (the programmed feed is no reason for a speed below it: speeding up and slowing
+    down is)."""
+    from pm5dof_trajectory.feed_planner import Margins, binding, grid, speed_limit
+
+    stretch = stretches(START, [Move(START + np.array([0.06, 0.0, -0.04, 0.0, 0.0]), 0.05, True, 0.0, "m")])[0]
+    limit = limits(leg_speed=0.02)
+    s = grid(stretch)
+    bound, _ = speed_limit(stretch, MECHANISM, limit, s, 1.0, Margins().curving)
+    rows = binding(stretch, s, np.sqrt(bound), np.full(len(s), which), MECHANISM, limit, Margins())
+    assert [(owner, limit_name) for owner, _, _, limit_name in rows] == [("m", name)]
+
+
+def test_the_margins_of_the_next_attempt_lower_each_exceeded_limits_share_and_leave_the_others():
+    """Step 3's rule: a speed over its limit planned to 0.995 of the share that would have met it, an acceleration
+    or a force to 0.98 of it; the jerk on a line by a window 5 % longer than its excess, on a blend by a turning
+    share 0.9 of it; what is within its bound (``Excess.within``) leaves its margin as it was."""
+    from dataclasses import astuple
+
+    from pm5dof_trajectory.feed_planner import Excess, Margins, widened
+
+    margins = Margins(speed=0.9, acceleration=0.8, force=0.7, curving=0.5, window=0.2)
+    assert widened(margins, Excess(1 + 1e-6, 1 - 1e-4, 1 - 1e-4, 1 - 1e-4, jerk_on_blend=False)) == margins
+    over = widened(margins, Excess(1.02, 1.1, 1.2, 1.3, jerk_on_blend=False))
+    assert astuple(over) == pytest.approx((0.9 * 0.995 / 1.02, 0.8 * 0.98 / 1.1, 0.7 * 0.98 / 1.2, 0.5,
+                                           0.2 * 1.05 * 1.3), rel=1e-12)
+    on_blend = widened(margins, Excess(0.5, 0.5, 0.5, 1.3, jerk_on_blend=True))
+    assert astuple(on_blend) == pytest.approx((0.9, 0.8, 0.7, 0.5 * 0.9 / 1.3, 0.2), rel=1e-12)
+    for ratios, changed in (((1 + 2e-6, 0.5, 0.5, 0.5), "speed"), ((1.0, 1 - 0.5e-4, 0.5, 0.5), "acceleration"),
+                            ((1.0, 0.5, 1 - 0.5e-4, 0.5), "force"), ((1.0, 0.5, 0.5, 1 - 0.5e-4), "window")):
+        after = widened(margins, Excess(*ratios, jerk_on_blend=False))
+        assert [name for name in ("speed", "acceleration", "force", "curving", "window")
+                if getattr(after, name) != getattr(margins, name)] == [changed]
+
+
+def test_a_stretch_still_over_a_limit_after_every_attempt_is_refused_naming_its_first_move(monkeypatch):
+    """A check that never passes (its acceleration twice its limit, each attempt): the plan gives up after its
+    attempts, naming the stretch's first move and each limit's worst ratio."""
+    from pm5dof_trajectory import feed_planner
+
+    checks = []
+
+    def never_within(timing, mechanism, limits):
+        checks.append(timing)
+        return feed_planner.Excess(1.0, 2.0, 0.5, 0.25, jerk_on_blend=False)
+
+    monkeypatch.setattr(feed_planner, "excess", never_within)
+    moves = [Move(START + np.array([0.03, 0, 0, 0, 0]), 0.05, False, 0.002, "line 3 of p.ngc"),
+             Move(START + np.array([0.03, 0.03, 0, 0, 0]), 0.05, True, 0.0, "line 4 of p.ngc")]
+    with pytest.raises(feed_planner.PlanError) as refused:
+        PlannedPath(START, moves, MECHANISM, limits())
+    assert str(refused.value) == (f"line 3 of p.ngc: the planned feed still exceeds a limit after {len(checks)} "
+                                  f"attempts (worst: speed x1.000, acceleration x2.000, force x0.500, jerk x0.250 "
+                                  f"of its limit)")

@@ -359,16 +359,24 @@ def plan_stretch(stretch: Stretch, mechanism, limits: Limits) -> StretchTiming:
         if found.within():
             timing.binding = binding(stretch, s, rates, which, mechanism, limits, margins)
             return timing
-        over_jerk = found.jerk > 1 - 1e-4
-        margins = replace(
-            margins, speed=margins.speed * (0.995 / found.speed if found.speed > 1 + 1e-6 else 1.0),
-            acceleration=margins.acceleration * (0.98 / found.acceleration if found.acceleration > 1 - 1e-4 else 1.0),
-            force=margins.force * (0.98 / found.force if found.force > 1 - 1e-4 else 1.0),
-            curving=margins.curving * (0.9 / found.jerk if over_jerk and found.jerk_on_blend else 1.0),
-            window=margins.window * (1.05 * found.jerk if over_jerk and not found.jerk_on_blend else 1.0))
+        margins = widened(margins, found)
     raise PlanError(f"{stretch.moves[0].owner}: the planned feed still exceeds a limit after {ATTEMPTS} attempts "
                     f"(worst: speed x{found.speed:.3f}, acceleration x{found.acceleration:.3f}, force "
                     f"x{found.force:.3f}, jerk x{found.jerk:.3f} of its limit)")
+
+
+def widened(margins: Margins, found: Excess) -> Margins:
+    """The margins of the next attempt: each limit a timing exceeded (``Excess.within``'s bounds) planned to 0.98 of
+    the share that would have met it exactly (the speeds to 0.995), the jerk on a blend by the share of the
+    jerk limit its turning may take (0.9 of it), the jerk on a line by a window 5 % longer than its excess;
+    the other margins as they were."""
+    over_jerk = found.jerk > 1 - 1e-4
+    return replace(
+        margins, speed=margins.speed * (0.995 / found.speed if found.speed > 1 + 1e-6 else 1.0),
+        acceleration=margins.acceleration * (0.98 / found.acceleration if found.acceleration > 1 - 1e-4 else 1.0),
+        force=margins.force * (0.98 / found.force if found.force > 1 - 1e-4 else 1.0),
+        curving=margins.curving * (0.9 / found.jerk if over_jerk and found.jerk_on_blend else 1.0),
+        window=margins.window * (1.05 * found.jerk if over_jerk and not found.jerk_on_blend else 1.0))
 
 
 LIMIT_NAMES = ("the programmed feed", "the angular feed") + tuple(f"leg {i}'s speed" for i in range(1, 6)) + (
