@@ -387,8 +387,9 @@ def test_a_blend_holds_the_angles_within_the_tolerance_at_0_1_m_per_rad(tmp_path
 
 def test_the_cycle_times_the_docs_state_are_those_the_shipped_paths_get(tmp_path):
     """docs/results.md's table of the shipped paths (benchmarks/feed_planning.py's first) and docs/machining.md's
-    pre-flight line say each path's cycle time to the millisecond: they are what the paths get as the code is (a
-    plan that changed its time, within the limits all the same, has to be measured again there)."""
+    pre-flight lines say each path's cycle time to the millisecond and where its feed falls below the programmed
+    one: they are what the paths get as the code is (a plan that changed, within the limits all the same, has to
+    be measured again there)."""
     docs = Path(__file__).resolve().parents[2] / "docs"
     results, machining = (docs / "results.md").read_text(), (docs / "machining.md").read_text()
     feed = tmp_path / "timing_feed.yaml"
@@ -397,8 +398,12 @@ def test_the_cycle_times_the_docs_state_are_those_the_shipped_paths_get(tmp_path
                                      ("part", "planned (G-code)", [])):
         duration = RunConfig.of_scenario(scenario, params).signal.duration
         assert f"| {scenario} | {timing} | {duration:.3f} |" in results, (scenario, timing, duration)
-    part = RunConfig.of_scenario("part").signal.duration
-    assert f"pre-flight: planned feed: cycle time {part:.3f} s over 11 moves" in machining
+    part = RunConfig.of_scenario("part").signal
+    assert f"pre-flight: planned feed: cycle time {part.duration:.3f} s over 11 moves" in machining
+    report = part.planned.report()  # the pre-flight's lines as docs/machining.md shows them
+    assert f"pre-flight: {report[0].split(' (limits: ')[0]} (limits: ...)\n" in machining
+    for line in report[1:]:
+        assert f"pre-flight: {line}\n" in machining, line
 
 
 def test_between_its_samples_a_timing_is_the_quintic_through_their_positions_rates_and_accelerations():
@@ -707,3 +712,41 @@ def test_a_stretch_still_over_a_limit_after_every_attempt_is_refused_naming_its_
     assert str(refused.value) == (f"line 3 of p.ngc: the planned feed still exceeds a limit after {len(checks)} "
                                   f"attempts (worst: speed x1.000, acceleration x2.000, force x0.500, jerk x0.250 "
                                   f"of its limit)")
+
+
+def test_the_report_says_over_which_share_of_a_move_a_leg_holds_the_feed_back():
+    """A line along x in three moves (one stretch: they go on straight), whose legs speed up along it, with a
+    leg-speed limit the feed exceeds over the line's last half: the report lists the last move, over the share of
+    it where the feed would ask more of a leg than 0.99 of the limit (computed here from the legs' lengths), bound
+    by the leg that is fastest there; the first move only speeds up, the middle one keeps the feed: neither is
+    held back by a limit, and one move speeds up or slows down."""
+    ends = [0.03, 0.045, 0.1]
+    moves = [Move(START + np.array([x, 0.0, 0.0, 0.0, 0.0]), 0.05, x == ends[-1], 0.0005, f"move {i}")
+             for i, x in enumerate(ends, start=1)]
+    poses = START + np.outer(np.linspace(ends[1], ends[2], 2001), [1.0, 0, 0, 0, 0])
+    h = 1e-7
+    along = np.array([1.0, 0, 0, 0, 0])
+    legs = np.array([np.abs(MECHANISM.leg_lengths(pose + h * along) - MECHANISM.leg_lengths(pose - h * along))
+                     / (2 * h) for pose in poses])   # each leg's speed per unit of the tool's, along the last move
+    fastest = np.max(legs, axis=1)
+    leg_speed = 0.05 * float(np.quantile(fastest, 0.3))
+    plan = PlannedPath(START, moves, MECHANISM, limits(leg_speed=leg_speed))
+    assert len(plan.timings) == 1
+    limited = fastest * 0.99 * 0.05 > leg_speed
+    expected = float(np.mean(limited))
+    report = plan.report()
+    held = [line for line in report if line.startswith("  move ")]
+    assert len(held) == 1 and held[0].startswith("  move 3: "), report
+    share = int(re.search(r"over (\d+)% of it", held[0]).group(1)) / 100
+    assert 0.5 < expected <= share <= expected + 0.05  # and the speed's changes at its ends
+    leg = int(np.bincount(np.argmax(legs[limited], axis=1)).argmax()) + 1
+    assert held[0].endswith(f"(down to 0.0 mm/s), bound by leg {leg}'s speed")
+    assert report[-1].startswith("  1 moves speed up or slow down")
+
+
+def test_a_turn_in_place_is_not_reported_below_a_feed_it_does_not_have():
+    """A move that only turns the tool (alpha): its feed is the tool's speed, which it has none of; the report
+    lists nothing held back (the angular feed times it) and no move speeding up below its feed."""
+    plan = PlannedPath(START, [Move(START + np.array([0, 0, 0, 0.2, 0]), 0.05, True, 0.0, "turn")], MECHANISM,
+                       limits())
+    assert len(plan.report()) == 1 and plan.report()[0].startswith("planned feed: cycle time")
