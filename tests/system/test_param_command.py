@@ -581,3 +581,41 @@ def test_the_daemon_serves_its_run_on_a_socket_of_the_owners_alone_and_goes_when
     assert lines[2:] == ["pm5dof-param daemon: a bad request -> exit 2",
                          "pm5dof-param daemon: get controller kp -> exit 0",
                          "pm5dof-param daemon: get controller gain -> exit 1"]
+
+
+@pytest.mark.ros
+def test_the_daemon_as_its_launcher_starts_it_logs_each_line_as_it_goes_and_ends_on_sigterm(tmp_path):
+    """``python -m pm5dof_bringup.param_daemon RUN_FOLDER`` with its output to a log file, as the launcher starts
+    it: each line is in the log as it happens (a run's log is read while it runs), the command's requests are
+    answered, a stale socket left by an earlier daemon is replaced, and SIGTERM ends it, exit 0, its socket
+    removed."""
+    import signal
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    with stand_ins(tmp_path) as (folder, _):
+        stale = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+        stale.bind(str(param.socket_path(folder)))  # bound and closed: its file stays
+        stale.close()
+        log = tmp_path / "param_daemon.log"
+        with open(log, "w") as out:
+            daemon = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.param_daemon", str(folder)], stdout=out,
+                                      stderr=subprocess.STDOUT)
+        try:
+            deadline = time.monotonic() + 60
+            while "listening on" not in log.read_text():
+                assert daemon.poll() is None and time.monotonic() < deadline, log.read_text()
+                time.sleep(0.1)
+            assert param.ask(folder, ["get", "fk", "method"], 20.0) == {"stdout": "String value is: dnn\n",
+                                                                         "stderr": "", "code": 0}
+            while log.read_text().splitlines()[-1] != "pm5dof-param daemon: get fk method -> exit 0":  # after it answers
+                assert time.monotonic() < deadline, log.read_text()
+                time.sleep(0.05)
+            daemon.send_signal(signal.SIGTERM)
+            assert daemon.wait(timeout=30) == 0
+        finally:
+            if daemon.poll() is None:
+                daemon.kill()
+        assert not param.socket_path(folder).exists()

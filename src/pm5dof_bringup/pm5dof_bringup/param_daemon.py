@@ -66,12 +66,11 @@ def serve(folder: Path, timeout: float = 30.0) -> int:
     signal.signal(signal.SIGINT, on_signal)
     server = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
     try:
-        mask = os.umask(0o177)  # the socket is the owner's alone from its creation (no moment of the umask's mode)
+        mask = os.umask(0o177)  # the socket is the owner's alone (0600) from its creation
         try:
             server.bind(str(path))
         finally:
             os.umask(mask)
-        os.chmod(path, 0o600)
         server.listen(8)
         server.settimeout(0.2)
         print(f"pm5dof-param daemon: listening on {path} (ROS domain {address['domain']})", flush=True)
