@@ -610,7 +610,7 @@ def test_the_daemon_as_its_launcher_starts_it_logs_each_line_as_it_goes_and_ends
                 time.sleep(0.1)
             assert param.ask(folder, ["get", "fk", "method"], 20.0) == {"stdout": "String value is: dnn\n",
                                                                          "stderr": "", "code": 0}
-            while log.read_text().splitlines()[-1] != "pm5dof-param daemon: get fk method -> exit 0":  # after it answers
+            while log.read_text().splitlines()[-1] != "pm5dof-param daemon: get fk method -> exit 0":  # logged after
                 assert time.monotonic() < deadline, log.read_text()
                 time.sleep(0.05)
             daemon.send_signal(signal.SIGTERM)
