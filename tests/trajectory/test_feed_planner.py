@@ -750,3 +750,29 @@ def test_a_turn_in_place_is_not_reported_below_a_feed_it_does_not_have():
     plan = PlannedPath(START, [Move(START + np.array([0, 0, 0, 0.2, 0]), 0.05, True, 0.0, "turn")], MECHANISM,
                        limits())
     assert len(plan.report()) == 1 and plan.report()[0].startswith("planned feed: cycle time")
+
+
+def test_a_stop_brakes_from_where_the_tool_is_at_half_the_limits_and_never_past_the_stretchs_end():
+    """``brake`` (a job canceled mid-move): on a diagonal line at its feed, the stop starts from the timing's s,
+    s_d and s_dd at that time, holds the path, and reaches half the acceleration and half the jerk limit on the
+    steepest coordinate (x here), and no more; it ends at rest. Where the plan's own stop is nearer than such a
+    stop would be (near its end) there is none, and a timing at rest (its start, its end) needs none."""
+    from pm5dof_trajectory.feed_planner import FINE, at_rest, brake
+
+    limit = limits(acceleration=1.0)
+    plan = PlannedPath(START, [Move(START + np.array([0.06, 0.03, 0, 0, 0]), 0.05, True, 0.0, "m")], MECHANISM, limit)
+    timing = plan.timings[0]
+    middle = timing.duration / 2
+    assert not at_rest(timing, middle) and at_rest(timing, 0.0) and at_rest(timing, timing.duration)
+    assert brake(timing, 0.0, MECHANISM, limit) is None and brake(timing, timing.duration, MECHANISM, limit) is None
+    stop = brake(timing, middle, MECHANISM, limit)
+    assert (stop.s[0], stop.rate[0], stop.acceleration[0]) == tuple(float(v[0]) for v in timing.at([middle]))
+    assert stop.rate[-1] == 0.0 and stop.acceleration[-1] == 0.0 and stop.s[-1] < timing.stretch.length
+    q = timing.stretch.evaluate(stop.s, 0)
+    qdd = np.gradient(np.gradient(q, FINE, axis=0), FINE, axis=0)
+    assert np.max(distance_to_polyline(q[:, :3], np.array([START[:3], START[:3] + [0.06, 0.03, 0]]))) < 1e-12
+    x_acceleration = stop.acceleration * timing.stretch.evaluate(stop.s, 1)[:, 0]
+    assert np.max(np.abs(x_acceleration)) == pytest.approx(0.5 * 1.0, rel=1e-9)
+    assert np.max(np.abs(qdd[2:-2, 0])) == pytest.approx(0.5, rel=1e-2)
+    assert np.max(np.abs(np.diff(x_acceleration))) / FINE == pytest.approx(0.5 * 24.0, rel=1e-6)
+    assert brake(timing, timing.duration - 0.1, MECHANISM, limit) is None
