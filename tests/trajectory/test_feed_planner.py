@@ -776,3 +776,24 @@ def test_a_stop_brakes_from_where_the_tool_is_at_half_the_limits_and_never_past_
     assert np.max(np.abs(qdd[2:-2, 0])) == pytest.approx(0.5, rel=1e-2)
     assert np.max(np.abs(np.diff(x_acceleration))) / FINE == pytest.approx(0.5 * 24.0, rel=1e-6)
     assert brake(timing, timing.duration - 0.1, MECHANISM, limit) is None
+
+
+@pytest.mark.parametrize("v0, a0", [(0.05, 0.0), (0.05, 0.6), (0.05, -0.4), (0.01, 0.8), (0.3, -0.9), (0.3, 0.0),
+                                    (0.002, -0.2), (0.4, 1.5)])
+def test_an_s_curve_stop_comes_to_rest_from_any_speed_and_acceleration_smoothly_within_its_limits(v0, a0):
+    """The stop's S-curve from (s0, v0, a0): its speed and acceleration continuous (each sample's step no more than
+    the one above it allows) and its position their integral, its jerk within the given one, its deceleration
+    within the given one (or a0's, where that is more), held there when it is fast, never moving backwards, at
+    rest at its end."""
+    from pm5dof_trajectory.feed_planner import FINE, _s_curve_stop
+
+    deceleration, jerk = 1.0, 12.0
+    s, v, a = _s_curve_stop(0.2, v0, a0, deceleration, jerk)
+    assert (s[0], v[0], a[0]) == (0.2, v0, a0) and (v[-1], a[-1]) == (0.0, 0.0)
+    assert np.all(np.diff(s) >= 0) and np.all(v >= 0)
+    assert np.max(np.abs(np.diff(a))) <= jerk * FINE * (1 + 1e-9)
+    assert np.max(np.abs(np.diff(v))) <= max(deceleration, abs(a0)) * FINE * (1 + 1e-9) + 1e-12
+    np.testing.assert_allclose(np.diff(s), (v[1:] + v[:-1]) / 2 * FINE, rtol=0, atol=jerk * FINE ** 3)
+    assert np.min(a) >= -max(deceleration, -a0) * (1 + 1e-9)
+    if v0 >= 0.3:  # fast enough that it brakes at the given deceleration, and holds it
+        assert np.count_nonzero(np.abs(a + deceleration) < 1e-9) > 100
