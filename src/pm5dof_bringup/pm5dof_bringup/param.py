@@ -271,9 +271,8 @@ def run_command(args, graph: GraphParameters | None) -> int:
         listed = False
         rows = the_graph().by_name
         for node in [args.node] if args.node else graph_nodes():
-            sometimes = rows[node].optional or rows[node].switch if node in rows else False
-            if not args.node and sometimes and not graph.has_node(node):
-                continue  # not in this run
+            if not args.node and (rows[node].optional or rows[node].switch) and not graph.has_node(node):
+                continue  # a node a run may lack, not in this run
             try:
                 names = graph.names(node)
             except ParamError as exc:
@@ -306,7 +305,7 @@ def run_command(args, graph: GraphParameters | None) -> int:
 
 
 def parse_args(argv):
-    def options(parser, **defaults):
+    def options(parser, defaults: bool):
         parser.add_argument("--run", type=Path, help="the run's folder (default: the newest of runs/)",
                             **({"default": None} if defaults else {}))
         parser.add_argument("--timeout", type=float, help="seconds to wait for a node of a starting run (default 30)",
@@ -316,7 +315,7 @@ def parse_args(argv):
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     options(parser, defaults=True)
     common = argparse.ArgumentParser(add_help=False, argument_default=argparse.SUPPRESS)
-    options(common)  # the options are also taken after the verb, where they do not reset the ones before
+    options(common, defaults=False)  # also taken after the verb, where they do not reset the ones before
     verbs = parser.add_subparsers(dest="verb", required=True)
     listing = verbs.add_parser("list", help="the parameters of every node, or of NODE", parents=[common])
     listing.add_argument("node", nargs="?")
