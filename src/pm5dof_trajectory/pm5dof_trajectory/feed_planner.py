@@ -223,18 +223,12 @@ def time_optimal(stretch: Stretch, mechanism, limits: Limits, margins: Margins, 
 
 
 def _toppra_path(stretch: Stretch):
-    """The stretch as toppra's geometric path."""
+    """The stretch as toppra's geometric path: its interval alone. TOPP-RA's parameterization reads the path only
+    through the constraints, and ``time_optimal``'s constraint computes its own from the stretch; toppra's
+    trajectory, which would evaluate the path, is not built (its evaluation raises, as toppra's base class does)."""
     from toppra.interpolator import AbstractGeometricPath
 
     class Path(AbstractGeometricPath):
-        def __call__(self, path_positions, order=0):
-            values = stretch.evaluate(path_positions, order)
-            return values if np.ndim(path_positions) else values[0]
-
-        @property
-        def dof(self):
-            return 5
-
         @property
         def path_interval(self):
             return np.array([0.0, stretch.length])
