@@ -797,3 +797,28 @@ def test_an_s_curve_stop_comes_to_rest_from_any_speed_and_acceleration_smoothly_
     assert np.min(a) >= -max(deceleration, -a0) * (1 + 1e-9)
     if v0 >= 0.3:  # fast enough that it brakes at the given deceleration, and holds it
         assert np.count_nonzero(np.abs(a + deceleration) < 1e-9) > 100
+
+
+def test_a_stop_that_half_the_limits_would_carry_over_one_is_tried_again_at_half_of_those():
+    """Through a blended corner the path's curvature adds its own acceleration to the braking: a stop at half the
+    limits can exceed one there, and is tried again with the jerk and deceleration halved, until it is within
+    every limit. Canceled anywhere along the corner's stretch, each stop is within every limit and its jerk along
+    the path is the limit on the steepest coordinate (1 here) halved once or more; at least one needed a second
+    try."""
+    from pm5dof_trajectory.feed_planner import FINE, brake, excess
+
+    limit = limits()
+    moves = [Move(START + np.array([0.03, 0, 0, 0, 0]), 0.1, False, 0.002, "a"),
+             Move(START + np.array([0.03, 0.03, 0, 0, 0]), 0.1, True, 0.0, "b")]
+    timing = PlannedPath(START, moves, MECHANISM, limit).timings[0]
+    halvings = []
+    for at in np.linspace(0.05, timing.duration - 0.05, 40):
+        stop = brake(timing, at, MECHANISM, limit)
+        if stop is None:
+            continue
+        assert excess(stop, MECHANISM, limit).within() and stop.rate[-1] == 0.0
+        jerk = np.max(np.abs(np.diff(stop.acceleration))) / FINE
+        halvings.append(math.log2(24.0 / jerk))
+    assert len(halvings) > 20
+    np.testing.assert_allclose(halvings, np.round(halvings), rtol=0, atol=1e-6)
+    assert min(halvings) == pytest.approx(1.0) and max(halvings) == pytest.approx(2.0)
