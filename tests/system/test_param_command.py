@@ -601,8 +601,9 @@ def test_the_daemon_as_its_launcher_starts_it_logs_each_line_as_it_goes_and_ends
         stale.close()
         log = tmp_path / "param_daemon.log"
         with open(log, "w") as out:
+            buffered = {name: value for name, value in os.environ.items() if name != "PYTHONUNBUFFERED"}
             daemon = subprocess.Popen([sys.executable, "-m", "pm5dof_bringup.param_daemon", str(folder)], stdout=out,
-                                      stderr=subprocess.STDOUT)
+                                      stderr=subprocess.STDOUT, env=buffered)  # a file: Python's block buffering
         try:
             deadline = time.monotonic() + 60
             while "listening on" not in log.read_text():
