@@ -586,9 +586,9 @@ def test_the_daemon_serves_its_run_on_a_socket_of_the_owners_alone_and_goes_when
 @pytest.mark.ros
 def test_the_daemon_as_its_launcher_starts_it_logs_each_line_as_it_goes_and_ends_on_sigterm(tmp_path):
     """``python -m pm5dof_bringup.param_daemon RUN_FOLDER`` with its output to a log file, as the launcher starts
-    it: each line is in the log as it happens (a run's log is read while it runs), the command's requests are
-    answered, a stale socket left by an earlier daemon is replaced, and SIGTERM ends it, exit 0, its socket
-    removed."""
+    it: each line is in the log as it happens (a run's log is read while it runs), a client that goes away is
+    said, the command's requests are answered after a while idle, a stale socket left by an earlier daemon is
+    replaced, and SIGTERM ends it, exit 0, its socket gone (removed by it, or before it)."""
     import signal
     import socket
     import subprocess
@@ -609,13 +609,21 @@ def test_the_daemon_as_its_launcher_starts_it_logs_each_line_as_it_goes_and_ends
             while "listening on" not in log.read_text():
                 assert daemon.poll() is None and time.monotonic() < deadline, log.read_text()
                 time.sleep(0.1)
+            with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as gone:  # a client that goes away mid-request
+                gone.connect(str(param.socket_path(folder)))
+                gone.sendall(b'{"argv": ["get"')
+            while "a client went away" not in log.read_text():
+                assert time.monotonic() < deadline, log.read_text()
+                time.sleep(0.05)
+            time.sleep(1.0)  # idle: the daemon waits for its clients as long as the run lasts
             assert param.ask(folder, ["get", "fk", "method"], 20.0) == {"stdout": "String value is: dnn\n",
                                                                          "stderr": "", "code": 0}
             while log.read_text().splitlines()[-1] != "pm5dof-param daemon: get fk method -> exit 0":  # logged after
                 assert time.monotonic() < deadline, log.read_text()
                 time.sleep(0.05)
+            param.socket_path(folder).unlink()  # the run's folder tidied under it: it still ends cleanly
             daemon.send_signal(signal.SIGTERM)
-            assert daemon.wait(timeout=30) == 0
+            assert daemon.wait(timeout=30) == 0, log.read_text()
         finally:
             if daemon.poll() is None:
                 daemon.kill()

@@ -304,12 +304,15 @@ def run_command(args, graph: GraphParameters | None) -> int:
     return 1
 
 
+TIMEOUT = 30.0  # s: the command's wait for a node's answer by default, and the daemon's
+
+
 def parse_args(argv):
     def options(parser, defaults: bool):
         parser.add_argument("--run", type=Path, help="the run's folder (default: the newest of runs/)",
                             **({"default": None} if defaults else {}))
         parser.add_argument("--timeout", type=float, help="seconds to wait for a node of a starting run (default 30)",
-                            **({"default": 30.0} if defaults else {}))
+                            **({"default": TIMEOUT} if defaults else {}))
 
     parser = argparse.ArgumentParser(prog="scripts/pm5dof-param", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)

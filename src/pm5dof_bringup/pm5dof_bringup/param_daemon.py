@@ -19,7 +19,7 @@ import socket
 import sys
 from pathlib import Path
 
-from .param import GraphParameters, ParamError, parse_args, read_line, run_address, run_command, socket_path
+from .param import TIMEOUT, GraphParameters, ParamError, parse_args, read_line, run_address, run_command, socket_path
 
 
 def request_words(request: bytes) -> list[str]:
@@ -52,7 +52,7 @@ def answer(request: bytes, graph) -> dict:
     return {"stdout": out.getvalue(), "stderr": err.getvalue(), "code": code}
 
 
-def serve(folder: Path, timeout: float = 30.0) -> int:
+def serve(folder: Path, timeout: float = TIMEOUT) -> int:
     address = run_address(folder)
     graph = GraphParameters(address, timeout)  # discovery starts now, in rclpy's threads, while we wait
     path = socket_path(folder)
