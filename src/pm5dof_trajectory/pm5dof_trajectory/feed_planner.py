@@ -33,6 +33,8 @@ CHECK = 1e-3  # s: the period the limits are checked at (the control sample)
 GRID_STEP = 5e-4  # the planner's grid along s (scaled m), finer on short pieces
 GRID_MAX = 6000  # points per stretch at most
 ATTEMPTS = 10
+SPEED_WITHIN = 1 + 1e-6  # the worst ratio to its limit a timing's speeds may reach (held exactly by step 1)
+LIMIT_WITHIN = 1 - 1e-4  # ... and its accelerations, forces and jerk (the signal interpolates between samples)
 
 
 class PlanError(ValueError):
@@ -290,7 +292,7 @@ class Excess:
     def within(self) -> bool:
         """Every ratio at most 1 - 1e-4 (the signal interpolates between the samples checked), the speeds at most
         1 + 1e-6 (the time-optimal step holds them exactly)."""
-        return self.speed <= 1 + 1e-6 and max(self.acceleration, self.force, self.jerk) <= 1 - 1e-4
+        return self.speed <= SPEED_WITHIN and max(self.acceleration, self.force, self.jerk) <= LIMIT_WITHIN
 
 
 def sampled(timing: StretchTiming):
@@ -364,11 +366,11 @@ def widened(margins: Margins, found: Excess) -> Margins:
     the share that would have met it exactly (the speeds to 0.995), the jerk on a blend by the share of the
     jerk limit its turning may take (0.9 of it), the jerk on a line by a window 5 % longer than its excess;
     the other margins as they were."""
-    over_jerk = found.jerk > 1 - 1e-4
+    over_jerk = found.jerk > LIMIT_WITHIN
     return replace(
-        margins, speed=margins.speed * (0.995 / found.speed if found.speed > 1 + 1e-6 else 1.0),
-        acceleration=margins.acceleration * (0.98 / found.acceleration if found.acceleration > 1 - 1e-4 else 1.0),
-        force=margins.force * (0.98 / found.force if found.force > 1 - 1e-4 else 1.0),
+        margins, speed=margins.speed * (0.995 / found.speed if found.speed > SPEED_WITHIN else 1.0),
+        acceleration=margins.acceleration * (0.98 / found.acceleration if found.acceleration > LIMIT_WITHIN else 1.0),
+        force=margins.force * (0.98 / found.force if found.force > LIMIT_WITHIN else 1.0),
         curving=margins.curving * (0.9 / found.jerk if over_jerk and found.jerk_on_blend else 1.0),
         window=margins.window * (1.05 * found.jerk if over_jerk and not found.jerk_on_blend else 1.0))
 
