@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import multiprocessing.process
 import os
+import signal
 import subprocess
 
 import pytest
@@ -20,9 +21,16 @@ PROCESS_MARKERS = ("slow", "ros")
 
 
 def pytest_sessionstart(session):
-    """matplotlib lists the system's fonts with ``fc-list`` (a process) the first time it is imported on a
+    """A suite started in the background by a non-interactive shell (``(scripts/test.sh &)``, nohup in a script)
+    inherits SIGINT ignored, and so would every process it starts: Python then installs no KeyboardInterrupt,
+    and the tests that interrupt a study or a run as Ctrl-C does would see the interrupt ignored. The default
+    is restored here, so the processes the tests start see SIGINT as a terminal's Ctrl-C delivers it.
+
+    matplotlib lists the system's fonts with ``fc-list`` (a process) the first time it is imported on a
     machine, then caches them: done here, before any test's guard, so that on a fresh machine the first unit test
     that draws a figure does not fail as a test that starts a process."""
+    if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         import matplotlib
 

@@ -39,7 +39,9 @@ def test_jobs_are_queued_refused_and_canceled_and_every_one_is_in_the_bag(tmp_pa
         programs[name] = tmp_path / f"{name}.ngc"
         programs[name].write_text(text)
     out = tmp_path / "run"
-    run = start(out, "--signal", "hold", "--scenario", "pocket", "--duration", "16", domain=free_domain())
+    # 40 s: a job still running when the run ends is aborted, and the four clients' start-ups and the two jobs
+    # before the slow one once took 15.4 s of the run here (a run of 16 s aborted the slow job's stop)
+    run = start(out, "--signal", "hold", "--scenario", "pocket", "--duration", "40", domain=free_domain())
     try:
         wait_for_run(out, run)
         far = job_command(str(programs["far"]), "--run", str(out))
