@@ -803,8 +803,8 @@ def test_a_stop_that_half_the_limits_would_carry_over_one_is_tried_again_at_half
     """Through a blended corner the path's curvature adds its own acceleration to the braking: a stop at half the
     limits can exceed one there, and is tried again with the jerk and deceleration halved, until it is within
     every limit. Canceled anywhere along the corner's stretch, each stop is within every limit and its jerk along
-    the path is the limit on the steepest coordinate (1 here) halved once or more; at least one needed a second
-    try."""
+    the path is the linear jerk limit (the moves run along x, then y) halved once or more; at least one needed a
+    second try."""
     from pm5dof_trajectory.feed_planner import FINE, brake, excess
 
     limit = limits()
@@ -818,7 +818,7 @@ def test_a_stop_that_half_the_limits_would_carry_over_one_is_tried_again_at_half
             continue
         assert excess(stop, MECHANISM, limit).within() and stop.rate[-1] == 0.0
         jerk = np.max(np.abs(np.diff(stop.acceleration))) / FINE
-        halvings.append(math.log2(24.0 / jerk))
+        halvings.append(math.log2(limit.jerk[0] / jerk))
     assert len(halvings) > 20
     np.testing.assert_allclose(halvings, np.round(halvings), rtol=0, atol=1e-6)
     assert min(halvings) == pytest.approx(1.0) and max(halvings) == pytest.approx(2.0)

@@ -290,8 +290,8 @@ class Excess:
     jerk_on_blend: bool  # the worst jerk is on a blended corner (else on a line)
 
     def within(self) -> bool:
-        """Every ratio at most 1 - 1e-4 (the signal interpolates between the samples checked), the speeds at most
-        1 + 1e-6 (the time-optimal step holds them exactly)."""
+        """Every ratio at most ``LIMIT_WITHIN`` (the signal interpolates between the samples checked), the speeds at
+        most ``SPEED_WITHIN`` (the time-optimal step holds them exactly)."""
         return self.speed <= SPEED_WITHIN and max(self.acceleration, self.force, self.jerk) <= LIMIT_WITHIN
 
 
