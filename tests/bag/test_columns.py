@@ -4,7 +4,9 @@ plain-loop bag, on bags cut into many small chunks, on bags without a message in
 damaged; numpy's own reductions against the carried sums the streaming summary relies on."""
 import json
 import math
+import re
 import struct
+import warnings
 
 import numpy as np
 import pytest
@@ -113,9 +115,10 @@ def test_chunked_reading_leaves_no_row_out(small_chunks, batch):
     assert reader.state.counts[resolve("command")] == N and not reader.state.problems
 
 
-def unindexed_bag(folder, chunk_size=2048, shuffle=False):
+def unindexed_bag(folder, chunk_size=2048, shuffle=(), reverse=()):
     """The known bag's messages rewritten by mcap's own writer with no message index (so every chunk is walked
-    record by record), optionally with truth's samples out of order."""
+    record by record), optionally with the samples 10 and 11 of the topics named in ``shuffle`` swapped, or those
+    named in ``reverse`` written last message first."""
     run = message_read_run(make_bag(folder / "source"), keep_raw=True)
     folder = folder / "bag"
     folder.mkdir()
@@ -129,8 +132,10 @@ def unindexed_bag(folder, chunk_size=2048, shuffle=False):
             schema = writer.register_schema(data.type_name, "ros2msg", schema_text(data.type_name).encode())
             channel = writer.register_channel(topic, "cdr", schema)
             order = np.arange(len(data))
-            if shuffle and topic == resolve("truth"):
+            if topic in {resolve(name) for name in shuffle}:
                 order[10], order[11] = order[11], order[10]
+            if topic in {resolve(name) for name in reverse}:
+                order = order[::-1]
             messages += [(int(data.receive_times[i]), channel, int(data.stamps[i]), data.raw[i]) for i in order]
         for log_time, channel, stamp, raw in messages:
             writer.add_message(channel, log_time, raw, stamp)
@@ -144,13 +149,136 @@ def test_a_bag_without_a_message_index_reads_the_same(tmp_path):
     assert_same_summary(folder)
 
 
-def test_a_topic_out_of_order_is_summarised_in_memory_with_the_same_figures(tmp_path, monkeypatch):
-    folder = unindexed_bag(tmp_path, shuffle=True)
+@pytest.mark.parametrize("topic", ["truth", "command", "leg_state"])
+@pytest.mark.parametrize("chunk_size", [2048, 1], ids=["in-a-chunk", "across-chunks"])
+def test_a_topic_out_of_order_is_summarised_in_memory_with_the_same_figures(tmp_path, monkeypatch, topic,
+                                                                            chunk_size):
+    """Two samples of one topic swapped, within a chunk or (a message a chunk, read a chunk at a time) from one
+    block to the next: the summary is made in memory, with the same figures."""
+    monkeypatch.setattr(columns, "BATCH_BYTES", 1)
+    folder = unindexed_bag(tmp_path, chunk_size=chunk_size, shuffle=(topic,))
     calls = []
     original = streaming.metrics.summary
     monkeypatch.setattr(streaming.metrics, "summary", lambda run: calls.append(1) or original(run))
     assert_same_summary(folder)
     assert calls  # the fallback ran
+
+
+def test_a_clock_written_last_message_first_gives_the_same_real_time_factor(tmp_path, monkeypatch):
+    """The real-time factor spans the clock's earliest and latest stamps and receive times, whatever the order
+    they were written in: a clock written newest first, read a chunk at a time, gives the in-memory figure."""
+    monkeypatch.setattr(columns, "BATCH_BYTES", 1)
+    folder = unindexed_bag(tmp_path, reverse=("clock",))
+    clock = read_run(folder).by_name("clock")
+    assert clock.stamps[0] > clock.stamps[-1] and len(list(McapColumns(
+        next(folder.glob("*.mcap")), {resolve("clock"): set()}).blocks())) > 2  # newest first, over many blocks
+    assert assert_same_summary(folder)["real_time_factor"] == pytest.approx(0.5, rel=1e-9)
+
+
+def hand_bag(folder, topics=("truth", "reference", "command"), controllers=("pd", "pd", "pd"), chunk_size=None,
+             received=lambda k: 10**18 + k * 10**6, first=0, lead=0, swap=None):
+    """A bag written message by message: a sample of each of ``topics`` per law of ``controllers`` (the
+    commands'), from sample ``first`` on, sample k stamped k ms and received at ``received(k)`` ns; the reference
+    ``lead`` samples further (a recording's references run ahead); ``swap``: (topic, k, j), that topic's samples k
+    and j swapped; chunks of ``chunk_size`` bytes."""
+    writer = BagWriter(folder) if chunk_size is None else BagWriter(folder, chunk_size=chunk_size)
+    for name in topics:
+        writer.add_topic(resolve(name), TOPICS[name][1], qos_yaml("reliable", "volatile", 10))
+
+    def message(name, k, law):
+        header = (k * 1_000_000, "base")
+        values = {
+            "truth": dict(header=header, sample=k, q=np.full(5, 1e-3 * k), qd=np.zeros(5), gamma=0.0, source="truth",
+                          valid=True, iterations=0),
+            "reference": dict(header=header, sample=k, q=np.zeros(5), qd=np.zeros(5), qdd=np.zeros(5)),
+            "command": dict(header=header, sample=k, force=np.full(5, float(k % 7)), controller=law),
+            "leg_state": dict(header=header, sample=k, length=np.ones(5), velocity=np.zeros(5))}[name]
+        writer.write(resolve(name), codec.encode(TOPICS[name][1], values), received(k), k * 1_000_000)
+
+    samples = list(range(first, first + len(controllers) + lead))
+    order = {name: list(samples) for name in topics}
+    if swap is not None:
+        name, k, j = swap
+        at, other = samples.index(k), samples.index(j)
+        order[name][at], order[name][other] = order[name][other], order[name][at]
+    for at, k in enumerate(samples):
+        for name in topics:
+            if k < first + len(controllers) or name == "reference":
+                message(name, order[name][at], controllers[min(at, len(controllers) - 1)])
+    writer.close(complete=True)
+    return folder
+
+
+def test_commands_that_name_no_law_are_a_switch_of_their_own(tmp_path):
+    """A machine's own bag whose commands name no law at first (an empty controller), then several: the
+    summary's switches are the in-memory ones, the first at sample 0 with no name."""
+    folder = hand_bag(tmp_path / "bag", controllers=("", "", "pd", "pd", "computed_torque", "pd"))
+    expected = assert_same_summary(folder)
+    assert expected["controller_switches"] == [[0, ""], [2, "pd"], [4, "computed_torque"], [5, "pd"]]
+    assert expected["controllers"] == ["", "pd", "computed_torque"]
+
+
+def test_law_switches_at_and_between_block_ends_are_the_in_memory_ones(tmp_path, monkeypatch):
+    """A run that changes law often, read a small chunk at a time: a switch on a block's first command, on its
+    last and inside it, the same law on either side of a block's end (no switch): the in-memory switches."""
+    monkeypatch.setattr(columns, "BATCH_BYTES", 1)
+    laws = [name for name, count in (("pd", 7), ("feedforward", 1), ("pd", 12), ("computed_torque", 13),
+                                     ("pd", 30), ("feedforward", 2)) for _ in range(count)]
+    folder = hand_bag(tmp_path / "bag", topics=("truth", "reference", "command"), controllers=laws, chunk_size=600)
+    blocks = [len(block) for block in McapColumns(next(folder.glob("*.mcap")), {resolve("command"): set()}).blocks()]
+    assert len(blocks) > 8 and max(blocks) < 12  # many blocks, each of a few commands
+    expected = assert_same_summary(folder)
+    assert expected["controller_switches"] == [[0, "pd"], [7, "feedforward"], [8, "pd"], [20, "computed_torque"],
+                                               [33, "pd"], [63, "feedforward"]]
+
+
+@pytest.mark.parametrize("count", [1, 2, 3])
+def test_a_run_of_one_two_or_three_samples_has_the_in_memory_figures(tmp_path, count):
+    """The smallest runs: one command has no roughness (zeros), one leg state no cycle; a hop whose second
+    topic the bag lacks is left out (the bag has no plant_input, no estimate)."""
+    folder = hand_bag(tmp_path / "bag", topics=("truth", "reference", "command", "leg_state"),
+                      controllers=("pd",) * count)
+    expected = assert_same_summary(folder)
+    assert ("cycle" in expected["latency_ms"]) == (count > 1) and set(expected["latency_ms"]) <= {"cycle"}
+    if count == 1:
+        assert expected["forces"]["roughness"] == [0.0] * 5 and math.isnan(expected["real_time_factor"])
+
+
+def test_messages_all_received_at_once_have_no_real_time_factor(tmp_path):
+    """A bag whose messages all carry one receive time (a converter that sets no log time): no wall time passed,
+    so no real-time factor (NaN), not an infinite one."""
+    folder = hand_bag(tmp_path / "bag", received=lambda k: 10**18)
+    assert math.isnan(assert_same_summary(folder)["real_time_factor"])
+
+
+@pytest.mark.parametrize("swap", [None, ("reference", 1100, 1101)], ids=["streamed", "in-memory"])
+def test_a_window_that_misses_the_run_says_the_time_its_truth_covers(tmp_path, monkeypatch, swap):
+    """A run whose truth covers t = 0.5 to 0.999 s, its references 0.2 s further, read a small chunk at a time
+    (or, two references out of order in the window, in memory): a window without the truth is refused with the
+    truth's span, not the references'."""
+    from pm5dof_bag.window import Window
+
+    monkeypatch.setattr(columns, "BATCH_BYTES", 1)
+    folder = hand_bag(tmp_path / "bag", controllers=("pd",) * 500, first=500, lead=200, chunk_size=2048, swap=swap)
+    with pytest.raises(BagError, match=re.escape("no sample lies in the window t = 1.05 to 3 s: the run covers "
+                                                 "t = 0.5 to 0.999 s; give a window within it")):
+        streaming.summarise(folder, Window(1.05, 3.0))
+    inside = streaming.summarise(folder, Window(0.9, 3.0))
+    assert inside["samples"] == 100 and inside["window"] == [0.9, 3.0]
+
+
+def test_the_machines_sensors_and_drives_are_in_the_summary(tmp_path):
+    custom = {"sensors": "encoder 1e-6 m", "actuators": "first order 2 ms"}
+    expected = assert_same_summary(make_bag(tmp_path / "bag", custom=custom))
+    assert expected["machine"] == custom
+
+
+def test_a_bag_without_truth_says_which_topics_it_has(tmp_path):
+    with pytest.raises(KeyError, match=r"no messages on /pm5dof/truth \(topics: /pm5dof/reference, "
+                                       r"/pm5dof/command\)"):
+        streaming.summarise(hand_bag(tmp_path / "some", topics=("reference", "command")))
+    with pytest.raises(KeyError, match=r"no messages on /pm5dof/truth \(topics: none\)"):
+        streaming.summarise(hand_bag(tmp_path / "none", topics=(), controllers=()))
 
 
 def test_a_bag_cut_anywhere_reads_what_came_before(small_chunks, tmp_path, batch):
@@ -209,7 +337,7 @@ def test_not_an_mcap_file_and_nothing_readable(tmp_path):
         streaming.summarise(folder)
 
 
-@pytest.mark.parametrize("rows", [1, 2, 7, 8, 9, 127, 128, 129, 1000, 4099, 100_003])
+@pytest.mark.parametrize("rows", [0, 1, 2, 7, 8, 9, 127, 128, 129, 1000, 4099, 100_003])
 def test_row_sums_carried_across_blocks_are_numpys_reduction(rows):
     """The forces' RMS and roughness are means over axis 0: numpy adds the rows one after another, so a sum
     carried from block to block is numpy's to the bit, whatever the blocks."""
@@ -219,7 +347,9 @@ def test_row_sums_carried_across_blocks_are_numpys_reduction(rows):
         sums = streaming.RowSums()
         for start in range(0, rows, cut):
             sums.add(values[start:start + cut])
-        assert same(sums.mean(5), np.mean(values, axis=0)), cut
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # no rows: numpy's mean of nothing, NaN with a warning
+            assert same(sums.mean(5), np.mean(values, axis=0)), cut
 
 
 @pytest.mark.parametrize("consecutive", [False, True], ids=["scattered", "runs"])
@@ -238,7 +368,6 @@ def test_sample_join_is_intersect1d(consecutive):
         join.add(0, first[a_at:a_at + step_a], first[a_at:a_at + step_a] * 10)
         join.add(1, second[b_at:b_at + step_b], second[b_at:b_at + step_b] * 100)
         a_at, b_at = a_at + step_a, b_at + step_b
-    join.finish()
     samples = np.concatenate([g[0] for g in got])
     expected = np.intersect1d(first, second)
     assert np.array_equal(samples, expected)
@@ -248,20 +377,66 @@ def test_sample_join_is_intersect1d(consecutive):
         join.add(0, np.array([1]), np.array([0]))
 
 
+@pytest.mark.parametrize("first_blocks, second_blocks", [
+    ([[0, 1, 2, 4, 6, 7, 8, 9]], [list(range(10))]),               # two samples lost in one block
+    ([list(range(10))], [[0, 1, 2, 4, 6, 7, 8, 9]]),
+    ([[0, 1, 2, 4, 6, 7, 8, 9, 10, 11]], [[0, 1, 3, 4, 5, 6, 8, 9], [10, 11]]),  # both sides lost two
+    ([[0, 1, 2, 3, 4, 9, 10]], [[7, 8], [9, 10, 11]]),             # one side lost the samples the other has
+    ([[7, 8], [9, 10, 11]], [[0, 1, 2, 3, 4, 9, 10]]),
+    ([[0, 1, 2, 3, 4], [10, 11]], [[7, 8, 9], [12]]),              # no sample in common
+], ids=["two-lost", "two-lost-other", "both-lost-two", "gap-over-other", "gap-over-other-swapped", "disjoint"])
+def test_sample_join_with_lost_samples_is_intersect1d(first_blocks, second_blocks):
+    """A recording that lost messages on one topic: the samples left in a block are not consecutive, and a run of
+    consecutive ones may lie wholly before the other side's: the join is still intersect1d's, block for block."""
+    got = [(np.zeros(0, dtype=np.int64),) * 3]  # none yet: a join with no match gives empty rows
+    join = streaming.SampleJoin(lambda samples, a, b: got.append((samples, a[0], b[0])))
+    for i in range(max(len(first_blocks), len(second_blocks))):
+        for side, blocks in ((0, first_blocks), (1, second_blocks)):
+            if i < len(blocks):
+                samples = np.array(blocks[i], dtype=np.int64)
+                join.add(side, samples, samples * (10 if side == 0 else 100))
+    first, second = np.concatenate(first_blocks), np.concatenate(second_blocks)
+    expected = np.intersect1d(first, second)
+    assert np.array_equal(np.concatenate([g[0] for g in got]), expected)
+    assert np.array_equal(np.concatenate([g[1] for g in got]), expected * 10)
+    assert np.array_equal(np.concatenate([g[2] for g in got]), expected * 100)
+
+
+@pytest.mark.parametrize("blocks", [[[1, 2, 2, 3]], [[1, 2], [2, 3]], [[1, 3, 2]], [[3, 4], [1]]],
+                         ids=["repeated-in-a-block", "repeated-across-blocks", "back-in-a-block",
+                              "back-across-blocks"])
+def test_a_sample_repeated_or_going_back_is_not_rising(blocks):
+    """A message recorded twice, or out of order: the join cannot stream it (the summary is then made in
+    memory), whether within a block or from one block to the next."""
+    join = streaming.SampleJoin(lambda *matched: None)
+    with pytest.raises(streaming.Unordered):
+        for block in blocks:
+            join.add(0, np.array(block), np.array(block))
+
+
 def test_the_summary_json_is_the_same_text(loop_bag):
     assert json.dumps(streaming.summarise(loop_bag)) == json.dumps(summary(message_read_run(loop_bag)))
 
 
-def test_joined_errors_are_aligned_as_the_study_reads_them(loop_bag, small_chunks, batch, tmp_path):
+def test_joined_errors_are_aligned_as_the_study_reads_them(loop_bag, small_chunks, batch, tmp_path, monkeypatch):
     """The study's recorded points read truth - reference and estimate - truth in one pass: the same numbers as
-    metrics.aligned over the whole run, in order, for a recorded run, for small chunks and for a bag out of order."""
+    metrics.aligned over the whole run, in order, for a recorded run, for small chunks and for a bag out of order;
+    only the bag out of order is read whole, and none leaves its scratch files behind."""
     from pm5dof_bag.metrics import aligned
     from pm5dof_study.point import error_metrics, error_metrics_of, recorded_error_metrics
 
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(streaming.tempfile, "tempdir", str(scratch))
+    read_whole = []
+    monkeypatch.setattr(streaming, "read_run", lambda *a, **k: read_whole.append(a[0]) or read_run(*a, **k))
     pairs = {"tracking": ("truth", "q", "reference", "q"), "estimation": ("estimate", "q", "truth", "q")}
-    for bag in (loop_bag, small_chunks, unindexed_bag(tmp_path, shuffle=True)):
+    shuffled = unindexed_bag(tmp_path, shuffle=("truth",))
+    for bag in (loop_bag, small_chunks, shuffled):
         run = message_read_run(bag)
-        with streaming.JoinedErrors(bag, pairs, optional=["estimation"]) as errors:
+        # kept while it is read and after: its files go at the end of the block, not when it is collected
+        joined = streaming.JoinedErrors(bag, pairs, optional=["estimation"])
+        with joined as errors:
             for key, (first, first_field, second, second_field) in pairs.items():
                 samples, a, b = aligned(run, first, first_field, second, second_field)
                 series = errors[key]
@@ -274,22 +449,19 @@ def test_joined_errors_are_aligned_as_the_study_reads_them(loop_bag, small_chunk
         samples, truth, reference = aligned(run, "truth", "q", "reference", "q")
         assert same(loaded, error_metrics(samples * 1e-3, truth - reference, 0.5))
         assert same(streamed, loaded)
-    only_truth = tmp_path / "only"
-    writer = BagWriter(only_truth)
-    writer.add_topic(resolve("truth"), TOPICS["truth"][1], qos_yaml("reliable", "volatile", 10))
-    writer.add_topic(resolve("reference"), TOPICS["reference"][1], qos_yaml("reliable", "volatile", 10))
-    for k in range(3):
-        writer.write(resolve("truth"), codec.encode(TOPICS["truth"][1], dict(
-            header=(k, "base"), sample=k, q=np.full(5, float(k)), qd=np.zeros(5), gamma=0.0, source="truth",
-            valid=True, iterations=0)), k, k)
-        writer.write(resolve("reference"), codec.encode(TOPICS["reference"][1], dict(
-            header=(k, "base"), sample=k, q=np.zeros(5), qd=np.zeros(5), qdd=np.zeros(5))), k, k)
-    writer.close(complete=True)
-    with streaming.JoinedErrors(only_truth, pairs, optional=["estimation"]) as errors:
-        assert errors["estimation"] is None and errors["tracking"].samples.length == 3
-    with pytest.raises(KeyError, match="no messages on /pm5dof/estimate"):
-        with streaming.JoinedErrors(only_truth, pairs):
-            pass
+        assert read_whole == ([shuffled] if bag == shuffled else []) and not list(scratch.iterdir())
+    # a bag without estimates, in order and out of order (joined in memory): the optional pair (named first, so
+    # that the pair after it is still joined) is None, and without it optional a KeyError naming the topic
+    estimation_first = {"estimation": pairs["estimation"], "tracking": pairs["tracking"]}
+    for swap in (None, ("truth", 1, 2)):
+        only_truth = hand_bag(tmp_path / f"only{swap is None}", topics=("truth", "reference"), swap=swap)
+        with streaming.JoinedErrors(only_truth, estimation_first, optional=["estimation"]) as errors:
+            assert errors["estimation"] is None and list(errors["tracking"].samples.load()) == [0, 1, 2]
+            assert list(errors["tracking"].columns[0].load()) == [0.0, 1e-3, 2e-3]
+        with pytest.raises(KeyError, match="no messages on /pm5dof/estimate"):
+            with streaming.JoinedErrors(only_truth, estimation_first, optional=["tracking"]):
+                pass
+    assert not list(scratch.iterdir())
 
 
 def test_a_chunk_whose_records_are_damaged_ends_the_reading_there(small_chunks, tmp_path, batch):

@@ -98,7 +98,11 @@ def _run(samples: np.ndarray, cut: int) -> bool:
 
 class SampleJoin:
     """Two topics' rows joined on their sample numbers as ``np.intersect1d(..., return_indices=True)`` joins them,
-    as they stream: ``on_match(samples, first_values, second_values)`` in rising sample order."""
+    as they stream: ``on_match(samples, first_values, second_values)`` in rising sample order.
+
+    Each ``add`` once both sides have rows matches every sample up to the lower of the two sides' last: what it
+    leaves is the side ahead's samples past the other's last, which only a later row of the other could match
+    (its samples rise). So when the rows end, every match has been made: there is nothing to finish."""
 
     def __init__(self, on_match):
         self.on_match = on_match
@@ -116,10 +120,6 @@ class SampleJoin:
                                                                                                strict=True)))
         if self.last[1 - side] is not None:
             self._emit(min(self.last))
-
-    def finish(self) -> None:
-        if all(self.last[side] is not None for side in (0, 1)):
-            self._emit(max(self.last))
 
     def _emit(self, frontier) -> None:
         (first, first_values), (second, second_values) = self.pending
@@ -202,11 +202,11 @@ class _Summary:
         self.hops = {name: Series(folder, f"hop{i}", np.int64) for i, (name, _, _) in enumerate(metrics.HOPS)}
         self.hop_joins = {name: SampleJoin(self._hop(name)) for name, _, _ in metrics.HOPS}
         self.cycle = Series(folder, "cycle", np.int64)
-        self.last_leg = self.last_leg_sample = None
+        self.last_leg = None
         self.seen: dict[str, int] = {}
         self.times: dict[str, list] = {}  # clock and truth: [stamp min, stamp max, receive min, receive max]
         self.squares, self.rates = RowSums(), RowSums()
-        self.last_force = self.last_stamp = self.last_command = None
+        self.last_force = self.last_stamp = None
         self.switches: list[list] = []
         self.last_law = None
         self.sources: Counter = Counter()
@@ -218,6 +218,9 @@ class _Summary:
         return matched
 
     def add(self, name: str, block) -> None:
+        """One block of topic ``name``. Every topic with samples takes part in a join (the errors' or a hop's),
+        whose ``add`` raises Unordered where its samples do not rise: so the commands and the leg states, whose
+        sums here follow the file's order, are checked there too."""
         self.seen[name] = self.seen.get(name, 0) + len(block)
         fields = block.fields
         if name in ("clock", "truth"):
@@ -243,21 +246,18 @@ class _Summary:
         if name == "command":
             self._command(samples, block.stamps, fields["force"], fields["controller"])
         if name == "leg_state":
-            self._legs(samples, block.receive_times)
+            self._legs(block.receive_times)
         for hop, first, second in metrics.HOPS:
             if name in (first, second):
                 self.hop_joins[hop].add(0 if name == first else 1, samples, block.receive_times)
 
-    def _legs(self, samples, receive) -> None:
-        _rising(samples, self.last_leg_sample)
+    def _legs(self, receive) -> None:
         if self.last_leg is not None:
             receive = np.concatenate([[self.last_leg], receive])
         self.cycle.append(np.diff(receive))
-        self.last_leg, self.last_leg_sample = receive[-1], samples[-1]
+        self.last_leg = receive[-1]
 
     def _command(self, samples, stamps, force, laws) -> None:
-        _rising(samples, self.last_command)
-        self.last_command = samples[-1]
         self.squares.add(force ** 2)
         seconds = stamps / 1e9
         if self.last_force is not None:
@@ -265,8 +265,7 @@ class _Summary:
                 np.concatenate([[self.last_stamp], seconds])
         else:
             force_rows, seconds_rows = force, seconds
-        if len(force_rows) > 1:
-            self.rates.add(np.abs(np.diff(force_rows, axis=0)) / np.diff(seconds_rows)[:, None])
+        self.rates.add(np.abs(np.diff(force_rows, axis=0)) / np.diff(seconds_rows)[:, None])  # none of one row
         self.last_force, self.last_stamp = force[-1], seconds[-1]
         previous = self.last_law
         changes = [i for i in np.flatnonzero(laws[1:] != laws[:-1]) + 1]
@@ -276,8 +275,6 @@ class _Summary:
         self.last_law = laws[-1]
 
     def finish(self, path, namespace: str, order: list, custom: dict, partial: bool, problems: list) -> dict:
-        for join in (self.tracking.join, self.estimation.join, *self.hop_joins.values()):
-            join.finish()
         for name in ("truth", "reference"):
             if name not in self.seen:
                 raise _no_messages(path, resolve(name, namespace), order)
@@ -450,8 +447,6 @@ class JoinedErrors:
                 self.errors[key] = None
             elif missing:
                 raise _no_messages(self.path, resolve(missing[0], namespace), reader.state.order)
-            else:
-                self.errors[key].join.finish()
         return self.errors
 
     def _in_memory(self, run) -> None:
