@@ -127,6 +127,23 @@ def test_the_consistency_constraints_are_the_documented_ones_each_by_hand(identi
         (b["J1 + J2"] - b["m1e1"] * e1) * b["m2"] - b["m2e2"] ** 2, rel=1e-15)
 
 
+def test_each_inertia_constraint_is_there_when_exactly_the_names_it_reads_are_and_not_when_one_is_missing(nominal):
+    """The constraints are those of the base parameters present: a body's inertia constraint needs its four names
+    and no more (a model of the tool alone, or of the legs alone), and goes when any one of them is missing."""
+    e1 = nominal.parameters.e1
+
+    def named(names):
+        return [what for what, _ in estimate.consistency_constraints(names, e1)]
+
+    tool, legs = ["m3", "MZ3", "XX3", "YY3"], ["J1 + J2", "m1e1", "m2", "m2e2"]
+    assert named(tool) == ["m3 >= 0", "XX3 m3 >= MZ3^2", "YY3 m3 >= MZ3^2"]
+    assert named(legs) == ["m2 >= 0", "m1e1 >= 0", "J1 + J2 >= m1e1 e1 + m2e2^2 / m2"]
+    for missing in range(4):
+        assert named(tool[:missing] + tool[missing + 1:]) == ["m3 >= 0"] * (missing != 0)
+        assert named(legs[:missing] + legs[missing + 1:]) == [
+            f"{name} >= 0" for name in ("m2", "m1e1") if name != legs[missing]]
+
+
 def _constrained_by_elimination(rows, forces, names, weights, active, start):
     """The weighted least squares with ``active`` (XX3 or YY3) held at MZ3^2 / m3, every other parameter free (m3
     kept positive): the constrained fit solved another way than the estimator's (elimination, then scipy's
@@ -298,6 +315,8 @@ def test_the_parameters_not_resolved_are_those_within_a_thousandth_of_the_others
     assert estimate.unresolved(rows, ["a", "b", "c", "d"]) == ["a", "d"]
     rows[:, 2] = 0.0
     assert estimate.unresolved(rows, ["a", "b", "c", "d"]) == ["a", "c", "d"]
+    rows[:, 2] = np.eye(60)[7]   # a column of length 1 exactly, apart from the others: resolved
+    assert estimate.unresolved(rows, ["a", "b", "c", "d"]) == ["a", "d"]
 
 
 def test_an_estimate_that_breaks_no_constraint_says_none_was_held(exact, identification, nominal):
@@ -305,6 +324,25 @@ def test_an_estimate_that_breaks_no_constraint_says_none_was_held(exact, identif
     result = estimate.solve(rows, forces, identification.names, "ols")
     assert result.constrained == ()
     assert estimate.consistent(result, rows, forces, nominal.parameters.e1) is result
+
+
+def test_an_estimate_on_its_bounds_a_frictionless_leg_and_a_tool_inertia_at_its_least_is_taken_as_it_is(
+        exact, identification, nominal):
+    """No friction at all (Fc = Fv = 0) and a tool inertia exactly what its first moment needs are physical: the
+    estimate is taken as it is, with no constraint named as held."""
+    rows, forces = exact
+    names = identification.names
+    result = estimate.solve(rows, forces, names, "ols")
+    on_bound = result.values.copy()
+    on_bound[names.index("Fc")] = on_bound[names.index("Fv")] = 0.0
+    on_bound[names.index("MZ3")] = 2.0
+    on_bound[names.index("m3")] = 4.0
+    on_bound[names.index("XX3")] = on_bound[names.index("YY3")] = 1.0   # XX3 m3 = YY3 m3 = MZ3^2 exactly
+    bounded = dataclasses.replace(result, values=on_bound)
+    checks = dict(estimate.consistency_constraints(names, nominal.parameters.e1))
+    on_bound_checks = ("Fc >= 0", "Fv >= 0", "XX3 m3 >= MZ3^2", "YY3 m3 >= MZ3^2")
+    assert [checks[what](on_bound) for what in on_bound_checks] == [0.0] * 4
+    assert estimate.consistent(bounded, rows, forces, nominal.parameters.e1) is bounded
 
 
 def test_each_legs_weight_is_its_inverse_deviation_with_an_exact_leg_at_a_billion_times_the_noisiest():
