@@ -302,7 +302,8 @@ def test_a_cancel_where_the_tool_is_at_rest_stops_it_there_at_once(book):
 
 def test_a_jobs_end_time_is_its_own_the_next_starts_there_and_a_cancel_there_is_too_late(book):
     """At exactly a job's end: a measurement there is the job's (after it, none's), the queued job starts there, and
-    a cancel there finds the job over (it completes)."""
+    a cancel there finds the job over (it completes). Once the next has started there, the time is the next one's:
+    the reference published there is its first, and a job's errors are measured from its first sample on."""
     first = book.submit(JobRequest("first", LINE, "gcode"))
     second = book.submit(JobRequest("second", LINE.replace("X20", "X0"), "gcode"))
     book.advance(0.0)
@@ -310,3 +311,6 @@ def test_a_jobs_end_time_is_its_own_the_next_starts_there_and_a_cancel_there_is_
     assert book.cancel(first.number, first.end) is None and first.state == RUNNING
     assert book.advance(first.end) == [second] and second.start == first.end
     assert book.done_by(first.end) == [first] and first.state == COMPLETED
+    assert np.array_equal(book.reference(first.end)[0], second.plan.evaluate(0.0)[0])
+    assert book.measure(first.end, second.start_pose + [0.0, 0.0, 0.003, 0.0, 0.0]) is second
+    assert (second.count, first.count) == (1, 0) and second.rms == pytest.approx(0.003, rel=1e-12)
